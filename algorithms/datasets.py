@@ -1,0 +1,601 @@
+"""The data model: numpy-backed datasets validated on construction.
+
+Every dataset owns its arrays; algorithms never modify a dataset in place, they return a new one.
+Validation checks shapes, dtypes, finiteness of coordinates and index ranges, and raises
+:class:`DatasetError` naming the array, what was expected and what was found.
+
+Types
+-----
+``PointCloud``       positions (N,3) float32; optional normals (N,3), radii (N,), colors (N,3|4)
+``TriangleMesh``     vertices (N,3) float32, faces (M,3) int32; point and cell attributes
+``ImageData``        uniform grid: dims (nx,ny,nz), origin, spacing; optional time axis
+``RectilinearGrid``  axis-aligned grid with per-axis coordinate arrays
+``StructuredGrid``   curvilinear grid: points (nx,ny,nz,3)
+``UnstructuredGrid`` points (N,3) and cells of VTK types (vertex, line, triangle, quad, tetra, hexahedron)
+
+Grid arrays are indexed ``a[i, j, k]`` with i along x (x varies fastest in files, i.e. the arrays
+are Fortran-ordered views of the file data). A point attribute of a grid has shape
+``dims`` (scalar) or ``dims + (c,)`` (c components); with a time axis of nt steps the time index
+comes after the spatial ones: ``dims + (nt,)`` or ``dims + (nt, c)``.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Iterable, Mapping
+
+import numpy as np
+
+__all__ = [
+    "DatasetError",
+    "Dataset",
+    "PointCloud",
+    "TriangleMesh",
+    "ImageData",
+    "RectilinearGrid",
+    "StructuredGrid",
+    "UnstructuredGrid",
+    "CellType",
+    "CELL_NPOINTS",
+    "CELL_NAMES",
+    "describe",
+    "colors_to_float",
+]
+
+
+class DatasetError(ValueError):
+    """Invalid data: names the array (or file, line, offset) and the fault."""
+
+
+# ----------------------------------------------------------------------------- helpers
+
+
+def _as_array(name: str, a, dtype, shape: tuple, *, finite: bool = False, copy: bool = False) -> np.ndarray:
+    """Convert ``a`` to ``dtype`` and check its shape. ``-1`` in ``shape`` matches any size;
+    ``None`` means any number of trailing dims is not allowed (exact rank)."""
+    try:
+        arr = np.array(a, dtype=dtype, copy=True) if copy else np.asarray(a, dtype=dtype)
+    except (TypeError, ValueError) as exc:
+        raise DatasetError(f"{name}: cannot convert to {np.dtype(dtype).name} array ({exc})") from None
+    if arr.ndim != len(shape) or any(s != -1 and s != d for s, d in zip(shape, arr.shape)):
+        want = "(" + ", ".join("N" if s == -1 else str(s) for s in shape) + ")"
+        raise DatasetError(f"{name}: expected shape {want}, got {arr.shape}")
+    if finite and arr.size and not np.isfinite(arr).all():
+        bad = int(np.flatnonzero(~np.isfinite(arr.reshape(len(arr), -1)).all(axis=1))[0]) if arr.ndim else 0
+        raise DatasetError(f"{name}: non-finite value (NaN or inf) at row {bad}")
+    return arr
+
+
+def _check_attr(owner: str, kind: str, name: str, a, n: int) -> np.ndarray:
+    if not isinstance(name, str) or not name:
+        raise DatasetError(f"{owner}.{kind}: attribute names must be non-empty strings, got {name!r}")
+    arr = np.asarray(a)
+    if arr.dtype == object or arr.dtype.kind not in "biuf":
+        raise DatasetError(f"{owner}.{kind}[{name!r}]: expected a numeric array, got dtype {arr.dtype}")
+    if arr.ndim not in (1, 2) or arr.shape[0] != n:
+        raise DatasetError(f"{owner}.{kind}[{name!r}]: expected shape ({n},) or ({n}, C), got {arr.shape}")
+    return arr
+
+
+def _check_attrs(owner: str, kind: str, attrs: Mapping | None, n: int) -> dict[str, np.ndarray]:
+    if attrs is None:
+        return {}
+    if not isinstance(attrs, Mapping):
+        raise DatasetError(f"{owner}.{kind}: expected a mapping name -> array, got {type(attrs).__name__}")
+    return {k: _check_attr(owner, kind, k, v, n) for k, v in attrs.items()}
+
+
+def _check_indices(name: str, idx: np.ndarray, n: int) -> None:
+    if idx.size == 0:
+        return
+    lo, hi = int(idx.min()), int(idx.max())
+    if lo < 0 or hi >= n:
+        bad = int(np.flatnonzero((idx < 0) | (idx >= n))[0])
+        row = bad // idx.shape[1] if idx.ndim == 2 else bad
+        val = int(idx.reshape(-1)[bad])
+        raise DatasetError(f"{name}: index {val} at row {row} is out of range [0, {n}) ")
+
+
+def _index_array(name: str, a, ncols: int | None) -> np.ndarray:
+    arr = np.asarray(a)
+    if arr.size == 0:
+        arr = arr.reshape(0, ncols) if ncols else arr.reshape(0)
+    if arr.dtype.kind == "f":
+        if arr.size and not np.all(np.isfinite(arr)) or arr.size and np.any(arr != np.round(arr)):
+            raise DatasetError(f"{name}: expected integer indices, got non-integer floats")
+    elif arr.dtype.kind not in "iub":
+        raise DatasetError(f"{name}: expected integer indices, got dtype {arr.dtype}")
+    if arr.size and (arr.max() > np.iinfo(np.int32).max or arr.min() < np.iinfo(np.int32).min):
+        raise DatasetError(f"{name}: index values exceed the int32 range")
+    arr = arr.astype(np.int32, copy=False)
+    if ncols is not None and (arr.ndim != 2 or arr.shape[1] != ncols):
+        raise DatasetError(f"{name}: expected shape (M, {ncols}), got {arr.shape}")
+    return arr
+
+
+def _bounds(p: np.ndarray) -> np.ndarray:
+    if len(p) == 0:
+        return np.zeros((2, 3))
+    return np.stack([p.min(axis=0), p.max(axis=0)]).astype(np.float64)
+
+
+class Dataset:
+    """Common interface: ``n_points``, ``n_cells``, ``bounds`` (2,3), ``point_data``, ``cell_data``."""
+
+    point_data: dict[str, np.ndarray]
+    cell_data: dict[str, np.ndarray]
+
+    @property
+    def n_points(self) -> int:  # pragma: no cover - overridden
+        raise NotImplementedError
+
+    @property
+    def n_cells(self) -> int:
+        return 0
+
+    @property
+    def bounds(self) -> np.ndarray:
+        return _bounds(self.points)
+
+    @property
+    def points(self) -> np.ndarray:  # pragma: no cover - overridden
+        raise NotImplementedError
+
+    def attribute(self, name: str) -> tuple[str, np.ndarray]:
+        """Find an attribute by name; returns (``'point'`` | ``'cell'``, array)."""
+        if name in self.point_data:
+            return "point", self.point_data[name]
+        if name in self.cell_data:
+            return "cell", self.cell_data[name]
+        have = sorted(self.point_data) + sorted(self.cell_data)
+        raise DatasetError(f"{type(self).__name__}: no attribute {name!r} (have: {', '.join(have) or 'none'})")
+
+    def default_scalar(self) -> str:
+        """The name of the only scalar (1-component) attribute; an error when there is not exactly one."""
+        names = [k for k, v in {**self.point_data, **self.cell_data}.items() if _ncomp(self, v) == 1]
+        if len(names) != 1:
+            raise DatasetError(
+                f"{type(self).__name__}: choose a scalar with --scalar; scalar attributes: {', '.join(names) or 'none'}"
+            )
+        return names[0]
+
+
+def _ncomp(ds: Dataset, a: np.ndarray) -> int:
+    if isinstance(ds, _GridBase):
+        extra = a.ndim - 3 - (1 if ds.times is not None else 0)
+        return 1 if extra == 0 else a.shape[-1]
+    return 1 if a.ndim == 1 else a.shape[1]
+
+
+# ----------------------------------------------------------------------------- point cloud
+
+
+class PointCloud(Dataset):
+    """Scattered points with optional normals, radii, colors and named attributes.
+
+    >>> pc = PointCloud(np.zeros((4, 3)), radii=np.ones(4))
+    >>> pc.n_points
+    4
+    """
+
+    def __init__(self, positions, normals=None, radii=None, colors=None, point_data: Mapping | None = None):
+        self.positions = _as_array("PointCloud.positions", positions, np.float32, (-1, 3), finite=True)
+        n = len(self.positions)
+        self.normals = None if normals is None else _as_array("PointCloud.normals", normals, np.float32, (n, 3), finite=True)
+        self.radii = None if radii is None else _as_array("PointCloud.radii", radii, np.float32, (n,), finite=True)
+        if self.radii is not None and n and self.radii.min() < 0:
+            raise DatasetError("PointCloud.radii: radii must be >= 0, found a negative value")
+        self.colors = None if colors is None else _check_colors("PointCloud.colors", colors, n)
+        self.point_data = _check_attrs("PointCloud", "point_data", point_data, n)
+        self.cell_data = {}
+
+    @property
+    def points(self) -> np.ndarray:
+        return self.positions
+
+    @property
+    def n_points(self) -> int:
+        return len(self.positions)
+
+    def subset(self, idx) -> "PointCloud":
+        """A new cloud of the points ``idx`` (indices or boolean mask), every attribute kept."""
+        idx = np.asarray(idx)
+        take = (lambda a: None if a is None else a[idx])
+        return PointCloud(
+            self.positions[idx], take(self.normals), take(self.radii), take(self.colors),
+            {k: v[idx] for k, v in self.point_data.items()},
+        )
+
+    def replace(self, **kw) -> "PointCloud":
+        d = dict(positions=self.positions, normals=self.normals, radii=self.radii, colors=self.colors,
+                 point_data=self.point_data)
+        d.update(kw)
+        return PointCloud(**d)
+
+    def __repr__(self) -> str:
+        extras = [k for k in ("normals", "radii", "colors") if getattr(self, k) is not None]
+        return f"PointCloud(n={self.n_points}, {', '.join(extras + list(self.point_data)) or 'no attributes'})"
+
+
+def _check_colors(name: str, c, n: int) -> np.ndarray:
+    arr = np.asarray(c)
+    if arr.ndim != 2 or arr.shape[0] != n or arr.shape[1] not in (3, 4):
+        raise DatasetError(f"{name}: expected shape ({n}, 3) or ({n}, 4), got {arr.shape}")
+    if arr.dtype == np.uint8:
+        return arr
+    if arr.dtype.kind in "iu":
+        if arr.size and (arr.min() < 0 or arr.max() > 255):
+            raise DatasetError(f"{name}: integer colors must lie in [0, 255]")
+        return arr.astype(np.uint8)
+    if arr.dtype.kind == "f":
+        if arr.size and not np.isfinite(arr).all():
+            raise DatasetError(f"{name}: non-finite color value")
+        return np.clip(arr, 0.0, 1.0).astype(np.float32)
+    raise DatasetError(f"{name}: unsupported color dtype {arr.dtype}")
+
+
+def colors_to_float(colors: np.ndarray) -> np.ndarray:
+    """Colors as float32 in [0, 1] (uint8 divided by 255)."""
+    if colors.dtype == np.uint8:
+        return colors.astype(np.float32) / 255.0
+    return colors.astype(np.float32)
+
+
+# ----------------------------------------------------------------------------- triangle mesh
+
+
+class TriangleMesh(Dataset):
+    """Triangles (M,3) int32 over vertices (N,3) float32, with point and cell attributes.
+
+    Optional ``normals`` (N,3) per vertex and ``colors`` (N,3|4) per vertex.
+    """
+
+    def __init__(self, vertices, faces, normals=None, colors=None,
+                 point_data: Mapping | None = None, cell_data: Mapping | None = None):
+        self.vertices = _as_array("TriangleMesh.vertices", vertices, np.float32, (-1, 3), finite=True)
+        n = len(self.vertices)
+        self.faces = _index_array("TriangleMesh.faces", faces, 3)
+        _check_indices("TriangleMesh.faces", self.faces, n)
+        self.normals = None if normals is None else _as_array("TriangleMesh.normals", normals, np.float32, (n, 3), finite=True)
+        self.colors = None if colors is None else _check_colors("TriangleMesh.colors", colors, n)
+        self.point_data = _check_attrs("TriangleMesh", "point_data", point_data, n)
+        self.cell_data = _check_attrs("TriangleMesh", "cell_data", cell_data, len(self.faces))
+
+    @property
+    def points(self) -> np.ndarray:
+        return self.vertices
+
+    @property
+    def n_points(self) -> int:
+        return len(self.vertices)
+
+    @property
+    def n_cells(self) -> int:
+        return len(self.faces)
+
+    @property
+    def n_faces(self) -> int:
+        return len(self.faces)
+
+    def face_normals(self, normalize: bool = True) -> np.ndarray:
+        """Per-face normals (M,3) float64 (zero for degenerate faces); area-weighted when not normalized."""
+        v = self.vertices.astype(np.float64)
+        f = self.faces
+        n = np.cross(v[f[:, 1]] - v[f[:, 0]], v[f[:, 2]] - v[f[:, 0]])
+        if normalize:
+            ln = np.linalg.norm(n, axis=1, keepdims=True)
+            n = np.divide(n, ln, out=np.zeros_like(n), where=ln > 0)
+        return n
+
+    def face_areas(self) -> np.ndarray:
+        return 0.5 * np.linalg.norm(self.face_normals(normalize=False), axis=1)
+
+    def vertex_normals(self) -> np.ndarray:
+        """Area-weighted vertex normals (N,3) float32; the stored ones when present."""
+        if self.normals is not None:
+            return self.normals
+        fn = self.face_normals(normalize=False)
+        vn = np.zeros((self.n_points, 3))
+        for c in range(3):
+            np.add.at(vn, self.faces[:, c], fn)
+        ln = np.linalg.norm(vn, axis=1, keepdims=True)
+        vn = np.divide(vn, ln, out=np.zeros_like(vn), where=ln > 0)
+        return vn.astype(np.float32)
+
+    def replace(self, **kw) -> "TriangleMesh":
+        d = dict(vertices=self.vertices, faces=self.faces, normals=self.normals, colors=self.colors,
+                 point_data=self.point_data, cell_data=self.cell_data)
+        d.update(kw)
+        return TriangleMesh(**d)
+
+    def __repr__(self) -> str:
+        return f"TriangleMesh(vertices={self.n_points}, faces={self.n_faces})"
+
+
+# ----------------------------------------------------------------------------- grids
+
+
+def _check_dims(name: str, dims) -> tuple[int, int, int]:
+    try:
+        d = tuple(int(x) for x in dims)
+    except (TypeError, ValueError):
+        raise DatasetError(f"{name}: dims must be 3 integers, got {dims!r}") from None
+    if len(d) != 3 or min(d) < 1:
+        raise DatasetError(f"{name}: dims must be 3 integers >= 1, got {d}")
+    if d[0] * d[1] * d[2] > 2**34:
+        raise DatasetError(f"{name}: dims {d} exceed the supported grid size")
+    return d
+
+
+class _GridBase(Dataset):
+    dims: tuple[int, int, int]
+    times: np.ndarray | None
+
+    def _init_attrs(self, point_data, cell_data, times):
+        name = type(self).__name__
+        self.times = None if times is None else _as_array(f"{name}.times", times, np.float64, (-1,), finite=True)
+        tshape = () if self.times is None else (len(self.times),)
+        cdims = tuple(max(d - 1, 1) for d in self.dims)
+        self.point_data = {k: self._check_grid_attr("point_data", k, v, self.dims + tshape) for k, v in (point_data or {}).items()}
+        self.cell_data = {k: self._check_grid_attr("cell_data", k, v, cdims + tshape) for k, v in (cell_data or {}).items()}
+
+    def _check_grid_attr(self, kind, key, a, shape):
+        name = type(self).__name__
+        arr = np.asarray(a)
+        if arr.dtype.kind not in "biuf":
+            raise DatasetError(f"{name}.{kind}[{key!r}]: expected a numeric array, got dtype {arr.dtype}")
+        if arr.ndim == len(shape) - 0 and arr.shape == shape:
+            return arr
+        if arr.ndim == len(shape) + 1 and arr.shape[:-1] == shape:
+            return arr
+        if arr.ndim == 1 and arr.size == int(np.prod(shape)):  # flat, x fastest
+            return arr.reshape(shape, order="F")
+        raise DatasetError(f"{name}.{kind}[{key!r}]: expected shape {shape} or {shape + ('C',)}, got {arr.shape}")
+
+    @property
+    def n_points(self) -> int:
+        return int(np.prod(self.dims))
+
+    @property
+    def n_cells(self) -> int:
+        return int(np.prod([max(d - 1, 1) for d in self.dims])) if self.n_points > 1 else 0
+
+    @property
+    def n_times(self) -> int:
+        return 0 if self.times is None else len(self.times)
+
+    @property
+    def cell_dims(self) -> tuple[int, ...]:
+        return tuple(max(d - 1, 1) for d in self.dims)
+
+    def flat(self, a: np.ndarray) -> np.ndarray:
+        """A grid attribute flattened to (n, ...) with x fastest (the file / VTK order)."""
+        rest = a.shape[3:]
+        return a.reshape((-1,) + rest, order="F")
+
+
+class ImageData(_GridBase):
+    """Uniform grid: point (i,j,k) sits at ``origin + (i,j,k) * spacing``."""
+
+    def __init__(self, dims, origin=(0, 0, 0), spacing=(1, 1, 1), point_data: Mapping | None = None,
+                 cell_data: Mapping | None = None, times=None):
+        self.dims = _check_dims("ImageData.dims", dims)
+        self.origin = _as_array("ImageData.origin", origin, np.float64, (3,), finite=True)
+        self.spacing = _as_array("ImageData.spacing", spacing, np.float64, (3,), finite=True)
+        if (self.spacing <= 0).any():
+            raise DatasetError(f"ImageData.spacing: must be > 0, got {tuple(self.spacing)}")
+        self._init_attrs(point_data, cell_data, times)
+
+    @property
+    def bounds(self) -> np.ndarray:
+        return np.stack([self.origin, self.origin + (np.array(self.dims) - 1) * self.spacing])
+
+    def axis_coords(self, axis: int) -> np.ndarray:
+        return self.origin[axis] + np.arange(self.dims[axis]) * self.spacing[axis]
+
+    @property
+    def points(self) -> np.ndarray:
+        """All grid points (n,3), x fastest."""
+        g = np.meshgrid(*[self.axis_coords(a) for a in range(3)], indexing="ij")
+        return np.stack([x.reshape(-1, order="F") for x in g], axis=1).astype(np.float32)
+
+    def replace(self, **kw) -> "ImageData":
+        d = dict(dims=self.dims, origin=self.origin, spacing=self.spacing, point_data=self.point_data,
+                 cell_data=self.cell_data, times=self.times)
+        d.update(kw)
+        return ImageData(**d)
+
+    def __repr__(self) -> str:
+        t = f", nt={self.n_times}" if self.times is not None else ""
+        return f"ImageData(dims={self.dims}{t}, spacing={tuple(float(s) for s in self.spacing)}, {list(self.point_data)})"
+
+
+class RectilinearGrid(_GridBase):
+    """Axis-aligned grid with monotonically increasing coordinates per axis."""
+
+    def __init__(self, x, y, z, point_data: Mapping | None = None, cell_data: Mapping | None = None, times=None):
+        self.coords = []
+        for nm, c in zip("xyz", (x, y, z)):
+            arr = _as_array(f"RectilinearGrid.{nm}", c, np.float64, (-1,), finite=True)
+            if len(arr) < 1 or (len(arr) > 1 and np.any(np.diff(arr) <= 0)):
+                raise DatasetError(f"RectilinearGrid.{nm}: coordinates must be non-empty and strictly increasing")
+            self.coords.append(arr)
+        self.dims = tuple(len(c) for c in self.coords)
+        self._init_attrs(point_data, cell_data, times)
+
+    def axis_coords(self, axis: int) -> np.ndarray:
+        return self.coords[axis]
+
+    @property
+    def points(self) -> np.ndarray:
+        g = np.meshgrid(*self.coords, indexing="ij")
+        return np.stack([a.reshape(-1, order="F") for a in g], axis=1).astype(np.float32)
+
+    @property
+    def bounds(self) -> np.ndarray:
+        return np.array([[c[0] for c in self.coords], [c[-1] for c in self.coords]])
+
+
+class StructuredGrid(_GridBase):
+    """Curvilinear grid: ``grid_points[i, j, k]`` is the position of node (i, j, k)."""
+
+    def __init__(self, grid_points, point_data: Mapping | None = None, cell_data: Mapping | None = None, times=None):
+        gp = np.asarray(grid_points, dtype=np.float64)
+        if gp.ndim != 4 or gp.shape[3] != 3:
+            raise DatasetError(f"StructuredGrid.grid_points: expected shape (nx, ny, nz, 3), got {gp.shape}")
+        if gp.size and not np.isfinite(gp).all():
+            raise DatasetError("StructuredGrid.grid_points: non-finite coordinate")
+        self.grid_points = gp
+        self.dims = _check_dims("StructuredGrid.dims", gp.shape[:3])
+        self._init_attrs(point_data, cell_data, times)
+
+    @property
+    def points(self) -> np.ndarray:
+        return self.grid_points.reshape(-1, 3, order="F").astype(np.float32)
+
+
+# ----------------------------------------------------------------------------- unstructured grid
+
+
+class CellType:
+    """VTK cell type codes."""
+
+    VERTEX = 1
+    LINE = 3
+    TRIANGLE = 5
+    QUAD = 9
+    TETRA = 10
+    HEXAHEDRON = 12
+
+
+CELL_NPOINTS = {CellType.VERTEX: 1, CellType.LINE: 2, CellType.TRIANGLE: 3, CellType.QUAD: 4,
+                CellType.TETRA: 4, CellType.HEXAHEDRON: 8}
+CELL_NAMES = {CellType.VERTEX: "vertex", CellType.LINE: "line", CellType.TRIANGLE: "triangle",
+              CellType.QUAD: "quad", CellType.TETRA: "tetra", CellType.HEXAHEDRON: "hexahedron"}
+_NAME_TO_TYPE = {v: k for k, v in CELL_NAMES.items()}
+
+
+class UnstructuredGrid(Dataset):
+    """Points (N,3) and cells of mixed VTK types stored VTK-style.
+
+    ``cell_types`` (M,) uint8, ``offsets`` (M+1,) int64 into ``connectivity`` (K,) int32.
+    Build from homogeneous blocks with :meth:`from_cells`.
+    Hexahedra use VTK's vertex order (bottom quad counter-clockwise, then the top quad).
+    """
+
+    def __init__(self, points, cell_types, connectivity, offsets, point_data: Mapping | None = None,
+                 cell_data: Mapping | None = None):
+        self.pts = _as_array("UnstructuredGrid.points", points, np.float32, (-1, 3), finite=True)
+        n = len(self.pts)
+        ct = np.asarray(cell_types)
+        if ct.ndim != 1 or (ct.size and ct.dtype.kind not in "iu"):
+            raise DatasetError(f"UnstructuredGrid.cell_types: expected (M,) integers, got {ct.shape} {ct.dtype}")
+        unknown = set(np.unique(ct).tolist()) - set(CELL_NPOINTS)
+        if unknown:
+            raise DatasetError(f"UnstructuredGrid.cell_types: unsupported VTK cell types {sorted(unknown)}")
+        self.cell_types = ct.astype(np.uint8)
+        self.connectivity = _index_array("UnstructuredGrid.connectivity", connectivity, None).reshape(-1)
+        self.offsets = np.asarray(offsets, dtype=np.int64).reshape(-1)
+        m = len(self.cell_types)
+        if len(self.offsets) != m + 1 or (m + 1 and self.offsets[0] != 0) or self.offsets[-1] != len(self.connectivity):
+            raise DatasetError(
+                f"UnstructuredGrid.offsets: expected {m + 1} offsets from 0 to {len(self.connectivity)}, got "
+                f"{len(self.offsets)} ending at {self.offsets[-1] if len(self.offsets) else 'nothing'}")
+        counts = np.diff(self.offsets)
+        want = np.vectorize(CELL_NPOINTS.get, otypes=[np.int64])(self.cell_types) if m else np.zeros(0, np.int64)
+        if m and np.any(counts != want):
+            bad = int(np.flatnonzero(counts != want)[0])
+            raise DatasetError(f"UnstructuredGrid: cell {bad} of type {CELL_NAMES[int(self.cell_types[bad])]} has "
+                               f"{counts[bad]} points, expected {want[bad]}")
+        _check_indices("UnstructuredGrid.connectivity", self.connectivity, n)
+        self.point_data = _check_attrs("UnstructuredGrid", "point_data", point_data, n)
+        self.cell_data = _check_attrs("UnstructuredGrid", "cell_data", cell_data, m)
+
+    @classmethod
+    def from_cells(cls, points, cells: Mapping[str, np.ndarray] | Iterable[tuple[str, np.ndarray]],
+                   point_data=None, cell_data=None) -> "UnstructuredGrid":
+        """Build from blocks ``{"tetra": (M,4), "hexahedron": (K,8), ...}`` (cells in block order)."""
+        items = list(cells.items()) if isinstance(cells, Mapping) else list(cells)
+        types, conn, counts = [], [], []
+        for name, arr in items:
+            if name not in _NAME_TO_TYPE:
+                raise DatasetError(f"UnstructuredGrid: unknown cell type {name!r} (known: {', '.join(_NAME_TO_TYPE)})")
+            t = _NAME_TO_TYPE[name]
+            a = _index_array(f"UnstructuredGrid.cells[{name!r}]", arr, CELL_NPOINTS[t])
+            types.append(np.full(len(a), t, np.uint8))
+            conn.append(a.reshape(-1))
+            counts.append(np.full(len(a), CELL_NPOINTS[t], np.int64))
+        types = np.concatenate(types) if types else np.zeros(0, np.uint8)
+        conn = np.concatenate(conn) if conn else np.zeros(0, np.int32)
+        cnt = np.concatenate(counts) if counts else np.zeros(0, np.int64)
+        offsets = np.concatenate([[0], np.cumsum(cnt)])
+        return cls(points, types, conn, offsets, point_data, cell_data)
+
+    @property
+    def points(self) -> np.ndarray:
+        return self.pts
+
+    @property
+    def n_points(self) -> int:
+        return len(self.pts)
+
+    @property
+    def n_cells(self) -> int:
+        return len(self.cell_types)
+
+    def cells_of_type(self, cell_type: int) -> tuple[np.ndarray, np.ndarray]:
+        """(cell ids (k,), connectivity (k, npts)) of every cell of ``cell_type``."""
+        ids = np.flatnonzero(self.cell_types == cell_type)
+        npts = CELL_NPOINTS[cell_type]
+        if len(ids) == 0:
+            return ids, np.zeros((0, npts), np.int32)
+        idx = self.offsets[ids][:, None] + np.arange(npts)[None, :]
+        return ids, self.connectivity[idx]
+
+    def cell_blocks(self) -> list[tuple[str, np.ndarray, np.ndarray]]:
+        """[(type name, cell ids, connectivity)] for each type present."""
+        out = []
+        for t in sorted(set(np.unique(self.cell_types).tolist())):
+            ids, c = self.cells_of_type(t)
+            out.append((CELL_NAMES[t], ids, c))
+        return out
+
+    def __repr__(self) -> str:
+        kinds = ", ".join(f"{len(ids)} {nm}" for nm, ids, _ in self.cell_blocks())
+        return f"UnstructuredGrid(points={self.n_points}, cells={self.n_cells}: {kinds or 'none'})"
+
+
+def describe(ds: Dataset) -> dict:
+    """A JSON-ready summary (used by ``splatview info``)."""
+    b = ds.bounds
+    out: dict = {
+        "type": type(ds).__name__,
+        "points": int(ds.n_points),
+        "faces": int(ds.n_faces) if isinstance(ds, TriangleMesh) else 0,
+        "cells": int(ds.n_cells),
+        "bounds": [[float(x) for x in b[0]], [float(x) for x in b[1]]],
+        "dims": None,
+        "spacing": None,
+        "attributes": [],
+    }
+    if isinstance(ds, _GridBase):
+        out["dims"] = list(ds.dims) + ([ds.n_times] if ds.times is not None else [])
+        if isinstance(ds, ImageData):
+            out["spacing"] = [float(s) for s in ds.spacing]
+            out["origin"] = [float(s) for s in ds.origin]
+    attrs = []
+    named = []
+    if isinstance(ds, (PointCloud, TriangleMesh)):
+        for nm in ("normals", "radii", "colors"):
+            a = getattr(ds, nm, None)
+            if a is not None:
+                named.append(("point", nm, a))
+    named += [("point", k, v) for k, v in ds.point_data.items()]
+    named += [("cell", k, v) for k, v in ds.cell_data.items()]
+    for assoc, k, v in named:
+        fin = v[np.isfinite(v)] if v.dtype.kind == "f" else v
+        attrs.append({
+            "name": k, "association": assoc, "dtype": str(v.dtype), "components": _ncomp(ds, v),
+            "range": [float(fin.min()), float(fin.max())] if fin.size else None,
+        })
+    out["attributes"] = attrs
+    return out

@@ -1,0 +1,93 @@
+"""File I/O: ``read(path, **options)`` and ``write(path, dataset, **options)`` dispatch on the extension.
+
+Format modules register themselves in :data:`READERS` / :data:`WRITERS` (keyed by lower-case
+extension including the dot, e.g. ``".ply"``, ``".nii.gz"``). Every reader raises
+:class:`~algorithms.datasets.DatasetError` naming the file, the line or byte offset and the fault;
+every writer writes atomically through :func:`atomic_write`.
+"""
+from __future__ import annotations
+
+import os
+from pathlib import Path
+from typing import Callable
+
+from ..datasets import Dataset, DatasetError
+from ._atomic import atomic_write  # noqa: F401
+from ._util import MAX_ALLOC_BYTES, check_alloc  # noqa: F401
+
+READERS: dict[str, Callable[..., Dataset]] = {}
+WRITERS: dict[str, Callable[..., None]] = {}
+
+
+def register_reader(*exts: str):
+    def deco(fn):
+        for e in exts:
+            READERS[e.lower()] = fn
+        return fn
+    return deco
+
+
+def register_writer(*exts: str):
+    def deco(fn):
+        for e in exts:
+            WRITERS[e.lower()] = fn
+        return fn
+    return deco
+
+
+def _ext(path: Path, table: dict) -> str:
+    name = path.name.lower()
+    for e in sorted(table, key=len, reverse=True):  # longest match first: .nii.gz before .gz
+        if name.endswith(e):
+            return e
+    return path.suffix.lower()
+
+
+def read(path, **options) -> Dataset:
+    """Read a dataset; the format follows the extension (``format=".ply"`` overrides)."""
+    path = Path(path)
+    ext = options.pop("format", None) or _ext(path, READERS)
+    if not ext.startswith("."):
+        ext = "." + ext
+    reader = READERS.get(ext.lower())
+    if reader is None:
+        raise DatasetError(f"{path}: unknown file format {ext!r} (readable: {', '.join(sorted(READERS))})")
+    if not path.exists():
+        raise DatasetError(f"{path}: no such file")
+    if path.is_dir():
+        raise DatasetError(f"{path}: is a directory, not a file")
+    try:
+        return reader(path, **options)
+    except DatasetError:
+        raise
+    except (MemoryError, OverflowError) as exc:
+        raise DatasetError(f"{path}: data too large or header inconsistent ({type(exc).__name__}: {exc})") from None
+    except (ValueError, IndexError, KeyError, UnicodeDecodeError, EOFError, OSError) as exc:
+        raise DatasetError(f"{path}: malformed {ext[1:].upper()} file ({type(exc).__name__}: {exc})") from None
+
+
+def write(path, dataset: Dataset, **options) -> Path:
+    """Write ``dataset``; the format follows the extension. Atomic: temp file + rename."""
+    path = Path(path)
+    ext = options.pop("format", None) or _ext(path, WRITERS)
+    if not ext.startswith("."):
+        ext = "." + ext
+    writer = WRITERS.get(ext.lower())
+    if writer is None:
+        raise DatasetError(f"{path}: cannot write format {ext!r} (writable: {', '.join(sorted(WRITERS))})")
+    if not isinstance(dataset, Dataset):
+        raise DatasetError(f"{path}: expected a dataset, got {type(dataset).__name__}")
+    writer(path, dataset, **options)
+    return path
+
+
+def readable_extensions() -> list[str]:
+    return sorted(READERS)
+
+
+def writable_extensions() -> list[str]:
+    return sorted(WRITERS)
+
+
+# Format modules register on import.
+from . import formats  # noqa: E402,F401

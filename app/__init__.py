@@ -1,0 +1,1 @@
+"""splatview's application: GL context, render passes, viewer, jobs and the CLI."""

@@ -1,0 +1,72 @@
+"""The ``splatview`` command line.
+
+``splatview`` with no arguments opens the viewer on the built-in demo scene (with no display it renders
+the demo headless to a PNG and prints where). Errors print one line to stderr and exit non-zero;
+``--debug`` shows the traceback.
+"""
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+
+from algorithms.datasets import DatasetError
+from algorithms.progress import Cancelled
+
+
+class CLIError(Exception):
+    """A user-facing error from a command (bad arguments, missing files)."""
+
+
+def build_parser() -> argparse.ArgumentParser:
+    from .commands import MODULES
+
+    p = argparse.ArgumentParser(prog="splatview", description="GPU splat viewer and scientific-visualization toolkit")
+    p.add_argument("--debug", action="store_true", help="show tracebacks on errors")
+    sub = p.add_subparsers(dest="command", metavar="COMMAND")
+    for name in MODULES:
+        try:
+            mod = importlib.import_module(f"app.commands.{name}")
+        except ModuleNotFoundError as exc:
+            if exc.name == f"app.commands.{name}":
+                continue  # command not built yet
+            raise
+        mod.register(sub)
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    debug = "--debug" in argv
+    try:
+        parser = build_parser()
+        if not [a for a in argv if a != "--debug"]:
+            argv = argv + ["view"]
+        args = parser.parse_args(argv)
+        if not getattr(args, "func", None):
+            parser.print_help()
+            return 2
+        return int(args.func(args) or 0)
+    except SystemExit as exc:  # argparse
+        return int(exc.code or 0) if isinstance(exc.code, int) else 2
+    except KeyboardInterrupt:
+        print("splatview: interrupted", file=sys.stderr)
+        return 130
+    except Cancelled:
+        print("splatview: cancelled", file=sys.stderr)
+        return 130
+    except (DatasetError, CLIError, ValueError, OSError, RuntimeError) as exc:
+        if debug:
+            raise
+        msg = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        print(f"splatview: error: {msg}", file=sys.stderr)
+        return 1
+    except Exception as exc:  # noqa: BLE001 - last resort, still one line
+        if debug:
+            raise
+        print(f"splatview: internal error: {type(exc).__name__}: {exc} (run with --debug for details)", file=sys.stderr)
+        return 3
+
+
+if __name__ == "__main__":
+    sys.exit(main())
