@@ -1,0 +1,119 @@
+"""Splat attributes for point-based rendering: radii from k nearest neighbours and PCA normals.
+
+``knn_radii`` gives each point the distance to its k-th nearest neighbour (times ``scale``) — with
+k ≈ 8 the discs overlap enough to close the surface without excessive blur. ``pca_normals`` fits a
+plane to the k nearest neighbours (smallest eigenvector of the covariance) and orients normals
+toward a viewpoint or away from the centroid. The reconstruction family brings consistent
+(MST-propagated) orientation; this is the simple estimate the renderer needs.
+"""
+from __future__ import annotations
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from .datasets import DatasetError, PointCloud, TriangleMesh
+from .progress import CancelToken, ProgressFn, report
+
+__all__ = ["knn_radii", "pca_normals", "splat_attributes"]
+
+_CHUNK = 200_000
+
+
+def _check_points(points) -> np.ndarray:
+    p = np.asarray(points, dtype=np.float64)
+    if p.ndim != 2 or p.shape[1] != 3:
+        raise DatasetError(f"points: expected shape (N, 3), got {p.shape}")
+    if p.size and not np.isfinite(p).all():
+        raise DatasetError("points: non-finite coordinate")
+    return p
+
+
+def _check_k(k, n: int) -> int:
+    if not isinstance(k, (int, np.integer)) or k < 1:
+        raise ValueError(f"k must be an integer >= 1, got {k!r}")
+    if k > 256:
+        raise ValueError(f"k = {k} is too large (at most 256 neighbours)")
+    return int(min(k, max(n - 1, 1)))
+
+
+def knn_radii(points, k: int = 8, scale: float = 1.0, *, tree: cKDTree | None = None,
+              progress: ProgressFn | None = None, cancel: CancelToken | None = None) -> np.ndarray:
+    """Radius per point: ``scale`` × distance to the k-th nearest neighbour (float32, (N,)).
+
+    Duplicated points (zero distance) get the median radius so that no splat vanishes.
+    """
+    p = _check_points(points)
+    n = len(p)
+    if n == 0:
+        return np.zeros(0, np.float32)
+    if not np.isfinite(scale) or scale <= 0:
+        raise ValueError(f"scale must be a positive number, got {scale!r}")
+    if n == 1:
+        return np.ones(1, np.float32) * float(scale)
+    k = _check_k(k, n)
+    tree = tree or cKDTree(p)
+    out = np.empty(n, np.float32)
+    for s in range(0, n, _CHUNK):
+        report(progress, cancel, s / n, "splat radii")
+        d, _ = tree.query(p[s:s + _CHUNK], k=k + 1, workers=-1)
+        out[s:s + _CHUNK] = d[:, -1]
+    pos = out[out > 0]
+    fill = np.median(pos) if pos.size else 1.0
+    out[out <= 0] = fill
+    return out * np.float32(scale)
+
+
+def pca_normals(points, k: int = 10, *, viewpoint=None, tree: cKDTree | None = None,
+                progress: ProgressFn | None = None, cancel: CancelToken | None = None) -> np.ndarray:
+    """Unit normals (N,3) float32 from the smallest principal axis of each k-neighbourhood.
+
+    Orientation: toward ``viewpoint`` when given, else away from the cloud's centroid.
+    """
+    p = _check_points(points)
+    n = len(p)
+    if n < 3:
+        raise DatasetError(f"pca_normals: need at least 3 points, got {n}")
+    k = _check_k(max(k, 3), n)
+    tree = tree or cKDTree(p)
+    normals = np.empty((n, 3), np.float32)
+    for s in range(0, n, _CHUNK):
+        report(progress, cancel, s / n, "normals")
+        _, idx = tree.query(p[s:s + _CHUNK], k=k + 1, workers=-1)
+        nb = p[idx]                                   # (m, k+1, 3)
+        nb = nb - nb.mean(axis=1, keepdims=True)
+        cov = np.einsum("mki,mkj->mij", nb, nb)
+        _, vec = np.linalg.eigh(cov)                  # ascending eigenvalues
+        normals[s:s + _CHUNK] = vec[:, :, 0]
+    ref = np.asarray(viewpoint, np.float64)[None, :] - p if viewpoint is not None else p - p.mean(axis=0)
+    flip = np.einsum("ij,ij->i", normals, ref) < 0
+    normals[flip] *= -1
+    return normals
+
+
+def splat_attributes(ds, k: int = 8, *, progress: ProgressFn | None = None,
+                     cancel: CancelToken | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(positions, normals, radii, index) to splat a PointCloud or a mesh's vertices.
+
+    Stored normals and radii are kept; missing ones are estimated (mesh normals from its faces).
+    ``index`` maps each splat to its source point (a mesh's unreferenced vertices are left out).
+    """
+    if isinstance(ds, TriangleMesh):
+        pos = ds.vertices
+        used = np.zeros(len(pos), bool)
+        used[ds.faces.reshape(-1)] = True
+        nrm = ds.vertex_normals()
+        index = np.flatnonzero(used)
+        pos, nrm = pos[index], nrm[index]
+        rad = None
+    elif isinstance(ds, PointCloud):
+        pos, nrm, rad = ds.positions, ds.normals, ds.radii
+        index = np.arange(len(pos))
+    else:
+        raise DatasetError(f"cannot splat a {type(ds).__name__}")
+    tree = cKDTree(pos) if (rad is None or nrm is None) and len(pos) > 1 else None
+    if nrm is None:
+        nrm = pca_normals(pos, tree=tree, progress=progress, cancel=cancel) if len(pos) >= 3 else \
+            np.tile(np.float32([0, 0, 1]), (len(pos), 1))
+    if rad is None:
+        rad = knn_radii(pos, k=k, tree=tree, progress=progress, cancel=cancel)
+    return pos, nrm, rad, index

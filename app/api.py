@@ -1,0 +1,124 @@
+"""Headless rendering for scripts, notebooks and other projects' screenshot tests.
+
+>>> from assets.surfaces import sphere_cloud              # doctest: +SKIP
+>>> img = render_image(sphere_cloud(50_000), mode="gaussian", size=(256, 256))   # doctest: +SKIP
+>>> img.shape                                              # doctest: +SKIP
+(256, 256, 3)
+"""
+from __future__ import annotations
+
+from typing import Sequence
+
+import numpy as np
+
+from .camera import Camera
+from .scene import Layer, RenderSettings, as_layers, scene_bounds
+
+__all__ = ["render_image", "render_frame", "make_camera", "headless_renderer", "draw_legend"]
+
+_renderer = None
+
+
+def headless_renderer():
+    """The process-wide headless renderer (EGL, or OSMesa as fallback), created on first use."""
+    global _renderer
+    if _renderer is None:
+        from .gpu.context import headless_context
+        from .gpu.renderer import Renderer
+        _renderer = Renderer(headless_context())
+    return _renderer
+
+
+def make_camera(camera, layers: Sequence[Layer], size, fov: float = 45.0, ortho: bool = False) -> Camera:
+    """A Camera from ``None`` (default framing of the bounds), ``(az, el, dist)`` (degrees, bounding-sphere
+    radii) or a Camera (returned as is)."""
+    if isinstance(camera, Camera):
+        return camera
+    bounds = scene_bounds(layers)
+    aspect = size[0] / size[1]
+    if camera is None:
+        cam = Camera.default_for_bounds(bounds, fov=fov, aspect=aspect)
+    else:
+        try:
+            az, el, dist = (float(x) for x in camera)
+        except (TypeError, ValueError):
+            raise ValueError(f"camera must be a Camera, None or (azimuth, elevation, distance), got {camera!r}") from None
+        if not np.isfinite([az, el, dist]).all() or dist <= 0:
+            raise ValueError(f"camera distance must be a positive number of radii, got {dist}")
+        cam = Camera.from_orbit(bounds, az, el, dist, fov)
+        if ortho:
+            from .camera import bounding_sphere
+            _, r = bounding_sphere(bounds)
+            cam.ortho_height = 2.0 * r * 1.05 * max(1.0, 1.0 / aspect) * dist / Camera.fit_distance_radii(fov, aspect)
+    cam.ortho = bool(ortho)
+    return cam
+
+
+def render_frame(data, *, mode: str | None = None, camera=None, size=(512, 512), settings: RenderSettings | None = None,
+                 fov: float = 45.0, ortho: bool = False, **options):
+    """Render and return the renderer's Frame (read it with ``.rgb()``, ``.rgba()``, ``.depth()``)."""
+    layers = as_layers(data)
+    st = (settings or RenderSettings()).copy(**options)
+    if mode is not None:
+        st.mode = mode
+    st.validate()
+    w, h = _size(size)
+    cam = make_camera(camera, [ly for ly in layers if ly.visible], (w, h), fov=fov, ortho=ortho)
+    return headless_renderer().render(layers, cam, st, (w, h))
+
+
+def render_image(data, *, mode: str | None = None, camera=None, size=(512, 512), settings: RenderSettings | None = None,
+                 fov: float = 45.0, ortho: bool = False, alpha: bool = False, legend: bool | None = None,
+                 **options) -> np.ndarray:
+    """Render datasets or layers headless; returns an (H, W, 3) (or (H, W, 4) with ``alpha``) uint8 image.
+
+    ``mode``: points | disc | gaussian | sphere | mesh (None: by dataset type). ``camera``: None for the
+    default framing, ``(azimuth, elevation, distance in bounding-sphere radii)`` or a :class:`Camera`.
+    Other keywords are :class:`~app.scene.RenderSettings` fields (``radius_scale``, ``lighting``, ``color``,
+    ``background``, ``scalar``, ``colormap``, ``edl``, ...).
+    """
+    frame = render_frame(data, mode=mode, camera=camera, size=size, settings=settings, fov=fov, ortho=ortho, **options)
+    img = frame.rgba() if alpha else frame.rgb()
+    show_legend = frame.legend is not None if legend is None else (legend and frame.legend is not None)
+    if show_legend:
+        img = draw_legend(img, *frame.legend)
+    return img
+
+
+def _size(size) -> tuple[int, int]:
+    try:
+        w, h = (int(x) for x in size)
+    except (TypeError, ValueError):
+        raise ValueError(f"size must be (width, height), got {size!r}") from None
+    if not (1 <= w <= 16384 and 1 <= h <= 16384):
+        raise ValueError(f"image size must be between 1x1 and 16384x16384, got {w}x{h}")
+    return w, h
+
+
+def draw_legend(img: np.ndarray, cmap: str, rng, title: str | None = None) -> np.ndarray:
+    """Composite a vertical colorbar with its range (and the scalar's name) at the right edge."""
+    from PIL import Image, ImageDraw
+
+    from . import colormaps
+
+    h, w = img.shape[:2]
+    if h < 64 or w < 96:
+        return img
+    bar_h, bar_w = int(h * 0.5), max(8, w // 40)
+    x0, y0 = w - bar_w - max(40, w // 10), (h - bar_h) // 2
+    vals = np.linspace(rng[1], rng[0], bar_h)
+    bar = colormaps.apply(vals, cmap, rng[0], rng[1])[:, None, :].repeat(bar_w, axis=1)
+    pil = Image.fromarray(img[:, :, :3].copy())
+    pil.paste(Image.fromarray(bar), (x0, y0))
+    d = ImageDraw.Draw(pil)
+    bg = img[:, :, :3].reshape(-1, 3).mean(axis=0).mean()
+    fg = (20, 20, 20) if bg > 127 else (235, 235, 235)
+    d.rectangle([x0 - 1, y0 - 1, x0 + bar_w, y0 + bar_h], outline=fg)
+    d.text((x0 + bar_w + 4, y0 - 6), f"{rng[1]:.4g}", fill=fg)
+    d.text((x0 + bar_w + 4, y0 + bar_h - 6), f"{rng[0]:.4g}", fill=fg)
+    if title:
+        d.text((x0 - 10, y0 - 20), str(title)[:16], fill=fg)
+    out = np.asarray(pil)
+    if img.shape[2] == 4:
+        out = np.concatenate([out, img[:, :, 3:]], axis=2)
+    return out

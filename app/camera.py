@@ -1,0 +1,350 @@
+"""The camera: position / target / up, perspective or orthographic, and the viewer's navigation.
+
+Pure numpy (no GL). Conventions:
+
+* OpenGL: the camera looks along its -z axis, +y is up, +x right; clip space z in [-1, 1].
+* Matrices are float32 4x4 numpy arrays for column-vector math (``M @ p``); upload them to GL
+  transposed (or with ``transpose=True``) since GL expects column-major memory.
+* World up is +z (:data:`WORLD_UP`). ``camera_to_world()`` is the nerfstudio / OpenGL c2w matrix with
+  columns (right, up, back, position).
+* Navigation methods (:meth:`Camera.orbit`, :meth:`pan`, :meth:`zoom`, :meth:`fit`, :meth:`standard_view`)
+  change the camera in place and return it.
+
+>>> cam = Camera.default_for_bounds([[-1, -1, -1], [1, 1, 1]])
+>>> p = cam.projection_matrix(1.0) @ cam.view_matrix() @ np.r_[cam.target, 1]
+>>> bool(np.allclose(p[:2] / p[3], 0, atol=1e-6))
+True
+"""
+from __future__ import annotations
+
+import copy as _copy
+from dataclasses import dataclass, field
+
+import numpy as np
+
+__all__ = ["Camera", "WORLD_UP", "bounding_sphere", "look_at_rotation", "STANDARD_VIEWS"]
+
+WORLD_UP = np.array([0.0, 0.0, 1.0])
+#: default view direction angles of :meth:`Camera.default_for_bounds`
+DEFAULT_AZIMUTH = -60.0
+DEFAULT_ELEVATION = 25.0
+#: slack around the bounding sphere when framing (1.0 = touching the frame)
+FRAME_MARGIN = 1.05
+
+#: ``standard_view`` axes: the direction the camera LOOKS along (ParaView's "view direction"), and its up
+STANDARD_VIEWS = {
+    "+x": ((1, 0, 0), (0, 0, 1)), "-x": ((-1, 0, 0), (0, 0, 1)),
+    "+y": ((0, 1, 0), (0, 0, 1)), "-y": ((0, -1, 0), (0, 0, 1)),
+    "+z": ((0, 0, 1), (0, 1, 0)), "-z": ((0, 0, -1), (0, 1, 0)),
+}
+
+
+def _vec3(name: str, v) -> np.ndarray:
+    a = np.asarray(v, dtype=np.float64).reshape(-1)
+    if a.shape != (3,) or not np.isfinite(a).all():
+        raise ValueError(f"Camera.{name}: expected 3 finite numbers, got {v!r}")
+    return a
+
+
+def _normalize(v: np.ndarray) -> np.ndarray:
+    n = float(np.linalg.norm(v))
+    return v / n if n > 0 else v
+
+
+def bounding_sphere(bounds) -> tuple[np.ndarray, float]:
+    """(center, radius) of the sphere through the corners of ``bounds`` (2,3); radius >= a tiny positive
+    value so empty or flat bounds still frame."""
+    b = np.asarray(bounds, dtype=np.float64).reshape(2, 3)
+    if not np.isfinite(b).all():
+        raise ValueError(f"bounds: expected finite (2,3) bounds, got {bounds!r}")
+    c = (b[0] + b[1]) / 2.0
+    r = float(np.linalg.norm(b[1] - b[0])) / 2.0
+    if r <= 0:
+        r = max(1e-3 * float(np.abs(c).max()), 1e-3) if np.abs(c).max() > 0 else 1.0
+    return c, r
+
+
+def look_at_rotation(forward, up) -> np.ndarray:
+    """Rotation (3,3) with columns (right, up', back) for a camera looking along ``forward``; ``up`` is only a
+    hint (orthogonalized); if parallel to ``forward`` another axis is used."""
+    f = _normalize(np.asarray(forward, dtype=np.float64))
+    if not np.linalg.norm(f) > 0:
+        raise ValueError("Camera: view direction is zero (position equals target)")
+    u = np.asarray(up, dtype=np.float64)
+    s = np.cross(f, u)
+    if np.linalg.norm(s) < 1e-9 * max(1.0, float(np.linalg.norm(u))):
+        for alt in ((0, 0, 1), (0, 1, 0), (1, 0, 0)):
+            s = np.cross(f, alt)
+            if np.linalg.norm(s) > 1e-6:
+                break
+    s = _normalize(s)
+    u2 = np.cross(s, f)
+    return np.stack([s, u2, -f], axis=1)
+
+
+def _rotation(axis, angle_rad: float) -> np.ndarray:
+    """Rodrigues rotation matrix about a unit axis."""
+    a = _normalize(np.asarray(axis, dtype=np.float64))
+    x, y, z = a
+    c, s = np.cos(angle_rad), np.sin(angle_rad)
+    C = 1 - c
+    return np.array([[c + x * x * C, x * y * C - z * s, x * z * C + y * s],
+                     [y * x * C + z * s, c + y * y * C, y * z * C - x * s],
+                     [z * x * C - y * s, z * y * C + x * s, c + z * z * C]])
+
+
+@dataclass
+class Camera:
+    """A pinhole (or orthographic) camera.
+
+    ``position``, ``target`` (look-at point) and ``up`` (a hint, orthogonalized) in world units;
+    ``fov_y`` vertical field of view in degrees; ``ortho`` with ``ortho_height`` the full visible height in
+    world units. ``near`` / ``far``: explicit clip distances, or None for automatic ones from
+    ``scene_bounds`` (see :meth:`near_far`).
+    """
+
+    position: np.ndarray = field(default_factory=lambda: np.array([0.0, -5.0, 0.0]))
+    target: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    up: np.ndarray = field(default_factory=lambda: WORLD_UP.copy())
+    fov_y: float = 45.0
+    ortho: bool = False
+    ortho_height: float = 2.0
+    near: float | None = None
+    far: float | None = None
+    scene_bounds: np.ndarray | None = None
+
+    def __post_init__(self):
+        self.position = _vec3("position", self.position)
+        self.target = _vec3("target", self.target)
+        self.up = _vec3("up", self.up)
+        self.fov_y = float(self.fov_y)
+        if not 0.0 < self.fov_y < 180.0:
+            raise ValueError(f"Camera.fov_y: expected degrees in (0, 180), got {self.fov_y}")
+        if not float(self.ortho_height) > 0:
+            raise ValueError(f"Camera.ortho_height: must be > 0, got {self.ortho_height}")
+        self.ortho_height = float(self.ortho_height)
+        if self.scene_bounds is not None:
+            self.scene_bounds = np.asarray(self.scene_bounds, dtype=np.float64).reshape(2, 3)
+        if np.linalg.norm(self.position - self.target) == 0:
+            raise ValueError("Camera: position equals target")
+
+    def copy(self) -> "Camera":
+        return _copy.deepcopy(self)
+
+    # ------------------------------------------------------------------ frames
+
+    @property
+    def forward(self) -> np.ndarray:
+        return _normalize(self.target - self.position)
+
+    @property
+    def distance(self) -> float:
+        return float(np.linalg.norm(self.target - self.position))
+
+    def rotation(self) -> np.ndarray:
+        """(3,3) camera-to-world rotation, columns (right, up, back)."""
+        return look_at_rotation(self.target - self.position, self.up)
+
+    @property
+    def right(self) -> np.ndarray:
+        return self.rotation()[:, 0]
+
+    @property
+    def true_up(self) -> np.ndarray:
+        """The orthogonalized up vector actually used."""
+        return self.rotation()[:, 1]
+
+    def camera_to_world(self) -> np.ndarray:
+        """4x4 float64 c2w (OpenGL/nerfstudio: columns right, up, back, position)."""
+        m = np.eye(4)
+        m[:3, :3] = self.rotation()
+        m[:3, 3] = self.position
+        return m
+
+    def view_matrix(self) -> np.ndarray:
+        """World-to-camera 4x4 float32 (``v_cam = V @ p``)."""
+        R = self.rotation()
+        m = np.eye(4)
+        m[:3, :3] = R.T
+        m[:3, 3] = -R.T @ self.position
+        return m.astype(np.float32)
+
+    def near_far(self) -> tuple[float, float]:
+        """Clip distances: explicit ones, else from ``scene_bounds`` (the bounding sphere's extent along the
+        view axis, with slack), else from the target distance."""
+        d = self.distance
+        if self.scene_bounds is not None:
+            c, r = bounding_sphere(self.scene_bounds)
+            depth = float(np.dot(c - self.position, self.forward))
+            far = depth + 1.01 * r
+            near = depth - 1.01 * r
+            far = max(far, 1e-3 * r)
+            near = max(near, far * 1e-4)
+        else:
+            near, far = d * 1e-3, d * 1e3
+        if self.near is not None:
+            near = float(self.near)
+        if self.far is not None:
+            far = float(self.far)
+        if not 0 < near < far:
+            raise ValueError(f"Camera: invalid clip range near={near}, far={far}")
+        return near, far
+
+    def projection_matrix(self, aspect: float) -> np.ndarray:
+        """Camera-to-clip 4x4 float32 (OpenGL, clip z in [-1, 1]); ``aspect`` = width / height."""
+        aspect = float(aspect)
+        if not aspect > 0:
+            raise ValueError(f"Camera.projection_matrix: aspect must be > 0, got {aspect}")
+        n, f = self.near_far()
+        m = np.zeros((4, 4))
+        if self.ortho:
+            h = self.ortho_height / 2.0
+            w = h * aspect
+            m[0, 0], m[1, 1] = 1.0 / w, 1.0 / h
+            m[2, 2] = -2.0 / (f - n)
+            m[2, 3] = -(f + n) / (f - n)
+            m[3, 3] = 1.0
+        else:
+            t = 1.0 / np.tan(np.radians(self.fov_y) / 2.0)
+            m[0, 0], m[1, 1] = t / aspect, t
+            m[2, 2] = (f + n) / (n - f)
+            m[2, 3] = 2.0 * f * n / (n - f)
+            m[3, 2] = -1.0
+        return m.astype(np.float32)
+
+    def view_projection(self, aspect: float) -> np.ndarray:
+        return (self.projection_matrix(aspect).astype(np.float64) @ self.view_matrix().astype(np.float64)).astype(np.float32)
+
+    def project(self, points, aspect: float) -> np.ndarray:
+        """World points (k,3) to normalized device coordinates (k,3) (float64 math)."""
+        p = np.atleast_2d(np.asarray(points, dtype=np.float64))
+        M = self.projection_matrix(aspect).astype(np.float64) @ self.view_matrix().astype(np.float64)
+        h = np.c_[p, np.ones(len(p))] @ M.T
+        return h[:, :3] / h[:, 3:4]
+
+    def world_per_pixel(self, viewport_height_px: float) -> float:
+        """World units per pixel in the plane through the target (for pan)."""
+        if self.ortho:
+            return self.ortho_height / float(viewport_height_px)
+        return 2.0 * self.distance * np.tan(np.radians(self.fov_y) / 2.0) / float(viewport_height_px)
+
+    # ------------------------------------------------------------------ constructors
+
+    @classmethod
+    def from_orbit(cls, bounds, az_deg: float, el_deg: float, dist_radii: float = 2.5, fov: float = 45.0,
+                   **kw) -> "Camera":
+        """Looking at the centre of ``bounds`` from azimuth ``az_deg`` (counter-clockwise from +x about +z) and
+        elevation ``el_deg`` at ``dist_radii`` bounding-sphere radii. The up vector is the elevation tangent,
+        so it is well defined at the poles."""
+        c, r = bounding_sphere(bounds)
+        if not float(dist_radii) > 0:
+            raise ValueError(f"dist_radii: must be > 0, got {dist_radii}")
+        az, el = np.radians(float(az_deg)), np.radians(float(el_deg))
+        d = np.array([np.cos(el) * np.cos(az), np.cos(el) * np.sin(az), np.sin(el)])
+        up = np.array([-np.sin(el) * np.cos(az), -np.sin(el) * np.sin(az), np.cos(el)])
+        dist = float(dist_radii) * r
+        return cls(position=c + dist * d, target=c, up=up, fov_y=fov,
+                   ortho_height=kw.pop("ortho_height", 2.0 * r * FRAME_MARGIN), scene_bounds=np.asarray(bounds, float),
+                   **kw)
+
+    @staticmethod
+    def fit_distance_radii(fov: float = 45.0, aspect: float = 1.0, margin: float = FRAME_MARGIN) -> float:
+        """Distance (in bounding-sphere radii) at which a sphere fits both the vertical and horizontal fov."""
+        half_y = np.radians(float(fov)) / 2.0
+        half_x = np.arctan(float(aspect) * np.tan(half_y))
+        return float(margin / np.sin(min(half_y, half_x)))
+
+    @classmethod
+    def default_for_bounds(cls, bounds, fov: float = 45.0, aspect: float = 1.0) -> "Camera":
+        """The default framing: a fixed oblique direction (azimuth -60°, elevation 25°), distance so the whole
+        bounding sphere is in view at this ``aspect``. Depends only on the bounds (and fov/aspect)."""
+        cam = cls.from_orbit(bounds, DEFAULT_AZIMUTH, DEFAULT_ELEVATION, cls.fit_distance_radii(fov, aspect), fov)
+        _, r = bounding_sphere(bounds)
+        cam.ortho_height = 2.0 * r * FRAME_MARGIN * max(1.0, 1.0 / float(aspect))
+        return cam
+
+    @classmethod
+    def from_camera_to_world(cls, c2w, fov: float = 45.0, focus_distance: float = 1.0, **kw) -> "Camera":
+        """From a 4x4 (or 3x4) OpenGL c2w matrix; the target is ``focus_distance`` along the view axis and the
+        up vector is the matrix's y column (roll kept)."""
+        m = np.asarray(c2w, dtype=np.float64)
+        if m.shape not in ((4, 4), (3, 4)) or not np.isfinite(m).all():
+            raise ValueError(f"camera_to_world: expected a finite 4x4 or 3x4 matrix, got shape {m.shape}")
+        R = m[:3, :3]
+        if abs(np.linalg.det(R)) < 1e-9:
+            raise ValueError("camera_to_world: rotation part is singular")
+        pos = m[:3, 3]
+        fwd = -_normalize(R[:, 2])
+        return cls(position=pos, target=pos + float(focus_distance) * fwd, up=_normalize(R[:, 1]), fov_y=fov, **kw)
+
+    # ------------------------------------------------------------------ navigation (in place)
+
+    def orbit(self, dx_deg: float, dy_deg: float) -> "Camera":
+        """Turntable orbit around the target: ``dx_deg`` about the world up axis (+z; positive moves the camera
+        counter-clockwise seen from above), ``dy_deg`` up (elevation), stopping 0.5° short of the poles.
+        The distance to the target is kept."""
+        off = self.position - self.target
+        up = self.true_up
+        if dx_deg:
+            Rz = _rotation(WORLD_UP, np.radians(dx_deg))
+            off, up = Rz @ off, Rz @ up
+        if dy_deg:
+            dist = np.linalg.norm(off)
+            cur = np.degrees(np.arccos(np.clip(np.dot(off / dist, WORLD_UP), -1, 1)))  # polar angle
+            new = np.clip(cur - dy_deg, min(cur, 0.5), max(cur, 179.5))
+            step = cur - new
+            if step:
+                right = np.cross(-off, up)
+                R = _rotation(right, -np.radians(step))
+                off, up = R @ off, R @ up
+        self.position = self.target + off
+        self.up = up
+        return self
+
+    def pan(self, dx: float, dy: float) -> "Camera":
+        """Move position and target by ``dx`` along the view's right and ``dy`` along its up (world units in
+        the view plane; see :meth:`world_per_pixel`)."""
+        R = self.rotation()
+        delta = float(dx) * R[:, 0] + float(dy) * R[:, 1]
+        self.position = self.position + delta
+        self.target = self.target + delta
+        return self
+
+    def zoom(self, factor: float, toward=None) -> "Camera":
+        """Zoom in by ``factor`` (> 1 closer, < 1 away). Without ``toward`` the camera moves toward the target;
+        with a world point ``toward`` (e.g. the point under the cursor) the view is scaled about that point,
+        so it stays at the same place on screen. Orthographic cameras also scale ``ortho_height``."""
+        f = float(factor)
+        if not (np.isfinite(f) and f > 0):
+            raise ValueError(f"zoom: factor must be > 0, got {factor}")
+        p = self.target if toward is None else _vec3("zoom.toward", toward)
+        self.position = p + (self.position - p) / f
+        self.target = p + (self.target - p) / f
+        if self.ortho:
+            self.ortho_height /= f
+        return self
+
+    def fit(self, bounds, aspect: float = 1.0) -> "Camera":
+        """Keep the view direction, look at the centre of ``bounds`` from the distance at which its bounding
+        sphere fits the view (also sets ``ortho_height`` and ``scene_bounds``)."""
+        c, r = bounding_sphere(bounds)
+        fwd = self.forward
+        dist = self.fit_distance_radii(self.fov_y, aspect) * r
+        self.target = c
+        self.position = c - fwd * dist
+        self.ortho_height = 2.0 * r * FRAME_MARGIN * max(1.0, 1.0 / float(aspect))
+        self.scene_bounds = np.asarray(bounds, dtype=np.float64).reshape(2, 3)
+        return self
+
+    def standard_view(self, axis: str, bounds=None, aspect: float = 1.0) -> "Camera":
+        """Look along ``axis`` ('+x', '-x', '+y', '-y', '+z', '-z'; the view direction, as in ParaView),
+        keeping the target and distance (or fitting ``bounds`` when given). Up is +z, or +y for the z axes."""
+        if axis not in STANDARD_VIEWS:
+            raise ValueError(f"standard_view: axis must be one of {', '.join(STANDARD_VIEWS)}, got {axis!r}")
+        d, up = (np.asarray(x, dtype=np.float64) for x in STANDARD_VIEWS[axis])
+        dist = self.distance
+        self.position = self.target - d * dist
+        self.up = up
+        if bounds is not None:
+            self.fit(bounds, aspect)
+        return self

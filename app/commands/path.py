@@ -1,0 +1,79 @@
+"""``splatview path``: make and convert camera paths (nerfstudio ``camera_path.json``).
+
+* ``splatview path orbit FILE -o path.json --frames N [--elevation DEG] [--distance R] [--fps F] [--size WxH]``
+  a turntable around the bounds of FILE (distance in bounding-sphere radii).
+* ``splatview path convert IN.json -o OUT.json [--fps F] [--size WxH]``: a keyframe file (or nerfstudio file)
+  written out in nerfstudio form.
+"""
+from __future__ import annotations
+
+import re
+
+
+def _size(text: str) -> tuple[int, int]:
+    import argparse
+
+    m = re.fullmatch(r"\s*(\d+)\s*[xX]\s*(\d+)\s*", text)
+    if not m or int(m.group(1)) < 1 or int(m.group(2)) < 1:
+        raise argparse.ArgumentTypeError(f"expected WIDTHxHEIGHT such as 1280x720, got {text!r}")
+    return int(m.group(1)), int(m.group(2))
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser("path", help="make camera paths (nerfstudio camera_path.json)",
+                              description="Make or convert camera paths.")
+    sub = p.add_subparsers(dest="path_command", metavar="ACTION")
+    p.set_defaults(func=lambda args: (p.print_help(), 2)[1])
+
+    o = sub.add_parser("orbit", help="turntable path around a dataset")
+    o.add_argument("file", metavar="FILE", help="dataset whose bounds the orbit frames")
+    o.add_argument("-o", "--output", required=True, metavar="PATH_JSON")
+    o.add_argument("--frames", type=int, required=True, metavar="N")
+    o.add_argument("--elevation", type=float, default=20.0, metavar="DEG")
+    o.add_argument("--distance", type=float, default=2.5, metavar="R", help="distance in bounding-sphere radii")
+    o.add_argument("--fps", type=float, default=30.0)
+    o.add_argument("--fov", type=float, default=45.0, metavar="DEG", help="vertical field of view")
+    o.add_argument("--size", type=_size, default=(1280, 720), metavar="WxH")
+    o.set_defaults(func=run_orbit)
+
+    c = sub.add_parser("convert", help="write a keyframe (or nerfstudio) path file in nerfstudio form")
+    c.add_argument("input", metavar="IN_JSON")
+    c.add_argument("-o", "--output", required=True, metavar="OUT_JSON")
+    c.add_argument("--fps", type=float, default=None, help="override the frame rate")
+    c.add_argument("--size", type=_size, default=None, metavar="WxH", help="override the render size")
+    c.set_defaults(func=run_convert)
+
+
+def run_orbit(args) -> int:
+    from algorithms import io
+    from app.camera_path import orbit_path, write_camera_path
+
+    ds = io.read(args.file)
+    if ds.n_points == 0:
+        from app.cli import CLIError
+        raise CLIError(f"{args.file}: dataset is empty, no bounds to orbit")
+    cp = orbit_path(ds.bounds, frames=args.frames, elevation=args.elevation, distance=args.distance,
+                    fps=args.fps, size=args.size, fov=args.fov)
+    write_camera_path(args.output, cp)
+    print(f"wrote {cp.frame_count} cameras ({cp.seconds:g} s at {cp.fps:g} fps) to {args.output}")
+    return 0
+
+
+def run_convert(args) -> int:
+    import dataclasses
+
+    from app.camera_path import read_camera_path, write_camera_path
+
+    cp = read_camera_path(args.input)
+    kw = {}
+    if args.fps is not None:
+        kw["fps"] = args.fps
+        if not cp.cameras:
+            kw["seconds"] = cp.seconds if cp._seconds_given else None
+    if args.size is not None:
+        kw["render_width"], kw["render_height"] = args.size
+    if kw:
+        cp = dataclasses.replace(cp, **kw)
+    write_camera_path(args.output, cp)
+    print(f"wrote {cp.frame_count} cameras to {args.output}")
+    return 0

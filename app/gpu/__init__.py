@@ -1,0 +1,1 @@
+"""GPU side: GL contexts, GPU resources and render passes (main thread only)."""

@@ -1,0 +1,271 @@
+"""GPU data of one layer: buffers built lazily from the layer's arrays, rebuilt only when the layer's
+version or the attribute it is colored by changes. One owner per object, freed by ``release()``."""
+from __future__ import annotations
+
+import numpy as np
+
+from algorithms.datasets import (DatasetError, ImageData, PointCloud, RectilinearGrid, StructuredGrid, TriangleMesh,
+                                 UnstructuredGrid, colors_to_float)
+from algorithms.splats import knn_radii, splat_attributes
+
+from ..scene import PALETTE, Layer, RenderSettings
+from .resources import Tracker
+
+
+def _scalar_values(ds, name: str) -> tuple[str, np.ndarray]:
+    """(association, float32 values) of a scalar; vectors give their magnitude."""
+    assoc, a = ds.attribute(name)
+    a = np.asarray(a, np.float32)
+    if isinstance(ds, (ImageData, RectilinearGrid, StructuredGrid)):
+        if ds.times is not None:
+            a = a[:, :, :, 0] if a.ndim >= 4 else a
+        if a.ndim == 4:
+            a = np.linalg.norm(a, axis=-1)
+        return assoc, a
+    if a.ndim == 2:
+        a = np.linalg.norm(a, axis=1) if a.shape[1] > 1 else a[:, 0]
+    return assoc, a
+
+
+def finite_range(v: np.ndarray) -> tuple[float, float]:
+    f = v[np.isfinite(v)]
+    if f.size == 0:
+        return 0.0, 1.0
+    lo, hi = float(f.min()), float(f.max())
+    return (lo, hi) if hi > lo else (lo - 0.5, hi + 0.5)
+
+
+def _outer_faces(ug: UnstructuredGrid) -> tuple[TriangleMesh, np.ndarray]:
+    """Boundary triangles of an unstructured grid (faces used by one cell) and their cell ids."""
+    try:
+        from algorithms.cutting import outer_faces  # the cutting module's version keeps cell attributes
+        m = outer_faces(ug)
+        return m, np.asarray(m.cell_data.get("source_cell", np.zeros(m.n_faces, np.int64)))
+    except (ImportError, AttributeError):
+        tris = [c for nm, _, c in ug.cell_blocks() if nm == "triangle"]
+        f = np.concatenate(tris) if tris else np.zeros((0, 3), np.int32)
+        return TriangleMesh(ug.points, f), np.zeros(len(f), np.int64)
+
+
+class GpuLayer:
+    """Buffers for one layer in one render family (splats or mesh or volume slices)."""
+
+    def __init__(self, tracker: Tracker, layer: Layer, family: str, settings: RenderSettings):
+        self.t = tracker
+        self.family = family
+        self.key = self.make_key(layer, family, settings)
+        self.vaos: dict[int, object] = {}
+        self.buffers: dict[str, object] = {}
+        self.index = None
+        self.edges = None
+        self.count = 0
+        self.n_indices = 0
+        self.n_edges = 0
+        self.scalar_range = (0.0, 1.0)
+        self.has_scalar = False
+        self.has_colors = False
+        self.has_normals = False
+        self.median_radius = 0.0
+        self.texture = None
+        self.volume_box = None
+        ds = layer.dataset
+        self.default_color = PALETTE[(layer.uid - 1) % len(PALETTE)]
+        scalar = layer.scalar or settings.scalar
+        if family == "splats":
+            self._build_splats(layer, ds, scalar, settings)
+        elif family == "mesh":
+            self._build_mesh(ds, scalar)
+        elif family == "slices":
+            self._build_slices(ds, scalar)
+        else:  # pragma: no cover
+            raise ValueError(family)
+
+    @staticmethod
+    def make_key(layer: Layer, family: str, settings: RenderSettings):
+        return (layer.uid, layer.version, family, layer.scalar or settings.scalar, settings.splat_k, layer.as_spheres)
+
+    # ------------------------------------------------------------------ builders
+    def _colors(self, ds, n, idx=None):
+        c = getattr(ds, "colors", None)
+        if c is None:
+            return np.zeros((n, 4), np.uint8)
+        self.has_colors = True
+        c = c if idx is None else c[idx]
+        c = colors_to_float(c)
+        if c.shape[1] == 3:
+            c = np.concatenate([c, np.ones((len(c), 1), np.float32)], axis=1)
+        return (np.clip(c, 0, 1) * 255 + 0.5).astype(np.uint8)
+
+    def _scalars(self, ds, scalar, n, idx=None, assoc_wanted="point"):
+        if not scalar or (scalar not in ds.point_data and scalar not in ds.cell_data):
+            return np.zeros(n, np.float32)
+        assoc, v = _scalar_values(ds, scalar)
+        if assoc != assoc_wanted:
+            return None
+        v = v if idx is None else v[idx]
+        self.has_scalar = True
+        self.scalar_range = finite_range(v)
+        return np.ascontiguousarray(v, np.float32)
+
+    def _build_splats(self, layer, ds, scalar, settings):
+        if isinstance(ds, UnstructuredGrid):
+            ds = PointCloud(ds.points, point_data=ds.point_data)
+        if layer.as_spheres:
+            pos = ds.positions
+            idx = np.arange(len(pos))
+            rad = ds.radii if ds.radii is not None else 0.5 * knn_radii(pos, k=settings.splat_k)
+            nrm = np.zeros_like(pos)
+        else:
+            pos, nrm, rad, idx = splat_attributes(ds, k=settings.splat_k)
+            self.has_normals = getattr(ds, "normals", None) is not None or isinstance(ds, TriangleMesh)
+            if isinstance(ds, PointCloud) and ds.normals is None:
+                self.has_normals = True   # estimated by PCA
+        n = len(pos)
+        self.count = n
+        self.median_radius = float(np.median(rad)) if n else 0.0
+        col = self._colors(ds, n, idx)
+        sc = self._scalars(ds, scalar, n, idx)
+        if sc is None:  # a cell scalar on a mesh's vertices: average the incident faces
+            sc = self._cell_to_point(ds, scalar)[idx]
+            self.has_scalar = True
+            self.scalar_range = finite_range(sc)
+        t = self.t
+        self.buffers = {
+            "pos": t.buffer(np.ascontiguousarray(pos, np.float32)),
+            "nrm": t.buffer(np.ascontiguousarray(nrm, np.float32)),
+            "rad": t.buffer(np.ascontiguousarray(rad, np.float32)),
+            "col": t.buffer(np.ascontiguousarray(col)),
+            "scal": t.buffer(np.ascontiguousarray(sc, np.float32)),
+        }
+
+    @staticmethod
+    def _cell_to_point(mesh, scalar):
+        _, v = _scalar_values(mesh, scalar)
+        acc = np.zeros(mesh.n_points)
+        cnt = np.zeros(mesh.n_points)
+        for c in range(3):
+            np.add.at(acc, mesh.faces[:, c], v)
+            np.add.at(cnt, mesh.faces[:, c], 1)
+        return (acc / np.maximum(cnt, 1)).astype(np.float32)
+
+    def _build_mesh(self, ds, scalar):
+        cell_ids = None
+        if isinstance(ds, UnstructuredGrid):
+            mesh, cell_ids = _outer_faces(ds)
+            src = ds
+        elif isinstance(ds, TriangleMesh):
+            mesh, src = ds, ds
+        else:
+            raise DatasetError(f"cannot draw a {type(ds).__name__} as a mesh")
+        v = mesh.vertices
+        f = mesh.faces
+        nrm = mesh.vertex_normals()
+        col = self._colors(mesh, len(v))
+        sc = np.zeros(len(v), np.float32)
+        cell_scalar = None
+        if scalar and (scalar in src.point_data or scalar in src.cell_data):
+            assoc, vals = _scalar_values(src, scalar)
+            if assoc == "point" and (src is mesh or len(vals) == len(v)):
+                sc = vals.astype(np.float32)
+            elif assoc == "point":
+                sc = vals.astype(np.float32)
+            else:
+                cell_scalar = vals if cell_ids is None else vals[cell_ids]
+            self.has_scalar = True
+            self.scalar_range = finite_range(vals)
+        if cell_scalar is not None:      # un-index: one constant value per face
+            fv = f.reshape(-1)
+            v = v[fv]
+            fn = mesh.face_normals()
+            nrm = np.repeat(fn, 3, axis=0).astype(np.float32)
+            col = col[fv]
+            sc = np.repeat(np.asarray(cell_scalar, np.float32), 3)
+            f = np.arange(len(v), dtype=np.int32).reshape(-1, 3)
+            edges_src = mesh.faces
+        else:
+            edges_src = f
+        e = np.concatenate([edges_src[:, [0, 1]], edges_src[:, [1, 2]], edges_src[:, [2, 0]]])
+        e = np.unique(np.sort(e, axis=1), axis=0).astype(np.int32)
+        t = self.t
+        self.count = len(f)
+        self.n_indices = f.size
+        self.n_edges = e.size
+        self.buffers = {
+            "pos": t.buffer(np.ascontiguousarray(v, np.float32)),
+            "nrm": t.buffer(np.ascontiguousarray(nrm, np.float32)),
+            "col": t.buffer(np.ascontiguousarray(col)),
+            "scal": t.buffer(np.ascontiguousarray(sc, np.float32)),
+            "edge_pos": t.buffer(np.ascontiguousarray(mesh.vertices, np.float32)),
+        }
+        self.index = t.buffer(np.ascontiguousarray(f, np.int32))
+        self.edges = t.buffer(np.ascontiguousarray(e, np.int32))
+
+    def _build_slices(self, ds, scalar):
+        if not isinstance(ds, ImageData):
+            raise DatasetError(f"volume slices need ImageData, got {type(ds).__name__}")
+        if not ds.point_data:
+            raise DatasetError("ImageData has no point attribute to show")
+        name = scalar if scalar in ds.point_data else next(iter(ds.point_data))
+        _, vol = _scalar_values(ds, name)
+        self.has_scalar = True
+        self.scalar_range = finite_range(vol)
+        data = np.asfortranarray(vol.astype(np.float32))
+        nx, ny, nz = ds.dims
+        # texture layout: x fastest → bytes of a Fortran-ordered array
+        self.texture = self.t.texture3d((nx, ny, nz), 1, data.tobytes(order="F"), dtype="f4")
+        self.texture.filter = (0x2601, 0x2601)  # LINEAR
+        self.texture.repeat_x = self.texture.repeat_y = self.texture.repeat_z = False
+        lo, hi = ds.bounds
+        self.volume_box = (lo, hi)
+        quads = []
+        for axis in range(3):
+            c = 0.5
+            a, b = [i for i in range(3) if i != axis]
+            for ua, ub in ((0, 0), (1, 0), (0, 1), (1, 0), (1, 1), (0, 1)):
+                tc = np.zeros(3)
+                tc[axis], tc[a], tc[b] = c, ua, ub
+                # texel centers: map [0, 1] of the bounds to texel centers
+                tex = (tc * (np.array(ds.dims) - 1) + 0.5) / np.array(ds.dims)
+                quads.append(np.concatenate([lo + tc * (hi - lo), tex]))
+        arr = np.asarray(quads, np.float32)
+        self.count = len(arr)
+        self.buffers = {"quad": self.t.buffer(arr)}
+
+    # ------------------------------------------------------------------ vertex arrays
+    def vao(self, program, quad_buffer=None, kind: str = "instanced"):
+        key = (id(program), kind)
+        if key in self.vaos:
+            return self.vaos[key]
+        b = self.buffers
+        if kind == "instanced":
+            content = [(quad_buffer, "2f", "a_corner"), (b["pos"], "3f/i", "a_pos"), (b["nrm"], "3f/i", "a_normal"),
+                       (b["rad"], "f/i", "a_radius"), (b["col"], "4f1/i", "a_color"), (b["scal"], "f/i", "a_scalar")]
+            vao = self.t.vertex_array(program, content)
+        elif kind == "points":
+            content = [(b["pos"], "3f", "a_pos"), (b["nrm"], "3f", "a_normal"), (b["rad"], "f", "a_radius"),
+                       (b["col"], "4f1", "a_color"), (b["scal"], "f", "a_scalar")]
+            vao = self.t.vertex_array(program, content)
+        elif kind == "mesh":
+            content = [(b["pos"], "3f", "a_pos"), (b["nrm"], "3f", "a_normal"), (b["col"], "4f1", "a_color"),
+                       (b["scal"], "f", "a_scalar")]
+            vao = self.t.vertex_array(program, content, index_buffer=self.index)
+        elif kind == "edges":
+            vao = self.t.vertex_array(program, [(b["edge_pos"], "3f", "a_pos")], index_buffer=self.edges)
+        elif kind == "slices":
+            vao = self.t.vertex_array(program, [(b["quad"], "3f 3f", "a_pos", "a_tex")])
+        else:  # pragma: no cover
+            raise ValueError(kind)
+        self.vaos[key] = vao
+        return vao
+
+    def release(self) -> None:
+        for v in self.vaos.values():
+            self.t.release(v)
+        for b in self.buffers.values():
+            self.t.release(b)
+        self.t.release(self.index)
+        self.t.release(self.edges)
+        self.t.release(self.texture)
+        self.vaos.clear()
+        self.buffers.clear()
+        self.index = self.edges = self.texture = None

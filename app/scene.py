@@ -1,0 +1,157 @@
+"""Layers and render settings: the CPU-side description of what is drawn and how.
+
+A :class:`Layer` wraps one dataset (loaded or computed) with its display options. The renderer uploads
+a layer's arrays lazily and re-uploads only when ``layer.version`` (or the chosen scalar) changes.
+"""
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from algorithms.datasets import (Dataset, ImageData, PointCloud, RectilinearGrid, StructuredGrid, TriangleMesh,
+                                 UnstructuredGrid)
+
+MODES = ("points", "disc", "gaussian", "sphere", "mesh")
+SHADINGS = ("flat", "gouraud", "phong")
+_uid = itertools.count(1)
+
+PALETTE = [(0.85, 0.55, 0.30), (0.35, 0.60, 0.85), (0.55, 0.80, 0.45), (0.85, 0.45, 0.60), (0.70, 0.65, 0.90)]
+
+
+@dataclass
+class RenderSettings:
+    """Global render options (a layer's own ``mode``/``color``/``scalar`` override these)."""
+
+    mode: str | None = None               # None: per dataset type (clouds → disc, meshes → mesh)
+    radius_scale: float = 1.0
+    px_clamp: tuple[float, float] = (0.75, 64.0)   # splat radius limits in pixels
+    splat_k: int = 10                     # neighbours for radii from the k-th nearest neighbour
+    gauss_cutoff: float = 2.0             # disc border at this many standard deviations
+    gauss_eps: float = 1.0                # visibility offset in multiples of the median splat radius
+    lighting: bool = True
+    two_sided: bool = True                # False: back-face culling of splats
+    shading: str = "phong"                # meshes: flat | gouraud | phong
+    wireframe: bool = False
+    bbox: bool = False
+    background: tuple[float, float, float] = (0.12, 0.12, 0.14)
+    color: tuple[float, float, float] | None = None   # uniform color for every element
+    scalar: str | None = None
+    colormap: str = "viridis"
+    scalar_range: tuple[float, float] | None = None
+    legend: bool = True
+    edl: bool = False
+    edl_strength: float = 1.0
+    edl_radius: float = 1.5
+    point_size: float = 2.0
+    attenuate_points: bool = False
+    round_points: bool = False
+    sphere_variant: str = "analytic"      # analytic | texture
+    sphere_texture_size: int = 128
+    light_dir: tuple[float, float, float] = (0.35, 0.45, 1.0)
+    material: tuple[float, float, float, float] = (0.25, 0.75, 0.25, 32.0)
+    clip_planes: tuple = ()               # world planes (a, b, c, d): keep a x + b y + c z + d >= 0
+
+    def __post_init__(self):
+        self.validate()
+
+    def validate(self) -> "RenderSettings":
+        if self.mode is not None and self.mode not in MODES:
+            raise ValueError(f"render mode must be one of {', '.join(MODES)}, got {self.mode!r}")
+        if self.shading not in SHADINGS:
+            raise ValueError(f"shading must be one of {', '.join(SHADINGS)}, got {self.shading!r}")
+        if self.sphere_variant not in ("analytic", "texture"):
+            raise ValueError(f"sphere_variant must be analytic or texture, got {self.sphere_variant!r}")
+        if not (np.isfinite(self.radius_scale) and 0 < self.radius_scale <= 1e3):
+            raise ValueError(f"radius scale must be in (0, 1000], got {self.radius_scale}")
+        lo, hi = self.px_clamp
+        if not (0 <= lo <= hi):
+            raise ValueError(f"pixel clamp must satisfy 0 <= min <= max, got {self.px_clamp}")
+        if not (0 < self.gauss_cutoff <= 10):
+            raise ValueError(f"Gaussian cutoff must be in (0, 10], got {self.gauss_cutoff}")
+        if not (0 <= self.gauss_eps <= 100):
+            raise ValueError(f"Gaussian epsilon must be in [0, 100], got {self.gauss_eps}")
+        if len(self.clip_planes) > 6:
+            raise ValueError("at most 6 clip planes")
+        return self
+
+    def copy(self, **kw) -> "RenderSettings":
+        return replace(self, **kw)
+
+
+@dataclass(eq=False)
+class Layer:
+    """One dataset in the scene with its display options."""
+
+    name: str
+    dataset: Dataset
+    visible: bool = True
+    mode: str | None = None
+    color: tuple[float, float, float] | None = None
+    scalar: str | None = None
+    colormap: str | None = None
+    scalar_range: tuple[float, float] | None = None
+    as_spheres: bool = False              # point cloud with radii read as sphere centers
+    uid: int = field(default_factory=lambda: next(_uid))
+    version: int = 0
+
+    def __post_init__(self):
+        if not isinstance(self.dataset, Dataset):
+            raise TypeError(f"Layer {self.name!r}: expected a dataset, got {type(self.dataset).__name__}")
+        if self.mode is not None and self.mode not in MODES:
+            raise ValueError(f"render mode must be one of {', '.join(MODES)}, got {self.mode!r}")
+
+    def touch(self) -> None:
+        """Mark the dataset or its display arrays as changed (GPU buffers are rebuilt)."""
+        self.version += 1
+
+    def effective_mode(self, settings: RenderSettings) -> str:
+        ds = self.dataset
+        if isinstance(ds, (ImageData, RectilinearGrid, StructuredGrid)):
+            return "slices"
+        mode = self.mode or settings.mode
+        if mode is None:
+            if isinstance(ds, PointCloud):
+                mode = "sphere" if self.as_spheres else "disc"
+            elif isinstance(ds, (TriangleMesh, UnstructuredGrid)):
+                mode = "mesh"
+            else:
+                mode = "points"
+        if mode == "mesh" and isinstance(ds, PointCloud):
+            mode = "disc"                 # a cloud has no faces: show it as splats
+        return mode
+
+    def bounds(self) -> np.ndarray:
+        b = self.dataset.bounds.astype(np.float64).copy()
+        if self.as_spheres and isinstance(self.dataset, PointCloud) and self.dataset.radii is not None \
+                and self.dataset.n_points:
+            r = self.dataset.radii.astype(np.float64)
+            p = self.dataset.positions.astype(np.float64)
+            b = np.stack([(p - r[:, None]).min(axis=0), (p + r[:, None]).max(axis=0)])
+        return b
+
+
+def scene_bounds(layers) -> np.ndarray:
+    bs = [ly.bounds() for ly in layers if ly.visible and ly.dataset.n_points]
+    if not bs:
+        return np.array([[-1.0, -1, -1], [1, 1, 1]])
+    b = np.stack(bs)
+    return np.stack([b[:, 0].min(axis=0), b[:, 1].max(axis=0)])
+
+
+def as_layers(items) -> list[Layer]:
+    """Accept a dataset, a layer, or a list of them (or (name, dataset) pairs)."""
+    if isinstance(items, (Dataset, Layer)):
+        items = [items]
+    out = []
+    for i, it in enumerate(items):
+        if isinstance(it, Layer):
+            out.append(it)
+        elif isinstance(it, Dataset):
+            out.append(Layer(f"layer {i + 1}", it))
+        elif isinstance(it, tuple) and len(it) == 2 and isinstance(it[1], Dataset):
+            out.append(Layer(str(it[0]), it[1]))
+        else:
+            raise TypeError(f"cannot render {type(it).__name__}: expected datasets or layers")
+    return out
