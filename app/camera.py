@@ -161,13 +161,13 @@ class Camera:
         m[:3, 3] = self.position
         return m
 
-    def view_matrix(self) -> np.ndarray:
-        """World-to-camera 4x4 float32 (``v_cam = V @ p``)."""
+    def view_matrix(self, dtype=np.float32) -> np.ndarray:
+        """World-to-camera 4x4 (float32 unless ``dtype`` says otherwise; ``v_cam = V @ p``)."""
         R = self.rotation()
         m = np.eye(4)
         m[:3, :3] = R.T
         m[:3, 3] = -R.T @ self.position
-        return m.astype(np.float32)
+        return m.astype(dtype)
 
     def near_far(self) -> tuple[float, float]:
         """Clip distances: explicit ones, else from ``scene_bounds`` (the bounding sphere's extent along the
@@ -190,7 +190,7 @@ class Camera:
             raise ValueError(f"Camera: invalid clip range near={near}, far={far}")
         return near, far
 
-    def projection_matrix(self, aspect: float) -> np.ndarray:
+    def projection_matrix(self, aspect: float, dtype=np.float32) -> np.ndarray:
         """Camera-to-clip 4x4 float32 (OpenGL, clip z in [-1, 1]); ``aspect`` = width / height."""
         aspect = float(aspect)
         if not aspect > 0:
@@ -210,15 +210,15 @@ class Camera:
             m[2, 2] = (f + n) / (n - f)
             m[2, 3] = 2.0 * f * n / (n - f)
             m[3, 2] = -1.0
-        return m.astype(np.float32)
+        return m.astype(dtype)
 
     def view_projection(self, aspect: float) -> np.ndarray:
-        return (self.projection_matrix(aspect).astype(np.float64) @ self.view_matrix().astype(np.float64)).astype(np.float32)
+        return (self.projection_matrix(aspect, np.float64) @ self.view_matrix(np.float64)).astype(np.float32)
 
     def project(self, points, aspect: float) -> np.ndarray:
         """World points (k,3) to normalized device coordinates (k,3) (float64 math)."""
         p = np.atleast_2d(np.asarray(points, dtype=np.float64))
-        M = self.projection_matrix(aspect).astype(np.float64) @ self.view_matrix().astype(np.float64)
+        M = self.projection_matrix(aspect, np.float64) @ self.view_matrix(np.float64)
         h = np.c_[p, np.ones(len(p))] @ M.T
         return h[:, :3] / h[:, 3:4]
 

@@ -26,7 +26,7 @@ def run(args) -> int:
 
     ds = io.read(args.mesh)
     if not isinstance(ds, TriangleMesh):
-        raise CLIError(f"{args.mesh}: expected a triangle mesh, got a {type(ds).__name__}")
+        raise CLIError(f"{args.mesh}: expected a triangle mesh, got {type(ds).__name__}")
     cloud = sample_surface(ds, args.n, seed=args.seed, noise=args.noise, outliers=args.outliers)
     out = io.write(args.output, cloud)
     print(f"wrote {cloud.n_points} points to {out}")
