@@ -14,7 +14,7 @@ from scipy.spatial import cKDTree
 from .datasets import DatasetError, PointCloud, TriangleMesh
 from .progress import CancelToken, ProgressFn, report
 
-__all__ = ["knn_radii", "pca_normals", "splat_attributes"]
+__all__ = ["knn_radii", "pca_normals", "splat_attributes", "mesh_vertex_radii"]
 
 _CHUNK = 200_000
 
@@ -90,11 +90,29 @@ def pca_normals(points, k: int = 10, *, viewpoint=None, tree: cKDTree | None = N
     return normals
 
 
+def mesh_vertex_radii(mesh: TriangleMesh, factor: float = 0.65) -> np.ndarray:
+    """Splat radius per mesh vertex: ``factor`` × its longest incident edge (0 for unreferenced vertices).
+
+    0.65 exceeds the circumradius of an equilateral triangle (edge / √3 ≈ 0.577 edge), so the discs of a
+    well-shaped mesh's vertices cover every triangle, while overhanging the silhouette far less than
+    radii from the k-th neighbour.
+    """
+    f = mesh.faces
+    v = mesh.vertices.astype(np.float64)
+    e = np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]])
+    length = np.linalg.norm(v[e[:, 0]] - v[e[:, 1]], axis=1)
+    out = np.zeros(len(v))
+    np.maximum.at(out, e[:, 0], length)
+    np.maximum.at(out, e[:, 1], length)
+    return (out * factor).astype(np.float32)
+
+
 def splat_attributes(ds, k: int = 8, *, progress: ProgressFn | None = None,
                      cancel: CancelToken | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """(positions, normals, radii, index) to splat a PointCloud or a mesh's vertices.
 
-    Stored normals and radii are kept; missing ones are estimated (mesh normals from its faces).
+    Stored normals and radii are kept; missing ones are estimated (mesh normals from its faces, mesh
+    radii from :func:`mesh_vertex_radii`, cloud radii from :func:`knn_radii`).
     ``index`` maps each splat to its source point (a mesh's unreferenced vertices are left out).
     """
     if isinstance(ds, TriangleMesh):
@@ -103,8 +121,8 @@ def splat_attributes(ds, k: int = 8, *, progress: ProgressFn | None = None,
         used[ds.faces.reshape(-1)] = True
         nrm = ds.vertex_normals()
         index = np.flatnonzero(used)
+        rad = mesh_vertex_radii(ds)[index]
         pos, nrm = pos[index], nrm[index]
-        rad = None
     elif isinstance(ds, PointCloud):
         pos, nrm, rad = ds.positions, ds.normals, ds.radii
         index = np.arange(len(pos))

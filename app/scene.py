@@ -123,9 +123,10 @@ class Layer:
         return mode
 
     def bounds(self) -> np.ndarray:
+        """World bounds; a cloud with radii includes them (sphere centers with radii, or surfels), so the
+        default framing is the same in every render mode."""
         b = self.dataset.bounds.astype(np.float64).copy()
-        if self.as_spheres and isinstance(self.dataset, PointCloud) and self.dataset.radii is not None \
-                and self.dataset.n_points:
+        if isinstance(self.dataset, PointCloud) and self.dataset.radii is not None and self.dataset.n_points:
             r = self.dataset.radii.astype(np.float64)
             p = self.dataset.positions.astype(np.float64)
             b = np.stack([(p - r[:, None]).min(axis=0), (p + r[:, None]).max(axis=0)])

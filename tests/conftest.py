@@ -26,3 +26,13 @@ def shared_data() -> Path:
     if d is None:
         pytest.skip("real data folder ../shared/data not found (set SPLATVIEW_SHARED_DATA)")
     return d
+
+
+def pytest_addoption(parser):
+    parser.addoption("--regenerate-golden", action="store_true", default=False,
+                     help="rewrite golden images under tests/render/golden instead of comparing")
+
+
+@pytest.fixture(scope="session")
+def regenerate_golden(request) -> bool:
+    return bool(request.config.getoption("--regenerate-golden"))
