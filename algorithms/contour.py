@@ -1,0 +1,761 @@
+"""Contouring: marching cubes (structured grids), marching tetrahedra (unstructured volume cells) and
+marching triangles (surfaces → polylines).
+
+All three emit one vertex per crossed edge, shared by every cell that uses the edge (vertices are
+merged by edge id, so the output is watertight wherever the input is), and return, per output
+vertex, the two source points of its edge and the interpolation weight ``t``; every source point
+attribute is then resampled by linear interpolation along the edge (:func:`interpolate_attrs`).
+
+Conventions
+-----------
+* A point is *above* when ``value > iso``; a vertex exactly at the iso value counts as below. Edges
+  from an above point to a below point are crossed; ``t = (iso - v0) / (v1 - v0)``.
+* Triangles are oriented with their normal (right-hand rule) pointing towards increasing value
+  (outwards for a signed distance field).
+* Marching-cubes table: generated here (:func:`_build_tables`) by walking the cube faces: each face
+  contributes segments between its crossed edges; faces with four crossings (ambiguous) always
+  separate the *below* corners, a rule that depends only on the face's four values, so the two cells
+  sharing a face make the same choice and the surface stays closed. The segments close into loops,
+  triangulated as fans.
+* Marching cubes runs in three numba passes (``cache=True``): (1) classify points, count crossed
+  edges per x-row; (2) emit one vertex per crossed edge at indices fixed by prefix sums of the
+  counts; (3) walk only the cell rows that touch a crossing, within their first/last crossing, and
+  emit triangles, with edge ids kept by running counters along the row (flying-edges style).
+"""
+from __future__ import annotations
+
+from functools import lru_cache
+
+import numpy as np
+
+from .datasets import DatasetError, ImageData, TriangleMesh, UnstructuredGrid, _GridBase
+from .progress import report
+
+__all__ = [
+    "marching_cubes",
+    "marching_tetrahedra",
+    "marching_triangles",
+    "interpolate_attrs",
+    "contour_grid",
+    "contour_cells",
+    "contour_mesh",
+    "isosurface",
+    "mc_tables",
+]
+
+try:  # numba is a hard requirement in practice; keep import errors readable
+    from numba import njit
+except ImportError:  # pragma: no cover
+    njit = None
+
+# ----------------------------------------------------------------------------- marching-cubes tables
+
+# corner c = dx + 2*dy + 4*dz
+_CORNERS = np.array([[c & 1, (c >> 1) & 1, (c >> 2) & 1] for c in range(8)])
+# edges: 4 along x, 4 along y, 4 along z (the order the numba kernel uses)
+_EDGES = np.array([(0, 1), (2, 3), (4, 5), (6, 7),
+                   (0, 2), (1, 3), (4, 6), (5, 7),
+                   (0, 4), (1, 5), (2, 6), (3, 7)])
+
+
+def _face_cycles() -> list[list[int]]:
+    """The 6 cube faces, corners counter-clockwise seen from outside."""
+    faces = []
+    for axis in range(3):
+        for side in (0, 1):
+            cs = [c for c in range(8) if _CORNERS[c, axis] == side]
+            normal = np.zeros(3)
+            normal[axis] = 1.0 if side else -1.0
+            u = np.zeros(3)
+            u[(axis + 1) % 3] = 1.0
+            v = np.cross(normal, u)
+            ctr = _CORNERS[cs].mean(axis=0)
+            ang = [np.arctan2((_CORNERS[c] - ctr) @ v, (_CORNERS[c] - ctr) @ u) for c in cs]
+            faces.append([cs[i] for i in np.argsort(ang)])
+    return faces
+
+
+@lru_cache(maxsize=1)
+def mc_tables() -> tuple[np.ndarray, np.ndarray]:
+    """``(tri_table (256, 16) int8 of edge ids, -1 padded; n_tri (256,) int8)``."""
+    return _build_tables()
+
+
+def _fan(loop: list[int], share_face: np.ndarray) -> list[tuple[int, int, int]]:
+    """Fan-triangulate a loop of edge ids from a root whose diagonals never join two vertices of one
+    cube face (such a diagonal could also be made by the neighbour cell → an edge in 4 triangles)."""
+    m = len(loop)
+    for r in range(m):
+        lp = loop[r:] + loop[:r]
+        if all(not share_face[lp[0], lp[i]] for i in range(2, m - 1)):
+            return [(lp[0], lp[i], lp[i + 1]) for i in range(1, m - 1)]
+    raise AssertionError(f"no valid fan for loop {loop}")  # pragma: no cover - checked at import
+
+
+def _build_tables():
+    edge_of = {}
+    for e, (a, b) in enumerate(_EDGES):
+        edge_of[(a, b)] = edge_of[(b, a)] = e
+    faces = _face_cycles()
+    share_face = np.zeros((12, 12), bool)
+    for f in faces:
+        fe = [edge_of[(f[k], f[(k + 1) % 4])] for k in range(4)]
+        for a in fe:
+            for b in fe:
+                share_face[a, b] = True
+    tri = -np.ones((256, 16), np.int8)
+    ntri = np.zeros(256, np.int8)
+    for case in range(256):
+        above = [(case >> c) & 1 for c in range(8)]
+        nxt = {}
+        for f in faces:
+            xs, ns = [], []  # exits (above -> below) and entries (below -> above), in CCW order
+            order = []
+            for k in range(4):
+                a, b = f[k], f[(k + 1) % 4]
+                if above[a] != above[b]:
+                    order.append((edge_of[(a, b)], "x" if above[a] else "n"))
+            if len(order) == 2:
+                (e1, k1), (e2, k2) = order
+                if k1 == "x":
+                    nxt[e1] = e2
+                else:
+                    nxt[e2] = e1
+            elif len(order) == 4:
+                # pair every exit with the entry that follows it CCW: cuts off each below corner
+                for q in range(4):
+                    e, kind = order[q]
+                    if kind == "x":
+                        nxt[e] = order[(q + 1) % 4][0]
+        loops, seen = [], set()
+        for start in sorted(nxt):
+            if start in seen:
+                continue
+            loop, e = [], start
+            while e not in seen:
+                seen.add(e)
+                loop.append(e)
+                e = nxt[e]
+            loops.append(loop)
+        tris = []
+        for loop in loops:
+            tris += _fan(loop, share_face)
+        # orientation: make the normal of case 1 (corner 0 above) point towards corner 0 → flip
+        # globally below if needed (checked once with edge midpoints)
+        ntri[case] = len(tris)
+        for t, (a, b, c) in enumerate(tris):
+            tri[case, 3 * t:3 * t + 3] = (a, b, c)
+    # orientation check on case 254 (only corner 0 below): normal must point away from corner 0
+    mid = _CORNERS[_EDGES].mean(axis=1)
+    a, b, c = tri[254, :3]
+    n = np.cross(mid[b] - mid[a], mid[c] - mid[a])
+    if n @ (mid[a] - _CORNERS[0]) < 0:  # points towards the below corner: flip everything
+        for case in range(256):
+            for t in range(ntri[case]):
+                tri[case, 3 * t + 1], tri[case, 3 * t + 2] = tri[case, 3 * t + 2], tri[case, 3 * t + 1]
+    return tri, ntri
+
+
+# ----------------------------------------------------------------------------- numba kernels
+
+if njit is not None:
+
+    _ONES = np.uint64(0x0101010101010101)
+
+    @njit(cache=True, nogil=True)
+    def _bytesum(w):
+        # bytes of w are 0/1: their sum sits in the top byte of w * 0x0101..01
+        return np.int64((w * np.uint64(0x0101010101010101)) >> np.uint64(56))
+
+    @njit(cache=True, nogil=True)
+    def _mc_classify(v, iso, B, W, A, maskx, masky, cnt, roff, p0x, p0y, p0z, tx, ty, tz):
+        """One pass over the volume (rows in descending order, so the +y / +z neighbour rows are
+        already classified and still in cache).
+
+        B[k, j, i] = v > iso (rows padded to 8 bytes with their last value), W its uint64 view;
+        A[k, j, w]: per position, 1 in its byte when any edge from it (+x, +y, +z) is crossed;
+        cnt[k, j, axis]: crossed edges per row and axis; roff[k, j, axis]: where the row's vertices
+        of that axis start in (p0*, t*), which receive one vertex per crossed edge (ascending i in a row).
+        Returns the vertex counts per axis, or -1 when a vertex buffer is too small."""
+        nz, ny, nx = v.shape
+        nw = W.shape[2]
+        nxp = B.shape[2]
+        cap = len(tx)
+        sh8 = np.uint64(8)
+        sh56 = np.uint64(56)
+        one = np.uint64(1)
+        nvx = 0
+        nvy = 0
+        nvz = 0
+        sy = nx
+        sz = nx * ny
+        for k in range(nz - 1, -1, -1):
+            for j in range(ny - 1, -1, -1):
+                b = B[k, j]
+                vr = v[k, j]
+                for i in range(nx):
+                    b[i] = vr[i] > iso
+                lastb = b[nx - 1]
+                for i in range(nx, nxp):
+                    b[i] = lastb
+                w = W[k, j]
+                cx = 0
+                cy = 0
+                cz = 0
+                hy = j < ny - 1
+                hz = k < nz - 1
+                anyact = np.uint64(0)
+                for q in range(nw):
+                    a = w[q]
+                    nxt = w[q + 1] if q + 1 < nw else np.uint64(0)
+                    ex = (a ^ ((a >> sh8) | (nxt << sh56))) & maskx[q]
+                    act = ex
+                    cx += _bytesum(ex)
+                    if hy:
+                        ey = (a ^ W[k, j + 1, q]) & masky[q]
+                        cy += _bytesum(ey)
+                        act |= ey
+                    if hz:
+                        ez = (a ^ W[k + 1, j, q]) & masky[q]
+                        cz += _bytesum(ez)
+                        act |= ez
+                    A[k, j, q] = act
+                    anyact |= act
+                cnt[k, j, 0] = cx
+                cnt[k, j, 1] = cy
+                cnt[k, j, 2] = cz
+                roff[k, j, 0] = nvx
+                roff[k, j, 1] = nvy
+                roff[k, j, 2] = nvz
+                if anyact == 0:
+                    continue
+                if nvx + cx > cap or nvy + cy > cap or nvz + cz > cap:
+                    return -1, -1, -1
+                rowp = j * sy + k * sz
+                for q in range(nw):
+                    a = A[k, j, q]
+                    if a == 0:
+                        continue
+                    for r in range(8):
+                        if ((a >> np.uint64(8 * r)) & one) == 0:
+                            continue
+                        i = 8 * q + r
+                        bi = b[i]
+                        v0 = vr[i]
+                        if i < nx - 1 and bi != b[i + 1]:
+                            t = (iso - v0) / (vr[i + 1] - v0)
+                            if not (t >= 0.0 and t <= 1.0):
+                                t = 0.5
+                            p0x[nvx] = rowp + i
+                            tx[nvx] = t
+                            nvx += 1
+                        if hy and bi != B[k, j + 1, i]:
+                            t = (iso - v0) / (v[k, j + 1, i] - v0)
+                            if not (t >= 0.0 and t <= 1.0):
+                                t = 0.5
+                            p0y[nvy] = rowp + i
+                            ty[nvy] = t
+                            nvy += 1
+                        if hz and bi != B[k + 1, j, i]:
+                            t = (iso - v0) / (v[k + 1, j, i] - v0)
+                            if not (t >= 0.0 and t <= 1.0):
+                                t = 0.5
+                            p0z[nvz] = rowp + i
+                            tz[nvz] = t
+                            nvz += 1
+        return nvx, nvy, nvz
+
+    @njit(cache=True, nogil=True)
+    def _mc_triangles(B, A, nx, cnt, base, tri_table, ntri, faces, cells):
+        nz, ny, _ = B.shape
+        nw = A.shape[2]
+        nt = 0
+        ev = np.empty(12, np.int64)
+        sh8 = np.uint64(8)
+        sh56 = np.uint64(56)
+        one = np.uint64(1)
+        for k in range(nz - 1):
+            for j in range(ny - 1):
+                s = (cnt[k, j, 0] + cnt[k, j + 1, 0] + cnt[k + 1, j, 0] + cnt[k + 1, j + 1, 0]
+                     + cnt[k, j, 1] + cnt[k + 1, j, 1] + cnt[k, j, 2] + cnt[k, j + 1, 2])
+                if s == 0:
+                    continue
+                cx00 = base[k, j, 0]
+                cx10 = base[k, j + 1, 0]
+                cx01 = base[k + 1, j, 0]
+                cx11 = base[k + 1, j + 1, 0]
+                cy0 = base[k, j, 1]
+                cy1 = base[k + 1, j, 1]
+                cz0 = base[k, j, 2]
+                cz1 = base[k, j + 1, 2]
+                r00 = B[k, j]
+                r10 = B[k, j + 1]
+                r01 = B[k + 1, j]
+                r11 = B[k + 1, j + 1]
+                a00 = A[k, j]
+                a10 = A[k, j + 1]
+                a01 = A[k + 1, j]
+                a11 = A[k + 1, j + 1]
+                cellrow = (j + (ny - 1) * k) * (nx - 1)
+                m = a00[0] | a10[0] | a01[0] | a11[0]
+                for q in range(nw):
+                    mn = (a00[q + 1] | a10[q + 1] | a01[q + 1] | a11[q + 1]) if q + 1 < nw else np.uint64(0)
+                    mc = m | (m >> sh8) | (mn << sh56)  # cell x: position x or x + 1 active
+                    m = mn
+                    if mc == 0:
+                        continue
+                    for r in range(8):
+                        if ((mc >> np.uint64(8 * r)) & one) == 0:
+                            continue
+                        x = 8 * q + r
+                        if x > nx - 2:
+                            break
+                        b0 = r00[x]
+                        b1 = r00[x + 1]
+                        b2 = r10[x]
+                        b3 = r10[x + 1]
+                        b4 = r01[x]
+                        b5 = r01[x + 1]
+                        b6 = r11[x]
+                        b7 = r11[x + 1]
+                        case = (b0 | (b1 << 1) | (b2 << 2) | (b3 << 3) | (b4 << 4) | (b5 << 5)
+                                | (b6 << 6) | (b7 << 7))
+                        if case != 0 and case != 255:
+                            ev[0] = cx00
+                            ev[1] = cx10
+                            ev[2] = cx01
+                            ev[3] = cx11
+                            ev[4] = cy0
+                            ev[5] = cy0 + (b0 ^ b2)
+                            ev[6] = cy1
+                            ev[7] = cy1 + (b4 ^ b6)
+                            ev[8] = cz0
+                            ev[9] = cz0 + (b0 ^ b4)
+                            ev[10] = cz1
+                            ev[11] = cz1 + (b2 ^ b6)
+                            n = ntri[case]
+                            for u in range(n):
+                                faces[nt, 0] = ev[tri_table[case, 3 * u]]
+                                faces[nt, 1] = ev[tri_table[case, 3 * u + 1]]
+                                faces[nt, 2] = ev[tri_table[case, 3 * u + 2]]
+                                cells[nt] = cellrow + x
+                                nt += 1
+                        # every edge counted here belongs to cell x, so skipped cells cross none
+                        cx00 += b0 ^ b1
+                        cx10 += b2 ^ b3
+                        cx01 += b4 ^ b5
+                        cx11 += b6 ^ b7
+                        cy0 += b0 ^ b2
+                        cy1 += b4 ^ b6
+                        cz0 += b0 ^ b4
+                        cz1 += b2 ^ b6
+        return nt
+
+    @njit(cache=True, nogil=True)
+    def _image_positions(p0, axis, tt, nx, ny, origin, spacing, out):
+        for q in range(len(p0)):
+            p = p0[q]
+            i = p % nx
+            r = p // nx
+            j = r % ny
+            k = r // ny
+            fi = float(i)
+            fj = float(j)
+            fk = float(k)
+            a = axis[q]
+            if a == 0:
+                fi += tt[q]
+            elif a == 1:
+                fj += tt[q]
+            else:
+                fk += tt[q]
+            out[q, 0] = origin[0] + fi * spacing[0]
+            out[q, 1] = origin[1] + fj * spacing[1]
+            out[q, 2] = origin[2] + fk * spacing[2]
+
+
+@lru_cache(maxsize=8)
+def _byte_masks(nx: int, nw: int):
+    """uint64 words with byte 0x01 at every valid position: x-edges (i < nx-1) and y/z-edges (i < nx)."""
+    def mk(limit):
+        m = np.zeros(nw * 8, np.uint8)
+        m[:limit] = 1
+        return m.view(np.uint64).copy()
+    return mk(nx - 1), mk(nx)
+
+
+def marching_cubes(values: np.ndarray, iso: float, progress=None, cancel=None):
+    """Contour a grid scalar ``values[i, j, k]`` (shape (nx, ny, nz)) at ``iso`` in index space.
+
+    Returns ``(faces (M,3) int32, p0 (V,) int64, p1 (V,) int64, t (V,) float32, cells (M,) int64,
+    axis (V,) int8)``: vertex q lies on the edge from flat point ``p0[q]`` to ``p1[q]`` (x fastest) at
+    fraction ``t[q]``; ``cells`` is the flat (x fastest) index of the cell each triangle came from.
+    """
+    if njit is None:  # pragma: no cover
+        raise RuntimeError("marching_cubes needs numba")
+    a = np.asarray(values)
+    if a.ndim != 3:
+        raise DatasetError(f"marching_cubes: expected a 3-D scalar array, got shape {a.shape}")
+    if a.dtype not in (np.float32, np.float64):
+        a = a.astype(np.float32)
+    nx, ny, nz = a.shape
+    v = a.T  # (nz, ny, nx); C-contiguous when a is Fortran-ordered (the grid convention)
+    if not v.flags.c_contiguous:
+        v = np.ascontiguousarray(v)
+    iso = float(iso)
+    report(progress, cancel, 0.0, "classifying points")
+    nxp = ((nx + 7) // 8) * 8
+    nw = nxp // 8
+    B = np.empty((nz, ny, nxp), np.uint8)
+    W = B.view(np.uint64)
+    A = np.empty((nz, ny, nw), np.uint64)
+    cnt = np.empty((nz, ny, 3), np.int64)
+    roff = np.empty((nz, ny, 3), np.int64)
+    maskx, masky = _byte_masks(nx, nw)
+    tdt = np.float32 if v.dtype == np.float32 else np.float64
+    cap = max(1 << 16, 2 * (nx * ny + ny * nz + nx * nz))
+    while True:
+        bufs = [np.empty(cap, np.int64) for _ in range(3)] + [np.empty(cap, tdt) for _ in range(3)]
+        nvs = _mc_classify(v, v.dtype.type(iso), B, W, A, maskx, masky, cnt, roff, *bufs)
+        if nvs[0] >= 0:
+            break
+        cap = max(cap * 4, int(cnt.reshape(-1, 3).sum(axis=0).max()))  # counts are partial: grow fast
+    report(progress, cancel, 0.5, "collecting vertices")
+    nvx, nvy, nvz = (int(n) for n in nvs)
+    nv = nvx + nvy + nvz
+    p0 = np.concatenate([bufs[0][:nvx], bufs[1][:nvy], bufs[2][:nvz]])
+    tt = np.concatenate([bufs[3][:nvx], bufs[4][:nvy], bufs[5][:nvz]])
+    axis = np.repeat(np.array([0, 1, 2], np.int8), [nvx, nvy, nvz])
+    base = roff
+    base[:, :, 1] += nvx
+    base[:, :, 2] += nvx + nvy
+    report(progress, cancel, 0.6, "emitting triangles")
+    tri_table, ntri = mc_tables()
+    max_cells = (4 * nv) // 3 + 1
+    faces = np.empty((int(ntri.max()) * max_cells, 3), np.int32)
+    cells = np.empty(len(faces), np.int64)
+    m = _mc_triangles(B, A, nx, cnt, base, tri_table, ntri, faces, cells)
+    faces = faces[:m].copy()
+    cells = cells[:m].copy()
+    stride = np.array([1, nx, nx * ny], np.int64)
+    p1 = p0 + stride[axis]
+    report(progress, cancel, 1.0, "contour done")
+    return faces, p0, p1, tt.astype(np.float32, copy=False), cells, axis
+
+
+# ----------------------------------------------------------------------------- attribute resampling
+
+
+def _lerp(a: np.ndarray, p0, p1, t) -> np.ndarray:
+    a0 = a[p0]
+    a1 = a[p1]
+    if a.dtype.kind != "f":
+        a0 = a0.astype(np.float32)
+        a1 = a1.astype(np.float32)
+    tt = t.reshape((-1,) + (1,) * (a0.ndim - 1)).astype(a0.dtype, copy=False)
+    return a0 + (a1 - a0) * tt
+
+
+def interpolate_attrs(attrs: dict[str, np.ndarray], p0, p1, t) -> dict[str, np.ndarray]:
+    """Linear interpolation of flat attributes (n,) or (n, C) along edges ``p0 → p1`` at ``t``."""
+    return {k: _lerp(np.asarray(a), p0, p1, t) for k, a in attrs.items()}
+
+
+def _merge_endpoint_vertices(faces, p0, p1, t, n_points):
+    """Vertices that sit exactly on a source point (t == 0 or 1) are merged into one; triangles or
+    segments that collapse are dropped. Returns (faces, p0, p1, t, keep_faces_mask)."""
+    on0 = t == 0
+    on1 = t == 1
+    if not (on0.any() or on1.any()):
+        return faces, p0, p1, t, None
+    key = np.where(on0, p0, np.where(on1, p1, n_points + np.arange(len(p0))))
+    uniq, first_idx, inv = np.unique(key, return_index=True, return_inverse=True)
+    faces = inv[faces].astype(np.int32)
+    if faces.shape[1] == 3:
+        ok = (faces[:, 0] != faces[:, 1]) & (faces[:, 1] != faces[:, 2]) & (faces[:, 0] != faces[:, 2])
+    else:
+        ok = faces[:, 0] != faces[:, 1]
+    return faces[ok], p0[first_idx], p1[first_idx], t[first_idx], ok
+
+
+# ----------------------------------------------------------------------------- grids
+
+
+def _grid_time_slice(grid: _GridBase, a: np.ndarray, time_index: int | None) -> np.ndarray:
+    if grid.times is None:
+        return a
+    ti = 0 if time_index is None else int(time_index)
+    if not 0 <= ti < grid.n_times:
+        raise ValueError(f"time_index {ti} out of range [0, {grid.n_times})")
+    return a[:, :, :, ti]
+
+
+def contour_grid(grid: _GridBase, values: np.ndarray, iso: float = 0.0, *, time_index: int | None = None,
+                 progress=None, cancel=None, extra_point_data: dict | None = None) -> TriangleMesh:
+    """Marching cubes on any structured grid (ImageData, RectilinearGrid, StructuredGrid) with the
+    scalar ``values`` (grid-shaped, (nx, ny, nz)); every point attribute is interpolated onto the
+    contour vertices, every cell attribute copied onto the triangles cut from its cell.
+    ``extra_point_data`` adds flat (n,) or (n, C) arrays to resample (e.g. the implicit function)."""
+    vals = np.asarray(values)
+    if vals.shape != tuple(grid.dims):
+        raise DatasetError(f"contour: expected values of shape {grid.dims}, got {vals.shape}")
+    if sum(d > 1 for d in grid.dims) < 3:
+        raise DatasetError(f"contour: marching cubes needs a 3-D grid (every dim > 1), got dims {grid.dims}")
+    faces, p0, p1, t, cells, axis = marching_cubes(vals, iso, progress=progress, cancel=cancel)
+    n = grid.n_points
+    if isinstance(grid, ImageData) and not (t == 0).any() and not (t == 1).any():
+        verts = np.empty((len(p0), 3), np.float32)
+        _image_positions(p0, axis, t, grid.dims[0], grid.dims[1], grid.origin.astype(np.float64),
+                         grid.spacing.astype(np.float64), verts)
+    else:
+        faces, p0, p1, t, ok = _merge_endpoint_vertices(faces, p0, p1, t, n)
+        if ok is not None:
+            cells = cells[ok]
+        pts = grid.points
+        verts = _lerp(pts, p0, p1, t)
+    pd = {}
+    for k, a in grid.point_data.items():
+        pd[k] = _lerp(grid.flat(_grid_time_slice(grid, a, time_index)), p0, p1, t)
+    for k, a in (extra_point_data or {}).items():
+        pd[k] = _lerp(np.asarray(a), p0, p1, t)
+    cd = {k: grid.flat(_grid_time_slice(grid, a, time_index))[cells] for k, a in grid.cell_data.items()}
+    cd["source_cell"] = cells.astype(np.int64)
+    return TriangleMesh(verts, faces, point_data=pd, cell_data=cd)
+
+
+# ----------------------------------------------------------------------------- marching tetrahedra
+
+# VTK hexahedron corner → (dx, dy, dz)
+_HEX_XYZ = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0], [0, 0, 1], [1, 0, 1], [1, 1, 1], [0, 1, 1]])
+
+
+def _hex_to_tets_table() -> np.ndarray:
+    """The 6 tetrahedra of the Kuhn split of a VTK hexahedron along its diagonal 0–6 (each face is cut
+    along the diagonal through its corner nearest corner 0, so face-sharing hexes of a structured
+    grid agree); tets are positively oriented."""
+    lookup = {tuple(c): i for i, c in enumerate(_HEX_XYZ)}
+    tets = []
+    import itertools
+
+    for perm in itertools.permutations(range(3)):
+        p = np.zeros(3, int)
+        ids = [lookup[tuple(p)]]
+        for ax in perm:
+            p = p.copy()
+            p[ax] = 1
+            ids.append(lookup[tuple(p)])
+        a, b, c, d = (_HEX_XYZ[i] for i in ids)
+        if np.dot(np.cross(b - a, c - a), d - a) < 0:
+            ids[1], ids[2] = ids[2], ids[1]
+        tets.append(ids)
+    return np.array(tets)
+
+
+HEX_TETS = _hex_to_tets_table()
+
+
+def cells_to_tets(ug: UnstructuredGrid) -> tuple[np.ndarray, np.ndarray]:
+    """Tetrahedra (T,4) and their parent cell ids (T,) from the tetra and hexahedron cells of ``ug``
+    (hexahedra split into 6 tets along the 0–6 diagonal)."""
+    from .datasets import CellType
+
+    tets, parent = [], []
+    ids, conn = ug.cells_of_type(CellType.TETRA)
+    tets.append(conn)
+    parent.append(ids)
+    ids, conn = ug.cells_of_type(CellType.HEXAHEDRON)
+    if len(ids):
+        tets.append(conn[:, HEX_TETS].reshape(-1, 4))
+        parent.append(np.repeat(ids, 6))
+    return np.concatenate(tets).astype(np.int64), np.concatenate(parent).astype(np.int64)
+
+
+def _edge_vertices(ea, eb, values, iso):
+    """Unique crossed edges among (ea, eb) pairs; returns (inverse index per input, p0, p1, t)."""
+    lo = np.minimum(ea, eb)
+    hi = np.maximum(ea, eb)
+    n = int(max(lo.max(initial=0), hi.max(initial=0))) + 1
+    key = lo * n + hi
+    uniq, inv = np.unique(key, return_inverse=True)
+    p0 = uniq // n
+    p1 = uniq % n
+    v0 = values[p0].astype(np.float64)
+    v1 = values[p1].astype(np.float64)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = (iso - v0) / (v1 - v0)
+    t = np.where(np.isfinite(t), np.clip(t, 0.0, 1.0), 0.5)
+    return inv.reshape(ea.shape), p0, p1, t
+
+
+# for 4-bit tet cases: (above corners) → triangles as lists of edges (corner pairs)
+def _tet_case_table():
+    table = {}
+    for case in range(1, 15):
+        up = [c for c in range(4) if (case >> c) & 1]
+        dn = [c for c in range(4) if not (case >> c) & 1]
+        if len(up) == 1 or len(dn) == 1:
+            lone, others = (up[0], dn) if len(up) == 1 else (dn[0], up)
+            table[case] = [[(lone, others[0]), (lone, others[1]), (lone, others[2])]]
+        else:
+            a, b = up
+            c, d = dn
+            # quad a-c, a-d, b-d, b-c (a cycle around the quad)
+            table[case] = [[(a, c), (a, d), (b, d)], [(a, c), (b, d), (b, c)]]
+    return table
+
+
+_TET_CASES = _tet_case_table()
+
+
+def marching_tetrahedra(points: np.ndarray, tets: np.ndarray, values: np.ndarray, iso: float = 0.0):
+    """Contour linear tetrahedra. Returns ``(faces (M,3), p0, p1, t, tet_of_face (M,))``; triangles are
+    oriented with the normal towards increasing value."""
+    tets = np.asarray(tets, np.int64)
+    values = np.asarray(values)
+    vt = values[tets] > iso
+    case = (vt[:, 0].astype(np.int64) | (vt[:, 1] << 1) | (vt[:, 2] << 2) | (vt[:, 3] << 3))
+    ea, eb, src = [], [], []
+    for c, tris in _TET_CASES.items():
+        sel = np.flatnonzero(case == c)
+        if len(sel) == 0:
+            continue
+        for tri in tris:
+            ea.append(np.stack([tets[sel, u] for u, _ in tri], axis=1))
+            eb.append(np.stack([tets[sel, w] for _, w in tri], axis=1))
+            src.append(sel)
+    if not ea:
+        return np.zeros((0, 3), np.int32), np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros(0), np.zeros(0, np.int64)
+    ea = np.concatenate(ea)
+    eb = np.concatenate(eb)
+    src = np.concatenate(src)
+    faces, p0, p1, t = _edge_vertices(ea, eb, values, iso)
+    faces = faces.astype(np.int32)
+    # orientation: normal towards the above side of the tet
+    pts = np.asarray(points, np.float64)
+    pos = pts[p0] + (pts[p1] - pts[p0]) * t[:, None]
+    nrm = np.cross(pos[faces[:, 1]] - pos[faces[:, 0]], pos[faces[:, 2]] - pos[faces[:, 0]])
+    tv = pts[tets[src]]  # (M, 4, 3)
+    w = vt[src].astype(np.float64)
+    up = (tv * w[:, :, None]).sum(1) / np.maximum(w.sum(1), 1)[:, None]
+    dn = (tv * (1 - w)[:, :, None]).sum(1) / np.maximum((1 - w).sum(1), 1)[:, None]
+    flip = np.einsum("ij,ij->i", nrm, up - dn) < 0
+    faces[flip] = faces[flip][:, [0, 2, 1]]
+    return faces, p0, p1, t, src
+
+
+def marching_triangles(tris: np.ndarray, values: np.ndarray, iso: float = 0.0):
+    """Contour linear triangles into segments. Returns ``(segments (M,2), p0, p1, t, tri_of_segment)``."""
+    tris = np.asarray(tris, np.int64)
+    values = np.asarray(values)
+    up = values[tris] > iso
+    ea, eb, src = [], [], []
+    for (u, w, z) in ((0, 1, 2), (1, 2, 0), (2, 0, 1)):
+        # vertex u alone on its side: segment between edges (u,w) and (u,z)
+        sel = np.flatnonzero((up[:, u] != up[:, w]) & (up[:, u] != up[:, z]))
+        if len(sel):
+            ea.append(np.stack([tris[sel, u], tris[sel, u]], axis=1))
+            eb.append(np.stack([tris[sel, w], tris[sel, z]], axis=1))
+            src.append(sel)
+    if not ea:
+        return np.zeros((0, 2), np.int32), np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros(0), np.zeros(0, np.int64)
+    ea = np.concatenate(ea)
+    eb = np.concatenate(eb)
+    src = np.concatenate(src)
+    order = np.argsort(src, kind="stable")
+    ea, eb, src = ea[order], eb[order], src[order]
+    segs, p0, p1, t = _edge_vertices(ea, eb, values, iso)
+    return segs.astype(np.int32), p0, p1, t, src
+
+
+def _flat_attrs(ds) -> tuple[dict, dict]:
+    return dict(ds.point_data), dict(ds.cell_data)
+
+
+def contour_cells(ug: UnstructuredGrid, values: np.ndarray, iso: float = 0.0, *, progress=None, cancel=None,
+                  extra_point_data: dict | None = None):
+    """Contour an UnstructuredGrid: its tetra/hexahedron cells by marching tetrahedra (→ TriangleMesh);
+    when it has no volume cells, its triangle/quad cells by marching triangles (→ UnstructuredGrid of
+    lines). Point attributes are interpolated, cell attributes copied from the source cell."""
+    from .datasets import CellType
+
+    values = np.asarray(values).reshape(-1)
+    if len(values) != ug.n_points:
+        raise DatasetError(f"contour: expected {ug.n_points} values, got {len(values)}")
+    report(progress, cancel, 0.0, "marching tetrahedra")
+    tets, parent = cells_to_tets(ug)
+    extra = extra_point_data or {}
+    if len(tets):
+        faces, p0, p1, t, src = marching_tetrahedra(ug.points, tets, values, iso)
+        faces, p0, p1, t, ok = _merge_endpoint_vertices(faces, p0, p1, t, ug.n_points)
+        if ok is not None:
+            src = src[ok]
+        report(progress, cancel, 0.8, "resampling attributes")
+        cells = parent[src]
+        verts = _lerp(ug.points, p0, p1, t)
+        pd = interpolate_attrs({**ug.point_data, **extra}, p0, p1, t)
+        cd = {k: a[cells] for k, a in ug.cell_data.items()}
+        cd["source_cell"] = cells
+        report(progress, cancel, 1.0, "contour done")
+        return TriangleMesh(verts, faces, point_data=pd, cell_data=cd)
+    tris, tparent = [], []
+    ids, conn = ug.cells_of_type(CellType.TRIANGLE)
+    tris.append(conn)
+    tparent.append(ids)
+    ids, conn = ug.cells_of_type(CellType.QUAD)
+    if len(ids):
+        tris.append(conn[:, [[0, 1, 2], [0, 2, 3]]].reshape(-1, 3))
+        tparent.append(np.repeat(ids, 2))
+    tris = np.concatenate(tris)
+    tparent = np.concatenate(tparent).astype(np.int64)
+    if len(tris) == 0:
+        raise DatasetError("contour: the UnstructuredGrid has no tetra, hexahedron, triangle or quad cells")
+    return _lines_from_triangles(ug.points, tris, tparent, values, iso, ug.point_data, ug.cell_data, extra)
+
+
+def _lines_from_triangles(points, tris, parent, values, iso, point_data, cell_data, extra):
+    segs, p0, p1, t, src = marching_triangles(tris, values, iso)
+    segs, p0, p1, t, ok = _merge_endpoint_vertices(segs, p0, p1, t, len(points))
+    if ok is not None:
+        src = src[ok]
+    cells = parent[src]
+    verts = _lerp(np.asarray(points), p0, p1, t)
+    pd = interpolate_attrs({**point_data, **extra}, p0, p1, t)
+    cd = {k: a[cells] for k, a in cell_data.items()}
+    cd["source_cell"] = cells
+    return UnstructuredGrid.from_cells(verts, {"line": segs}, point_data=pd, cell_data=cd)
+
+
+def contour_mesh(mesh: TriangleMesh, values: np.ndarray, iso: float = 0.0, *, progress=None, cancel=None,
+                 extra_point_data: dict | None = None) -> UnstructuredGrid:
+    """Marching triangles on a TriangleMesh → UnstructuredGrid of line cells (polyline curves)."""
+    values = np.asarray(values).reshape(-1)
+    if len(values) != mesh.n_points:
+        raise DatasetError(f"contour: expected {mesh.n_points} values, got {len(values)}")
+    report(progress, cancel, 0.0, "marching triangles")
+    out = _lines_from_triangles(mesh.vertices, mesh.faces, np.arange(mesh.n_faces), values, iso,
+                                mesh.point_data, mesh.cell_data, extra_point_data or {})
+    report(progress, cancel, 1.0, "contour done")
+    return out
+
+
+def isosurface(dataset, scalar: str | None = None, value: float = 0.0, *, time_index: int | None = None,
+               progress=None, cancel=None):
+    """Contour the point scalar ``scalar`` (default: the dataset's only scalar) at ``value``:
+    grids → TriangleMesh (marching cubes), UnstructuredGrid volume cells → TriangleMesh (marching
+    tetrahedra), TriangleMesh → UnstructuredGrid of lines (marching triangles)."""
+    name = scalar or dataset.default_scalar()
+    kind, a = dataset.attribute(name)
+    if kind != "point":
+        raise DatasetError(f"isosurface: {name!r} is a cell attribute; contouring needs a point attribute")
+    if isinstance(dataset, _GridBase):
+        a = _grid_time_slice(dataset, a, time_index)
+        if a.ndim != 3:
+            raise DatasetError(f"isosurface: {name!r} has {a.shape[-1]} components; need a scalar")
+        return contour_grid(dataset, a, value, time_index=time_index, progress=progress, cancel=cancel)
+    if a.ndim != 1:
+        raise DatasetError(f"isosurface: {name!r} has {a.shape[1]} components; need a scalar")
+    if isinstance(dataset, UnstructuredGrid):
+        return contour_cells(dataset, a, value, progress=progress, cancel=cancel)
+    if isinstance(dataset, TriangleMesh):
+        return contour_mesh(dataset, a, value, progress=progress, cancel=cancel)
+    raise DatasetError(f"isosurface: cannot contour a {type(dataset).__name__}")

@@ -1,0 +1,352 @@
+"""Cutting (Telea, *Data Visualization*, ch. 8): bricks (VOI), axis slices, implicit-function cuts,
+plus the helpers that turn their results into drawable geometry.
+
+Every function returns a new dataset; none modifies its input. Long ones take ``progress`` /
+``cancel`` (see :mod:`algorithms.progress`).
+
+Index conventions: grid arrays are ``a[i, j, k]`` (i along x); index extents are inclusive.
+"""
+from __future__ import annotations
+
+from typing import Callable, Mapping, Sequence
+
+import numpy as np
+
+from .contour import contour_cells, contour_grid, contour_mesh
+from .datasets import (CellType, DatasetError, ImageData, PointCloud, RectilinearGrid, StructuredGrid,
+                       TriangleMesh, UnstructuredGrid, _GridBase)
+from .progress import report
+
+__all__ = [
+    "extract_brick",
+    "slice_axis",
+    "slice_axes",
+    "point_to_cell",
+    "grid_surface",
+    "brick_outline",
+    "outer_faces",
+    "cut",
+    "evaluate_implicit",
+]
+
+_AXES = {"x": 0, "y": 1, "z": 2, "i": 0, "j": 1, "k": 2, 0: 0, 1: 1, 2: 2}
+
+
+# ----------------------------------------------------------------------------- brick / VOI
+
+
+def _extent(name: str, ext, n: int, clamp: bool) -> tuple[int, int]:
+    if ext is None:
+        return 0, n - 1
+    try:
+        lo, hi = (int(e) for e in ext)
+    except (TypeError, ValueError):
+        raise ValueError(f"extract_brick: extent {name} must be a pair (lo, hi) of integers, got {ext!r}") from None
+    if lo > hi:
+        raise ValueError(f"extract_brick: extent {name}=({lo}, {hi}) is inverted (lo > hi)")
+    if clamp:
+        lo, hi = max(lo, 0), min(hi, n - 1)
+        if lo > hi:
+            raise ValueError(f"extract_brick: extent {name} lies outside [0, {n - 1}]")
+    elif lo < 0 or hi > n - 1:
+        raise ValueError(f"extract_brick: extent {name}=({lo}, {hi}) out of range [0, {n - 1}]")
+    return lo, hi
+
+
+def _strides(stride) -> tuple[int, int, int]:
+    s = (stride,) * 3 if np.isscalar(stride) else tuple(stride)
+    if len(s) != 3 or any(int(v) != v or v < 1 for v in s):
+        raise ValueError(f"extract_brick: stride must be a positive integer or three of them, got {stride!r}")
+    return tuple(int(v) for v in s)
+
+
+def _take3(a: np.ndarray, idx: Sequence[np.ndarray]) -> np.ndarray:
+    return np.ascontiguousarray(a[np.ix_(*idx)]) if a.ndim == 3 else a[np.ix_(*idx)]
+
+
+def extract_brick(grid: _GridBase, i=None, j=None, k=None, stride=1, *, clamp: bool = False) -> _GridBase:
+    """The sub-grid of points ``i0..i1 × j0..j1 × k0..k1`` (inclusive; ``None`` = the whole axis),
+    keeping every ``stride``-th point from the low end (``i1`` itself is kept only when
+    ``(i1 - i0) % stride == 0``, as in VTK's extract-VOI).
+
+    Same type and dimensionality out. ImageData: origin moves to point (i0, j0, k0), spacing is
+    multiplied by the stride. Point attributes: the sampled points. Cell attributes: output cell
+    ``a`` along an axis spans source points ``idx[a] .. idx[a+1]`` and takes the value of the first
+    source cell of that span (cell ``idx[a]``); with stride 1 this is exactly the sub-block of cells
+    ``i0 .. i1-1``. An axis reduced to one point keeps the cell layer ``min(i0, ncells-1)``.
+    The time axis (if any) is kept whole. Out-of-range extents raise ``ValueError`` unless
+    ``clamp=True``; inverted extents always raise.
+    """
+    if not isinstance(grid, _GridBase):
+        raise DatasetError(f"extract_brick: needs ImageData, RectilinearGrid or StructuredGrid, got {type(grid).__name__}")
+    st = _strides(stride)
+    exts = [_extent(nm, e, n, clamp) for nm, e, n in zip("ijk", (i, j, k), grid.dims)]
+    pidx = [np.arange(lo, hi + 1, s) for (lo, hi), s in zip(exts, st)]
+    ncell = grid.cell_dims
+    cidx = []
+    for ax, p in enumerate(pidx):
+        if len(p) > 1:
+            cidx.append(p[:-1])
+        else:
+            cidx.append(np.array([min(int(p[0]), ncell[ax] - 1)]))
+    pd = {nm: _take3(a, pidx) for nm, a in grid.point_data.items()}
+    cd = {nm: _take3(a, cidx) for nm, a in grid.cell_data.items()}
+    return _same_grid(grid, pidx, pd, cd, st, grid.times)
+
+
+def _same_grid(grid, pidx, pd, cd, st=(1, 1, 1), times=None):
+    if isinstance(grid, ImageData):
+        origin = grid.origin + np.array([p[0] for p in pidx]) * grid.spacing
+        return ImageData(tuple(len(p) for p in pidx), origin, grid.spacing * np.array(st), pd, cd, times)
+    if isinstance(grid, RectilinearGrid):
+        return RectilinearGrid(*(grid.coords[a][pidx[a]] for a in range(3)), pd, cd, times)
+    return StructuredGrid(grid.grid_points[np.ix_(*pidx)], pd, cd, times)
+
+
+# ----------------------------------------------------------------------------- slicing
+
+
+def point_to_cell(grid: _GridBase, a: np.ndarray) -> np.ndarray:
+    """Point attribute → cell attribute: the mean of each cell's corner values (axes of size 1 are
+    not averaged). Integer data gives float32."""
+    out = np.asarray(a)
+    if out.dtype.kind != "f":
+        out = out.astype(np.float32)
+    for ax in range(3):
+        n = grid.dims[ax]
+        if n > 1:
+            lo = np.take(out, np.arange(n - 1), axis=ax)
+            hi = np.take(out, np.arange(1, n), axis=ax)
+            out = 0.5 * (lo + hi)
+    return out.astype(np.asarray(a).dtype if np.asarray(a).dtype.kind == "f" else np.float32)
+
+
+def _index_for(spec, n: int, axis: str) -> int:
+    if spec is None or (isinstance(spec, str) and spec == "middle"):
+        return (n - 1) // 2
+    try:
+        v = int(spec)
+    except (TypeError, ValueError):
+        raise ValueError(f"slice: index for axis {axis!r} must be an integer or 'middle', got {spec!r}") from None
+    if v != spec and not isinstance(spec, str):
+        raise ValueError(f"slice: index for axis {axis!r} must be an integer, got {spec!r}")
+    if not 0 <= v < n:
+        raise ValueError(f"slice: index {v} on axis {axis!r} out of range [0, {n - 1}]")
+    return v
+
+
+def slice_axes(grid: _GridBase, indices: Mapping[str, int | str | None]) -> _GridBase:
+    """Fix one or more axes (``'x'``/``'y'``/``'z'`` point index, ``'t'`` time step; value an int or
+    ``'middle'``): each fixed spatial axis leaves a grid with that dim = 1 (d → d−1; two axes → a
+    curve), a fixed ``'t'`` leaves one time step (no time axis).
+
+    Point attributes are copied. Cell attributes of the result are made from its point attributes
+    (point → cell averaging, same names); a source cell attribute whose name is not a point
+    attribute keeps the source cell layer next to the slice (index ``min(c, ncells-1)``).
+    """
+    if not isinstance(grid, _GridBase):
+        raise DatasetError(f"slice: needs a structured grid, got {type(grid).__name__}")
+    if not indices:
+        raise ValueError("slice: give at least one axis")
+    ext: list = [None, None, None]
+    tsel = None
+    for key, spec in indices.items():
+        key_l = key.lower() if isinstance(key, str) else key
+        if key_l == "t":
+            if grid.times is None:
+                raise ValueError("slice: the grid has no time axis")
+            tsel = _index_for(spec, grid.n_times, "t")
+            continue
+        if key_l not in _AXES:
+            raise ValueError(f"slice: unknown axis {key!r} (use x, y, z or t)")
+        ax = _AXES[key_l]
+        c = _index_for(spec, grid.dims[ax], "xyz"[ax])
+        ext[ax] = (c, c)
+    out = extract_brick(grid, *ext)
+    pd = dict(out.point_data)
+    cd_src = dict(out.cell_data)
+    times = out.times
+    if tsel is not None:
+        pd = {nm: a[:, :, :, tsel] for nm, a in pd.items()}
+        cd_src = {nm: a[:, :, :, tsel] for nm, a in cd_src.items()}
+        times = None
+    tmp = _same_grid(out, [np.arange(d) for d in out.dims], pd, {}, times=times)
+    cd = {nm: point_to_cell(tmp, a) for nm, a in pd.items()}
+    for nm, a in cd_src.items():
+        cd.setdefault(nm, a)
+    return _same_grid(out, [np.arange(d) for d in out.dims], pd, cd, times=times)
+
+
+def slice_axis(grid: _GridBase, axis: str = "z", index: int | str = "middle") -> _GridBase:
+    """One axis slice (see :func:`slice_axes`); ``index='middle'`` takes ``(n-1)//2``."""
+    return slice_axes(grid, {axis: index})
+
+
+# ----------------------------------------------------------------------------- drawable geometry
+
+
+def _flat_ids(dims) -> np.ndarray:
+    return np.arange(int(np.prod(dims))).reshape(dims, order="F")
+
+
+def grid_surface(grid: _GridBase, *, time_index: int | None = None) -> TriangleMesh:
+    """A grid with exactly one dim == 1 (a slice, or one face of a brick) → TriangleMesh over its
+    points (two triangles per quad), point attributes copied, each cell attribute copied onto its two
+    triangles; time-dependent attributes take step ``time_index`` (default 0)."""
+    if not isinstance(grid, _GridBase):
+        raise DatasetError(f"grid_surface: needs a structured grid, got {type(grid).__name__}")
+    flat_axes = [a for a in range(3) if grid.dims[a] == 1]
+    if len(flat_axes) != 1:
+        raise DatasetError(f"grid_surface: needs a grid with exactly one dim of size 1, got dims {grid.dims}")
+    a, b = [ax for ax in range(3) if ax != flat_axes[0]]
+    ids = _flat_ids(grid.dims).squeeze(axis=flat_axes[0])  # (na, nb)
+    q00, q10, q11, q01 = ids[:-1, :-1], ids[1:, :-1], ids[1:, 1:], ids[:-1, 1:]
+    quads = np.stack([x.reshape(-1, order="F") for x in (q00, q10, q11, q01)], axis=1)
+    faces = np.concatenate([quads[:, [0, 1, 2]], quads[:, [0, 2, 3]]], axis=0)
+    nq = len(quads)
+    tri_cell = np.concatenate([np.arange(nq), np.arange(nq)])
+    order = np.argsort(tri_cell, kind="stable")
+    faces, tri_cell = faces[order], tri_cell[order]
+
+    def tsl(arr):
+        if grid.times is None:
+            return arr
+        return arr[:, :, :, 0 if time_index is None else int(time_index)]
+
+    pd = {nm: grid.flat(tsl(v)) for nm, v in grid.point_data.items()}
+    cd = {nm: grid.flat(tsl(v))[tri_cell] for nm, v in grid.cell_data.items()}
+    return TriangleMesh(grid.points, faces, point_data=pd, cell_data=cd)
+
+
+_BOX_EDGES = [(0, 1), (2, 3), (4, 5), (6, 7), (0, 2), (1, 3), (4, 6), (5, 7), (0, 4), (1, 5), (2, 6), (3, 7)]
+
+
+def brick_outline(grid: _GridBase, i=None, j=None, k=None) -> UnstructuredGrid:
+    """The wireframe of a grid's index extent (default: the whole grid): the 12 box edges as line
+    cells (ImageData / RectilinearGrid: 8 corner points, 12 segments; StructuredGrid: each edge is
+    the polyline through the grid points along it)."""
+    if not isinstance(grid, _GridBase):
+        raise DatasetError(f"brick_outline: needs a structured grid, got {type(grid).__name__}")
+    exts = [_extent(nm, e, n, False) for nm, e, n in zip("ijk", (i, j, k), grid.dims)]
+    corners = np.array([[exts[0][c & 1], exts[1][(c >> 1) & 1], exts[2][(c >> 2) & 1]] for c in range(8)])
+    if not isinstance(grid, StructuredGrid):
+        coords = [grid.axis_coords(a) for a in range(3)]
+        pts = np.array([[coords[a][corners[c, a]] for a in range(3)] for c in range(8)])
+        return UnstructuredGrid.from_cells(pts, {"line": np.array(_BOX_EDGES)})
+    pts, lines = [], []
+    off = 0
+    for a, b in _BOX_EDGES:
+        ca, cb = corners[a], corners[b]
+        ax = int(np.flatnonzero(ca != cb)[0]) if np.any(ca != cb) else 0
+        steps = np.arange(ca[ax], cb[ax] + 1)
+        idx = np.repeat(ca[None, :], len(steps), axis=0)
+        idx[:, ax] = steps
+        pts.append(grid.grid_points[idx[:, 0], idx[:, 1], idx[:, 2]])
+        n = len(steps)
+        if n > 1:
+            lines.append(np.stack([np.arange(n - 1), np.arange(1, n)], axis=1) + off)
+        off += n
+    return UnstructuredGrid.from_cells(np.concatenate(pts), {"line": np.concatenate(lines) if lines else np.zeros((0, 2))})
+
+
+# outward faces in VTK vertex order
+_HEX_FACES = np.array([[0, 3, 2, 1], [4, 5, 6, 7], [0, 1, 5, 4], [1, 2, 6, 5], [2, 3, 7, 6], [3, 0, 4, 7]])
+_TET_FACES = np.array([[0, 2, 1], [0, 1, 3], [1, 2, 3], [0, 3, 2]])
+
+
+def outer_faces(ug: UnstructuredGrid) -> TriangleMesh:
+    """The boundary of the volume cells of ``ug``: faces of hexahedra / tetrahedra used by exactly one
+    cell, as a TriangleMesh (quads split in two), outward oriented for positively oriented cells;
+    triangle and quad cells are boundary by themselves. Point attributes are copied (points are
+    compacted), each face carries its cell's attributes and ``source_cell``."""
+    if not isinstance(ug, UnstructuredGrid):
+        raise DatasetError(f"outer_faces: needs an UnstructuredGrid, got {type(ug).__name__}")
+    tris, owner = [], []
+    hid, hconn = ug.cells_of_type(CellType.HEXAHEDRON)
+    if len(hid):
+        q = hconn[:, _HEX_FACES].reshape(-1, 4)
+        qo = np.repeat(hid, 6)
+        key = np.sort(q, axis=1)
+        _, inv, cnt = np.unique(key, axis=0, return_inverse=True, return_counts=True)
+        keep = cnt[inv.reshape(-1)] == 1
+        q, qo = q[keep], qo[keep]
+        tris += [q[:, [0, 1, 2]], q[:, [0, 2, 3]]]
+        owner += [qo, qo]
+    tid, tconn = ug.cells_of_type(CellType.TETRA)
+    if len(tid):
+        f = tconn[:, _TET_FACES].reshape(-1, 3)
+        fo = np.repeat(tid, 4)
+        key = np.sort(f, axis=1)
+        _, inv, cnt = np.unique(key, axis=0, return_inverse=True, return_counts=True)
+        keep = cnt[inv.reshape(-1)] == 1
+        tris.append(f[keep])
+        owner.append(fo[keep])
+    sid, sconn = ug.cells_of_type(CellType.TRIANGLE)
+    if len(sid):
+        tris.append(sconn)
+        owner.append(sid)
+    qid, qconn = ug.cells_of_type(CellType.QUAD)
+    if len(qid):
+        tris += [qconn[:, [0, 1, 2]], qconn[:, [0, 2, 3]]]
+        owner += [qid, qid]
+    if tris:
+        faces = np.concatenate(tris).astype(np.int64)
+        own = np.concatenate(owner).astype(np.int64)
+        order = np.argsort(own, kind="stable")
+        faces, own = faces[order], own[order]
+    else:
+        faces, own = np.zeros((0, 3), np.int64), np.zeros(0, np.int64)
+    used, inv = np.unique(faces.reshape(-1), return_inverse=True)
+    faces = inv.reshape(-1, 3)
+    pd = {nm: a[used] for nm, a in ug.point_data.items()}
+    cd = {nm: a[own] for nm, a in ug.cell_data.items()}
+    cd["source_cell"] = own
+    return TriangleMesh(ug.points[used], faces, point_data=pd, cell_data=cd)
+
+
+# ----------------------------------------------------------------------------- implicit cuts
+
+
+def evaluate_implicit(dataset, phi: Callable) -> np.ndarray:
+    """φ on the points of ``dataset``: grid-shaped (nx, ny, nz) for grids, flat (N,) otherwise.
+    ImageData / RectilinearGrid are evaluated from their axis vectors when φ supports it."""
+    if isinstance(dataset, (ImageData, RectilinearGrid)) and hasattr(phi, "on_axes"):
+        return phi.on_axes(*(dataset.axis_coords(a) for a in range(3)))
+    vals = np.asarray(phi(np.asarray(dataset.points, np.float64)), np.float64).reshape(-1)
+    if len(vals) != dataset.n_points:
+        raise DatasetError(f"cut: the implicit function returned {len(vals)} values for {dataset.n_points} points")
+    if isinstance(dataset, _GridBase):
+        return vals.reshape(dataset.dims, order="F")
+    return vals
+
+
+def cut(dataset, phi: Callable, *, value: float = 0.0, time_index: int | None = None, progress=None, cancel=None):
+    """Cut ``dataset`` with the implicit function ``phi`` (any callable (N,3) → (N,)): evaluate φ on
+    the source points and contour φ = ``value``, resampling every source point attribute onto the
+    cut by linear interpolation along the crossed edges (cell attributes: copied from the cut cell,
+    plus ``source_cell``).
+
+    * ImageData / RectilinearGrid / StructuredGrid → TriangleMesh (marching cubes)
+    * UnstructuredGrid with tetra / hexahedra → TriangleMesh (marching tetrahedra; hexes in 6 tets)
+    * UnstructuredGrid with only triangles / quads, TriangleMesh → UnstructuredGrid of line cells
+      (marching triangles)
+    """
+    report(progress, cancel, 0.0, "evaluating the implicit function")
+    if isinstance(dataset, PointCloud):
+        raise DatasetError("cut: a PointCloud has no cells to cut; use probe or select_points instead")
+    vals = evaluate_implicit(dataset, phi)
+    report(progress, cancel, 0.2, "contouring")
+    sub = _sub(progress, 0.2, 1.0)
+    if isinstance(dataset, _GridBase):
+        return contour_grid(dataset, vals, value, time_index=time_index, progress=sub, cancel=cancel)
+    if isinstance(dataset, UnstructuredGrid):
+        return contour_cells(dataset, vals, value, progress=sub, cancel=cancel)
+    if isinstance(dataset, TriangleMesh):
+        return contour_mesh(dataset, vals, value, progress=sub, cancel=cancel)
+    raise DatasetError(f"cut: cannot cut a {type(dataset).__name__}")
+
+
+def _sub(progress, lo, hi):
+    if progress is None:
+        return None
+    return lambda f, msg="": progress(lo + (hi - lo) * f, msg)

@@ -1,0 +1,153 @@
+"""Implicit functions φ(x, y, z) for cutting: the cut surface is φ = 0.
+
+Each is a callable ``phi(points (N,3)) -> (N,) float64``, vectorized. Plane, sphere, cylinder and box
+are signed distances (negative inside / below), so linear interpolation along grid edges places the
+cut accurately; the quadric is the raw polynomial (VTK's coefficient order).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .datasets import DatasetError
+
+__all__ = ["ImplicitFunction", "Plane", "Sphere", "Cylinder", "Quadric", "Box"]
+
+
+def _pts(points) -> np.ndarray:
+    p = np.asarray(points, dtype=np.float64)
+    if p.ndim != 2 or p.shape[1] != 3:
+        raise DatasetError(f"implicit function: expected points of shape (N, 3), got {p.shape}")
+    return p
+
+
+def _vec(name, v, n=3) -> np.ndarray:
+    a = np.asarray(v, dtype=np.float64).reshape(-1)
+    if a.shape != (n,) or not np.isfinite(a).all():
+        raise ValueError(f"{name}: expected {n} finite numbers, got {v!r}")
+    return a
+
+
+class ImplicitFunction:
+    """Base class: subclasses implement :meth:`eval_xyz` on broadcastable coordinate arrays, so a
+    uniform or rectilinear grid is evaluated from its three axis vectors without building every point."""
+
+    def eval_xyz(self, x, y, z) -> np.ndarray:  # pragma: no cover - overridden
+        raise NotImplementedError
+
+    def __call__(self, points) -> np.ndarray:
+        p = _pts(points)
+        return np.asarray(self.eval_xyz(p[:, 0], p[:, 1], p[:, 2]), np.float64)
+
+    def on_axes(self, x, y, z) -> np.ndarray:
+        """φ on the tensor grid of axis coordinates: (len(x), len(y), len(z)), Fortran-ordered."""
+        X = np.asarray(x, np.float64)[:, None, None]
+        Y = np.asarray(y, np.float64)[None, :, None]
+        Z = np.asarray(z, np.float64)[None, None, :]
+        out = np.broadcast_to(self.eval_xyz(X, Y, Z), (X.shape[0], Y.shape[1], Z.shape[2]))
+        return np.asfortranarray(out, dtype=np.float64)
+
+
+class Plane(ImplicitFunction):
+    """φ = (A x + B y + C z + D) / |(A, B, C)|: the signed distance to the plane (positive on the
+    normal's side)."""
+
+    def __init__(self, A: float, B: float, C: float, D: float = 0.0):
+        n = _vec("Plane normal", (A, B, C))
+        ln = float(np.linalg.norm(n))
+        if ln == 0:
+            raise ValueError("Plane: the normal (A, B, C) must not be zero")
+        self.coeffs = np.array([A, B, C, D], np.float64)
+        self.normal = n / ln
+        self.offset = float(D) / ln
+
+    @classmethod
+    def from_point_normal(cls, point, normal) -> "Plane":
+        p, n = _vec("point", point), _vec("normal", normal)
+        return cls(n[0], n[1], n[2], -float(n @ p))
+
+    def eval_xyz(self, x, y, z):
+        n = self.normal
+        return n[0] * x + n[1] * y + n[2] * z + self.offset
+
+    def __repr__(self) -> str:
+        return f"Plane({', '.join(f'{c:g}' for c in self.coeffs)})"
+
+
+class Sphere(ImplicitFunction):
+    """φ = |x − c| − R."""
+
+    def __init__(self, center, radius: float):
+        self.center = _vec("Sphere center", center)
+        self.radius = float(radius)
+        if not self.radius > 0:
+            raise ValueError(f"Sphere: radius must be > 0, got {radius}")
+
+    def eval_xyz(self, x, y, z):
+        c = self.center
+        return np.sqrt((x - c[0]) ** 2 + (y - c[1]) ** 2 + (z - c[2]) ** 2) - self.radius
+
+    def __repr__(self) -> str:
+        return f"Sphere(center={tuple(self.center)}, R={self.radius:g})"
+
+
+class Cylinder(ImplicitFunction):
+    """Infinite cylinder: φ = distance to the axis line (through ``point`` along ``axis``) − R."""
+
+    def __init__(self, point, axis, radius: float):
+        self.point = _vec("Cylinder point", point)
+        a = _vec("Cylinder axis", axis)
+        ln = float(np.linalg.norm(a))
+        if ln == 0:
+            raise ValueError("Cylinder: the axis must not be zero")
+        self.axis = a / ln
+        self.radius = float(radius)
+        if not self.radius > 0:
+            raise ValueError(f"Cylinder: radius must be > 0, got {radius}")
+
+    def eval_xyz(self, x, y, z):
+        dx, dy, dz = x - self.point[0], y - self.point[1], z - self.point[2]
+        a = self.axis
+        along = dx * a[0] + dy * a[1] + dz * a[2]
+        rx, ry, rz = dx - along * a[0], dy - along * a[1], dz - along * a[2]
+        return np.sqrt(rx * rx + ry * ry + rz * rz) - self.radius
+
+    def __repr__(self) -> str:
+        return f"Cylinder(point={tuple(self.point)}, axis={tuple(self.axis)}, R={self.radius:g})"
+
+
+class Quadric(ImplicitFunction):
+    """φ = a0 x² + a1 y² + a2 z² + a3 xy + a4 yz + a5 xz + a6 x + a7 y + a8 z + a9 (VTK's order)."""
+
+    def __init__(self, *coeffs):
+        if len(coeffs) == 1 and np.ndim(coeffs[0]) == 1:
+            coeffs = tuple(coeffs[0])
+        self.coeffs = _vec("Quadric coefficients", coeffs, 10)
+
+    def eval_xyz(self, x, y, z):
+        a = self.coeffs
+        return (a[0] * x * x + a[1] * y * y + a[2] * z * z + a[3] * x * y + a[4] * y * z + a[5] * x * z
+                + a[6] * x + a[7] * y + a[8] * z + a[9])
+
+    def __repr__(self) -> str:
+        return f"Quadric({', '.join(f'{c:g}' for c in self.coeffs)})"
+
+
+class Box(ImplicitFunction):
+    """Signed distance to the axis-aligned box [min, max] (negative inside)."""
+
+    def __init__(self, bmin, bmax):
+        self.min = _vec("Box min", bmin)
+        self.max = _vec("Box max", bmax)
+        if np.any(self.max <= self.min):
+            raise ValueError(f"Box: max {tuple(self.max)} must exceed min {tuple(self.min)} on every axis")
+
+    def eval_xyz(self, x, y, z):
+        c = 0.5 * (self.min + self.max)
+        h = 0.5 * (self.max - self.min)
+        qx, qy, qz = np.abs(x - c[0]) - h[0], np.abs(y - c[1]) - h[1], np.abs(z - c[2]) - h[2]
+        outside = np.sqrt(np.maximum(qx, 0) ** 2 + np.maximum(qy, 0) ** 2 + np.maximum(qz, 0) ** 2)
+        inside = np.minimum(np.maximum(np.maximum(qx, qy), qz), 0.0)
+        return outside + inside
+
+    def __repr__(self) -> str:
+        return f"Box(min={tuple(self.min)}, max={tuple(self.max)})"

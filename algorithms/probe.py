@@ -1,0 +1,348 @@
+"""Generalized cutting / probing: resample a source dataset's attributes on an arbitrary target.
+
+``probe(source, target)`` interpolates every source attribute at the target's points (or cell
+centers) and returns the target with the new attributes plus ``valid`` (uint8: 1 where the
+location lies inside the source, 0 outside). Outside values are NaN, never silently zero.
+
+Interpolation: trilinear on ImageData / RectilinearGrid; on StructuredGrid and UnstructuredGrid
+volume cells, barycentric (linear) in tetrahedra (hexahedra split into 6 tets), found with a
+uniform bin grid over the tets' bounding boxes. Source cell attributes are sampled as the value of
+the containing cell (piecewise constant).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .contour import HEX_TETS, cells_to_tets
+from .datasets import (DatasetError, ImageData, PointCloud, RectilinearGrid, StructuredGrid,
+                       TriangleMesh, UnstructuredGrid, _GridBase)
+from .progress import report
+
+try:
+    from numba import njit
+except ImportError:  # pragma: no cover
+    njit = None
+
+__all__ = ["probe", "cell_centers", "with_attributes", "locate_in_tets"]
+
+_EPS = 1e-6
+
+
+# ----------------------------------------------------------------------------- helpers
+
+
+def with_attributes(ds, point_data=None, cell_data=None):
+    """A copy of ``ds`` (same geometry) with ``point_data`` / ``cell_data`` replaced (``None`` keeps)."""
+    pd = ds.point_data if point_data is None else point_data
+    cd = ds.cell_data if cell_data is None else cell_data
+    if isinstance(ds, PointCloud):
+        return ds.replace(point_data=pd)
+    if isinstance(ds, TriangleMesh):
+        return ds.replace(point_data=pd, cell_data=cd)
+    if isinstance(ds, ImageData):
+        return ds.replace(point_data=pd, cell_data=cd)
+    if isinstance(ds, RectilinearGrid):
+        return RectilinearGrid(*ds.coords, point_data=pd, cell_data=cd, times=ds.times)
+    if isinstance(ds, StructuredGrid):
+        return StructuredGrid(ds.grid_points, point_data=pd, cell_data=cd, times=ds.times)
+    if isinstance(ds, UnstructuredGrid):
+        return UnstructuredGrid(ds.points, ds.cell_types, ds.connectivity, ds.offsets, pd, cd)
+    raise DatasetError(f"cannot attach attributes to a {type(ds).__name__}")
+
+
+def cell_centers(ds) -> np.ndarray:
+    """(n_cells, 3) float64 cell centers (grids: flat, x fastest)."""
+    if isinstance(ds, _GridBase):
+        if isinstance(ds, StructuredGrid):
+            gp = ds.grid_points
+        else:
+            ax = [np.asarray(ds.axis_coords(a), np.float64) for a in range(3)]
+            gp = np.stack(np.meshgrid(*ax, indexing="ij"), axis=-1)
+        from .cutting import point_to_cell
+
+        c = point_to_cell(ds, gp.astype(np.float64))
+        return c.reshape(-1, 3, order="F")
+    if isinstance(ds, TriangleMesh):
+        return ds.vertices.astype(np.float64)[ds.faces].mean(axis=1)
+    if isinstance(ds, UnstructuredGrid):
+        out = np.zeros((ds.n_cells, 3))
+        pts = ds.points.astype(np.float64)
+        for _, ids, conn in ds.cell_blocks():
+            out[ids] = pts[conn].mean(axis=1)
+        return out
+    raise DatasetError(f"{type(ds).__name__} has no cells")
+
+
+def _time(ds, a, time_index):
+    if isinstance(ds, _GridBase) and ds.times is not None:
+        ti = 0 if time_index is None else int(time_index)
+        if not 0 <= ti < ds.n_times:
+            raise ValueError(f"probe: time_index {ti} out of range [0, {ds.n_times})")
+        return a[:, :, :, ti]
+    return a
+
+
+def _nan_fill(vals: np.ndarray, valid: np.ndarray) -> np.ndarray:
+    out = vals.astype(np.float64 if vals.dtype == np.float64 else np.float32, copy=True)
+    out[~valid] = np.nan
+    return out
+
+
+# ----------------------------------------------------------------------------- grid sources
+
+
+def _axis_locate(coords: np.ndarray, x: np.ndarray, uniform: tuple | None):
+    """(i0, frac, valid) of coordinates x along one axis."""
+    n = len(coords)
+    if uniform is not None:
+        o, s = uniform
+        u = (x - o) / s
+        tol = _EPS * max(n - 1, 1)
+        valid = (u >= -tol) & (u <= (n - 1) + tol)
+        if n == 1:
+            return np.zeros(len(x), np.int64), np.zeros(len(x)), np.abs(u) <= tol
+        i0 = np.clip(np.floor(u), 0, n - 2).astype(np.int64)
+        return i0, np.clip(u - i0, 0.0, 1.0), valid
+    span = coords[-1] - coords[0] if n > 1 else 1.0
+    tol = _EPS * span
+    valid = (x >= coords[0] - tol) & (x <= coords[-1] + tol)
+    if n == 1:
+        return np.zeros(len(x), np.int64), np.zeros(len(x)), valid
+    i0 = np.clip(np.searchsorted(coords, x, side="right") - 1, 0, n - 2).astype(np.int64)
+    f = (x - coords[i0]) / (coords[i0 + 1] - coords[i0])
+    return i0, np.clip(f, 0.0, 1.0), valid
+
+
+def _probe_rect(src, q: np.ndarray, time_index):
+    locs = []
+    for a in range(3):
+        uni = (float(src.origin[a]), float(src.spacing[a])) if isinstance(src, ImageData) else None
+        locs.append(_axis_locate(np.asarray(src.axis_coords(a), np.float64), q[:, a], uni))
+    valid = locs[0][2] & locs[1][2] & locs[2][2]
+    dims = src.dims
+    out = {}
+    for nm, arr in src.point_data.items():
+        a = _time(src, arr, time_index)
+        acc = None
+        for c in range(8):
+            idx, w = [], np.ones(len(q))
+            for ax in range(3):
+                i0, f, _ = locs[ax]
+                hi = (c >> ax) & 1
+                if dims[ax] == 1:
+                    if hi:
+                        w = w * 0.0
+                    idx.append(i0)
+                else:
+                    idx.append(i0 + hi)
+                    w = w * (f if hi else 1.0 - f)
+            v = a[idx[0], idx[1], idx[2]].astype(np.float64)
+            term = v * w.reshape((-1,) + (1,) * (v.ndim - 1))
+            acc = term if acc is None else acc + term
+        out[nm] = _nan_fill(acc.astype(np.float32) if arr.dtype != np.float64 else acc, valid)
+    cd = src.cell_dims
+    for nm, arr in src.cell_data.items():
+        a = _time(src, arr, time_index)
+        idx = []
+        for ax in range(3):
+            i0, f, _ = locs[ax]
+            ci = np.where(f >= 1.0, i0 + 1, i0) if dims[ax] > 1 else i0
+            idx.append(np.clip(ci, 0, cd[ax] - 1))
+        out.setdefault(nm, _nan_fill(a[idx[0], idx[1], idx[2]], valid))
+    return out, valid
+
+
+# ----------------------------------------------------------------------------- tetrahedral sources
+
+if njit is not None:
+
+    @njit(cache=True, nogil=True)
+    def _bin_tets(bmin, bmax, lo, inv, nb):
+        T = bmin.shape[0]
+        counts = np.zeros(nb[0] * nb[1] * nb[2] + 1, np.int64)
+        rng = np.empty((T, 6), np.int64)
+        for t in range(T):
+            for a in range(3):
+                i0 = int(np.floor((bmin[t, a] - lo[a]) * inv[a]))
+                i1 = int(np.floor((bmax[t, a] - lo[a]) * inv[a]))
+                rng[t, a] = min(max(i0, 0), nb[a] - 1)
+                rng[t, 3 + a] = min(max(i1, 0), nb[a] - 1)
+            for k in range(rng[t, 2], rng[t, 5] + 1):
+                for j in range(rng[t, 1], rng[t, 4] + 1):
+                    for i in range(rng[t, 0], rng[t, 3] + 1):
+                        counts[1 + i + nb[0] * (j + nb[1] * k)] += 1
+        for b in range(1, len(counts)):
+            counts[b] += counts[b - 1]
+        fill = counts[:-1].copy()
+        items = np.empty(counts[-1], np.int64)
+        for t in range(T):
+            for k in range(rng[t, 2], rng[t, 5] + 1):
+                for j in range(rng[t, 1], rng[t, 4] + 1):
+                    for i in range(rng[t, 0], rng[t, 3] + 1):
+                        b = i + nb[0] * (j + nb[1] * k)
+                        items[fill[b]] = t
+                        fill[b] += 1
+        return counts, items
+
+    @njit(cache=True, nogil=True)
+    def _query_tets(q, v0, minv, counts, items, lo, inv, nb, eps, tet_out, w_out):
+        bi = np.empty(3, np.int64)
+        for p in range(q.shape[0]):
+            tet_out[p] = -1
+            ok = True
+            for a in range(3):
+                c = int(np.floor((q[p, a] - lo[a]) * inv[a]))
+                if c < 0 or c >= nb[a]:
+                    # allow points on the far boundary
+                    if c == nb[a] and (q[p, a] - lo[a]) * inv[a] <= nb[a] + 1e-9:
+                        c = nb[a] - 1
+                    elif c == -1 and (q[p, a] - lo[a]) * inv[a] >= -1e-9:
+                        c = 0
+                    else:
+                        ok = False
+                bi[a] = c
+            if not ok:
+                continue
+            b = bi[0] + nb[0] * (bi[1] + nb[1] * bi[2])
+            best = -1.0e300
+            for s in range(counts[b], counts[b + 1]):
+                t = items[s]
+                dx = q[p, 0] - v0[t, 0]
+                dy = q[p, 1] - v0[t, 1]
+                dz = q[p, 2] - v0[t, 2]
+                l1 = minv[t, 0, 0] * dx + minv[t, 0, 1] * dy + minv[t, 0, 2] * dz
+                l2 = minv[t, 1, 0] * dx + minv[t, 1, 1] * dy + minv[t, 1, 2] * dz
+                l3 = minv[t, 2, 0] * dx + minv[t, 2, 1] * dy + minv[t, 2, 2] * dz
+                l0 = 1.0 - l1 - l2 - l3
+                m = min(min(l0, l1), min(l2, l3))
+                if m > best:  # keep the tet the point is "most inside"
+                    best = m
+                    tet_out[p] = t
+                    w_out[p, 0] = l0
+                    w_out[p, 1] = l1
+                    w_out[p, 2] = l2
+                    w_out[p, 3] = l3
+                    if m >= 0.0:
+                        break
+            if best < -eps:
+                tet_out[p] = -1
+
+
+def locate_in_tets(points: np.ndarray, tets: np.ndarray, q: np.ndarray, eps: float = 1e-7):
+    """For each query point: the containing tet (or -1) and its 4 barycentric weights."""
+    pts = np.asarray(points, np.float64)
+    tets = np.asarray(tets, np.int64)
+    q = np.ascontiguousarray(q, np.float64)
+    tet_out = np.full(len(q), -1, np.int64)
+    w_out = np.zeros((len(q), 4))
+    if len(tets) == 0 or len(q) == 0:
+        return tet_out, w_out
+    tv = pts[tets]
+    v0 = np.ascontiguousarray(tv[:, 0])
+    M = np.stack([tv[:, 1] - v0, tv[:, 2] - v0, tv[:, 3] - v0], axis=2)  # columns
+    det = np.linalg.det(M)
+    good = np.abs(det) > 1e-30
+    minv = np.full_like(M, np.nan)
+    minv[good] = np.linalg.inv(M[good])
+    minv = np.ascontiguousarray(minv)
+    bmin, bmax = tv.min(axis=1), tv.max(axis=1)
+    lo = bmin.min(axis=0)
+    hi = bmax.max(axis=0)
+    ext = np.maximum(hi - lo, 1e-12)
+    nper = max(1, int(round(len(tets) ** (1 / 3) / 1.5)))
+    nb = np.maximum(1, np.minimum(256, np.round(nper * ext / ext.max()))).astype(np.int64)
+    inv = nb / ext
+    counts, items = _bin_tets(bmin, bmax, lo, inv, nb)
+    _query_tets(q, v0, minv, counts, items, lo, inv, nb, eps, tet_out, w_out)
+    return tet_out, w_out
+
+
+def _source_tets(src):
+    """(points, tets, parent cell) of a StructuredGrid or UnstructuredGrid source."""
+    if isinstance(src, StructuredGrid):
+        nx, ny, nz = src.dims
+        if min(src.dims) < 2:
+            raise DatasetError(f"probe: a StructuredGrid source needs every dim ≥ 2, got {src.dims}")
+        ids = np.arange(src.n_points).reshape(src.dims, order="F")
+        c = [ids[:-1, :-1, :-1], ids[1:, :-1, :-1], ids[1:, 1:, :-1], ids[:-1, 1:, :-1],
+             ids[:-1, :-1, 1:], ids[1:, :-1, 1:], ids[1:, 1:, 1:], ids[:-1, 1:, 1:]]
+        hexes = np.stack([x.reshape(-1, order="F") for x in c], axis=1)
+        tets = hexes[:, HEX_TETS].reshape(-1, 4)
+        parent = np.repeat(np.arange(len(hexes)), 6)
+        return src.points, tets, parent
+    tets, parent = cells_to_tets(src)
+    if len(tets) == 0:
+        raise DatasetError("probe: the UnstructuredGrid source has no tetra or hexahedron cells")
+    return src.points, tets, parent
+
+
+def _probe_tets(src, q, time_index):
+    pts, tets, parent = _source_tets(src)
+    tet, w = locate_in_tets(pts, tets, q)
+    valid = tet >= 0
+    tt = np.where(valid, tet, 0)
+    corners = tets[tt]  # (n, 4)
+    out = {}
+    for nm, arr in src.point_data.items():
+        a = _time(src, arr, time_index)
+        a = src.flat(a) if isinstance(src, _GridBase) else a
+        v = a[corners].astype(np.float64)  # (n, 4[, C])
+        r = (v * w.reshape(w.shape + (1,) * (v.ndim - 2))).sum(axis=1)
+        out[nm] = _nan_fill(r.astype(np.float32) if arr.dtype != np.float64 else r, valid)
+    cell = parent[tt]
+    for nm, arr in src.cell_data.items():
+        a = _time(src, arr, time_index)
+        a = src.flat(a) if isinstance(src, _GridBase) else a
+        out.setdefault(nm, _nan_fill(a[cell], valid))
+    return out, valid
+
+
+# ----------------------------------------------------------------------------- entry point
+
+
+def probe(source, target, *, at: str = "points", time_index: int | None = None, progress=None, cancel=None,
+          valid_name: str = "valid"):
+    """Resample every attribute of ``source`` at the points (``at='points'``: linear interpolation)
+    or the cell centers (``at='cells'``: the interpolated value at the center, constant over the
+    cell) of ``target``. Returns ``target`` with the new attributes (a source attribute replaces a
+    target attribute of the same name) and ``valid`` (uint8 0/1); outside locations get NaN.
+
+    Sources: ImageData, RectilinearGrid (trilinear); StructuredGrid, UnstructuredGrid with tetra /
+    hexahedron cells (barycentric in tets). Targets: any dataset (``at='cells'`` needs cells).
+    Time-dependent sources are sampled at ``time_index`` (default 0); a time-dependent grid target
+    gets the sampled values repeated over its time steps.
+    """
+    if at not in ("points", "cells"):
+        raise ValueError(f"probe: at must be 'points' or 'cells', got {at!r}")
+    report(progress, cancel, 0.0, "locating target points")
+    if at == "points":
+        q = np.asarray(target.points, np.float64)
+    else:
+        if isinstance(target, PointCloud):
+            raise DatasetError("probe: a PointCloud target has no cells; use at='points'")
+        q = cell_centers(target)
+    if isinstance(source, (ImageData, RectilinearGrid)):
+        vals, valid = _probe_rect(source, q, time_index)
+    elif isinstance(source, (StructuredGrid, UnstructuredGrid)):
+        vals, valid = _probe_tets(source, q, time_index)
+    else:
+        raise DatasetError(f"probe: cannot interpolate from a {type(source).__name__} source "
+                           "(use ImageData, RectilinearGrid, StructuredGrid or an UnstructuredGrid with volume cells)")
+    report(progress, cancel, 0.9, "attaching attributes")
+    vals[valid_name] = valid.astype(np.uint8)
+    if isinstance(target, _GridBase):
+        shape = target.dims if at == "points" else target.cell_dims
+        new = {}
+        for nm, v in vals.items():
+            g = v.reshape(tuple(shape) + v.shape[1:], order="F")
+            if target.times is not None:
+                g = np.repeat(np.expand_dims(g, 3), target.n_times, axis=3)
+            new[nm] = g
+        vals = new
+    if at == "points":
+        out = with_attributes(target, point_data={**target.point_data, **vals})
+    else:
+        out = with_attributes(target, cell_data={**target.cell_data, **vals})
+    report(progress, cancel, 1.0, "probe done")
+    return out
+
