@@ -18,10 +18,17 @@ class CLIError(Exception):
     """A user-facing error from a command (bad arguments, missing files)."""
 
 
+class _Parser(argparse.ArgumentParser):
+    """Argument errors print one line (no usage block) and exit with code 2."""
+
+    def error(self, message: str):
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
     from .commands import MODULES
 
-    p = argparse.ArgumentParser(prog="splatview", description="GPU splat viewer and scientific-visualization toolkit")
+    p = _Parser(prog="splatview", description="GPU splat viewer and scientific-visualization toolkit")
     p.add_argument("--debug", action="store_true", help="show tracebacks on errors")
     sub = p.add_subparsers(dest="command", metavar="COMMAND")
     for name in MODULES:
