@@ -8,18 +8,16 @@ uniform vec2 u_viewport;      // framebuffer size in pixels
 uniform bool u_ortho;
 
 // Eye-space ray through window position frag_xy (pixels): origin ro, unit direction rd.
+// Uses the projection's diagonal (symmetric frustum / centered ortho volume, as Camera builds them).
 void view_ray(vec2 frag_xy, out vec3 ro, out vec3 rd) {
     vec2 ndc = frag_xy / u_viewport * 2.0 - 1.0;
-    vec4 pn = u_inv_proj * vec4(ndc, -1.0, 1.0);
-    vec4 pf = u_inv_proj * vec4(ndc, 1.0, 1.0);
-    pn /= pn.w;
-    pf /= pf.w;
+    vec2 q = vec2(ndc.x / u_proj[0][0], ndc.y / u_proj[1][1]);
     if (u_ortho) {
-        ro = pn.xyz;
-        rd = normalize(pf.xyz - pn.xyz);
+        ro = vec3(q, 0.0);
+        rd = vec3(0.0, 0.0, -1.0);
     } else {
         ro = vec3(0.0);
-        rd = normalize(pn.xyz);
+        rd = normalize(vec3(q, -1.0));
     }
 }
 
