@@ -1,0 +1,486 @@
+"""Selection (Telea, *Data Visualization*, ch. 8): keep the points or cells whose data meet a
+criterion, and nonlocal selection by connected components.
+
+* :func:`select_points` — predicate on a point scalar (≥, ≤, range, ≈ within a tolerance) → PointCloud
+* :func:`select_by_gradient` — gradient magnitude of a grid scalar ≥ a threshold → PointCloud
+* :func:`select_cells` — one-vertex (``any``), all-vertex (``all``) or cell-center (``center``)
+  criterion → UnstructuredGrid (grids, unstructured grids) or TriangleMesh (meshes)
+* :func:`connected_components` — components of a cell selection (vertex / edge / face connectivity),
+  or of a boolean mask on an ImageData (6 / 18 / 26 neighbours)
+
+Every output carries all attributes of what it keeps, plus an index map back to the source
+(``source_index`` for points, ``source_cell`` for cells). Nothing modifies its input.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .datasets import (CELL_NPOINTS, CellType, DatasetError, ImageData, PointCloud, RectilinearGrid,
+                       StructuredGrid, TriangleMesh, UnstructuredGrid, _GridBase)
+from .progress import report
+
+__all__ = [
+    "select_points",
+    "select_by_gradient",
+    "select_cells",
+    "grid_cell_connectivity",
+    "subset_cells",
+    "connected_components",
+]
+
+
+# ----------------------------------------------------------------------------- helpers
+
+
+def _tsel(ds, a, time_index):
+    if isinstance(ds, _GridBase) and ds.times is not None:
+        ti = 0 if time_index is None else int(time_index)
+        if not 0 <= ti < ds.n_times:
+            raise ValueError(f"time_index {ti} out of range [0, {ds.n_times})")
+        return a[:, :, :, ti]
+    return a
+
+
+def _scalar(ds, scalar, time_index):
+    name = scalar or ds.default_scalar()
+    kind, a = ds.attribute(name)
+    a = _tsel(ds, a, time_index)
+    spatial = 3 if isinstance(ds, _GridBase) else 1
+    if a.ndim != spatial:
+        raise DatasetError(f"{type(ds).__name__}: attribute {name!r} has {a.shape[-1]} components; "
+                           "selection needs a scalar")
+    return name, kind, a
+
+
+def _in_range(v: np.ndarray, lo, hi) -> np.ndarray:
+    m = np.ones(v.shape, bool)
+    if lo is not None:
+        m &= v >= lo
+    if hi is not None:
+        m &= v <= hi
+    return m
+
+
+def _flat_point_data(ds, time_index=None) -> dict:
+    if isinstance(ds, _GridBase):
+        return {k: ds.flat(_tsel(ds, v, time_index)) for k, v in ds.point_data.items()}
+    return dict(ds.point_data)
+
+
+def _flat_cell_data(ds, time_index=None) -> dict:
+    if isinstance(ds, _GridBase):
+        return {k: ds.flat(_tsel(ds, v, time_index)) for k, v in ds.cell_data.items()}
+    return dict(ds.cell_data)
+
+
+def _points_out(ds, idx: np.ndarray, time_index=None, extra: dict | None = None) -> PointCloud:
+    idx = np.asarray(idx, np.int64)
+    if isinstance(ds, PointCloud):
+        pc = ds.subset(idx)
+        return pc.replace(point_data={**pc.point_data, **(extra or {}), "source_index": idx})
+    pd = {k: v[idx] for k, v in _flat_point_data(ds, time_index).items()}
+    pd.update(extra or {})
+    pd["source_index"] = idx
+    return PointCloud(ds.points[idx], point_data=pd)
+
+
+# ----------------------------------------------------------------------------- point selection
+
+
+def select_points(dataset, scalar: str | None = None, op: str = ">=", value: float | None = None, *,
+                  lo: float | None = None, hi: float | None = None, tol: float | None = None,
+                  time_index: int | None = None, progress=None, cancel=None) -> PointCloud:
+    """The points whose point scalar satisfies ``op``: ``'>='`` / ``'<='`` against ``value``,
+    ``'range'`` (``lo <= v <= hi``; either bound may be None), ``'approx'`` (``|v - value| <= tol``).
+    Output: a PointCloud of those points with every point attribute and ``source_index``."""
+    report(progress, cancel, 0.0, "selecting points")
+    name, kind, a = _scalar(dataset, scalar, time_index)
+    if kind != "point":
+        raise DatasetError(f"select_points: {name!r} is a cell attribute; use select_cells")
+    v = dataset.flat(a) if isinstance(dataset, _GridBase) else a
+    if op in (">=", "ge", "min"):
+        if value is None:
+            raise ValueError("select_points: op '>=' needs value")
+        m = v >= value
+    elif op in ("<=", "le", "max"):
+        if value is None:
+            raise ValueError("select_points: op '<=' needs value")
+        m = v <= value
+    elif op == "range":
+        if lo is None and hi is None:
+            raise ValueError("select_points: op 'range' needs lo and/or hi")
+        if lo is not None and hi is not None and lo > hi:
+            raise ValueError(f"select_points: empty range lo={lo} > hi={hi}")
+        m = _in_range(v, lo, hi)
+    elif op in ("approx", "~", "≈"):
+        if value is None or tol is None or tol < 0:
+            raise ValueError("select_points: op 'approx' needs value and tol >= 0")
+        m = np.abs(v.astype(np.float64) - value) <= tol
+    else:
+        raise ValueError(f"select_points: unknown op {op!r} (use '>=', '<=', 'range', 'approx')")
+    out = _points_out(dataset, np.flatnonzero(m), time_index)
+    report(progress, cancel, 1.0, "selection done")
+    return out
+
+
+def select_by_gradient(grid: _GridBase, scalar: str | None = None, min_magnitude: float = 0.0, *,
+                       time_index: int | None = None, progress=None, cancel=None) -> PointCloud:
+    """Points of an ImageData / RectilinearGrid where ``|∇f| >= min_magnitude`` (central differences
+    in world units, ``np.gradient`` with the grid spacing; one-sided at the borders). The output
+    PointCloud carries every point attribute, ``gradient_magnitude`` and ``source_index``."""
+    if not isinstance(grid, (ImageData, RectilinearGrid)):
+        raise DatasetError(f"select_by_gradient: needs ImageData or RectilinearGrid, got {type(grid).__name__}")
+    report(progress, cancel, 0.0, "computing the gradient")
+    name, kind, a = _scalar(grid, scalar, time_index)
+    if kind != "point":
+        raise DatasetError(f"select_by_gradient: {name!r} is a cell attribute")
+    a = a.astype(np.float64)
+    g2 = np.zeros(a.shape)
+    for ax in range(3):
+        if grid.dims[ax] < 2:
+            continue
+        sp = float(grid.spacing[ax]) if isinstance(grid, ImageData) else grid.coords[ax]
+        g = np.gradient(a, sp, axis=ax)
+        g2 += g * g
+    mag = np.sqrt(g2)
+    report(progress, cancel, 0.8, "selecting points")
+    flat = mag.reshape(-1, order="F")
+    idx = np.flatnonzero(flat >= min_magnitude)
+    return _points_out(grid, idx, time_index, {"gradient_magnitude": flat[idx].astype(np.float32)})
+
+
+# ----------------------------------------------------------------------------- cell selection
+
+_HEX_OFF = [(0, 0, 0), (1, 0, 0), (1, 1, 0), (0, 1, 0), (0, 0, 1), (1, 0, 1), (1, 1, 1), (0, 1, 1)]
+
+
+def _grid_cell_kind(grid: _GridBase):
+    live = [a for a in range(3) if grid.dims[a] > 1]
+    if len(live) == 3:
+        return "hexahedron", [tuple(o) for o in _HEX_OFF]
+    if len(live) == 2:
+        a, b = live
+        offs = []
+        for da, db in ((0, 0), (1, 0), (1, 1), (0, 1)):
+            o = [0, 0, 0]
+            o[a], o[b] = da, db
+            offs.append(tuple(o))
+        return "quad", offs
+    if len(live) == 1:
+        o = [0, 0, 0]
+        o[live[0]] = 1
+        return "line", [(0, 0, 0), tuple(o)]
+    raise DatasetError(f"grid with dims {grid.dims} has no cells")
+
+
+def grid_cell_connectivity(grid: _GridBase, cell_ids: np.ndarray | None = None):
+    """(VTK type name, (M, npts) point ids) of the grid's cells ``cell_ids`` (flat, x fastest; default
+    all): hexahedra in VTK order for 3-D grids, quads for 2-D, lines for 1-D."""
+    kind, offs = _grid_cell_kind(grid)
+    cdims = grid.cell_dims
+    nx, ny, _ = grid.dims
+    if cell_ids is None:
+        cell_ids = np.arange(int(np.prod(cdims)))
+    c = np.asarray(cell_ids, np.int64)
+    i = c % cdims[0]
+    r = c // cdims[0]
+    j = r % cdims[1]
+    k = r // cdims[1]
+    conn = np.stack([(i + o[0]) + nx * ((j + o[1]) + ny * (k + o[2])) for o in offs], axis=1)
+    return kind, conn
+
+
+def _corner_views(grid: _GridBase, a: np.ndarray, offs):
+    """Per cell, the values of its corners: a list of arrays of shape cell_dims."""
+    views = []
+    for o in offs:
+        sl = tuple(slice(o[ax], o[ax] + grid.cell_dims[ax]) if grid.dims[ax] > 1 else slice(0, 1)
+                   for ax in range(3))
+        views.append(a[sl])
+    return views
+
+
+def _check_criterion(criterion):
+    if criterion not in ("any", "all", "center"):
+        raise ValueError(f"select_cells: criterion must be 'any', 'all' or 'center', got {criterion!r}")
+
+
+def _cell_mask_grid(grid, kind, a, lo, hi, criterion):
+    if kind == "cell":
+        return _in_range(grid.flat(a), lo, hi)
+    _, offs = _grid_cell_kind(grid)
+    if criterion == "center":
+        mean = None
+        for v in _corner_views(grid, a, offs):
+            v = v.astype(np.float64)
+            mean = v if mean is None else mean + v
+        return _in_range(mean / len(offs), lo, hi).reshape(-1, order="F")
+    inr = _in_range(a, lo, hi)
+    views = _corner_views(grid, inr, offs)
+    m = views[0].copy()
+    for v in views[1:]:
+        if criterion == "any":
+            m |= v
+        else:
+            m &= v
+    return m.reshape(-1, order="F")
+
+
+def _cell_mask_blocks(ds, kind, a, lo, hi, criterion, blocks):
+    if kind == "cell":
+        return _in_range(a, lo, hi)
+    inr = _in_range(a, lo, hi)
+    m = np.zeros(ds.n_cells, bool)
+    for ids, conn in blocks:
+        if criterion == "any":
+            m[ids] = inr[conn].any(axis=1)
+        elif criterion == "all":
+            m[ids] = inr[conn].all(axis=1)
+        else:
+            m[ids] = _in_range(a[conn].astype(np.float64).mean(axis=1), lo, hi)
+    return m
+
+
+def subset_cells(ds, cell_ids: np.ndarray, extra_cell_data: dict | None = None):
+    """The cells ``cell_ids`` of a TriangleMesh / UnstructuredGrid (points compacted, attributes
+    kept, ``source_cell`` added unless present in ``extra_cell_data``)."""
+    ids = np.asarray(cell_ids, np.int64)
+    extra = {"source_cell": ids, **(extra_cell_data or {})}
+    if isinstance(ds, TriangleMesh):
+        faces = ds.faces[ids]
+        used, inv = np.unique(faces.reshape(-1), return_inverse=True)
+        return TriangleMesh(ds.vertices[used], inv.reshape(-1, 3),
+                            normals=None if ds.normals is None else ds.normals[used],
+                            colors=None if ds.colors is None else ds.colors[used],
+                            point_data={k: v[used] for k, v in ds.point_data.items()},
+                            cell_data={**{k: v[ids] for k, v in ds.cell_data.items()}, **extra})
+    if isinstance(ds, UnstructuredGrid):
+        starts = ds.offsets[ids]
+        cnt = ds.offsets[ids + 1] - starts
+        new_off = np.concatenate([[0], np.cumsum(cnt)])
+        gather = np.repeat(starts - new_off[:-1], cnt) + np.arange(int(new_off[-1]))
+        conn = ds.connectivity[gather]
+        used, inv = np.unique(conn, return_inverse=True)
+        return UnstructuredGrid(ds.points[used], ds.cell_types[ids], inv.astype(np.int32), new_off,
+                                {k: v[used] for k, v in ds.point_data.items()},
+                                {**{k: v[ids] for k, v in ds.cell_data.items()}, **extra})
+    raise DatasetError(f"cannot take cells of a {type(ds).__name__}")
+
+
+def _grid_cells_out(grid, ids, time_index, extra_cell_data=None) -> UnstructuredGrid:
+    kind, conn = grid_cell_connectivity(grid, ids)
+    used, inv = np.unique(conn.reshape(-1), return_inverse=True)
+    pts = grid.points[used]
+    pd = {k: v[used] for k, v in _flat_point_data(grid, time_index).items()}
+    cd = {k: v[ids] for k, v in _flat_cell_data(grid, time_index).items()}
+    cd["source_cell"] = np.asarray(ids, np.int64)
+    cd.update(extra_cell_data or {})
+    return UnstructuredGrid.from_cells(pts, {kind: inv.reshape(conn.shape)}, point_data=pd, cell_data=cd)
+
+
+def _blocks(ds):
+    if isinstance(ds, TriangleMesh):
+        return [(np.arange(ds.n_faces), ds.faces)]
+    return [(ids, conn) for _, ids, conn in ds.cell_blocks()]
+
+
+def select_cells(dataset, scalar: str | None = None, lo: float | None = None, hi: float | None = None,
+                 criterion: str = "any", *, time_index: int | None = None, progress=None, cancel=None):
+    """Cells whose scalar lies in ``[lo, hi]`` (a missing bound is open).
+
+    ``criterion`` for a point scalar: ``'any'`` — at least one vertex in range (one-vertex
+    criterion); ``'all'`` — every vertex in range; ``'center'`` — the cell-center value (mean of the
+    vertices) in range. For a cell scalar all three test the cell's value.
+
+    Output: ImageData / RectilinearGrid / StructuredGrid → UnstructuredGrid of hexahedra (VTK order;
+    quads / lines for 2-D / 1-D grids); UnstructuredGrid → UnstructuredGrid; TriangleMesh →
+    TriangleMesh. Points are compacted, the copied cells keep their attributes, points theirs, and
+    ``source_cell`` maps each output cell to its source cell (flat, x fastest for grids).
+    """
+    _check_criterion(criterion)
+    if lo is None and hi is None:
+        raise ValueError("select_cells: give lo and/or hi")
+    if lo is not None and hi is not None and lo > hi:
+        raise ValueError(f"select_cells: empty range lo={lo} > hi={hi}")
+    if isinstance(dataset, PointCloud):
+        raise DatasetError("select_cells: a PointCloud has no cells; use select_points")
+    report(progress, cancel, 0.0, "testing cells")
+    name, kind, a = _scalar(dataset, scalar, time_index)
+    if isinstance(dataset, _GridBase):
+        m = _cell_mask_grid(dataset, kind, a, lo, hi, criterion)
+        report(progress, cancel, 0.5, "copying cells")
+        out = _grid_cells_out(dataset, np.flatnonzero(m), time_index)
+    else:
+        m = _cell_mask_blocks(dataset, kind, a, lo, hi, criterion, _blocks(dataset))
+        report(progress, cancel, 0.5, "copying cells")
+        out = subset_cells(dataset, np.flatnonzero(m))
+    report(progress, cancel, 1.0, "selection done")
+    return out
+
+
+# ----------------------------------------------------------------------------- connected components
+
+_CELL_EDGES = {
+    CellType.LINE: [(0, 1)],
+    CellType.TRIANGLE: [(0, 1), (1, 2), (2, 0)],
+    CellType.QUAD: [(0, 1), (1, 2), (2, 3), (3, 0)],
+    CellType.TETRA: [(0, 1), (1, 2), (2, 0), (0, 3), (1, 3), (2, 3)],
+    CellType.HEXAHEDRON: [(0, 1), (1, 2), (2, 3), (3, 0), (4, 5), (5, 6), (6, 7), (7, 4),
+                          (0, 4), (1, 5), (2, 6), (3, 7)],
+}
+_CELL_FACES = {
+    CellType.TETRA: [(0, 1, 2), (0, 1, 3), (1, 2, 3), (0, 2, 3)],
+    CellType.HEXAHEDRON: [(0, 1, 2, 3), (4, 5, 6, 7), (0, 1, 5, 4), (1, 2, 6, 5), (2, 3, 7, 6), (3, 0, 4, 7)],
+}
+_DIM = {CellType.VERTEX: 0, CellType.LINE: 1, CellType.TRIANGLE: 2, CellType.QUAD: 2,
+        CellType.TETRA: 3, CellType.HEXAHEDRON: 3}
+
+
+def _cell_keys(ds, connectivity: str):
+    """(cell index (E,), key row (E, 4) int64 padded with -1): the shared entities of each cell."""
+    cells_out, keys_out = [], []
+    if isinstance(ds, TriangleMesh):
+        blocks = [(CellType.TRIANGLE, np.arange(ds.n_faces), ds.faces)]
+    else:
+        blocks = [(int(ds.cell_types[ids[0]]), ids, conn) for _, ids, conn in ds.cell_blocks()]
+    for ct, ids, conn in blocks:
+        conn = conn.astype(np.int64)
+        d = _DIM[ct]
+        if connectivity == "vertex" or d <= 1 or (connectivity == "edge" and d < 1):
+            ents = [(q,) for q in range(CELL_NPOINTS[ct])]
+        elif connectivity == "edge" or d == 2:
+            ents = _CELL_EDGES[ct]
+        else:
+            ents = _CELL_FACES[ct]
+        for e in ents:
+            k = np.full((len(ids), 4), -1, np.int64)
+            k[:, :len(e)] = np.sort(conn[:, list(e)], axis=1)
+            keys_out.append(k)
+            cells_out.append(ids)
+    if not keys_out:
+        return np.zeros(0, np.int64), np.zeros((0, 4), np.int64)
+    return np.concatenate(cells_out), np.concatenate(keys_out)
+
+
+def _relabel_by_size(labels: np.ndarray, n: int):
+    sizes = np.bincount(labels, minlength=n)
+    order = np.argsort(-sizes, kind="stable")
+    rank = np.empty(n, np.int64)
+    rank[order] = np.arange(n)
+    return rank[labels].astype(np.int32), sizes[order]
+
+
+_IMG_CONN = {"face": 1, "edge": 2, "vertex": 3, 6: 1, 18: 2, 26: 3}
+
+
+def connected_components(dataset, connectivity="vertex", mode: str = "all", *, min_size: int | None = None,
+                         seed_point=None, mask=None, progress=None, cancel=None):
+    """Connected components.
+
+    * UnstructuredGrid / TriangleMesh (e.g. a :func:`select_cells` result): cells are connected when
+      they share at least one vertex (``'vertex'``), an edge (``'edge'``) or a face (``'face'``; for
+      2-D cells a face is an edge, for lines and vertices a vertex). Labels go to the cell attribute
+      ``component``, numbered by decreasing size (0 = largest).
+    * ImageData with ``mask`` (a boolean grid array, or the name of a point attribute, nonzero = in):
+      ``connectivity`` 6 / 18 / 26 (or ``'face'`` / ``'edge'`` / ``'vertex'``); labels go to the point
+      attribute ``component`` (0 = background, 1 = largest, ...).
+
+    ``mode``: ``'all'`` (label everything), ``'largest'``, ``'min_size'`` (components with at least
+    ``min_size`` cells / points) or ``'seed'`` (the component of the cell whose center is nearest to
+    ``seed_point``; on images, of the nearest in-mask point). Non-``all`` modes return only the kept
+    cells (images: the others set to background).
+    """
+    if mode not in ("all", "largest", "min_size", "seed"):
+        raise ValueError(f"connected_components: unknown mode {mode!r} (use all, largest, min_size, seed)")
+    if mode == "min_size" and (min_size is None or min_size < 1):
+        raise ValueError("connected_components: mode 'min_size' needs min_size >= 1")
+    if mode == "seed" and seed_point is None:
+        raise ValueError("connected_components: mode 'seed' needs seed_point")
+    report(progress, cancel, 0.0, "labelling components")
+    if isinstance(dataset, ImageData):
+        return _image_components(dataset, connectivity, mode, min_size, seed_point, mask)
+    if not isinstance(dataset, (UnstructuredGrid, TriangleMesh)):
+        raise DatasetError(f"connected_components: needs an UnstructuredGrid, TriangleMesh or ImageData + mask, "
+                           f"got {type(dataset).__name__}")
+    if connectivity not in ("vertex", "edge", "face"):
+        raise ValueError(f"connected_components: connectivity must be vertex, edge or face, got {connectivity!r}")
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components as cc
+
+    m = dataset.n_cells
+    cid, keys = _cell_keys(dataset, connectivity)
+    if len(keys):
+        _, kid = np.unique(keys, axis=0, return_inverse=True)
+        kid = kid.reshape(-1)
+        nk = int(kid.max()) + 1
+    else:
+        kid, nk = np.zeros(0, np.int64), 0
+    g = coo_matrix((np.ones(len(cid), np.int8), (cid, m + kid)), shape=(m + nk, m + nk)).tocsr()
+    report(progress, cancel, 0.5, "connected components")
+    _, lab = cc(g, directed=False)
+    lab = lab[:m]
+    _, lab = np.unique(lab, return_inverse=True)
+    lab = lab.reshape(-1)
+    ncomp = int(lab.max()) + 1 if m else 0
+    labels, sizes = _relabel_by_size(lab, ncomp) if m else (np.zeros(0, np.int32), np.zeros(0, np.int64))
+    if mode == "all":
+        from .probe import with_attributes
+
+        return with_attributes(dataset, cell_data={**dataset.cell_data, "component": labels})
+    if mode == "largest":
+        keep = labels == 0
+    elif mode == "min_size":
+        keep = sizes[labels] >= min_size
+    else:
+        from .probe import cell_centers
+
+        if m == 0:
+            raise DatasetError("connected_components: no cells to seed from")
+        c = cell_centers(dataset)
+        d = np.linalg.norm(c - np.asarray(seed_point, np.float64).reshape(1, 3), axis=1)
+        keep = labels == labels[int(np.argmin(d))]
+    return subset_cells(dataset, np.flatnonzero(keep), {"component": labels[keep]})
+
+
+def _image_components(img, connectivity, mode, min_size, seed_point, mask):
+    from scipy import ndimage
+
+    if mask is None:
+        raise ValueError("connected_components: an ImageData needs mask= (boolean grid array or attribute name)")
+    if isinstance(mask, str):
+        kind, a = img.attribute(mask)
+        if kind != "point":
+            raise DatasetError(f"connected_components: mask {mask!r} must be a point attribute")
+        mask = _tsel(img, a, None) != 0
+    mask = np.asarray(mask, bool)
+    if mask.shape != tuple(img.dims):
+        raise DatasetError(f"connected_components: mask shape {mask.shape} != dims {img.dims}")
+    if connectivity not in _IMG_CONN:
+        raise ValueError(f"connected_components: image connectivity must be 6, 18, 26 (or face, edge, vertex), "
+                         f"got {connectivity!r}")
+    st = ndimage.generate_binary_structure(3, _IMG_CONN[connectivity])
+    lab, n = ndimage.label(mask, structure=st)
+    if n:
+        lab0, sizes = _relabel_by_size(lab[mask] - 1, n)
+        out = np.zeros(img.dims, np.int32)
+        out[mask] = lab0 + 1
+    else:
+        out, sizes = np.zeros(img.dims, np.int32), np.zeros(0, np.int64)
+    if mode == "largest":
+        out[out > 1] = 0
+    elif mode == "min_size":
+        small = np.concatenate([[False], sizes < min_size])
+        out[small[out]] = 0
+    elif mode == "seed":
+        if not n:
+            raise DatasetError("connected_components: the mask is empty")
+        pts = img.points.astype(np.float64)
+        flat = out.reshape(-1, order="F")
+        inside = np.flatnonzero(flat > 0)
+        d = np.linalg.norm(pts[inside] - np.asarray(seed_point, np.float64).reshape(1, 3), axis=1)
+        keep = flat[inside[int(np.argmin(d))]]
+        out[out != keep] = 0
+    out_f = np.asfortranarray(out)
+    pd = {**img.point_data, "component": out_f if img.times is None else
+          np.repeat(out_f[..., None], img.n_times, axis=3)}
+    return img.replace(point_data=pd)
