@@ -29,12 +29,36 @@ def headless_renderer():
     return _renderer
 
 
-def make_camera(camera, layers: Sequence[Layer], size, fov: float = 45.0, ortho: bool = False) -> Camera:
+_UP = {"z": (0, 0, 1), "-z": (0, 0, -1), "y": (0, 1, 0), "-y": (0, -1, 0), "x": (1, 0, 0), "-x": (-1, 0, 0)}
+
+
+def _up_rotation(up: str) -> np.ndarray:
+    """Rotation taking +z (the camera module's world up) to the axis ``up``."""
+    if up not in _UP:
+        raise ValueError(f"up must be one of {', '.join(_UP)}, got {up!r}")
+    u = np.array(_UP[up], float)
+    z = np.array([0.0, 0.0, 1.0])
+    if np.allclose(u, z):
+        return np.eye(3)
+    if np.allclose(u, -z):
+        return np.diag([1.0, -1.0, -1.0])
+    axis = np.cross(z, u)
+    axis /= np.linalg.norm(axis)
+    k = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
+    return np.eye(3) + k + k @ k          # 90° rotation (Rodrigues with sin = 1, cos = 0)
+
+
+def make_camera(camera, layers: Sequence[Layer], size, fov: float = 45.0, ortho: bool = False,
+                up: str = "z") -> Camera:
     """A Camera from ``None`` (default framing of the bounds), ``(az, el, dist)`` (degrees, bounding-sphere
-    radii) or a Camera (returned as is)."""
+    radii) or a Camera (returned as is). ``up``: the world axis shown upward (``"y"`` for y-up data such as
+    the Stanford scans); azimuth turns about it."""
     if isinstance(camera, Camera):
         return camera
+    R = _up_rotation(up)
     bounds = scene_bounds(layers)
+    corners = np.array([[x, y, z] for x in bounds[:, 0] for y in bounds[:, 1] for z in bounds[:, 2]]) @ R
+    bounds = np.stack([corners.min(axis=0), corners.max(axis=0)])   # the bounds in the z-up frame
     aspect = size[0] / size[1]
     if camera is None:
         cam = Camera.default_for_bounds(bounds, fov=fov, aspect=aspect)
@@ -51,11 +75,14 @@ def make_camera(camera, layers: Sequence[Layer], size, fov: float = 45.0, ortho:
             _, r = bounding_sphere(bounds)
             cam.ortho_height = 2.0 * r * 1.05 * max(1.0, 1.0 / aspect) * dist / Camera.fit_distance_radii(fov, aspect)
     cam.ortho = bool(ortho)
+    if up != "z":
+        cam.position, cam.target, cam.up = R @ cam.position, R @ cam.target, R @ cam.up
+        cam.scene_bounds = None
     return cam
 
 
 def render_frame(data, *, mode: str | None = None, camera=None, size=(512, 512), settings: RenderSettings | None = None,
-                 fov: float = 45.0, ortho: bool = False, **options):
+                 fov: float = 45.0, ortho: bool = False, up: str = "z", **options):
     """Render and return the renderer's Frame (read it with ``.rgb()``, ``.rgba()``, ``.depth()``)."""
     layers = as_layers(data)
     st = (settings or RenderSettings()).copy(**options)
@@ -63,13 +90,13 @@ def render_frame(data, *, mode: str | None = None, camera=None, size=(512, 512),
         st.mode = mode
     st.validate()
     w, h = _size(size)
-    cam = make_camera(camera, [ly for ly in layers if ly.visible], (w, h), fov=fov, ortho=ortho)
+    cam = make_camera(camera, [ly for ly in layers if ly.visible], (w, h), fov=fov, ortho=ortho, up=up)
     return headless_renderer().render(layers, cam, st, (w, h))
 
 
 def render_image(data, *, mode: str | None = None, camera=None, size=(512, 512), settings: RenderSettings | None = None,
-                 fov: float = 45.0, ortho: bool = False, alpha: bool = False, legend: bool | None = None,
-                 **options) -> np.ndarray:
+                 fov: float = 45.0, ortho: bool = False, up: str = "z", alpha: bool = False,
+                 legend: bool | None = None, **options) -> np.ndarray:
     """Render datasets or layers headless; returns an (H, W, 3) (or (H, W, 4) with ``alpha``) uint8 image.
 
     ``mode``: points | disc | gaussian | sphere | mesh (None: by dataset type). ``camera``: None for the
@@ -77,7 +104,8 @@ def render_image(data, *, mode: str | None = None, camera=None, size=(512, 512),
     Other keywords are :class:`~app.scene.RenderSettings` fields (``radius_scale``, ``lighting``, ``color``,
     ``background``, ``scalar``, ``colormap``, ``edl``, ...).
     """
-    frame = render_frame(data, mode=mode, camera=camera, size=size, settings=settings, fov=fov, ortho=ortho, **options)
+    frame = render_frame(data, mode=mode, camera=camera, size=size, settings=settings, fov=fov, ortho=ortho, up=up,
+                         **options)
     img = frame.rgba() if alpha else frame.rgb()
     show_legend = frame.legend is not None if legend is None else (legend and frame.legend is not None)
     if show_legend:

@@ -27,6 +27,8 @@ def add_render_options(p) -> None:
                    help="azimuth and elevation in degrees, distance in bounding-sphere radii")
     p.add_argument("--fov", type=float, default=45.0, help="vertical field of view in degrees")
     p.add_argument("--ortho", action="store_true", help="orthographic projection")
+    p.add_argument("--up", choices=("x", "-x", "y", "-y", "z", "-z"), default="z",
+                   help="world axis shown upward (y for the Stanford scans)")
     p.add_argument("--radius-scale", type=float, default=1.0)
     p.add_argument("--px-clamp", type=parse_floats(2, "px-clamp"), metavar="MIN,MAX", help="splat radius limits in pixels")
     p.add_argument("--splat-k", type=int, default=10, help="neighbours for splat radii (k-th nearest)")
@@ -99,7 +101,7 @@ def run(args) -> int:
     if args.camera_path:
         return _render_path(args, layers, settings, renderer)
     size = args.size or (800, 600)
-    cam = make_camera(args.camera, layers, size, fov=args.fov, ortho=args.ortho)
+    cam = make_camera(args.camera, layers, size, fov=args.fov, ortho=args.ortho, up=args.up)
     frame = renderer.render(layers, cam, settings, size)
     img = frame.rgb()
     if frame.legend is not None:
@@ -183,7 +185,7 @@ def _thumbnails(args, settings) -> int:
     for f in args.files:
         try:
             layers = load_layers([f], settings)
-            cam = make_camera(args.camera, layers, size, fov=args.fov, ortho=args.ortho)
+            cam = make_camera(args.camera, layers, size, fov=args.fov, ortho=args.ortho, up=args.up)
             img = renderer.render(layers, cam, settings, size).rgb()
             target = out / (Path(f).name + ".png")
             _save_png(target, img)
