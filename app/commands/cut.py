@@ -1,0 +1,124 @@
+"""``splatview cut VOLUME -o OUT`` with one of ``--brick``, ``--slice``, ``--plane``, ``--sphere``,
+``--cylinder``, ``--quadric``, ``--box``, ``--iso`` or ``--probe``.
+
+Index extents are inclusive point indices; implicit functions are in world units. The output
+format follows the extension of OUT (``.vti`` / ``.nrrd`` for grids, ``.vtu`` for unstructured grids,
+``.ply`` / ``.vtp`` for triangle meshes, ...).
+"""
+from __future__ import annotations
+
+import argparse
+
+from algorithms import io
+from algorithms.datasets import DatasetError, TriangleMesh, UnstructuredGrid, _GridBase
+
+from ._common import TerminalProgress, parse_floats, read_dataset
+
+
+def _parse_brick(text: str):
+    parts = text.split(",")
+    if len(parts) not in (3, 4):
+        raise argparse.ArgumentTypeError(f"--brick must look like I0:I1,J0:J1,K0:K1[,STRIDE], got {text!r}")
+    ext = []
+    try:
+        for p in parts[:3]:
+            lo, hi = p.split(":")
+            ext.append((int(lo), int(hi)))
+        stride = 1
+        if len(parts) == 4:
+            s = [int(x) for x in parts[3].split(":")]
+            if len(s) not in (1, 3):
+                raise ValueError
+            stride = s[0] if len(s) == 1 else tuple(s)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--brick must look like I0:I1,J0:J1,K0:K1[,STRIDE], got {text!r}") from None
+    return ext, stride
+
+
+def _parse_slice(text: str):
+    out = {}
+    for part in text.split(","):
+        if "=" not in part:
+            raise argparse.ArgumentTypeError(f"--slice must look like x=I (or y=J, z=K, t=T), got {text!r}")
+        ax, val = part.split("=", 1)
+        ax = ax.strip().lower()
+        if ax not in ("x", "y", "z", "t"):
+            raise argparse.ArgumentTypeError(f"--slice axis must be x, y, z or t, got {ax!r}")
+        val = val.strip()
+        if val != "middle":
+            try:
+                val = int(val)
+            except ValueError:
+                raise argparse.ArgumentTypeError(f"--slice index must be an integer or 'middle', got {val!r}") from None
+        out[ax] = val
+    return out
+
+
+def register(sub) -> None:
+    p = sub.add_parser("cut", help="brick, slice, implicit-function cut, iso-contour or probe of a dataset")
+    p.add_argument("input", metavar="VOLUME")
+    p.add_argument("-o", "--output", required=True, metavar="OUT")
+    g = p.add_mutually_exclusive_group(required=True)
+    g.add_argument("--brick", type=_parse_brick, metavar="I0:I1,J0:J1,K0:K1[,STRIDE]",
+                   help="inclusive index extents, optional stride (S or SX:SY:SZ)")
+    g.add_argument("--slice", type=_parse_slice, metavar="x=I|y=J|z=K|t=T",
+                   help="fix one axis (two, comma-separated, give a curve); index or 'middle'")
+    g.add_argument("--plane", type=parse_floats(4, "--plane"), metavar="A,B,C,D", help="cut by Ax+By+Cz+D = 0")
+    g.add_argument("--sphere", type=parse_floats(4, "--sphere"), metavar="CX,CY,CZ,R")
+    g.add_argument("--cylinder", type=parse_floats(7, "--cylinder"), metavar="CX,CY,CZ,AX,AY,AZ,R")
+    g.add_argument("--quadric", type=parse_floats(10, "--quadric"), metavar="a0,...,a9",
+                   help="a0x²+a1y²+a2z²+a3xy+a4yz+a5xz+a6x+a7y+a8z+a9 = 0")
+    g.add_argument("--box", type=parse_floats(6, "--box"), metavar="X0,Y0,Z0,X1,Y1,Z1")
+    g.add_argument("--iso", type=float, metavar="VALUE", help="iso-contour of --scalar at VALUE")
+    g.add_argument("--probe", metavar="TARGET_FILE", help="resample VOLUME's attributes on TARGET_FILE")
+    p.add_argument("--scalar", help="scalar for --iso (default: the only scalar)")
+    p.add_argument("--at", choices=("points", "cells"), default="points", help="--probe at target points or cell centers")
+    p.add_argument("--time", type=int, default=None, metavar="T", help="time step for time-dependent data")
+    p.add_argument("--clamp", action="store_true", help="clamp --brick extents into the grid instead of failing")
+    p.set_defaults(func=run)
+
+
+def _for_extension(path: str, ds):
+    """A TriangleMesh written as .vtu becomes an UnstructuredGrid of triangles."""
+    if str(path).lower().endswith(".vtu") and isinstance(ds, TriangleMesh):
+        return UnstructuredGrid.from_cells(ds.vertices, {"triangle": ds.faces}, ds.point_data, ds.cell_data)
+    return ds
+
+
+def run(args) -> int:
+    from algorithms import cutting, implicit
+    from algorithms.contour import isosurface
+    from algorithms.probe import probe
+
+    ds = read_dataset(args.input)
+    bar = TerminalProgress("cut")
+    if args.brick is not None or args.slice is not None:
+        if not isinstance(ds, _GridBase):
+            raise DatasetError(f"{args.input}: --brick and --slice need a structured grid, got {type(ds).__name__}")
+        if args.brick is not None:
+            ext, stride = args.brick
+            out = cutting.extract_brick(ds, *ext, stride=stride, clamp=args.clamp)
+        else:
+            out = cutting.slice_axes(ds, args.slice)
+    elif args.probe is not None:
+        target = read_dataset(args.probe)
+        out = probe(ds, target, at=args.at, time_index=args.time, progress=bar)
+    elif args.iso is not None:
+        out = isosurface(ds, args.scalar, args.iso, time_index=args.time, progress=bar)
+    else:
+        if args.plane is not None:
+            fn = implicit.Plane(*args.plane)
+        elif args.sphere is not None:
+            fn = implicit.Sphere(args.sphere[:3], args.sphere[3])
+        elif args.cylinder is not None:
+            fn = implicit.Cylinder(args.cylinder[:3], args.cylinder[3:6], args.cylinder[6])
+        elif args.quadric is not None:
+            fn = implicit.Quadric(*args.quadric)
+        else:
+            fn = implicit.Box(args.box[:3], args.box[3:])
+        out = cutting.cut(ds, fn, time_index=args.time, progress=bar)
+    bar.done()
+    io.write(args.output, _for_extension(args.output, out))
+    extra = f", dims {'x'.join(map(str, out.dims))}" if isinstance(out, _GridBase) else ""
+    print(f"wrote {args.output} ({type(out).__name__}, {out.n_points} points, {out.n_cells} cells{extra})")
+    return 0

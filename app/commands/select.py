@@ -1,0 +1,96 @@
+"""``splatview select FILE -o OUT [--scalar NAME] (--min V | --max V | --range LO:HI)
+--criterion any|all|center [--points] [--components all|largest|min-size=N|seed=X,Y,Z]``.
+
+Cells (default): the one-vertex (``any``), all-vertex (``all``) or cell-center (``center``) criterion;
+grids give an UnstructuredGrid of hexahedra (write ``.vtu``), meshes a TriangleMesh. ``--points``
+selects points instead (a PointCloud, e.g. ``.ply``). ``--components`` then keeps connected
+components of the selected cells (``--connectivity vertex|edge|face``).
+"""
+from __future__ import annotations
+
+import argparse
+
+from algorithms import io
+from algorithms.datasets import DatasetError, TriangleMesh
+
+from ._common import TerminalProgress, read_dataset
+
+
+def _parse_range(text: str):
+    try:
+        lo, hi = (float(x) for x in text.split(":"))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--range must look like LO:HI, got {text!r}") from None
+    if lo > hi:
+        raise argparse.ArgumentTypeError(f"--range: LO {lo:g} exceeds HI {hi:g}")
+    return lo, hi
+
+
+def _parse_components(text: str):
+    t = text.strip().lower()
+    if t in ("all", "largest"):
+        return t, None
+    if t.startswith("min-size="):
+        try:
+            n = int(t.split("=", 1)[1])
+        except ValueError:
+            n = 0
+        if n < 1:
+            raise argparse.ArgumentTypeError(f"--components min-size=N needs an integer N >= 1, got {text!r}")
+        return "min_size", n
+    if t.startswith("seed="):
+        try:
+            xyz = tuple(float(v) for v in t.split("=", 1)[1].split(","))
+        except ValueError:
+            xyz = ()
+        if len(xyz) != 3:
+            raise argparse.ArgumentTypeError(f"--components seed=X,Y,Z needs three numbers, got {text!r}")
+        return "seed", xyz
+    raise argparse.ArgumentTypeError(f"--components must be all, largest, min-size=N or seed=X,Y,Z, got {text!r}")
+
+
+def register(sub) -> None:
+    p = sub.add_parser("select", help="select points or cells by a scalar criterion (threshold), components")
+    p.add_argument("input", metavar="FILE")
+    p.add_argument("-o", "--output", required=True, metavar="OUT")
+    p.add_argument("--scalar", help="attribute to test (default: the dataset's only scalar)")
+    g = p.add_mutually_exclusive_group(required=True)
+    g.add_argument("--min", type=float, metavar="V", help="keep value >= V")
+    g.add_argument("--max", type=float, metavar="V", help="keep value <= V")
+    g.add_argument("--range", type=_parse_range, metavar="LO:HI", help="keep LO <= value <= HI")
+    p.add_argument("--criterion", choices=("any", "all", "center"), default="any",
+                   help="cells: one vertex in range, all vertices, or the cell-center value (default any)")
+    p.add_argument("--points", action="store_true", help="select points (PointCloud out) instead of cells")
+    p.add_argument("--components", type=_parse_components, metavar="all|largest|min-size=N|seed=X,Y,Z")
+    p.add_argument("--connectivity", choices=("vertex", "edge", "face"), default="vertex",
+                   help="what selected cells must share to be connected (default vertex)")
+    p.add_argument("--time", type=int, default=None, metavar="T", help="time step for time-dependent data")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    from algorithms.selection import connected_components, select_cells, select_points
+
+    ds = read_dataset(args.input)
+    lo, hi = (args.min, None) if args.min is not None else (None, args.max) if args.max is not None else args.range
+    bar = TerminalProgress("select")
+    if args.points:
+        if args.components is not None:
+            raise DatasetError("--components works on cells; leave out --points")
+        out = select_points(ds, args.scalar, "range", lo=lo, hi=hi, time_index=args.time, progress=bar)
+    else:
+        out = select_cells(ds, args.scalar, lo, hi, args.criterion, time_index=args.time, progress=bar)
+        if args.components is not None:
+            mode, val = args.components
+            out = connected_components(out, args.connectivity, mode,
+                                       min_size=val if mode == "min_size" else None,
+                                       seed_point=val if mode == "seed" else None)
+    bar.done()
+    io.write(args.output, out)
+    what = f"{out.n_points} points" if args.points else \
+        f"{out.n_cells} {'triangles' if isinstance(out, TriangleMesh) else 'cells'}, {out.n_points} points"
+    comps = ""
+    if "component" in out.cell_data and out.n_cells:
+        comps = f", {len(set(out.cell_data['component'].tolist()))} components"
+    print(f"wrote {args.output} ({type(out).__name__}, {what}{comps})")
+    return 0
