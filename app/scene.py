@@ -48,6 +48,7 @@ class RenderSettings:
     attenuate_points: bool = False
     round_points: bool = False
     sphere_variant: str = "analytic"      # analytic | texture
+    volume_style: str = "slices"          # grids: slices (three axis planes) | surface (boundary faces)
     sphere_texture_size: int = 128
     light_dir: tuple[float, float, float] = (0.35, 0.45, 1.0)
     material: tuple[float, float, float, float] = (0.25, 0.75, 0.25, 32.0)
@@ -61,6 +62,8 @@ class RenderSettings:
             raise ValueError(f"render mode must be one of {', '.join(MODES)}, got {self.mode!r}")
         if self.shading not in SHADINGS:
             raise ValueError(f"shading must be one of {', '.join(SHADINGS)}, got {self.shading!r}")
+        if self.volume_style not in ("slices", "surface"):
+            raise ValueError(f"volume_style must be slices or surface, got {self.volume_style!r}")
         if self.sphere_variant not in ("analytic", "texture"):
             raise ValueError(f"sphere_variant must be analytic or texture, got {self.sphere_variant!r}")
         if not (np.isfinite(self.radius_scale) and 0 < self.radius_scale <= 1e3):
@@ -93,6 +96,7 @@ class Layer:
     colormap: str | None = None
     scalar_range: tuple[float, float] | None = None
     as_spheres: bool = False              # point cloud with radii read as sphere centers
+    volume_style: str | None = None       # grids: slices | surface (None: the render settings')
     uid: int = field(default_factory=lambda: next(_uid))
     version: int = 0
 
@@ -109,7 +113,10 @@ class Layer:
     def effective_mode(self, settings: RenderSettings) -> str:
         ds = self.dataset
         if isinstance(ds, (ImageData, RectilinearGrid, StructuredGrid)):
-            return "slices"
+            style = self.volume_style or settings.volume_style
+            if not isinstance(ds, ImageData) or min(ds.dims) == 1:
+                style = "surface"         # 3D textures need a uniform grid; slices are surfaces already
+            return style
         mode = self.mode or settings.mode
         if mode is None:
             if isinstance(ds, PointCloud):

@@ -1,5 +1,6 @@
 // mesh.frag — flat (normal from screen-space derivatives), Gouraud (interpolated lit color) or
-// Phong (per-fragment lighting from the interpolated normal) shading of triangle meshes.
+// Phong (per-fragment lighting from the interpolated normal) shading of triangle meshes;
+// UNLIT: plain colors (line cells).
 #include "common.glsl"
 #include "lighting.glsl"
 #include "clip.glsl"
@@ -12,7 +13,9 @@ layout(location = 0) out vec4 f_color;
 void main() {
     if (u_n_clip > 0 && is_clipped((u_inv_view * vec4(v_eye, 1.0)).xyz)) discard;
     vec3 v = u_ortho ? vec3(0.0, 0.0, 1.0) : normalize(-v_eye);
-#if SHADING == 1
+#if defined(UNLIT)
+    f_color = vec4(v_color.rgb, 1.0);
+#elif SHADING == 1
     f_color = vec4(v_color.rgb, 1.0);
 #else
 #if SHADING == 0

@@ -18,7 +18,7 @@ void main() {
     v_eye = e.xyz;
     v_normal = mat3(u_view) * a_normal;
     vec4 c = base_color(a_color, a_scalar);
-#if SHADING == 1
+#if SHADING == 1 && !defined(UNLIT)
     vec3 v = u_ortho ? vec3(0.0, 0.0, 1.0) : normalize(-e.xyz);
     vec3 n = normalize(v_normal);
     if (dot(n, v) < 0.0) n = -n;

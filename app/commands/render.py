@@ -47,6 +47,8 @@ def add_render_options(p) -> None:
     p.add_argument("--shading", choices=("flat", "gouraud", "phong"), default="phong")
     p.add_argument("--sphere-variant", choices=("analytic", "texture"), default="analytic")
     p.add_argument("--point-size", type=float, default=2.0)
+    p.add_argument("--volume", choices=("slices", "surface"), default="slices",
+                   help="grids: three axis slices or the boundary surface")
     p.add_argument("--no-legend", action="store_true")
 
 
@@ -55,7 +57,8 @@ def settings_from_args(args) -> RenderSettings:
               gauss_eps=args.eps, color=args.color, lighting=args.lighting, two_sided=args.two_sided,
               background=args.background, scalar=args.scalar, colormap=args.colormap, scalar_range=args.range,
               edl=args.edl, bbox=args.bbox, wireframe=args.wireframe, shading=args.shading,
-              sphere_variant=args.sphere_variant, point_size=args.point_size, legend=not args.no_legend)
+              sphere_variant=args.sphere_variant, point_size=args.point_size,
+              volume_style=args.volume, legend=not args.no_legend)
     if args.px_clamp:
         kw["px_clamp"] = args.px_clamp
     if args.splat_k < 1 or args.splat_k > 256:

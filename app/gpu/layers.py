@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from algorithms.datasets import (DatasetError, ImageData, PointCloud, RectilinearGrid, StructuredGrid, TriangleMesh,
+from algorithms.datasets import (CellType, DatasetError, ImageData, PointCloud, RectilinearGrid, StructuredGrid, TriangleMesh,
                                  UnstructuredGrid, colors_to_float)
 from algorithms.splats import knn_radii, splat_attributes
 
@@ -35,16 +35,30 @@ def finite_range(v: np.ndarray) -> tuple[float, float]:
     return (lo, hi) if hi > lo else (lo - 0.5, hi + 0.5)
 
 
-def _outer_faces(ug: UnstructuredGrid) -> tuple[TriangleMesh, np.ndarray]:
-    """Boundary triangles of an unstructured grid (faces used by one cell) and their cell ids."""
-    try:
-        from algorithms.cutting import outer_faces  # the cutting module's version keeps cell attributes
-        m = outer_faces(ug)
-        return m, np.asarray(m.cell_data.get("source_cell", np.zeros(m.n_faces, np.int64)))
-    except (ImportError, AttributeError):
-        tris = [c for nm, _, c in ug.cell_blocks() if nm == "triangle"]
-        f = np.concatenate(tris) if tris else np.zeros((0, 3), np.int32)
-        return TriangleMesh(ug.points, f), np.zeros(len(f), np.int64)
+def _outer_faces(ug: UnstructuredGrid) -> TriangleMesh:
+    """Boundary triangles of an unstructured grid, carrying point and cell attributes."""
+    from algorithms.cutting import outer_faces
+    return outer_faces(ug)
+
+
+def grid_boundary_surface(grid) -> TriangleMesh:
+    """The six boundary faces of a structured grid as one TriangleMesh with the point attributes
+    (the color-mapped surface of a brick)."""
+    from algorithms.cutting import grid_surface, slice_axis
+    parts = []
+    for ax in "xyz":
+        n = grid.dims["xyz".index(ax)]
+        for idx in sorted({0, n - 1}):
+            sl = slice_axis(grid, ax, idx)
+            if sum(d == 1 for d in sl.dims) == 1:
+                parts.append(grid_surface(sl))
+    if not parts:
+        return grid_surface(grid)
+    off = np.cumsum([0] + [p.n_points for p in parts[:-1]])
+    names = set.intersection(*[set(p.point_data) for p in parts])
+    return TriangleMesh(np.concatenate([p.vertices for p in parts]),
+                        np.concatenate([p.faces + o for p, o in zip(parts, off)]),
+                        point_data={k: np.concatenate([p.point_data[k] for p in parts]) for k in names})
 
 
 class GpuLayer:
@@ -58,6 +72,8 @@ class GpuLayer:
         self.buffers: dict[str, object] = {}
         self.index = None
         self.edges = None
+        self.line_index = None
+        self.n_lines = 0
         self.count = 0
         self.n_indices = 0
         self.n_edges = 0
@@ -77,6 +93,11 @@ class GpuLayer:
             self._build_mesh(ds, scalar)
         elif family == "slices":
             self._build_slices(ds, scalar)
+        elif family == "surface":
+            mesh = grid_boundary_surface(ds)
+            if scalar is None and mesh.point_data:
+                scalar = next(iter(mesh.point_data))
+            self._build_mesh(mesh, scalar)
         else:  # pragma: no cover
             raise ValueError(family)
 
@@ -149,12 +170,17 @@ class GpuLayer:
         return (acc / np.maximum(cnt, 1)).astype(np.float32)
 
     def _build_mesh(self, ds, scalar):
-        cell_ids = None
+        lines = np.zeros((0, 2), np.int32)
         if isinstance(ds, UnstructuredGrid):
-            mesh, cell_ids = _outer_faces(ds)
-            src = ds
+            _, lines = ds.cells_of_type(CellType.LINE)
+            mesh = _outer_faces(ds)
+            if len(lines):   # line cells index the grid's points: draw them over the grid's own points
+                mesh = TriangleMesh(ds.points, np.zeros((0, 3), np.int32), point_data=ds.point_data) \
+                    if mesh.n_faces == 0 else mesh
+                if mesh.n_points != ds.n_points:
+                    lines = np.zeros((0, 2), np.int32)   # mixed volume + line cells: faces only
         elif isinstance(ds, TriangleMesh):
-            mesh, src = ds, ds
+            mesh = ds
         else:
             raise DatasetError(f"cannot draw a {type(ds).__name__} as a mesh")
         v = mesh.vertices
@@ -163,33 +189,28 @@ class GpuLayer:
         col = self._colors(mesh, len(v))
         sc = np.zeros(len(v), np.float32)
         cell_scalar = None
-        if scalar and (scalar in src.point_data or scalar in src.cell_data):
-            assoc, vals = _scalar_values(src, scalar)
-            if assoc == "point" and (src is mesh or len(vals) == len(v)):
-                sc = vals.astype(np.float32)
-            elif assoc == "point":
+        if scalar and (scalar in mesh.point_data or scalar in mesh.cell_data):
+            assoc, vals = _scalar_values(mesh, scalar)
+            if assoc == "point":
                 sc = vals.astype(np.float32)
             else:
-                cell_scalar = vals if cell_ids is None else vals[cell_ids]
+                cell_scalar = vals
             self.has_scalar = True
             self.scalar_range = finite_range(vals)
-        if cell_scalar is not None:      # un-index: one constant value per face
+        if cell_scalar is not None and len(f):      # un-index: one constant value per face
             fv = f.reshape(-1)
             v = v[fv]
-            fn = mesh.face_normals()
-            nrm = np.repeat(fn, 3, axis=0).astype(np.float32)
+            nrm = np.repeat(mesh.face_normals(), 3, axis=0).astype(np.float32)
             col = col[fv]
             sc = np.repeat(np.asarray(cell_scalar, np.float32), 3)
             f = np.arange(len(v), dtype=np.int32).reshape(-1, 3)
-            edges_src = mesh.faces
-        else:
-            edges_src = f
-        e = np.concatenate([edges_src[:, [0, 1]], edges_src[:, [1, 2]], edges_src[:, [2, 0]]])
-        e = np.unique(np.sort(e, axis=1), axis=0).astype(np.int32)
+        e = np.concatenate([mesh.faces[:, [0, 1]], mesh.faces[:, [1, 2]], mesh.faces[:, [2, 0]]])
+        e = np.unique(np.sort(e, axis=1), axis=0).astype(np.int32) if len(e) else np.zeros((0, 2), np.int32)
         t = self.t
         self.count = len(f)
         self.n_indices = f.size
         self.n_edges = e.size
+        self.n_lines = lines.size
         self.buffers = {
             "pos": t.buffer(np.ascontiguousarray(v, np.float32)),
             "nrm": t.buffer(np.ascontiguousarray(nrm, np.float32)),
@@ -199,6 +220,8 @@ class GpuLayer:
         }
         self.index = t.buffer(np.ascontiguousarray(f, np.int32))
         self.edges = t.buffer(np.ascontiguousarray(e, np.int32))
+        if len(lines):
+            self.line_index = t.buffer(np.ascontiguousarray(lines, np.int32))
 
     def _build_slices(self, ds, scalar):
         if not isinstance(ds, ImageData):
@@ -249,6 +272,10 @@ class GpuLayer:
             content = [(b["pos"], "3f", "a_pos"), (b["nrm"], "3f", "a_normal"), (b["col"], "4f1", "a_color"),
                        (b["scal"], "f", "a_scalar")]
             vao = self.t.vertex_array(program, content, index_buffer=self.index)
+        elif kind == "lines":
+            content = [(b["pos"], "3f", "a_pos"), (b["nrm"], "3f", "a_normal"), (b["col"], "4f1", "a_color"),
+                       (b["scal"], "f", "a_scalar")]
+            vao = self.t.vertex_array(program, content, index_buffer=self.line_index)
         elif kind == "edges":
             vao = self.t.vertex_array(program, [(b["edge_pos"], "3f", "a_pos")], index_buffer=self.edges)
         elif kind == "slices":
@@ -265,7 +292,8 @@ class GpuLayer:
             self.t.release(b)
         self.t.release(self.index)
         self.t.release(self.edges)
+        self.t.release(self.line_index)
         self.t.release(self.texture)
         self.vaos.clear()
         self.buffers.clear()
-        self.index = self.edges = self.texture = None
+        self.index = self.edges = self.texture = self.line_index = None

@@ -173,6 +173,7 @@ class Renderer:
         return tex
 
     def _gpu_layer(self, layer: Layer, family: str, settings: RenderSettings) -> GpuLayer:
+        """The layer's GPU data for ``family`` (splats | mesh | slices | surface), rebuilt when stale."""
         slot = (layer.uid, family)
         g = self._layers.get(slot)
         key = GpuLayer.make_key(layer, family, settings)
@@ -249,14 +250,14 @@ class Renderer:
         gaussians = []
         for ly in visible:
             mode = ly.effective_mode(settings)
-            family = "mesh" if mode == "mesh" else "slices" if mode == "slices" else "splats"
+            family = mode if mode in ("mesh", "slices", "surface") else "splats"
             g = self._gpu_layer(ly, family, settings)
             if g.has_scalar and legend is None:
                 legend = (ly.colormap or settings.colormap, self._range(ly, g, settings), ly.scalar or settings.scalar)
             if mode == "gaussian":
                 gaussians.append((ly, g))
                 continue
-            if mode == "mesh":
+            if mode in ("mesh", "surface"):
                 self._draw_mesh(ly, g, settings, common)
                 stats["triangles"] += g.count
             elif mode == "slices":
@@ -314,7 +315,13 @@ class Renderer:
         prog = self.program("mesh.vert", "mesh.frag", {"SHADING": shading})
         self._common(prog, common, settings)
         self._color_uniforms(prog, ly, g, settings)
-        g.vao(prog, kind="mesh").render(moderngl.TRIANGLES, vertices=g.n_indices)
+        if g.n_indices:
+            g.vao(prog, kind="mesh").render(moderngl.TRIANGLES, vertices=g.n_indices)
+        if g.n_lines:   # line cells (curves from cutting a surface, outlines): unlit, same coloring
+            lp = self.program("mesh.vert", "mesh.frag", {"SHADING": shading, "UNLIT": 1})
+            self._common(lp, common, settings)
+            self._color_uniforms(lp, ly, g, settings)
+            g.vao(lp, kind="lines").render(moderngl.LINES, vertices=g.n_lines)
 
     def _draw_slices(self, ly, g, settings, common):
         prog = self.program("volume_slice.vert", "volume_slice.frag")
