@@ -28,7 +28,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from .datasets import DatasetError, ImageData, TriangleMesh, UnstructuredGrid, _GridBase
+from .datasets import DatasetError, ImageData, StructuredGrid, TriangleMesh, UnstructuredGrid, _GridBase
 from .progress import report
 
 __all__ = [
@@ -490,6 +490,33 @@ def _grid_time_slice(grid: _GridBase, a: np.ndarray, time_index: int | None) -> 
     return a[:, :, :, ti]
 
 
+def _edge_axis(p0, p1, dims) -> np.ndarray:
+    d = p1 - p0
+    return np.where(d == 1, 0, np.where(d == dims[0], 1, 2)).astype(np.int8)
+
+
+def _grid_positions(grid: _GridBase, p0, p1, t, axis) -> np.ndarray:
+    """World positions of edge points without building every grid point."""
+    nx, ny, _ = grid.dims
+    if isinstance(grid, ImageData):
+        verts = np.empty((len(p0), 3), np.float32)
+        _image_positions(p0, axis, t.astype(np.float32), nx, ny, grid.origin.astype(np.float64),
+                         grid.spacing.astype(np.float64), verts)
+        return verts
+    def ijk(p):
+        return p % nx, (p // nx) % ny, p // (nx * ny)
+    i0, j0, k0 = ijk(p0)
+    i1, j1, k1 = ijk(p1)
+    tt = t.astype(np.float64)[:, None]
+    if isinstance(grid, StructuredGrid):
+        a, b = grid.grid_points[i0, j0, k0], grid.grid_points[i1, j1, k1]
+    else:
+        c = grid.coords
+        a = np.stack([c[0][i0], c[1][j0], c[2][k0]], axis=1)
+        b = np.stack([c[0][i1], c[1][j1], c[2][k1]], axis=1)
+    return (a + (b - a) * tt).astype(np.float32)
+
+
 def contour_grid(grid: _GridBase, values: np.ndarray, iso: float = 0.0, *, time_index: int | None = None,
                  progress=None, cancel=None, extra_point_data: dict | None = None) -> TriangleMesh:
     """Marching cubes on any structured grid (ImageData, RectilinearGrid, StructuredGrid) with the
@@ -503,16 +530,11 @@ def contour_grid(grid: _GridBase, values: np.ndarray, iso: float = 0.0, *, time_
         raise DatasetError(f"contour: marching cubes needs a 3-D grid (every dim > 1), got dims {grid.dims}")
     faces, p0, p1, t, cells, axis = marching_cubes(vals, iso, progress=progress, cancel=cancel)
     n = grid.n_points
-    if isinstance(grid, ImageData) and not (t == 0).any() and not (t == 1).any():
-        verts = np.empty((len(p0), 3), np.float32)
-        _image_positions(p0, axis, t, grid.dims[0], grid.dims[1], grid.origin.astype(np.float64),
-                         grid.spacing.astype(np.float64), verts)
-    else:
-        faces, p0, p1, t, ok = _merge_endpoint_vertices(faces, p0, p1, t, n)
-        if ok is not None:
-            cells = cells[ok]
-        pts = grid.points
-        verts = _lerp(pts, p0, p1, t)
+    faces, p0, p1, t, ok = _merge_endpoint_vertices(faces, p0, p1, t, n)
+    if ok is not None:
+        cells = cells[ok]
+        axis = _edge_axis(p0, p1, grid.dims)
+    verts = _grid_positions(grid, p0, p1, t, axis)
     pd = {}
     for k, a in grid.point_data.items():
         pd[k] = _lerp(grid.flat(_grid_time_slice(grid, a, time_index)), p0, p1, t)

@@ -40,11 +40,15 @@ class ImplicitFunction:
 
     def on_axes(self, x, y, z) -> np.ndarray:
         """φ on the tensor grid of axis coordinates: (len(x), len(y), len(z)), Fortran-ordered."""
-        X = np.asarray(x, np.float64)[:, None, None]
+        # evaluate on (nz, ny, nx) C-ordered broadcasts: the transpose is the Fortran-ordered result
+        X = np.asarray(x, np.float64)[None, None, :]
         Y = np.asarray(y, np.float64)[None, :, None]
-        Z = np.asarray(z, np.float64)[None, None, :]
-        out = np.broadcast_to(self.eval_xyz(X, Y, Z), (X.shape[0], Y.shape[1], Z.shape[2]))
-        return np.asfortranarray(out, dtype=np.float64)
+        Z = np.asarray(z, np.float64)[:, None, None]
+        shape = (Z.shape[0], Y.shape[1], X.shape[2])
+        out = np.asarray(self.eval_xyz(X, Y, Z), np.float64)
+        if out.shape != shape:
+            out = np.broadcast_to(out, shape)
+        return np.ascontiguousarray(out).T
 
 
 class Plane(ImplicitFunction):
