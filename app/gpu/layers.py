@@ -8,7 +8,7 @@ from algorithms.datasets import (CellType, DatasetError, ImageData, PointCloud, 
                                  UnstructuredGrid, colors_to_float)
 from algorithms.splats import knn_radii, splat_attributes
 
-from ..scene import PALETTE, Layer, RenderSettings
+from ..scene import Layer, RenderSettings
 from .resources import Tracker
 
 
@@ -85,7 +85,6 @@ class GpuLayer:
         self.texture = None
         self.volume_box = None
         ds = layer.dataset
-        self.default_color = PALETTE[(layer.uid - 1) % len(PALETTE)]
         scalar = layer.scalar or settings.scalar
         if family == "splats":
             self._build_splats(layer, ds, scalar, settings)

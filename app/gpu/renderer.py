@@ -13,7 +13,7 @@ import moderngl
 import shaders
 
 from .. import colormaps
-from ..scene import Layer, RenderSettings, scene_bounds
+from ..scene import PALETTE, Layer, RenderSettings, scene_bounds
 from .layers import GpuLayer
 from .resources import Tracker
 
@@ -128,6 +128,7 @@ class Renderer:
         self._fs_vaos: dict[int, moderngl.VertexArray] = {}
         self._bbox_buf = None
         self.last_stats: dict = {}
+        self._palette_index: dict[int, int] = {}
 
     # ------------------------------------------------------------------ resources
     def program(self, vert: str, frag: str, defines: dict | None = None) -> moderngl.Program:
@@ -248,6 +249,7 @@ class Renderer:
         stats = {"splats": 0, "triangles": 0, "layers": len(visible)}
         legend = None
         gaussians = []
+        self._palette_index = {ly.uid: i for i, ly in enumerate(layers)}   # default colors by list position
         for ly in visible:
             mode = ly.effective_mode(settings)
             family = mode if mode in ("mesh", "slices", "surface") else "splats"
@@ -294,7 +296,7 @@ class Renderer:
         elif g.has_colors:
             mode, color = 0, (1.0, 1.0, 1.0)
         else:
-            mode, color = 1, g.default_color
+            mode, color = 1, PALETTE[self._palette_index.get(ly.uid, 0) % len(PALETTE)]
         _set(prog, "u_color_mode", mode)
         _set(prog, "u_color", (*[float(c) for c in color[:3]], 1.0))
         if mode == 2 and "t_colormap" in prog:
