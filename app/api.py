@@ -11,7 +11,7 @@ from typing import Sequence
 
 import numpy as np
 
-from .camera import Camera
+from .camera import Camera, rotated_bounds, up_rotation
 from .scene import Layer, RenderSettings, as_layers, scene_bounds
 
 __all__ = ["render_image", "render_frame", "make_camera", "headless_renderer", "draw_legend"]
@@ -29,25 +29,6 @@ def headless_renderer():
     return _renderer
 
 
-_UP = {"z": (0, 0, 1), "-z": (0, 0, -1), "y": (0, 1, 0), "-y": (0, -1, 0), "x": (1, 0, 0), "-x": (-1, 0, 0)}
-
-
-def _up_rotation(up: str) -> np.ndarray:
-    """Rotation taking +z (the camera module's world up) to the axis ``up``."""
-    if up not in _UP:
-        raise ValueError(f"up must be one of {', '.join(_UP)}, got {up!r}")
-    u = np.array(_UP[up], float)
-    z = np.array([0.0, 0.0, 1.0])
-    if np.allclose(u, z):
-        return np.eye(3)
-    if np.allclose(u, -z):
-        return np.diag([1.0, -1.0, -1.0])
-    axis = np.cross(z, u)
-    axis /= np.linalg.norm(axis)
-    k = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
-    return np.eye(3) + k + k @ k          # 90° rotation (Rodrigues with sin = 1, cos = 0)
-
-
 def make_camera(camera, layers: Sequence[Layer], size, fov: float = 45.0, ortho: bool = False,
                 up: str = "z") -> Camera:
     """A Camera from ``None`` (default framing of the bounds), ``(az, el, dist)`` (degrees, bounding-sphere
@@ -55,10 +36,8 @@ def make_camera(camera, layers: Sequence[Layer], size, fov: float = 45.0, ortho:
     the Stanford scans); azimuth turns about it."""
     if isinstance(camera, Camera):
         return camera
-    R = _up_rotation(up)
-    bounds = scene_bounds(layers)
-    corners = np.array([[x, y, z] for x in bounds[:, 0] for y in bounds[:, 1] for z in bounds[:, 2]]) @ R
-    bounds = np.stack([corners.min(axis=0), corners.max(axis=0)])   # the bounds in the z-up frame
+    R = up_rotation(up)
+    bounds = rotated_bounds(scene_bounds(layers), R.T)    # the bounds in the camera module's z-up frame
     aspect = size[0] / size[1]
     if camera is None:
         cam = Camera.default_for_bounds(bounds, fov=fov, aspect=aspect)
@@ -75,10 +54,7 @@ def make_camera(camera, layers: Sequence[Layer], size, fov: float = 45.0, ortho:
             _, r = bounding_sphere(bounds)
             cam.ortho_height = 2.0 * r * 1.05 * max(1.0, 1.0 / aspect) * dist / Camera.fit_distance_radii(fov, aspect)
     cam.ortho = bool(ortho)
-    if up != "z":
-        cam.position, cam.target, cam.up = R @ cam.position, R @ cam.target, R @ cam.up
-        cam.scene_bounds = None
-    return cam
+    return cam.rotated(R) if up != "z" else cam
 
 
 def render_frame(data, *, mode: str | None = None, camera=None, size=(512, 512), settings: RenderSettings | None = None,

@@ -22,7 +22,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-__all__ = ["Camera", "WORLD_UP", "bounding_sphere", "look_at_rotation", "STANDARD_VIEWS"]
+__all__ = ["Camera", "WORLD_UP", "bounding_sphere", "look_at_rotation", "STANDARD_VIEWS", "up_rotation", "rotated_bounds"]
 
 WORLD_UP = np.array([0.0, 0.0, 1.0])
 #: default view direction angles of :meth:`Camera.default_for_bounds`
@@ -93,6 +93,32 @@ def _rotation(axis, angle_rad: float) -> np.ndarray:
                      [z * x * C - y * s, z * y * C + x * s, c + z * z * C]])
 
 
+_UP = {"z": (0, 0, 1), "-z": (0, 0, -1), "y": (0, 1, 0), "-y": (0, -1, 0), "x": (1, 0, 0), "-x": (-1, 0, 0)}
+
+
+def up_rotation(up: str) -> np.ndarray:
+    """Rotation taking +z (the camera module's world up) to the axis ``up``."""
+    if up not in _UP:
+        raise ValueError(f"up must be one of {', '.join(_UP)}, got {up!r}")
+    u = np.array(_UP[up], float)
+    z = np.array([0.0, 0.0, 1.0])
+    if np.allclose(u, z):
+        return np.eye(3)
+    if np.allclose(u, -z):
+        return np.diag([1.0, -1.0, -1.0])
+    axis = np.cross(z, u)
+    axis /= np.linalg.norm(axis)
+    k = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
+    return np.eye(3) + k + k @ k          # 90° rotation (Rodrigues with sin = 1, cos = 0)
+
+
+def rotated_bounds(bounds, R) -> np.ndarray:
+    """Axis-aligned bounds (2,3) of the box ``bounds`` rotated by the 3x3 matrix ``R``."""
+    b = np.asarray(bounds, dtype=np.float64).reshape(2, 3)
+    corners = np.array([[x, y, z] for x in b[:, 0] for y in b[:, 1] for z in b[:, 2]]) @ np.asarray(R).T
+    return np.stack([corners.min(axis=0), corners.max(axis=0)])
+
+
 @dataclass
 class Camera:
     """A pinhole (or orthographic) camera.
@@ -127,6 +153,14 @@ class Camera:
             self.scene_bounds = np.asarray(self.scene_bounds, dtype=np.float64).reshape(2, 3)
         if np.linalg.norm(self.position - self.target) == 0:
             raise ValueError("Camera: position equals target")
+
+    def rotated(self, R) -> "Camera":
+        """A copy with position, target and up rotated by the 3x3 world rotation ``R`` (about the origin)."""
+        R = np.asarray(R, dtype=np.float64)
+        cam = self.copy()
+        cam.position, cam.target, cam.up = R @ self.position, R @ self.target, R @ self.up
+        cam.scene_bounds = None if self.scene_bounds is None else rotated_bounds(self.scene_bounds, R)
+        return cam
 
     def copy(self) -> "Camera":
         return _copy.deepcopy(self)

@@ -35,7 +35,7 @@ import numpy as np
 
 from algorithms.io import atomic_write
 
-from .camera import Camera, bounding_sphere, look_at_rotation
+from .camera import Camera, bounding_sphere, look_at_rotation, rotated_bounds, up_rotation
 
 __all__ = ["Keyframe", "CameraPath", "read_camera_path", "write_camera_path", "orbit_path",
            "quat_from_matrix", "quat_to_matrix", "quat_slerp"]
@@ -470,10 +470,12 @@ def write_camera_path(path, cp: CameraPath) -> Path:
 
 
 def orbit_path(bounds, frames: int = 120, elevation: float = 20.0, distance: float = 2.5, fps: float = 30.0,
-               size: tuple[int, int] = (1280, 720), fov: float = 45.0, start_azimuth: float = -90.0) -> CameraPath:
+               size: tuple[int, int] = (1280, 720), fov: float = 45.0, start_azimuth: float = -90.0,
+               up: str = "z") -> CameraPath:
     """A turntable: ``frames`` cameras at ``distance`` bounding-sphere radii from the centre of ``bounds``,
     elevation ``elevation`` degrees, azimuth ``start_azimuth + 360 * i / frames`` (counter-clockwise about +z),
-    all looking at the centre. Seamless when looped (the last frame is one step before the first)."""
+    all looking at the centre. Seamless when looped (the last frame is one step before the first).
+    ``up``: the world axis the turntable turns about ("y" for y-up data)."""
     if isinstance(frames, bool) or int(frames) != frames or not 1 <= int(frames) <= 1_000_000:
         raise ValueError(f"orbit_path: frames must be an integer in [1, 1000000], got {frames!r}")
     frames = int(frames)
@@ -483,9 +485,11 @@ def orbit_path(bounds, frames: int = 120, elevation: float = 20.0, distance: flo
         raise ValueError(f"orbit_path: distance must be > 0 radii, got {distance}")
     w, h = (int(x) for x in size)
     bounding_sphere(bounds)  # validates
+    R = up_rotation(up)
+    local = rotated_bounds(bounds, R.T)
     cams = []
     for i in range(frames):
-        cam = Camera.from_orbit(bounds, start_azimuth + 360.0 * i / frames, elevation, distance, fov)
+        cam = Camera.from_orbit(local, start_azimuth + 360.0 * i / frames, elevation, distance, fov).rotated(R)
         cams.append((cam.camera_to_world(), float(fov), w / h))
     return CameraPath(fps=fps, seconds=frames / float(fps), render_width=w, render_height=h, cameras=cams,
                       extra={"camera_type": "perspective"})

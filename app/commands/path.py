@@ -7,16 +7,7 @@
 """
 from __future__ import annotations
 
-import re
-
-
-def _size(text: str) -> tuple[int, int]:
-    import argparse
-
-    m = re.fullmatch(r"\s*(\d+)\s*[xX]\s*(\d+)\s*", text)
-    if not m or int(m.group(1)) < 1 or int(m.group(2)) < 1:
-        raise argparse.ArgumentTypeError(f"expected WIDTHxHEIGHT such as 1280x720, got {text!r}")
-    return int(m.group(1)), int(m.group(2))
+from ._common import parse_size as _size
 
 
 def register(subparsers) -> None:
@@ -34,6 +25,8 @@ def register(subparsers) -> None:
     o.add_argument("--fps", type=float, default=30.0)
     o.add_argument("--fov", type=float, default=45.0, metavar="DEG", help="vertical field of view")
     o.add_argument("--size", type=_size, default=(1280, 720), metavar="WxH")
+    o.add_argument("--up", choices=("x", "-x", "y", "-y", "z", "-z"), default="z",
+                   help="world axis the turntable turns about (y for the Stanford scans)")
     o.set_defaults(func=run_orbit)
 
     c = sub.add_parser("convert", help="write a keyframe (or nerfstudio) path file in nerfstudio form")
@@ -53,7 +46,7 @@ def run_orbit(args) -> int:
         from app.cli import CLIError
         raise CLIError(f"{args.file}: dataset is empty, no bounds to orbit")
     cp = orbit_path(ds.bounds, frames=args.frames, elevation=args.elevation, distance=args.distance,
-                    fps=args.fps, size=args.size, fov=args.fov)
+                    fps=args.fps, size=args.size, fov=args.fov, up=args.up)
     write_camera_path(args.output, cp)
     print(f"wrote {cp.frame_count} cameras ({cp.seconds:g} s at {cp.fps:g} fps) to {args.output}")
     return 0
