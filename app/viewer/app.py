@@ -1,0 +1,341 @@
+"""The runner: an imgui-bundle hello_imgui window (GLFW + OpenGL 3.3) with a moderngl context attached in
+``post_init``. Each frame: the GUI callback handles input, polls jobs and dialogs and notes the scene area
+(the dock space's central node); ``custom_background`` renders the layers with :class:`Renderer` into its
+offscreen framebuffer at the scene area's pixel size and draws that texture into the window; imgui then draws
+the docked panels over it; ``before_swap`` reads the finished window (scene + panels) for screenshots."""
+from __future__ import annotations
+
+import json
+import os
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from .input import Navigator
+from .state import AppState
+
+__all__ = ["ViewerApp", "run_viewer"]
+
+_BLIT_VS = """#version 330
+in vec2 in_pos; out vec2 v_uv;
+void main() { v_uv = in_pos * 0.5 + 0.5; gl_Position = vec4(in_pos, 0.0, 1.0); }"""
+_BLIT_FS = """#version 330
+uniform sampler2D tex; in vec2 v_uv; out vec4 color;
+void main() { color = vec4(texture(tex, v_uv).rgb, 1.0); }"""
+
+
+def save_png(path, img: np.ndarray) -> Path:
+    from PIL import Image
+
+    from algorithms.io import atomic_write
+    path = Path(path)
+    if path.parent and not path.parent.exists():
+        path.parent.mkdir(parents=True, exist_ok=True)
+    with atomic_write(path) as f:
+        Image.fromarray(img).save(f, format="PNG")
+    return path
+
+
+class ViewerApp:
+    def __init__(self, state: AppState, size=(1280, 800), screenshot: str | None = None, frames: int = 10,
+                 scenario: str | None = None, scenario_args: dict | None = None, log_path: str | None = None,
+                 title: str = "splatview"):
+        self.state = state
+        self.size = (int(size[0]), int(size[1]))
+        self.screenshot = screenshot
+        self.frames = max(1, int(frames))
+        self.scenario = scenario
+        self.scenario_args = scenario_args or {}
+        self.log_path = log_path
+        self.title = title
+        self.nav = Navigator()
+        self.rp = None
+        self._screen = None
+        self._blit = None
+        self._last_t = None
+        self._last_error = None
+        self._auto_shot_requested = False
+        self._prev_drop = None
+        self._start = time.monotonic()
+        self.scenario_done = scenario is None
+        self.exit_code = 0
+
+    # ------------------------------------------------------------------ callbacks
+    def post_init(self) -> None:
+        from ..gpu.context import attach_current_context, gl_info
+        from ..gpu.renderer import Renderer
+        st = self.state
+        st.ctx = ctx = attach_current_context()
+        st.renderer = Renderer(ctx)
+        st.gl_renderer = gl_info(ctx)
+        self._screen = ctx.detect_framebuffer(0)
+        prog = ctx.program(vertex_shader=_BLIT_VS, fragment_shader=_BLIT_FS)
+        quad = ctx.buffer(np.array([-1, -1, 1, -1, -1, 1, 1, 1], np.float32).tobytes())
+        self._blit = (prog, quad, ctx.vertex_array(prog, [(quad, "2f", "in_pos")]))
+        st.log(f"gl {st.gl_renderer}")
+        try:
+            import glfw
+
+            from imgui_bundle.glfw_utils import glfw_window_hello_imgui
+            win = glfw_window_hello_imgui()
+            self._prev_drop = glfw.set_drop_callback(win, self.on_drop)
+        except Exception as exc:  # noqa: BLE001 - drag and drop is a convenience
+            st.info(f"drag and drop unavailable: {exc}")
+
+    def on_drop(self, window, paths) -> None:
+        """GLFW file drop: open the files (chained to any previous drop callback)."""
+        paths = [str(p) for p in paths]
+        self.state.log(f"drop {len(paths)} file(s)")
+        self.state.open_files(paths)
+        if callable(self._prev_drop):
+            try:
+                self._prev_drop(window, paths)
+            except Exception:  # noqa: BLE001
+                pass
+
+    def _scene_rect(self):
+        """The central node of the dock space (logical pixels), or the whole display."""
+        from imgui_bundle import hello_imgui, imgui
+        io = imgui.get_io()
+        rect = (0.0, 0.0, float(io.display_size.x), float(io.display_size.y))
+        try:
+            dock_id = hello_imgui.get_runner_params().docking_params.dock_space_id_from_name("MainDockSpace")
+            if dock_id is not None:
+                node = imgui.internal.dock_builder_get_central_node(dock_id)
+                if node is not None and node.size.x > 4 and node.size.y > 4:
+                    rect = (float(node.pos.x), float(node.pos.y), float(node.size.x), float(node.size.y))
+        except Exception:  # noqa: BLE001
+            pass
+        return rect
+
+    def show_gui(self) -> None:
+        from imgui_bundle import imgui
+
+        from .panels import draw_legend_overlay
+        from .panels.camera_path import advance_playback
+        from .panels.scene import poll_dialogs
+        st = self.state
+        io = imgui.get_io()
+        st.fb_scale = float(io.display_framebuffer_scale.x) or 1.0
+        x, y, w, h = self._scene_rect()
+        s = st.fb_scale
+        st.viewport = (int(round(x * s)), int(round(y * s)), max(1, int(round(w * s))), max(1, int(round(h * s))))
+        st.jobs.poll()
+        poll_dialogs(st)
+        if st.pending_fit and st.visible_layers():
+            st.reset_view()
+            st.pending_fit = False
+        elif st.camera is None:
+            st.reset_view()
+        self.nav.handle(st)
+        advance_playback(st)
+        draw_legend_overlay(st)
+        busy = st.jobs.busy or st.path.playing or self.scenario is not None or self.screenshot is not None
+        self.rp.fps_idling.enable_idling = not busy
+
+    def show_menus(self) -> None:
+        from imgui_bundle import imgui
+
+        from .panels.scene import open_file_dialog, save_file_dialog
+        st = self.state
+        if imgui.begin_menu("File"):
+            if imgui.menu_item("Open...", "", False)[0]:
+                open_file_dialog(st)
+            if imgui.menu_item("Save layer as...", "", False, st.current is not None)[0]:
+                save_file_dialog(st, st.selected)
+            if imgui.menu_item("Screenshot", "P", False)[0]:
+                st.request_screenshot(time.strftime("splatview-%Y%m%d-%H%M%S.png"))
+            imgui.end_menu()
+        if imgui.begin_menu("Camera"):
+            if imgui.menu_item("Fit", "F", False)[0]:
+                st.fit_view()
+            if imgui.menu_item("Reset", "R", False)[0]:
+                st.reset_view()
+            for i, axis in enumerate(("+x", "-x", "+y", "-y", "+z", "-z")):
+                if imgui.menu_item(f"Look along {axis.upper()}", str(i + 1), False)[0]:
+                    st.standard_view(axis)
+            ortho = st.camera is not None and st.camera.ortho
+            if imgui.menu_item("Orthographic", "O", ortho)[0]:
+                st.toggle_ortho()
+            imgui.end_menu()
+
+    def show_status(self) -> None:
+        from .panels import draw_status_bar
+        draw_status_bar(self.state)
+
+    def background(self) -> None:
+        import moderngl
+        from imgui_bundle import imgui
+        st = self.state
+        now = time.perf_counter()
+        if self._last_t is not None:
+            st.frame_ms = 0.9 * st.frame_ms + 0.1 * (now - self._last_t) * 1000 if st.frame_ms else \
+                (now - self._last_t) * 1000
+        self._last_t = now
+        ctx = st.ctx
+        if ctx is None:
+            return
+        io = imgui.get_io()
+        fbw = max(1, int(io.display_size.x * io.display_framebuffer_scale.x))
+        fbh = max(1, int(io.display_size.y * io.display_framebuffer_scale.y))
+        bg = st.settings.background
+        screen = self._screen
+        screen.use()
+        ctx.viewport = (0, 0, fbw, fbh)
+        ctx.scissor = None
+        screen.clear(bg[0], bg[1], bg[2], 1.0)
+        vx, vy, vw, vh = st.viewport
+        if st.camera is not None:
+            t0 = time.perf_counter()
+            try:
+                st.frame = st.renderer.render(st.layers, st.camera, st.settings, (vw, vh))
+                self._last_error = None
+            except Exception as exc:  # noqa: BLE001 - the viewer never dies from a bad layer or setting
+                st.frame = None
+                msg = f"render failed: {type(exc).__name__}: {exc}"
+                if msg != self._last_error:
+                    st.error(msg)
+                    self._last_error = msg
+            st.render_ms = (time.perf_counter() - t0) * 1000
+            screen.use()
+            if st.frame is not None:
+                prog, _, vao = self._blit
+                ctx.disable(moderngl.DEPTH_TEST | moderngl.BLEND | moderngl.CULL_FACE)
+                ctx.viewport = (vx, fbh - vy - vh, vw, vh)
+                st.frame.target.color.use(location=0)
+                prog["tex"].value = 0
+                vao.render(moderngl.TRIANGLE_STRIP)
+                ctx.viewport = (0, 0, fbw, fbh)
+
+    def before_swap(self) -> None:
+        st = self.state
+        if not st.screenshot_requests or st.ctx is None:
+            return
+        from imgui_bundle import imgui
+        io = imgui.get_io()
+        fbw = max(1, int(io.display_size.x * io.display_framebuffer_scale.x))
+        fbh = max(1, int(io.display_size.y * io.display_framebuffer_scale.y))
+        try:
+            data = self._screen.read(viewport=(0, 0, fbw, fbh), components=3, alignment=1)
+            img = np.frombuffer(data, np.uint8).reshape(fbh, fbw, 3)[::-1].copy()
+        except Exception as exc:  # noqa: BLE001
+            st.error(f"screenshot failed: {exc}")
+            st.screenshot_requests.clear()
+            return
+        for p in st.screenshot_requests:
+            try:
+                out = save_png(p, img)
+                st.screenshots_saved.append(str(out))
+                st.info(f"screenshot saved: {out}")
+                st.log(f"screenshot {out}")
+            except Exception as exc:  # noqa: BLE001
+                st.error(f"screenshot {p}: {exc}")
+        st.screenshot_requests.clear()
+
+    def after_swap(self) -> None:
+        st = self.state
+        st.frame_index += 1
+        if self.screenshot and not self._auto_shot_requested and self.scenario_done:
+            waited = time.monotonic() - self._start
+            if st.frame_index >= self.frames and (not st.jobs.busy or waited > 300):
+                st.request_screenshot(self.screenshot)
+                self._auto_shot_requested = True
+                st.exit_requested = True
+        if st.exit_requested and not st.screenshot_requests:
+            self.rp.app_shall_exit = True
+
+    def before_exit(self) -> None:
+        st = self.state
+        st.jobs.shutdown(timeout=2.0)
+        if self.log_path:
+            self.write_log()
+        if st.renderer is not None:
+            try:
+                st.renderer.release()
+            except Exception:  # noqa: BLE001
+                pass
+
+    def write_log(self) -> None:
+        st = self.state
+        doc = dict(self.scenario_args.get("result", {}))
+        doc.update({"layers": [ly.name for ly in st.layers], "n_layers": len(st.layers),
+                    "screenshots": st.screenshots_saved, "viewport": list(st.viewport),
+                    "errors": [m[2] for m in st.messages if m[1] == "error"], "log": st.log_lines,
+                    "frames": st.frame_index, "gl": st.gl_renderer})
+        Path(self.log_path).write_text(json.dumps(doc, indent=1))
+
+    def register_tests(self) -> None:
+        if self.scenario:
+            from .scenario import register
+            register(self, self.scenario)
+
+    # ------------------------------------------------------------------ setup
+    def params(self):
+        from imgui_bundle import hello_imgui, imgui
+
+        from .panels import BOTTOM, TOP, panel_specs
+        rp = hello_imgui.RunnerParams()
+        rp.app_window_params.window_title = self.title
+        rp.app_window_params.window_geometry.size = self.size
+        rp.app_window_params.restore_previous_geometry = False
+        rp.imgui_window_params.default_imgui_window_type = \
+            hello_imgui.DefaultImGuiWindowType.provide_full_screen_dock_space
+        rp.imgui_window_params.show_menu_bar = True
+        rp.imgui_window_params.show_menu_app = False
+        rp.imgui_window_params.show_status_bar = True
+        rp.imgui_window_params.show_status_fps = False
+        rp.imgui_window_params.enable_viewports = False
+        rp.ini_disable = bool(self.scenario or self.screenshot) or os.environ.get("SPLATVIEW_NO_INI") == "1"
+        rp.ini_folder_type = hello_imgui.IniFolderType.app_user_config_folder
+        rp.fps_idling.enable_idling = False
+        splits = [hello_imgui.DockingSplit("MainDockSpace", TOP, imgui.Dir.left, 0.34),
+                  hello_imgui.DockingSplit(TOP, BOTTOM, imgui.Dir.down, 0.55)]
+        windows = []
+        for label, fn, space in panel_specs():
+            w = hello_imgui.DockableWindow(label, space, (lambda f=fn: f(self.state)))
+            windows.append(w)
+        rp.docking_params.docking_splits = splits
+        rp.docking_params.dockable_windows = windows
+        cb = rp.callbacks
+        cb.post_init = self.post_init
+        cb.show_gui = self.show_gui
+        cb.show_menus = self.show_menus
+        cb.show_status = self.show_status
+        cb.custom_background = self.background
+        cb.before_swap = self.before_swap
+        cb.after_swap = self.after_swap
+        cb.before_exit = self.before_exit
+        if self.scenario:
+            rp.use_imgui_test_engine = True
+            cb.register_tests = self.register_tests
+        self.rp = rp
+        return rp
+
+    def focus(self, label: str) -> None:
+        """Bring a docked panel's tab to the front at the next frame."""
+        self.rp.docking_params.focus_dockable_window(label)
+
+    def run(self) -> int:
+        from imgui_bundle import hello_imgui
+        hello_imgui.run(self.params())
+        return self.exit_code
+
+
+def run_viewer(files=(), *, demo: bool = True, size=(1280, 800), screenshot=None, frames: int = 10,
+               scenario=None, scenario_args=None, log_path=None) -> int:
+    """Open the viewer window on ``files`` (read in background jobs) or the demo scene."""
+    state = AppState()
+    if files:
+        state.open_files(files)
+    elif demo:
+        from assets.demo import demo_scene
+        for name, ds in demo_scene():
+            state.add_layer(name, ds)
+        state.selected = 0
+    app = ViewerApp(state, size=size, screenshot=screenshot, frames=frames, scenario=scenario,
+                    scenario_args=scenario_args, log_path=log_path)
+    code = app.run()
+    sys.stdout.flush()
+    return code

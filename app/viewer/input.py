@@ -1,0 +1,99 @@
+"""Mouse and keyboard navigation of the scene (called once per frame from the GUI callback).
+
+Left drag: orbit around the pivot · middle drag or Shift+left drag: pan · wheel: zoom toward the point
+under the cursor · double-click or Ctrl+click: pick a point (sets the pivot, shows its attributes) ·
+F: fit · 1..6: views along +X −X +Y −Y +Z −Z · O: perspective/orthographic · P or F12: screenshot ·
+Space: play/pause the camera path. Nothing happens while imgui wants the mouse or keyboard.
+"""
+from __future__ import annotations
+
+import time
+
+import numpy as np
+from imgui_bundle import imgui
+
+from . import picking
+
+ORBIT_DEG_PER_PX = 0.4
+ZOOM_STEP = 1.15
+
+SHORTCUTS = [
+    ("Left drag", "orbit around the pivot"),
+    ("Middle drag / Shift+left drag", "pan"),
+    ("Wheel", "zoom toward the point under the cursor"),
+    ("Double-click / Ctrl+click", "pick a point: pivot + its attributes"),
+    ("F", "fit the scene in view"),
+    ("R", "reset the view"),
+    ("1 2 3 4 5 6", "look along +X -X +Y -Y +Z -Z"),
+    ("O", "perspective / orthographic"),
+    ("P or F12", "screenshot (PNG in the current folder)"),
+    ("Space", "play / pause the camera path"),
+    ("K", "record a camera keyframe"),
+]
+
+_VIEW_KEYS = [(imgui.Key._1, "+x"), (imgui.Key._2, "-x"), (imgui.Key._3, "+y"), (imgui.Key._4, "-y"),
+              (imgui.Key._5, "+z"), (imgui.Key._6, "-z")]
+
+
+class Navigator:
+    def __init__(self):
+        self.drag: str | None = None
+        self.drag_button = 0
+
+    def _in_viewport(self, state, fx, fy) -> bool:
+        x, y, w, h = state.viewport
+        return x <= fx < x + w and y <= fy < y + h
+
+    def handle(self, state) -> None:
+        if state.camera is None:
+            return
+        io = imgui.get_io()
+        s = state.fb_scale
+        fx, fy = io.mouse_pos.x * s, io.mouse_pos.y * s
+        vx, vy = state.viewport[0], state.viewport[1]
+        lx, ly = fx - vx, fy - vy                        # pixel in the scene frame
+        cam = state.camera
+        if not io.want_capture_mouse and self._in_viewport(state, fx, fy):
+            if imgui.is_mouse_double_clicked(0) or (imgui.is_mouse_clicked(0) and io.key_ctrl):
+                info = picking.pick(state, lx, ly)
+                if info is not None:
+                    state.set_pivot(info["position"])
+                    state.info(f"picked {info['layer']} #{info['index']}")
+                self.drag = None
+            elif imgui.is_mouse_clicked(0):
+                self.drag, self.drag_button = ("pan" if io.key_shift else "orbit"), 0
+            elif imgui.is_mouse_clicked(2):
+                self.drag, self.drag_button = "pan", 2
+            wheel = io.mouse_wheel
+            if wheel:
+                toward = picking.world_at(state.frame, lx, ly, fallback_point=cam.target)
+                cam.zoom(ZOOM_STEP ** float(wheel), toward=toward)
+        if self.drag is not None:
+            if not imgui.is_mouse_down(self.drag_button):
+                self.drag = None
+            else:
+                dx, dy = io.mouse_delta.x * s, io.mouse_delta.y * s
+                if dx or dy:
+                    if self.drag == "orbit":
+                        cam.orbit(-dx * ORBIT_DEG_PER_PX, dy * ORBIT_DEG_PER_PX)
+                    else:
+                        wpp = cam.world_per_pixel(max(state.viewport[3], 1))
+                        cam.pan(-dx * wpp, dy * wpp)
+        if io.want_capture_keyboard:
+            return
+        if imgui.is_key_pressed(imgui.Key.f, False):
+            state.fit_view()
+        if imgui.is_key_pressed(imgui.Key.r, False):
+            state.reset_view()
+        if imgui.is_key_pressed(imgui.Key.o, False):
+            state.toggle_ortho()
+        for key, axis in _VIEW_KEYS:
+            if imgui.is_key_pressed(key, False):
+                state.standard_view(axis)
+        if imgui.is_key_pressed(imgui.Key.p, False) or imgui.is_key_pressed(imgui.Key.f12, False):
+            state.request_screenshot(time.strftime("splatview-%Y%m%d-%H%M%S.png"))
+        if imgui.is_key_pressed(imgui.Key.space, False):
+            state.path.playing = not state.path.playing
+        if imgui.is_key_pressed(imgui.Key.k, False):
+            from .panels.camera_path import record_keyframe
+            record_keyframe(state)

@@ -1,0 +1,28 @@
+"""The viewer's panels: one ``draw_x_panel(state)`` function each. :func:`panel_specs` lists the dockable
+windows (label, draw function, dock space); algorithm panels appear only when their algorithms exist."""
+from __future__ import annotations
+
+from .camera_path import draw_camera_path_panel
+from .help import draw_help_panel, draw_log_panel
+from .processing import draw_processing_panel
+from .render import draw_legend_overlay, draw_render_panel
+from .scene import draw_scene_panel
+from .status import draw_status_bar
+
+__all__ = ["panel_specs", "draw_scene_panel", "draw_render_panel", "draw_camera_path_panel",
+           "draw_processing_panel", "draw_help_panel", "draw_log_panel", "draw_status_bar", "draw_legend_overlay"]
+
+TOP, BOTTOM = "LeftTop", "LeftBottom"
+
+
+def panel_specs() -> list[tuple[str, object, str]]:
+    specs = [("Scene", draw_scene_panel, TOP), ("Camera path", draw_camera_path_panel, TOP),
+             ("Help", draw_help_panel, TOP),
+             ("Render", draw_render_panel, BOTTOM), ("Processing", draw_processing_panel, BOTTOM)]
+    from . import cutting, selection
+    if cutting.available():
+        specs.append(("Cutting", cutting.draw_cutting_panel, BOTTOM))
+    if selection.available():
+        specs.append(("Selection", selection.draw_selection_panel, BOTTOM))
+    specs.append(("Log", draw_log_panel, BOTTOM))
+    return specs

@@ -1,0 +1,140 @@
+"""Scripted scenarios for the imgui test engine (``splatview view --test-script NAME``, hidden option).
+
+``smoke``: opens the ``--test-file`` through the drop callback (the path the file dialog and drag-and-drop
+take), clicks every render mode in the Render panel, runs "Estimate normals" from the Processing panel as a
+job and waits for its layer, starts a slow normals job (k = 256) and clicks the status bar's Cancel, then
+saves a screenshot and exits. Results go to ``--test-log`` as JSON (see ``ViewerApp.write_log``) and are
+printed as ``scenario: ...`` lines.
+"""
+from __future__ import annotations
+
+import time
+
+SCENARIOS = ("smoke",)
+
+
+def _wait(ctx, cond, timeout_s: float = 60.0) -> bool:
+    end = time.monotonic() + timeout_s
+    while time.monotonic() < end:
+        if cond():
+            return True
+        ctx.yield_(1)
+    return bool(cond())
+
+
+def _click(ctx, ref: str, result) -> bool:
+    """Click an item; a failed action is recorded (the test engine skips every later action after one)."""
+    if ctx.is_error():
+        return False
+    ctx.item_click(ref)
+    if ctx.is_error():
+        result.setdefault("failed_clicks", []).append(ref)
+        print(f"scenario: click failed: {ref}", flush=True)
+        return False
+    return True
+
+
+def register(app, name: str) -> None:
+    from imgui_bundle import hello_imgui, imgui
+    if name not in SCENARIOS:
+        raise ValueError(f"unknown test script {name!r} (have: {', '.join(SCENARIOS)})")
+    engine = hello_imgui.get_imgui_test_engine()
+    eio = imgui.test_engine.get_io(engine)
+    eio.config_run_speed = imgui.test_engine.TestRunSpeed.fast    # teleport the mouse: few frames per click
+    eio.config_log_to_tty = True
+    eio.config_watchdog_warning = 120.0
+    eio.config_watchdog_kill_test = 240.0
+    test = imgui.test_engine.register_test(engine, "splatview", name)
+    state = app.state
+    result = app.scenario_args.setdefault("result", {})
+
+    def say(msg):
+        print(f"scenario: {msg}", flush=True)
+        state.log(f"scenario {msg}")
+
+    def run(ctx):
+        try:
+            _smoke(ctx, app, state, result, say)
+        except Exception as exc:  # noqa: BLE001 - report, then let the app exit normally
+            import traceback
+            result["exception"] = f"{type(exc).__name__}: {exc}"
+            traceback.print_exc()
+        finally:
+            result["finished"] = True
+            app.scenario_done = True
+            if not app.screenshot:
+                state.exit_requested = True
+
+    test.test_func = run
+    imgui.test_engine.queue_test(engine, test)
+
+
+def _smoke(ctx, app, state, result, say):
+    ctx.yield_(3)
+    files = app.scenario_args.get("files") or []
+    if not files:
+        raise ValueError("smoke: needs --test-file")
+    n0 = len(state.layers)
+    app.on_drop(None, files[:1])                       # the drop callback's code path
+    ok = _wait(ctx, lambda: len(state.layers) > n0 and not state.jobs.busy, 60)
+    result["opened"] = ok
+    say(f"opened {ok} layers={len(state.layers)}")
+    ctx.yield_(3)
+
+    app.focus("Render")
+    ctx.yield_(2)
+    modes = []
+    for m in ("points", "gaussian", "sphere", "mesh", "disc"):
+        _click(ctx, f"**/{m}##mode", result)
+        ctx.yield_(3)
+        stats = dict(state.renderer.last_stats)
+        modes.append({"clicked": m, "mode": state.settings.mode, "splats": stats.get("splats", 0),
+                      "triangles": stats.get("triangles", 0)})
+        say(f"mode {m} -> {state.settings.mode} splats={stats.get('splats', 0)}")
+    result["modes"] = modes
+
+    app.focus("Processing")
+    ctx.yield_(2)
+    n1 = len(state.layers)
+    _click(ctx, "**/Estimate normals", result)
+    ok = _wait(ctx, lambda: len(state.layers) > n1 and not state.jobs.busy, 60)
+    hist = state.jobs.history
+    result["job"] = {"ok": ok, "name": hist[-1].name if hist else None, "state": hist[-1].state if hist else None}
+    result["layers_after_job"] = len(state.layers)
+    say(f"job done {ok} layers={len(state.layers)}")
+
+    # a slow job, cancelled from the status bar
+    from .panels import processing
+    processing.OPTS.normals_k = 256
+    ctx.yield_(1)
+    n2 = len(state.layers)
+    _click(ctx, "**/Estimate normals", result)
+    started = _wait(ctx, lambda: state.jobs.busy, 10)
+    job = state.jobs.jobs[-1] if state.jobs.jobs else None
+    frames_while_running = state.frame_index
+    ctx.yield_(2)
+    running = job is not None and job.active
+    _click(ctx, "**/Cancel", result)
+    t0 = time.monotonic()
+    _wait(ctx, lambda: job is None or job in state.jobs.history, 60)   # finished and delivered
+    frames_while_running = state.frame_index - frames_while_running
+    last = job
+    cancelled = bool(started and running and last is not None and last.state == "cancelled")
+    result["cancel"] = {"started": started, "running_at_click": running, "state": last.state if last else None,
+                        "seconds_to_stop": round(time.monotonic() - t0, 3), "frames_drawn": frames_while_running}
+    result["cancelled"] = cancelled
+    result["layers_after_cancel"] = len(state.layers)
+    result["no_layer_from_cancel"] = len(state.layers) == n2
+    say(f"cancelled={cancelled} layers={len(state.layers)}")
+    processing.OPTS.normals_k = 10
+
+    # the view: fit, so the screenshot shows the object
+    state.selected = 0
+    state.fit_view()
+    ctx.yield_(5)
+    shot = app.screenshot or "splatview-scenario.png"
+    state.request_screenshot(shot)
+    app._auto_shot_requested = True
+    ctx.yield_(3)
+    result["screenshot"] = shot
+    state.exit_requested = True

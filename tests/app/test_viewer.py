@@ -1,0 +1,133 @@
+"""The interactive viewer under Xvfb: a scripted run through the imgui test engine (``--test-script smoke``).
+
+The scenario opens a file through the drop callback, clicks each render mode in the Render panel, runs
+"Estimate normals" from the Processing panel as a job, starts a slow one and clicks Cancel in the status
+bar, and saves a screenshot of the window. We check the scenario's JSON log and the screenshot's pixels:
+the red test sphere where the camera framing puts it, and the docked panels at the left.
+"""
+from __future__ import annotations
+
+import json
+import math
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+REPO = Path(__file__).resolve().parents[2]
+W, H = 1024, 700
+N_POINTS = 50_000
+RED = (230, 40, 40)
+
+pytestmark = pytest.mark.skipif(shutil.which("xvfb-run") is None and not os.environ.get("DISPLAY"),
+                                reason="needs xvfb-run (apt install xvfb) or a DISPLAY to open the viewer window")
+
+
+def _viewer_cmd(args):
+    base = [sys.executable, "-m", "app", "view", *args]
+    if shutil.which("xvfb-run"):
+        return ["xvfb-run", "-a", "-s", "-screen 0 1280x800x24", *base]
+    return base
+
+
+@pytest.fixture(scope="module")
+def smoke_run(tmp_path_factory):
+    from algorithms import io
+    from assets.surfaces import sphere_cloud
+
+    tmp = tmp_path_factory.mktemp("viewer")
+    cloud = sphere_cloud(N_POINTS, radius=1.0, seed=3)
+    cloud = cloud.replace(colors=np.tile(np.uint8(RED), (N_POINTS, 1)))
+    src = io.write(tmp / "ball.ply", cloud)
+    shot, log = tmp / "shot.png", tmp / "log.json"
+    env = dict(os.environ, SPLATVIEW_NO_INI="1")
+    proc = subprocess.run(_viewer_cmd(["--size", f"{W}x{H}", "--test-script", "smoke", "--test-file", str(src),
+                                       "--test-log", str(log), "--screenshot", str(shot)]),
+                          cwd=tmp, env=env, capture_output=True, text=True, timeout=240)
+    out = proc.stdout + proc.stderr
+    if proc.returncode != 0 and ("cannot open display" in out.lower() or "glfw" in out.lower() and not log.exists()):
+        pytest.skip(f"no usable X display for the viewer: {out.strip().splitlines()[-1:]}")
+    assert proc.returncode == 0, out[-3000:]
+    assert log.exists(), out[-3000:]
+    return json.loads(log.read_text()), shot, out
+
+
+def test_scenario_log_reports_modes_job_and_cancel(smoke_run):
+    doc, _, out = smoke_run
+    assert doc.get("finished") and "exception" not in doc, doc.get("exception")
+    assert not doc.get("failed_clicks"), doc.get("failed_clicks")
+    assert doc["opened"] is True
+    # every render-mode click reached the Render panel and the renderer drew all points in that mode
+    clicked = [m["clicked"] for m in doc["modes"]]
+    assert clicked == ["points", "gaussian", "sphere", "mesh", "disc"]
+    for m in doc["modes"]:
+        assert m["mode"] == m["clicked"]
+        assert m["splats"] == N_POINTS       # a cloud in "mesh" mode is drawn as splats
+    # the normals job added exactly one layer and kept its input
+    assert doc["job"]["state"] == "done" and doc["job"]["name"].startswith("normals")
+    assert doc["layers_after_job"] == 2
+    assert doc["layers"][0] == "ball.ply" and "normals" in doc["layers"][1]
+    # the slow job was running when Cancel was clicked, ended cancelled and left no layer
+    assert doc["cancel"]["running_at_click"] is True
+    assert doc["cancelled"] is True and doc["cancel"]["state"] == "cancelled"
+    assert doc["no_layer_from_cancel"] is True and doc["n_layers"] == 2
+    assert doc["cancel"]["frames_drawn"] >= 3          # the window kept drawing while the job ran
+    assert doc["errors"] == []
+    assert "scenario: cancelled=True" in out
+
+
+def test_screenshot_contains_object_and_panels(smoke_run):
+    from PIL import Image
+
+    doc, shot, _ = smoke_run
+    assert shot.exists()
+    img = np.asarray(Image.open(shot).convert("RGB")).astype(int)
+    assert img.shape == (H, W, 3)
+    vx, vy, vw, vh = doc["viewport"]
+    assert 0.2 * W < vx < 0.5 * W and vw > 0.4 * W and vh > 0.7 * H     # panels docked at the left
+    r, g, b = img[..., 0], img[..., 1], img[..., 2]
+    red = (r > 90) & (r > 2 * g) & (r > 2 * b)
+    scene = red[vy:vy + vh, vx:vx + vw]
+    panels = red[:, :vx]
+    assert panels.mean() < 0.002, "object pixels in the panel column"
+    ys, xs = np.nonzero(scene)
+    assert len(xs) > 1000, "no object in the scene area"
+    # the camera frames the bounding sphere of the unit sphere's box (radius sqrt 3) with a 5% margin in the
+    # vertical 45° field of view: the sphere's silhouette radius in pixels follows from that
+    half = math.radians(45.0) / 2
+    dist = 1.05 / math.sin(half) * math.sqrt(3.0)
+    f = (vh / 2) / math.tan(half)
+    expect_r = f * 1.0 / math.sqrt(dist ** 2 - 1.0)
+    area_r = math.sqrt(len(xs) / math.pi)
+    assert abs(area_r - expect_r) < 0.2 * expect_r, (area_r, expect_r)
+    assert abs(xs.mean() - vw / 2) < 0.05 * vw and abs(ys.mean() - vh / 2) < 0.05 * vh
+    # the panels: imgui window background over most of the column, with text (bright pixels) on it
+    col = img[30:H - 40, 5:vx - 5]
+    bright = (col.min(axis=2) > 180).sum()
+    assert bright > 500, "no text in the panel column"
+    bg = np.array([0.12, 0.12, 0.14]) * 255
+    not_scene_bg = (np.abs(col - bg).sum(axis=2) > 12).mean()
+    assert not_scene_bg > 0.5, "the panel column looks like the scene background"
+    # the status bar at the bottom has text too
+    assert (img[H - 22:H, :, :].min(axis=2) > 180).sum() > 100
+
+
+def test_view_without_display_renders_headless(tmp_path):
+    """`splatview view FILE` with no display falls back to a headless PNG and says so."""
+    from algorithms import io
+    from assets.surfaces import sphere_cloud
+    src = io.write(tmp_path / "s.ply", sphere_cloud(2000, seed=1))
+    env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
+    out = tmp_path / "out.png"
+    proc = subprocess.run([sys.executable, "-m", "app", "view", str(src), "--screenshot", str(out), "--size", "160x120"],
+                          cwd=REPO, env=env, capture_output=True, text=True, timeout=120)
+    if proc.returncode != 0 and "headless OpenGL" in proc.stderr:
+        pytest.skip("no headless OpenGL here")
+    assert proc.returncode == 0, proc.stderr
+    assert f"no display: rendered {out}" in proc.stdout
+    from PIL import Image
+    assert Image.open(out).size == (160, 120)
