@@ -132,6 +132,11 @@ def splat_attributes(ds, k: int = 8, *, progress: ProgressFn | None = None,
     if nrm is None:
         nrm = pca_normals(pos, tree=tree, progress=progress, cancel=cancel) if len(pos) >= 3 else \
             np.tile(np.float32([0, 0, 1]), (len(pos), 1))
+    else:
+        bad = ~(np.linalg.norm(nrm, axis=1) > 1e-12)       # zero-length normals: estimate those
+        if bad.any() and len(pos) >= 3:
+            nrm = nrm.copy()
+            nrm[bad] = pca_normals(pos, tree=tree or cKDTree(pos), progress=progress, cancel=cancel)[bad]
     if rad is None:
         rad = knn_radii(pos, k=k, tree=tree, progress=progress, cancel=cancel)
     return pos, nrm, rad, index

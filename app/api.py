@@ -17,6 +17,7 @@ from .scene import Layer, RenderSettings, as_layers, scene_bounds
 __all__ = ["render_image", "render_frame", "make_camera", "headless_renderer", "draw_legend"]
 
 _renderer = None
+MAX_SIZE = 8192    # per side; a Gaussian frame at 8192² needs ~2.3 GB of float targets
 
 
 def headless_renderer():
@@ -36,6 +37,8 @@ def make_camera(camera, layers: Sequence[Layer], size, fov: float = 45.0, ortho:
     the Stanford scans); azimuth turns about it."""
     if isinstance(camera, Camera):
         return camera
+    if not (np.isfinite(fov) and 0.0 < fov < 180.0):
+        raise ValueError(f"field of view must be in (0, 180) degrees, got {fov}")
     R = up_rotation(up)
     bounds = rotated_bounds(scene_bounds(layers), R.T)    # the bounds in the camera module's z-up frame
     aspect = size[0] / size[1]
@@ -46,7 +49,9 @@ def make_camera(camera, layers: Sequence[Layer], size, fov: float = 45.0, ortho:
             az, el, dist = (float(x) for x in camera)
         except (TypeError, ValueError):
             raise ValueError(f"camera must be a Camera, None or (azimuth, elevation, distance), got {camera!r}") from None
-        if not np.isfinite([az, el, dist]).all() or dist <= 0:
+        if not np.isfinite([az, el, dist]).all():
+            raise ValueError(f"camera azimuth, elevation and distance must be finite, got {az}, {el}, {dist}")
+        if dist <= 0:
             raise ValueError(f"camera distance must be a positive number of radii, got {dist}")
         cam = Camera.from_orbit(bounds, az, el, dist, fov)
         if ortho:
@@ -94,8 +99,8 @@ def _size(size) -> tuple[int, int]:
         w, h = (int(x) for x in size)
     except (TypeError, ValueError):
         raise ValueError(f"size must be (width, height), got {size!r}") from None
-    if not (1 <= w <= 16384 and 1 <= h <= 16384):
-        raise ValueError(f"image size must be between 1x1 and 16384x16384, got {w}x{h}")
+    if not (1 <= w <= MAX_SIZE and 1 <= h <= MAX_SIZE):
+        raise ValueError(f"image size must be between 1x1 and {MAX_SIZE}x{MAX_SIZE}, got {w}x{h}")
     return w, h
 
 

@@ -75,6 +75,11 @@ class RenderSettings:
             raise ValueError(f"Gaussian cutoff must be in (0, 10], got {self.gauss_cutoff}")
         if not (0 <= self.gauss_eps <= 100):
             raise ValueError(f"Gaussian epsilon must be in [0, 100], got {self.gauss_eps}")
+        if not (0 < self.point_size <= 256):
+            raise ValueError(f"point size must be in (0, 256] pixels, got {self.point_size}")
+        if not (0 < self.edl_radius <= 32 and 0 <= self.edl_strength <= 100):
+            raise ValueError(f"EDL radius must be in (0, 32] px and strength in [0, 100], got "
+                             f"{self.edl_radius}, {self.edl_strength}")
         if len(self.clip_planes) > 6:
             raise ValueError("at most 6 clip planes")
         return self

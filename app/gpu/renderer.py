@@ -218,8 +218,8 @@ class Renderer:
     def render(self, layers: list[Layer], camera, settings: RenderSettings, size: tuple[int, int]) -> Frame:
         settings.validate()
         w, h = int(size[0]), int(size[1])
-        if not (1 <= w <= 16384 and 1 <= h <= 16384):
-            raise ValueError(f"image size must be between 1x1 and 16384x16384, got {w}x{h}")
+        if not (1 <= w <= 8192 and 1 <= h <= 8192):
+            raise ValueError(f"image size must be between 1x1 and 8192x8192, got {w}x{h}")
         ctx = self.ctx
         target = self._get_target((w, h))
         visible = [ly for ly in layers if ly.visible and ly.dataset.n_points]

@@ -59,8 +59,18 @@ def test_sample_convert_render_pipeline(shared_data, tmp_path):
     (("render", "MISSING.obj", "-o", "o.png"), "no such file"),
     (("render", "A.ply", "-o", "o.png", "--size", "0x5"), "size"),
     (("sample", "A.ply", "-n", "-4", "-o", "o.ply"), ""),
+    (("render", "S.ply", "-o", "o.png", "--fov", "0"), "field of view"),
+    (("render", "S.ply", "-o", "o.png", "--camera", "nan,0,2"), "finite"),
+    (("render", "S.ply", "-o", "o.png", "--radius-scale", "-1"), "radius scale"),
+    (("render", "S.ply", "-o", "o.png", "--px-clamp", "5,1"), "pixel clamp"),
+    (("render", "S.ply", "-o", "o.png", "--mode", "gaussian", "--cutoff", "0"), "cutoff"),
+    (("render", "S.ply", "-o", "o.png", "--mode", "points", "--point-size", "0"), "point size"),
+    (("render", "S.ply", "-o", "o.jpg"), ".png"),
 ])
 def test_errors_are_one_line(tmp_path, args, words):
+    from algorithms import io
+    from assets.surfaces import sphere_cloud
+    io.write(tmp_path / "S.ply", sphere_cloud(300))
     r = subprocess.run([sys.executable, "-m", "app", *args], capture_output=True, text=True, cwd=tmp_path, timeout=120)
     assert r.returncode != 0
     lines = [ln for ln in r.stderr.strip().splitlines() if ln.strip()]
