@@ -192,3 +192,27 @@ def test_disc_depth_is_true_ray_disc_hit(renderer):
     dist = np.abs(pts @ n)
     assert dist.max() < 5e-3, dist.max()
     assert (np.linalg.norm(pts, axis=1) <= 1.0 + 2e-2).all()
+
+
+def test_backface_culling_is_selectable(renderer):
+    """A disc facing away from the camera is drawn two-sided (lit with the flipped normal) and
+    disappears with back-face culling."""
+    cloud = PointCloud([[0.0, 0.0, 0.0]], normals=[[0.0, 0.0, -1.0]], radii=[0.5])
+    two = render(renderer, cloud, front_camera(), (64, 64), mode="disc", background=(0, 0, 0)).rgb()
+    cull = render(renderer, cloud, front_camera(), (64, 64), mode="disc", background=(0, 0, 0),
+                  two_sided=False).rgb()
+    assert (two.sum(-1) > 0).sum() > 200
+    assert (cull.sum(-1) > 0).sum() == 0
+
+
+def test_pixel_clamps_bound_splat_size(renderer):
+    """Splat radii are clamped in pixels: a tiny far splat still covers about pi*min^2 pixels, a huge
+    splat at most pi*max^2."""
+    tiny = PointCloud([[0.0, 0.0, 0.0]], normals=[[0.0, 0.0, 1.0]], radii=[1e-5])
+    f = render(renderer, tiny, front_camera(), (128, 128), mode="disc", background=(0, 0, 0), px_clamp=(4.0, 10.0))
+    n = int((f.rgb().sum(-1) > 0).sum())
+    assert abs(n - np.pi * 16) < 12, n
+    huge = PointCloud([[0.0, 0.0, 0.0]], normals=[[0.0, 0.0, 1.0]], radii=[10.0])
+    f = render(renderer, huge, front_camera(), (128, 128), mode="disc", background=(0, 0, 0), px_clamp=(1.0, 10.0))
+    n = int((f.rgb().sum(-1) > 0).sum())
+    assert abs(n - np.pi * 100) < 30, n
