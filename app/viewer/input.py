@@ -39,6 +39,18 @@ class Navigator:
     def __init__(self):
         self.drag: str | None = None
         self.drag_button = 0
+        self._last_click = (-1e9, -100, 0.0, 0.0)   # time, frame, x, y
+
+    def _double_click(self, state, fx, fy) -> bool:
+        """A second left click close in time (or, on slow software GL, within a few frames) and place."""
+        now = time.monotonic()
+        t, f, x, y = self._last_click
+        self._last_click = (now, state.frame_index, fx, fy)
+        near = abs(fx - x) < 6 and abs(fy - y) < 6
+        if near and (now - t < imgui.get_io().mouse_double_click_time or state.frame_index - f <= 3):
+            self._last_click = (-1e9, -100, 0.0, 0.0)
+            return True
+        return False
 
     def _in_viewport(self, state, fx, fy) -> bool:
         x, y, w, h = state.viewport
@@ -54,13 +66,15 @@ class Navigator:
         lx, ly = fx - vx, fy - vy                        # pixel in the scene frame
         cam = state.camera
         if not io.want_capture_mouse and self._in_viewport(state, fx, fy):
-            if imgui.is_mouse_double_clicked(0) or (imgui.is_mouse_clicked(0) and io.key_ctrl):
+            clicked = imgui.is_mouse_clicked(0)
+            double = clicked and self._double_click(state, fx, fy)
+            if double or (clicked and io.key_ctrl):
                 info = picking.pick(state, lx, ly)
                 if info is not None:
                     state.set_pivot(info["position"])
                     state.info(f"picked {info['layer']} #{info['index']}")
                 self.drag = None
-            elif imgui.is_mouse_clicked(0):
+            elif clicked:
                 self.drag, self.drag_button = ("pan" if io.key_shift else "orbit"), 0
             elif imgui.is_mouse_clicked(2):
                 self.drag, self.drag_button = "pan", 2

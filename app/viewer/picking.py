@@ -20,7 +20,7 @@ def depth_at(frame, x: float, y: float, radius: int = 3) -> float | None:
     x0, x1 = max(0, xi - radius), min(w, xi + radius + 1)
     y0, y1 = max(0, yi - radius), min(h, yi + radius + 1)
     try:   # read only the small window (bottom-left origin in GL)
-        data = frame.target.fbo.read(viewport=(x0, h - y1, x1 - x0, y1 - y0), attachment=-1, dtype="f4",
+        data = frame.target.fbo.read(viewport=(x0, h - y1, x1 - x0, y1 - y0), attachment=-1, components=1, dtype="f4",
                                      alignment=1)
         d = np.frombuffer(data, np.float32)
     except Exception:  # noqa: BLE001 - fall back to the whole depth buffer

@@ -128,9 +128,42 @@ def _smoke(ctx, app, state, result, say):
     say(f"cancelled={cancelled} layers={len(state.layers)}")
     processing.OPTS.normals_k = 10
 
-    # the view: fit, so the screenshot shows the object
+    # navigation and picking with synthesized mouse input over the scene
+    from imgui_bundle import imgui
     state.selected = 0
     state.fit_view()
+    ctx.yield_(3)
+    s = state.fb_scale or 1.0
+    vx, vy, vw, vh = (v / s for v in state.viewport)
+    center = imgui.ImVec2(vx + vw / 2, vy + vh / 2)
+    nav = {}
+    if not ctx.is_error():
+        ctx.mouse_move_to_pos(center)
+        ctx.mouse_double_click(0)
+        ctx.yield_(2)
+        nav["pick_double_click"] = state.pick is not None
+        if state.pick is None:           # ctrl+click, the other way to pick
+            ctx.key_down(imgui.Key.mod_ctrl)
+            ctx.mouse_click(0)
+            ctx.key_up(imgui.Key.mod_ctrl)
+            ctx.yield_(2)
+        nav["pick"] = state.pick
+        nav["pivot"] = [float(v) for v in state.camera.target]
+        pos0, d0 = state.camera.position.copy(), state.camera.distance
+        ctx.mouse_drag_with_delta(imgui.ImVec2(60, 0))
+        ctx.yield_(2)
+        nav["orbit_moved"] = float(((state.camera.position - pos0) ** 2).sum() ** 0.5)
+        nav["orbit_distance_kept"] = abs(state.camera.distance - d0) < 1e-6 * max(d0, 1)
+        d1 = state.camera.distance
+        ctx.mouse_move_to_pos(center)
+        ctx.mouse_wheel_y(2)
+        ctx.yield_(2)
+        nav["zoom_ratio"] = state.camera.distance / d1
+        say(f"nav {nav}")
+    result["nav"] = nav
+    # the view: fit, so the screenshot shows the object
+    state.pick = None
+    state.reset_view()
     ctx.yield_(5)
     shot = app.screenshot or "splatview-scenario.png"
     state.request_screenshot(shot)

@@ -131,3 +131,23 @@ def test_view_without_display_renders_headless(tmp_path):
     assert f"no display: rendered {out}" in proc.stdout
     from PIL import Image
     assert Image.open(out).size == (160, 120)
+
+
+def test_navigation_and_picking(smoke_run):
+    """Double-click at the centre of the view picks the sphere point facing the default camera and makes it
+    the pivot; a left drag orbits at constant distance; the wheel zooms in."""
+    from app.camera import DEFAULT_AZIMUTH, DEFAULT_ELEVATION
+    doc, _, _ = smoke_run
+    nav = doc["nav"]
+    assert nav["pick_double_click"] is True
+    pick = nav["pick"]
+    assert pick["layer"] in doc["layers"] and 0 <= pick["index"] < N_POINTS
+    p = np.array(pick["position"])
+    assert abs(np.linalg.norm(p) - 1.0) < 1e-3                 # a point of the unit-sphere cloud
+    az, el = np.radians(DEFAULT_AZIMUTH), np.radians(DEFAULT_ELEVATION)
+    facing = np.array([np.cos(el) * np.cos(az), np.cos(el) * np.sin(az), np.sin(el)])
+    assert np.linalg.norm(p - facing) < 0.05
+    assert pick["attributes"]["color"] == list(map(float, RED))
+    assert np.allclose(nav["pivot"], p)
+    assert nav["orbit_moved"] > 0.1 and nav["orbit_distance_kept"] is True
+    assert 0.5 < nav["zoom_ratio"] < 0.95
