@@ -128,10 +128,42 @@ def _smoke(ctx, app, state, result, say):
     say(f"cancelled={cancelled} layers={len(state.layers)}")
     processing.OPTS.normals_k = 10
 
+    # camera path: record two keys around an orbit, play back on the fake clock, save as nerfstudio json
+    app.focus("Camera path")
+    ctx.yield_(2)
+    state.path.fps = 10.0
+    state.path.file = str(app.scenario_args.get("path_file", "scenario_camera_path.json"))
+    _click(ctx, "**/Record keyframe", result)
+    state.camera.orbit(90.0, 0.0)
+    ctx.yield_(1)
+    _click(ctx, "**/Record keyframe", result)
+    keys = len(state.path.keyframes)
+    state.camera = state.camera.copy().orbit(45.0, 20.0)     # somewhere else: playback must move it
+    seen = []
+
+    def playing_done():
+        seen.append(state.camera.position.copy())
+        return not state.path.playing
+    _click(ctx, "**/Play", result)
+    _wait(ctx, playing_done, 30)
+    k0, k1 = state.path.keyframes[0].position, state.path.keyframes[-1].position
+    dist = [float(((p - k0) ** 2).sum() ** 0.5) for p in seen]
+    _click(ctx, "**/Save path", result)
+    ctx.yield_(1)
+    import os as _os
+    result["camera_path"] = {"keys": keys, "played_to": state.path.t,
+        "end_at_last_key": float(((state.camera.position - k1) ** 2).sum() ** 0.5),
+        "distinct_positions": len({tuple(p.round(6)) for p in seen}),
+        "monotone_from_first_key": all(b >= a - 1e-9 for a, b in zip(dist[1:], dist[2:])),
+        "key_distance": float(((k1 - k0) ** 2).sum() ** 0.5), "file": state.path.file,
+        "saved": _os.path.exists(state.path.file)}
+    say(f"camera path {result['camera_path']}")
+    app.focus("Scene")
+
     # navigation and picking with synthesized mouse input over the scene
     from imgui_bundle import imgui
     state.selected = 0
-    state.fit_view()
+    state.reset_view()           # the default framing (its view direction is what the test expects)
     ctx.yield_(3)
     s = state.fb_scale or 1.0
     vx, vy, vw, vh = (v / s for v in state.viewport)

@@ -151,3 +151,19 @@ def test_navigation_and_picking(smoke_run):
     assert np.allclose(nav["pivot"], p)
     assert nav["orbit_moved"] > 0.1 and nav["orbit_distance_kept"] is True
     assert 0.5 < nav["zoom_ratio"] < 0.95
+
+
+def test_camera_path_record_play_save(smoke_run):
+    """Two keys recorded 1 s apart at 10 fps play back through distinct interpolated views, end on the last
+    key, and save as a nerfstudio file with 11 frames (t = 0, 0.1, ..., 1.0)."""
+    from app.camera_path import read_camera_path
+    doc, shot, _ = smoke_run
+    cp = doc["camera_path"]
+    assert cp["keys"] == 2 and cp["saved"] is True
+    assert cp["end_at_last_key"] < 1e-6
+    assert cp["distinct_positions"] >= 8 and cp["monotone_from_first_key"] is True
+    path = read_camera_path(shot.parent / cp["file"])
+    assert path.frame_count == 11 and path.fps == 10.0
+    c0 = np.asarray(path.cameras[0][0])[:3, 3]
+    c1 = np.asarray(path.cameras[-1][0])[:3, 3]
+    assert abs(np.linalg.norm(c1 - c0) - cp["key_distance"]) < 1e-4

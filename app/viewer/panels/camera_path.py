@@ -68,6 +68,54 @@ def generate_orbit(state) -> None:
     state.info(f"orbit path: {n_keys} keys, {seconds:.1f} s")
 
 
+def _draw_play_row(state) -> None:
+    ps = state.path
+    has_path = bool(ps.keyframes) or ps.explicit is not None
+    if imgui.button("Pause" if ps.playing else "Play") and has_path:
+        if not ps.playing and ps.t >= ps.duration:
+            ps.t = 0.0
+        ps.playing = not ps.playing
+    imgui.same_line()
+    if imgui.button("Stop"):
+        ps.playing, ps.t = False, 0.0
+    dur = max(ps.duration, 1e-3)
+    changed, t = imgui.slider_float("time", ps.t, 0.0, dur, "%.2f s")
+    if changed and has_path:
+        ps.t = t
+        try:
+            path = ps.path(state.viewport[2:])
+            state.camera = path.camera_at_time(t) if path.keyframes else \
+                path.camera_at(min(int(round(t * path.fps)), path.frame_count - 1))
+        except ValueError as exc:
+            state.error(f"camera path: {exc}")
+
+
+def _draw_file_row(state) -> None:
+    ps = state.path
+    _, ps.file = imgui.input_text("file", ps.file)
+    if imgui.button("Save path"):
+        try:
+            out = write_camera_path(ps.file, ps.path(state.viewport[2:]))
+            state.info(f"camera path saved: {out}")
+        except (ValueError, OSError) as exc:
+            state.error(f"save path: {exc}")
+    imgui.same_line()
+    if imgui.button("Load path"):
+        try:
+            cp = read_camera_path(ps.file)
+            ps.fps = cp.fps
+            ps.loop = cp.loop
+            keys = cp.extra.get("splatview_keyframes") if isinstance(cp.extra, dict) else None
+            if cp.keyframes:
+                ps.keyframes, ps.explicit = list(cp.keyframes), None
+            else:
+                ps.keyframes, ps.explicit = [], cp
+            ps.t = 0.0
+            state.info(f"camera path loaded: {cp.frame_count} frames" + (" (keyframes)" if keys else ""))
+        except (ValueError, OSError) as exc:
+            state.error(f"load path: {exc}")
+
+
 def draw_camera_path_panel(state) -> None:
     ps = state.path
     if imgui.button("Record keyframe"):
@@ -80,6 +128,8 @@ def draw_camera_path_panel(state) -> None:
         ps.keyframes.clear()
         ps.explicit = None
         ps.playing = False
+    _draw_play_row(state)
+    _draw_file_row(state)
     _, ps.step = imgui.drag_float("key spacing (s)", ps.step, 0.05, 0.05, 60.0, "%.2f")
     changed, fps = imgui.drag_float("fps", ps.fps, 0.5, 1.0, 240.0, "%.1f")
     if changed:
@@ -124,45 +174,3 @@ def draw_camera_path_panel(state) -> None:
     ps.keyframes.sort(key=lambda q: q.t)
     if ps.explicit is not None and not ps.keyframes:
         imgui.text(f"loaded path: {ps.explicit.frame_count} frames at {ps.explicit.fps:g} fps")
-    imgui.separator()
-    has_path = bool(ps.keyframes) or ps.explicit is not None
-    if imgui.button("Pause" if ps.playing else "Play") and has_path:
-        if not ps.playing and ps.t >= ps.duration:
-            ps.t = 0.0
-        ps.playing = not ps.playing
-    imgui.same_line()
-    if imgui.button("Stop"):
-        ps.playing, ps.t = False, 0.0
-    dur = max(ps.duration, 1e-3)
-    changed, t = imgui.slider_float("time", ps.t, 0.0, dur, "%.2f s")
-    if changed and has_path:
-        ps.t = t
-        try:
-            path = ps.path(state.viewport[2:])
-            state.camera = path.camera_at_time(t) if path.keyframes else \
-                path.camera_at(min(int(round(t * path.fps)), path.frame_count - 1))
-        except ValueError as exc:
-            state.error(f"camera path: {exc}")
-    imgui.separator()
-    _, ps.file = imgui.input_text("file", ps.file)
-    if imgui.button("Save path"):
-        try:
-            out = write_camera_path(ps.file, ps.path(state.viewport[2:]))
-            state.info(f"camera path saved: {out}")
-        except (ValueError, OSError) as exc:
-            state.error(f"save path: {exc}")
-    imgui.same_line()
-    if imgui.button("Load path"):
-        try:
-            cp = read_camera_path(ps.file)
-            ps.fps = cp.fps
-            ps.loop = cp.loop
-            keys = cp.extra.get("splatview_keyframes") if isinstance(cp.extra, dict) else None
-            if cp.keyframes:
-                ps.keyframes, ps.explicit = list(cp.keyframes), None
-            else:
-                ps.keyframes, ps.explicit = [], cp
-            ps.t = 0.0
-            state.info(f"camera path loaded: {cp.frame_count} frames" + (" (keyframes)" if keys else ""))
-        except (ValueError, OSError) as exc:
-            state.error(f"load path: {exc}")

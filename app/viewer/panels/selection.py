@@ -28,11 +28,7 @@ def available() -> bool:
 
 
 def _scalar_names(ds) -> list[str]:
-    out = []
-    for k, v in {**ds.point_data, **ds.cell_data}.items():
-        a = np.asarray(v)
-        out.append(k)
-    return sorted(set(out))
+    return sorted(set(ds.point_data) | set(ds.cell_data))
 
 
 def _range_of(ds, name):
