@@ -46,16 +46,17 @@ def _ext(path: Path, table: dict) -> str:
 def read(path, **options) -> Dataset:
     """Read a dataset; the format follows the extension (``format=".ply"`` overrides)."""
     path = Path(path)
+    if path.is_dir():
+        raise DatasetError(f"{path}: is a directory, not a file")
     ext = options.pop("format", None) or _ext(path, READERS)
     if not ext.startswith("."):
         ext = "." + ext
     reader = READERS.get(ext.lower())
     if reader is None:
-        raise DatasetError(f"{path}: unknown file format {ext!r} (readable: {', '.join(sorted(READERS))})")
+        what = "no file extension" if ext == "." else f"unknown file format {ext!r}"
+        raise DatasetError(f"{path}: {what} (readable: {', '.join(sorted(READERS))})")
     if not path.exists():
         raise DatasetError(f"{path}: no such file")
-    if path.is_dir():
-        raise DatasetError(f"{path}: is a directory, not a file")
     try:
         return reader(path, **options)
     except DatasetError:
@@ -74,7 +75,10 @@ def write(path, dataset: Dataset, **options) -> Path:
         ext = "." + ext
     writer = WRITERS.get(ext.lower())
     if writer is None:
-        raise DatasetError(f"{path}: cannot write format {ext!r} (writable: {', '.join(sorted(WRITERS))})")
+        what = "no file extension to choose a format by" if ext == "." else f"cannot write format {ext!r}"
+        raise DatasetError(f"{path}: {what} (writable: {', '.join(sorted(WRITERS))})")
+    if path.is_dir():
+        raise DatasetError(f"{path}: is a directory; give a file name")
     if not isinstance(dataset, Dataset):
         raise DatasetError(f"{path}: expected a dataset, got {type(dataset).__name__}")
     writer(path, dataset, **options)

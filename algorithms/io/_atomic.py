@@ -15,7 +15,11 @@ def atomic_write(path, mode: str = "wb"):
     if not folder.exists():
         from ..datasets import DatasetError
         raise DatasetError(f"{path}: folder {folder} does not exist")
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=folder)
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=folder)
+    except OSError as exc:
+        from ..datasets import DatasetError
+        raise DatasetError(f"{path}: cannot write in folder {folder} ({exc.strerror or exc})") from None
     try:
         with os.fdopen(fd, mode, **({} if "b" in mode else {"encoding": "utf-8", "newline": "\n"})) as f:
             yield f

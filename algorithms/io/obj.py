@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from ..datasets import DatasetError, PointCloud, TriangleMesh, colors_to_float
+from ._util import points_or_surface
 from . import atomic_write, register_reader, register_writer
 from .ply import fan_triangulate
 from .xyz import finite32, check_text, float_fmt, format_rows, read_bytes, wrap_dataset
@@ -162,8 +163,13 @@ def _resolve(path, idx, n_at, f_lines, corner_face, what, n_total):
 
 @register_writer(".obj")
 def write_obj(path, ds, **options) -> None:
-    """``v`` (with float colors when present), ``vn`` when normals, ``f`` (``a//a`` with normals)."""
+    """``v`` (with float colors when present), ``vn`` when normals, ``f`` (``a//a`` with normals).
+    Point clouds and triangle meshes only (see :func:`~algorithms.io._util.points_or_surface`)."""
     path = Path(path)
+    ds = points_or_surface(path, ds, "OBJ")
+    if ds.n_points == 0:
+        raise DatasetError(f"{path}: the dataset is empty (0 points), which OBJ cannot represent so that it "
+                           "reads back; write .ply or .vtp")
     pts = ds.points
     normals = getattr(ds, "normals", None)
     colors = getattr(ds, "colors", None)

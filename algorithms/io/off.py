@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from ..datasets import DatasetError, PointCloud, TriangleMesh
+from ._util import points_or_surface
 from . import atomic_write, register_reader, register_writer
 from .ply import fan_triangulate
 from .xyz import TextTable, as_int, check_finite, colors_from_values, float_fmt, format_rows, read_bytes, wrap_dataset
@@ -57,6 +58,8 @@ def read_off(path, **options):
     vl = lines[p:p + nv]
     fl = lines[p + nv:p + nv + nf]
     if nv == 0:
+        if nf == 0:  # an explicit empty file ("OFF 0 0 0"), as written for an empty dataset
+            return PointCloud(np.zeros((0, 3), np.float32))
         raise DatasetError(f"{path}: no vertices")
     ncol = int(t.ntok[vl[0]])
     base = 3 + (3 if nrm else 0) + (2 if st else 0)
@@ -127,8 +130,10 @@ def _counts(path, t, line, toks):
 
 @register_writer(".off")
 def write_off(path, ds, **options) -> None:
-    """``[C][N]OFF`` with per-vertex normals and colors (uint8 colors as 0-255 integers)."""
+    """``[C][N]OFF`` with per-vertex normals and colors (uint8 colors as 0-255 integers).
+    Point clouds and triangle meshes only (see :func:`~algorithms.io._util.points_or_surface`)."""
     path = Path(path)
+    ds = points_or_surface(path, ds, "OFF")
     pts = ds.points
     normals = getattr(ds, "normals", None)
     colors = getattr(ds, "colors", None)

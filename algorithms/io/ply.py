@@ -20,6 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from ..datasets import DatasetError, PointCloud, TriangleMesh
+from ._util import points_or_surface
 from . import atomic_write, check_alloc, register_reader, register_writer
 from .xyz import TextTable, finite32, format_rows, float_fmt, read_bytes, wrap_dataset
 
@@ -486,7 +487,7 @@ def read_ply(path, **options):
             break
     point_data = _group_components(cols)
     nv = len(pos)
-    if face is not None and face.count > 0:
+    if face is not None:
         fcols = out["face"]
         idx, cnt = fcols.pop(flist.name)
         fcols = {k: v for k, v in fcols.items() if not isinstance(v, tuple)}
@@ -564,9 +565,11 @@ def _attr_columns(path, what, attrs: dict, taken: set) -> list[tuple[str, np.nda
 
 @register_writer(".ply")
 def write_ply(path, ds, ascii: bool = False, byte_order: str = "<", **options) -> None:
-    """Write a PointCloud or TriangleMesh (any other dataset: its points). Binary little-endian by
-    default; ``ascii=True`` for text, ``byte_order=">"`` for big-endian."""
+    """Write a PointCloud or TriangleMesh (an UnstructuredGrid of triangles as a mesh, one without
+    cells as points; other datasets raise). Binary little-endian by default; ``ascii=True`` for text,
+    ``byte_order=">"`` for big-endian."""
     path = Path(path)
+    ds = points_or_surface(path, ds, "PLY")
     if byte_order not in ("<", ">", "=", "little", "big"):
         raise DatasetError(f"{path}: byte_order must be '<' or '>', got {byte_order!r}")
     order = {"little": "<", "big": ">", "=": "<" if sys.byteorder == "little" else ">"}.get(byte_order, byte_order)

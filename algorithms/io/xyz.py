@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from ..datasets import DatasetError, PointCloud
+from ._util import points_or_surface
 from . import atomic_write, register_reader, register_writer
 
 # ----------------------------------------------------------------------------- shared text helpers
@@ -169,7 +170,7 @@ def check_finite(path, where: str, a: np.ndarray, lineno_of=None) -> None:
 
 def finite32(a: np.ndarray) -> np.ndarray:
     """Per row: every value finite and representable as float32."""
-    a = a.reshape(len(a), -1)
+    a = a.reshape(len(a), -1) if len(a) else a.reshape(0, 1)
     with np.errstate(invalid="ignore"):
         return (np.isfinite(a) & (np.abs(a) <= F32MAX)).all(axis=1)
 
@@ -298,8 +299,13 @@ def read_xyz(path, **options) -> PointCloud:
 @register_writer(".xyz")
 def write_xyz(path, ds, **options) -> None:
     """A ``# x y z [nx ny nz] [r g b] [radius] [scalars...]`` header comment naming the columns, then one
-    line per point (the vertices of a mesh). Multi-component attributes are not stored."""
+    line per point (the vertices of a mesh). Multi-component attributes are not stored; grids and
+    UnstructuredGrids with cells are refused (see :func:`~algorithms.io._util.points_or_surface`)."""
     path = Path(path)
+    ds = points_or_surface(path, ds, "XYZ", faces=False)
+    if ds.n_points == 0:
+        raise DatasetError(f"{path}: the dataset is empty (0 points), which XYZ cannot represent so that it "
+                           "reads back; write .ply or .vtp")
     pos = ds.points
     names = ["x", "y", "z"]
     cols = [pos[:, 0], pos[:, 1], pos[:, 2]]
