@@ -10,6 +10,9 @@ Conventions
 -----------
 * A point is *above* when ``value > iso``; a vertex exactly at the iso value counts as below. Edges
   from an above point to a below point are crossed; ``t = (iso - v0) / (v1 - v0)``.
+* The contoured values must be finite: NaN has no side of the iso value, so a NaN (or inf) in the
+  contoured scalar or implicit function raises :class:`DatasetError` (fill it, or cut it away first);
+  NaN in *other* attributes is just interpolated (NaN in, NaN out). The iso value must be finite too.
 * Triangles are oriented with their normal (right-hand rule) pointing towards increasing value
   (outwards for a signed distance field).
 * Marching-cubes table: generated here (:func:`_build_tables`) by walking the cube faces: each face
@@ -41,6 +44,8 @@ __all__ = [
     "contour_mesh",
     "isosurface",
     "mc_tables",
+    "check_time_index",
+    "check_finite_value",
 ]
 
 try:  # numba is a hard requirement in practice; keep import errors readable
@@ -396,13 +401,15 @@ def marching_cubes(values: np.ndarray, iso: float, progress=None, cancel=None):
     a = np.asarray(values)
     if a.ndim != 3:
         raise DatasetError(f"marching_cubes: expected a 3-D scalar array, got shape {a.shape}")
+    if a.dtype.kind not in "biuf":
+        raise DatasetError(f"marching_cubes: expected a real numeric array, got dtype {a.dtype}")
     if a.dtype not in (np.float32, np.float64):
         a = a.astype(np.float32)
     nx, ny, nz = a.shape
     v = a.T  # (nz, ny, nx); C-contiguous when a is Fortran-ordered (the grid convention)
     if not v.flags.c_contiguous:
         v = np.ascontiguousarray(v)
-    iso = float(iso)
+    iso = check_finite_value("marching_cubes: iso", iso)
     report(progress, cancel, 0.0, "classifying points")
     nxp = ((nx + 7) // 8) * 8
     nw = nxp // 8
@@ -481,6 +488,46 @@ def _merge_endpoint_vertices(faces, p0, p1, t, n_points):
 # ----------------------------------------------------------------------------- grids
 
 
+def check_time_index(dataset, time_index, who: str) -> int | None:
+    """Validate a ``time_index`` argument: ``None`` (step 0 of time-dependent data), or an integer in
+    ``[0, n_times)``; a dataset without a time axis accepts only ``None`` or 0. Returns it as an int."""
+    if time_index is None:
+        return None
+    if isinstance(time_index, (bool, np.bool_)) or not isinstance(time_index, (int, np.integer)):
+        if not (isinstance(time_index, (float, np.floating)) and float(time_index).is_integer()):
+            raise ValueError(f"{who}: time_index must be an integer, got {time_index!r}")
+    ti = int(time_index)
+    nt = dataset.n_times if isinstance(dataset, _GridBase) else 0
+    if nt == 0:
+        if ti != 0:
+            raise ValueError(f"{who}: time_index {ti} given, but the {type(dataset).__name__} has no time axis")
+        return ti
+    if not 0 <= ti < nt:
+        raise ValueError(f"{who}: time_index {ti} out of range [0, {nt})")
+    return ti
+
+
+def check_finite_value(name: str, value) -> float:
+    """``value`` as a finite float, or a ValueError naming ``name``."""
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a number, got {value!r}") from None
+    if not np.isfinite(v):
+        raise ValueError(f"{name} must be a finite number, got {value!r}")
+    return v
+
+
+def check_no_nan(name: str, values: np.ndarray) -> None:
+    """Contouring needs a value at every point: NaN (or inf) would put vertices at arbitrary places."""
+    v = np.asarray(values)
+    if v.dtype.kind == "f":
+        bad = ~np.isfinite(v)
+        if bad.any():
+            raise DatasetError(f"{name}: {int(bad.sum())} of {v.size} values are NaN or infinite; contouring "
+                               "needs finite values (fill them, or cut a brick / selection without them)")
+
+
 def _grid_time_slice(grid: _GridBase, a: np.ndarray, time_index: int | None) -> np.ndarray:
     if grid.times is None:
         return a
@@ -528,6 +575,9 @@ def contour_grid(grid: _GridBase, values: np.ndarray, iso: float = 0.0, *, time_
         raise DatasetError(f"contour: expected values of shape {grid.dims}, got {vals.shape}")
     if sum(d > 1 for d in grid.dims) < 3:
         raise DatasetError(f"contour: marching cubes needs a 3-D grid (every dim > 1), got dims {grid.dims}")
+    iso = check_finite_value("contour: iso value", iso)
+    time_index = check_time_index(grid, time_index, "contour")
+    check_no_nan("contour: the contoured values", vals)
     faces, p0, p1, t, cells, axis = marching_cubes(vals, iso, progress=progress, cancel=cancel)
     n = grid.n_points
     faces, p0, p1, t, ok = _merge_endpoint_vertices(faces, p0, p1, t, n)
@@ -634,6 +684,11 @@ def marching_tetrahedra(points: np.ndarray, tets: np.ndarray, values: np.ndarray
     oriented with the normal towards increasing value."""
     tets = np.asarray(tets, np.int64)
     values = np.asarray(values)
+    if tets.ndim != 2 or tets.shape[1] != 4:
+        raise DatasetError(f"marching_tetrahedra: expected tets of shape (M, 4), got {tets.shape}")
+    if tets.size and (tets.min() < 0 or tets.max() >= len(values)):
+        raise DatasetError(f"marching_tetrahedra: tet indices must lie in [0, {len(values)}), "
+                           f"got {int(tets.min())}..{int(tets.max())}")
     vt = values[tets] > iso
     case = (vt[:, 0].astype(np.int64) | (vt[:, 1] << 1) | (vt[:, 2] << 2) | (vt[:, 3] << 3))
     ea, eb, src = [], [], []
@@ -669,6 +724,11 @@ def marching_triangles(tris: np.ndarray, values: np.ndarray, iso: float = 0.0):
     """Contour linear triangles into segments. Returns ``(segments (M,2), p0, p1, t, tri_of_segment)``."""
     tris = np.asarray(tris, np.int64)
     values = np.asarray(values)
+    if tris.ndim != 2 or tris.shape[1] != 3:
+        raise DatasetError(f"marching_triangles: expected triangles of shape (M, 3), got {tris.shape}")
+    if tris.size and (tris.min() < 0 or tris.max() >= len(values)):
+        raise DatasetError(f"marching_triangles: triangle indices must lie in [0, {len(values)}), "
+                           f"got {int(tris.min())}..{int(tris.max())}")
     up = values[tris] > iso
     ea, eb, src = [], [], []
     for (u, w, z) in ((0, 1, 2), (1, 2, 0), (2, 0, 1)):
@@ -703,6 +763,8 @@ def contour_cells(ug: UnstructuredGrid, values: np.ndarray, iso: float = 0.0, *,
     values = np.asarray(values).reshape(-1)
     if len(values) != ug.n_points:
         raise DatasetError(f"contour: expected {ug.n_points} values, got {len(values)}")
+    iso = check_finite_value("contour: iso value", iso)
+    check_no_nan("contour: the contoured values", values)
     report(progress, cancel, 0.0, "marching tetrahedra")
     tets, parent = cells_to_tets(ug)
     extra = extra_point_data or {}
@@ -753,6 +815,8 @@ def contour_mesh(mesh: TriangleMesh, values: np.ndarray, iso: float = 0.0, *, pr
     values = np.asarray(values).reshape(-1)
     if len(values) != mesh.n_points:
         raise DatasetError(f"contour: expected {mesh.n_points} values, got {len(values)}")
+    iso = check_finite_value("contour: iso value", iso)
+    check_no_nan("contour: the contoured values", values)
     report(progress, cancel, 0.0, "marching triangles")
     out = _lines_from_triangles(mesh.vertices, mesh.faces, np.arange(mesh.n_faces), values, iso,
                                 mesh.point_data, mesh.cell_data, extra_point_data or {})
@@ -765,6 +829,8 @@ def isosurface(dataset, scalar: str | None = None, value: float = 0.0, *, time_i
     """Contour the point scalar ``scalar`` (default: the dataset's only scalar) at ``value``:
     grids → TriangleMesh (marching cubes), UnstructuredGrid volume cells → TriangleMesh (marching
     tetrahedra), TriangleMesh → UnstructuredGrid of lines (marching triangles)."""
+    value = check_finite_value("isosurface: value", value)
+    time_index = check_time_index(dataset, time_index, "isosurface")
     name = scalar or dataset.default_scalar()
     kind, a = dataset.attribute(name)
     if kind != "point":
@@ -773,9 +839,11 @@ def isosurface(dataset, scalar: str | None = None, value: float = 0.0, *, time_i
         a = _grid_time_slice(dataset, a, time_index)
         if a.ndim != 3:
             raise DatasetError(f"isosurface: {name!r} has {a.shape[-1]} components; need a scalar")
+        check_no_nan(f"isosurface: scalar {name!r}", a)
         return contour_grid(dataset, a, value, time_index=time_index, progress=progress, cancel=cancel)
     if a.ndim != 1:
         raise DatasetError(f"isosurface: {name!r} has {a.shape[1]} components; need a scalar")
+    check_no_nan(f"isosurface: scalar {name!r}", a)
     if isinstance(dataset, UnstructuredGrid):
         return contour_cells(dataset, a, value, progress=progress, cancel=cancel)
     if isinstance(dataset, TriangleMesh):

@@ -12,7 +12,7 @@ from typing import Callable, Mapping, Sequence
 
 import numpy as np
 
-from .contour import contour_cells, contour_grid, contour_mesh
+from .contour import check_finite_value, check_time_index, contour_cells, contour_grid, contour_mesh
 from .datasets import (CellType, DatasetError, ImageData, PointCloud, RectilinearGrid, StructuredGrid,
                        TriangleMesh, UnstructuredGrid, _GridBase)
 from .progress import report
@@ -39,7 +39,7 @@ def _extent(name: str, ext, n: int, clamp: bool) -> tuple[int, int]:
     if ext is None:
         return 0, n - 1
     try:
-        lo, hi = (int(e) for e in ext)
+        lo, hi = (_integer(e) for e in ext)
     except (TypeError, ValueError):
         raise ValueError(f"extract_brick: extent {name} must be a pair (lo, hi) of integers, got {ext!r}") from None
     if lo > hi:
@@ -53,11 +53,28 @@ def _extent(name: str, ext, n: int, clamp: bool) -> tuple[int, int]:
     return lo, hi
 
 
-def _strides(stride) -> tuple[int, int, int]:
-    s = (stride,) * 3 if np.isscalar(stride) else tuple(stride)
-    if len(s) != 3 or any(int(v) != v or v < 1 for v in s):
+def _integer(v) -> int:
+    """An integral number as int (1.0 ok); TypeError / ValueError for anything else (0.5, NaN, '3', True)."""
+    if isinstance(v, (bool, np.bool_)) or isinstance(v, (str, bytes)):
+        raise TypeError(v)
+    if isinstance(v, (int, np.integer)):
+        return int(v)
+    f = float(v)
+    if not f.is_integer():
+        raise ValueError(v)
+    return int(f)
+
+
+def _strides(stride, dims) -> tuple[int, int, int]:
+    """Per-axis strides, each an integer >= 1; strides beyond an axis's size act as its size (one point)."""
+    try:
+        s = (stride,) * 3 if np.isscalar(stride) else tuple(stride)
+        s = tuple(_integer(v) for v in s)
+    except (TypeError, ValueError):
+        s = ()
+    if len(s) != 3 or any(v < 1 for v in s):
         raise ValueError(f"extract_brick: stride must be a positive integer or three of them, got {stride!r}")
-    return tuple(int(v) for v in s)
+    return tuple(min(v, max(int(n), 1)) for v, n in zip(s, dims))
 
 
 def _take3(a: np.ndarray, idx: Sequence[np.ndarray]) -> np.ndarray:
@@ -79,7 +96,7 @@ def extract_brick(grid: _GridBase, i=None, j=None, k=None, stride=1, *, clamp: b
     """
     if not isinstance(grid, _GridBase):
         raise DatasetError(f"extract_brick: needs ImageData, RectilinearGrid or StructuredGrid, got {type(grid).__name__}")
-    st = _strides(stride)
+    st = _strides(stride, grid.dims)
     exts = [_extent(nm, e, n, clamp) for nm, e, n in zip("ijk", (i, j, k), grid.dims)]
     pidx = [np.arange(lo, hi + 1, s) for (lo, hi), s in zip(exts, st)]
     ncell = grid.cell_dims
@@ -110,6 +127,9 @@ def point_to_cell(grid: _GridBase, a: np.ndarray) -> np.ndarray:
     """Point attribute → cell attribute: the mean of each cell's corner values (axes of size 1 are
     not averaged). Integer data gives float32."""
     out = np.asarray(a)
+    if out.shape[:3] != tuple(grid.dims):
+        raise DatasetError(f"point_to_cell: expected a point attribute of shape {tuple(grid.dims)}[+ extra axes], "
+                           f"got {out.shape}")
     if out.dtype.kind != "f":
         out = out.astype(np.float32)
     for ax in range(3):
@@ -146,6 +166,8 @@ def slice_axes(grid: _GridBase, indices: Mapping[str, int | str | None]) -> _Gri
     """
     if not isinstance(grid, _GridBase):
         raise DatasetError(f"slice: needs a structured grid, got {type(grid).__name__}")
+    if not isinstance(indices, Mapping):
+        raise ValueError(f"slice: indices must be a mapping axis -> index such as {{'z': 3}}, got {indices!r}")
     if not indices:
         raise ValueError("slice: give at least one axis")
     ext: list = [None, None, None]
@@ -160,6 +182,8 @@ def slice_axes(grid: _GridBase, indices: Mapping[str, int | str | None]) -> _Gri
         if key_l not in _AXES:
             raise ValueError(f"slice: unknown axis {key!r} (use x, y, z or t)")
         ax = _AXES[key_l]
+        if ext[ax] is not None:
+            raise ValueError(f"slice: axis {'xyz'[ax]!r} given twice (keys {list(indices)})")
         c = _index_for(spec, grid.dims[ax], "xyz"[ax])
         ext[ax] = (c, c)
     out = extract_brick(grid, *ext)
@@ -198,6 +222,7 @@ def grid_surface(grid: _GridBase, *, time_index: int | None = None) -> TriangleM
     flat_axes = [a for a in range(3) if grid.dims[a] == 1]
     if len(flat_axes) != 1:
         raise DatasetError(f"grid_surface: needs a grid with exactly one dim of size 1, got dims {grid.dims}")
+    time_index = check_time_index(grid, time_index, "grid_surface")
     a, b = [ax for ax in range(3) if ax != flat_axes[0]]
     ids = _flat_ids(grid.dims).squeeze(axis=flat_axes[0])  # (na, nb)
     q00, q10, q11, q01 = ids[:-1, :-1], ids[1:, :-1], ids[1:, 1:], ids[:-1, 1:]
@@ -331,10 +356,18 @@ def cut(dataset, phi: Callable, *, value: float = 0.0, time_index: int | None = 
     * UnstructuredGrid with only triangles / quads, TriangleMesh → UnstructuredGrid of line cells
       (marching triangles)
     """
-    report(progress, cancel, 0.0, "evaluating the implicit function")
     if isinstance(dataset, PointCloud):
         raise DatasetError("cut: a PointCloud has no cells to cut; use probe or select_points instead")
+    if not callable(phi):
+        raise ValueError(f"cut: phi must be a callable (N,3) -> (N,), e.g. implicit.Plane(0, 0, 1, 0), got {phi!r}")
+    value = check_finite_value("cut: value", value)
+    time_index = check_time_index(dataset, time_index, "cut")
+    report(progress, cancel, 0.0, "evaluating the implicit function")
     vals = evaluate_implicit(dataset, phi)
+    bad = ~np.isfinite(vals)
+    if bad.any():
+        raise DatasetError(f"cut: the implicit function {phi!r} is NaN or infinite at {int(bad.sum())} of "
+                           f"{vals.size} points; φ must be finite everywhere on the data")
     report(progress, cancel, 0.2, "contouring")
     sub = _sub(progress, 0.2, 1.0)
     if isinstance(dataset, _GridBase):

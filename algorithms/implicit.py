@@ -20,11 +20,37 @@ def _pts(points) -> np.ndarray:
     return p
 
 
+def _fmt(v) -> str:
+    """Numbers for messages and reprs: ``(1, 0.5, 2)``, never ``np.float64(...)``."""
+    try:
+        a = np.asarray(v, dtype=np.float64).reshape(-1)
+    except (TypeError, ValueError):
+        return repr(v)
+    return "(" + ", ".join(f"{x:g}" for x in a) + ")"
+
+
+def _count(n: int) -> str:
+    return "a finite number" if n == 1 else f"{n} finite numbers"
+
+
 def _vec(name, v, n=3) -> np.ndarray:
-    a = np.asarray(v, dtype=np.float64).reshape(-1)
+    try:
+        a = np.asarray(v, dtype=np.float64).reshape(-1)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name}: expected {_count(n)}, got {v!r}") from None
     if a.shape != (n,) or not np.isfinite(a).all():
-        raise ValueError(f"{name}: expected {n} finite numbers, got {v!r}")
+        raise ValueError(f"{name}: expected {_count(n)}, got {_fmt(v)}")
     return a
+
+
+def _radius(name, r) -> float:
+    try:
+        v = float(r)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name}: radius must be a number, got {r!r}") from None
+    if not (np.isfinite(v) and v > 0):
+        raise ValueError(f"{name}: radius must be a finite number > 0, got {r!r}")
+    return v
 
 
 class ImplicitFunction:
@@ -56,13 +82,16 @@ class Plane(ImplicitFunction):
     normal's side)."""
 
     def __init__(self, A: float, B: float, C: float, D: float = 0.0):
-        n = _vec("Plane normal", (A, B, C))
-        ln = float(np.linalg.norm(n))
-        if ln == 0:
+        n = _vec("Plane normal (A, B, C)", (A, B, C))
+        d = _vec("Plane offset D", (D,), 1)[0]
+        scale = float(np.abs(n).max())
+        if scale == 0:
             raise ValueError("Plane: the normal (A, B, C) must not be zero")
+        n, d = n / scale, d / scale  # |n| computed without overflow for huge coefficients
+        ln = float(np.linalg.norm(n))
         self.coeffs = np.array([A, B, C, D], np.float64)
         self.normal = n / ln
-        self.offset = float(D) / ln
+        self.offset = float(d) / ln
 
     @classmethod
     def from_point_normal(cls, point, normal) -> "Plane":
@@ -82,16 +111,14 @@ class Sphere(ImplicitFunction):
 
     def __init__(self, center, radius: float):
         self.center = _vec("Sphere center", center)
-        self.radius = float(radius)
-        if not self.radius > 0:
-            raise ValueError(f"Sphere: radius must be > 0, got {radius}")
+        self.radius = _radius("Sphere", radius)
 
     def eval_xyz(self, x, y, z):
         c = self.center
         return np.sqrt((x - c[0]) ** 2 + (y - c[1]) ** 2 + (z - c[2]) ** 2) - self.radius
 
     def __repr__(self) -> str:
-        return f"Sphere(center={tuple(self.center)}, R={self.radius:g})"
+        return f"Sphere(center={_fmt(self.center)}, R={self.radius:g})"
 
 
 class Cylinder(ImplicitFunction):
@@ -100,13 +127,12 @@ class Cylinder(ImplicitFunction):
     def __init__(self, point, axis, radius: float):
         self.point = _vec("Cylinder point", point)
         a = _vec("Cylinder axis", axis)
-        ln = float(np.linalg.norm(a))
-        if ln == 0:
+        scale = float(np.abs(a).max())
+        if scale == 0:
             raise ValueError("Cylinder: the axis must not be zero")
-        self.axis = a / ln
-        self.radius = float(radius)
-        if not self.radius > 0:
-            raise ValueError(f"Cylinder: radius must be > 0, got {radius}")
+        a = a / scale  # |a| computed without overflow for huge components
+        self.axis = a / float(np.linalg.norm(a))
+        self.radius = _radius("Cylinder", radius)
 
     def eval_xyz(self, x, y, z):
         dx, dy, dz = x - self.point[0], y - self.point[1], z - self.point[2]
@@ -116,7 +142,7 @@ class Cylinder(ImplicitFunction):
         return np.sqrt(rx * rx + ry * ry + rz * rz) - self.radius
 
     def __repr__(self) -> str:
-        return f"Cylinder(point={tuple(self.point)}, axis={tuple(self.axis)}, R={self.radius:g})"
+        return f"Cylinder(point={_fmt(self.point)}, axis={_fmt(self.axis)}, R={self.radius:g})"
 
 
 class Quadric(ImplicitFunction):
@@ -126,6 +152,9 @@ class Quadric(ImplicitFunction):
         if len(coeffs) == 1 and np.ndim(coeffs[0]) == 1:
             coeffs = tuple(coeffs[0])
         self.coeffs = _vec("Quadric coefficients", coeffs, 10)
+        if not np.any(self.coeffs[:9]):
+            raise ValueError(f"Quadric: a0..a8 are all zero, so φ is the constant {self.coeffs[9]:g} and has no "
+                             "surface φ = 0")
 
     def eval_xyz(self, x, y, z):
         a = self.coeffs
@@ -143,7 +172,7 @@ class Box(ImplicitFunction):
         self.min = _vec("Box min", bmin)
         self.max = _vec("Box max", bmax)
         if np.any(self.max <= self.min):
-            raise ValueError(f"Box: max {tuple(self.max)} must exceed min {tuple(self.min)} on every axis")
+            raise ValueError(f"Box: max {_fmt(self.max)} must exceed min {_fmt(self.min)} on every axis")
 
     def eval_xyz(self, x, y, z):
         c = 0.5 * (self.min + self.max)
@@ -154,4 +183,4 @@ class Box(ImplicitFunction):
         return outside + inside
 
     def __repr__(self) -> str:
-        return f"Box(min={tuple(self.min)}, max={tuple(self.max)})"
+        return f"Box(min={_fmt(self.min)}, max={_fmt(self.max)})"

@@ -13,8 +13,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .contour import HEX_TETS, cells_to_tets
-from .datasets import (DatasetError, ImageData, PointCloud, RectilinearGrid, StructuredGrid,
+from .contour import HEX_TETS, cells_to_tets, check_time_index
+from .datasets import (Dataset, DatasetError, ImageData, PointCloud, RectilinearGrid, StructuredGrid,
                        TriangleMesh, UnstructuredGrid, _GridBase)
 from .progress import report
 
@@ -314,6 +314,12 @@ def probe(source, target, *, at: str = "points", time_index: int | None = None, 
     """
     if at not in ("points", "cells"):
         raise ValueError(f"probe: at must be 'points' or 'cells', got {at!r}")
+    for role, ds in (("source", source), ("target", target)):
+        if not isinstance(ds, Dataset):
+            raise DatasetError(f"probe: the {role} must be a dataset, got {type(ds).__name__}")
+    time_index = check_time_index(source, time_index, "probe")
+    if not isinstance(valid_name, str) or not valid_name:
+        raise ValueError(f"probe: valid_name must be a non-empty string, got {valid_name!r}")
     report(progress, cancel, 0.0, "locating target points")
     if at == "points":
         q = np.asarray(target.points, np.float64)

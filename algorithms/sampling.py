@@ -128,6 +128,15 @@ def add_noise_and_outliers(rng: np.random.Generator, positions: np.ndarray, norm
     return pos, nrm, mask
 
 
+def _rng(seed) -> np.random.Generator:
+    """``seed``: a Generator, None (fresh entropy) or an integer >= 0."""
+    if seed is None or isinstance(seed, np.random.Generator):
+        return np.random.default_rng(seed)
+    if isinstance(seed, (bool, np.bool_)) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise DatasetError(f"seed: expected an integer >= 0 (or a numpy Generator), got {seed!r}")
+    return np.random.default_rng(int(seed))
+
+
 def _face_weights(mesh: TriangleMesh, areas: np.ndarray, density) -> np.ndarray:
     if density is None:
         return areas
@@ -207,7 +216,7 @@ def sample_surface(mesh: TriangleMesh, n: int, seed=0, *, noise: float = 0.0, ou
     total = w.sum()
     if not total > 0:
         raise DatasetError("density: the weighted area is zero (all weights zero on faces with area)")
-    rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
+    rng = _rng(seed)
 
     v = mesh.vertices.astype(np.float64)
     f = mesh.faces

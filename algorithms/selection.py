@@ -10,6 +10,10 @@ criterion, and nonlocal selection by connected components.
 
 Every output carries all attributes of what it keeps, plus an index map back to the source
 (``source_index`` for points, ``source_cell`` for cells). Nothing modifies its input.
+
+NaN values never satisfy a criterion (every comparison with NaN is false): a NaN point is not
+selected, a cell with a NaN vertex fails ``'all'`` and ``'center'`` and passes ``'any'`` only through
+its other vertices. Thresholds themselves must be numbers and not NaN (±inf is allowed).
 """
 from __future__ import annotations
 
@@ -17,6 +21,7 @@ import numpy as np
 
 from .datasets import (CELL_NPOINTS, CellType, DatasetError, ImageData, PointCloud, RectilinearGrid,
                        StructuredGrid, TriangleMesh, UnstructuredGrid, _GridBase)
+from .contour import check_time_index
 from .progress import report
 
 __all__ = [
@@ -38,6 +43,29 @@ def _tsel(ds, a, time_index):
         if not 0 <= ti < ds.n_times:
             raise ValueError(f"time_index {ti} out of range [0, {ds.n_times})")
         return a[:, :, :, ti]
+    return a
+
+
+def _threshold(who: str, name: str, v):
+    """A threshold as float (None stays None); NaN or non-numbers raise naming the parameter."""
+    if v is None:
+        return None
+    try:
+        f = float(v)
+    except (TypeError, ValueError):
+        raise ValueError(f"{who}: {name} must be a number, got {v!r}") from None
+    if np.isnan(f):
+        raise ValueError(f"{who}: {name} is NaN; no value compares with NaN, so nothing would be selected")
+    return f
+
+
+def _point3(who: str, name: str, p) -> np.ndarray:
+    try:
+        a = np.asarray(p, dtype=np.float64).reshape(-1)
+    except (TypeError, ValueError):
+        a = np.zeros(0)
+    if a.shape != (3,) or not np.isfinite(a).all():
+        raise ValueError(f"{who}: {name} must be 3 finite numbers (x, y, z), got {p!r}")
     return a
 
 
@@ -93,6 +121,11 @@ def select_points(dataset, scalar: str | None = None, op: str = ">=", value: flo
     """The points whose point scalar satisfies ``op``: ``'>='`` / ``'<='`` against ``value``,
     ``'range'`` (``lo <= v <= hi``; either bound may be None), ``'approx'`` (``|v - value| <= tol``).
     Output: a PointCloud of those points with every point attribute and ``source_index``."""
+    value = _threshold("select_points", "value", value)
+    lo = _threshold("select_points", "lo", lo)
+    hi = _threshold("select_points", "hi", hi)
+    tol = _threshold("select_points", "tol", tol)
+    time_index = check_time_index(dataset, time_index, "select_points")
     report(progress, cancel, 0.0, "selecting points")
     name, kind, a = _scalar(dataset, scalar, time_index)
     if kind != "point":
@@ -130,6 +163,10 @@ def select_by_gradient(grid: _GridBase, scalar: str | None = None, min_magnitude
     PointCloud carries every point attribute, ``gradient_magnitude`` and ``source_index``."""
     if not isinstance(grid, (ImageData, RectilinearGrid)):
         raise DatasetError(f"select_by_gradient: needs ImageData or RectilinearGrid, got {type(grid).__name__}")
+    min_magnitude = _threshold("select_by_gradient", "min_magnitude", min_magnitude)
+    if min_magnitude is None:
+        raise ValueError("select_by_gradient: min_magnitude must be a number, got None")
+    time_index = check_time_index(grid, time_index, "select_by_gradient")
     report(progress, cancel, 0.0, "computing the gradient")
     name, kind, a = _scalar(grid, scalar, time_index)
     if kind != "point":
@@ -298,6 +335,9 @@ def select_cells(dataset, scalar: str | None = None, lo: float | None = None, hi
     ``source_cell`` maps each output cell to its source cell (flat, x fastest for grids).
     """
     _check_criterion(criterion)
+    lo = _threshold("select_cells", "lo", lo)
+    hi = _threshold("select_cells", "hi", hi)
+    time_index = check_time_index(dataset, time_index, "select_cells")
     if lo is None and hi is None:
         raise ValueError("select_cells: give lo and/or hi")
     if lo is not None and hi is not None and lo > hi:
@@ -392,10 +432,14 @@ def connected_components(dataset, connectivity="vertex", mode: str = "all", *, m
     """
     if mode not in ("all", "largest", "min_size", "seed"):
         raise ValueError(f"connected_components: unknown mode {mode!r} (use all, largest, min_size, seed)")
-    if mode == "min_size" and (min_size is None or min_size < 1):
-        raise ValueError("connected_components: mode 'min_size' needs min_size >= 1")
-    if mode == "seed" and seed_point is None:
-        raise ValueError("connected_components: mode 'seed' needs seed_point")
+    if mode == "min_size":
+        ok = isinstance(min_size, (int, np.integer)) and not isinstance(min_size, (bool, np.bool_))
+        if not ok or min_size < 1:
+            raise ValueError(f"connected_components: mode 'min_size' needs an integer min_size >= 1, got {min_size!r}")
+    if mode == "seed":
+        if seed_point is None:
+            raise ValueError("connected_components: mode 'seed' needs seed_point")
+        seed_point = _point3("connected_components", "seed_point", seed_point)
     report(progress, cancel, 0.0, "labelling components")
     if isinstance(dataset, ImageData):
         return _image_components(dataset, connectivity, mode, min_size, seed_point, mask)

@@ -29,11 +29,21 @@ def _check_points(points) -> np.ndarray:
 
 
 def _check_k(k, n: int) -> int:
-    if not isinstance(k, (int, np.integer)) or k < 1:
+    if isinstance(k, (bool, np.bool_)) or not isinstance(k, (int, np.integer)) or k < 1:
         raise ValueError(f"k must be an integer >= 1, got {k!r}")
     if k > 256:
         raise ValueError(f"k = {k} is too large (at most 256 neighbours)")
     return int(min(k, max(n - 1, 1)))
+
+
+def _positive(name: str, v) -> float:
+    try:
+        f = float(v)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a positive number, got {v!r}") from None
+    if not (np.isfinite(f) and f > 0):
+        raise ValueError(f"{name} must be a positive number, got {v!r}")
+    return f
 
 
 def knn_radii(points, k: int = 8, scale: float = 1.0, *, tree: cKDTree | None = None,
@@ -44,10 +54,9 @@ def knn_radii(points, k: int = 8, scale: float = 1.0, *, tree: cKDTree | None = 
     """
     p = _check_points(points)
     n = len(p)
+    scale = _positive("knn_radii: scale", scale)
     if n == 0:
         return np.zeros(0, np.float32)
-    if not np.isfinite(scale) or scale <= 0:
-        raise ValueError(f"scale must be a positive number, got {scale!r}")
     if n == 1:
         return np.ones(1, np.float32) * float(scale)
     k = _check_k(k, n)
@@ -73,7 +82,11 @@ def pca_normals(points, k: int = 10, *, viewpoint=None, tree: cKDTree | None = N
     n = len(p)
     if n < 3:
         raise DatasetError(f"pca_normals: need at least 3 points, got {n}")
-    k = _check_k(max(k, 3), n)
+    k = max(_check_k(k, n), min(3, n - 1))
+    if viewpoint is not None:
+        vp = np.asarray(viewpoint, dtype=np.float64) if np.ndim(viewpoint) == 1 else np.zeros(0)
+        if vp.shape != (3,) or not np.isfinite(vp).all():
+            raise ValueError(f"pca_normals: viewpoint must be 3 finite numbers, got {viewpoint!r}")
     tree = tree or cKDTree(p)
     normals = np.empty((n, 3), np.float32)
     for s in range(0, n, _CHUNK):
@@ -97,6 +110,7 @@ def mesh_vertex_radii(mesh: TriangleMesh, factor: float = 0.65) -> np.ndarray:
     well-shaped mesh's vertices cover every triangle, while overhanging the silhouette far less than
     radii from the k-th neighbour.
     """
+    factor = _positive("mesh_vertex_radii: factor", factor)
     f = mesh.faces
     v = mesh.vertices.astype(np.float64)
     e = np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]])

@@ -8,6 +8,9 @@ format follows the extension of OUT (``.vti`` / ``.nrrd`` for grids, ``.vtu`` fo
 from __future__ import annotations
 
 import argparse
+import sys
+
+import numpy as np
 
 from algorithms import io
 from algorithms.datasets import DatasetError, TriangleMesh, UnstructuredGrid, _GridBase
@@ -44,6 +47,8 @@ def _parse_slice(text: str):
         ax = ax.strip().lower()
         if ax not in ("x", "y", "z", "t"):
             raise argparse.ArgumentTypeError(f"--slice axis must be x, y, z or t, got {ax!r}")
+        if ax in out:
+            raise argparse.ArgumentTypeError(f"--slice: axis {ax!r} given twice in {text!r}")
         val = val.strip()
         if val != "middle":
             try:
@@ -85,6 +90,27 @@ def _for_extension(path: str, ds):
     return ds
 
 
+def _empty_note(ds, out, args, fn) -> str | None:
+    """Why an iso-contour / implicit cut / probe came out empty (None when it did not)."""
+    from algorithms import cutting
+
+    if args.probe is not None:
+        v = out.point_data.get("valid", out.cell_data.get("valid"))
+        if v is not None and v.size and not np.any(v):
+            return f"no location of {args.probe} lies inside {args.input}: every value is NaN (valid = 0)"
+        return None
+    if out.n_cells or (args.iso is None and fn is None):
+        return None
+    if args.iso is not None:
+        name = args.scalar or ds.default_scalar()
+        a = ds.attribute(name)[1]
+        return (f"the contour is empty: {name!r} ranges over [{float(np.min(a)):.6g}, {float(np.max(a)):.6g}] "
+                f"and never crosses {args.iso:g}")
+    phi = cutting.evaluate_implicit(ds, fn)
+    return (f"the cut is empty: {fn!r} ranges over [{float(phi.min()):.6g}, {float(phi.max()):.6g}] on the data "
+            "and never crosses 0 (the surface misses the dataset)")
+
+
 def run(args) -> int:
     from algorithms import cutting, implicit
     from algorithms.contour import isosurface
@@ -92,6 +118,7 @@ def run(args) -> int:
 
     ds = read_dataset(args.input)
     bar = TerminalProgress("cut")
+    fn = None
     if args.brick is not None or args.slice is not None:
         if not isinstance(ds, _GridBase):
             raise DatasetError(f"{args.input}: --brick and --slice need a structured grid, got {type(ds).__name__}")
@@ -121,4 +148,7 @@ def run(args) -> int:
     io.write(args.output, _for_extension(args.output, out))
     extra = f", dims {'x'.join(map(str, out.dims))}" if isinstance(out, _GridBase) else ""
     print(f"wrote {args.output} ({type(out).__name__}, {out.n_points} points, {out.n_cells} cells{extra})")
+    note = _empty_note(ds, out, args, fn)
+    if note:
+        print(f"splatview: note: {note}", file=sys.stderr)
     return 0

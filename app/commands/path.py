@@ -7,6 +7,8 @@
 """
 from __future__ import annotations
 
+import math
+
 from ._common import parse_size as _size
 
 
@@ -41,9 +43,12 @@ def run_orbit(args) -> int:
     from algorithms import io
     from app.camera_path import orbit_path, write_camera_path
 
+    from app.cli import CLIError
+
+    if not (math.isfinite(args.fps) and args.fps > 0):  # orbit_path divides by fps before checking it
+        raise CLIError(f"--fps must be a finite number > 0, got {args.fps:g}")
     ds = io.read(args.file)
     if ds.n_points == 0:
-        from app.cli import CLIError
         raise CLIError(f"{args.file}: dataset is empty, no bounds to orbit")
     cp = orbit_path(ds.bounds, frames=args.frames, elevation=args.elevation, distance=args.distance,
                     fps=args.fps, size=args.size, fov=args.fov, up=args.up)

@@ -9,6 +9,9 @@ components of the selected cells (``--connectivity vertex|edge|face``).
 from __future__ import annotations
 
 import argparse
+import sys
+
+import numpy as np
 
 from algorithms import io
 from algorithms.datasets import DatasetError, TriangleMesh
@@ -86,11 +89,23 @@ def run(args) -> int:
                                        min_size=val if mode == "min_size" else None,
                                        seed_point=val if mode == "seed" else None)
     bar.done()
-    io.write(args.output, out)
+    from .cut import _for_extension
+
+    io.write(args.output, _for_extension(args.output, out))
     what = f"{out.n_points} points" if args.points else \
         f"{out.n_cells} {'triangles' if isinstance(out, TriangleMesh) else 'cells'}, {out.n_points} points"
     comps = ""
     if "component" in out.cell_data and out.n_cells:
         comps = f", {len(set(out.cell_data['component'].tolist()))} components"
     print(f"wrote {args.output} ({type(out).__name__}, {what}{comps})")
+    if (out.n_points if args.points else out.n_cells) == 0:
+        name = args.scalar or ds.default_scalar()
+        a = np.asarray(ds.attribute(name)[1], np.float64)
+        fin = a[np.isfinite(a)]
+        rng = f"[{fin.min():.6g}, {fin.max():.6g}]" if fin.size else "no finite values"
+        crit = f"value >= {lo:g}" if hi is None else f"value <= {hi:g}" if lo is None else f"{lo:g} <= value <= {hi:g}"
+        print(f"splatview: note: nothing selected: {name!r} ranges over {rng}; no "
+              f"{'point' if args.points else 'cell'} meets {crit}"
+              + ("" if args.points or args.components is None else " (or the components filter removed all)"),
+              file=sys.stderr)
     return 0
