@@ -43,7 +43,7 @@ def make_camera(camera, layers: Sequence[Layer], size, fov: float = 45.0, ortho:
     bounds = rotated_bounds(scene_bounds(layers), R.T)    # the bounds in the camera module's z-up frame
     aspect = size[0] / size[1]
     if camera is None:
-        cam = Camera.default_for_bounds(bounds, fov=fov, aspect=aspect)
+        cam = Camera.default_for_bounds(bounds, fov=fov, aspect=aspect)   # local z-up frame; rotated below
     else:
         try:
             az, el, dist = (float(x) for x in camera)

@@ -138,8 +138,10 @@ class Camera:
     near: float | None = None
     far: float | None = None
     scene_bounds: np.ndarray | None = None
+    world_up: np.ndarray = field(default_factory=lambda: WORLD_UP.copy())   # the axis orbits turn about
 
     def __post_init__(self):
+        self.world_up = _normalize(_vec3("world_up", self.world_up))
         self.position = _vec3("position", self.position)
         self.target = _vec3("target", self.target)
         self.up = _vec3("up", self.up)
@@ -159,6 +161,7 @@ class Camera:
         R = np.asarray(R, dtype=np.float64)
         cam = self.copy()
         cam.position, cam.target, cam.up = R @ self.position, R @ self.target, R @ self.up
+        cam.world_up = R @ self.world_up
         cam.scene_bounds = None if self.scene_bounds is None else rotated_bounds(self.scene_bounds, R)
         return cam
 
@@ -289,12 +292,18 @@ class Camera:
         return float(margin / np.sin(min(half_y, half_x)))
 
     @classmethod
-    def default_for_bounds(cls, bounds, fov: float = 45.0, aspect: float = 1.0) -> "Camera":
-        """The default framing: a fixed oblique direction (azimuth -60°, elevation 25°), distance so the whole
-        bounding sphere is in view at this ``aspect``. Depends only on the bounds (and fov/aspect)."""
-        cam = cls.from_orbit(bounds, DEFAULT_AZIMUTH, DEFAULT_ELEVATION, cls.fit_distance_radii(fov, aspect), fov)
+    def default_for_bounds(cls, bounds, fov: float = 45.0, aspect: float = 1.0, up: str = "z") -> "Camera":
+        """The default framing: a fixed oblique direction (azimuth -60°, elevation 25° about the world axis
+        ``up``), distance so the whole bounding sphere is in view at this ``aspect``. Depends only on the
+        bounds (and fov/aspect/up)."""
+        R = up_rotation(up)
+        local = rotated_bounds(bounds, R.T) if up != "z" else bounds
+        cam = cls.from_orbit(local, DEFAULT_AZIMUTH, DEFAULT_ELEVATION, cls.fit_distance_radii(fov, aspect), fov)
         _, r = bounding_sphere(bounds)
         cam.ortho_height = 2.0 * r * FRAME_MARGIN * max(1.0, 1.0 / float(aspect))
+        if up != "z":
+            cam = cam.rotated(R)
+            cam.scene_bounds = np.asarray(bounds, dtype=np.float64).reshape(2, 3)
         return cam
 
     @classmethod
@@ -320,11 +329,11 @@ class Camera:
         off = self.position - self.target
         up = self.true_up
         if dx_deg:
-            Rz = _rotation(WORLD_UP, np.radians(dx_deg))
+            Rz = _rotation(self.world_up, np.radians(dx_deg))
             off, up = Rz @ off, Rz @ up
         if dy_deg:
             dist = np.linalg.norm(off)
-            cur = np.degrees(np.arccos(np.clip(np.dot(off / dist, WORLD_UP), -1, 1)))  # polar angle
+            cur = np.degrees(np.arccos(np.clip(np.dot(off / dist, self.world_up), -1, 1)))  # polar angle
             new = np.clip(cur - dy_deg, min(cur, 0.5), max(cur, 179.5))
             step = cur - new
             if step:
@@ -372,10 +381,15 @@ class Camera:
 
     def standard_view(self, axis: str, bounds=None, aspect: float = 1.0) -> "Camera":
         """Look along ``axis`` ('+x', '-x', '+y', '-y', '+z', '-z'; the view direction, as in ParaView),
-        keeping the target and distance (or fitting ``bounds`` when given). Up is +z, or +y for the z axes."""
+        keeping the target and distance (or fitting ``bounds`` when given). Up is the world up axis, or for
+        views along it +y (z up) / -z (other up axes)."""
         if axis not in STANDARD_VIEWS:
             raise ValueError(f"standard_view: axis must be one of {', '.join(STANDARD_VIEWS)}, got {axis!r}")
         d, up = (np.asarray(x, dtype=np.float64) for x in STANDARD_VIEWS[axis])
+        if not np.allclose(self.world_up, WORLD_UP):
+            up = self.world_up.copy()
+            if abs(np.dot(up, d)) > 0.99:
+                up = np.array([0.0, 0.0, -1.0]) if abs(d[2]) < 0.99 else np.array([0.0, 1.0, 0.0])
         dist = self.distance
         self.position = self.target - d * dist
         self.up = up

@@ -24,6 +24,8 @@ def register(sub) -> None:
     p.add_argument("--screenshot", metavar="OUT.png",
                    help="save the window (scene and panels) after --frames frames and exit")
     p.add_argument("--frames", type=int, default=10, help="frames drawn before --screenshot (default 10)")
+    p.add_argument("--up", choices=("x", "-x", "y", "-y", "z", "-z"), default="z",
+                   help="world axis shown upward (y for the Stanford scans)")
     p.add_argument("--test-script", help=argparse.SUPPRESS)
     p.add_argument("--test-file", action="append", default=[], help=argparse.SUPPRESS)
     p.add_argument("--test-log", help=argparse.SUPPRESS)
@@ -54,7 +56,7 @@ def headless_fallback(args) -> int:
         from assets.demo import demo_scene
         layers = [Layer(n, ds) for n, ds in demo_scene()]
     out = Path(args.screenshot or DEFAULT_FALLBACK)
-    img = render_image(layers, size=args.size)
+    img = render_image(layers, size=args.size, up=args.up)
     _save_png(out, img)
     print(f"no display: rendered {out}")
     return 0
@@ -75,4 +77,4 @@ def run(args) -> int:
     scenario_args = {"files": list(args.test_file)} if args.test_script else None
     return run_viewer(args.files, demo=not args.test_script, size=args.size, screenshot=args.screenshot,
                       frames=args.frames, scenario=args.test_script, scenario_args=scenario_args,
-                      log_path=args.test_log)
+                      log_path=args.test_log, up=args.up)

@@ -159,6 +159,11 @@ class ViewerApp:
             ortho = st.camera is not None and st.camera.ortho
             if imgui.menu_item("Orthographic", "O", ortho)[0]:
                 st.toggle_ortho()
+            if imgui.begin_menu("Up axis"):
+                for axis in ("z", "y", "x", "-z", "-y", "-x"):
+                    if imgui.menu_item(f"{axis} up", "", st.up_axis == axis)[0]:
+                        st.set_up_axis(axis)
+                imgui.end_menu()
             imgui.end_menu()
 
     def show_status(self) -> None:
@@ -324,9 +329,11 @@ class ViewerApp:
 
 
 def run_viewer(files=(), *, demo: bool = True, size=(1280, 800), screenshot=None, frames: int = 10,
-               scenario=None, scenario_args=None, log_path=None) -> int:
-    """Open the viewer window on ``files`` (read in background jobs) or the demo scene."""
+               scenario=None, scenario_args=None, log_path=None, up: str = "z") -> int:
+    """Open the viewer window on ``files`` (read in background jobs) or the demo scene; ``up`` is the world
+    axis shown upward."""
     state = AppState()
+    state.up_axis = up
     if files:
         state.open_files(files)
     elif demo:

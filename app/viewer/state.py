@@ -54,6 +54,7 @@ class AppState:
         self.layers: list[Layer] = list(layers or [])
         self.settings = settings or RenderSettings()
         self.camera: Camera | None = None
+        self.up_axis = "z"                      # world axis shown upward; orbits turn about it
         self.selected = 0 if self.layers else -1
         self.jobs = JobRunner()
         self.messages: list[tuple[float, str, str]] = []     # (time, level, text)
@@ -144,7 +145,7 @@ class AppState:
                     on_result(job.result)
                 else:
                     added = self._add_result(job.result, layer_name or name, **layer_kw)
-                    self.info(f"{name}: done in {job.elapsed:.2f} s" + (f" → {', '.join(added)}" if added else ""))
+                    self.info(f"{name}: done in {job.elapsed:.2f} s" + (f" -> {', '.join(added)}" if added else ""))
             elif job.state == "cancelled":
                 self.info(f"{name}: cancelled")
             else:
@@ -208,14 +209,19 @@ class AppState:
 
     def fit_view(self) -> None:
         if self.camera is None:
-            self.camera = Camera.default_for_bounds(self.bounds(), aspect=self.aspect)
+            self.camera = Camera.default_for_bounds(self.bounds(), aspect=self.aspect, up=self.up_axis)
         else:
             self.camera.fit(self.bounds(), self.aspect)
 
     def reset_view(self) -> None:
         ortho = self.camera.ortho if self.camera is not None else False
-        self.camera = Camera.default_for_bounds(self.bounds(), aspect=self.aspect)
+        self.camera = Camera.default_for_bounds(self.bounds(), aspect=self.aspect, up=self.up_axis)
         self.camera.ortho = ortho
+
+    def set_up_axis(self, axis: str) -> None:
+        """Show world axis ``axis`` ('x', '-x', 'y', ...) upward and reset the view."""
+        self.up_axis = axis
+        self.reset_view()
 
     def standard_view(self, axis: str) -> None:
         if self.camera is None:

@@ -1,0 +1,53 @@
+"""The world up axis: default framing, orbits and standard views follow it (y-up data such as the
+Stanford scans)."""
+import numpy as np
+import pytest
+
+from app.camera import Camera, up_rotation
+
+B = np.array([[-1.0, -2.0, -0.5], [1.0, 2.0, 0.5]])
+
+
+@pytest.mark.parametrize("up", ["x", "-x", "y", "-y", "z", "-z"])
+def test_up_rotation_maps_z_to_axis(up):
+    R = up_rotation(up)
+    axis = {"x": [1, 0, 0], "y": [0, 1, 0], "z": [0, 0, 1]}[up.strip("-")]
+    axis = -np.array(axis) if up.startswith("-") else np.array(axis)
+    assert np.allclose(R @ [0, 0, 1], axis)
+    assert np.allclose(R.T @ R, np.eye(3)) and np.isclose(np.linalg.det(R), 1)
+
+
+def test_default_framing_with_y_up():
+    cam = Camera.default_for_bounds(B, aspect=1.5, up="y")
+    c = B.mean(axis=0)
+    assert np.allclose(cam.target, c)
+    assert cam.true_up[1] > 0.85                        # elevation 25°: up tilts, mostly +y
+    # elevation above the y-up "ground": the camera sits 25° above the xz plane seen from the target
+    off = (cam.position - c) / np.linalg.norm(cam.position - c)
+    assert np.isclose(np.degrees(np.arcsin(off[1])), 25.0, atol=1e-6)
+    # the whole bounding sphere is in view
+    r = np.linalg.norm(B[1] - B[0]) / 2
+    ang = np.degrees(np.arcsin(r / np.linalg.norm(cam.position - c)))
+    assert ang < 22.5
+
+
+def test_orbit_turns_about_world_up_and_keeps_elevation():
+    cam = Camera.default_for_bounds(B, up="y")
+    c = cam.target.copy()
+    el0 = np.degrees(np.arcsin((cam.position - c)[1] / cam.distance))
+    d0 = cam.distance
+    for _ in range(7):
+        cam.orbit(37.0, 0.0)
+    el1 = np.degrees(np.arcsin((cam.position - c)[1] / cam.distance))
+    assert np.isclose(el0, el1, atol=1e-9) and np.isclose(cam.distance, d0)
+    cam.orbit(0.0, 10.0)
+    el2 = np.degrees(np.arcsin((cam.position - c)[1] / cam.distance))
+    assert np.isclose(el2, el0 + 10.0, atol=1e-6)
+
+
+def test_standard_views_keep_world_up():
+    cam = Camera.default_for_bounds(B, up="y")
+    cam.standard_view("+x")
+    assert np.allclose(cam.forward, [1, 0, 0]) and np.allclose(cam.true_up, [0, 1, 0])
+    cam.standard_view("-y")                             # looking down the up axis: some other up
+    assert np.allclose(cam.forward, [0, -1, 0]) and abs(np.dot(cam.true_up, [0, 1, 0])) < 1e-9
