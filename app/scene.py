@@ -102,6 +102,8 @@ class Layer:
     scalar_range: tuple[float, float] | None = None
     as_spheres: bool = False              # point cloud with radii read as sphere centers
     volume_style: str | None = None       # grids: slices | surface (None: the render settings')
+    slice_position: tuple[float, float, float] = (0.5, 0.5, 0.5)   # slices style: fractions of the bounds
+    slice_show: tuple[bool, bool, bool] = (True, True, True)       # which axis slices are drawn
     uid: int = field(default_factory=lambda: next(_uid))
     version: int = 0
 

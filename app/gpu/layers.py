@@ -237,21 +237,34 @@ class GpuLayer:
         self.texture = self.t.texture3d((nx, ny, nz), 1, data.tobytes(order="F"), dtype="f4")
         self.texture.filter = (0x2601, 0x2601)  # LINEAR
         self.texture.repeat_x = self.texture.repeat_y = self.texture.repeat_z = False
-        lo, hi = ds.bounds
-        self.volume_box = (lo, hi)
+        self.volume_box = ds.bounds
+        self.volume_dims = np.array(ds.dims, np.float64)
+        self.slice_state = None
+        self.buffers = {"quad": self.t.buffer(reserve=18 * 6 * 4)}
+
+    def update_slices(self, fractions, show) -> None:
+        """Place the three axis slices at ``fractions`` of the bounds (only those in ``show``)."""
+        state = (tuple(float(f) for f in fractions), tuple(bool(x) for x in show))
+        if state == self.slice_state:
+            return
+        self.slice_state = state
+        lo, hi = self.volume_box
+        dims = self.volume_dims
         quads = []
         for axis in range(3):
-            c = 0.5
+            if not state[1][axis]:
+                continue
             a, b = [i for i in range(3) if i != axis]
             for ua, ub in ((0, 0), (1, 0), (0, 1), (1, 0), (1, 1), (0, 1)):
                 tc = np.zeros(3)
-                tc[axis], tc[a], tc[b] = c, ua, ub
-                # texel centers: map [0, 1] of the bounds to texel centers
-                tex = (tc * (np.array(ds.dims) - 1) + 0.5) / np.array(ds.dims)
+                tc[axis], tc[a], tc[b] = min(max(state[0][axis], 0.0), 1.0), ua, ub
+                tex = (tc * (dims - 1) + 0.5) / dims      # [0, 1] of the bounds -> texel centers
                 quads.append(np.concatenate([lo + tc * (hi - lo), tex]))
-        arr = np.asarray(quads, np.float32)
-        self.count = len(arr)
-        self.buffers = {"quad": self.t.buffer(arr)}
+        arr = np.zeros((18, 6), np.float32)
+        if quads:
+            arr[: len(quads)] = np.asarray(quads, np.float32)
+        self.count = len(quads)
+        self.buffers["quad"].write(arr.tobytes())
 
     # ------------------------------------------------------------------ vertex arrays
     def vao(self, program, quad_buffer=None, kind: str = "instanced"):

@@ -334,7 +334,9 @@ class Renderer:
         _set(prog, "u_scalar_range", tuple(float(x) for x in self._range(ly, g, settings)))
         g.texture.use(location=1)
         _set(prog, "t_volume", 1)
-        g.vao(prog, kind="slices").render(moderngl.TRIANGLES)
+        g.update_slices(ly.slice_position, ly.slice_show)
+        if g.count:
+            g.vao(prog, kind="slices").render(moderngl.TRIANGLES, vertices=g.count)
 
     def _splat_uniforms(self, prog, settings):
         _set(prog, "u_radius_scale", float(settings.radius_scale))

@@ -26,6 +26,25 @@ uniform sampler2D tex; in vec2 v_uv; out vec4 color;
 void main() { color = vec4(texture(tex, v_uv).rgb, 1.0); }"""
 
 
+def guarded_panel(label: str, fn, state):
+    """A panel function that never takes the viewer down: an exception is shown in the log (once per
+    message) and imgui's begin/end stack is restored to where the panel started."""
+    from imgui_bundle import imgui
+
+    def draw():
+        rec = imgui.internal.ErrorRecoveryState()
+        imgui.internal.error_recovery_store_state(rec)
+        try:
+            fn(state)
+        except Exception as exc:  # noqa: BLE001 - a panel bug must not close the app
+            imgui.internal.error_recovery_try_to_recover_state(rec)
+            msg = f"{label} panel: {type(exc).__name__}: {str(exc).strip().splitlines()[0] if str(exc).strip() else ''}"
+            if not state.messages or state.messages[-1][2] != msg:
+                state.error(msg)
+            imgui.text_colored(imgui.ImVec4(1, 0.4, 0.4, 1), "panel error (see Log)")
+    return draw
+
+
 def save_png(path, img: np.ndarray) -> Path:
     from PIL import Image
 
@@ -195,7 +214,7 @@ class ViewerApp:
         if st.camera is not None:
             t0 = time.perf_counter()
             try:
-                st.frame = st.renderer.render(st.layers, st.camera, st.settings, (vw, vh))
+                st.frame = st.renderer.render(st.render_layers(), st.camera, st.settings, (vw, vh))
                 self._last_error = None
             except Exception as exc:  # noqa: BLE001 - the viewer never dies from a bad layer or setting
                 st.frame = None
@@ -299,7 +318,7 @@ class ViewerApp:
                   hello_imgui.DockingSplit(TOP, BOTTOM, imgui.Dir.down, 0.55)]
         windows = []
         for label, fn, space in panel_specs():
-            w = hello_imgui.DockableWindow(label, space, (lambda f=fn: f(self.state)))
+            w = hello_imgui.DockableWindow(label, space, guarded_panel(label, fn, self.state))
             windows.append(w)
         rp.docking_params.docking_splits = splits
         rp.docking_params.dockable_windows = windows

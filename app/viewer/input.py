@@ -22,6 +22,7 @@ SHORTCUTS = [
     ("Middle drag / Shift+left drag", "pan"),
     ("Wheel", "zoom toward the point under the cursor"),
     ("Double-click / Ctrl+click", "pick a point: pivot + its attributes"),
+    ("Right drag", "move the cutting plane along its normal (Cutting panel, plane)"),
     ("F", "fit the scene in view"),
     ("R", "reset the view"),
     ("1 2 3 4 5 6", "look along +X -X +Y -Y +Z -Z"),
@@ -33,6 +34,18 @@ SHORTCUTS = [
 
 _VIEW_KEYS = [(imgui.Key._1, "+x"), (imgui.Key._2, "-x"), (imgui.Key._3, "+y"), (imgui.Key._4, "-y"),
               (imgui.Key._5, "+z"), (imgui.Key._6, "-z")]
+
+
+def move_plane(state, dx: float, dy: float) -> None:
+    """Move the plane widget along its normal by the mouse motion projected on the normal's screen
+    direction (vertical motion when the normal points at the viewer)."""
+    cam, w = state.camera, state.plane_widget
+    wpp = cam.world_per_pixel(max(state.viewport[3], 1))
+    n_eye = cam.rotation().T @ w.normal               # camera axes: x right, y up
+    nxy = np.array([n_eye[0], n_eye[1]])
+    ln = np.linalg.norm(nxy)
+    along = (dx * nxy[0] - dy * nxy[1]) / ln if ln > 0.2 else -dy
+    w.move(along * wpp)
 
 
 class Navigator:
@@ -78,6 +91,8 @@ class Navigator:
                 self.drag, self.drag_button = ("pan" if io.key_shift else "orbit"), 0
             elif imgui.is_mouse_clicked(2):
                 self.drag, self.drag_button = "pan", 2
+            elif imgui.is_mouse_clicked(1) and state.plane_widget.enabled:
+                self.drag, self.drag_button = "plane", 1
             wheel = io.mouse_wheel
             if wheel:
                 toward = picking.world_at(state.frame, lx, ly, fallback_point=cam.target)
@@ -90,6 +105,8 @@ class Navigator:
                 if dx or dy:
                     if self.drag == "orbit":
                         cam.orbit(-dx * ORBIT_DEG_PER_PX, dy * ORBIT_DEG_PER_PX)
+                    elif self.drag == "plane":
+                        move_plane(state, dx, dy)
                     else:
                         wpp = cam.world_per_pixel(max(state.viewport[3], 1))
                         cam.pan(-dx * wpp, dy * wpp)

@@ -1,5 +1,9 @@
 """Scripted scenarios for the imgui test engine (``splatview view --test-script NAME``, hidden option).
 
+``algorithms``: opens the ``--test-file`` volume and clicks through the Cutting panel (plane cut,
+iso-surface, brick, slices, the plane widget moved by a right drag) and the Selection panel (cells,
+points, connected components), logging each result layer's type and counts.
+
 ``smoke``: opens the ``--test-file`` through the drop callback (the path the file dialog and drag-and-drop
 take), clicks every render mode in the Render panel, runs "Estimate normals" from the Processing panel as a
 job and waits for its layer, starts a slow normals job (k = 256) and clicks the status bar's Cancel, then
@@ -10,7 +14,9 @@ from __future__ import annotations
 
 import time
 
-SCENARIOS = ("smoke",)
+import numpy as np
+
+SCENARIOS = ("smoke", "algorithms")
 
 
 def _wait(ctx, cond, timeout_s: float = 60.0) -> bool:
@@ -18,6 +24,8 @@ def _wait(ctx, cond, timeout_s: float = 60.0) -> bool:
     while time.monotonic() < end:
         if cond():
             return True
+        if ctx.is_error():          # a failed action: later waits would only time out
+            break
         ctx.yield_(1)
     return bool(cond())
 
@@ -54,7 +62,7 @@ def register(app, name: str) -> None:
 
     def run(ctx):
         try:
-            _smoke(ctx, app, state, result, say)
+            {"smoke": _smoke, "algorithms": _algorithms}[name](ctx, app, state, result, say)
         except Exception as exc:  # noqa: BLE001 - report, then let the app exit normally
             import traceback
             result["exception"] = f"{type(exc).__name__}: {exc}"
@@ -197,6 +205,103 @@ def _smoke(ctx, app, state, result, say):
     state.pick = None
     state.reset_view()
     ctx.yield_(5)
+    shot = app.screenshot or "splatview-scenario.png"
+    state.request_screenshot(shot)
+    app._auto_shot_requested = True
+    ctx.yield_(3)
+    result["screenshot"] = shot
+    state.exit_requested = True
+
+
+def _describe(ly) -> dict:
+    ds = ly.dataset
+    return {"name": ly.name, "type": type(ds).__name__, "points": int(ds.n_points), "cells": int(ds.n_cells),
+            "volume_style": ly.volume_style}
+
+
+def _click_and_wait(ctx, state, ref, result, timeout_s=60.0) -> list:
+    """Click a panel button that starts a job; wait until it is delivered; the layers it added."""
+    n = len(state.layers)
+    h = len(state.jobs.history)
+    _click(ctx, ref, result)
+    _wait(ctx, lambda: len(state.jobs.history) > h and not state.jobs.busy, timeout_s)
+    ctx.yield_(2)
+    return [_describe(ly) for ly in state.layers[n:]]
+
+
+def _algorithms(ctx, app, state, result, say):
+    from imgui_bundle import imgui
+
+    from .panels import cutting, selection
+    ctx.yield_(3)
+    files = app.scenario_args.get("files") or []
+    if not files:
+        raise ValueError("algorithms: needs --test-file")
+    app.on_drop(None, files[:1])
+    _wait(ctx, lambda: len(state.layers) >= 1 and not state.jobs.busy, 60)
+    vol = state.layers[0]
+    state.selected = 0
+    app.focus("Cutting")
+    ctx.yield_(3)
+    out = {}
+    cutting.OPTS.function = 0                   # plane, z normal through the middle (the panel's default)
+    cutting.OPTS.normal, cutting.OPTS.offset = [0.0, 0.0, 1.0], 0.5
+    ctx.yield_(2)
+    out["widget_enabled"] = state.plane_widget.enabled
+    p0 = state.plane_widget.point.copy()
+    out["plane_cut"] = _click_and_wait(ctx, state, "//Cutting/Cut", result)
+    state.selected = 0
+    ctx.yield_(2)
+    cutting.OPTS.iso_value = 0.5
+    out["iso"] = _click_and_wait(ctx, state, "//Cutting/Iso-surface", result)
+    state.selected = 0
+    ctx.yield_(2)
+    out["brick"] = _click_and_wait(ctx, state, "//Cutting/Extract brick", result)
+    state.selected = 0
+    ctx.yield_(2)
+    out["slices"] = _click_and_wait(ctx, state, "//Cutting/Extract slices", result)
+    # the plane widget follows a right drag over the scene
+    state.selected = 0
+    ctx.yield_(2)
+    state.reset_view()
+    ctx.yield_(2)
+    s = state.fb_scale or 1.0
+    vx, vy, vw, vh = (v / s for v in state.viewport)
+    if not ctx.is_error():
+        ctx.mouse_move_to_pos(imgui.ImVec2(vx + vw / 2, vy + vh / 2))
+        ctx.mouse_down(1)
+        ctx.mouse_move_to_pos(imgui.ImVec2(vx + vw / 2, vy + vh / 2 - 40))
+        ctx.mouse_up(1)
+        ctx.yield_(2)
+    out["widget_moved"] = float(np.linalg.norm(state.plane_widget.point - p0))
+    out["widget_moved_along_normal"] = float(abs(np.dot(state.plane_widget.point - p0, state.plane_widget.normal)))
+
+    app.focus("Selection")
+    state.selected = 0
+    ctx.yield_(3)
+    selection.OPTS.scalar, selection.OPTS.for_uid = "density", vol.uid
+    selection.OPTS.op = 2
+    selection.OPTS.lo, selection.OPTS.hi = 0.5, 10.0
+    selection.OPTS.criterion = 1                # all vertices
+    ctx.yield_(2)
+    out["cells"] = _click_and_wait(ctx, state, "//Selection/Select cells", result)
+    state.selected = 0
+    ctx.yield_(2)
+    selection.OPTS.scalar, selection.OPTS.for_uid, selection.OPTS.op = "density", vol.uid, 2
+    selection.OPTS.lo, selection.OPTS.hi = 0.5, 10.0
+    ctx.yield_(1)
+    out["points"] = _click_and_wait(ctx, state, "//Selection/Select points", result)
+    # components of the cell selection
+    idx = next((i for i, ly in enumerate(state.layers) if " cells " in ly.name), None)
+    if idx is not None:
+        state.selected = idx
+        ctx.yield_(3)
+        selection.OPTS.mode = 0
+        out["components"] = _click_and_wait(ctx, state, "//Selection/Connected components", result)
+    result["algorithms"] = out
+    say(f"algorithms {out}")
+    state.reset_view()
+    ctx.yield_(3)
     shot = app.screenshot or "splatview-scenario.png"
     state.request_screenshot(shot)
     app._auto_shot_requested = True

@@ -55,6 +55,8 @@ class AppState:
         self.settings = settings or RenderSettings()
         self.camera: Camera | None = None
         self.up_axis = "z"                      # world axis shown upward; orbits turn about it
+        from .widgets import PlaneWidget
+        self.plane_widget = PlaneWidget()       # the cutting plane (shown while the Cutting panel uses it)
         self.selected = 0 if self.layers else -1
         self.jobs = JobRunner()
         self.messages: list[tuple[float, str, str]] = []     # (time, level, text)
@@ -197,6 +199,11 @@ class AppState:
         return self.run_job(f"save {path.name}", write, on_result=lambda p: self.info(f"saved {p}"))
 
     # ------------------------------------------------------------------ camera
+    def render_layers(self) -> list[Layer]:
+        """The layers to draw this frame: the scene's plus the 3D widgets."""
+        extra = self.plane_widget.layer(self.bounds()) if self.plane_widget.enabled else None
+        return self.layers + ([extra] if extra is not None else [])
+
     def visible_layers(self) -> list[Layer]:
         return [ly for ly in self.layers if ly.visible and ly.dataset.n_points]
 
