@@ -7,6 +7,16 @@ import tempfile
 from pathlib import Path
 
 
+def _target_mode(path: Path) -> int:
+    """The existing target's permission bits, else 0666 minus the process umask."""
+    try:
+        return path.stat().st_mode & 0o7777
+    except OSError:
+        mask = os.umask(0)
+        os.umask(mask)
+        return 0o666 & ~mask
+
+
 @contextlib.contextmanager
 def atomic_write(path, mode: str = "wb"):
     """``with atomic_write(p) as f: f.write(...)`` — on any exception the target is untouched."""
@@ -25,6 +35,7 @@ def atomic_write(path, mode: str = "wb"):
             yield f
             f.flush()
             os.fsync(f.fileno())
+        os.chmod(tmp, _target_mode(path))      # mkstemp makes 0600 files; give the usual permissions
         os.replace(tmp, path)
     except BaseException:
         with contextlib.suppress(OSError):

@@ -441,3 +441,20 @@ def test_ply_against_plyfile(tmp_path, text, order):
     _eq(d["vertex"]["x"], v["x"])
     _eq(d["vertex"]["quality"], v["quality"])
     _eq(np.stack(d["face"]["vertex_indices"]), tris)
+
+
+def test_atomic_write_gives_normal_permissions(tmp_path):
+    """Written files get 0666 minus the umask (not mkstemp's 0600); an existing file keeps its mode."""
+    import os
+    from algorithms import io
+    from algorithms.datasets import PointCloud
+    pc = PointCloud(np.zeros((3, 3)))
+    mask = os.umask(0o022)
+    try:
+        p = io.write(tmp_path / "a.ply", pc)
+        assert (p.stat().st_mode & 0o777) == 0o644
+        os.chmod(p, 0o640)
+        io.write(p, pc)
+        assert (p.stat().st_mode & 0o777) == 0o640
+    finally:
+        os.umask(mask)
