@@ -104,6 +104,8 @@ class Layer:
     volume_style: str | None = None       # grids: slices | surface (None: the render settings')
     slice_position: tuple[float, float, float] = (0.5, 0.5, 0.5)   # slices style: fractions of the bounds
     slice_show: tuple[bool, bool, bool] = (True, True, True)       # which axis slices are drawn
+    splat_attrs: tuple | None = field(default=None, repr=False)   # (positions, normals, radii, index) if precomputed
+    splats_pending: bool = False          # splat attributes being estimated in the background
     uid: int = field(default_factory=lambda: next(_uid))
     version: int = 0
 
@@ -134,6 +136,8 @@ class Layer:
                 mode = "points"
         if mode == "mesh" and isinstance(ds, PointCloud):
             mode = "disc"                 # a cloud has no faces: show it as splats
+        if self.splats_pending and mode in ("disc", "gaussian"):
+            mode = "points"               # until normals and radii are estimated
         return mode
 
     def bounds(self) -> np.ndarray:

@@ -61,6 +61,14 @@ def grid_boundary_surface(grid) -> TriangleMesh:
                         point_data={k: np.concatenate([p.point_data[k] for p in parts]) for k in names})
 
 
+def _preview_radius(ds) -> float:
+    """A splat radius for previews before the k-NN radii exist: the mean spacing of points spread
+    over the bounding box's largest face."""
+    ext = np.sort(ds.bounds[1] - ds.bounds[0])[::-1]
+    area = max(float(ext[0] * ext[1]), float(ext[0]) ** 2 * 1e-6, 1e-30)
+    return float(np.sqrt(area / max(ds.n_points, 1)))
+
+
 class GpuLayer:
     """Buffers for one layer in one render family (splats or mesh or volume slices)."""
 
@@ -102,7 +110,8 @@ class GpuLayer:
 
     @staticmethod
     def make_key(layer: Layer, family: str, settings: RenderSettings):
-        return (layer.uid, layer.version, family, layer.scalar or settings.scalar, settings.splat_k, layer.as_spheres)
+        return (layer.uid, layer.version, family, layer.scalar or settings.scalar, settings.splat_k, layer.as_spheres,
+                layer.splats_pending, layer.splat_attrs is not None)
 
     # ------------------------------------------------------------------ builders
     def _colors(self, ds, n, idx=None):
@@ -135,11 +144,17 @@ class GpuLayer:
             idx = np.arange(len(pos))
             rad = ds.radii if ds.radii is not None else 0.5 * knn_radii(pos, k=settings.splat_k)
             nrm = np.zeros_like(pos)
+        elif layer.splat_attrs is not None:        # estimated off the render thread (viewer jobs)
+            pos, nrm, rad, idx = layer.splat_attrs
+            self.has_normals = True
+        elif layer.splats_pending:                 # estimation still running: a plain preview
+            pos, idx = ds.positions, np.arange(ds.n_points)
+            nrm = ds.normals if ds.normals is not None else np.zeros_like(pos)
+            rad = ds.radii if ds.radii is not None else np.full(len(pos), _preview_radius(ds), np.float32)
+            self.has_normals = ds.normals is not None
         else:
             pos, nrm, rad, idx = splat_attributes(ds, k=settings.splat_k)
-            self.has_normals = getattr(ds, "normals", None) is not None or isinstance(ds, TriangleMesh)
-            if isinstance(ds, PointCloud) and ds.normals is None:
-                self.has_normals = True   # estimated by PCA
+            self.has_normals = True               # stored, from the faces, or estimated by PCA
         n = len(pos)
         self.count = n
         self.median_radius = float(np.median(rad)) if n else 0.0

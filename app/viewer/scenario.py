@@ -106,7 +106,7 @@ def _smoke(ctx, app, state, result, say):
     n1 = len(state.layers)
     _click(ctx, "**/Estimate normals", result)
     ok = _wait(ctx, lambda: len(state.layers) > n1 and not state.jobs.busy, 60)
-    hist = state.jobs.history
+    hist = [j for j in state.jobs.history if not j.name.startswith("splat attributes")]   # the panel's job
     result["job"] = {"ok": ok, "name": hist[-1].name if hist else None, "state": hist[-1].state if hist else None}
     result["layers_after_job"] = len(state.layers)
     say(f"job done {ok} layers={len(state.layers)}")

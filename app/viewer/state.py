@@ -108,6 +108,7 @@ class AppState:
         ly = Layer(name, ds, **kw)
         first = not any(x.visible for x in self.layers)
         self.layers.append(ly)
+        self._estimate_splats(ly)
         self.selected = len(self.layers) - 1
         if first:
             self.pending_fit = True
@@ -127,7 +128,7 @@ class AppState:
         src = self.layers[i]
         return self.add_layer(src.name + " copy", src.dataset, visible=src.visible, mode=src.mode, color=src.color,
                               scalar=src.scalar, colormap=src.colormap, scalar_range=src.scalar_range,
-                              as_spheres=src.as_spheres)
+                              as_spheres=src.as_spheres, splat_attrs=src.splat_attrs)
 
     def move_layer(self, i: int, d: int) -> None:
         j = i + d
@@ -137,7 +138,7 @@ class AppState:
 
     # ------------------------------------------------------------------ jobs
     def run_job(self, name: str, fn: Callable, *, on_result: Callable | None = None, layer_name: str | None = None,
-                **layer_kw) -> Job:
+                on_end: Callable | None = None, **layer_kw) -> Job:
         """Run ``fn(progress, cancel)`` off the render thread. Its result (a dataset, a list of datasets or of
         ``(name, dataset)``) becomes new layers unless ``on_result(result)`` handles it."""
 
@@ -153,6 +154,8 @@ class AppState:
             else:
                 self.error(f"{name} failed: {job.error}")
             self.log(f"job {name!r} {job.state}" + (f" ({job.error})" if job.error else ""))
+            if on_end is not None:
+                on_end(job)
 
         return self.jobs.submit(name, fn, done)
 
@@ -199,6 +202,34 @@ class AppState:
         return self.run_job(f"save {path.name}", write, on_result=lambda p: self.info(f"saved {p}"))
 
     # ------------------------------------------------------------------ camera
+    SPLAT_JOB_MIN_POINTS = 20_000
+
+    def _estimate_splats(self, ly: Layer) -> None:
+        """Big clouds without normals or radii get them estimated in a background job (the render thread
+        would otherwise stall on the KD-tree); until then the layer is previewed as points."""
+        from algorithms.datasets import PointCloud
+        from algorithms.splats import splat_attributes
+        ds = ly.dataset
+        if not isinstance(ds, PointCloud) or ly.as_spheres or ly.splat_attrs is not None \
+                or ds.n_points < self.SPLAT_JOB_MIN_POINTS:
+            return
+        if ds.normals is not None and ds.radii is not None:
+            return
+        ly.splats_pending = True
+        k = self.settings.splat_k
+
+        def job(progress, cancel):
+            return splat_attributes(ds, k=k, progress=progress, cancel=cancel)
+
+        def done(attrs):
+            ly.splat_attrs = attrs
+            ly.splats_pending = False
+
+        def finished(j):
+            if j.state != "done":
+                ly.splats_pending = False          # fall back to estimating on the render thread
+        self.run_job(f"splat attributes {ly.name}", job, on_result=done, on_end=finished)
+
     def render_layers(self) -> list[Layer]:
         """The layers to draw this frame: the scene's plus the 3D widgets."""
         extra = self.plane_widget.layer(self.bounds()) if self.plane_widget.enabled else None
