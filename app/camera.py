@@ -344,6 +344,25 @@ class Camera:
         self.up = up
         return self
 
+    def arcball(self, p0, p1) -> "Camera":
+        """Arcball (Shoemake) rotation around the target for a drag from ``p0`` to ``p1``, both in
+        normalized viewport coordinates (x right, y up, [-1, 1] across the shorter side). The scene turns
+        with the cursor; distance to the target is kept. Points outside the ball map onto its rim."""
+        def on_ball(p):
+            x, y = float(p[0]), float(p[1])
+            d = x * x + y * y
+            return np.array([x, y, np.sqrt(1.0 - d)]) if d <= 1.0 else np.array([x, y, 0.0]) / np.sqrt(d)
+        a, b = on_ball(p0), on_ball(p1)
+        axis = np.cross(a, b)
+        if np.linalg.norm(axis) < 1e-12:
+            return self
+        angle = float(np.arctan2(np.linalg.norm(axis), np.dot(a, b)))
+        R = _rotation(self.rotation() @ axis, -angle)    # the camera turns opposite to the scene
+        up = self.true_up
+        self.position = self.target + R @ (self.position - self.target)
+        self.up = R @ up
+        return self
+
     def pan(self, dx: float, dy: float) -> "Camera":
         """Move position and target by ``dx`` along the view's right and ``dy`` along its up (world units in
         the view plane; see :meth:`world_per_pixel`)."""

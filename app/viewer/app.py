@@ -178,6 +178,8 @@ class ViewerApp:
             ortho = st.camera is not None and st.camera.ortho
             if imgui.menu_item("Orthographic", "O", ortho)[0]:
                 st.toggle_ortho()
+            if imgui.menu_item("Arcball rotation", "", st.orbit_style == "arcball")[0]:
+                st.orbit_style = "turntable" if st.orbit_style == "arcball" else "arcball"
             if imgui.begin_menu("Up axis"):
                 for axis in ("z", "y", "x", "-z", "-y", "-x"):
                     if imgui.menu_item(f"{axis} up", "", st.up_axis == axis)[0]:

@@ -18,7 +18,7 @@ ORBIT_DEG_PER_PX = 0.4
 ZOOM_STEP = 1.15
 
 SHORTCUTS = [
-    ("Left drag", "orbit around the pivot"),
+    ("Left drag", "orbit around the pivot (turntable or arcball: Camera menu)"),
     ("Middle drag / Shift+left drag", "pan"),
     ("Wheel", "zoom toward the point under the cursor"),
     ("Double-click / Ctrl+click", "pick a point: pivot + its attributes"),
@@ -103,7 +103,13 @@ class Navigator:
             else:
                 dx, dy = io.mouse_delta.x * s, io.mouse_delta.y * s
                 if dx or dy:
-                    if self.drag == "orbit":
+                    if self.drag == "orbit" and state.orbit_style == "arcball":
+                        vw, vh = max(state.viewport[2], 1), max(state.viewport[3], 1)
+                        half = 0.5 * min(vw, vh)
+                        def ndc(px, py):
+                            return ((px - vx - vw / 2) / half, -(py - vy - vh / 2) / half)
+                        cam.arcball(ndc(fx - dx, fy - dy), ndc(fx, fy))
+                    elif self.drag == "orbit":
                         cam.orbit(-dx * ORBIT_DEG_PER_PX, dy * ORBIT_DEG_PER_PX)
                     elif self.drag == "plane":
                         move_plane(state, dx, dy)

@@ -55,6 +55,7 @@ class AppState:
         self.settings = settings or RenderSettings()
         self.camera: Camera | None = None
         self.up_axis = "z"                      # world axis shown upward; orbits turn about it
+        self.orbit_style = "turntable"          # turntable (about the up axis) | arcball (free rotation)
         from .widgets import PlaneWidget
         self.plane_widget = PlaneWidget()       # the cutting plane (shown while the Cutting panel uses it)
         self.selected = 0 if self.layers else -1

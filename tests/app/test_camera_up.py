@@ -51,3 +51,23 @@ def test_standard_views_keep_world_up():
     assert np.allclose(cam.forward, [1, 0, 0]) and np.allclose(cam.true_up, [0, 1, 0])
     cam.standard_view("-y")                             # looking down the up axis: some other up
     assert np.allclose(cam.forward, [0, -1, 0]) and abs(np.dot(cam.true_up, [0, 1, 0])) < 1e-9
+
+
+def test_arcball_keeps_distance_and_undoes():
+    """An arcball drag keeps the distance to the target and an orthonormal frame; the reverse drag
+    restores the camera; a small horizontal drag through the center turns about the view's up axis."""
+    cam = Camera.default_for_bounds(B)
+    start = cam.copy()
+    d0 = cam.distance
+    cam.arcball((-0.2, 0.1), (0.3, -0.25))
+    assert np.isclose(cam.distance, d0)
+    R = cam.rotation()
+    assert np.allclose(R.T @ R, np.eye(3), atol=1e-9)
+    assert not np.allclose(cam.position, start.position)
+    cam.arcball((0.3, -0.25), (-0.2, 0.1))
+    assert np.allclose(cam.position, start.position, atol=1e-9) and np.allclose(cam.true_up, start.true_up, atol=1e-9)
+    c2 = start.copy()
+    c2.arcball((0.0, 0.0), (0.1, 0.0))
+    assert np.allclose(c2.true_up, start.true_up, atol=1e-9)          # rotation about the up axis
+    # the scene turns with the cursor: the camera moves to the left (toward -right)
+    assert np.dot(c2.position - start.position, start.right) < 0
