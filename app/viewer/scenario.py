@@ -201,8 +201,12 @@ def _smoke(ctx, app, state, result, say):
         nav["zoom_ratio"] = state.camera.distance / d1
         say(f"nav {nav}")
     result["nav"] = nav
-    # the view: fit, so the screenshot shows the object
     state.pick = None
+    _finish(ctx, app, state, result)
+
+
+def _finish(ctx, app, state, result) -> None:
+    """Reset the view (so the screenshot shows the scene), save the screenshot and ask to exit."""
     state.reset_view()
     ctx.yield_(5)
     shot = app.screenshot or "splatview-scenario.png"
@@ -300,11 +304,4 @@ def _algorithms(ctx, app, state, result, say):
         out["components"] = _click_and_wait(ctx, state, "//Selection/Connected components", result)
     result["algorithms"] = out
     say(f"algorithms {out}")
-    state.reset_view()
-    ctx.yield_(3)
-    shot = app.screenshot or "splatview-scenario.png"
-    state.request_screenshot(shot)
-    app._auto_shot_requested = True
-    ctx.yield_(3)
-    result["screenshot"] = shot
-    state.exit_requested = True
+    _finish(ctx, app, state, result)
