@@ -321,7 +321,7 @@ def _check_dims(name: str, dims) -> tuple[int, int, int]:
         raise DatasetError(f"{name}: dims must be 3 integers, got {dims!r}") from None
     if len(d) != 3 or min(d) < 1:
         raise DatasetError(f"{name}: dims must be 3 integers >= 1, got {d}")
-    if d[0] * d[1] * d[2] > 2**34:
+    if d[0] * d[1] * d[2] > 2**31:
         raise DatasetError(f"{name}: dims {d} exceed the supported grid size")
     return d
 

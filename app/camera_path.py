@@ -483,6 +483,8 @@ def orbit_path(bounds, frames: int = 120, elevation: float = 20.0, distance: flo
         raise ValueError(f"orbit_path: elevation must be in [-90, 90] degrees, got {elevation}")
     if not float(distance) > 0:
         raise ValueError(f"orbit_path: distance must be > 0 radii, got {distance}")
+    if not (math.isfinite(float(fps)) and float(fps) > 0):
+        raise ValueError(f"orbit_path: fps must be > 0, got {fps}")
     w, h = (int(x) for x in size)
     bounding_sphere(bounds)  # validates
     R = up_rotation(up)

@@ -71,3 +71,10 @@ def test_arcball_keeps_distance_and_undoes():
     assert np.allclose(c2.true_up, start.true_up, atol=1e-9)          # rotation about the up axis
     # the scene turns with the cursor: the camera moves to the left (toward -right)
     assert np.dot(c2.position - start.position, start.right) < 0
+
+
+def test_orbit_path_rejects_bad_fps():
+    from app.camera_path import orbit_path
+    for fps in (0, -1, float("nan")):
+        with pytest.raises(ValueError, match="fps must be > 0"):
+            orbit_path(B, frames=4, fps=fps)
