@@ -320,6 +320,8 @@ def probe(source, target, *, at: str = "points", time_index: int | None = None, 
     time_index = check_time_index(source, time_index, "probe")
     if not isinstance(valid_name, str) or not valid_name:
         raise ValueError(f"probe: valid_name must be a non-empty string, got {valid_name!r}")
+    if valid_name in source.point_data:
+        raise ValueError(f"probe: the source already has an attribute {valid_name!r}; pass another valid_name")
     report(progress, cancel, 0.0, "locating target points")
     if at == "points":
         q = np.asarray(target.points, np.float64)

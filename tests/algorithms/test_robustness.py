@@ -293,3 +293,14 @@ def test_write_errors_name_the_target(tmp_path):
         io.write(tmp_path / "noext", TRI)
     with pytest.raises(DatasetError, match="is a directory"):
         io.read(tmp_path)
+
+
+def test_probe_valid_name_must_not_hide_a_source_attribute():
+    from algorithms.datasets import ImageData
+    from algorithms.probe import probe
+    src = ImageData((3, 3, 3), point_data={"valid": np.ones(27)})
+    tgt = ImageData((2, 2, 2), spacing=(0.5, 0.5, 0.5))
+    with pytest.raises(ValueError, match="already has an attribute 'valid'"):
+        probe(src, tgt)
+    out = probe(src, tgt, valid_name="inside")
+    assert np.all(out.point_data["valid"] == 1) and np.all(out.point_data["inside"] == 1)
