@@ -41,10 +41,27 @@ def _outer_faces(ug: UnstructuredGrid) -> TriangleMesh:
     return outer_faces(ug)
 
 
-def grid_boundary_surface(grid) -> TriangleMesh:
-    """The six boundary faces of a structured grid as one TriangleMesh with the point attributes
-    (the color-mapped surface of a brick)."""
+def _grid_flat_attrs(grid, attrs) -> dict:
+    """Grid attributes flattened (x fastest), time-dependent ones at step 0."""
+    out = {}
+    for k, v in attrs.items():
+        v = np.asarray(v)
+        if grid.times is not None:
+            v = v[:, :, :, 0]
+        out[k] = grid.flat(v)
+    return out
+
+
+def grid_boundary_surface(grid):
+    """The six boundary faces of a structured grid as one TriangleMesh with the point and cell attributes
+    (the color-mapped surface of a brick). A grid with one non-flat axis (a curve through two slice axes)
+    gives an UnstructuredGrid of line cells, a single-point grid one vertex cell."""
     from algorithms.cutting import grid_surface, slice_axis
+    if sum(d > 1 for d in grid.dims) <= 1:
+        n = grid.n_points
+        cells = {"line": np.stack([np.arange(n - 1), np.arange(1, n)], axis=1)} if n > 1 else {"vertex": [[0]]}
+        return UnstructuredGrid.from_cells(grid.points, cells, point_data=_grid_flat_attrs(grid, grid.point_data),
+                                           cell_data=_grid_flat_attrs(grid, grid.cell_data))
     parts = []
     for ax in "xyz":
         n = grid.dims["xyz".index(ax)]
@@ -56,9 +73,11 @@ def grid_boundary_surface(grid) -> TriangleMesh:
         return grid_surface(grid)
     off = np.cumsum([0] + [p.n_points for p in parts[:-1]])
     names = set.intersection(*[set(p.point_data) for p in parts])
+    cnames = set.intersection(*[set(p.cell_data) for p in parts])
     return TriangleMesh(np.concatenate([p.vertices for p in parts]),
                         np.concatenate([p.faces + o for p, o in zip(parts, off)]),
-                        point_data={k: np.concatenate([p.point_data[k] for p in parts]) for k in names})
+                        point_data={k: np.concatenate([p.point_data[k] for p in parts]) for k in names},
+                        cell_data={k: np.concatenate([p.cell_data[k] for p in parts]) for k in cnames})
 
 
 def _preview_radius(ds) -> float:
@@ -80,8 +99,8 @@ class GpuLayer:
         self.buffers: dict[str, object] = {}
         self.index = None
         self.edges = None
-        self.line_index = None
         self.n_lines = 0
+        self.n_verts = 0
         self.count = 0
         self.n_indices = 0
         self.n_edges = 0
@@ -102,8 +121,8 @@ class GpuLayer:
             self._build_slices(ds, scalar)
         elif family == "surface":
             mesh = grid_boundary_surface(ds)
-            if scalar is None and mesh.point_data:
-                scalar = next(iter(mesh.point_data))
+            if scalar is None and (mesh.point_data or mesh.cell_data):
+                scalar = next(iter(mesh.point_data or mesh.cell_data))
             self._build_mesh(mesh, scalar)
         else:  # pragma: no cover
             raise ValueError(family)
@@ -137,8 +156,11 @@ class GpuLayer:
         return np.ascontiguousarray(v, np.float32)
 
     def _build_splats(self, layer, ds, scalar, settings):
+        src = ds                                   # cell attributes live on the source's cells
         if isinstance(ds, UnstructuredGrid):
             ds = PointCloud(ds.points, point_data=ds.point_data)
+        elif isinstance(ds, TriangleMesh) and ds.n_faces == 0:   # no faces: every vertex is a splat
+            ds = PointCloud(ds.vertices, normals=ds.normals, colors=ds.colors, point_data=ds.point_data)
         if layer.as_spheres:
             pos = ds.positions
             idx = np.arange(len(pos))
@@ -159,9 +181,9 @@ class GpuLayer:
         self.count = n
         self.median_radius = float(np.median(rad)) if n else 0.0
         col = self._colors(ds, n, idx)
-        sc = self._scalars(ds, scalar, n, idx)
-        if sc is None:  # a cell scalar on a mesh's vertices: average the incident faces
-            sc = self._cell_to_point(ds, scalar)[idx]
+        sc = self._scalars(src, scalar, n, idx)
+        if sc is None:  # a cell scalar on the points: average the incident cells
+            sc = self._cell_to_point(src, scalar)[idx]
             self.has_scalar = True
             self.scalar_range = finite_range(sc)
         t = self.t
@@ -174,35 +196,42 @@ class GpuLayer:
         }
 
     @staticmethod
-    def _cell_to_point(mesh, scalar):
-        _, v = _scalar_values(mesh, scalar)
-        acc = np.zeros(mesh.n_points)
-        cnt = np.zeros(mesh.n_points)
-        for c in range(3):
-            np.add.at(acc, mesh.faces[:, c], v)
-            np.add.at(cnt, mesh.faces[:, c], 1)
+    def _cell_to_point(ds, scalar):
+        """A cell scalar averaged onto the points (faces of a mesh, cells of an unstructured grid)."""
+        _, v = _scalar_values(ds, scalar)
+        if isinstance(ds, UnstructuredGrid):
+            conn = ds.connectivity.astype(np.int64)
+            owner = np.repeat(np.arange(ds.n_cells), np.diff(ds.offsets))
+        else:
+            conn = ds.faces.reshape(-1).astype(np.int64)
+            owner = np.repeat(np.arange(len(ds.faces)), 3)
+        acc = np.bincount(conn, weights=np.asarray(v, np.float64)[owner], minlength=ds.n_points)
+        cnt = np.bincount(conn, minlength=ds.n_points)
         return (acc / np.maximum(cnt, 1)).astype(np.float32)
 
     def _build_mesh(self, ds, scalar):
-        lines = np.zeros((0, 2), np.int32)
+        lines = np.zeros((0, 2), np.int64)
+        verts = np.zeros(0, np.int64)
+        line_cells = vert_cells = np.zeros(0, np.int64)
         if isinstance(ds, UnstructuredGrid):
-            _, lines = ds.cells_of_type(CellType.LINE)
+            line_cells, lines = ds.cells_of_type(CellType.LINE)
+            vert_cells, vc = ds.cells_of_type(CellType.VERTEX)
+            verts = vc[:, 0]
             mesh = _outer_faces(ds)
-            if len(lines):   # line cells index the grid's points: draw them over the grid's own points
-                mesh = TriangleMesh(ds.points, np.zeros((0, 3), np.int32), point_data=ds.point_data) \
-                    if mesh.n_faces == 0 else mesh
-                if mesh.n_points != ds.n_points:
-                    lines = np.zeros((0, 2), np.int32)   # mixed volume + line cells: faces only
         elif isinstance(ds, TriangleMesh):
             mesh = ds
         else:
             raise DatasetError(f"cannot draw a {type(ds).__name__} as a mesh")
+        if mesh.n_faces == 0 and not len(lines) and not len(verts):
+            verts = np.arange(ds.n_points)            # nothing else to draw: the points themselves
+            vert_cells = None
         v = mesh.vertices
         f = mesh.faces
         nrm = mesh.vertex_normals()
         col = self._colors(mesh, len(v))
         sc = np.zeros(len(v), np.float32)
         cell_scalar = None
+        ranges = []
         if scalar and (scalar in mesh.point_data or scalar in mesh.cell_data):
             assoc, vals = _scalar_values(mesh, scalar)
             if assoc == "point":
@@ -210,11 +239,12 @@ class GpuLayer:
             else:
                 cell_scalar = vals
             self.has_scalar = True
-            self.scalar_range = finite_range(vals)
+            if len(f):
+                ranges.append(vals)
         if cell_scalar is not None and len(f):      # un-index: one constant value per face
             fv = f.reshape(-1)
             v = v[fv]
-            nrm = np.repeat(mesh.face_normals(), 3, axis=0).astype(np.float32)
+            nrm = np.asarray(nrm, np.float32)[fv]    # smooth (vertex) normals stay: only the color is per face
             col = col[fv]
             sc = np.repeat(np.asarray(cell_scalar, np.float32), 3)
             f = np.arange(len(v), dtype=np.int32).reshape(-1, 3)
@@ -224,7 +254,6 @@ class GpuLayer:
         self.count = len(f)
         self.n_indices = f.size
         self.n_edges = e.size
-        self.n_lines = lines.size
         self.buffers = {
             "pos": t.buffer(np.ascontiguousarray(v, np.float32)),
             "nrm": t.buffer(np.ascontiguousarray(nrm, np.float32)),
@@ -234,8 +263,31 @@ class GpuLayer:
         }
         self.index = t.buffer(np.ascontiguousarray(f, np.int32))
         self.edges = t.buffer(np.ascontiguousarray(e, np.int32))
-        if len(lines):
-            self.line_index = t.buffer(np.ascontiguousarray(lines, np.int32))
+        # line and vertex cells (curves from cutting a surface, outlines, point sets): drawn unlit from the
+        # dataset's own points, un-indexed so that cell attributes stay constant per cell
+        extra = np.concatenate([lines.reshape(-1), verts]).astype(np.int64)
+        self.n_lines, self.n_verts = lines.size, len(verts)
+        if len(extra):
+            esc = np.zeros(len(extra), np.float32)
+            if scalar and (scalar in ds.point_data or scalar in ds.cell_data):
+                assoc, vals = _scalar_values(ds, scalar)
+                if assoc == "point":
+                    esc = np.asarray(vals, np.float32)[extra]
+                elif vert_cells is not None:
+                    esc = np.asarray(vals, np.float32)[np.concatenate([np.repeat(line_cells, 2), vert_cells])]
+                self.has_scalar = True
+                ranges.append(esc)
+            ecol = self._colors(ds, ds.n_points)[extra] if getattr(ds, "colors", None) is not None \
+                else np.zeros((len(extra), 4), np.uint8)
+            self.buffers.update({
+                "epos": t.buffer(np.ascontiguousarray(np.asarray(ds.points, np.float32)[extra])),
+                "enrm": t.buffer(np.zeros((len(extra), 3), np.float32)),
+                "ecol": t.buffer(np.ascontiguousarray(ecol)),
+                "escal": t.buffer(np.ascontiguousarray(esc, np.float32)),
+            })
+        if self.has_scalar:
+            self.scalar_range = finite_range(np.concatenate([np.asarray(r, np.float32).reshape(-1) for r in ranges])) \
+                if ranges else (0.0, 1.0)
 
     def _build_slices(self, ds, scalar):
         if not isinstance(ds, ImageData):
@@ -299,10 +351,10 @@ class GpuLayer:
             content = [(b["pos"], "3f", "a_pos"), (b["nrm"], "3f", "a_normal"), (b["col"], "4f1", "a_color"),
                        (b["scal"], "f", "a_scalar")]
             vao = self.t.vertex_array(program, content, index_buffer=self.index)
-        elif kind == "lines":
-            content = [(b["pos"], "3f", "a_pos"), (b["nrm"], "3f", "a_normal"), (b["col"], "4f1", "a_color"),
-                       (b["scal"], "f", "a_scalar")]
-            vao = self.t.vertex_array(program, content, index_buffer=self.line_index)
+        elif kind == "extra":
+            content = [(b["epos"], "3f", "a_pos"), (b["enrm"], "3f", "a_normal"), (b["ecol"], "4f1", "a_color"),
+                       (b["escal"], "f", "a_scalar")]
+            vao = self.t.vertex_array(program, content)
         elif kind == "edges":
             vao = self.t.vertex_array(program, [(b["edge_pos"], "3f", "a_pos")], index_buffer=self.edges)
         elif kind == "slices":
@@ -319,8 +371,7 @@ class GpuLayer:
             self.t.release(b)
         self.t.release(self.index)
         self.t.release(self.edges)
-        self.t.release(self.line_index)
         self.t.release(self.texture)
         self.vaos.clear()
         self.buffers.clear()
-        self.index = self.edges = self.texture = self.line_index = None
+        self.index = self.edges = self.texture = None

@@ -37,6 +37,14 @@ def _set(prog: moderngl.Program, name: str, value) -> None:
         u.value = value
 
 
+def _slices_show(ly: Layer, settings: RenderSettings) -> bool:
+    """Whether volume slices can show the layer's scalar: they sample a point attribute (a cell attribute,
+    or none at all, is shown on the boundary surface instead)."""
+    ds = ly.dataset
+    scalar = ly.scalar or settings.scalar
+    return bool(ds.point_data) and not (scalar and scalar not in ds.point_data and scalar in ds.cell_data)
+
+
 class _Target:
     """Color (RGBA8) + depth textures, the Gaussian accumulation targets and the post-pass target."""
 
@@ -129,6 +137,24 @@ class Renderer:
         self._bbox_buf = None
         self.last_stats: dict = {}
         self._palette_index: dict[int, int] = {}
+        self._bounds: dict[int, tuple] = {}      # uid -> (version, dataset, bounds): O(N) once per change
+
+    def layer_bounds(self, layer: Layer) -> np.ndarray:
+        """``layer.bounds()``, cached per layer version and dataset (not recomputed every frame)."""
+        hit = self._bounds.get(layer.uid)
+        if hit is not None and hit[0] == layer.version and hit[1] is layer.dataset:
+            return hit[2]
+        b = layer.bounds()
+        self._bounds[layer.uid] = (layer.version, layer.dataset, b)
+        return b
+
+    def scene_bounds(self, layers) -> np.ndarray:
+        """:func:`app.scene.scene_bounds` from the cached per-layer bounds."""
+        bs = [self.layer_bounds(ly) for ly in layers if ly.visible and ly.dataset.n_points]
+        if not bs:
+            return scene_bounds([])
+        b = np.stack(bs)
+        return np.stack([b[:, 0].min(axis=0), b[:, 1].max(axis=0)])
 
     # ------------------------------------------------------------------ resources
     def program(self, vert: str, frag: str, defines: dict | None = None) -> moderngl.Program:
@@ -191,6 +217,8 @@ class Renderer:
         keep = set(keep_uids)
         for slot in [s for s in self._layers if s[0] not in keep]:
             self._layers.pop(slot).release()
+        for uid in [u for u in self._bounds if u not in keep]:
+            del self._bounds[uid]
 
     def _get_target(self, size) -> _Target:
         size = (int(size[0]), int(size[1]))
@@ -204,6 +232,7 @@ class Renderer:
         for g in self._layers.values():
             g.release()
         self._layers.clear()
+        self._bounds.clear()
         if self._target:
             self._target.release()
         self._target = None
@@ -224,7 +253,7 @@ class Renderer:
         target = self._get_target((w, h))
         visible = [ly for ly in layers if ly.visible and ly.dataset.n_points]
         self.forget([ly.uid for ly in layers])
-        bounds = scene_bounds(visible)
+        bounds = self.scene_bounds(visible)
         cam = camera.copy()
         cam.scene_bounds = bounds          # clip range from what is drawn now
         view = np.asarray(cam.view_matrix(), np.float64)
@@ -252,6 +281,8 @@ class Renderer:
         self._palette_index = {ly.uid: i for i, ly in enumerate(layers)}   # default colors by list position
         for ly in visible:
             mode = ly.effective_mode(settings)
+            if mode == "slices" and not _slices_show(ly, settings):
+                mode = "surface"           # no point scalar to put in a 3D texture: the colored boundary
             family = mode if mode in ("mesh", "slices", "surface") else "splats"
             g = self._gpu_layer(ly, family, settings)
             if g.has_scalar and legend is None:
@@ -262,6 +293,7 @@ class Renderer:
             if mode in ("mesh", "surface"):
                 self._draw_mesh(ly, g, settings, common)
                 stats["triangles"] += g.count
+                stats["splats"] += g.n_verts
             elif mode == "slices":
                 self._draw_slices(ly, g, settings, common)
             elif mode == "points":
@@ -319,11 +351,16 @@ class Renderer:
         self._color_uniforms(prog, ly, g, settings)
         if g.n_indices:
             g.vao(prog, kind="mesh").render(moderngl.TRIANGLES, vertices=g.n_indices)
-        if g.n_lines:   # line cells (curves from cutting a surface, outlines): unlit, same coloring
+        if g.n_lines or g.n_verts:   # line and vertex cells (curves, outlines, point sets): unlit, same coloring
             lp = self.program("mesh.vert", "mesh.frag", {"SHADING": shading, "UNLIT": 1})
             self._common(lp, common, settings)
             self._color_uniforms(lp, ly, g, settings)
-            g.vao(lp, kind="lines").render(moderngl.LINES, vertices=g.n_lines)
+            vao = g.vao(lp, kind="extra")
+            if g.n_lines:
+                vao.render(moderngl.LINES, vertices=g.n_lines)
+            if g.n_verts:
+                self.ctx.point_size = float(settings.point_size)
+                vao.render(moderngl.POINTS, vertices=g.n_verts, first=g.n_lines)
 
     def _draw_slices(self, ly, g, settings, common):
         prog = self.program("volume_slice.vert", "volume_slice.frag")
