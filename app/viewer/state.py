@@ -81,6 +81,7 @@ class AppState:
         self.save_layer_index = -1
         self.pending_fit = True
         self._kd: dict[int, tuple[int, object, np.ndarray]] = {}
+        self._bounds: dict[int, tuple] = {}   # id(dataset) -> (dataset, bounds, layer bounds or None)
         self.log_lines: list[str] = []        # machine-readable lines (scripted runs print them)
 
     # ------------------------------------------------------------------ messages
@@ -119,6 +120,8 @@ class AppState:
         if 0 <= i < len(self.layers):
             ly = self.layers.pop(i)
             self._kd.pop(ly.uid, None)
+            if not any(x.dataset is ly.dataset for x in self.layers):
+                self._bounds.pop(id(ly.dataset), None)
             if self.pick and self.pick.get("uid") == ly.uid:
                 self.pick = None
             self.selected = min(self.selected, len(self.layers) - 1)
@@ -129,7 +132,8 @@ class AppState:
         src = self.layers[i]
         return self.add_layer(src.name + " copy", src.dataset, visible=src.visible, mode=src.mode, color=src.color,
                               scalar=src.scalar, colormap=src.colormap, scalar_range=src.scalar_range,
-                              as_spheres=src.as_spheres, splat_attrs=src.splat_attrs)
+                              as_spheres=src.as_spheres, splat_attrs=src.splat_attrs, volume_style=src.volume_style,
+                              slice_position=src.slice_position, slice_show=src.slice_show)
 
     def move_layer(self, i: int, d: int) -> None:
         j = i + d
@@ -239,8 +243,31 @@ class AppState:
     def visible_layers(self) -> list[Layer]:
         return [ly for ly in self.layers if ly.visible and ly.dataset.n_points]
 
+    def dataset_bounds(self, ds: Dataset) -> np.ndarray:
+        """``ds.bounds``, cached per dataset (datasets are never changed in place): panels and the plane
+        widget ask every frame, and a cloud's bounds are an O(N) reduction."""
+        hit = self._bounds.get(id(ds))
+        if hit is None or hit[0] is not ds:
+            live = {id(ly.dataset) for ly in self.layers}     # drop deleted layers' datasets (no leak)
+            for k in [k for k in self._bounds if k not in live]:
+                del self._bounds[k]
+            hit = self._bounds[id(ds)] = [ds, ds.bounds, None]
+        return hit[1]
+
+    def layer_bounds(self, ly: Layer) -> np.ndarray:
+        """``ly.bounds()`` (radii included), cached per dataset like :meth:`dataset_bounds`."""
+        self.dataset_bounds(ly.dataset)
+        hit = self._bounds[id(ly.dataset)]
+        if hit[2] is None:
+            hit[2] = ly.bounds()
+        return hit[2]
+
     def bounds(self) -> np.ndarray:
-        return scene_bounds(self.visible_layers())
+        bs = [self.layer_bounds(ly) for ly in self.visible_layers()]
+        if not bs:
+            return scene_bounds([])
+        b = np.stack(bs)
+        return np.stack([b[:, 0].min(axis=0), b[:, 1].max(axis=0)])
 
     @property
     def aspect(self) -> float:

@@ -4,6 +4,8 @@ per axis) and probing onto another layer. Each operation runs as a background jo
 and adds its result as new layers; the input layer is kept."""
 from __future__ import annotations
 
+import weakref
+
 import numpy as np
 from imgui_bundle import imgui
 
@@ -47,10 +49,10 @@ def available() -> bool:
         return False
 
 
-def _reset_for(layer) -> None:
+def _reset_for(state, layer) -> None:
     """Defaults from the selected layer (bounds, extents, middle slices)."""
     ds = layer.dataset
-    b = ds.bounds
+    b = state.dataset_bounds(ds)
     c = (b[0] + b[1]) / 2
     r = float(np.linalg.norm(b[1] - b[0])) / 4 or 1.0
     OPTS.center, OPTS.radius = [float(x) for x in c], r
@@ -72,10 +74,23 @@ def _scalars(ds) -> list[str]:
             if (v.ndim == (3 + (ds.times is not None) if isinstance(ds, _GridBase) else 1))]
 
 
+_RANGES: dict = {}
+
+
 def _range(ds, name) -> tuple[float, float]:
-    a = np.asarray(ds.point_data[name], np.float64)
+    """Finite range of a point attribute, cached per array (the iso slider asks every frame; a 128³ volume
+    is an O(N) pass each time)."""
+    arr = ds.point_data[name]
+    hit = _RANGES.get((id(arr), name))
+    if hit is not None and hit[0]() is arr:
+        return hit[1]
+    a = np.asarray(arr, np.float64)
     a = a[np.isfinite(a)]
-    return (float(a.min()), float(a.max())) if a.size else (0.0, 1.0)
+    rng = (float(a.min()), float(a.max())) if a.size else (0.0, 1.0)
+    if len(_RANGES) > 64:
+        _RANGES.clear()
+    _RANGES[(id(arr), name)] = (weakref.ref(arr), rng)   # no reference: deleted layers' arrays are freed
+    return rng
 
 
 def plane_from_offset(bounds, normal, frac: float):
@@ -188,8 +203,8 @@ def draw_cutting_panel(state) -> None:
         return
     ds = ly.dataset
     if OPTS.for_uid != ly.uid or OPTS.center is None:
-        _reset_for(ly)
-    b = ds.bounds
+        _reset_for(state, ly)
+    b = state.dataset_bounds(ds)
     size = float(np.linalg.norm(b[1] - b[0])) or 1.0
     speed = size / 500
     w = state.plane_widget

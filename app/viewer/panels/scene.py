@@ -126,7 +126,7 @@ def draw_scene_panel(state) -> None:
         imgui.same_line()
         if imgui.arrow_button("##down", imgui.Dir.down):
             state.move_layer(i, +1)
-        b = ly.dataset.bounds
+        b = state.dataset_bounds(ly.dataset)
         imgui.text_disabled(f"bounds {b[0].round(3).tolist()}\n       {b[1].round(3).tolist()}")
         imgui.pop_id()
     if dup is not None:

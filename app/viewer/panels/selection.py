@@ -4,6 +4,8 @@ components of a selection (all labelled, the largest, those above a size, or the
 point). Each runs as a background job on the selected layer; results are new layers."""
 from __future__ import annotations
 
+import weakref
+
 import numpy as np
 from imgui_bundle import imgui
 
@@ -46,10 +48,23 @@ def _scalar_names(ds) -> list[str]:
     return sorted(set(ds.point_data) | set(ds.cell_data))
 
 
+_RANGES: dict = {}
+
+
 def _range_of(ds, name):
-    a = np.asarray(ds.point_data.get(name, ds.cell_data.get(name)), np.float64)
+    """Finite range of an attribute, cached per array (the panel asks every frame: an O(N) pass each time
+    on a big cloud or volume)."""
+    arr = ds.point_data.get(name, ds.cell_data.get(name))
+    hit = _RANGES.get((id(arr), name))
+    if hit is not None and hit[0]() is arr:
+        return hit[1]
+    a = np.asarray(arr, np.float64)
     a = a[np.isfinite(a)]
-    return (float(a.min()), float(a.max())) if a.size else (0.0, 1.0)
+    rng = (float(a.min()), float(a.max())) if a.size else (0.0, 1.0)
+    if len(_RANGES) > 64:
+        _RANGES.clear()
+    _RANGES[(id(arr), name)] = (weakref.ref(arr), rng)   # no reference: deleted layers' arrays are freed
+    return rng
 
 
 def select_points_layer(state, layer, scalar: str, op: str, *, value=None, lo=None, hi=None, tol=None):

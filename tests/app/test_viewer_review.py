@@ -1,0 +1,80 @@
+"""Review regressions in the viewer state and panels' helpers (no window)."""
+import gc
+import weakref
+
+import numpy as np
+import pytest
+
+pytest.importorskip("imgui_bundle")
+
+from algorithms.datasets import ImageData, PointCloud  # noqa: E402
+from app.scene import Layer  # noqa: E402
+from app.viewer.state import AppState  # noqa: E402
+
+
+def _cloud(n=100, seed=0):
+    return PointCloud(np.random.default_rng(seed).random((n, 3)), radii=np.full(n, 0.01),
+                      point_data={"s": np.arange(n, dtype=float)})
+
+
+def test_state_bounds_cached_and_released(monkeypatch):
+    """The panels, plane widget and camera ask for bounds every frame: AppState computes a layer's
+    (O(N)) bounds once, and drops the cached dataset when its layer is deleted (no memory kept)."""
+    st = AppState()
+    ly = st.add_layer("c", _cloud())
+    calls = []
+    orig = Layer.bounds
+    monkeypatch.setattr(Layer, "bounds", lambda self: calls.append(1) or orig(self))
+    b = [st.bounds() for _ in range(5)]
+    assert len(calls) == 1
+    assert np.allclose(b[0], orig(ly))
+    assert st.dataset_bounds(ly.dataset) is st.dataset_bounds(ly.dataset)
+    ref = weakref.ref(ly.dataset)
+    st.delete_layer(0)
+    del ly
+    gc.collect()
+    assert ref() is None
+    assert np.allclose(st.bounds(), [[-1, -1, -1], [1, 1, 1]])
+
+
+def test_duplicate_keeps_volume_display():
+    """Duplicating a volume layer keeps its volume style and slice placement."""
+    st = AppState()
+    vol = ImageData((4, 4, 4), point_data={"s": np.arange(64.0)})
+    ly = st.add_layer("v", vol, volume_style="surface", slice_position=(0.1, 0.2, 0.3), slice_show=(True, False, True))
+    dup = st.duplicate_layer(0)
+    assert (dup.volume_style, dup.slice_position, dup.slice_show) == (ly.volume_style, ly.slice_position, ly.slice_show)
+
+
+def test_panel_ranges_cached_without_keeping_arrays():
+    """Selection / Cutting panels' attribute ranges (asked every frame) are cached per array and hold no
+    reference to it."""
+    from app.viewer.panels import cutting, selection
+    ds = _cloud()
+    assert selection._range_of(ds, "s") == (0.0, 99.0)
+    assert cutting._range(ds, "s") == (0.0, 99.0)
+    arr = ds.point_data["s"]
+    assert selection._RANGES[(id(arr), "s")][1] == (0.0, 99.0)
+    ref = weakref.ref(arr)
+    del ds, arr
+    gc.collect()
+    assert ref() is None
+
+
+def test_curve_result_renders_with_the_scene():
+    """A curve through two slice axes (Cutting panel "Extract curve") arrives as a layer and the frame
+    with it still renders (it used to fail, blanking the whole scene)."""
+    from algorithms.cutting import slice_axes
+    from app.api import headless_renderer, make_camera
+    from app.gpu.context import GLUnavailable
+    try:
+        r = headless_renderer()
+    except GLUnavailable as exc:
+        pytest.skip(f"no headless OpenGL: {exc}")
+    st = AppState()
+    vol = ImageData((8, 8, 8), point_data={"s": np.arange(512.0)})
+    st.add_layer("vol", vol)
+    st.add_layer("curve", slice_axes(vol, {"x": 3, "y": 4}))
+    cam = make_camera(None, st.layers, (64, 64))
+    frame = r.render(st.render_layers(), cam, st.settings, (64, 64))
+    assert frame.rgb().shape == (64, 64, 3)
