@@ -89,7 +89,8 @@ def _preview_radius(ds) -> float:
 
 
 class GpuLayer:
-    """Buffers for one layer in one render family (splats or mesh or volume slices)."""
+    """Buffers for one layer in one render family (splats, spheres — a cloud's radii read as sphere
+    centers —, mesh, volume slices or a grid's surface)."""
 
     def __init__(self, tracker: Tracker, layer: Layer, family: str, settings: RenderSettings):
         self.t = tracker
@@ -113,8 +114,8 @@ class GpuLayer:
         self.volume_box = None
         ds = layer.dataset
         scalar = layer.scalar or settings.scalar
-        if family == "splats":
-            self._build_splats(layer, ds, scalar, settings)
+        if family in ("splats", "spheres"):
+            self._build_splats(layer, ds, scalar, settings, spheres=family == "spheres")
         elif family == "mesh":
             self._build_mesh(ds, scalar)
         elif family == "slices":
@@ -155,13 +156,13 @@ class GpuLayer:
         self.scalar_range = finite_range(v)
         return np.ascontiguousarray(v, np.float32)
 
-    def _build_splats(self, layer, ds, scalar, settings):
+    def _build_splats(self, layer, ds, scalar, settings, spheres: bool = False):
         src = ds                                   # cell attributes live on the source's cells
         if isinstance(ds, UnstructuredGrid):
             ds = PointCloud(ds.points, point_data=ds.point_data)
         elif isinstance(ds, TriangleMesh) and ds.n_faces == 0:   # no faces: every vertex is a splat
             ds = PointCloud(ds.vertices, normals=ds.normals, colors=ds.colors, point_data=ds.point_data)
-        if layer.as_spheres:
+        if spheres:                                # sphere centers with radii: no surfel normals needed
             pos = ds.positions
             idx = np.arange(len(pos))
             rad = ds.radii if ds.radii is not None else 0.5 * knn_radii(pos, k=settings.splat_k)

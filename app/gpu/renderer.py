@@ -11,6 +11,7 @@ import numpy as np
 import moderngl
 
 import shaders
+from algorithms.datasets import PointCloud
 
 from .. import colormaps
 from ..scene import PALETTE, Layer, RenderSettings, scene_bounds
@@ -200,7 +201,7 @@ class Renderer:
         return tex
 
     def _gpu_layer(self, layer: Layer, family: str, settings: RenderSettings) -> GpuLayer:
-        """The layer's GPU data for ``family`` (splats | mesh | slices | surface), rebuilt when stale."""
+        """The layer's GPU data for ``family`` (splats | spheres | mesh | slices | surface), rebuilt when stale."""
         slot = (layer.uid, family)
         g = self._layers.get(slot)
         key = GpuLayer.make_key(layer, family, settings)
@@ -284,6 +285,8 @@ class Renderer:
             if mode == "slices" and not _slices_show(ly, settings):
                 mode = "surface"           # no point scalar to put in a 3D texture: the colored boundary
             family = mode if mode in ("mesh", "slices", "surface") else "splats"
+            if mode == "sphere" and ly.as_spheres and isinstance(ly.dataset, PointCloud):
+                family = "spheres"         # other modes of such a layer splat surfels (with normals)
             g = self._gpu_layer(ly, family, settings)
             if g.has_scalar and legend is None:
                 legend = (ly.colormap or settings.colormap, self._range(ly, g, settings), ly.scalar or settings.scalar)

@@ -149,14 +149,19 @@ class AppState:
 
         def done(job: Job):
             if job.state == "done":
-                if on_result is not None:
-                    on_result(job.result)
-                else:
-                    added = self._add_result(job.result, layer_name or name, **layer_kw)
-                    self.info(f"{name}: done in {job.elapsed:.2f} s" + (f" -> {', '.join(added)}" if added else ""))
-            elif job.state == "cancelled":
+                try:
+                    if on_result is not None:
+                        on_result(job.result)
+                    else:
+                        added = self._add_result(job.result, layer_name or name, **layer_kw)
+                        self.info(f"{name}: done in {job.elapsed:.2f} s" + (f" -> {', '.join(added)}" if added else ""))
+                except Exception as exc:  # noqa: BLE001 - a bad result is reported like a failed job
+                    text = str(exc).strip()
+                    job.state = "error"
+                    job.error = f"{type(exc).__name__}: {text.splitlines()[0]}" if text else type(exc).__name__
+            if job.state == "cancelled":
                 self.info(f"{name}: cancelled")
-            else:
+            elif job.state != "done":
                 self.error(f"{name} failed: {job.error}")
             self.log(f"job {name!r} {job.state}" + (f" ({job.error})" if job.error else ""))
             if on_end is not None:
@@ -168,16 +173,13 @@ class AppState:
         if result is None:
             return []
         items = result if isinstance(result, (list, tuple)) and not isinstance(result, Dataset) else [result]
-        added = []
-        for it in items:
-            if isinstance(it, tuple) and len(it) == 2:
-                nm, ds = it
-            else:
-                nm, ds = name, it
+        pairs = []
+        for it in items:       # check every item first: a bad one adds nothing
+            nm, ds = it if isinstance(it, tuple) and len(it) == 2 else (name, it)
             if not isinstance(ds, Dataset):
                 raise TypeError(f"job result is not a dataset: {type(ds).__name__}")
-            added.append(self.add_layer(str(nm), ds, **kw).name)
-        return added
+            pairs.append((nm, ds))
+        return [self.add_layer(str(nm), ds, **kw).name for nm, ds in pairs]
 
     def open_files(self, paths) -> list[Job]:
         """Read files in background jobs; each becomes a layer (the file dialog, drop and CLI use this)."""

@@ -78,3 +78,16 @@ def test_curve_result_renders_with_the_scene():
     cam = make_camera(None, st.layers, (64, 64))
     frame = r.render(st.render_layers(), cam, st.settings, (64, 64))
     assert frame.rgb().shape == (64, 64, 3)
+
+
+def test_bad_job_result_is_reported_and_adds_nothing():
+    """A job whose result is not a dataset shows an error in the Log (it used to be swallowed by the
+    job runner without a message) and adds none of its items."""
+    st = AppState()
+    job = st.run_job("bad", lambda progress, cancel: [("ok", _cloud()), ("bad", 42)])
+    job.wait(10)
+    st.jobs.poll()
+    assert job.state == "error"
+    assert st.layers == []
+    assert st.messages and st.messages[-1][1] == "error" and "not a dataset" in st.messages[-1][2]
+    assert any("'bad' error" in line for line in st.log_lines)

@@ -155,3 +155,17 @@ def test_line_and_vertex_rebuilds_do_not_leak(renderer):
         ly.touch()
         renderer.render([ly], cam, st, (32, 32))
     assert renderer.t.total == before
+
+
+@pytest.mark.parametrize("mode", ["disc", "gaussian"])
+def test_sphere_layer_in_surfel_mode_is_drawn(renderer, mode):
+    """A cloud with radii flagged as spheres (the Render panel's global sphere mode sets the flag) but
+    shown in a surfel mode by its own layer mode gets real normals: it used to get zero normals and
+    vanish."""
+    from algorithms.datasets import PointCloud
+    p = np.random.default_rng(0).random((300, 3))
+    ds = PointCloud(p, radii=np.full(300, 0.03))
+    a = _shot(renderer, Layer("a", ds, mode=mode, as_spheres=True), lighting=True)
+    b = _shot(renderer, Layer("b", ds, mode=mode), lighting=True)
+    assert (~background_mask(a, BG)).sum() > 100
+    assert np.abs(a.astype(int) - b.astype(int)).max() <= 2
