@@ -50,7 +50,8 @@ def knn_radii(points, k: int = 8, scale: float = 1.0, *, tree: cKDTree | None = 
               progress: ProgressFn | None = None, cancel: CancelToken | None = None) -> np.ndarray:
     """Radius per point: ``scale`` × distance to the k-th nearest neighbour (float32, (N,)).
 
-    Duplicated points (zero distance) get the median radius so that no splat vanishes.
+    Duplicated points (zero distance) get the median radius so that no splat vanishes (0.05 when every
+    point coincides).
     """
     p = _check_points(points)
     n = len(p)
@@ -67,7 +68,7 @@ def knn_radii(points, k: int = 8, scale: float = 1.0, *, tree: cKDTree | None = 
         d, _ = tree.query(p[s:s + _CHUNK], k=k + 1, workers=-1)
         out[s:s + _CHUNK] = d[:, -1]
     pos = out[out > 0]
-    fill = np.median(pos) if pos.size else 1.0
+    fill = np.median(pos) if pos.size else 0.05   # all points coincide: 1/20 of the unit box the app frames
     out[out <= 0] = fill
     return out * np.float32(scale)
 

@@ -106,6 +106,7 @@ class Layer:
     slice_show: tuple[bool, bool, bool] = (True, True, True)       # which axis slices are drawn
     splat_attrs: tuple | None = field(default=None, repr=False)   # (positions, normals, radii, index) if precomputed
     splats_pending: bool = False          # splat attributes being estimated in the background
+    overlay: bool = False                 # a 3D widget: drawn, but not part of the scene's bounds
     uid: int = field(default_factory=lambda: next(_uid))
     version: int = 0
 
@@ -151,12 +152,24 @@ class Layer:
         return b
 
 
-def scene_bounds(layers) -> np.ndarray:
-    bs = [ly.bounds() for ly in layers if ly.visible and ly.dataset.n_points]
-    if not bs:
+def combine_bounds(bounds_list) -> np.ndarray:
+    """The box around several (2,3) bounds; (-1..1)³ for none; a box of (almost) zero size — one point,
+    or all points equal — is widened to a unit box around it so a camera can frame it."""
+    if not bounds_list:
         return np.array([[-1.0, -1, -1], [1, 1, 1]])
-    b = np.stack(bs)
-    return np.stack([b[:, 0].min(axis=0), b[:, 1].max(axis=0)])
+    b = np.stack(bounds_list)
+    out = np.stack([b[:, 0].min(axis=0), b[:, 1].max(axis=0)])
+    diag = float(np.linalg.norm(out[1] - out[0]))
+    if diag <= 1e-9 * max(1.0, float(np.abs(out).max())):
+        c = out.mean(axis=0)
+        out = np.stack([c - 0.5, c + 0.5])
+    return out
+
+
+def scene_bounds(layers, bounds_of=None) -> np.ndarray:
+    """Bounds of the visible, non-empty layers (overlays such as 3D widgets excluded)."""
+    bounds_of = bounds_of or (lambda ly: ly.bounds())
+    return combine_bounds([bounds_of(ly) for ly in layers if ly.visible and not ly.overlay and ly.dataset.n_points])
 
 
 def as_layers(items) -> list[Layer]:

@@ -21,7 +21,7 @@ void main() {
 #if SHADING == 0
     vec3 n = normalize(cross(dFdx(v_eye), dFdy(v_eye)));
 #else
-    vec3 n = normalize(v_normal);
+    vec3 n = safe_normal(v_normal, v);
 #endif
     if (dot(n, v) < 0.0) n = -n;
     f_color = vec4(shade(v_color.rgb, n, v), 1.0);

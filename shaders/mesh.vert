@@ -20,7 +20,7 @@ void main() {
     vec4 c = base_color(a_color, a_scalar);
 #if SHADING == 1 && !defined(UNLIT)
     vec3 v = u_ortho ? vec3(0.0, 0.0, 1.0) : normalize(-e.xyz);
-    vec3 n = normalize(v_normal);
+    vec3 n = safe_normal(v_normal, v);
     if (dot(n, v) < 0.0) n = -n;
     c.rgb = shade(c.rgb, n, v);
 #endif

@@ -16,7 +16,7 @@ void main() {
     vec3 col = v_color.rgb;
     if (u_has_normals) {
         vec3 v = u_ortho ? vec3(0.0, 0.0, 1.0) : normalize(-v_eye);
-        vec3 n = normalize(v_normal);
+        vec3 n = safe_normal(v_normal, v);
         if (dot(n, v) < 0.0) n = -n;
         col = shade(col, n, v);
     }

@@ -139,6 +139,7 @@ class Renderer:
         self.last_stats: dict = {}
         self._palette_index: dict[int, int] = {}
         self._bounds: dict[int, tuple] = {}      # uid -> (version, dataset, bounds): O(N) once per change
+        self.layer_errors: dict[int, str] = {}   # uid -> why the layer was skipped (isolate_errors)
 
     def layer_bounds(self, layer: Layer) -> np.ndarray:
         """``layer.bounds()``, cached per layer version and dataset (not recomputed every frame)."""
@@ -151,11 +152,7 @@ class Renderer:
 
     def scene_bounds(self, layers) -> np.ndarray:
         """:func:`app.scene.scene_bounds` from the cached per-layer bounds."""
-        bs = [self.layer_bounds(ly) for ly in layers if ly.visible and ly.dataset.n_points]
-        if not bs:
-            return scene_bounds([])
-        b = np.stack(bs)
-        return np.stack([b[:, 0].min(axis=0), b[:, 1].max(axis=0)])
+        return scene_bounds(layers, self.layer_bounds)
 
     # ------------------------------------------------------------------ resources
     def program(self, vert: str, frag: str, defines: dict | None = None) -> moderngl.Program:
@@ -245,8 +242,12 @@ class Renderer:
         self._bbox_buf = None
 
     # ------------------------------------------------------------------ frame
-    def render(self, layers: list[Layer], camera, settings: RenderSettings, size: tuple[int, int]) -> Frame:
+    def render(self, layers: list[Layer], camera, settings: RenderSettings, size: tuple[int, int],
+               isolate_errors: bool = False) -> Frame:
+        """Draw ``layers``. With ``isolate_errors`` (the viewer) a layer whose data cannot be drawn is skipped
+        and its error kept in ``layer_errors[uid]``; otherwise the error propagates (scripts, CLI)."""
         settings.validate()
+        self.layer_errors: dict[int, str] = {}
         w, h = int(size[0]), int(size[1])
         if not (1 <= w <= 8192 and 1 <= h <= 8192):
             raise ValueError(f"image size must be between 1x1 and 8192x8192, got {w}x{h}")
@@ -281,33 +282,42 @@ class Renderer:
         gaussians = []
         self._palette_index = {ly.uid: i for i, ly in enumerate(layers)}   # default colors by list position
         for ly in visible:
-            mode = ly.effective_mode(settings)
-            if mode == "slices" and not _slices_show(ly, settings):
-                mode = "surface"           # no point scalar to put in a 3D texture: the colored boundary
-            family = mode if mode in ("mesh", "slices", "surface") else "splats"
-            if mode == "sphere" and ly.as_spheres and isinstance(ly.dataset, PointCloud):
-                family = "spheres"         # other modes of such a layer splat surfels (with normals)
-            g = self._gpu_layer(ly, family, settings)
-            if g.has_scalar and legend is None:
-                legend = (ly.colormap or settings.colormap, self._range(ly, g, settings), ly.scalar or settings.scalar)
-            if mode == "gaussian":
-                gaussians.append((ly, g))
-                continue
-            if mode in ("mesh", "surface"):
-                self._draw_mesh(ly, g, settings, common)
-                stats["triangles"] += g.count
-                stats["splats"] += g.n_verts
-            elif mode == "slices":
-                self._draw_slices(ly, g, settings, common)
-            elif mode == "points":
-                self._draw_points(ly, g, settings, common)
-                stats["splats"] += g.count
-            elif mode == "disc":
-                self._draw_splats(ly, g, settings, common, "PASS_DISC")
-                stats["splats"] += g.count
-            elif mode == "sphere":
-                self._draw_spheres(ly, g, settings, common)
-                stats["splats"] += g.count
+            try:
+                mode = ly.effective_mode(settings)
+                if mode == "slices" and not _slices_show(ly, settings):
+                    mode = "surface"           # no point scalar to put in a 3D texture: the colored boundary
+                family = mode if mode in ("mesh", "slices", "surface") else "splats"
+                if mode == "sphere" and ly.as_spheres and isinstance(ly.dataset, PointCloud):
+                    family = "spheres"         # other modes of such a layer splat surfels (with normals)
+                g = self._gpu_layer(ly, family, settings)
+                if g.has_scalar and legend is None:
+                    legend = (ly.colormap or settings.colormap, self._range(ly, g, settings), ly.scalar or settings.scalar)
+                if mode == "gaussian":
+                    gaussians.append((ly, g))
+                    continue
+                if mode in ("mesh", "surface"):
+                    self._draw_mesh(ly, g, settings, common)
+                    stats["triangles"] += g.count
+                    stats["splats"] += g.n_verts
+                elif mode == "slices":
+                    self._draw_slices(ly, g, settings, common)
+                elif mode == "points":
+                    self._draw_points(ly, g, settings, common)
+                    stats["splats"] += g.count
+                elif mode == "disc":
+                    self._draw_splats(ly, g, settings, common, "PASS_DISC")
+                    stats["splats"] += g.count
+                elif mode == "sphere":
+                    self._draw_spheres(ly, g, settings, common)
+                    stats["splats"] += g.count
+            except Exception as exc:  # noqa: BLE001 - only when isolating: one bad layer must not blank the frame
+                if not isolate_errors:
+                    raise
+                text = str(exc).strip()
+                self.layer_errors[ly.uid] = f"{type(exc).__name__}: {text.splitlines()[0] if text else ''}"
+                self.ctx.disable(moderngl.BLEND)
+                self.ctx.depth_func = "<"
+                target.fbo.use()
         if gaussians:
             self._draw_gaussians(gaussians, target, settings, common)
             stats["splats"] += sum(g.count for _, g in gaussians)

@@ -216,8 +216,14 @@ class ViewerApp:
         if st.camera is not None:
             t0 = time.perf_counter()
             try:
-                st.frame = st.renderer.render(st.render_layers(), st.camera, st.settings, (vw, vh))
+                st.frame = st.renderer.render(st.render_layers(), st.camera, st.settings, (vw, vh),
+                                              isolate_errors=True)
                 self._last_error = None
+                for uid, msg in st.renderer.layer_errors.items():     # a layer that cannot be drawn
+                    if st.layer_error_shown.get(uid) != msg:
+                        name = next((ly.name for ly in st.layers if ly.uid == uid), f"layer {uid}")
+                        st.error(f"cannot draw {name}: {msg}")
+                        st.layer_error_shown[uid] = msg
             except Exception as exc:  # noqa: BLE001 - the viewer never dies from a bad layer or setting
                 st.frame = None
                 msg = f"render failed: {type(exc).__name__}: {exc}"

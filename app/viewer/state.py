@@ -55,6 +55,7 @@ class AppState:
         self.settings = settings or RenderSettings()
         self.camera: Camera | None = None
         self.up_axis = "z"                      # world axis shown upward; orbits turn about it
+        self.layer_error_shown: dict[int, str] = {}   # renderer errors already in the Log, per layer
         self.orbit_style = "turntable"          # turntable (about the up axis) | arcball (free rotation)
         from .widgets import PlaneWidget
         self.plane_widget = PlaneWidget()       # the cutting plane (shown while the Cutting panel uses it)
@@ -265,11 +266,7 @@ class AppState:
         return hit[2]
 
     def bounds(self) -> np.ndarray:
-        bs = [self.layer_bounds(ly) for ly in self.visible_layers()]
-        if not bs:
-            return scene_bounds([])
-        b = np.stack(bs)
-        return np.stack([b[:, 0].min(axis=0), b[:, 1].max(axis=0)])
+        return scene_bounds(self.layers, self.layer_bounds)
 
     @property
     def aspect(self) -> float:

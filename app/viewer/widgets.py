@@ -92,6 +92,6 @@ class PlaneWidget:
         k = len(poly)
         lines = [[i, (i + 1) % k] for i in range(k)] + [[k, k + 1]]
         ug = UnstructuredGrid.from_cells(pts, {"line": lines})
-        self._layer = Layer("plane widget", ug, color=(1.0, 0.85, 0.1))
+        self._layer = Layer("plane widget", ug, color=(1.0, 0.85, 0.1), overlay=True)
         self._key = key
         return self._layer

@@ -11,3 +11,9 @@ vec3 shade(vec3 base, vec3 n, vec3 v) {
     float spec = ndl > 0.0 ? pow(max(dot(n, h), 0.0), u_material.w) : 0.0;
     return base * (u_material.x + u_material.y * ndl) + vec3(u_material.z * spec);
 }
+
+// Unit normal, or the direction toward the viewer when n has no length (degenerate vertices).
+vec3 safe_normal(vec3 n, vec3 v) {
+    float l = length(n);
+    return l > 1e-20 ? n / l : v;
+}

@@ -169,3 +169,62 @@ def test_sphere_layer_in_surfel_mode_is_drawn(renderer, mode):
     b = _shot(renderer, Layer("b", ds, mode=mode), lighting=True)
     assert (~background_mask(a, BG)).sum() > 100
     assert np.abs(a.astype(int) - b.astype(int)).max() <= 2
+
+
+def test_degenerate_bounds_are_widened_and_identical_points_render():
+    """All points at one place: the scene bounds become a unit box around it, so the default camera
+    frames it and the splats show."""
+    from algorithms.datasets import PointCloud as _PC
+    from app.api import render_image as _ri
+    from app.scene import combine_bounds
+    b = combine_bounds([np.array([[2.0, 3, 4], [2.0, 3, 4]])])
+    assert np.allclose(b, [[1.5, 2.5, 3.5], [2.5, 3.5, 4.5]])
+    pc = _PC(np.tile([2.0, 3.0, 4.0], (50, 1)), normals=np.tile([0, 0, 1.0], (50, 1)))
+    for mode in ("points", "disc", "sphere"):
+        img = _ri(pc, mode=mode, size=(64, 64), background=(0, 0, 0), color=(1, 1, 1), lighting=False)
+        assert (img.sum(-1) > 0).sum() > 0, mode
+
+
+def test_one_bad_layer_is_isolated_only_when_asked(monkeypatch):
+    """With isolate_errors the renderer skips a layer whose GPU data cannot be built and records why;
+    the other layers still draw. Without it the error propagates."""
+    from app.api import headless_renderer, make_camera
+    from app.gpu import layers as gl_layers
+    from app.scene import Layer as _L, RenderSettings as _RS
+    from assets.surfaces import sphere_mesh as _sm
+    r = headless_renderer()
+    good, bad = _L("good", _sm(2)), _L("bad", _sm(2, center=(3, 0, 0)))
+    orig = gl_layers.GpuLayer._build_mesh
+
+    def boom(self, ds, scalar):
+        if ds is bad.dataset:
+            raise ValueError("broken on purpose")
+        return orig(self, ds, scalar)
+    monkeypatch.setattr(gl_layers.GpuLayer, "_build_mesh", boom)
+    cam = make_camera(None, [good, bad], (96, 96))
+    f = r.render([good, bad], cam, _RS(background=(0, 0, 0)), (96, 96), isolate_errors=True)
+    assert r.layer_errors == {bad.uid: "ValueError: broken on purpose"}
+    assert (f.rgb().sum(-1) > 0).sum() > 100
+    with pytest.raises(ValueError, match="broken on purpose"):
+        r.render([good, bad], cam, _RS(), (96, 96))
+
+
+def test_overlay_layers_do_not_change_the_scene_bounds():
+    from app.scene import Layer as _L, scene_bounds
+    from assets.surfaces import sphere_mesh as _sm
+    a = _L("a", _sm(1))
+    w = _L("widget", _sm(1, center=(10, 0, 0)), overlay=True)
+    assert np.allclose(scene_bounds([a, w]), scene_bounds([a]))
+
+
+def test_zero_length_normals_do_not_give_black_pixels():
+    """A mesh whose stored normals are all zero still shades (Phong / Gouraud) instead of NaN-black."""
+    from algorithms.datasets import TriangleMesh as _TM
+    from app.api import render_image as _ri
+    from app.camera import Camera as _C
+    m = _TM([[-1, -1, 0], [1, -1, 0], [0, 1, 0]], [[0, 1, 2]], normals=np.zeros((3, 3)))
+    cam = _C(position=(0, 0, 4), target=(0, 0, 0), up=(0, 1, 0))
+    for shading in ("phong", "gouraud"):
+        img = _ri(m, camera=cam, size=(64, 64), background=(0, 0, 0), color=(0.8, 0.8, 0.8), shading=shading)
+        center = img[32, 32].astype(int)
+        assert center.min() > 100, (shading, center)
