@@ -53,8 +53,8 @@ def headless_fallback(args) -> int:
     if args.files:
         layers = [Layer(Path(f).name, read_dataset(f)) for f in args.files]
     else:
-        from assets.demo import demo_scene
-        layers = [Layer(n, ds) for n, ds in demo_scene()]
+        from ..demo import demo_layers
+        layers = demo_layers()
     out = Path(args.screenshot or DEFAULT_FALLBACK)
     img = render_image(layers, size=args.size, up=args.up)
     _save_png(out, img)

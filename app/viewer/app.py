@@ -364,9 +364,10 @@ def run_viewer(files=(), *, demo: bool = True, size=(1280, 800), screenshot=None
     if files:
         state.open_files(files)
     elif demo:
+        from ..demo import OPTIONS
         from assets.demo import demo_scene
         for name, ds in demo_scene():
-            state.add_layer(name, ds)
+            state.add_layer(name, ds, **OPTIONS.get(name, {}))
         state.selected = 0
     app = ViewerApp(state, size=size, screenshot=screenshot, frames=frames, scenario=scenario,
                     scenario_args=scenario_args, log_path=log_path)
