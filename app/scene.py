@@ -107,6 +107,7 @@ class Layer:
     splat_attrs: tuple | None = field(default=None, repr=False)   # (positions, normals, radii, index) if precomputed
     splats_pending: bool = False          # splat attributes being estimated in the background
     overlay: bool = False                 # a 3D widget: drawn, but not part of the scene's bounds
+    time_index: int = 0                   # time step drawn for grids with a time axis
     uid: int = field(default_factory=lambda: next(_uid))
     version: int = 0
 

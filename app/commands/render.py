@@ -47,6 +47,7 @@ def add_render_options(p) -> None:
     p.add_argument("--shading", choices=("flat", "gouraud", "phong"), default="phong")
     p.add_argument("--sphere-variant", choices=("analytic", "texture"), default="analytic")
     p.add_argument("--point-size", type=float, default=2.0)
+    p.add_argument("--time", type=int, default=0, metavar="T", help="time step drawn for grids with a time axis")
     p.add_argument("--volume", choices=("slices", "surface"), default="slices",
                    help="grids: three axis slices or the boundary surface")
     p.add_argument("--no-legend", action="store_true")
@@ -66,13 +67,13 @@ def settings_from_args(args) -> RenderSettings:
     return RenderSettings(**kw)
 
 
-def load_layers(files, settings: RenderSettings) -> list[Layer]:
+def load_layers(files, settings: RenderSettings, time_index: int = 0) -> list[Layer]:
     from .. import colormaps
     layers = []
     for f in files:
         ds = read_dataset(f)
         spheres = settings.mode == "sphere" and isinstance(ds, PointCloud) and ds.radii is not None
-        layers.append(Layer(Path(f).name, ds, as_spheres=spheres))
+        layers.append(Layer(Path(f).name, ds, as_spheres=spheres, time_index=time_index))
     if settings.scalar:
         if not any(settings.scalar in ly.dataset.point_data or settings.scalar in ly.dataset.cell_data for ly in layers):
             have = sorted({k for ly in layers for k in list(ly.dataset.point_data) + list(ly.dataset.cell_data)})
@@ -99,7 +100,11 @@ def run(args) -> int:
         return _thumbnails(args, settings)
     if not args.output:
         raise CLIError("render needs -o OUT.png (or --thumbnails DIR)")
-    layers = load_layers(args.files, settings)
+    layers = load_layers(args.files, settings, args.time)
+    for ly in layers:
+        n_t = getattr(ly.dataset, "n_times", 0)
+        if args.time and not 0 <= args.time < max(n_t, 1):
+            raise CLIError(f"--time {args.time}: {ly.name} has {n_t or 'no'} time steps")
     renderer = headless_renderer()
     if args.camera_path:
         return _render_path(args, layers, settings, renderer)

@@ -113,6 +113,9 @@ class GpuLayer:
         self.texture = None
         self.volume_box = None
         ds = layer.dataset
+        if isinstance(ds, (ImageData, RectilinearGrid, StructuredGrid)) and ds.times is not None:
+            from algorithms.cutting import slice_axes      # draw one time step: a static grid
+            ds = slice_axes(ds, {"t": min(max(int(layer.time_index), 0), ds.n_times - 1)})
         scalar = layer.scalar or settings.scalar
         if family in ("splats", "spheres"):
             self._build_splats(layer, ds, scalar, settings, spheres=family == "spheres")
@@ -131,7 +134,7 @@ class GpuLayer:
     @staticmethod
     def make_key(layer: Layer, family: str, settings: RenderSettings):
         return (layer.uid, layer.version, family, layer.scalar or settings.scalar, settings.splat_k, layer.as_spheres,
-                layer.splats_pending, layer.splat_attrs is not None)
+                layer.splats_pending, layer.splat_attrs is not None, layer.time_index)
 
     # ------------------------------------------------------------------ builders
     def _colors(self, ds, n, idx=None):

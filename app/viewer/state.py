@@ -134,7 +134,8 @@ class AppState:
         return self.add_layer(src.name + " copy", src.dataset, visible=src.visible, mode=src.mode, color=src.color,
                               scalar=src.scalar, colormap=src.colormap, scalar_range=src.scalar_range,
                               as_spheres=src.as_spheres, splat_attrs=src.splat_attrs, volume_style=src.volume_style,
-                              slice_position=src.slice_position, slice_show=src.slice_show)
+                              slice_position=src.slice_position, slice_show=src.slice_show,
+                              time_index=src.time_index)
 
     def move_layer(self, i: int, d: int) -> None:
         j = i + d

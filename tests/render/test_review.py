@@ -228,3 +228,18 @@ def test_zero_length_normals_do_not_give_black_pixels():
         img = _ri(m, camera=cam, size=(64, 64), background=(0, 0, 0), color=(0.8, 0.8, 0.8), shading=shading)
         center = img[32, 32].astype(int)
         assert center.min() > 100, (shading, center)
+
+
+def test_time_step_of_a_grid_is_drawn():
+    """An ImageData with a time axis whose scalar is 0 at step 0 and 1 at step 1: with the gray colormap
+    over [0, 1], unlit, the drawn surface is black at time 0 and white at time 1."""
+    from app.api import render_image as _ri
+    im = ImageData((4, 4, 4), origin=(-1, -1, -1), spacing=(2 / 3,) * 3,
+                   point_data={"f": np.stack([np.zeros((4, 4, 4)), np.ones((4, 4, 4))], axis=3)}, times=[0.0, 1.0])
+    cam = Camera(position=(0, 0, 5), target=(0, 0, 0), up=(0, 1, 0))
+    vals = []
+    for t in (0, 1):
+        img = _ri(Layer("v", im, time_index=t), camera=cam, size=(64, 64), lighting=False, colormap="gray",
+                  scalar_range=(0.0, 1.0), background=(0.5, 0.0, 0.0), legend=False)
+        vals.append(img[32, 32].astype(int))
+    assert vals[0].max() <= 2 and vals[1].min() >= 253, vals

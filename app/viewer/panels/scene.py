@@ -112,6 +112,9 @@ def draw_scene_panel(state) -> None:
         changed, cur = imgui.combo("layer scalar", cur, names)
         if changed:
             ly.scalar = None if cur == 0 else names[cur]
+        n_t = getattr(ly.dataset, "n_times", 0)
+        if n_t > 1:
+            _, ly.time_index = imgui.slider_int("time step", ly.time_index, 0, n_t - 1)
         if imgui.button("Duplicate"):
             dup = i
         imgui.same_line()
