@@ -20,7 +20,6 @@ comes after the spatial ones: ``dims + (nt,)`` or ``dims + (nt, c)``.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
 from typing import Iterable, Mapping
 
 import numpy as np
@@ -38,6 +37,7 @@ __all__ = [
     "CELL_NPOINTS",
     "CELL_NAMES",
     "describe",
+    "to_unstructured",
     "colors_to_float",
 ]
 
@@ -562,6 +562,29 @@ class UnstructuredGrid(Dataset):
     def __repr__(self) -> str:
         kinds = ", ".join(f"{len(ids)} {nm}" for nm, ids, _ in self.cell_blocks())
         return f"UnstructuredGrid(points={self.n_points}, cells={self.n_cells}: {kinds or 'none'})"
+
+
+def to_unstructured(ds: Dataset) -> UnstructuredGrid:
+    """A TriangleMesh as triangle cells, a PointCloud as vertex cells (normals, radii and colors become
+    point attributes), an UnstructuredGrid as is — for formats that store unstructured grids (.vtu)."""
+    if isinstance(ds, UnstructuredGrid):
+        return ds
+    if isinstance(ds, TriangleMesh):
+        pd = dict(ds.point_data)
+        if ds.normals is not None:
+            pd.setdefault("normals", ds.normals)
+        if ds.colors is not None:
+            pd.setdefault("colors", ds.colors)
+        return UnstructuredGrid.from_cells(ds.vertices, {"triangle": ds.faces}, pd, ds.cell_data)
+    if isinstance(ds, PointCloud):
+        pd = dict(ds.point_data)
+        for name in ("normals", "radii", "colors"):
+            a = getattr(ds, name)
+            if a is not None:
+                pd.setdefault(name, a)
+        cells = {"vertex": np.arange(ds.n_points).reshape(-1, 1)}
+        return UnstructuredGrid.from_cells(ds.positions, cells, pd)
+    raise DatasetError(f"cannot store a {type(ds).__name__} as an unstructured grid")
 
 
 def describe(ds: Dataset) -> dict:

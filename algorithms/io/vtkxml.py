@@ -24,7 +24,7 @@ from xml.sax.saxutils import quoteattr
 
 import numpy as np
 
-from ..datasets import (CELL_NPOINTS, DatasetError, ImageData, PointCloud, RectilinearGrid, StructuredGrid,
+from ..datasets import (CELL_NPOINTS, to_unstructured, DatasetError, ImageData, PointCloud, RectilinearGrid, StructuredGrid,
                         TriangleMesh, UnstructuredGrid)
 from . import MAX_ALLOC_BYTES, atomic_write, register_reader, register_writer
 from .raw import fail
@@ -719,8 +719,10 @@ def _ident(a):
 @register_writer(".vtu")
 def write_vtu(path, ds, encoding: str = "appended", compress: bool = False, **_ignored) -> None:
     path = Path(path)
+    if isinstance(ds, (TriangleMesh, PointCloud)):
+        ds = to_unstructured(ds)           # triangles / vertex cells, so meshes and clouds open in ParaView
     if not isinstance(ds, UnstructuredGrid):
-        raise fail(path, f".vtu stores UnstructuredGrid, got {type(ds).__name__}")
+        raise fail(path, f".vtu stores UnstructuredGrid, TriangleMesh or PointCloud, got {type(ds).__name__}")
     w = _Writer(path, encoding, compress)
     body = (f'  <UnstructuredGrid>\n    <Piece NumberOfPoints="{ds.n_points}" NumberOfCells="{ds.n_cells}">\n'
             + w.attrs_block("PointData", ds.point_data, _ident)

@@ -13,7 +13,7 @@ import sys
 import numpy as np
 
 from algorithms import io
-from algorithms.datasets import DatasetError, TriangleMesh, UnstructuredGrid, _GridBase
+from algorithms.datasets import DatasetError, _GridBase
 
 from ._common import TerminalProgress, parse_floats, read_dataset
 
@@ -83,13 +83,6 @@ def register(sub) -> None:
     p.set_defaults(func=run)
 
 
-def _for_extension(path: str, ds):
-    """A TriangleMesh written as .vtu becomes an UnstructuredGrid of triangles."""
-    if str(path).lower().endswith(".vtu") and isinstance(ds, TriangleMesh):
-        return UnstructuredGrid.from_cells(ds.vertices, {"triangle": ds.faces}, ds.point_data, ds.cell_data)
-    return ds
-
-
 def _empty_note(ds, out, args, fn) -> str | None:
     """Why an iso-contour / implicit cut / probe came out empty (None when it did not)."""
     from algorithms import cutting
@@ -145,7 +138,7 @@ def run(args) -> int:
             fn = implicit.Box(args.box[:3], args.box[3:])
         out = cutting.cut(ds, fn, time_index=args.time, progress=bar)
     bar.done()
-    io.write(args.output, _for_extension(args.output, out))
+    io.write(args.output, out)
     extra = f", dims {'x'.join(map(str, out.dims))}" if isinstance(out, _GridBase) else ""
     print(f"wrote {args.output} ({type(out).__name__}, {out.n_points} points, {out.n_cells} cells{extra})")
     note = _empty_note(ds, out, args, fn)

@@ -89,9 +89,8 @@ def run(args) -> int:
                                        min_size=val if mode == "min_size" else None,
                                        seed_point=val if mode == "seed" else None)
     bar.done()
-    from .cut import _for_extension
 
-    io.write(args.output, _for_extension(args.output, out))
+    io.write(args.output, out)
     what = f"{out.n_points} points" if args.points else \
         f"{out.n_cells} {'triangles' if isinstance(out, TriangleMesh) else 'cells'}, {out.n_points} points"
     comps = ""

@@ -98,3 +98,20 @@ def test_render_scalar_must_exist(tmp_path):
     io.write(f, sphere_cloud(500))
     r = sv("render", f, "-o", tmp_path / "o.png", "--scalar", "nope")
     assert r.returncode == 1 and "no attribute 'nope'" in r.stderr
+
+
+def test_convert_mesh_and_cloud_to_vtu(tmp_path):
+    """Meshes become triangle cells and clouds vertex cells in .vtu (so ParaView opens them), with
+    their attributes kept."""
+    from algorithms import io
+    from assets.surfaces import sphere_cloud, sphere_mesh
+    m = tmp_path / "m.ply"
+    io.write(m, sphere_mesh(2))
+    assert sv("convert", m, tmp_path / "m.vtu").returncode == 0
+    ug = io.read(tmp_path / "m.vtu")
+    assert type(ug).__name__ == "UnstructuredGrid" and ug.n_cells == 320 and set(ug.cell_types) == {5}
+    c = tmp_path / "c.ply"
+    io.write(c, sphere_cloud(100))
+    assert sv("convert", c, tmp_path / "c.vtu").returncode == 0
+    ug = io.read(tmp_path / "c.vtu")
+    assert ug.n_cells == 100 and set(ug.cell_types) == {1} and ug.point_data["normals"].shape == (100, 3)
