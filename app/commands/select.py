@@ -52,6 +52,26 @@ def _parse_components(text: str):
     raise argparse.ArgumentTypeError(f"--components must be all, largest, min-size=N or seed=X,Y,Z, got {text!r}")
 
 
+def _point_components(ds, pts, args):
+    """Connected components of a point selection on an ImageData: the selected grid points form a mask,
+    labelled with 26- (vertex), 18- (edge) or 6- (face) connectivity; the kept points get ``component``."""
+    from algorithms.datasets import ImageData
+    from algorithms.selection import connected_components
+    if not isinstance(ds, ImageData):
+        raise DatasetError("--components with --points needs an ImageData input (cells: leave out --points)")
+    mode, val = args.components
+    idx = np.asarray(pts.point_data["source_index"], np.int64)
+    mask = np.zeros(ds.n_points, bool)
+    mask[idx] = True
+    lab = connected_components(ds, args.connectivity, mode, mask=mask.reshape(ds.dims, order="F"),
+                               min_size=val if mode == "min_size" else None,
+                               seed_point=val if mode == "seed" else None)
+    comp = lab.flat(lab.point_data["component"] if ds.times is None else lab.point_data["component"][..., 0])[idx]
+    keep = comp > 0
+    out = pts.subset(np.flatnonzero(keep))
+    return out.replace(point_data={**out.point_data, "component": (comp[keep] - 1).astype(np.int32)})
+
+
 def register(sub) -> None:
     p = sub.add_parser("select", help="select points or cells by a scalar criterion (threshold), components")
     p.add_argument("input", metavar="FILE")
@@ -61,6 +81,10 @@ def register(sub) -> None:
     g.add_argument("--min", type=float, metavar="V", help="keep value >= V")
     g.add_argument("--max", type=float, metavar="V", help="keep value <= V")
     g.add_argument("--range", type=_parse_range, metavar="LO:HI", help="keep LO <= value <= HI")
+    g.add_argument("--approx", type=float, metavar="V", help="points with |value - V| <= --tol (implies --points)")
+    g.add_argument("--gradient", type=float, metavar="G",
+                   help="grid points with |grad value| >= G, world units (implies --points)")
+    p.add_argument("--tol", type=float, default=None, metavar="T", help="tolerance of --approx")
     p.add_argument("--criterion", choices=("any", "all", "center"), default="any",
                    help="cells: one vertex in range, all vertices, or the cell-center value (default any)")
     p.add_argument("--points", action="store_true", help="select points (PointCloud out) instead of cells")
@@ -72,15 +96,26 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
-    from algorithms.selection import connected_components, select_cells, select_points
+    from algorithms.selection import connected_components, select_by_gradient, select_cells, select_points
 
     ds = read_dataset(args.input)
-    lo, hi = (args.min, None) if args.min is not None else (None, args.max) if args.max is not None else args.range
+    lo, hi = (args.min, None) if args.min is not None else (None, args.max) if args.max is not None \
+        else args.range or (None, None)
     bar = TerminalProgress("select")
+    if args.approx is not None or args.gradient is not None:
+        args.points = True
+    if args.approx is not None and args.tol is None:
+        raise DatasetError("--approx needs --tol T (the accepted distance from the value)")
     if args.points:
+        if args.gradient is not None:
+            out = select_by_gradient(ds, args.scalar, args.gradient, time_index=args.time, progress=bar)
+        elif args.approx is not None:
+            out = select_points(ds, args.scalar, "approx", args.approx, tol=args.tol, time_index=args.time,
+                                progress=bar)
+        else:
+            out = select_points(ds, args.scalar, "range", lo=lo, hi=hi, time_index=args.time, progress=bar)
         if args.components is not None:
-            raise DatasetError("--components works on cells; leave out --points")
-        out = select_points(ds, args.scalar, "range", lo=lo, hi=hi, time_index=args.time, progress=bar)
+            out = _point_components(ds, out, args)
     else:
         out = select_cells(ds, args.scalar, lo, hi, args.criterion, time_index=args.time, progress=bar)
         if args.components is not None:
@@ -96,6 +131,8 @@ def run(args) -> int:
     comps = ""
     if "component" in out.cell_data and out.n_cells:
         comps = f", {len(set(out.cell_data['component'].tolist()))} components"
+    elif "component" in out.point_data and out.n_points:
+        comps = f", {len(set(out.point_data['component'].tolist()))} components"
     print(f"wrote {args.output} ({type(out).__name__}, {what}{comps})")
     if (out.n_points if args.points else out.n_cells) == 0:
         name = args.scalar or ds.default_scalar()
