@@ -1,10 +1,12 @@
-"""``splatview select FILE -o OUT [--scalar NAME] (--min V | --max V | --range LO:HI)
---criterion any|all|center [--points] [--components all|largest|min-size=N|seed=X,Y,Z]``.
+"""``splatview select FILE -o OUT [--scalar NAME] (--min V | --max V | --range LO:HI | --approx V --tol T |
+--gradient G) --criterion any|all|center [--points] [--components all|largest|min-size=N|seed=X,Y,Z]``.
 
 Cells (default): the one-vertex (``any``), all-vertex (``all``) or cell-center (``center``) criterion;
 grids give an UnstructuredGrid of hexahedra (write ``.vtu``), meshes a TriangleMesh. ``--points``
-selects points instead (a PointCloud, e.g. ``.ply``). ``--components`` then keeps connected
-components of the selected cells (``--connectivity vertex|edge|face``).
+selects points instead (a PointCloud, e.g. ``.ply``); ``--approx`` (value within ``--tol``) and
+``--gradient`` (gradient magnitude of a grid scalar) always select points. ``--components`` then keeps
+connected components of the selected cells (``--connectivity vertex|edge|face``), or of the selected
+grid points (26-, 18- or 6-connected).
 """
 from __future__ import annotations
 
