@@ -91,7 +91,8 @@ class Navigator:
                 self.drag, self.drag_button = ("pan" if io.key_shift else "orbit"), 0
             elif imgui.is_mouse_clicked(2):
                 self.drag, self.drag_button = "pan", 2
-            elif imgui.is_mouse_clicked(1) and state.plane_widget.enabled:
+            elif imgui.is_mouse_clicked(1) and state.plane_widget.enabled \
+                    and state.frame_index - state.plane_widget.shown_frame <= 2:
                 self.drag, self.drag_button = "plane", 1
             wheel = io.mouse_wheel
             if wheel:

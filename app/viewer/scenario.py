@@ -241,7 +241,10 @@ def _algorithms(ctx, app, state, result, say):
     files = app.scenario_args.get("files") or []
     if not files:
         raise ValueError("algorithms: needs --test-file")
-    app.on_drop(None, files[:1])
+    app.focus("Scene")                                  # open through the typed-path field
+    ctx.yield_(2)
+    state.path_text = files[0]
+    _click(ctx, "//Scene/Open path", result)
     _wait(ctx, lambda: len(state.layers) >= 1 and not state.jobs.busy, 60)
     vol = state.layers[0]
     state.selected = 0
@@ -302,6 +305,17 @@ def _algorithms(ctx, app, state, result, say):
         ctx.yield_(3)
         selection.OPTS.mode = 0
         out["components"] = _click_and_wait(ctx, state, "//Selection/Connected components", result)
+    # save the volume back through the path field
+    import os as _os
+    app.focus("Scene")
+    state.selected = 0
+    ctx.yield_(2)
+    saved = _os.path.abspath("saved_from_viewer.vti")
+    state.path_text = saved
+    h = len(state.jobs.history)
+    _click(ctx, "//Scene/Save to path", result)
+    _wait(ctx, lambda: len(state.jobs.history) > h and not state.jobs.busy, 30)
+    out["saved"] = saved if _os.path.exists(saved) else None
     result["algorithms"] = out
     say(f"algorithms {out}")
     _finish(ctx, app, state, result)

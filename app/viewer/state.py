@@ -55,6 +55,7 @@ class AppState:
         self.settings = settings or RenderSettings()
         self.camera: Camera | None = None
         self.up_axis = "z"                      # world axis shown upward; orbits turn about it
+        self.path_text = ""                     # the Scene panel's typed path (open / save without a dialog)
         self.layer_error_shown: dict[int, str] = {}   # renderer errors already in the Log, per layer
         self.orbit_style = "turntable"          # turntable (about the up axis) | arcball (free rotation)
         from .widgets import PlaneWidget
@@ -241,7 +242,9 @@ class AppState:
 
     def render_layers(self) -> list[Layer]:
         """The layers to draw this frame: the scene's plus the 3D widgets."""
-        extra = self.plane_widget.layer(self.bounds()) if self.plane_widget.enabled else None
+        w = self.plane_widget
+        active = w.enabled and self.frame_index - w.shown_frame <= 2    # only while the Cutting panel shows it
+        extra = w.layer(self.bounds()) if active else None
         return self.layers + ([extra] if extra is not None else [])
 
     def visible_layers(self) -> list[Layer]:

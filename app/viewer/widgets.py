@@ -48,6 +48,7 @@ class PlaneWidget:
 
     def __init__(self):
         self.enabled = False
+        self.shown_frame = -10            # the last frame the Cutting panel used the widget
         self.point = np.zeros(3)
         self.normal = np.array([0.0, 0.0, 1.0])
         self._layer: Layer | None = None

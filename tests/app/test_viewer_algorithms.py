@@ -67,6 +67,14 @@ def test_cutting_panel_results_match_the_api(run):
     assert run["widget_moved_along_normal"] > 1e-3 and np.isclose(run["widget_moved"], run["widget_moved_along_normal"])
 
 
+def test_path_field_opens_and_saves(run):
+    """The volume was opened through the Scene panel's typed-path field, and saved back through it."""
+    from algorithms import io
+    assert run["saved"] is not None
+    back = io.read(run["saved"])
+    assert back.dims == (32, 32, 32) and np.allclose(back.point_data["density"], two_blobs().point_data["density"])
+
+
 def test_selection_panel_results_match_the_api(run):
     from algorithms.selection import connected_components, select_cells, select_points
     vol = two_blobs()

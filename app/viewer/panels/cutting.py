@@ -227,6 +227,7 @@ def draw_cutting_panel(state) -> None:
             p, n = plane_from_offset(b, OPTS.normal, OPTS.offset)
             w.set(p, n)
         w.enabled = True
+        w.shown_frame = state.frame_index
         imgui.text_disabled("right-drag in the view moves the plane")
         changed, OPTS.live_clip = imgui.checkbox("live clip (renderer)", OPTS.live_clip)
         OPTS.widget_point, OPTS.widget_normal = w.point.copy(), w.normal.copy()

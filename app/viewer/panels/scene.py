@@ -1,5 +1,5 @@
 """Scene panel: layers (visibility, rename, delete, duplicate, reorder, per-layer mode / color / scalar),
-file open (portable file dialog), save a layer to any writable format."""
+file open (portable file dialog, or a typed path), save a layer to any writable format."""
 from __future__ import annotations
 
 from pathlib import Path
@@ -20,7 +20,7 @@ def open_file_dialog(state) -> None:
         state.open_dialog = pfd.open_file("Open datasets", str(Path.cwd()), ["Datasets", pats, "All files", "*"],
                                           pfd.opt.multiselect)
     except Exception as exc:  # noqa: BLE001 - no dialog backend (zenity/kdialog) on this machine
-        state.error(f"file dialog unavailable: {exc}")
+        state.error(f"file dialog unavailable ({exc}): type a path in the Scene panel's path field")
 
 
 def save_file_dialog(state, index: int) -> None:
@@ -33,7 +33,7 @@ def save_file_dialog(state, index: int) -> None:
         state.save_dialog = pfd.save_file("Save layer", default, ["Datasets", pats], pfd.opt.none)
         state.save_layer_index = index
     except Exception as exc:  # noqa: BLE001
-        state.error(f"file dialog unavailable: {exc}")
+        state.error(f"file dialog unavailable ({exc}): type a path in the Scene panel's path field")
 
 
 def poll_dialogs(state) -> None:
@@ -60,6 +60,27 @@ def poll_dialogs(state) -> None:
             state.error(f"save dialog failed: {exc}")
 
 
+def draw_path_field(state) -> None:
+    """A typed path, for machines without a file-dialog backend: open it, or save the selected layer to
+    it (the format follows the extension)."""
+    imgui.set_next_item_width(-150)
+    _, state.path_text = imgui.input_text("##path", state.path_text)
+    imgui.same_line()
+    if imgui.button("Open path"):
+        paths = [p for p in state.path_text.split(";") if p.strip()]
+        missing = [p for p in paths if not Path(p.strip()).expanduser().exists()]
+        if missing:
+            state.error(f"open: no such file: {missing[0]}")
+        elif paths:
+            state.open_files([str(Path(p.strip()).expanduser()) for p in paths])
+    imgui.same_line()
+    if imgui.button("Save to path") and state.path_text.strip():
+        if state.current is None:
+            state.error("save: select a layer first")
+        else:
+            state.save_layer(state.selected, str(Path(state.path_text.strip()).expanduser()))
+
+
 def _attribute_names(ds) -> list[str]:
     return sorted(set(ds.point_data) | set(ds.cell_data))
 
@@ -72,6 +93,7 @@ def draw_scene_panel(state) -> None:
         state.fit_view()
     imgui.same_line()
     imgui.text_disabled(f"{len(state.layers)} layers")
+    draw_path_field(state)
     imgui.separator()
     remove = dup = None
     for i, ly in enumerate(state.layers):
