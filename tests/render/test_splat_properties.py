@@ -216,3 +216,26 @@ def test_pixel_clamps_bound_splat_size(renderer):
     f = render(renderer, huge, front_camera(), (128, 128), mode="disc", background=(0, 0, 0), px_clamp=(1.0, 10.0))
     n = int((f.rgb().sum(-1) > 0).sum())
     assert abs(n - np.pi * 100) < 30, n
+
+
+def test_gaussian_blends_attributes_where_discs_do_not(renderer):
+    """Splats on a plane colored by a linear ramp f = x (gray colormap over [-1.5, 1.5], unlit,
+    orthographic): the Gaussian pass interpolates between splats, so its per-pixel error against the
+    exact ramp is small and well below that of opaque discs, whose pixels take one splat's value."""
+    from matplotlib import colormaps
+    rng = np.random.default_rng(11)
+    n = 40_000
+    xy = rng.uniform(-1.6, 1.6, (n, 2))
+    pos = np.c_[xy, np.zeros(n)]
+    cloud = PointCloud(pos, np.tile([0.0, 0.0, 1.0], (n, 1)), point_data={"f": xy[:, 0].astype(np.float32)})
+    cam = front_camera(ortho=True, height=2.4)
+    errs = {}
+    xs = (np.arange(S) + 0.5 - S / 2) * 2.4 / S
+    expect = colormaps["gray"](np.clip((xs + 1.5) / 3.0, 0, 1))[:, 0] * 255
+    for mode in ("disc", "gaussian"):
+        img = render(renderer, cloud, cam, (S, S), mode=mode, lighting=False, scalar="f", colormap="gray",
+                     scalar_range=(-1.5, 1.5)).rgb().astype(float)
+        errs[mode] = np.abs(img[16:-16, 16:-16, 0] - expect[None, 16:-16])
+    g, d = errs["gaussian"], errs["disc"]
+    assert g.mean() < 0.5 * d.mean(), (g.mean(), d.mean())
+    assert np.percentile(g, 99) <= 2.0, np.percentile(g, 99)
