@@ -518,10 +518,17 @@ def check_finite_value(name: str, value) -> float:
     return v
 
 
+def _finite(v: np.ndarray) -> bool:
+    """All values finite. min and max propagate NaN and expose ±inf without a boolean mask of the
+    array's size: two vectorized passes over 16M floats take ~6 ms, ``isfinite(v).all()`` ~8 ms, and a
+    per-element numba loop (not vectorized: NaN-exact float compares) ~30 ms."""
+    return bool(np.isfinite(v.min()) and np.isfinite(v.max()))
+
+
 def check_no_nan(name: str, values: np.ndarray) -> None:
     """Contouring needs a value at every point: NaN (or inf) would put vertices at arbitrary places."""
     v = np.asarray(values)
-    if v.dtype.kind == "f":
+    if v.dtype.kind == "f" and v.size and not _finite(v):
         bad = ~np.isfinite(v)
         if bad.any():
             raise DatasetError(f"{name}: {int(bad.sum())} of {v.size} values are NaN or infinite; contouring "
@@ -565,7 +572,8 @@ def _grid_positions(grid: _GridBase, p0, p1, t, axis) -> np.ndarray:
 
 
 def contour_grid(grid: _GridBase, values: np.ndarray, iso: float = 0.0, *, time_index: int | None = None,
-                 progress=None, cancel=None, extra_point_data: dict | None = None) -> TriangleMesh:
+                 progress=None, cancel=None, extra_point_data: dict | None = None,
+                 _checked: bool = False) -> TriangleMesh:
     """Marching cubes on any structured grid (ImageData, RectilinearGrid, StructuredGrid) with the
     scalar ``values`` (grid-shaped, (nx, ny, nz)); every point attribute is interpolated onto the
     contour vertices, every cell attribute copied onto the triangles cut from its cell.
@@ -577,7 +585,8 @@ def contour_grid(grid: _GridBase, values: np.ndarray, iso: float = 0.0, *, time_
         raise DatasetError(f"contour: marching cubes needs a 3-D grid (every dim > 1), got dims {grid.dims}")
     iso = check_finite_value("contour: iso value", iso)
     time_index = check_time_index(grid, time_index, "contour")
-    check_no_nan("contour: the contoured values", vals)
+    if not _checked:
+        check_no_nan("contour: the contoured values", vals)
     faces, p0, p1, t, cells, axis = marching_cubes(vals, iso, progress=progress, cancel=cancel)
     n = grid.n_points
     faces, p0, p1, t, ok = _merge_endpoint_vertices(faces, p0, p1, t, n)
@@ -840,7 +849,8 @@ def isosurface(dataset, scalar: str | None = None, value: float = 0.0, *, time_i
         if a.ndim != 3:
             raise DatasetError(f"isosurface: {name!r} has {a.shape[-1]} components; need a scalar")
         check_no_nan(f"isosurface: scalar {name!r}", a)
-        return contour_grid(dataset, a, value, time_index=time_index, progress=progress, cancel=cancel)
+        return contour_grid(dataset, a, value, time_index=time_index, progress=progress, cancel=cancel,
+                            _checked=True)
     if a.ndim != 1:
         raise DatasetError(f"isosurface: {name!r} has {a.shape[1]} components; need a scalar")
     check_no_nan(f"isosurface: scalar {name!r}", a)
