@@ -184,6 +184,9 @@ def _binary_list_element(path, data, pos, e, order, keep):
             c = int(np.frombuffer(data, p.count_dtype.newbyteorder(order), 1, q)[0])
             if c < 0:
                 raise DatasetError(f"{path}: byte offset {q}: element {e.name!r} item 0: negative list length {c}")
+            if q + cs + c * p.dtype.itemsize > len(data):
+                raise DatasetError(f"{path}: byte offset {q}: element {e.name!r} item 0: list length {c} runs "
+                                   f"past the end of the file ({len(data)} bytes)")
             lens.append(c)
             q += cs + c * p.dtype.itemsize
         else:

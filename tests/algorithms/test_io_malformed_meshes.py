@@ -208,3 +208,19 @@ def test_truncated_and_corrupted_valid_files(tmp_path):
                 assert p.name in str(exc), str(exc)
             assert time.perf_counter() - t0 < 2.0
             p.unlink()
+
+
+def test_binary_ply_list_length_past_the_end(tmp_path):
+    """A face list claiming 4e9 indices in a 216-byte file: a DatasetError with the byte offset, fast."""
+    import time
+    from algorithms import io
+    from algorithms.datasets import DatasetError
+    head = (b"ply\nformat binary_little_endian 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+            b"property float z\nelement face 1\nproperty list uint int vertex_indices\nend_header\n")
+    body = np.zeros(9, "<f4").tobytes() + np.array([4_000_000_000], "<u4").tobytes() + b"\0" * 8
+    p = tmp_path / "hugelist.ply"
+    p.write_bytes(head + body)
+    t = time.perf_counter()
+    with pytest.raises(DatasetError, match=r"hugelist.ply: byte offset \d+: .*list length 4000000000 runs past"):
+        io.read(p)
+    assert time.perf_counter() - t < 1.0
