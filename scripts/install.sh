@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
 # Installs what splatview needs on a Debian/Ubuntu machine with Python >= 3.11:
+#   (the X11 client libraries are what the glfw wheel links against for the viewer window)
 #   system packages (Mesa EGL/OSMesa for headless GL, Xvfb for the viewer tests) via apt-get when missing,
 #   a virtual environment in .venv and the package with its dev extra (pip, editable).
 # Safe to run repeatedly: it only installs what is missing.
@@ -17,7 +18,7 @@ if ! "$PY" -c 'import sys; sys.exit(0 if sys.version_info >= (3, 11) else 1)'; t
 fi
 
 # --- system packages --------------------------------------------------------------------------
-PKGS=(libegl1 libegl-mesa0 libgl1-mesa-dri libosmesa6 libgl1 xvfb xauth)
+PKGS=(libegl1 libegl-mesa0 libgl1-mesa-dri libosmesa6 libgl1 xvfb xauth libx11-6 libxrandr2 libxinerama1 libxcursor1 libxi6)
 missing=()
 if command -v dpkg-query >/dev/null 2>&1; then
   for p in "${PKGS[@]}"; do
