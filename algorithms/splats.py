@@ -14,7 +14,7 @@ from scipy.spatial import cKDTree
 from .datasets import DatasetError, PointCloud, TriangleMesh
 from .progress import CancelToken, ProgressFn, report
 
-__all__ = ["knn_radii", "pca_normals", "splat_attributes", "mesh_vertex_radii"]
+__all__ = ["knn_radii", "pca_normals", "normals_and_radii", "splat_attributes", "mesh_vertex_radii"]
 
 _CHUNK = 200_000
 
@@ -93,15 +93,47 @@ def pca_normals(points, k: int = 10, *, viewpoint=None, tree: cKDTree | None = N
     for s in range(0, n, _CHUNK):
         report(progress, cancel, s / n, "normals")
         _, idx = tree.query(p[s:s + _CHUNK], k=k + 1, workers=-1)
-        nb = p[idx]                                   # (m, k+1, 3)
-        nb = nb - nb.mean(axis=1, keepdims=True)
-        cov = np.einsum("mki,mkj->mij", nb, nb)
-        _, vec = np.linalg.eigh(cov)                  # ascending eigenvalues
-        normals[s:s + _CHUNK] = vec[:, :, 0]
+        normals[s:s + _CHUNK] = _pca_normal(p, idx)
+    return _orient(normals, p, viewpoint)
+
+
+def _pca_normal(p: np.ndarray, idx: np.ndarray) -> np.ndarray:
+    """Smallest principal axis of each neighbourhood ``p[idx[m]]`` (m, k+1)."""
+    nb = p[idx]                                        # (m, k+1, 3)
+    nb = nb - nb.mean(axis=1, keepdims=True)
+    cov = np.matmul(nb.transpose(0, 2, 1), nb)         # (m, 3, 3)
+    _, vec = np.linalg.eigh(cov)                       # ascending eigenvalues
+    return vec[:, :, 0]
+
+
+def _orient(normals: np.ndarray, p: np.ndarray, viewpoint=None) -> np.ndarray:
     ref = np.asarray(viewpoint, np.float64)[None, :] - p if viewpoint is not None else p - p.mean(axis=0)
     flip = np.einsum("ij,ij->i", normals, ref) < 0
     normals[flip] *= -1
     return normals
+
+
+def normals_and_radii(points, k_normals: int = 10, k_radii: int = 8, *, progress: ProgressFn | None = None,
+                      cancel: CancelToken | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`pca_normals` and :func:`knn_radii` (scale 1) from one KD-tree query per point."""
+    p = _check_points(points)
+    n = len(p)
+    if n < 3:
+        raise DatasetError(f"normals_and_radii: need at least 3 points, got {n}")
+    kn = max(_check_k(k_normals, n), min(3, n - 1))
+    kr = _check_k(k_radii, n)
+    k = max(kn, kr)
+    tree = cKDTree(p)
+    normals = np.empty((n, 3), np.float32)
+    radii = np.empty(n, np.float32)
+    for s in range(0, n, _CHUNK):
+        report(progress, cancel, s / n, "normals and radii")
+        d, idx = tree.query(p[s:s + _CHUNK], k=k + 1, workers=-1)
+        normals[s:s + _CHUNK] = _pca_normal(p, idx[:, : kn + 1])
+        radii[s:s + _CHUNK] = d[:, kr]
+    pos = radii[radii > 0]
+    radii[radii <= 0] = np.median(pos) if pos.size else 0.05
+    return _orient(normals, p), radii
 
 
 def mesh_vertex_radii(mesh: TriangleMesh, factor: float = 0.65) -> np.ndarray:
@@ -143,6 +175,8 @@ def splat_attributes(ds, k: int = 8, *, progress: ProgressFn | None = None,
         index = np.arange(len(pos))
     else:
         raise DatasetError(f"cannot splat a {type(ds).__name__}")
+    if nrm is None and rad is None and len(pos) >= 3:
+        nrm, rad = normals_and_radii(pos, 10, k, progress=progress, cancel=cancel)   # one query for both
     tree = cKDTree(pos) if (rad is None or nrm is None) and len(pos) > 1 else None
     if nrm is None:
         nrm = pca_normals(pos, tree=tree, progress=progress, cancel=cancel) if len(pos) >= 3 else \

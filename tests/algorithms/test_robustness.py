@@ -304,3 +304,15 @@ def test_probe_valid_name_must_not_hide_a_source_attribute():
         probe(src, tgt)
     out = probe(src, tgt, valid_name="inside")
     assert np.all(out.point_data["valid"] == 1) and np.all(out.point_data["inside"] == 1)
+
+
+def test_normals_and_radii_match_the_separate_estimates():
+    """The fused estimate (one KD-tree query) gives the same normals and radii as pca_normals and
+    knn_radii run separately."""
+    from assets.surfaces import torus_cloud
+    p = torus_cloud(5000, seed=4).positions
+    n1, r1 = splats.normals_and_radii(p, 10, 8)
+    n2, r2 = splats.pca_normals(p, k=10), splats.knn_radii(p, k=8)
+    assert np.allclose(r1, r2)
+    assert np.allclose(np.abs(np.einsum("ij,ij->i", n1, n2)), 1.0, atol=1e-5)
+    assert (np.einsum("ij,ij->i", n1, n2) > 0).mean() > 0.999          # same orientation rule
