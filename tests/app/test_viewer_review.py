@@ -49,12 +49,12 @@ def test_duplicate_keeps_volume_display():
 def test_panel_ranges_cached_without_keeping_arrays():
     """Selection / Cutting panels' attribute ranges (asked every frame) are cached per array and hold no
     reference to it."""
-    from app.viewer.panels import cutting, selection
+    from app.viewer.panels import _util
     ds = _cloud()
-    assert selection._range_of(ds, "s") == (0.0, 99.0)
-    assert cutting._range(ds, "s") == (0.0, 99.0)
+    assert _util.attribute_range(ds, "s") == (0.0, 99.0)
+    assert _util.attribute_range(ds, "s") == (0.0, 99.0)
     arr = ds.point_data["s"]
-    assert selection._RANGES[(id(arr), "s")][1] == (0.0, 99.0)
+    assert _util._RANGES[(id(arr), "s")][1] == (0.0, 99.0)
     ref = weakref.ref(arr)
     del ds, arr
     gc.collect()

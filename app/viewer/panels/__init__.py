@@ -1,5 +1,5 @@
 """The viewer's panels: one ``draw_x_panel(state)`` function each. :func:`panel_specs` lists the dockable
-windows (label, draw function, dock space); algorithm panels appear only when their algorithms exist."""
+windows (label, draw function, dock space)."""
 from __future__ import annotations
 
 from .camera_path import draw_camera_path_panel
@@ -20,9 +20,6 @@ def panel_specs() -> list[tuple[str, object, str]]:
              ("Help", draw_help_panel, TOP),
              ("Render", draw_render_panel, BOTTOM), ("Processing", draw_processing_panel, BOTTOM)]
     from . import cutting, selection
-    if cutting.available():
-        specs.append(("Cutting", cutting.draw_cutting_panel, BOTTOM))
-    if selection.available():
-        specs.append(("Selection", selection.draw_selection_panel, BOTTOM))
-    specs.append(("Log", draw_log_panel, BOTTOM))
+    specs += [("Cutting", cutting.draw_cutting_panel, BOTTOM), ("Selection", selection.draw_selection_panel, BOTTOM),
+              ("Log", draw_log_panel, BOTTOM)]
     return specs

@@ -4,10 +4,10 @@ per axis) and probing onto another layer. Each operation runs as a background jo
 and adds its result as new layers; the input layer is kept."""
 from __future__ import annotations
 
-import weakref
-
 import numpy as np
 from imgui_bundle import imgui
+
+from ._util import attribute_range
 
 from algorithms.datasets import ImageData, PointCloud, UnstructuredGrid, _GridBase
 
@@ -41,14 +41,6 @@ class _Opts:
 OPTS = _Opts()
 
 
-def available() -> bool:
-    try:
-        from algorithms import contour, cutting, implicit, probe  # noqa: F401
-        return hasattr(cutting, "cut") and hasattr(implicit, "Plane")
-    except Exception:  # noqa: BLE001
-        return False
-
-
 def _reset_for(state, layer) -> None:
     """Defaults from the selected layer (bounds, extents, middle slices)."""
     ds = layer.dataset
@@ -64,7 +56,7 @@ def _reset_for(state, layer) -> None:
     scal = _scalars(ds)
     OPTS.iso_scalar = scal[0] if scal else ""
     if OPTS.iso_scalar:
-        lo, hi = _range(ds, OPTS.iso_scalar)
+        lo, hi = attribute_range(ds, OPTS.iso_scalar)
         OPTS.iso_value = 0.5 * (lo + hi)
     OPTS.for_uid = layer.uid
 
@@ -74,23 +66,6 @@ def _scalars(ds) -> list[str]:
             if (v.ndim == (3 + (ds.times is not None) if isinstance(ds, _GridBase) else 1))]
 
 
-_RANGES: dict = {}
-
-
-def _range(ds, name) -> tuple[float, float]:
-    """Finite range of a point attribute, cached per array (the iso slider asks every frame; a 128³ volume
-    is an O(N) pass each time)."""
-    arr = ds.point_data[name]
-    hit = _RANGES.get((id(arr), name))
-    if hit is not None and hit[0]() is arr:
-        return hit[1]
-    a = np.asarray(arr, np.float64)
-    a = a[np.isfinite(a)]
-    rng = (float(a.min()), float(a.max())) if a.size else (0.0, 1.0)
-    if len(_RANGES) > 64:
-        _RANGES.clear()
-    _RANGES[(id(arr), name)] = (weakref.ref(arr), rng)   # no reference: deleted layers' arrays are freed
-    return rng
 
 
 def plane_from_offset(bounds, normal, frac: float):
@@ -269,7 +244,7 @@ def draw_cutting_panel(state) -> None:
         idx = scal.index(OPTS.iso_scalar)
         changed, idx = imgui.combo("scalar##iso", idx, scal)
         OPTS.iso_scalar = scal[idx]
-        lo, hi = _range(ds, OPTS.iso_scalar)
+        lo, hi = attribute_range(ds, OPTS.iso_scalar)
         _, OPTS.iso_value = imgui.slider_float("value##iso", OPTS.iso_value, lo, hi, "%.4g")
         if imgui.button("Iso-surface"):
             iso_layer(state, ly, OPTS.iso_scalar, OPTS.iso_value)

@@ -4,10 +4,10 @@ components of a selection (all labelled, the largest, those above a size, or the
 point). Each runs as a background job on the selected layer; results are new layers."""
 from __future__ import annotations
 
-import weakref
-
 import numpy as np
 from imgui_bundle import imgui
+
+from ._util import attribute_range
 
 from algorithms.datasets import ImageData, PointCloud, RectilinearGrid, TriangleMesh, UnstructuredGrid
 
@@ -36,35 +36,10 @@ class _Opts:
 OPTS = _Opts()
 
 
-def available() -> bool:
-    try:
-        from algorithms import selection
-        return hasattr(selection, "select_points") and hasattr(selection, "select_cells")
-    except Exception:  # noqa: BLE001
-        return False
-
-
 def _scalar_names(ds) -> list[str]:
     return sorted(set(ds.point_data) | set(ds.cell_data))
 
 
-_RANGES: dict = {}
-
-
-def _range_of(ds, name):
-    """Finite range of an attribute, cached per array (the panel asks every frame: an O(N) pass each time
-    on a big cloud or volume)."""
-    arr = ds.point_data.get(name, ds.cell_data.get(name))
-    hit = _RANGES.get((id(arr), name))
-    if hit is not None and hit[0]() is arr:
-        return hit[1]
-    a = np.asarray(arr, np.float64)
-    a = a[np.isfinite(a)]
-    rng = (float(a.min()), float(a.max())) if a.size else (0.0, 1.0)
-    if len(_RANGES) > 64:
-        _RANGES.clear()
-    _RANGES[(id(arr), name)] = (weakref.ref(arr), rng)   # no reference: deleted layers' arrays are freed
-    return rng
 
 
 def select_points_layer(state, layer, scalar: str, op: str, *, value=None, lo=None, hi=None, tol=None):
@@ -127,16 +102,16 @@ def draw_selection_panel(state) -> None:
     else:
         if OPTS.scalar not in names or OPTS.for_uid != ly.uid:
             OPTS.scalar, OPTS.for_uid = names[0], ly.uid
-            OPTS.lo, OPTS.hi = _range_of(ds, OPTS.scalar)
+            OPTS.lo, OPTS.hi = attribute_range(ds, OPTS.scalar)
             OPTS.value = 0.5 * (OPTS.lo + OPTS.hi)
             OPTS.tol = 0.01 * (OPTS.hi - OPTS.lo)
         cur = names.index(OPTS.scalar)
         changed, cur = imgui.combo("attribute", cur, names)
         if changed:
             OPTS.scalar = names[cur]
-            OPTS.lo, OPTS.hi = _range_of(ds, OPTS.scalar)
+            OPTS.lo, OPTS.hi = attribute_range(ds, OPTS.scalar)
             OPTS.value = 0.5 * (OPTS.lo + OPTS.hi)
-        lo, hi = _range_of(ds, OPTS.scalar)
+        lo, hi = attribute_range(ds, OPTS.scalar)
         speed = max(hi - lo, 1e-9) / 300
         imgui.text_disabled(f"range {lo:.4g} .. {hi:.4g}")
 
