@@ -79,8 +79,7 @@ class _OSMesaLoader:
 
 
 def _osmesa() -> moderngl.Context:
-    import _moderngl  # noqa: F401  (moderngl's extension module)
-    from moderngl import mgl  # type: ignore[attr-defined]
+    from moderngl import mgl  # type: ignore[attr-defined]  (moderngl's extension module)
 
     loader = _OSMesaLoader()
     ctx = moderngl.Context.__new__(moderngl.Context)
