@@ -48,6 +48,8 @@ class RenderSettings:
     attenuate_points: bool = False
     round_points: bool = False
     sphere_variant: str = "analytic"      # analytic | texture
+    splat_primitive: str = "auto"         # disc/Gaussian splats as GL point sprites or instanced quads (auto:
+                                          # sprites whenever every splat fits the driver's point-size range)
     volume_style: str = "slices"          # grids: slices (three axis planes) | surface (boundary faces)
     sphere_texture_size: int = 128
     light_dir: tuple[float, float, float] = (0.35, 0.45, 1.0)
@@ -62,6 +64,8 @@ class RenderSettings:
             raise ValueError(f"render mode must be one of {', '.join(MODES)}, got {self.mode!r}")
         if self.shading not in SHADINGS:
             raise ValueError(f"shading must be one of {', '.join(SHADINGS)}, got {self.shading!r}")
+        if self.splat_primitive not in ("auto", "points", "quads"):
+            raise ValueError(f"splat_primitive must be auto, points or quads, got {self.splat_primitive!r}")
         if self.volume_style not in ("slices", "surface"):
             raise ValueError(f"volume_style must be slices or surface, got {self.volume_style!r}")
         if self.sphere_variant not in ("analytic", "texture"):

@@ -35,8 +35,8 @@ def sphere(n: int, seed: int = 0) -> PointCloud:
     return PointCloud(p, normals=p, radii=r)
 
 
-def fps(renderer, layer, mode, size, seconds):
-    st = RenderSettings(mode=mode)
+def fps(renderer, layer, mode, size, seconds, primitive="auto"):
+    st = RenderSettings(mode=mode, splat_primitive=primitive)
     cam = make_camera((-60, 25, 2.6), [layer], size)
     renderer.render([layer], cam, st, size)
     renderer.ctx.finish()
@@ -55,17 +55,19 @@ def main(argv=None) -> int:
     ap.add_argument("--counts", default="100000,1000000,10000000")
     ap.add_argument("--size", default="1280x720")
     ap.add_argument("--seconds", type=float, default=3.0)
+    ap.add_argument("--primitive", choices=("auto", "points", "quads"), default="auto",
+                    help="disc/Gaussian splats as point sprites or instanced quads (auto: sprites when they fit)")
     a = ap.parse_args(argv)
     size = tuple(int(x) for x in a.size.split("x"))
     counts = [int(x) for x in a.counts.split(",")]
     r = headless_renderer()
-    print(f"GL: {gl_info(r.ctx)}; size {size[0]}x{size[1]}\n")
+    print(f"GL: {gl_info(r.ctx)}; size {size[0]}x{size[1]}; splat primitive {a.primitive}\n")
     print("| splats | " + " | ".join(f"{m} fps" for m in MODES) + " | disc / points | gaussian / points |")
     print("|---:|" + "---:|" * (len(MODES) + 2))
     for n in counts:
         try:
             layer = Layer(f"sphere {n}", sphere(n))
-            res = {m: fps(r, layer, m, size, a.seconds) for m in MODES}
+            res = {m: fps(r, layer, m, size, a.seconds, a.primitive) for m in MODES}
         except MemoryError:
             print(f"| {n:,} | out of memory |")
             continue

@@ -31,16 +31,25 @@ void main() {
     if (r2 > 1.0) discard;
     if (u_n_clip > 0 && is_clipped((u_inv_view * vec4(hit, 1.0)).xyz)) discard;
     vec3 n = denom > 0.0 ? -v_normal : v_normal;   // face the viewer (two-sided)
+    // Quads lie in the disc's plane, so their rasterized depth already is the hit's depth (and the
+    // visibility offset is applied in the vertex shader): no gl_FragDepth write, which keeps the early
+    // depth test. Point sprites sit at the center's depth and write the hit's depth.
 #if defined(PASS_VIS)
+#ifdef POINT_SPRITE
     gl_FragDepth = eye_to_depth(hit - vec3(0.0, 0.0, u_eps));
+#endif
     f_color = vec4(0.0);
 #elif defined(PASS_ACCUM)
+#ifdef POINT_SPRITE
     gl_FragDepth = eye_to_depth(hit);
+#endif
     float w = exp(-0.5 * u_cutoff * u_cutoff * r2);
     f_color = vec4(v_color.rgb * w, w);
     f_normal = vec4(n * w, w);
 #else
+#ifdef POINT_SPRITE
     gl_FragDepth = eye_to_depth(hit);
+#endif
     f_color = vec4(shade(v_color.rgb, n, -rd), 1.0);
 #endif
 }

@@ -110,6 +110,7 @@ class GpuLayer:
         self.has_colors = False
         self.has_normals = False
         self.median_radius = 0.0
+        self.max_radius = 0.0
         self.texture = None
         self.volume_box = None
         ds = layer.dataset
@@ -184,6 +185,7 @@ class GpuLayer:
         n = len(pos)
         self.count = n
         self.median_radius = float(np.median(rad)) if n else 0.0
+        self.max_radius = float(np.max(rad)) if n else 0.0
         col = self._colors(ds, n, idx)
         sc = self._scalars(src, scalar, n, idx)
         if sc is None:  # a cell scalar on the points: average the incident cells

@@ -140,6 +140,8 @@ class Renderer:
         self._palette_index: dict[int, int] = {}
         self._bounds: dict[int, tuple] = {}      # uid -> (version, dataset, bounds): O(N) once per change
         self.layer_errors: dict[int, str] = {}   # uid -> why the layer was skipped (isolate_errors)
+        self.last_primitive: dict[int, str] = {}  # uid -> "points" | "quads" used for its splats last frame
+        self._max_point_size = float(ctx.info.get("GL_POINT_SIZE_RANGE", (1.0, 1.0))[1])
 
     def layer_bounds(self, layer: Layer) -> np.ndarray:
         """``layer.bounds()``, cached per layer version and dataset (not recomputed every frame)."""
@@ -261,6 +263,7 @@ class Renderer:
         view = np.asarray(cam.view_matrix(), np.float64)
         near, far = cam.near_far()
         proj = np.asarray(cam.projection_matrix(w / h), np.float64)
+        self._frame_cam, self._frame_proj, self._frame_size = cam, proj, (w, h)
         common = {
             "u_view": view, "u_proj": proj, "u_inv_proj": np.linalg.inv(proj), "u_inv_view": np.linalg.inv(view),
             "u_viewport": (float(w), float(h)), "u_ortho": bool(camera.ortho),
@@ -406,14 +409,46 @@ class Renderer:
         g.vao(prog, kind="points").render(moderngl.POINTS, vertices=g.count)
         self.ctx.disable(moderngl.PROGRAM_POINT_SIZE)
 
+    def _sprites_fit(self, ly, g, settings) -> bool:
+        """Whether every splat of the layer fits a GL point sprite this frame: its largest possible size
+        in pixels (largest radius, at the layer's nearest distance, clamped, off-axis margin) within the
+        driver's point-size range. Small splats — the usual overview — then cost one vertex each."""
+        if settings.splat_primitive == "quads":
+            return False
+        if settings.splat_primitive == "points":
+            return True
+        cam, proj, h = self._frame_cam, self._frame_proj, self._frame_size[1]
+        r = g.max_radius * settings.radius_scale
+        scale = proj[1, 1] * h / 2.0
+        if cam.ortho:
+            px, corner = r * scale, 0.0
+        else:
+            lo, hi = self.layer_bounds(ly)
+            nearest = np.clip(cam.position, lo, hi)
+            dist = float(np.linalg.norm(cam.position - nearest)) - r
+            if dist <= 1e-9:
+                return False
+            px = r * scale / dist
+            corner = float(np.hypot(1.0 / proj[0, 0], 1.0 / proj[1, 1]))   # |xy / -z| at the view's corners
+        px = min(max(px, settings.px_clamp[0]), settings.px_clamp[1])
+        return 2.0 * px * (1.0 + corner) + 2.0 <= self._max_point_size
+
     def _draw_splats(self, ly, g, settings, common, pass_define):
-        prog = self.program("splat.vert", "splat.frag", {pass_define: 1})
+        sprites = self._sprites_fit(ly, g, settings)
+        defines = {pass_define: 1, "POINT_SPRITE": 1} if sprites else {pass_define: 1}
+        prog = self.program("splat.vert", "splat.frag", defines)
         self._common(prog, common, settings)
         self._color_uniforms(prog, ly, g, settings)
         self._splat_uniforms(prog, settings)
         _set(prog, "u_eps", float(settings.gauss_eps * g.median_radius * settings.radius_scale))
         _set(prog, "u_cutoff", float(settings.gauss_cutoff))
-        g.vao(prog, self._quad).render(moderngl.TRIANGLE_STRIP, vertices=4, instances=g.count)
+        if sprites:
+            self.ctx.enable(moderngl.PROGRAM_POINT_SIZE)
+            g.vao(prog, kind="points").render(moderngl.POINTS, vertices=g.count)
+            self.ctx.disable(moderngl.PROGRAM_POINT_SIZE)
+        else:
+            g.vao(prog, self._quad).render(moderngl.TRIANGLE_STRIP, vertices=4, instances=g.count)
+        self.last_primitive[ly.uid] = "points" if sprites else "quads"
 
     def _draw_spheres(self, ly, g, settings, common):
         tex = settings.sphere_variant == "texture"

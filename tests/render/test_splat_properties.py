@@ -239,3 +239,39 @@ def test_gaussian_blends_attributes_where_discs_do_not(renderer):
     g, d = errs["gaussian"], errs["disc"]
     assert g.mean() < 0.5 * d.mean(), (g.mean(), d.mean())
     assert np.percentile(g, 99) <= 2.0, np.percentile(g, 99)
+
+
+@pytest.mark.parametrize("mode", ["disc", "gaussian"])
+def test_point_sprites_and_quads_give_the_same_image(renderer, mode):
+    """Splats drawn as GL point sprites (one vertex each) and as instanced quads ray-cast the same discs:
+    the images agree, also for big tilted splats near the corners of a wide perspective view (the
+    sprite must cover every disc's projection)."""
+    from app.api import make_camera
+    from app.scene import Layer as _L
+    rng = np.random.default_rng(5)
+    pos = rng.uniform(-1, 1, (400, 3))
+    nrm = rng.normal(size=(400, 3))
+    cloud = PointCloud(pos, nrm / np.linalg.norm(nrm, axis=1, keepdims=True), radii=rng.uniform(0.02, 0.12, 400),
+                       colors=rng.integers(0, 255, (400, 3)).astype(np.uint8))
+    layer = _L("c", cloud)
+    cam = make_camera((30, 20, 1.6), [layer], (S, S), fov=70)
+    imgs = {}
+    for prim in ("points", "quads"):
+        f = render(renderer, [layer], cam, (S, S), mode=mode, splat_primitive=prim, px_clamp=(0.5, 40))
+        assert renderer.last_primitive[layer.uid] == prim
+        imgs[prim] = f.rgb().astype(int)
+    diff = np.abs(imgs["points"] - imgs["quads"]).max(axis=-1)
+    assert (diff > 1).mean() < 0.001, (diff > 1).sum()
+
+
+def test_auto_primitive_uses_sprites_far_and_quads_close(renderer):
+    """auto: a distant view of small splats uses point sprites; flying into the cloud switches to quads."""
+    from app.api import make_camera
+    from app.scene import Layer as _L
+    cloud = sphere_cloud(20_000, seed=6)
+    layer = _L("s", cloud)
+    render(renderer, [layer], make_camera((0, 0, 3.0), [layer], (S, S)), (S, S), mode="disc")
+    assert renderer.last_primitive[layer.uid] == "points"
+    inside = Camera(position=(0, 0, 0.2), target=(0, 0, 1), up=(0, 1, 0))
+    render(renderer, [layer], inside, (S, S), mode="disc")
+    assert renderer.last_primitive[layer.uid] == "quads"
