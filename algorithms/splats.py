@@ -16,7 +16,11 @@ from .progress import CancelToken, ProgressFn, report
 
 __all__ = ["knn_radii", "pca_normals", "normals_and_radii", "splat_attributes", "mesh_vertex_radii"]
 
-_CHUNK = 200_000
+_CHUNK_NEIGHBOURS = 4_000_000   # neighbour rows per KD-tree query chunk: bounds memory and cancel latency
+
+
+def _chunk(k: int) -> int:
+    return max(1024, _CHUNK_NEIGHBOURS // (k + 1))
 
 
 def _check_points(points) -> np.ndarray:
@@ -63,10 +67,11 @@ def knn_radii(points, k: int = 8, scale: float = 1.0, *, tree: cKDTree | None = 
     k = _check_k(k, n)
     tree = tree or cKDTree(p)
     out = np.empty(n, np.float32)
-    for s in range(0, n, _CHUNK):
+    step = _chunk(k)
+    for s in range(0, n, step):
         report(progress, cancel, s / n, "splat radii")
-        d, _ = tree.query(p[s:s + _CHUNK], k=k + 1, workers=-1)
-        out[s:s + _CHUNK] = d[:, -1]
+        d, _ = tree.query(p[s:s + step], k=k + 1, workers=-1)
+        out[s:s + step] = d[:, -1]
     pos = out[out > 0]
     fill = np.median(pos) if pos.size else 0.05   # all points coincide: 1/20 of the unit box the app frames
     out[out <= 0] = fill
@@ -90,10 +95,11 @@ def pca_normals(points, k: int = 10, *, viewpoint=None, tree: cKDTree | None = N
             raise ValueError(f"pca_normals: viewpoint must be 3 finite numbers, got {viewpoint!r}")
     tree = tree or cKDTree(p)
     normals = np.empty((n, 3), np.float32)
-    for s in range(0, n, _CHUNK):
+    step = _chunk(k)
+    for s in range(0, n, step):
         report(progress, cancel, s / n, "normals")
-        _, idx = tree.query(p[s:s + _CHUNK], k=k + 1, workers=-1)
-        normals[s:s + _CHUNK] = _pca_normal(p, idx)
+        _, idx = tree.query(p[s:s + step], k=k + 1, workers=-1)
+        normals[s:s + step] = _pca_normal(p, idx)
     return _orient(normals, p, viewpoint)
 
 
@@ -126,11 +132,12 @@ def normals_and_radii(points, k_normals: int = 10, k_radii: int = 8, *, progress
     tree = cKDTree(p)
     normals = np.empty((n, 3), np.float32)
     radii = np.empty(n, np.float32)
-    for s in range(0, n, _CHUNK):
+    step = _chunk(k)
+    for s in range(0, n, step):
         report(progress, cancel, s / n, "normals and radii")
-        d, idx = tree.query(p[s:s + _CHUNK], k=k + 1, workers=-1)
-        normals[s:s + _CHUNK] = _pca_normal(p, idx[:, : kn + 1])
-        radii[s:s + _CHUNK] = d[:, kr]
+        d, idx = tree.query(p[s:s + step], k=k + 1, workers=-1)
+        normals[s:s + step] = _pca_normal(p, idx[:, : kn + 1])
+        radii[s:s + step] = d[:, kr]
     pos = radii[radii > 0]
     radii[radii <= 0] = np.median(pos) if pos.size else 0.05
     return _orient(normals, p), radii

@@ -6,7 +6,7 @@ points, connected components), logging each result layer's type and counts.
 
 ``smoke``: opens the ``--test-file`` through the drop callback (the path the file dialog and drag-and-drop
 take), clicks every render mode in the Render panel, runs "Estimate normals" from the Processing panel as a
-job and waits for its layer, starts a slow normals job (k = 256) and clicks the status bar's Cancel, then
+job and waits for its layer, starts a slow normals job (k = 256, 300k points) and clicks the status bar's Cancel, then
 saves a screenshot and exits. Results go to ``--test-log`` as JSON (see ``ViewerApp.write_log``) and are
 printed as ``scenario: ...`` lines.
 """
@@ -111,8 +111,16 @@ def _smoke(ctx, app, state, result, say):
     result["layers_after_job"] = len(state.layers)
     say(f"job done {ok} layers={len(state.layers)}")
 
-    # a slow job, cancelled from the status bar
+    # a slow job, cancelled from the status bar: normals with k = 256 on a hidden 300k-point cloud (~20 s of
+    # work here, so it is certainly still running when the click lands, on any machine this runs on)
+    from algorithms.datasets import PointCloud
     from .panels import processing
+    rng = np.random.default_rng(5)
+    big = rng.normal(size=(300_000, 3)).astype(np.float32)
+    big /= np.linalg.norm(big, axis=1, keepdims=True)
+    keep_selected = state.selected
+    state.add_layer("slow-input", PointCloud(big, normals=big, radii=np.full(len(big), 0.01, np.float32)),
+                    visible=False)
     processing.OPTS.normals_k = 256
     ctx.yield_(1)
     n2 = len(state.layers)
@@ -135,6 +143,8 @@ def _smoke(ctx, app, state, result, say):
     result["no_layer_from_cancel"] = len(state.layers) == n2
     say(f"cancelled={cancelled} layers={len(state.layers)}")
     processing.OPTS.normals_k = 10
+    state.delete_layer(n2 - 1)
+    state.selected = keep_selected
 
     # camera path: record two keys around an orbit, play back on the fake clock, save as nerfstudio json
     app.focus("Camera path")

@@ -76,6 +76,7 @@ def test_scenario_log_reports_modes_job_and_cancel(smoke_run):
     assert doc["cancelled"] is True and doc["cancel"]["state"] == "cancelled"
     assert doc["no_layer_from_cancel"] is True and doc["n_layers"] == 2
     assert doc["cancel"]["frames_drawn"] >= 3          # the window kept drawing while the job ran
+    assert doc["cancel"]["seconds_to_stop"] < 5.0      # the worker noticed the cancel within a few chunks
     assert doc["errors"] == []
     assert "scenario: cancelled=True" in out
 
