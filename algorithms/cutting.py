@@ -144,6 +144,8 @@ def point_to_cell(grid: _GridBase, a: np.ndarray) -> np.ndarray:
 def _index_for(spec, n: int, axis: str) -> int:
     if spec is None or (isinstance(spec, str) and spec == "middle"):
         return (n - 1) // 2
+    if isinstance(spec, (bool, np.bool_)):
+        raise ValueError(f"slice: index for axis {axis!r} must be an integer or 'middle', got {spec!r}")
     try:
         v = int(spec)
     except (TypeError, ValueError):

@@ -127,6 +127,8 @@ def test_slice_axis_middle_and_cells_from_points():
         slice_axis(img, "z", 5)
     with pytest.raises(ValueError):
         slice_axis(img, "w", 0)
+    with pytest.raises(ValueError, match="integer"):
+        slice_axis(img, "z", True)          # a bool is not an index
 
 
 def test_slice_two_axes_is_curve_and_time():
