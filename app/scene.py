@@ -48,8 +48,10 @@ class RenderSettings:
     attenuate_points: bool = False
     round_points: bool = False
     sphere_variant: str = "analytic"      # analytic | texture
-    splat_primitive: str = "auto"         # disc/Gaussian splats as GL point sprites or instanced quads (auto:
-                                          # sprites whenever every splat fits the driver's point-size range)
+    splat_primitive: str = "quads"        # disc/Gaussian splats as instanced quads, GL point sprites ("points")
+                                          # or "auto" (sprites whenever every splat fits the driver's point-size
+                                          # range). Quads are the default: they keep the raster depth (early z)
+                                          # and measured faster on llvmpipe at 1e5..1e7 splats (README)
     volume_style: str = "slices"          # grids: slices (three axis planes) | surface (boundary faces)
     sphere_texture_size: int = 128
     light_dir: tuple[float, float, float] = (0.35, 0.45, 1.0)

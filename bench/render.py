@@ -35,7 +35,7 @@ def sphere(n: int, seed: int = 0) -> PointCloud:
     return PointCloud(p, normals=p, radii=r)
 
 
-def fps(renderer, layer, mode, size, seconds, primitive="auto"):
+def fps(renderer, layer, mode, size, seconds, primitive="quads"):
     st = RenderSettings(mode=mode, splat_primitive=primitive)
     cam = make_camera((-60, 25, 2.6), [layer], size)
     renderer.render([layer], cam, st, size)
@@ -55,8 +55,9 @@ def main(argv=None) -> int:
     ap.add_argument("--counts", default="100000,1000000,10000000")
     ap.add_argument("--size", default="1280x720")
     ap.add_argument("--seconds", type=float, default=3.0)
-    ap.add_argument("--primitive", choices=("auto", "points", "quads"), default="auto",
-                    help="disc/Gaussian splats as point sprites or instanced quads (auto: sprites when they fit)")
+    ap.add_argument("--primitive", choices=("auto", "points", "quads"), default="quads",
+                    help="disc/Gaussian splats as instanced quads (the default), point sprites, or auto "
+                         "(sprites when they fit)")
     a = ap.parse_args(argv)
     size = tuple(int(x) for x in a.size.split("x"))
     counts = [int(x) for x in a.counts.split(",")]

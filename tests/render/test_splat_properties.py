@@ -270,8 +270,10 @@ def test_auto_primitive_uses_sprites_far_and_quads_close(renderer):
     from app.scene import Layer as _L
     cloud = sphere_cloud(20_000, seed=6)
     layer = _L("s", cloud)
-    render(renderer, [layer], make_camera((0, 0, 3.0), [layer], (S, S)), (S, S), mode="disc")
+    render(renderer, [layer], make_camera((0, 0, 3.0), [layer], (S, S)), (S, S), mode="disc", splat_primitive="auto")
     assert renderer.last_primitive[layer.uid] == "points"
     inside = Camera(position=(0, 0, 0.2), target=(0, 0, 1), up=(0, 1, 0))
-    render(renderer, [layer], inside, (S, S), mode="disc")
+    render(renderer, [layer], inside, (S, S), mode="disc", splat_primitive="auto")
     assert renderer.last_primitive[layer.uid] == "quads"
+    render(renderer, [layer], make_camera((0, 0, 3.0), [layer], (S, S)), (S, S), mode="disc")
+    assert renderer.last_primitive[layer.uid] == "quads"            # the default

@@ -38,6 +38,12 @@ def draw_render_panel(state) -> None:
         _, st.gauss_cutoff = imgui.slider_float("cutoff (sigma)", st.gauss_cutoff, 0.5, 4.0)
         _, st.gauss_eps = imgui.slider_float("epsilon", st.gauss_eps, 0.0, 10.0)
         imgui.tree_pop()
+    prims = ["quads", "points", "auto"]
+    changed, cur = imgui.combo("splat primitive", prims.index(st.splat_primitive), prims)
+    if changed:
+        st.splat_primitive = prims[cur]
+    if imgui.is_item_hovered():
+        imgui.set_tooltip("disc/Gaussian splats as instanced quads, GL point sprites, or sprites when they fit")
     _, st.point_size = imgui.slider_float("point size", st.point_size, 1.0, 16.0)
     _, st.lighting = imgui.checkbox("lighting", st.lighting)
     imgui.same_line()
