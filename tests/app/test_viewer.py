@@ -34,15 +34,7 @@ def _viewer_cmd(args):
     return base
 
 
-@pytest.fixture(scope="module")
-def smoke_run(tmp_path_factory):
-    from algorithms import io
-    from assets.surfaces import sphere_cloud
-
-    tmp = tmp_path_factory.mktemp("viewer")
-    cloud = sphere_cloud(N_POINTS, radius=1.0, seed=3)
-    cloud = cloud.replace(colors=np.tile(np.uint8(RED), (N_POINTS, 1)))
-    src = io.write(tmp / "ball.ply", cloud)
+def _run_smoke(tmp, src):
     shot, log = tmp / "shot.png", tmp / "log.json"
     env = dict(os.environ, SPLATVIEW_NO_INI="1")
     proc = subprocess.run(_viewer_cmd(["--size", f"{W}x{H}", "--test-script", "smoke", "--test-file", str(src),
@@ -54,6 +46,18 @@ def smoke_run(tmp_path_factory):
     assert proc.returncode == 0, out[-3000:]
     assert log.exists(), out[-3000:]
     return json.loads(log.read_text()), shot, out
+
+
+@pytest.fixture(scope="module")
+def smoke_run(tmp_path_factory):
+    from algorithms import io
+    from assets.surfaces import sphere_cloud
+
+    tmp = tmp_path_factory.mktemp("viewer")
+    cloud = sphere_cloud(N_POINTS, radius=1.0, seed=3)
+    cloud = cloud.replace(colors=np.tile(np.uint8(RED), (N_POINTS, 1)))
+    src = io.write(tmp / "ball.ply", cloud)
+    return _run_smoke(tmp, src)
 
 
 def test_scenario_log_reports_modes_job_and_cancel(smoke_run):
@@ -168,3 +172,37 @@ def test_camera_path_record_play_save(smoke_run):
     c0 = np.asarray(path.cameras[0][0])[:3, 3]
     c1 = np.asarray(path.cameras[-1][0])[:3, 3]
     assert abs(np.linalg.norm(c1 - c0) - cp["key_distance"]) < 1e-4
+
+
+def test_shared_bunny_modes_job_path_and_mp4(shared_data, tmp_path):
+    """The issue's acceptance run on the real Stanford bunny: open it in the viewer, switch through every
+    render mode, run normals as a job and cancel a slow one, record and replay a camera path and save it;
+    then render that path headless to MP4 and read the video back."""
+    import imageio.v2 as imageio
+    from algorithms import io
+    src = shared_data / "stanford-bunny.obj"
+    mesh = io.read(src)
+    used = np.unique(mesh.faces).size            # the file has vertices no face references: they get no splat
+    assert used < mesh.n_points
+    doc, _, out = _run_smoke(tmp_path, src)
+    assert doc.get("finished") and "exception" not in doc, doc.get("exception")
+    assert not doc.get("failed_clicks"), doc.get("failed_clicks")
+    assert [m["clicked"] for m in doc["modes"]] == ["points", "gaussian", "sphere", "mesh", "disc"]
+    for m in doc["modes"]:
+        assert m["mode"] == m["clicked"]
+        if m["mode"] == "mesh":
+            assert m["triangles"] == mesh.n_faces
+        else:                                   # splat modes splat the mesh's (referenced) vertices
+            assert m["splats"] == used
+    assert doc["job"]["state"] == "done" and doc["cancelled"] is True and doc["errors"] == []
+    cp = doc["camera_path"]
+    assert cp["saved"] is True and cp["end_at_last_key"] < 1e-6 and cp["distinct_positions"] >= 8
+
+    video = tmp_path / "bunny.mp4"
+    r = subprocess.run([sys.executable, "-m", "app", "render", str(src), "--up", "y", "--camera-path",
+                        str(tmp_path / cp["file"]), "--size", "160x120", "-o", str(video)],
+                       cwd=REPO, capture_output=True, text=True, timeout=240)
+    assert r.returncode == 0, r.stderr[-2000:]
+    frames = [f.astype(float) for f in imageio.get_reader(video)]
+    assert len(frames) == 11 and frames[0].shape[:2] == (120, 160)
+    assert np.abs(frames[0] - frames[-1]).mean() > 2.0          # the camera moved between the two keys
