@@ -251,7 +251,17 @@ def locate_in_tets(points: np.ndarray, tets: np.ndarray, q: np.ndarray, eps: flo
     ext = np.maximum(hi - lo, 1e-12)
     nper = max(1, int(round(len(tets) ** (1 / 3) / 1.5)))
     nb = np.maximum(1, np.minimum(256, np.round(nper * ext / ext.max()))).astype(np.int64)
-    inv = nb / ext
+    # bin entries = sum over tets of the bins their boxes touch; long slivers can touch thousands, so
+    # coarsen the bin grid until the index stays within a memory budget (int64 entries)
+    budget = 16 * len(tets) + 4_000_000
+    while True:
+        inv = nb / ext
+        i0 = np.clip(np.floor((bmin - lo) * inv), 0, nb - 1)
+        i1 = np.clip(np.floor((bmax - lo) * inv), 0, nb - 1)
+        entries = float(np.prod(i1 - i0 + 1, axis=1).sum())
+        if entries <= budget or nb.max() == 1:
+            break
+        nb = np.maximum(1, nb // 2)
     counts, items = _bin_tets(bmin, bmax, lo, inv, nb)
     _query_tets(q, v0, minv, counts, items, lo, inv, nb, eps, tet_out, w_out)
     return tet_out, w_out

@@ -407,3 +407,30 @@ def test_probe_structured_source():
     out = probe(sg, q)
     assert np.array_equal(out.point_data["valid"], [1, 1, 0])
     assert np.allclose(out.point_data["f"][:2], q.positions[:2].astype(float) @ [1, -1, 0.5], atol=1e-4)
+
+
+def test_locate_in_tets_overlapping_slivers_bounded_and_correct():
+    """Tets whose boxes each span most of the domain (here 60k overlapping random tets) would put ~2·10^8
+    entries into a fine bin grid; the locator coarsens its bins instead and still returns, for every
+    query, a tet that contains it (barycentric weights >= 0 reproducing the point)."""
+    import resource
+    from algorithms.probe import locate_in_tets
+    rng = np.random.default_rng(4)
+    T = 60_000
+    pts = rng.random((4 * T, 3))
+    tets = np.arange(4 * T).reshape(T, 4)
+    q = rng.random((100, 3))
+    before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    tet, w = locate_in_tets(pts, tets, q)
+    grown_mb = (resource.getrusage(resource.RUSAGE_SELF).ru_maxrss - before) / 1024
+    assert grown_mb < 300, grown_mb
+    found = tet >= 0
+    tv = pts[tets]                                                   # brute force: is q in any tet?
+    minv = np.linalg.inv(np.stack([tv[:, 1] - tv[:, 0], tv[:, 2] - tv[:, 0], tv[:, 3] - tv[:, 0]], axis=2))
+    lam = np.einsum("tij,qtj->qti", minv, q[:, None, :] - tv[None, :, 0])
+    inside = (np.minimum(1 - lam.sum(-1), lam.min(-1)) >= 1e-9).any(axis=1)
+    assert inside.mean() > 0.8
+    assert np.array_equal(found[inside], inside[inside])             # every covered point is found
+    assert np.all(w[found] >= -1e-7)
+    recon = np.einsum("nk,nkd->nd", w[found], pts[tets[tet[found]]])
+    assert np.allclose(recon, q[found], atol=1e-9)
