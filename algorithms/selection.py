@@ -9,7 +9,9 @@ criterion, and nonlocal selection by connected components.
   or of a boolean mask on an ImageData (6 / 18 / 26 neighbours)
 
 Every output carries all attributes of what it keeps, plus an index map back to the source
-(``source_index`` for points, ``source_cell`` for cells). Nothing modifies its input.
+(``source_index`` for points, ``source_cell`` for cells). Maps compose: selecting from a result that
+already has one (a selection of a selection, components of a cell selection) maps back to the first
+source, not to the intermediate. Nothing modifies its input.
 
 NaN values never satisfy a criterion (every comparison with NaN is false): a NaN point is not
 selected, a cell with a NaN vertex fails ``'all'`` and ``'center'`` and passes ``'any'`` only through
@@ -101,14 +103,23 @@ def _flat_cell_data(ds, time_index=None) -> dict:
     return dict(ds.cell_data)
 
 
+def _composed(ds_data: dict, key: str, ids: np.ndarray) -> np.ndarray:
+    """``ids`` mapped through the input's own index map ``key`` when it has one (chained selections)."""
+    prev = ds_data.get(key)
+    if prev is not None and np.ndim(prev) == 1 and np.issubdtype(np.asarray(prev).dtype, np.integer):
+        return np.asarray(prev, np.int64)[ids]
+    return ids
+
+
 def _points_out(ds, idx: np.ndarray, time_index=None, extra: dict | None = None) -> PointCloud:
     idx = np.asarray(idx, np.int64)
     if isinstance(ds, PointCloud):
         pc = ds.subset(idx)
-        return pc.replace(point_data={**pc.point_data, **(extra or {}), "source_index": idx})
+        return pc.replace(point_data={**pc.point_data, **(extra or {}),
+                                      "source_index": _composed(ds.point_data, "source_index", idx)})
     pd = {k: v[idx] for k, v in _flat_point_data(ds, time_index).items()}
     pd.update(extra or {})
-    pd["source_index"] = idx
+    pd["source_index"] = _composed(ds.point_data, "source_index", idx) if not isinstance(ds, _GridBase) else idx
     return PointCloud(ds.points[idx], point_data=pd)
 
 
@@ -280,9 +291,10 @@ def _cell_mask_blocks(ds, kind, a, lo, hi, criterion, blocks):
 
 def subset_cells(ds, cell_ids: np.ndarray, extra_cell_data: dict | None = None):
     """The cells ``cell_ids`` of a TriangleMesh / UnstructuredGrid (points compacted, attributes
-    kept, ``source_cell`` added unless present in ``extra_cell_data``)."""
+    kept, ``source_cell`` added unless present in ``extra_cell_data``; composed with the input's own
+    ``source_cell`` when it has one)."""
     ids = np.asarray(cell_ids, np.int64)
-    extra = {"source_cell": ids, **(extra_cell_data or {})}
+    extra = {"source_cell": _composed(ds.cell_data, "source_cell", ids), **(extra_cell_data or {})}
     if isinstance(ds, TriangleMesh):
         faces = ds.faces[ids]
         used, inv = np.unique(faces.reshape(-1), return_inverse=True)

@@ -250,3 +250,25 @@ def test_ct_isosurface_500(shared_data):
     assert cnt.max() <= 2  # manifold edges
     assert (cnt == 1).mean() < 0.02  # closed except where the skin meets the volume border
     assert np.abs(m.point_data[img.default_scalar()] - 500).max() < 1e-2
+
+
+def test_index_maps_compose_through_chained_selections():
+    """Components of a cell selection, and a point selection of a point selection, map back to the first
+    source: every kept cell's ``source_cell`` is a source cell whose centre is inside the kept box, and
+    every point's ``source_index`` points at the same position in the original cloud."""
+    img = _blocks_volume()
+    sel = select_cells(img, "m", lo=0.5)
+    seeded = connected_components(sel, "face", "seed", seed_point=(9.0, 9.0, 6.5))
+    src = seeded.cell_data["source_cell"]
+    box2 = np.zeros(tuple(d - 1 for d in img.dims), bool)
+    box2[8:10, 7:11, 5:8] = True
+    expected = np.flatnonzero(box2.reshape(-1, order="F"))          # flat cell ids, x fastest
+    assert np.array_equal(np.sort(src), expected)
+
+    rng = np.random.default_rng(2)
+    pos = rng.random((500, 3)).astype(np.float32)
+    cloud = PointCloud(pos, point_data={"h": pos[:, 2].astype(np.float32)})
+    once = select_points(cloud, "h", ">=", 0.5)
+    twice = select_points(once, "h", "<=", 0.75)
+    assert np.array_equal(pos[twice.point_data["source_index"]], twice.positions)
+    assert np.all((pos[twice.point_data["source_index"], 2] >= 0.5) & (pos[twice.point_data["source_index"], 2] <= 0.75))
