@@ -128,6 +128,9 @@ def draw_legend(img: np.ndarray, cmap: str, rng, title: str | None = None) -> np
     if title:
         d.text((x0 - 10, y0 - 20), str(title)[:16], fill=fg)
     out = np.asarray(pil)
-    if img.shape[2] == 4:
-        out = np.concatenate([out, img[:, :, 3:]], axis=2)
+    if img.shape[2] == 4:            # the legend is opaque where it was drawn
+        a = img[:, :, 3].copy()
+        a[np.any(out != img[:, :, :3], axis=2)] = 255
+        a[y0 - 1:y0 + bar_h + 1, x0 - 1:x0 + bar_w + 1] = 255
+        out = np.concatenate([out, a[:, :, None]], axis=2)
     return out

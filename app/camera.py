@@ -198,21 +198,31 @@ class Camera:
         m[:3, 3] = self.position
         return m
 
+    def _ortho_backoff(self) -> float:
+        """Orthographic views only: how far the view's origin moves back along the view axis so that the
+        whole scene lies in front of the near plane (in ortho the distance is a zoom, never a cut)."""
+        if not self.ortho or self.scene_bounds is None or self.near is not None:
+            return 0.0
+        c, r = bounding_sphere(self.scene_bounds)
+        depth = float(np.dot(c - self.position, self.forward))
+        return max(0.0, 1.02 * r - depth + 1e-3 * max(r, 1e-9))
+
     def view_matrix(self, dtype=np.float32) -> np.ndarray:
         """World-to-camera 4x4 (float32 unless ``dtype`` says otherwise; ``v_cam = V @ p``)."""
         R = self.rotation()
         m = np.eye(4)
         m[:3, :3] = R.T
-        m[:3, 3] = -R.T @ self.position
+        m[:3, 3] = -R.T @ (self.position - self._ortho_backoff() * self.forward)
         return m.astype(dtype)
 
     def near_far(self) -> tuple[float, float]:
         """Clip distances: explicit ones, else from ``scene_bounds`` (the bounding sphere's extent along the
-        view axis, with slack), else from the target distance."""
+        view axis, with slack), else from the target distance. Orthographic views measure them from the
+        view origin of :meth:`view_matrix`, moved back when the camera sits inside the scene."""
         d = self.distance
         if self.scene_bounds is not None:
             c, r = bounding_sphere(self.scene_bounds)
-            depth = float(np.dot(c - self.position, self.forward))
+            depth = float(np.dot(c - self.position, self.forward)) + self._ortho_backoff()
             far = depth + 1.01 * r
             near = depth - 1.01 * r
             far = max(far, 1e-3 * r)

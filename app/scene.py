@@ -88,10 +88,26 @@ class RenderSettings:
                              f"{self.edl_radius}, {self.edl_strength}")
         if len(self.clip_planes) > 6:
             raise ValueError("at most 6 clip planes")
+        check_scalar_range(self.scalar_range)
         return self
 
     def copy(self, **kw) -> "RenderSettings":
         return replace(self, **kw)
+
+
+def check_scalar_range(rng, what: str = "scalar range") -> None:
+    """An explicit color-map range: two finite numbers lo < hi (None = automatic)."""
+    if rng is None:
+        return
+    try:
+        lo, hi = (float(x) for x in rng)
+    except (TypeError, ValueError):
+        raise ValueError(f"{what} must be two numbers lo,hi, got {rng!r}") from None
+    if not (np.isfinite(lo) and np.isfinite(hi)):
+        raise ValueError(f"{what} must be finite, got {lo}, {hi}")
+    if not lo < hi:
+        raise ValueError(f"{what} needs lo < hi, got {lo}, {hi} (for a reversed color map use its '_r' "
+                         f"variant, e.g. viridis_r)")
 
 
 @dataclass(eq=False)
@@ -122,6 +138,7 @@ class Layer:
             raise TypeError(f"Layer {self.name!r}: expected a dataset, got {type(self.dataset).__name__}")
         if self.mode is not None and self.mode not in MODES:
             raise ValueError(f"render mode must be one of {', '.join(MODES)}, got {self.mode!r}")
+        check_scalar_range(self.scalar_range, f"layer {self.name!r}: scalar range")
 
     def touch(self) -> None:
         """Mark the dataset or its display arrays as changed (GPU buffers are rebuilt)."""

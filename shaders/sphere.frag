@@ -28,13 +28,13 @@ void main() {
 #else
     vec3 ro, rd;
     view_ray(gl_FragCoord.xy, ro, rd);
-    vec3 oc = ro - v_center;
-    float b = dot(oc, rd);
-    float cc = dot(oc, oc) - v_radius * v_radius;
-    float disc = b * b - cc;
+    // intersect from the ray's closest approach to the center: |oc|^2 - R^2 from a far origin would
+    // cancel catastrophically in float (small spheres seen from far, and ortho views from far back)
+    float t0 = dot(v_center - ro, rd);
+    vec3 oc = ro + t0 * rd - v_center;              // perpendicular offset of the ray from the center
+    float disc = v_radius * v_radius - dot(oc, oc);
     if (disc < 0.0) discard;
-    float t = -b - sqrt(disc);
-    vec3 hit = ro + t * rd;
+    vec3 hit = ro + (t0 - sqrt(disc)) * rd;
     if (u_n_clip > 0 && is_clipped((u_inv_view * vec4(hit, 1.0)).xyz)) discard;
     vec3 n = (hit - v_center) / v_radius;
     gl_FragDepth = eye_to_depth(hit);

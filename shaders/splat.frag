@@ -1,7 +1,7 @@
 // splat.frag — ray–disc intersection for surfel splats. Defines select the pass:
 //   PASS_DISC   opaque Phong-lit disc writing the true depth of the ray–disc hit
 //   PASS_VIS    Gaussian visibility pass: depth only, pushed back by u_eps in eye space
-//   PASS_ACCUM  Gaussian accumulation: (w*color, w) and (w*normal, w) under a truncated Gaussian
+//   PASS_ACCUM  Gaussian accumulation: (w*color, w) and (w*normal, w*z_eye) under a truncated Gaussian
 #include "common.glsl"
 #include "lighting.glsl"
 #include "clip.glsl"
@@ -45,7 +45,7 @@ void main() {
 #endif
     float w = exp(-0.5 * u_cutoff * u_cutoff * r2);
     f_color = vec4(v_color.rgb * w, w);
-    f_normal = vec4(n * w, w);
+    f_normal = vec4(n * w, w * hit.z);             // alpha: w * eye depth, for the unbiased depth of pass 3
 #else
 #ifdef POINT_SPRITE
     gl_FragDepth = eye_to_depth(hit);

@@ -89,18 +89,34 @@ class _Target:
 
 
 class Frame:
-    """The result of one render: read back as numpy arrays (origin at the top-left)."""
+    """The result of one render: read back as numpy arrays (origin at the top-left).
 
-    def __init__(self, renderer: "Renderer", target: _Target, view, proj, near, far, ortho, legend=None):
+    A Frame reads the renderer's framebuffer, which the next render overwrites: read what you need
+    (``rgb()``, ``depth()``) before rendering again; a stale Frame raises instead of returning another
+    image."""
+
+    def __init__(self, renderer: "Renderer", target: _Target, view, proj, near, far, ortho, legend=None,
+                 serial: int = 0):
         self.renderer, self.target = renderer, target
         self.view, self.proj, self.near, self.far, self.ortho = view, proj, near, far, ortho
         self.legend = legend
+        self.serial = serial
 
     @property
     def size(self):
         return self.target.size
 
+    @property
+    def stale(self) -> bool:
+        return self.serial != self.renderer.render_serial
+
+    def _check(self) -> None:
+        if self.stale:
+            raise RuntimeError("this Frame was overwritten by a later render: read its pixels (rgb(), depth()) "
+                               "before rendering again, or use render_image(), which returns an array")
+
     def rgba(self) -> np.ndarray:
+        self._check()
         w, h = self.target.size
         data = self.target.fbo.read(components=4, alignment=1)
         return np.frombuffer(data, np.uint8).reshape(h, w, 4)[::-1].copy()
@@ -110,6 +126,7 @@ class Frame:
 
     def depth(self) -> np.ndarray:
         """Window depth in [0, 1] (1 = background), (H, W) float32, top row first."""
+        self._check()
         w, h = self.target.size
         data = self.target.depth.read(alignment=1)
         return np.frombuffer(data, np.float32).reshape(h, w)[::-1].copy()
@@ -137,6 +154,7 @@ class Renderer:
         self._fs_vaos: dict[int, moderngl.VertexArray] = {}
         self._bbox_buf = None
         self.last_stats: dict = {}
+        self.render_serial = 0              # counts renders: a Frame of an earlier one is stale
         self._palette_index: dict[int, int] = {}
         self._bounds: dict[int, tuple] = {}      # uid -> (version, dataset, bounds): O(N) once per change
         self.layer_errors: dict[int, str] = {}   # uid -> why the layer was skipped (isolate_errors)
@@ -196,6 +214,8 @@ class Renderer:
             tex = self.t.texture((size, size), 4, np.ascontiguousarray(data).tobytes(), dtype="f4")
             tex.filter = (moderngl.LINEAR, moderngl.LINEAR)
             tex.repeat_x = tex.repeat_y = False
+            while len(self._sphere_tex) >= 4:          # a light or material being dragged: keep the last few
+                self.t.release(self._sphere_tex.pop(next(iter(self._sphere_tex))))
             self._sphere_tex[key] = tex
         return tex
 
@@ -249,6 +269,7 @@ class Renderer:
         """Draw ``layers``. With ``isolate_errors`` (the viewer) a layer whose data cannot be drawn is skipped
         and its error kept in ``layer_errors[uid]``; otherwise the error propagates (scripts, CLI)."""
         settings.validate()
+        self.render_serial += 1
         self.layer_errors: dict[int, str] = {}
         w, h = int(size[0]), int(size[1])
         if not (1 <= w <= 8192 and 1 <= h <= 8192):
@@ -276,7 +297,7 @@ class Renderer:
         target.fbo.use()
         ctx.viewport = (0, 0, w, h)
         bg = tuple(settings.background)
-        target.fbo.clear(bg[0], bg[1], bg[2], 1.0, depth=1.0)
+        target.fbo.clear(bg[0], bg[1], bg[2], 0.0, depth=1.0)     # alpha = coverage (every pass writes 1)
         ctx.enable(moderngl.DEPTH_TEST)
         ctx.disable(moderngl.BLEND | moderngl.CULL_FACE)
         ctx.depth_func = "<"
@@ -284,6 +305,7 @@ class Renderer:
         legend = None
         gaussians = []
         self._palette_index = {ly.uid: i for i, ly in enumerate(layers)}   # default colors by list position
+        items = []
         for ly in visible:
             try:
                 mode = ly.effective_mode(settings)
@@ -292,7 +314,15 @@ class Renderer:
                 family = mode if mode in ("mesh", "slices", "surface") else "splats"
                 if mode == "sphere" and ly.as_spheres and isinstance(ly.dataset, PointCloud):
                     family = "spheres"         # other modes of such a layer splat surfels (with normals)
-                g = self._gpu_layer(ly, family, settings)
+                items.append((ly, mode, self._gpu_layer(ly, family, settings)))
+            except Exception as exc:  # noqa: BLE001 - see below
+                if not isolate_errors:
+                    raise
+                text = str(exc).strip()
+                self.layer_errors[ly.uid] = f"{type(exc).__name__}: {text.splitlines()[0] if text else ''}"
+        self._shared_ranges = self._scalar_ranges(items, settings)
+        for ly, mode, g in items:
+            try:
                 if g.has_scalar and legend is None:
                     legend = (ly.colormap or settings.colormap, self._range(ly, g, settings), ly.scalar or settings.scalar)
                 if mode == "gaussian":
@@ -330,11 +360,30 @@ class Renderer:
             self._edl(target, settings, common, near, far)
         ctx.disable(moderngl.DEPTH_TEST | moderngl.BLEND)
         self.last_stats = stats
-        return Frame(self, target, view, proj, near, far, bool(camera.ortho), legend if settings.legend else None)
+        return Frame(self, target, view, proj, near, far, bool(camera.ortho), legend if settings.legend else None,
+                     serial=self.render_serial)
 
     # ------------------------------------------------------------------ passes
+    def _scalar_ranges(self, items, settings) -> dict:
+        """Auto scalar range per scalar name, the union over every layer colored by it, so that one
+        legend holds for all of them (layers with their own range, or a uniform color, keep out)."""
+        out: dict = {}
+        if settings.scalar_range is not None or settings.color is not None:
+            return out
+        for ly, _, g in items:
+            if not g.has_scalar or ly.scalar_range is not None or ly.color is not None or g.scalar_range is None:
+                continue
+            name = ly.scalar or settings.scalar
+            lo, hi = (float(x) for x in g.scalar_range)
+            if name in out:
+                lo, hi = min(lo, out[name][0]), max(hi, out[name][1])
+            out[name] = (lo, hi)
+        return out
+
     def _range(self, ly, g, settings):
-        return ly.scalar_range or settings.scalar_range or g.scalar_range
+        if ly.scalar_range or settings.scalar_range:
+            return ly.scalar_range or settings.scalar_range
+        return getattr(self, "_shared_ranges", {}).get(ly.scalar or settings.scalar) or g.scalar_range
 
     def _color_uniforms(self, prog, ly: Layer, g: GpuLayer, settings: RenderSettings):
         if settings.color is not None or ly.color is not None:
@@ -482,7 +531,8 @@ class Renderer:
         ctx.disable(moderngl.BLEND)
         # pass 3: normalization + deferred shading into the main target
         target.fbo.use()
-        ctx.disable(moderngl.DEPTH_TEST)
+        ctx.enable(moderngl.DEPTH_TEST)
+        ctx.depth_func = "1"             # always: write the splats' mean depth where they were accumulated
         prog = self.program("fullscreen.vert", "gauss_normalize.frag")
         self._common(prog, common, settings)
         c_tex.use(location=3)
