@@ -211,8 +211,8 @@ class CameraPath:
 
     def __post_init__(self):
         self.fps = float(self.fps)
-        if not (math.isfinite(self.fps) and self.fps > 0):
-            raise ValueError(f"CameraPath.fps: must be > 0, got {self.fps}")
+        if not (math.isfinite(self.fps) and 1e-3 <= self.fps <= 1000):
+            raise ValueError(f"CameraPath.fps: must be in [0.001, 1000] frames per second, got {self.fps}")
         for nm in ("render_width", "render_height"):
             v = getattr(self, nm)
             if isinstance(v, bool) or int(v) != v or int(v) < 1:
@@ -483,8 +483,8 @@ def orbit_path(bounds, frames: int = 120, elevation: float = 20.0, distance: flo
         raise ValueError(f"orbit_path: elevation must be in [-90, 90] degrees, got {elevation}")
     if not float(distance) > 0:
         raise ValueError(f"orbit_path: distance must be > 0 radii, got {distance}")
-    if not (math.isfinite(float(fps)) and float(fps) > 0):
-        raise ValueError(f"orbit_path: fps must be > 0, got {fps}")
+    if not (math.isfinite(float(fps)) and 1e-3 <= float(fps) <= 1000):
+        raise ValueError(f"orbit_path: fps must be in [0.001, 1000], got {fps}")
     w, h = (int(x) for x in size)
     bounding_sphere(bounds)  # validates
     R = up_rotation(up)

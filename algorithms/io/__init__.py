@@ -57,6 +57,8 @@ def read(path, **options) -> Dataset:
         raise DatasetError(f"{path}: {what} (readable: {', '.join(sorted(READERS))})")
     if not path.exists():
         raise DatasetError(f"{path}: no such file")
+    if not path.is_file():         # a FIFO, socket or device would block or never end
+        raise DatasetError(f"{path}: not a regular file")
     try:
         return reader(path, **options)
     except DatasetError:
@@ -83,6 +85,43 @@ def write(path, dataset: Dataset, **options) -> Path:
         raise DatasetError(f"{path}: expected a dataset, got {type(dataset).__name__}")
     writer(path, dataset, **options)
     return path
+
+
+# what each writable extension can hold, by result kind: "points" (PointCloud), "surface" (TriangleMesh),
+# "cells" (UnstructuredGrid with volume / mixed cells), "image", "rectilinear", "structured"
+_HOLDS = {
+    ".ply": {"points", "surface"}, ".obj": {"points", "surface"}, ".off": {"points", "surface"},
+    ".stl": {"surface"}, ".xyz": {"points", "surface"}, ".vtp": {"points", "surface"},
+    ".vtu": {"points", "surface", "cells"}, ".vti": {"image"}, ".nrrd": {"image"}, ".nii": {"image"},
+    ".nii.gz": {"image"}, ".mhd": {"image"}, ".mha": {"image"}, ".raw": {"image"},
+    ".vtr": {"rectilinear"}, ".vts": {"structured"},
+}
+_KIND_NAMES = {"points": "a point cloud", "surface": "a triangle mesh", "cells": "an unstructured grid of cells",
+               "image": "image data (a uniform grid)", "rectilinear": "a rectilinear grid",
+               "structured": "a structured grid"}
+
+
+def kind_of(ds) -> str:
+    """The ``check_output`` kind of a dataset."""
+    from ..datasets import ImageData, PointCloud, RectilinearGrid, StructuredGrid, TriangleMesh
+    for cls, k in ((PointCloud, "points"), (TriangleMesh, "surface"), (ImageData, "image"),
+                   (RectilinearGrid, "rectilinear"), (StructuredGrid, "structured")):
+        if isinstance(ds, cls):
+            return k
+    return "cells"
+
+
+def check_output(path, kind: str) -> None:
+    """Before a long computation: raise DatasetError when ``path``'s format cannot hold a result of
+    ``kind`` (see ``_HOLDS``), naming the formats that can. Unknown extensions are left to :func:`write`."""
+    path = Path(path)
+    ext = _ext(path, WRITERS)
+    holds = _HOLDS.get(ext)
+    if holds is None or kind in holds:
+        return
+    fits = [e for e, h in _HOLDS.items() if kind in h]
+    raise DatasetError(f"{path}: the result will be {_KIND_NAMES.get(kind, kind)}, which {ext} cannot store "
+                       f"(use {', '.join(fits)})")
 
 
 def readable_extensions() -> list[str]:

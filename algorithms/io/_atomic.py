@@ -26,7 +26,8 @@ def atomic_write(path, mode: str = "wb"):
         from ..datasets import DatasetError
         raise DatasetError(f"{path}: folder {folder} does not exist")
     try:
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=folder)
+        # a short name: ".<target>.XXXX.tmp" could exceed the 255-byte name limit for a long target name
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name[:40]}.", suffix=".tmp", dir=folder)
     except OSError as exc:
         from ..datasets import DatasetError
         raise DatasetError(f"{path}: cannot write in folder {folder} ({exc.strerror or exc})") from None
@@ -37,6 +38,11 @@ def atomic_write(path, mode: str = "wb"):
             os.fsync(f.fileno())
         os.chmod(tmp, _target_mode(path))      # mkstemp makes 0600 files; give the usual permissions
         os.replace(tmp, path)
+    except OSError as exc:                     # disk full, quota, file size limit: name the target
+        with contextlib.suppress(OSError):
+            os.unlink(tmp)
+        from ..datasets import DatasetError
+        raise DatasetError(f"{path}: write failed ({exc.strerror or exc}); the target was left as it was") from None
     except BaseException:
         with contextlib.suppress(OSError):
             os.unlink(tmp)

@@ -19,6 +19,15 @@ def check_alloc(path, what: str, count: int, itemsize: int, available: int | Non
                            f"but only {available} bytes remain in the file")
 
 
+def _grid_formats(ds) -> str:
+    from ..datasets import ImageData, RectilinearGrid
+    if isinstance(ds, ImageData):
+        return ".vti, .nrrd, .nii or .mhd"
+    if isinstance(ds, RectilinearGrid):
+        return ".vtr"
+    return ".vts"
+
+
 def points_or_surface(path, ds, fmt: str, *, faces: bool = True):
     """The dataset as the writer of a point / surface format ``fmt`` can store it, or a
     :class:`DatasetError` when writing would silently drop structure: a PointCloud or TriangleMesh
@@ -31,7 +40,7 @@ def points_or_surface(path, ds, fmt: str, *, faces: bool = True):
         return ds
     if isinstance(ds, _GridBase):
         raise DatasetError(f"{path}: {fmt} stores {'point clouds and triangle meshes' if faces else 'points'}; this {type(ds).__name__} "
-                           f"with dims {ds.dims} would lose its grid (write .vti, .nrrd, .nii, .mhd, .vtr or .vts)")
+                           f"with dims {ds.dims} would lose its grid (write {_grid_formats(ds)})")
     if isinstance(ds, UnstructuredGrid):
         if ds.n_cells == 0:
             return PointCloud(ds.points, point_data=ds.point_data)

@@ -182,7 +182,8 @@ def read_metaimage(path, **_ignored):
         files = [(path.parent / v, 0)]
     for fname, _ in files:
         if not fname.is_file():
-            raise fail(path, f"data file {fname} (ElementDataFile on line {ln}) does not exist")
+            what = "is not a regular file" if fname.exists() else "does not exist"
+            raise fail(path, f"data file {fname} (ElementDataFile on line {ln}) {what}")
     if count % len(files):
         raise fail(path, f"{count} elements cannot be split evenly over {len(files)} data files")
     per = count // len(files)

@@ -326,8 +326,10 @@ def read_nrrd(path, oblique: str = "norms", **_ignored):
         if len(vec) != 1 or vec[0] is None:
             raise fail(path, f"line {ln}: space origin: expected one '(x,y,z)' vector")
         o = np.array(vec[0][:3], float)
+        if np.isinf(o).any():
+            raise fail(path, f"line {ln}: space origin: infinite component in {v.strip()!r}")
         if not np.isfinite(o).all():
-            origin[:len(o)] = np.nan_to_num(o)
+            origin[:len(o)] = np.nan_to_num(o)   # nan = unknown component: 0
         else:
             origin[:len(o)] = o
     elif amins is not None:
@@ -468,7 +470,8 @@ def _data_files(path: Path, h: _Header) -> list[tuple[Path, int]]:
         p = Path(nm)
         p = p if p.is_absolute() else base / p
         if not p.is_file():
-            raise fail(path, f"data file {p} (named on line {ln}) does not exist")
+            what = "is not a regular file" if p.exists() else "does not exist"
+            raise fail(path, f"data file {p} (named on line {ln}) {what}")
         out.append((p, 0))
     return out
 

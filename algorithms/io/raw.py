@@ -155,6 +155,8 @@ def read_block(path, fname, start: int, need: int, encoding: str = "raw", *, ski
         raise fail(path, f"data file {fname} does not exist")
     if fname.is_dir():
         raise fail(path, f"data file {fname} is a directory")
+    if not fname.is_file():
+        raise fail(path, f"data file {fname} is not a regular file")
     size = fname.stat().st_size
     with open(fname, "rb") as f:
         if start > size:

@@ -136,6 +136,12 @@ class _File:
                 vals = np.array(text, dtype=np.float64 if dt.kind == "f" else np.int64)
             except (ValueError, OverflowError) as exc:
                 raise fail(path, f"{where}: bad ascii value ({exc})") from None
+            if dt.kind in "iu" and vals.size:
+                info = np.iinfo(dt)
+                bad = (vals < info.min) | (vals > info.max)
+                if bad.any():
+                    raise fail(path, f"{where}: ascii value {int(vals[bad][0])} does not fit {dt.name} "
+                                     f"[{info.min}, {info.max}]")
             a = vals.astype(dt.newbyteorder("="))
         elif fmt == "binary":
             a = self._decode_base64(where, (el.text or ""), dt, expect)

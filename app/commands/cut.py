@@ -13,7 +13,7 @@ import sys
 import numpy as np
 
 from algorithms import io
-from algorithms.datasets import DatasetError, _GridBase
+from algorithms.datasets import DatasetError, TriangleMesh, _GridBase
 
 from ._common import TerminalProgress, parse_floats, read_dataset
 
@@ -110,6 +110,17 @@ def run(args) -> int:
     from algorithms.probe import probe
 
     ds = read_dataset(args.input)
+    target = read_dataset(args.probe) if args.probe is not None else None
+    if args.brick is not None or args.slice is not None:
+        kind = io.kind_of(ds)
+    elif target is not None:
+        kind = io.kind_of(target)
+    else:     # contours: surfaces of volumes, curves (line cells) of surfaces
+        from algorithms.datasets import CellType, UnstructuredGrid
+        flat = isinstance(ds, TriangleMesh) or (isinstance(ds, UnstructuredGrid) and not np.isin(
+            ds.cell_types, (CellType.TETRA, CellType.HEXAHEDRON)).any())
+        kind = "cells" if flat else "surface"
+    io.check_output(args.output, kind)         # before the work, not after it
     bar = TerminalProgress("cut")
     fn = None
     if args.brick is not None or args.slice is not None:
@@ -120,8 +131,7 @@ def run(args) -> int:
             out = cutting.extract_brick(ds, *ext, stride=stride, clamp=args.clamp)
         else:
             out = cutting.slice_axes(ds, args.slice)
-    elif args.probe is not None:
-        target = read_dataset(args.probe)
+    elif target is not None:
         out = probe(ds, target, at=args.at, time_index=args.time, progress=bar)
     elif args.iso is not None:
         out = isosurface(ds, args.scalar, args.iso, time_index=args.time, progress=bar)

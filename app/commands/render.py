@@ -141,6 +141,9 @@ def _render_path(args, layers, settings, renderer) -> int:
     size = args.size or (cp.render_width, cp.render_height)
     out = Path(args.output)
     video = out.suffix.lower() in (".mp4", ".gif")
+    if not video and out.suffix and not out.is_dir():
+        raise CLIError(f"{out}: a camera path renders to a folder (no extension), OUT.mp4 or OUT.gif; "
+                       f"{out.suffix!r} is none of these")
     if not video:
         out.mkdir(parents=True, exist_ok=True)
     bar = TerminalProgress("render")
@@ -200,6 +203,7 @@ def _thumbnails(args, settings) -> int:
             print(f"wrote {target}")
         except Exception as exc:  # noqa: BLE001 - one bad file must not stop the batch
             failed += 1
-            print(f"splatview: error: {f}: {str(exc).splitlines()[0] if str(exc) else type(exc).__name__}",
+            msg = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+            print(f"splatview: error: {msg if msg.startswith(str(f)) else f'{f}: {msg}'}",
                   file=__import__("sys").stderr)
     return 1 if failed else 0

@@ -103,9 +103,11 @@ def run(args) -> int:
     ds = read_dataset(args.input)
     lo, hi = (args.min, None) if args.min is not None else (None, args.max) if args.max is not None \
         else args.range or (None, None)
-    bar = TerminalProgress("select")
     if args.approx is not None or args.gradient is not None:
         args.points = True
+    io.check_output(args.output, "points" if args.points else
+                    "surface" if isinstance(ds, TriangleMesh) else "cells")    # before the work
+    bar = TerminalProgress("select")
     if args.approx is not None and args.tol is None:
         raise DatasetError("--approx needs --tol T (the accepted distance from the value)")
     if args.points:
@@ -141,7 +143,16 @@ def run(args) -> int:
         a = np.asarray(ds.attribute(name)[1], np.float64)
         fin = a[np.isfinite(a)]
         rng = f"[{fin.min():.6g}, {fin.max():.6g}]" if fin.size else "no finite values"
-        crit = f"value >= {lo:g}" if hi is None else f"value <= {hi:g}" if lo is None else f"{lo:g} <= value <= {hi:g}"
+        if args.gradient is not None:
+            crit = f"|gradient| >= {args.gradient:g}"
+        elif args.approx is not None:
+            crit = f"|value - {args.approx:g}| <= {args.tol:g}"
+        elif hi is None:
+            crit = f"value >= {lo:g}"
+        elif lo is None:
+            crit = f"value <= {hi:g}"
+        else:
+            crit = f"{lo:g} <= value <= {hi:g}"
         print(f"splatview: note: nothing selected: {name!r} ranges over {rng}; no "
               f"{'point' if args.points else 'cell'} meets {crit}"
               + ("" if args.points or args.components is None else " (or the components filter removed all)"),

@@ -3,6 +3,7 @@ known contents, atomic writes and the real data sets from ../shared/data."""
 from __future__ import annotations
 
 import os
+import re
 import time
 
 import numpy as np
@@ -315,7 +316,7 @@ def test_failed_write_leaves_target_untouched(tmp_path, ext, opts, monkeypatch):
     import algorithms.io._atomic as atomic_mod
     real = os.fdopen
     monkeypatch.setattr(atomic_mod.os, "fdopen", lambda *a, **k: _FailingFile(real(*a, **k)))
-    with pytest.raises(OSError, match="No space"):
+    with pytest.raises(DatasetError, match=f"keep{re.escape(ext)}: write failed .No space"):
         io.write(target, m, **opts)
     monkeypatch.undo()
     assert target.read_bytes() == b"old contents"
@@ -337,7 +338,7 @@ def test_unstorable_attribute_fails_atomically(tmp_path, monkeypatch):
         raise OSError("no space left on device")
 
     monkeypatch.setattr(ply_mod, "_write_body", half)
-    with pytest.raises(OSError):
+    with pytest.raises(DatasetError, match="keep.ply: write failed"):
         io.write(target, _cloud(10))
     assert target.read_bytes() == b"old"
     assert sorted(os.listdir(tmp_path)) == ["keep.ply"]

@@ -75,6 +75,9 @@ def test_arcball_keeps_distance_and_undoes():
 
 def test_orbit_path_rejects_bad_fps():
     from app.camera_path import orbit_path
-    for fps in (0, -1, float("nan")):
-        with pytest.raises(ValueError, match="fps must be > 0"):
+    from app.camera_path import CameraPath
+    for fps in (0, -1, float("nan"), 1e-8, 1e6):
+        with pytest.raises(ValueError, match=r"fps must be in \[0.001, 1000\]"):
             orbit_path(B, frames=4, fps=fps)
+        with pytest.raises(ValueError, match=r"fps: must be in \[0.001, 1000\]"):
+            CameraPath(fps=fps)

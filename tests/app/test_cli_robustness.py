@@ -46,7 +46,7 @@ def _fails(argv, capsys, fragment, code=1):
     (["--brick", "0:3,0:3,0:3,0"], "stride must be a positive integer"),
 ])
 def test_cut_absurd_parameters(vol, tmp_path, capsys, args, fragment):
-    out = tmp_path / "o.ply"
+    out = tmp_path / ("o.vti" if "--brick" in args else "o.ply")
     _fails(["cut", vol, "-o", out] + args, capsys, fragment)
     assert not out.exists()
 
@@ -70,7 +70,8 @@ def test_cut_missing_the_volume_writes_an_empty_mesh_and_says_why(vol, tmp_path,
 
 def test_mesh_cut_to_ply_refuses_to_drop_the_lines(tri, tmp_path, capsys):
     out = tmp_path / "c.ply"
-    _fails(["cut", tri, "-o", out, "--plane", "1,0,0,-0.5"], capsys, "write .vtu to keep them")
+    # refused before cutting: the curves are line cells, which PLY cannot hold
+    _fails(["cut", tri, "-o", out, "--plane", "1,0,0,-0.5"], capsys, "which .ply cannot store (use .vtu)")
     assert not out.exists()
     ok = tmp_path / "c.vtu"
     assert main(["cut", str(tri), "-o", str(ok), "--plane", "1,0,0,-0.5"]) == 0
@@ -106,6 +107,13 @@ def test_select_nothing_writes_empty_and_says_why(vol, tmp_path, capsys):
     err = capsys.readouterr().err
     assert "note: nothing selected" in err and "value >= 100" in err
     assert io.read(out).n_cells == 0
+    for extra, says in ((["--gradient", "1e9"], "|gradient| >= 1e+09"), (["--approx", "100", "--tol", "0.5"],
+                                                                          "|value - 100| <= 0.5")):
+        pts = tmp_path / "p.ply"
+        assert main(["select", str(vol), "-o", str(pts), *extra]) == 0
+        err = capsys.readouterr().err
+        assert "note: nothing selected" in err and says in err, err
+        assert io.read(pts).n_points == 0
 
 
 def test_select_mesh_to_vtu(tri, tmp_path, capsys):
@@ -160,3 +168,65 @@ def test_mri_select_all_and_ct_iso_are_sane(shared_data, tmp_path, capsys):
     assert np.allclose(m.point_data["scalars"], 500, atol=1e-2)
     lo, hi = m.bounds
     assert (lo >= -1e-4).all() and (hi <= np.array([63 * 3.2, 63 * 3.2, 92 * 1.5]) + 1e-4).all()
+
+
+# ----------------------------------------------------------------------------- review (second round)
+
+def test_fifo_is_refused_not_read(tmp_path):
+    """A FIFO would block the reader forever: refused at once (in a subprocess, so a regression fails
+    by timeout instead of hanging the suite)."""
+    import os
+    import subprocess
+    import sys
+    fifo = tmp_path / "pipe.ply"
+    os.mkfifo(fifo)
+    r = subprocess.run([sys.executable, "-m", "app", "info", str(fifo)], capture_output=True, text=True, timeout=60)
+    assert r.returncode == 1 and "not a regular file" in r.stderr, r.stderr
+
+
+def test_long_file_name_is_writable(tmp_path):
+    pc = PointCloud(np.random.default_rng(0).random((20, 3)))
+    target = tmp_path / ("a" * 246 + ".ply")           # 250 bytes: a valid name; the temp name must fit too
+    io.write(target, pc)
+    assert io.read(target).n_points == 20
+
+
+def test_nrrd_infinite_origin_is_an_error(tmp_path, capsys):
+    p = tmp_path / "inf.nrrd"
+    p.write_bytes(b"NRRD0004\ntype: uint8\ndimension: 3\nsizes: 2 2 2\nencoding: raw\nspace: left-posterior-superior\n"
+                  b"space directions: (1,0,0) (0,1,0) (0,0,1)\nspace origin: (inf,0,0)\n\n" + bytes(8))
+    _fails(["info", p], capsys, "infinite component")
+
+
+def test_vtk_ascii_integer_overflow_is_an_error(tmp_path, capsys):
+    p = tmp_path / "o.vti"
+    p.write_text('<?xml version="1.0"?>\n<VTKFile type="ImageData" version="1.0" byte_order="LittleEndian">\n'
+                 '<ImageData WholeExtent="0 1 0 1 0 1" Origin="0 0 0" Spacing="1 1 1">\n'
+                 '<Piece Extent="0 1 0 1 0 1"><PointData>\n'
+                 '<DataArray type="UInt8" Name="f" format="ascii">1 2 3 4 5 6 7 300</DataArray>\n'
+                 '</PointData><CellData/></Piece></ImageData></VTKFile>\n')
+    _fails(["info", p], capsys, "300 does not fit uint8")
+
+
+def test_select_checks_the_output_format_before_working(vol, tmp_path, capsys):
+    """Cells of a volume cannot go to PLY: refused up front (no progress lines, one error line)."""
+    out = tmp_path / "s.ply"
+    err = _fails(["select", vol, "-o", out, "--min", "0.5"], capsys, "which .ply cannot store (use .vtu)")
+    assert len(err.strip().splitlines()) == 1 and "select:" not in err
+    assert not out.exists()
+
+
+def test_camera_path_to_unknown_video_extension(vol, tmp_path, capsys):
+    path = tmp_path / "p.json"
+    assert main(["path", "orbit", str(vol), "-o", str(path), "--frames", "3", "--size", "16x16"]) == 0
+    _fails(["render", vol, "--camera-path", path, "-o", tmp_path / "movie.avi"], capsys, "'.avi' is none of these")
+    assert not (tmp_path / "movie.avi").exists()
+
+
+def test_thumbnail_error_names_the_file_once(vol, tmp_path, capsys):
+    bad = tmp_path / "bad.ply"
+    bad.write_text("not a ply\n")
+    capsys.readouterr()
+    assert main(["render", str(vol), str(bad), "--thumbnails", str(tmp_path / "th")]) == 1
+    err = capsys.readouterr().err
+    assert err.count(str(bad)) == 1, err
