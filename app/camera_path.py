@@ -12,9 +12,11 @@ Interpolation of keyframes ``(t, position, look_at, up, fov)``:
   Catmull-Rom spline. We do not use the centripetal knot spacing because it ignores the key times and the
   velocity in time would jump at keys. End tangents are one-sided differences. With ``loop`` the path is
   closed (the first keyframe is repeated after the last, ``loop_seconds`` later).
-* orientations: each key's look-at rotation is converted to a unit quaternion and slerped (shortest arc)
-  between consecutive keys; the target is placed along the interpolated view axis at the linearly
-  interpolated look-at distance.
+* look-at points: the same C1 Hermite spline as positions; the camera between keys looks from the
+  interpolated position at the interpolated look-at point, so keys that share a target (an orbit, a
+  fly-around) keep it centred all the way. The roll (up vector) comes from slerping the keys' rotations
+  (unit quaternions, shortest arc), orthogonalized against that view direction. Where position and
+  look-at point would meet, the slerped rotation is used as is.
 * fov: the same C1 Hermite spline as positions, clamped to [1, 179] degrees.
 
 Files: :func:`read_camera_path` reads nerfstudio files (``camera_path[]`` with ``camera_to_world`` 16 numbers
@@ -153,6 +155,7 @@ class _KeyInterp:
         self.loop = loop and len(keys) >= 2
         self.t = t
         self.pos = np.array([k.position for k in ks])
+        self.look = np.array([k.look_at for k in ks])
         self.fov = np.array([k.fov for k in ks])
         self.dist = np.array([np.linalg.norm(k.look_at - k.position) for k in ks])
         self.quat = [quat_from_matrix(k.rotation()) for k in ks]
@@ -161,11 +164,14 @@ class _KeyInterp:
             tp = np.concatenate([[t[-2] - (t[-1] - t[0])], t, [t[1] + (t[-1] - t[0])]])
             pp = np.concatenate([self.pos[-2:-1], self.pos, self.pos[1:2]])
             fp = np.concatenate([self.fov[-2:-1], self.fov, self.fov[1:2]])
+            lp = np.concatenate([self.look[-2:-1], self.look, self.look[1:2]])
             self.mpos = _hermite_tangents(tp, pp)[1:-1]
             self.mfov = _hermite_tangents(tp, fp)[1:-1]
+            self.mlook = _hermite_tangents(tp, lp)[1:-1]
         else:
             self.mpos = _hermite_tangents(t, self.pos)
             self.mfov = _hermite_tangents(t, self.fov)
+            self.mlook = _hermite_tangents(t, self.look)
 
     def at(self, tt: float) -> Camera:
         t = self.t
@@ -187,6 +193,15 @@ class _KeyInterp:
                 fov = float(_hermite(t, self.fov, self.mfov, i, tt))
                 q = quat_slerp(self.quat[i], self.quat[i + 1], u)
                 dist = (1 - u) * self.dist[i] + u * self.dist[i + 1]
+                R = quat_to_matrix(q)
+                look = _hermite(t, self.look, self.mlook, i, tt)
+                fwd = look - pos
+                d = float(np.linalg.norm(fwd))
+                if d > 1e-3 * max(dist, 1e-12) and abs(float(np.dot(fwd / d, R[:, 1]))) < 0.999:
+                    R = look_at_rotation(fwd, R[:, 1])
+                    dist = d
+                fov = float(np.clip(fov, 1.0, 179.0))
+                return Camera(position=pos, target=pos - R[:, 2] * dist, up=R[:, 1], fov_y=fov)
         R = quat_to_matrix(q)
         fov = float(np.clip(fov, 1.0, 179.0))
         return Camera(position=pos, target=pos - R[:, 2] * dist, up=R[:, 1], fov_y=fov)

@@ -391,3 +391,20 @@ def test_camera_modules_import_no_gl():
             "sys.exit(1 if bad else 0)")
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert r.returncode == 0, r.stdout + r.stderr
+
+
+@pytest.mark.parametrize("loop", [False, True])
+def test_keys_sharing_a_target_keep_it_centred(loop):
+    """Three keys around (and one above) the origin, all looking at it: every in-between camera looks at
+    the origin (slerping the key rotations alone would aim up to ~40 degrees away from it)."""
+    keys = [Keyframe(0.0, (3, 0, 0), (0, 0, 0), up=(0, 0, 1)), Keyframe(1.0, (0, 3, 0.5), (0, 0, 0), up=(0, 0, 1)),
+            Keyframe(2.0, (0, 0.3, 3), (0, 0, 0), up=(0, 1, 0)), Keyframe(3.0, (-3, 0, 0), (0, 0, 0), up=(0, 0, 1))]
+    path = CameraPath(keyframes=keys, fps=20.0, loop=loop)
+    worst = 0.0
+    for i in range(path.frame_count):
+        cam = path.camera_at(i)
+        to_origin = -cam.position / np.linalg.norm(cam.position)
+        worst = max(worst, float(np.degrees(np.arccos(np.clip(np.dot(cam.forward, to_origin), -1, 1)))))
+        R = cam.rotation()
+        assert np.allclose(R.T @ R, np.eye(3), atol=1e-9)
+    assert worst < 1e-4, worst          # degrees (arccos near 1 amplifies round-off)
