@@ -382,7 +382,7 @@ class ImageData(_GridBase):
         self.origin = _as_array("ImageData.origin", origin, np.float64, (3,), finite=True)
         self.spacing = _as_array("ImageData.spacing", spacing, np.float64, (3,), finite=True)
         if (self.spacing <= 0).any():
-            raise DatasetError(f"ImageData.spacing: must be > 0, got {tuple(self.spacing)}")
+            raise DatasetError(f"ImageData.spacing: must be > 0, got {[float(v) for v in self.spacing]}")
         self._init_attrs(point_data, cell_data, times)
 
     @property

@@ -45,6 +45,10 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     debug = "--debug" in argv
+    if not debug:       # library and numpy warnings as one line each, without the source line
+        import warnings
+        warnings.formatwarning = lambda message, category, *a, **k: \
+            f"splatview: warning: {str(message).strip().splitlines()[0] if str(message).strip() else category.__name__}\n"
     try:
         parser = build_parser()
         if not [a for a in argv if a != "--debug"]:

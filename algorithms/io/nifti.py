@@ -120,7 +120,12 @@ def read_nifti(path, **_ignored):
         arr = file_to_grid(flat, (nx, ny, nz), nc, nt if nt > 1 else None, comp_first=False)
     if np.isfinite(slope) and np.isfinite(inter) and slope != 0 and not (slope == 1 and inter == 0):
         ft = np.float64 if dt.itemsize == 8 and dt.kind == "f" else np.float32
-        arr = arr.astype(ft) * ft(slope) + ft(inter)
+        fin_before = np.isfinite(arr).sum() if arr.dtype.kind == "f" else arr.size
+        with np.errstate(over="ignore", invalid="ignore"):
+            arr = arr.astype(ft) * ft(slope) + ft(inter)
+        if np.isfinite(arr).sum() < fin_before:
+            raise fail(path, f"scl_slope {slope:g} / scl_inter {inter:g} (bytes 112-119) overflow {np.dtype(ft).name} "
+                             f"for some voxels")
 
     spacing = []
     for i in range(3):

@@ -128,10 +128,12 @@ def _ints(path, toks, f_lines, corner_face, what):
         pass
     for k, t in enumerate(toks):
         try:
-            int(t)
+            ok = abs(int(t)) < 2 ** 62
         except ValueError:
+            ok = False
+        if not ok:
             ln = f_lines[corner_face[k]]
-            raise DatasetError(f"{path}: line {ln}: face {corner_face[k]}: bad {what} {t.decode('latin-1')[:40]!r}") from None
+            raise DatasetError(f"{path}: line {ln}: face {corner_face[k]}: bad {what} {t.decode('latin-1')[:40]!r}")
     raise DatasetError(f"{path}: bad face indices")  # pragma: no cover
 
 

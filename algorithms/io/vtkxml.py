@@ -399,7 +399,7 @@ def read_vti(path, **_ignored) -> ImageData:
         warnings.warn(f"{path}: ImageData Direction is not the identity; the rotation is ignored", UserWarning,
                       stacklevel=3)
     if (spacing <= 0).any():
-        raise fail(path, f"ImageData Spacing must be > 0, got {tuple(spacing)}")
+        raise fail(path, f"ImageData Spacing must be > 0, got {spacing.tolist()}")
     origin = origin + np.array(whole[0::2]) * spacing
     pdata, cdata = _grid_fill(f, pieces, whole, dims)
     return _wrap(path, ImageData, dims, origin, spacing, point_data=pdata, cell_data=cdata)

@@ -109,6 +109,9 @@ def run(args) -> int:
     from algorithms.contour import isosurface
     from algorithms.probe import probe
 
+    if args.scalar is not None and args.iso is None:
+        raise DatasetError("--scalar only applies to --iso (implicit cuts, bricks, slices and probes carry "
+                           "every attribute)")
     ds = read_dataset(args.input)
     target = read_dataset(args.probe) if args.probe is not None else None
     if args.brick is not None or args.slice is not None:

@@ -87,7 +87,7 @@ def register(sub) -> None:
     g.add_argument("--gradient", type=float, metavar="G",
                    help="grid points with |grad value| >= G, world units (implies --points)")
     p.add_argument("--tol", type=float, default=None, metavar="T", help="tolerance of --approx")
-    p.add_argument("--criterion", choices=("any", "all", "center"), default="any",
+    p.add_argument("--criterion", choices=("any", "all", "center"), default=None,
                    help="cells: one vertex in range, all vertices, or the cell-center value (default any)")
     p.add_argument("--points", action="store_true", help="select points (PointCloud out) instead of cells")
     p.add_argument("--components", type=_parse_components, metavar="all|largest|min-size=N|seed=X,Y,Z")
@@ -110,6 +110,12 @@ def run(args) -> int:
     bar = TerminalProgress("select")
     if args.approx is not None and args.tol is None:
         raise DatasetError("--approx needs --tol T (the accepted distance from the value)")
+    if args.tol is not None and args.approx is None:
+        raise DatasetError("--tol only applies to --approx")
+    if args.criterion is not None and args.points:
+        print(f"splatview: note: --criterion {args.criterion} applies to cells; a point selection tests each "
+              f"point's own value", file=sys.stderr)
+    args.criterion = args.criterion or "any"
     if args.points:
         if args.gradient is not None:
             out = select_by_gradient(ds, args.scalar, args.gradient, time_index=args.time, progress=bar)

@@ -230,3 +230,31 @@ def test_thumbnail_error_names_the_file_once(vol, tmp_path, capsys):
     assert main(["render", str(vol), str(bad), "--thumbnails", str(tmp_path / "th")]) == 1
     err = capsys.readouterr().err
     assert err.count(str(bad)) == 1, err
+
+
+def test_inapplicable_options_are_not_silently_ignored(vol, tmp_path, capsys):
+    _fails(["cut", vol, "-o", tmp_path / "c.ply", "--plane", "1,0,0,0", "--scalar", "nope"], capsys,
+           "--scalar only applies to --iso")
+    _fails(["select", vol, "-o", tmp_path / "s.vtu", "--min", "0.5", "--tol", "5"], capsys, "--tol only applies")
+    capsys.readouterr()
+    assert main(["select", str(vol), "-o", str(tmp_path / "p.ply"), "--min", "0.5", "--points",
+                 "--criterion", "all"]) == 0
+    assert "note: --criterion all applies to cells" in capsys.readouterr().err
+
+
+def test_obj_huge_index_names_the_line(tmp_path, capsys):
+    p = tmp_path / "h.obj"
+    p.write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 99999999999999999999\n")
+    _fails(["info", p], capsys, "line 4: face 0: bad vertex index")
+
+
+def test_nifti_scale_overflow_is_an_error(tmp_path, capsys):
+    import struct
+    from algorithms.datasets import ImageData
+    p = tmp_path / "v.nii"
+    io.write(p, ImageData((4, 4, 4), point_data={"f": np.full((4, 4, 4), 200, np.uint8)}))
+    raw = bytearray(p.read_bytes())
+    raw[112:116] = struct.pack("<f", 3e38)          # scl_slope: 200 * 3e38 overflows float32
+    p.write_bytes(bytes(raw))
+    err = _fails(["info", p], capsys, "overflow float32")
+    assert len(err.strip().splitlines()) == 1
