@@ -58,7 +58,7 @@ def headless_fallback(args) -> int:
     out = Path(args.screenshot or DEFAULT_FALLBACK)
     img = render_image(layers, size=args.size, up=args.up)
     _save_png(out, img)
-    print(f"no display: rendered {out}")
+    print(f"no display: rendered {out.resolve()}")
     return 0
 
 

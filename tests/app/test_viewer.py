@@ -133,7 +133,7 @@ def test_view_without_display_renders_headless(tmp_path):
     if proc.returncode != 0 and "headless OpenGL" in proc.stderr:
         pytest.skip("no headless OpenGL here")
     assert proc.returncode == 0, proc.stderr
-    assert f"no display: rendered {out}" in proc.stdout
+    assert f"no display: rendered {out.resolve()}" in proc.stdout
     from PIL import Image
     assert Image.open(out).size == (160, 120)
 
