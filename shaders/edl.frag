@@ -7,13 +7,15 @@ uniform float u_edl_strength;
 uniform float u_edl_radius;
 uniform float u_near;
 uniform float u_far;
+uniform float u_ortho_ref;    // ortho: the depth scale (about the visible extent)
 in vec2 v_uv;
 layout(location = 0) out vec4 f_color;
 
+// Perspective: log2 of the eye distance (differences ~ relative depth). Ortho: linear depth over a fixed
+// scale, so moving the view origin back (ortho distance is only a zoom) leaves the shading unchanged.
 float log_depth(float d) {
-    float z;
-    if (u_ortho) z = u_near + d * (u_far - u_near);
-    else z = (2.0 * u_near * u_far) / (u_far + u_near - (d * 2.0 - 1.0) * (u_far - u_near));
+    if (u_ortho) return (u_near + d * (u_far - u_near)) / (max(u_ortho_ref, 1e-12) * 0.693147);
+    float z = (2.0 * u_near * u_far) / (u_far + u_near - (d * 2.0 - 1.0) * (u_far - u_near));
     return log2(max(z, 1e-12));
 }
 

@@ -591,6 +591,9 @@ class Renderer:
         _set(prog, "u_edl_radius", float(settings.edl_radius))
         _set(prog, "u_near", float(near))
         _set(prog, "u_far", float(far))
+        # ortho: depth differences relative to the visible extent (what the eye distance is in perspective
+        # at the default framing), so the shading follows the zoom and not where the view origin sits
+        _set(prog, "u_ortho_ref", float(1.2 * self._frame_cam.ortho_height))
         self._fullscreen(prog)
         ctx.copy_framebuffer(target.fbo, post_fbo)
         target.fbo.use()

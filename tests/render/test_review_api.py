@@ -79,18 +79,20 @@ def test_depth_unprojects_onto_the_surface(renderer, mode):
     assert np.median(np.abs(r - 1.0)) < 0.004, np.median(np.abs(r - 1.0))
 
 
-@pytest.mark.parametrize("mode", ["mesh", "disc", "gaussian", "sphere"])
+@pytest.mark.parametrize("mode", ["mesh", "disc", "gaussian", "sphere", "points+edl"])
 def test_orthographic_distance_never_cuts(renderer, mode):
     """In an orthographic view the camera distance only zooms: a camera inside the bounding sphere gives
-    the same picture as the same view from 10 units further back."""
+    the same picture as the same view from 10 units further back (eye-dome lighting included)."""
+    edl = mode.endswith("+edl")
+    mode = mode.split("+")[0]
     data = sphere_mesh(4)
     layers = [Layer("s", data)]
     cam = _cam(layers, (30, 10, 0.3), ortho=True)
     far = cam.copy()
     far.position = cam.position - 10 * cam.forward
     far.target = cam.target - 10 * cam.forward
-    a = render(renderer, layers, cam, (S, S), mode=mode).rgb().astype(int)
-    b = render(renderer, layers, far, (S, S), mode=mode).rgb().astype(int)
+    a = render(renderer, layers, cam, (S, S), mode=mode, edl=edl).rgb().astype(int)
+    b = render(renderer, layers, far, (S, S), mode=mode, edl=edl).rgb().astype(int)
     assert (np.abs(a - b).max(axis=-1) > 2).mean() < 0.005
 
 
