@@ -404,7 +404,8 @@ def marching_cubes(values: np.ndarray, iso: float, progress=None, cancel=None):
     if a.dtype.kind not in "biuf":
         raise DatasetError(f"marching_cubes: expected a real numeric array, got dtype {a.dtype}")
     if a.dtype not in (np.float32, np.float64):
-        a = a.astype(np.float32)
+        # float32 holds integers exactly only up to 2**24: wider integer data are contoured in float64
+        a = a.astype(np.float64 if a.dtype.kind in "iu" and a.dtype.itemsize >= 4 else np.float32)
     nx, ny, nz = a.shape
     v = a.T  # (nz, ny, nx); C-contiguous when a is Fortran-ordered (the grid convention)
     if not v.flags.c_contiguous:
@@ -468,20 +469,41 @@ def interpolate_attrs(attrs: dict[str, np.ndarray], p0, p1, t) -> dict[str, np.n
     return {k: _lerp(np.asarray(a), p0, p1, t) for k, a in attrs.items()}
 
 
+_SNAP_T = 1e-6     # edge fraction under which a contour vertex is taken to sit on the edge's end point
+
+
 def _merge_endpoint_vertices(faces, p0, p1, t, n_points):
-    """Vertices that sit exactly on a source point (t == 0 or 1) are merged into one; triangles or
-    segments that collapse are dropped. Returns (faces, p0, p1, t, keep_faces_mask)."""
-    on0 = t == 0
-    on1 = t == 1
+    """Vertices that sit on a source point (t within ``_SNAP_T`` of 0 or 1) are snapped and merged into
+    one; triangles or segments that collapse are dropped, and so are pairs of coincident ones (where the
+    contour runs along a shared cell face or edge, both cells emit it, with opposite orientation: a
+    zero-width fin). Returns (faces, p0, p1, t, keep_faces_mask)."""
+    on0 = t <= _SNAP_T
+    on1 = (t >= 1 - _SNAP_T) & ~on0
     if not (on0.any() or on1.any()):
         return faces, p0, p1, t, None
+    snapped = on0 | on1
+    t = np.where(on0, 0, np.where(on1, 1, t)).astype(t.dtype)
     key = np.where(on0, p0, np.where(on1, p1, n_points + np.arange(len(p0))))
     uniq, first_idx, inv = np.unique(key, return_index=True, return_inverse=True)
+    touched = snapped[faces].any(axis=1)
     faces = inv[faces].astype(np.int32)
     if faces.shape[1] == 3:
         ok = (faces[:, 0] != faces[:, 1]) & (faces[:, 1] != faces[:, 2]) & (faces[:, 0] != faces[:, 2])
     else:
         ok = faces[:, 0] != faces[:, 1]
+    cand = np.flatnonzero(ok & touched)
+    if len(cand) > 1:
+        keys = np.sort(faces[cand], axis=1)
+        _, grp, cnt = np.unique(keys, axis=0, return_inverse=True, return_counts=True)
+        grp = grp.reshape(-1)
+        dup = cnt[grp] > 1
+        if dup.any():
+            # even groups cancel out; an odd group keeps its first member
+            order = np.argsort(grp, kind="stable")
+            first = np.zeros(len(cand), bool)
+            first[order[np.r_[True, grp[order][1:] != grp[order][:-1]]]] = True
+            drop = dup & ~((cnt[grp] % 2 == 1) & first)
+            ok[cand[drop]] = False
     return faces[ok], p0[first_idx], p1[first_idx], t[first_idx], ok
 
 
@@ -594,6 +616,8 @@ def contour_grid(grid: _GridBase, values: np.ndarray, iso: float = 0.0, *, time_
         cells = cells[ok]
         axis = _edge_axis(p0, p1, grid.dims)
     verts = _grid_positions(grid, p0, p1, t, axis)
+    if isinstance(grid, StructuredGrid) and len(faces):
+        faces = _world_orientation(grid, faces, cells)
     pd = {}
     for k, a in grid.point_data.items():
         pd[k] = _lerp(grid.flat(_grid_time_slice(grid, a, time_index)), p0, p1, t)
@@ -602,6 +626,23 @@ def contour_grid(grid: _GridBase, values: np.ndarray, iso: float = 0.0, *, time_
     cd = {k: grid.flat(_grid_time_slice(grid, a, time_index))[cells] for k, a in grid.cell_data.items()}
     cd["source_cell"] = cells.astype(np.int64)
     return TriangleMesh(verts, faces, point_data=pd, cell_data=cd)
+
+
+def _world_orientation(grid, faces: np.ndarray, cells: np.ndarray) -> np.ndarray:
+    """Marching cubes orients triangles in index space; where a curvilinear grid maps index space to
+    world space with a negative Jacobian (a mirrored grid), flip the triangles cut from those cells so
+    that normals still point toward increasing values."""
+    nx, ny, nz = grid.dims
+    i, j, k = np.unravel_index(cells, (nx - 1, ny - 1, nz - 1), order="F")
+    P = grid.points
+    base = i + nx * (j + ny * k)
+    o = P[base]
+    J = np.stack([P[base + 1] - o, P[base + nx] - o, P[base + nx * ny] - o], axis=2)
+    flip = np.linalg.det(J) < 0
+    if flip.any():
+        faces = faces.copy()
+        faces[flip] = faces[flip][:, ::-1]
+    return faces
 
 
 # ----------------------------------------------------------------------------- marching tetrahedra

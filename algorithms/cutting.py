@@ -230,6 +230,8 @@ def grid_surface(grid: _GridBase, *, time_index: int | None = None) -> TriangleM
     q00, q10, q11, q01 = ids[:-1, :-1], ids[1:, :-1], ids[1:, 1:], ids[:-1, 1:]
     quads = np.stack([x.reshape(-1, order="F") for x in (q00, q10, q11, q01)], axis=1)
     faces = np.concatenate([quads[:, [0, 1, 2]], quads[:, [0, 2, 3]]], axis=0)
+    if flat_axes[0] == 1:          # in-plane axes (x, z): x × z = −y; wind so every slice faces +axis
+        faces = faces[:, ::-1]
     nq = len(quads)
     tri_cell = np.concatenate([np.arange(nq), np.arange(nq)])
     order = np.argsort(tri_cell, kind="stable")

@@ -241,7 +241,10 @@ def locate_in_tets(points: np.ndarray, tets: np.ndarray, q: np.ndarray, eps: flo
     v0 = np.ascontiguousarray(tv[:, 0])
     M = np.stack([tv[:, 1] - v0, tv[:, 2] - v0, tv[:, 3] - v0], axis=2)  # columns
     det = np.linalg.det(M)
-    good = np.abs(det) > 1e-30
+    # degenerate (flat) tets, relative to the tet's own size: an absolute threshold would drop every tet
+    # of a grid in nanometre units
+    edge = np.abs(M).max(axis=(1, 2))
+    good = (np.abs(det) > 1e-12 * edge ** 3) & (edge > 0)
     minv = np.full_like(M, np.nan)
     minv[good] = np.linalg.inv(M[good])
     minv = np.ascontiguousarray(minv)
@@ -330,7 +333,7 @@ def probe(source, target, *, at: str = "points", time_index: int | None = None, 
     time_index = check_time_index(source, time_index, "probe")
     if not isinstance(valid_name, str) or not valid_name:
         raise ValueError(f"probe: valid_name must be a non-empty string, got {valid_name!r}")
-    if valid_name in source.point_data:
+    if valid_name in source.point_data or valid_name in source.cell_data:
         raise ValueError(f"probe: the source already has an attribute {valid_name!r}; pass another valid_name")
     report(progress, cancel, 0.0, "locating target points")
     if at == "points":
