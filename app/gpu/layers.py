@@ -107,6 +107,7 @@ class GpuLayer:
         self.n_edges = 0
         self.scalar_range = (0.0, 1.0)
         self.has_scalar = False
+        self.scalar_name: str | None = None        # the attribute actually colored by (legend, shared ranges)
         self.has_colors = False
         self.has_normals = False
         self.median_radius = 0.0
@@ -131,6 +132,8 @@ class GpuLayer:
             self._build_mesh(mesh, scalar)
         else:  # pragma: no cover
             raise ValueError(family)
+        if self.has_scalar and self.scalar_name is None:
+            self.scalar_name = scalar
 
     @staticmethod
     def make_key(layer: Layer, family: str, settings: RenderSettings):
@@ -303,6 +306,7 @@ class GpuLayer:
         name = scalar if scalar in ds.point_data else next(iter(ds.point_data))
         _, vol = _scalar_values(ds, name)
         self.has_scalar = True
+        self.scalar_name = name
         self.scalar_range = finite_range(vol)
         data = np.asfortranarray(vol.astype(np.float32))
         nx, ny, nz = ds.dims

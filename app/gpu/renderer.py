@@ -323,8 +323,8 @@ class Renderer:
         self._shared_ranges = self._scalar_ranges(items, settings)
         for ly, mode, g in items:
             try:
-                if g.has_scalar and legend is None:
-                    legend = (ly.colormap or settings.colormap, self._range(ly, g, settings), ly.scalar or settings.scalar)
+                if g.has_scalar and legend is None and ly.color is None and settings.color is None:
+                    legend = (ly.colormap or settings.colormap, self._range(ly, g, settings), g.scalar_name)
                 if mode == "gaussian":
                     gaussians.append((ly, g))
                     continue
@@ -373,7 +373,7 @@ class Renderer:
         for ly, _, g in items:
             if not g.has_scalar or ly.scalar_range is not None or ly.color is not None or g.scalar_range is None:
                 continue
-            name = ly.scalar or settings.scalar
+            name = g.scalar_name
             lo, hi = (float(x) for x in g.scalar_range)
             if name in out:
                 lo, hi = min(lo, out[name][0]), max(hi, out[name][1])
@@ -383,7 +383,7 @@ class Renderer:
     def _range(self, ly, g, settings):
         if ly.scalar_range or settings.scalar_range:
             return ly.scalar_range or settings.scalar_range
-        return getattr(self, "_shared_ranges", {}).get(ly.scalar or settings.scalar) or g.scalar_range
+        return getattr(self, "_shared_ranges", {}).get(g.scalar_name) or g.scalar_range
 
     def _color_uniforms(self, prog, ly: Layer, g: GpuLayer, settings: RenderSettings):
         if settings.color is not None or ly.color is not None:

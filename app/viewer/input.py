@@ -131,7 +131,7 @@ class Navigator:
         if imgui.is_key_pressed(imgui.Key.p, False) or imgui.is_key_pressed(imgui.Key.f12, False):
             state.request_screenshot(time.strftime("splatview-%Y%m%d-%H%M%S.png"))
         if imgui.is_key_pressed(imgui.Key.space, False):
-            state.path.playing = not state.path.playing
+            state.path.toggle_play()
         if imgui.is_key_pressed(imgui.Key.k, False):
             from .panels.camera_path import record_keyframe
             record_keyframe(state)

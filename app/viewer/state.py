@@ -34,19 +34,34 @@ class PathState:
     orbit_frames: int = 120
     explicit: CameraPath | None = None    # a loaded nerfstudio path without keyframes (per-frame cameras)
     selected: int = -1
+    seconds: float | None = None          # a loaded path's own duration (kept when saved again)
+    render_size: tuple[int, int] | None = None   # a loaded path's render_width x render_height
 
     def path(self, size=(1280, 720)) -> CameraPath:
         if self.explicit is not None and not self.keyframes:
             return self.explicit
         keys = sorted(self.keyframes, key=lambda k: k.t)
-        return CameraPath(keyframes=keys, fps=self.fps, loop=self.loop, render_width=int(size[0]),
-                          render_height=int(size[1]))
+        w, h = self.render_size or (int(size[0]), int(size[1]))
+        seconds = self.seconds if self.seconds is not None and keys and self.seconds >= keys[-1].t else None
+        return CameraPath(keyframes=keys, fps=self.fps, loop=self.loop, render_width=int(w), render_height=int(h),
+                          seconds=seconds)
+
+    def toggle_play(self) -> None:
+        """Play (from the start once the end was reached) or pause."""
+        if not self.keyframes and self.explicit is None:
+            return
+        if not self.playing and self.t >= self.duration:
+            self.t = 0.0
+        self.playing = not self.playing
 
     @property
     def duration(self) -> float:
         if self.explicit is not None and not self.keyframes:
             return self.explicit.frame_count / self.explicit.fps
-        return max((k.t for k in self.keyframes), default=0.0)
+        last = max((k.t for k in self.keyframes), default=0.0)
+        if self.seconds is not None and self.keyframes:
+            last = max(last, self.seconds - 1.0 / self.fps)     # a loaded path may hold its last key
+        return last
 
 
 class AppState:
@@ -62,6 +77,7 @@ class AppState:
         self.plane_widget = PlaneWidget()       # the cutting plane (shown while the Cutting panel uses it)
         self.selected = 0 if self.layers else -1
         self.jobs = JobRunner()
+        self._splat_jobs: dict[int, Job] = {}   # layer uid -> its background splat-attribute job
         self.messages: list[tuple[float, str, str]] = []     # (time, level, text)
         self.pick: dict | None = None
         self.path = PathState()
@@ -80,7 +96,7 @@ class AppState:
         self.exit_requested = False
         self.open_dialog = None               # pending pfd dialogs
         self.save_dialog = None
-        self.save_layer_index = -1
+        self.save_layer_uid: int | None = None
         self.pending_fit = True
         self._kd: dict[int, tuple[int, object, np.ndarray]] = {}
         self._bounds: dict[int, tuple] = {}   # id(dataset) -> (dataset, bounds, layer bounds or None)
@@ -121,6 +137,9 @@ class AppState:
     def delete_layer(self, i: int) -> None:
         if 0 <= i < len(self.layers):
             ly = self.layers.pop(i)
+            job = self._splat_jobs.pop(ly.uid, None)
+            if job is not None and job.active:
+                job.cancel()                      # nobody will draw its result
             self._kd.pop(ly.uid, None)
             if not any(x.dataset is ly.dataset for x in self.layers):
                 self._bounds.pop(id(ly.dataset), None)
@@ -236,9 +255,13 @@ class AppState:
             ly.splats_pending = False
 
         def finished(j):
-            if j.state != "done":
+            self._splat_jobs.pop(ly.uid, None)
+            if j.state == "cancelled":
+                # stay a points preview: estimating on the render thread now would freeze the window
+                self.info(f"{ly.name}: shown as points until its normals/radii are estimated (Processing panel)")
+            elif j.state != "done":
                 ly.splats_pending = False          # fall back to estimating on the render thread
-        self.run_job(f"splat attributes {ly.name}", job, on_result=done, on_end=finished)
+        self._splat_jobs[ly.uid] = self.run_job(f"splat attributes {ly.name}", job, on_result=done, on_end=finished)
 
     def render_layers(self) -> list[Layer]:
         """The layers to draw this frame: the scene's plus the 3D widgets."""

@@ -91,3 +91,98 @@ def test_bad_job_result_is_reported_and_adds_nothing():
     assert st.layers == []
     assert st.messages and st.messages[-1][1] == "error" and "not a dataset" in st.messages[-1][2]
     assert any("'bad' error" in line for line in st.log_lines)
+
+
+# ----------------------------------------------------------------------------- second review round
+
+def _big_cloud(n=60_000, seed=1):
+    return PointCloud(np.random.default_rng(seed).random((n, 3)))        # no normals/radii: a splat job
+
+
+def test_deleting_a_layer_cancels_its_splat_job():
+    st = AppState()
+    st.add_layer("big", _big_cloud(400_000))
+    job = st._splat_jobs[st.layers[0].uid]
+    assert job.active
+    st.delete_layer(0)
+    assert job.cancel_token.cancelled
+    assert job.wait(30) and job.state == "cancelled"
+    st.jobs.poll()
+    assert st._splat_jobs == {}
+
+
+def test_cancelled_splat_job_leaves_a_points_preview():
+    """Cancelling must not hand the estimate to the render thread (a 1M-point cloud froze it for 7 s)."""
+    st = AppState()
+    ly = st.add_layer("big", _big_cloud(400_000))
+    job = st._splat_jobs[ly.uid]
+    job.cancel()
+    assert job.wait(30) and job.state == "cancelled"
+    st.jobs.poll()
+    assert ly.splats_pending is True and ly.splat_attrs is None
+
+
+def test_save_dialog_saves_the_layer_it_was_opened_for(tmp_path):
+    from algorithms import io
+    from app.viewer.panels import scene
+
+    class Dialog:
+        def __init__(self, path):
+            self.path = path
+
+        def ready(self, _):
+            return True
+
+        def result(self):
+            return self.path
+
+    st = AppState()
+    st.add_layer("A", _cloud(1))
+    st.add_layer("B", _cloud(5, seed=2))
+    st.save_layer_uid = st.layers[0].uid            # what save_file_dialog records for layer A
+    st.move_layer(1, -1)                             # B moves in front while the dialog is open
+    st.save_dialog = Dialog(str(tmp_path / "a.ply"))
+    scene.poll_dialogs(st)
+    for _ in range(100):
+        st.jobs.poll()
+        if (tmp_path / "a.ply").exists() and not st.jobs.busy:
+            break
+        import time
+        time.sleep(0.05)
+    assert io.read(tmp_path / "a.ply").n_points == 1
+
+
+def test_loaded_path_keeps_its_duration_and_size(tmp_path):
+    from app.camera_path import CameraPath, Keyframe, read_camera_path, write_camera_path
+    keys = [Keyframe(float(t), (3, 0, t), (0, 0, 0)) for t in (0, 1, 2)]
+    src = tmp_path / "p.json"
+    write_camera_path(src, CameraPath(keyframes=keys, fps=30, seconds=10.0, render_width=1920, render_height=1080))
+    st = AppState()
+    cp = read_camera_path(src)
+    ps = st.path
+    ps.fps, ps.loop, ps.keyframes = cp.fps, cp.loop, list(cp.keyframes)
+    ps.seconds, ps.render_size = cp.seconds, (cp.render_width, cp.render_height)   # as "Load path" does
+    again = ps.path((800, 600))
+    assert again.frame_count == 300 and (again.render_width, again.render_height) == (1920, 1080)
+
+
+def test_space_after_the_end_replays_from_the_start():
+    from app.camera_path import Keyframe
+    st = AppState()
+    st.path.keyframes = [Keyframe(0.0, (3, 0, 0), (0, 0, 0)), Keyframe(1.0, (0, 3, 0), (0, 0, 0))]
+    st.path.t = st.path.duration
+    st.path.toggle_play()
+    assert st.path.playing and st.path.t == 0.0
+
+
+def test_path_cameras_keep_the_scene_up_axis():
+    from app.viewer.panels import camera_path as panel
+    st = AppState()
+    st.add_layer("c", _cloud())
+    st.set_up_axis("y")
+    panel.generate_orbit(st)
+    pos = np.array([k.position for k in st.path.keyframes])
+    assert np.ptp(pos[:, 1]) < 1e-9 and np.ptp(pos[:, 0]) > 0.1      # a turntable about y
+    st.path.playing, st.path.t = True, 0.0
+    panel.advance_playback(st)
+    assert np.allclose(st.camera.world_up, [0, 1, 0])

@@ -46,6 +46,7 @@ def advance_playback(state) -> None:
         state.error(f"camera path: {exc}")
         return
     cam.ortho = False
+    _keep_world_up(state, cam)
     state.camera = cam
     ps.t += 1.0 / ps.fps
     if ps.t > ps.duration + 1e-9 and not ps.loop:   # a looping path wraps inside the interpolation
@@ -53,18 +54,26 @@ def advance_playback(state) -> None:
         ps.playing = False
 
 
+def _keep_world_up(state, cam) -> None:
+    """A camera from the path turns about the scene's up axis afterwards, as the one it replaces did."""
+    if state.camera is not None:
+        cam.world_up = state.camera.world_up.copy()
+
+
 def generate_orbit(state) -> None:
     ps = state.path
     b = state.bounds()
     n_keys = 12
     seconds = ps.orbit_frames / ps.fps
-    cp = orbit_path(b, frames=n_keys, fps=ps.fps, fov=state.camera.fov_y if state.camera else 45.0)
+    cp = orbit_path(b, frames=n_keys, fps=ps.fps, fov=state.camera.fov_y if state.camera else 45.0,
+                    up=state.up_axis)
     center = (b[0] + b[1]) / 2
     keys = []
     for i, (c2w, fov, _) in enumerate(cp.cameras):
         pos = np.asarray(c2w)[:3, 3]
         keys.append(Keyframe(i * seconds / n_keys, pos, center, np.asarray(c2w)[:3, 1], fov))
     ps.keyframes, ps.explicit, ps.loop, ps.t = keys, None, True, 0.0
+    ps.seconds = None
     state.info(f"orbit path: {n_keys} keys, {seconds:.1f} s")
 
 
@@ -72,9 +81,7 @@ def _draw_play_row(state) -> None:
     ps = state.path
     has_path = bool(ps.keyframes) or ps.explicit is not None
     if imgui.button("Pause" if ps.playing else "Play") and has_path:
-        if not ps.playing and ps.t >= ps.duration:
-            ps.t = 0.0
-        ps.playing = not ps.playing
+        ps.toggle_play()
     imgui.same_line()
     if imgui.button("Stop"):
         ps.playing, ps.t = False, 0.0
@@ -94,6 +101,9 @@ def _draw_file_row(state) -> None:
     ps = state.path
     _, ps.file = imgui.input_text("file", ps.file)
     if imgui.button("Save path"):
+        if not ps.keyframes and ps.explicit is None:
+            state.error("save path: no keyframes yet (Record keyframe or Orbit path first)")
+            return
         try:
             out = write_camera_path(ps.file, ps.path(state.viewport[2:]))
             state.info(f"camera path saved: {out}")
@@ -105,6 +115,8 @@ def _draw_file_row(state) -> None:
             cp = read_camera_path(ps.file)
             ps.fps = cp.fps
             ps.loop = cp.loop
+            ps.seconds = cp.seconds if getattr(cp, "_seconds_given", False) else None
+            ps.render_size = (cp.render_width, cp.render_height)
             keys = cp.extra.get("splatview_keyframes") if isinstance(cp.extra, dict) else None
             if cp.keyframes:
                 ps.keyframes, ps.explicit = list(cp.keyframes), None
@@ -128,6 +140,7 @@ def draw_camera_path_panel(state) -> None:
         ps.keyframes.clear()
         ps.explicit = None
         ps.playing = False
+        ps.seconds = ps.render_size = None
     _draw_play_row(state)
     _draw_file_row(state)
     _, ps.step = imgui.drag_float("key spacing (s)", ps.step, 0.05, 0.05, 60.0, "%.2f")
@@ -139,7 +152,7 @@ def draw_camera_path_panel(state) -> None:
     imgui.separator()
     remove = swap = None
     for i, k in enumerate(ps.keyframes):
-        imgui.push_id(f"key{i}")
+        imgui.push_id(f"key{id(k)}")          # by identity: rows re-sort while a time is dragged
         imgui.set_next_item_width(90)
         changed, t = imgui.drag_float("##t", k.t, 0.02, 0.0, 1e6, "t=%.2f")
         if changed:
@@ -150,7 +163,9 @@ def draw_camera_path_panel(state) -> None:
         imgui.same_line()
         if imgui.small_button("view"):
             from ...camera import Camera
-            state.camera = Camera(position=k.position, target=k.look_at, up=k.up, fov_y=k.fov)
+            cam = Camera(position=k.position, target=k.look_at, up=k.up, fov_y=k.fov)
+            _keep_world_up(state, cam)
+            state.camera = cam
         imgui.same_line()
         if imgui.small_button("set"):
             cam = state.camera

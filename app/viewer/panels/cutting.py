@@ -175,6 +175,8 @@ def draw_cutting_panel(state) -> None:
     ly = state.current
     if ly is None:
         imgui.text_disabled("select a layer in the Scene panel")
+        if state.settings.clip_planes and OPTS.live_clip:
+            state.settings.clip_planes = ()          # the plane it came from is gone with the layer
         return
     ds = ly.dataset
     if OPTS.for_uid != ly.uid or OPTS.center is None:
@@ -225,7 +227,7 @@ def draw_cutting_panel(state) -> None:
             _, OPTS.box_max = _float3("max", OPTS.box_max, speed)
     if OPTS.live_clip and kind == "plane":
         state.settings.clip_planes = (w.clip_plane(),)
-    elif state.settings.clip_planes and not OPTS.live_clip:
+    elif state.settings.clip_planes:       # live clip off, or another function chosen: no stale clip
         state.settings.clip_planes = ()
     if imgui.button("Cut"):
         try:

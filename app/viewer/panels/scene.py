@@ -31,7 +31,7 @@ def save_file_dialog(state, index: int) -> None:
         pats = " ".join("*" + e for e in io.writable_extensions())
         default = str(Path.cwd() / (Path(ly.name).stem + (".ply" if ".ply" in io.writable_extensions() else "")))
         state.save_dialog = pfd.save_file("Save layer", default, ["Datasets", pats], pfd.opt.none)
-        state.save_layer_index = index
+        state.save_layer_uid = ly.uid          # not the index: layers may move while the dialog is open
     except Exception as exc:  # noqa: BLE001
         state.error(f"file dialog unavailable ({exc}): type a path in the Scene panel's path field")
 
@@ -54,7 +54,12 @@ def poll_dialogs(state) -> None:
                 path = state.save_dialog.result()
                 state.save_dialog = None
                 if path:
-                    state.save_layer(state.save_layer_index, path)
+                    uid = getattr(state, "save_layer_uid", None)
+                    idx = next((i for i, x in enumerate(state.layers) if x.uid == uid), None)
+                    if idx is None:
+                        state.error("save: the layer was deleted while the dialog was open")
+                    else:
+                        state.save_layer(idx, path)
         except Exception as exc:  # noqa: BLE001
             state.save_dialog = None
             state.error(f"save dialog failed: {exc}")
