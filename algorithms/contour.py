@@ -692,6 +692,67 @@ def cells_to_tets(ug: UnstructuredGrid) -> tuple[np.ndarray, np.ndarray]:
     return np.concatenate(tets).astype(np.int64), np.concatenate(parent).astype(np.int64)
 
 
+# VTK hexahedron faces, corners in cyclic order
+_HEX_FACES = np.array([[0, 1, 2, 3], [4, 5, 6, 7], [0, 1, 5, 4], [1, 2, 6, 5], [2, 3, 7, 6], [3, 0, 4, 7]])
+
+
+def _kuhn_face_diagonals() -> np.ndarray:
+    """(6, 2): the diagonal the 0–6 split cuts each hex face along (local corner ids)."""
+    edges = {tuple(sorted((int(a), int(b)))) for t in HEX_TETS for a in t for b in t if a != b}
+    out = []
+    for f in _HEX_FACES:
+        d = (f[0], f[2]) if tuple(sorted((int(f[0]), int(f[2])))) in edges else (f[1], f[3])
+        out.append(d)
+    return np.array(out)
+
+
+_HEX_FACE_DIAG = _kuhn_face_diagonals()
+
+
+def hex_split_conforms(hexes: np.ndarray) -> bool:
+    """Whether the 0–6 split of every hexahedron cuts each face it shares with another one along the same
+    diagonal (true for hexes from structured grids; hexes numbered independently, e.g. from a mesher,
+    may disagree, and the split would then leave cracks)."""
+    if len(hexes) < 2:
+        return True
+    keys = np.sort(hexes[:, _HEX_FACES], axis=2).reshape(-1, 4)
+    diag = np.sort(hexes[:, _HEX_FACE_DIAG], axis=2).reshape(-1, 2)
+    order = np.lexsort(keys.T[::-1])
+    k, d = keys[order], diag[order]
+    same = np.all(k[1:] == k[:-1], axis=1)
+    return bool(np.all(d[1:][same] == d[:-1][same]))
+
+
+def conforming_hex_tets(points: np.ndarray, hexes: np.ndarray):
+    """A split of hexahedra into tetrahedra that always conforms across shared faces, whatever their
+    numbering: each face is cut into 4 triangles around its centre (shared by both hexes), each joined to
+    the hex centre (24 tets per hex). Returns ``(tets (24H, 4), parent_hex (24H,), face_corners (F, 4),
+    cell_corners (H, 8))``: new point ``n + f`` is the mean of ``face_corners[f]``, point ``n + F + h``
+    the mean of ``cell_corners[h]`` (n = len(points))."""
+    n, H = len(points), len(hexes)
+    fc = hexes[:, _HEX_FACES]                                    # (H, 6, 4)
+    keys = np.sort(fc, axis=2).reshape(-1, 4)
+    _, first, inv = np.unique(keys, axis=0, return_index=True, return_inverse=True)
+    inv = inv.reshape(H, 6)
+    face_corners = fc.reshape(-1, 4)[first]
+    F = len(face_corners)
+    fid = n + inv                                                # (H, 6) face-centre point ids
+    cid = n + F + np.arange(H)                                   # (H,) cell-centre point ids
+    a = fc
+    b = np.roll(fc, -1, axis=2)
+    tets = np.stack([a, b, np.repeat(fid[:, :, None], 4, axis=2), np.broadcast_to(cid[:, None, None], a.shape)],
+                    axis=3).reshape(-1, 4)
+    parent = np.repeat(np.arange(H), 24)
+    return tets.astype(np.int64), parent, face_corners, hexes
+
+
+def _extend(a: np.ndarray, face_corners, cell_corners) -> np.ndarray:
+    a = np.asarray(a)
+    f = a[face_corners].astype(np.float64).mean(axis=1)
+    c = a[cell_corners].astype(np.float64).mean(axis=1)
+    return np.concatenate([a.astype(np.float64), f, c])
+
+
 def _edge_vertices(ea, eb, values, iso):
     """Unique crossed edges among (ea, eb) pairs; returns (inverse index per input, p0, p1, t)."""
     lo = np.minimum(ea, eb)
@@ -818,15 +879,26 @@ def contour_cells(ug: UnstructuredGrid, values: np.ndarray, iso: float = 0.0, *,
     report(progress, cancel, 0.0, "marching tetrahedra")
     tets, parent = cells_to_tets(ug)
     extra = extra_point_data or {}
+    pts, pdata = ug.points, {**ug.point_data, **extra}
+    hex_ids, hexes = ug.cells_of_type(CellType.HEXAHEDRON)
+    if len(hex_ids) and not hex_split_conforms(np.asarray(hexes, np.int64)):
+        # independently numbered hexes: the 0–6 split would crack shared faces; use the 24-tet split
+        tet_ids, tet_conn = ug.cells_of_type(CellType.TETRA)
+        htets, hpar, fcor, ccor = conforming_hex_tets(pts, np.asarray(hexes, np.int64))
+        tets = np.concatenate([np.asarray(tet_conn, np.int64).reshape(-1, 4), htets])
+        parent = np.concatenate([tet_ids, hex_ids[hpar]]).astype(np.int64)
+        pts = _extend(pts, fcor, ccor)
+        values = _extend(values, fcor, ccor)
+        pdata = {k: _extend(a, fcor, ccor) for k, a in pdata.items()}
     if len(tets):
-        faces, p0, p1, t, src = marching_tetrahedra(ug.points, tets, values, iso)
-        faces, p0, p1, t, ok = _merge_endpoint_vertices(faces, p0, p1, t, ug.n_points)
+        faces, p0, p1, t, src = marching_tetrahedra(pts, tets, values, iso)
+        faces, p0, p1, t, ok = _merge_endpoint_vertices(faces, p0, p1, t, len(pts))
         if ok is not None:
             src = src[ok]
         report(progress, cancel, 0.8, "resampling attributes")
         cells = parent[src]
-        verts = _lerp(ug.points, p0, p1, t)
-        pd = interpolate_attrs({**ug.point_data, **extra}, p0, p1, t)
+        verts = _lerp(pts, p0, p1, t)
+        pd = interpolate_attrs(pdata, p0, p1, t)
         cd = {k: a[cells] for k, a in ug.cell_data.items()}
         cd["source_cell"] = cells
         report(progress, cancel, 1.0, "contour done")

@@ -81,3 +81,45 @@ def test_slice_surfaces_face_the_positive_axis(axis, normal):
     g = ImageData((4, 5, 6))
     n = grid_surface(slice_axes(g, {axis: 2})).face_normals()
     assert np.allclose(n, normal)
+
+
+def _hex_ball(renumber: bool, n=9):
+    """Hexes of an n³-point grid over [-1, 1]³ with f = |x|; optionally each hex's numbering turned by
+    180 degrees about z or x at random (still valid, positively oriented VTK hexahedra)."""
+    from algorithms.datasets import UnstructuredGrid
+    ax = np.linspace(-1, 1, n)
+    P = np.stack(np.meshgrid(ax, ax, ax, indexing="ij"), -1).reshape(-1, 3, order="F")
+    I = lambda i, j, k: i + n * (j + n * k)                                     # noqa: E731
+    hexes = []
+    rng = np.random.default_rng(3)
+    for k in range(n - 1):
+        for j in range(n - 1):
+            for i in range(n - 1):
+                h = [I(i, j, k), I(i + 1, j, k), I(i + 1, j + 1, k), I(i, j + 1, k),
+                     I(i, j, k + 1), I(i + 1, j, k + 1), I(i + 1, j + 1, k + 1), I(i, j + 1, k + 1)]
+                r = rng.integers(0, 3) if renumber else 0
+                if r == 1:                      # 180 degrees about z
+                    h = h[2:4] + h[:2] + h[6:8] + h[4:6]
+                elif r == 2:                    # 180 degrees about x: bottom/top and front/back swap
+                    h = [h[7], h[6], h[5], h[4], h[3], h[2], h[1], h[0]]
+                hexes.append(h)
+    return UnstructuredGrid.from_cells(P, {"hexahedron": np.array(hexes)}, {"f": np.linalg.norm(P, axis=1)})
+
+
+@pytest.mark.parametrize("renumber", [False, True])
+def test_hex_contours_are_closed_whatever_the_numbering(renumber):
+    """Hexes numbered independently cut shared faces along different diagonals under the 0-6 split;
+    the contour must still be closed and manifold, oriented outward, with the right area."""
+    from algorithms.contour import hex_split_conforms
+    ug = _hex_ball(renumber)
+    _, hexes = ug.cells_of_type(12)
+    assert hex_split_conforms(np.asarray(hexes, np.int64)) is (not renumber)
+    m = isosurface(ug, "f", 0.7)
+    e = np.sort(np.concatenate([m.faces[:, [0, 1]], m.faces[:, [1, 2]], m.faces[:, [2, 0]]]), axis=1)
+    _, cnt = np.unique(e, axis=0, return_counts=True)
+    assert np.all(cnt == 2)                                   # closed 2-manifold: no cracks
+    V, E, F = m.n_points, len(cnt), m.n_faces
+    assert V - E + F == 2
+    c = m.vertices[m.faces].mean(axis=1)
+    assert (np.einsum("ij,ij->i", m.face_normals(), c) > 0).all()
+    assert abs(m.face_areas().sum() / (4 * np.pi * 0.49) - 1) < 0.05      # h = 0.25 at R = 0.7: ~3.4% low
