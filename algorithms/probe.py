@@ -13,8 +13,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .contour import HEX_TETS, cells_to_tets, check_time_index
-from .datasets import (Dataset, DatasetError, ImageData, PointCloud, RectilinearGrid, StructuredGrid,
+from .contour import HEX_TETS, _extend, cells_to_tets, check_time_index, conforming_hex_tets, hex_split_conforms
+from .datasets import (CellType, Dataset, DatasetError, ImageData, PointCloud, RectilinearGrid, StructuredGrid,
                        TriangleMesh, UnstructuredGrid, _GridBase)
 from .progress import report
 
@@ -286,11 +286,19 @@ def _source_tets(src):
     tets, parent = cells_to_tets(src)
     if len(tets) == 0:
         raise DatasetError("probe: the UnstructuredGrid source has no tetra or hexahedron cells")
+    hex_ids, hexes = src.cells_of_type(CellType.HEXAHEDRON)
+    if len(hex_ids) and not hex_split_conforms(np.asarray(hexes, np.int64)):
+        # independently numbered hexes: a conforming split keeps the interpolant continuous across faces
+        tet_ids, tet_conn = src.cells_of_type(CellType.TETRA)
+        htets, hpar, fcor, ccor = conforming_hex_tets(src.points, np.asarray(hexes, np.int64))
+        tets = np.concatenate([np.asarray(tet_conn, np.int64).reshape(-1, 4), htets])
+        parent = np.concatenate([tet_ids, hex_ids[hpar]]).astype(np.int64)
+        return _extend(src.points, fcor, ccor), tets, parent, (fcor, ccor)
     return src.points, tets, parent
 
 
 def _probe_tets(src, q, time_index):
-    pts, tets, parent = _source_tets(src)
+    pts, tets, parent, *ext = _source_tets(src)
     tet, w = locate_in_tets(pts, tets, q)
     valid = tet >= 0
     tt = np.where(valid, tet, 0)
@@ -299,6 +307,8 @@ def _probe_tets(src, q, time_index):
     for nm, arr in src.point_data.items():
         a = _time(src, arr, time_index)
         a = src.flat(a) if isinstance(src, _GridBase) else a
+        if ext:
+            a = _extend(a, *ext[0])
         v = a[corners].astype(np.float64)  # (n, 4[, C])
         r = (v * w.reshape(w.shape + (1,) * (v.ndim - 2))).sum(axis=1)
         out[nm] = _nan_fill(r.astype(np.float32) if arr.dtype != np.float64 else r, valid)

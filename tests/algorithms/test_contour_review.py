@@ -123,3 +123,35 @@ def test_hex_contours_are_closed_whatever_the_numbering(renumber):
     c = m.vertices[m.faces].mean(axis=1)
     assert (np.einsum("ij,ij->i", m.face_normals(), c) > 0).all()
     assert abs(m.face_areas().sum() / (4 * np.pi * 0.49) - 1) < 0.05      # h = 0.25 at R = 0.7: ~3.4% low
+
+
+def test_probe_of_renumbered_hexes_is_exact_for_linear_fields():
+    """A linear field is reproduced by any conforming tet split: probing hexes whose numbering was turned
+    (the 24-tet split is used then) still gives exact values everywhere inside."""
+    ug = _hex_ball(True)
+    P = ug.points
+    from algorithms.probe import with_attributes
+    ug = with_attributes(ug, point_data={"g": 2 * P[:, 0] - P[:, 1] + 0.5 * P[:, 2]})
+    q = np.random.default_rng(1).uniform(-0.95, 0.95, (500, 3))
+    out = probe(ug, PointCloud(q))
+    assert out.point_data["valid"].all()
+    assert np.allclose(out.point_data["g"], 2 * q[:, 0] - q[:, 1] + 0.5 * q[:, 2], atol=1e-5)
+
+
+def test_probe_of_renumbered_hexes_is_continuous_across_faces():
+    """f = x*y*z is not linear, so how a shared face is split into triangles shows: just left and right
+    of interior faces x, y or z = const the probed values agree (the 0-6 split of turned hexes differed by up
+    to ~h^2/4 there)."""
+    from algorithms.probe import with_attributes
+    ug = _hex_ball(True)
+    P = ug.points
+    ug = with_attributes(ug, point_data={"g": P[:, 0] * P[:, 1] * P[:, 2]})
+    rng = np.random.default_rng(2)
+    for axis in range(3):
+        q = rng.uniform(-0.95, 0.95, (400, 3))
+        q[:, axis] = rng.choice(np.linspace(-1, 1, 9)[1:-1], 400)
+        d = np.zeros(3)
+        d[axis] = 1e-4              # PointCloud positions are float32: a visible step, |grad f| * 2e-4 < 2e-4
+        left = probe(ug, PointCloud(q - d)).point_data["g"]
+        right = probe(ug, PointCloud(q + d)).point_data["g"]
+        assert np.abs(left - right).max() < 1e-3, axis
