@@ -165,7 +165,7 @@ class ViewerApp:
             if imgui.menu_item("Save layer as...", "", False, st.current is not None)[0]:
                 save_file_dialog(st, st.selected)
             if imgui.menu_item("Screenshot", "P", False)[0]:
-                st.request_screenshot(time.strftime("splatview-%Y%m%d-%H%M%S.png"))
+                st.request_screenshot()
             imgui.end_menu()
         if imgui.begin_menu("Camera"):
             if imgui.menu_item("Fit", "F", False)[0]:

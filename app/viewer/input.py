@@ -129,7 +129,7 @@ class Navigator:
             if imgui.is_key_pressed(key, False):
                 state.standard_view(axis)
         if imgui.is_key_pressed(imgui.Key.p, False) or imgui.is_key_pressed(imgui.Key.f12, False):
-            state.request_screenshot(time.strftime("splatview-%Y%m%d-%H%M%S.png"))
+            state.request_screenshot()
         if imgui.is_key_pressed(imgui.Key.space, False):
             state.path.toggle_play()
         if imgui.is_key_pressed(imgui.Key.k, False):

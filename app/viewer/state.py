@@ -351,5 +351,12 @@ class AppState:
         return tree, pts
 
     # ------------------------------------------------------------------ screenshots
-    def request_screenshot(self, path) -> None:
+    def request_screenshot(self, path=None) -> None:
+        """Queue a window screenshot; without a path: ``splatview-YYYYmmdd-HHMMSS[-N].png``, never one that
+        exists or is already queued (two shots in one second get -2, -3, ...)."""
+        if path is None:
+            stem = time.strftime("splatview-%Y%m%d-%H%M%S")
+            path, n = f"{stem}.png", 2
+            while Path(path).exists() or path in self.screenshot_requests:
+                path, n = f"{stem}-{n}.png", n + 1
         self.screenshot_requests.append(str(path))

@@ -186,3 +186,12 @@ def test_path_cameras_keep_the_scene_up_axis():
     st.path.playing, st.path.t = True, 0.0
     panel.advance_playback(st)
     assert np.allclose(st.camera.world_up, [0, 1, 0])
+
+
+def test_screenshots_in_one_second_get_distinct_names(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    st = AppState()
+    (tmp_path / "x").write_text("")
+    for _ in range(3):
+        st.request_screenshot()
+    assert len(set(st.screenshot_requests)) == 3

@@ -120,6 +120,8 @@ def draw_scene_panel(state) -> None:
         changed, name = imgui.input_text("name", ly.name)
         if changed and name.strip():
             ly.name = name
+            if state.pick and state.pick.get("uid") == ly.uid:
+                state.pick["layer"] = name
         cur = _MODE_ITEMS.index(ly.mode) if ly.mode in MODES else 0
         changed, cur = imgui.combo("layer mode", cur, _MODE_ITEMS)
         if changed:
@@ -128,7 +130,8 @@ def draw_scene_panel(state) -> None:
         uniform = ly.color is not None
         changed, uniform = imgui.checkbox("uniform color", uniform)
         if changed:
-            ly.color = tuple(PALETTE[(ly.uid - 1) % len(PALETTE)]) if uniform else None
+            # start from the color the layer is drawn in now (the renderer's default is by list position)
+            ly.color = tuple(PALETTE[state.layers.index(ly) % len(PALETTE)]) if uniform else None
         if ly.color is not None:
             imgui.same_line()
             changed, col = imgui.color_edit3("##layercolor", list(ly.color), imgui.ColorEditFlags_.no_inputs)
