@@ -717,6 +717,14 @@ def hex_split_conforms(hexes: np.ndarray) -> bool:
         return True
     keys = np.sort(hexes[:, _HEX_FACES], axis=2).reshape(-1, 4)
     diag = np.sort(hexes[:, _HEX_FACE_DIAG], axis=2).reshape(-1, 2)
+    n = int(hexes.max()) + 1
+    if n < 3_000_000_000:                          # two int64 keys per face instead of four
+        ka, kb = keys[:, 0] * n + keys[:, 1], keys[:, 2] * n + keys[:, 3]
+        order = np.lexsort((kb, ka))
+        ka, kb = ka[order], kb[order]
+        same = (ka[1:] == ka[:-1]) & (kb[1:] == kb[:-1])
+        dk = (diag[:, 0] * n + diag[:, 1])[order]
+        return bool(np.all(dk[1:][same] == dk[:-1][same]))
     order = np.lexsort(keys.T[::-1])
     k, d = keys[order], diag[order]
     same = np.all(k[1:] == k[:-1], axis=1)

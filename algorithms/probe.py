@@ -185,7 +185,7 @@ if njit is not None:
         return counts, items
 
     @njit(cache=True, nogil=True)
-    def _query_tets(q, v0, minv, counts, items, lo, inv, nb, eps, tet_out, w_out):
+    def _query_tets(q, v0, minv, cmap, counts, items, lo, inv, nb, eps, tet_out, w_out):
         bi = np.empty(3, np.int64)
         for p in range(q.shape[0]):
             tet_out[p] = -1
@@ -207,12 +207,13 @@ if njit is not None:
             best = -1.0e300
             for s in range(counts[b], counts[b + 1]):
                 t = items[s]
-                dx = q[p, 0] - v0[t, 0]
-                dy = q[p, 1] - v0[t, 1]
-                dz = q[p, 2] - v0[t, 2]
-                l1 = minv[t, 0, 0] * dx + minv[t, 0, 1] * dy + minv[t, 0, 2] * dz
-                l2 = minv[t, 1, 0] * dx + minv[t, 1, 1] * dy + minv[t, 1, 2] * dz
-                l3 = minv[t, 2, 0] * dx + minv[t, 2, 1] * dy + minv[t, 2, 2] * dz
+                c = cmap[t]                # compact index: inverses exist only for candidate tets
+                dx = q[p, 0] - v0[c, 0]
+                dy = q[p, 1] - v0[c, 1]
+                dz = q[p, 2] - v0[c, 2]
+                l1 = minv[c, 0, 0] * dx + minv[c, 0, 1] * dy + minv[c, 0, 2] * dz
+                l2 = minv[c, 1, 0] * dx + minv[c, 1, 1] * dy + minv[c, 1, 2] * dz
+                l3 = minv[c, 2, 0] * dx + minv[c, 2, 1] * dy + minv[c, 2, 2] * dz
                 l0 = 1.0 - l1 - l2 - l3
                 m = min(min(l0, l1), min(l2, l3))
                 if m > best:  # keep the tet the point is "most inside"
@@ -237,18 +238,13 @@ def locate_in_tets(points: np.ndarray, tets: np.ndarray, q: np.ndarray, eps: flo
     w_out = np.zeros((len(q), 4))
     if len(tets) == 0 or len(q) == 0:
         return tet_out, w_out
-    tv = pts[tets]
-    v0 = np.ascontiguousarray(tv[:, 0])
-    M = np.stack([tv[:, 1] - v0, tv[:, 2] - v0, tv[:, 3] - v0], axis=2)  # columns
-    det = np.linalg.det(M)
-    # degenerate (flat) tets, relative to the tet's own size: an absolute threshold would drop every tet
-    # of a grid in nanometre units
-    edge = np.abs(M).max(axis=(1, 2))
-    good = (np.abs(det) > 1e-12 * edge ** 3) & (edge > 0)
-    minv = np.full_like(M, np.nan)
-    minv[good] = np.linalg.inv(M[good])
-    minv = np.ascontiguousarray(minv)
-    bmin, bmax = tv.min(axis=1), tv.max(axis=1)
+    T = len(tets)
+    bmin = np.empty((T, 3))
+    bmax = np.empty((T, 3))
+    for s in range(0, T, 1 << 20):                 # boxes in chunks: no (T, 4, 3) array of corners
+        tv = pts[tets[s:s + (1 << 20)]]
+        bmin[s:s + len(tv)] = tv.min(axis=1)
+        bmax[s:s + len(tv)] = tv.max(axis=1)
     lo = bmin.min(axis=0)
     hi = bmax.max(axis=0)
     ext = np.maximum(hi - lo, 1e-12)
@@ -266,7 +262,30 @@ def locate_in_tets(points: np.ndarray, tets: np.ndarray, q: np.ndarray, eps: flo
             break
         nb = np.maximum(1, nb // 2)
     counts, items = _bin_tets(bmin, bmax, lo, inv, nb)
-    _query_tets(q, v0, minv, counts, items, lo, inv, nb, eps, tet_out, w_out)
+    del bmin, bmax
+    # candidate tets: those listed in the bins the queries fall in (all of them when the queries cover
+    # the source); barycentric inverses only for these
+    qb = np.clip(np.floor((q - lo) * inv), 0, nb - 1).astype(np.int64)
+    bins = np.unique(qb[:, 0] + nb[0] * (qb[:, 1] + nb[1] * qb[:, 2]))
+    starts, ends = counts[bins], counts[bins + 1]
+    lens = ends - starts
+    gather = np.repeat(starts - np.concatenate([[0], np.cumsum(lens)[:-1]]), lens) + np.arange(int(lens.sum()))
+    cand = np.unique(items[gather])
+    cmap = np.full(T, -1, np.int64)
+    cmap[cand] = np.arange(len(cand))
+    tv = pts[tets[cand]]
+    v0 = np.ascontiguousarray(tv[:, 0])
+    M = np.stack([tv[:, 1] - v0, tv[:, 2] - v0, tv[:, 3] - v0], axis=2)  # columns
+    del tv
+    det = np.linalg.det(M)
+    # degenerate (flat) tets, relative to the tet's own size: an absolute threshold would drop every tet
+    # of a grid in nanometre units
+    edge = np.abs(M).max(axis=(1, 2))
+    good = (np.abs(det) > 1e-12 * edge ** 3) & (edge > 0)
+    minv = np.full_like(M, np.nan)
+    minv[good] = np.linalg.inv(M[good])
+    minv = np.ascontiguousarray(minv)
+    _query_tets(q, v0, minv, cmap, counts, items, lo, inv, nb, eps, tet_out, w_out)
     return tet_out, w_out
 
 
