@@ -454,6 +454,21 @@ def marching_cubes(values: np.ndarray, iso: float, progress=None, cancel=None):
 # ----------------------------------------------------------------------------- attribute resampling
 
 
+class _FlatView:
+    """``grid.flat(a)[idx]`` without flattening a whole C-ordered grid array (a transposing copy): the
+    picked flat ids (x fastest) are unravelled and read from the 3-D array directly."""
+
+    def __init__(self, a: np.ndarray):
+        self.a = np.asarray(a)
+        self.dtype = self.a.dtype
+
+    def __getitem__(self, idx):
+        a = self.a
+        if a.flags.f_contiguous:
+            return a.reshape((-1,) + a.shape[3:], order="F")[idx]
+        return a[np.unravel_index(idx, a.shape[:3], order="F")]
+
+
 def _lerp(a: np.ndarray, p0, p1, t) -> np.ndarray:
     a0 = a[p0]
     a1 = a[p1]
@@ -609,7 +624,12 @@ def contour_grid(grid: _GridBase, values: np.ndarray, iso: float = 0.0, *, time_
     time_index = check_time_index(grid, time_index, "contour")
     if not _checked:
         check_no_nan("contour: the contoured values", vals)
-    faces, p0, p1, t, cells, axis = marching_cubes(vals, iso, progress=progress, cancel=cancel)
+    if vals.flags.c_contiguous and not vals.flags.f_contiguous:
+        # a C-ordered array (z fastest): contour its transpose, which is x-fastest as the kernel wants,
+        # instead of paying for a transposing copy (8x the contour time at 256^3), then map back
+        faces, p0, p1, t, cells, axis = _mc_transposed(vals, iso, progress, cancel)
+    else:
+        faces, p0, p1, t, cells, axis = marching_cubes(vals, iso, progress=progress, cancel=cancel)
     n = grid.n_points
     faces, p0, p1, t, ok = _merge_endpoint_vertices(faces, p0, p1, t, n)
     if ok is not None:
@@ -620,12 +640,32 @@ def contour_grid(grid: _GridBase, values: np.ndarray, iso: float = 0.0, *, time_
         faces = _world_orientation(grid, faces, cells)
     pd = {}
     for k, a in grid.point_data.items():
-        pd[k] = _lerp(grid.flat(_grid_time_slice(grid, a, time_index)), p0, p1, t)
+        pd[k] = _lerp(_FlatView(_grid_time_slice(grid, a, time_index)), p0, p1, t)
     for k, a in (extra_point_data or {}).items():
         pd[k] = _lerp(np.asarray(a), p0, p1, t)
-    cd = {k: grid.flat(_grid_time_slice(grid, a, time_index))[cells] for k, a in grid.cell_data.items()}
+    cd = {k: _FlatView(_grid_time_slice(grid, a, time_index))[cells] for k, a in grid.cell_data.items()}
     cd["source_cell"] = cells.astype(np.int64)
     return TriangleMesh(verts, faces, point_data=pd, cell_data=cd)
+
+
+def _mc_transposed(vals: np.ndarray, iso, progress, cancel):
+    """:func:`marching_cubes` of a C-ordered (nx, ny, nz) array through its (nz, ny, nx) transpose:
+    point and cell ids are renumbered x-fastest, edge axes swapped x <-> z, and the winding reversed
+    (swapping two axes mirrors index space)."""
+    nx, ny, nz = vals.shape
+    faces, p0, p1, t, cells, axis = marching_cubes(vals.T, iso, progress=progress, cancel=cancel)
+
+    def pts(idx):                       # transposed flat id k + nz*(j + ny*i) -> i + nx*(j + ny*k)
+        k, j, i = idx % nz, (idx // nz) % ny, idx // (nz * ny)
+        return i + nx * (j + ny * k)
+
+    def cls(idx):
+        cz, cy, cx = nz - 1, ny - 1, nx - 1
+        k, j, i = idx % cz, (idx // cz) % cy, idx // (cz * cy)
+        return i + cx * (j + cy * k)
+
+    return (faces[:, ::-1].copy(), pts(p0), pts(p1), t, cls(cells),
+            np.array([2, 1, 0], axis.dtype)[axis] if len(axis) else axis)
 
 
 def _world_orientation(grid, faces: np.ndarray, cells: np.ndarray) -> np.ndarray:

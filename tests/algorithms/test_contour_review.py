@@ -155,3 +155,29 @@ def test_probe_of_renumbered_hexes_is_continuous_across_faces():
         left = probe(ug, PointCloud(q - d)).point_data["g"]
         right = probe(ug, PointCloud(q + d)).point_data["g"]
         assert np.abs(left - right).max() < 1e-3, axis
+
+
+def test_c_ordered_grids_contour_like_fortran_ordered_ones():
+    """A C-ordered array (numpy's default) is contoured through its transpose: same triangles (as sets of
+    positions), same interpolated attributes (scalar and vector), outward orientation."""
+    n = 20
+    ax = np.linspace(-1, 1, n)
+    X = np.stack(np.meshgrid(ax, ax, ax, indexing="ij"), -1)
+    r = np.linalg.norm(X, axis=-1).astype(np.float32)
+    vec = np.ascontiguousarray(X.astype(np.float32))
+    out = {}
+    for order in ("C", "F"):
+        arr = np.ascontiguousarray(r) if order == "C" else np.asfortranarray(r)
+        v = vec if order == "C" else np.asfortranarray(vec)
+        im = ImageData((n, n, n), (-1, -1, -1), (2 / (n - 1),) * 3, point_data={"r": arr, "x": v})
+        out[order] = isosurface(im, "r", 0.6)
+    a, b = out["C"], out["F"]
+    assert a.n_faces == b.n_faces and a.n_points == b.n_points
+    def centroids(m):
+        g = np.round(m.vertices[m.faces].mean(axis=1), 5)
+        return g[np.lexsort(g.T[::-1])]
+    assert np.allclose(centroids(a), centroids(b), atol=1e-5)
+    c = a.vertices[a.faces].mean(axis=1)
+    assert (np.einsum("ij,ij->i", a.face_normals(), c) > 0).all()
+    assert np.allclose(np.sort(a.face_areas()), np.sort(b.face_areas()), atol=1e-7)
+    assert np.allclose(a.point_data["x"], a.vertices, atol=1e-5)      # the vector field is the position
