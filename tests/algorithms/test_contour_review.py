@@ -158,8 +158,8 @@ def test_probe_of_renumbered_hexes_is_continuous_across_faces():
 
 
 def test_c_ordered_grids_contour_like_fortran_ordered_ones():
-    """A C-ordered array (numpy's default) is contoured through its transpose: same triangles (as sets of
-    positions), same interpolated attributes (scalar and vector), outward orientation."""
+    """A C-ordered array (numpy's default) is contoured through its transpose: the same edge crossings, a
+    closed surface of the same area, the same interpolated attributes (scalar and vector), outward orientation."""
     n = 20
     ax = np.linspace(-1, 1, n)
     X = np.stack(np.meshgrid(ax, ax, ax, indexing="ij"), -1)
@@ -173,11 +173,13 @@ def test_c_ordered_grids_contour_like_fortran_ordered_ones():
         out[order] = isosurface(im, "r", 0.6)
     a, b = out["C"], out["F"]
     assert a.n_faces == b.n_faces and a.n_points == b.n_points
-    def centroids(m):
-        g = np.round(m.vertices[m.faces].mean(axis=1), 5)
+    def verts(m):       # the same edge crossings (the in-cell fans may differ: the axes are swapped)
+        g = np.round(m.vertices.astype(np.float64), 5)
         return g[np.lexsort(g.T[::-1])]
-    assert np.allclose(centroids(a), centroids(b), atol=1e-5)
+    assert np.allclose(verts(a), verts(b), atol=1e-5)
+    e = np.sort(np.concatenate([a.faces[:, [0, 1]], a.faces[:, [1, 2]], a.faces[:, [2, 0]]]), axis=1)
+    assert np.all(np.unique(e, axis=0, return_counts=True)[1] == 2)       # closed
     c = a.vertices[a.faces].mean(axis=1)
     assert (np.einsum("ij,ij->i", a.face_normals(), c) > 0).all()
-    assert np.allclose(np.sort(a.face_areas()), np.sort(b.face_areas()), atol=1e-7)
+    assert abs(a.face_areas().sum() / b.face_areas().sum() - 1) < 1e-3
     assert np.allclose(a.point_data["x"], a.vertices, atol=1e-5)      # the vector field is the position
