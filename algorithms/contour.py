@@ -618,12 +618,14 @@ def contour_grid(grid: _GridBase, values: np.ndarray, iso: float = 0.0, *, time_
     vals = np.asarray(values)
     if vals.shape != tuple(grid.dims):
         raise DatasetError(f"contour: expected values of shape {grid.dims}, got {vals.shape}")
-    if sum(d > 1 for d in grid.dims) < 3:
-        raise DatasetError(f"contour: marching cubes needs a 3-D grid (every dim > 1), got dims {grid.dims}")
+    if sum(d > 1 for d in grid.dims) < 2:
+        raise DatasetError(f"contour: needs a 2-D or 3-D grid (at least two dims > 1), got dims {grid.dims}")
     iso = check_finite_value("contour: iso value", iso)
     time_index = check_time_index(grid, time_index, "contour")
     if not _checked:
         check_no_nan("contour: the contoured values", vals)
+    if sum(d > 1 for d in grid.dims) == 2:
+        return _contour_flat_grid(grid, vals, iso, time_index, progress, cancel, extra_point_data)
     if vals.flags.c_contiguous and not vals.flags.f_contiguous:
         # a C-ordered array (z fastest): contour its transpose, which is x-fastest as the kernel wants,
         # instead of paying for a transposing copy (8x the contour time at 256^3), then map back
@@ -646,6 +648,19 @@ def contour_grid(grid: _GridBase, values: np.ndarray, iso: float = 0.0, *, time_
     cd = {k: _FlatView(_grid_time_slice(grid, a, time_index))[cells] for k, a in grid.cell_data.items()}
     cd["source_cell"] = cells.astype(np.int64)
     return TriangleMesh(verts, faces, point_data=pd, cell_data=cd)
+
+
+def _contour_flat_grid(grid, vals, iso, time_index, progress, cancel, extra_point_data):
+    """A 2-D grid (a slice): contour lines by marching triangles over its cells split in two; an
+    UnstructuredGrid of line cells whose ``source_cell`` is the grid cell (x fastest) each segment
+    crossed."""
+    from .cutting import grid_surface
+    mesh = grid_surface(grid, time_index=time_index)
+    out = contour_mesh(mesh, vals.reshape(-1, order="F"), iso, progress=progress, cancel=cancel,
+                       extra_point_data=extra_point_data)
+    cd = dict(out.cell_data)
+    cd["source_cell"] = np.asarray(cd["source_cell"], np.int64) // 2      # two triangles per grid cell
+    return UnstructuredGrid(out.points, out.cell_types, out.connectivity, out.offsets, out.point_data, cd)
 
 
 def _mc_transposed(vals: np.ndarray, iso, progress, cancel):

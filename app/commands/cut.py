@@ -121,7 +121,8 @@ def run(args) -> int:
     else:     # contours: surfaces of volumes, curves (line cells) of surfaces
         from algorithms.datasets import CellType, UnstructuredGrid
         flat = isinstance(ds, TriangleMesh) or (isinstance(ds, UnstructuredGrid) and not np.isin(
-            ds.cell_types, (CellType.TETRA, CellType.HEXAHEDRON)).any())
+            ds.cell_types, (CellType.TETRA, CellType.HEXAHEDRON)).any()) or (
+            isinstance(ds, _GridBase) and sum(d > 1 for d in ds.dims) < 3)         # slices: contour lines
         kind = "cells" if flat else "surface"
     io.check_output(args.output, kind)         # before the work, not after it
     bar = TerminalProgress("cut")

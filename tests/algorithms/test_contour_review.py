@@ -183,3 +183,28 @@ def test_c_ordered_grids_contour_like_fortran_ordered_ones():
     assert (np.einsum("ij,ij->i", a.face_normals(), c) > 0).all()
     assert abs(a.face_areas().sum() / b.face_areas().sum() - 1) < 1e-3
     assert np.allclose(a.point_data["x"], a.vertices, atol=1e-5)      # the vector field is the position
+
+
+@pytest.mark.parametrize("axis", ["x", "y", "z"])
+def test_slices_contour_into_lines(axis):
+    """A slice (a 2-D grid) contours into line cells: a circle of the right length and radius, each
+    segment inside the grid cell its source_cell names."""
+    n = 41
+    ax = np.linspace(-1, 1, n)
+    X = np.stack(np.meshgrid(ax, ax, ax, indexing="ij"), -1)
+    im = ImageData((n, n, n), (-1, -1, -1), (2 / (n - 1),) * 3,
+                   point_data={"r": np.asfortranarray(np.linalg.norm(X, axis=-1).astype(np.float32))})
+    s = slice_axes(im, {axis: 20})                       # through the centre
+    c = isosurface(s, "r", 0.5)
+    seg = c.connectivity.reshape(-1, 2)
+    length = np.linalg.norm(c.points[seg[:, 0]] - c.points[seg[:, 1]], axis=1).sum()
+    assert abs(length / (np.pi) - 1) < 2e-3
+    assert np.abs(np.linalg.norm(c.points, axis=1) - 0.5).max() < 2e-3
+    mid = (c.points[seg[:, 0]] + c.points[seg[:, 1]]) / 2
+    cell_dims = tuple(max(d - 1, 1) for d in s.dims)
+    cc = np.stack(np.unravel_index(c.cell_data["source_cell"], cell_dims, order="F"), 1)
+    lo = np.asarray(s.origin) + cc * np.asarray(s.spacing)
+    inplane = [i for i in range(3) if s.dims[i] > 1]
+    assert np.all((mid >= lo - 1e-6)[:, inplane] & (mid <= lo + np.asarray(s.spacing) + 1e-6)[:, inplane])
+    pc = cut(s, Plane(0, 0, 1, -0.3) if axis != "z" else Plane(1, 0, 0, -0.3))
+    assert pc.n_cells == 40
