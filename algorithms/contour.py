@@ -809,6 +809,23 @@ def conforming_hex_tets(points: np.ndarray, hexes: np.ndarray):
     return tets.astype(np.int64), parent, face_corners, hexes
 
 
+def volume_tets(ug: UnstructuredGrid):
+    """Tetrahedra of the volume cells of ``ug`` for contouring and probing: ``(tets, parent, ext)``.
+    Hexahedra take the 0–6 split when it conforms (:func:`hex_split_conforms`), else the 24-tet split of
+    :func:`conforming_hex_tets`; then ``ext = (face_corners, cell_corners)`` says how to extend point
+    arrays to the added centre points (:func:`_extend`), else ``ext`` is None."""
+    from .datasets import CellType
+    tets, parent = cells_to_tets(ug)
+    hex_ids, hexes = ug.cells_of_type(CellType.HEXAHEDRON)
+    if not len(hex_ids) or hex_split_conforms(np.asarray(hexes, np.int64)):
+        return tets, parent, None
+    tet_ids, tet_conn = ug.cells_of_type(CellType.TETRA)
+    htets, hpar, fcor, ccor = conforming_hex_tets(ug.points, np.asarray(hexes, np.int64))
+    tets = np.concatenate([np.asarray(tet_conn, np.int64).reshape(-1, 4), htets])
+    parent = np.concatenate([tet_ids, hex_ids[hpar]]).astype(np.int64)
+    return tets, parent, (fcor, ccor)
+
+
 def _extend(a: np.ndarray, face_corners, cell_corners) -> np.ndarray:
     a = np.asarray(a)
     f = a[face_corners].astype(np.float64).mean(axis=1)
@@ -940,19 +957,13 @@ def contour_cells(ug: UnstructuredGrid, values: np.ndarray, iso: float = 0.0, *,
     iso = check_finite_value("contour: iso value", iso)
     check_no_nan("contour: the contoured values", values)
     report(progress, cancel, 0.0, "marching tetrahedra")
-    tets, parent = cells_to_tets(ug)
+    tets, parent, ext = volume_tets(ug)     # conforming even for independently numbered hexes
     extra = extra_point_data or {}
     pts, pdata = ug.points, {**ug.point_data, **extra}
-    hex_ids, hexes = ug.cells_of_type(CellType.HEXAHEDRON)
-    if len(hex_ids) and not hex_split_conforms(np.asarray(hexes, np.int64)):
-        # independently numbered hexes: the 0–6 split would crack shared faces; use the 24-tet split
-        tet_ids, tet_conn = ug.cells_of_type(CellType.TETRA)
-        htets, hpar, fcor, ccor = conforming_hex_tets(pts, np.asarray(hexes, np.int64))
-        tets = np.concatenate([np.asarray(tet_conn, np.int64).reshape(-1, 4), htets])
-        parent = np.concatenate([tet_ids, hex_ids[hpar]]).astype(np.int64)
-        pts = _extend(pts, fcor, ccor)
-        values = _extend(values, fcor, ccor)
-        pdata = {k: _extend(a, fcor, ccor) for k, a in pdata.items()}
+    if ext is not None:
+        pts = _extend(pts, *ext)
+        values = _extend(values, *ext)
+        pdata = {k: _extend(a, *ext) for k, a in pdata.items()}
     if len(tets):
         faces, p0, p1, t, src = marching_tetrahedra(pts, tets, values, iso)
         faces, p0, p1, t, ok = _merge_endpoint_vertices(faces, p0, p1, t, len(pts))

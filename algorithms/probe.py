@@ -13,8 +13,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .contour import HEX_TETS, _extend, cells_to_tets, check_time_index, conforming_hex_tets, hex_split_conforms
-from .datasets import (CellType, Dataset, DatasetError, ImageData, PointCloud, RectilinearGrid, StructuredGrid,
+from .contour import HEX_TETS, _extend, check_time_index, volume_tets
+from .datasets import (Dataset, DatasetError, ImageData, PointCloud, RectilinearGrid, StructuredGrid,
                        TriangleMesh, UnstructuredGrid, _GridBase)
 from .progress import report
 
@@ -302,17 +302,11 @@ def _source_tets(src):
         tets = hexes[:, HEX_TETS].reshape(-1, 4)
         parent = np.repeat(np.arange(len(hexes)), 6)
         return src.points, tets, parent
-    tets, parent = cells_to_tets(src)
+    tets, parent, ext = volume_tets(src)   # conforming: the interpolant stays continuous across faces
     if len(tets) == 0:
         raise DatasetError("probe: the UnstructuredGrid source has no tetra or hexahedron cells")
-    hex_ids, hexes = src.cells_of_type(CellType.HEXAHEDRON)
-    if len(hex_ids) and not hex_split_conforms(np.asarray(hexes, np.int64)):
-        # independently numbered hexes: a conforming split keeps the interpolant continuous across faces
-        tet_ids, tet_conn = src.cells_of_type(CellType.TETRA)
-        htets, hpar, fcor, ccor = conforming_hex_tets(src.points, np.asarray(hexes, np.int64))
-        tets = np.concatenate([np.asarray(tet_conn, np.int64).reshape(-1, 4), htets])
-        parent = np.concatenate([tet_ids, hex_ids[hpar]]).astype(np.int64)
-        return _extend(src.points, fcor, ccor), tets, parent, (fcor, ccor)
+    if ext is not None:
+        return _extend(src.points, *ext), tets, parent, ext
     return src.points, tets, parent
 
 
