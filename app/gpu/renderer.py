@@ -155,6 +155,7 @@ class Renderer:
         self._bbox_buf = None
         self.last_stats: dict = {}
         self.render_serial = 0              # counts renders: a Frame of an earlier one is stale
+        self._shared_ranges: dict = {}      # this frame's auto scalar range per attribute (all layers)
         self._palette_index: dict[int, int] = {}
         self._bounds: dict[int, tuple] = {}      # uid -> (version, dataset, bounds): O(N) once per change
         self.layer_errors: dict[int, str] = {}   # uid -> why the layer was skipped (isolate_errors)
@@ -383,7 +384,7 @@ class Renderer:
     def _range(self, ly, g, settings):
         if ly.scalar_range or settings.scalar_range:
             return ly.scalar_range or settings.scalar_range
-        return getattr(self, "_shared_ranges", {}).get(g.scalar_name) or g.scalar_range
+        return self._shared_ranges.get(g.scalar_name) or g.scalar_range
 
     def _color_uniforms(self, prog, ly: Layer, g: GpuLayer, settings: RenderSettings):
         if settings.color is not None or ly.color is not None:
