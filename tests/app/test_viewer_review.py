@@ -195,3 +195,15 @@ def test_screenshots_in_one_second_get_distinct_names(tmp_path, monkeypatch):
     for _ in range(3):
         st.request_screenshot()
     assert len(set(st.screenshot_requests)) == 3
+
+
+def test_cutting_panel_offers_contours_only_where_they_can_work():
+    from algorithms.datasets import TriangleMesh, UnstructuredGrid
+    from app.viewer.panels.cutting import can_contour
+    pts = np.random.default_rng(0).random((6, 3))
+    assert can_contour(ImageData((4, 4, 4))) and can_contour(ImageData((4, 4, 1)))
+    assert not can_contour(ImageData((4, 1, 1)))
+    assert can_contour(TriangleMesh(pts, [[0, 1, 2]])) and not can_contour(TriangleMesh(pts, np.zeros((0, 3), int)))
+    assert can_contour(UnstructuredGrid.from_cells(pts, {"tetra": [[0, 1, 2, 3]]}))
+    assert not can_contour(UnstructuredGrid.from_cells(pts, {"line": [[0, 1], [1, 2]], "vertex": [[3]]}))
+    assert not can_contour(_cloud())

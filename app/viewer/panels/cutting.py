@@ -9,7 +9,7 @@ from imgui_bundle import imgui
 
 from ._util import attribute_range
 
-from algorithms.datasets import ImageData, PointCloud, UnstructuredGrid, _GridBase
+from algorithms.datasets import CellType, ImageData, PointCloud, TriangleMesh, UnstructuredGrid, _GridBase
 
 AXES = ["x", "y", "z"]
 FUNCTIONS = ["plane", "sphere", "cylinder", "quadric", "box"]
@@ -166,6 +166,19 @@ def probe_layer(state, source, target, at: str):
                          layer_name=f"{target.name} probed from {source.name}")
 
 
+def can_contour(ds) -> bool:
+    """Whether cuts and iso-contours apply: grids with two or more dims > 1, meshes with faces,
+    unstructured grids with tetra / hexahedron / triangle / quad cells (not point clouds, lines, vertices)."""
+    if isinstance(ds, _GridBase):
+        return sum(d > 1 for d in ds.dims) >= 2
+    if isinstance(ds, TriangleMesh):
+        return ds.n_faces > 0
+    if isinstance(ds, UnstructuredGrid):
+        return bool(np.isin(ds.cell_types, (CellType.TETRA, CellType.HEXAHEDRON, CellType.TRIANGLE,
+                                            CellType.QUAD)).any())
+    return False
+
+
 def _float3(label: str, values, speed: float):
     changed, v = imgui.drag_float3(label, list(values), speed, 0.0, 0.0, "%.4g")
     return changed, [float(x) for x in v]
@@ -229,7 +242,10 @@ def draw_cutting_panel(state) -> None:
         state.settings.clip_planes = (w.clip_plane(),)
     elif state.settings.clip_planes:       # live clip off, or another function chosen: no stale clip
         state.settings.clip_planes = ()
-    if imgui.button("Cut"):
+    contourable = can_contour(ds)
+    if not (contourable or isinstance(ds, PointCloud)):       # a cloud is cut by keeping phi >= 0
+        imgui.text_disabled("no cells to contour (needs volume or surface cells, or a 2-D/3-D grid)")
+    elif imgui.button("Cut"):
         try:
             phi = implicit_function(kind)
         except ValueError as exc:
@@ -239,7 +255,7 @@ def draw_cutting_panel(state) -> None:
 
     # ---- iso-surface
     scal = _scalars(ds)
-    if scal and not isinstance(ds, PointCloud):
+    if scal and contourable:
         imgui.separator_text("Iso-surface")
         if OPTS.iso_scalar not in scal:
             OPTS.iso_scalar = scal[0]
