@@ -747,15 +747,32 @@ def cells_to_tets(ug: UnstructuredGrid) -> tuple[np.ndarray, np.ndarray]:
     return np.concatenate(tets).astype(np.int64), np.concatenate(parent).astype(np.int64)
 
 
-# VTK hexahedron faces, corners in cyclic order
-_HEX_FACES = np.array([[0, 1, 2, 3], [4, 5, 6, 7], [0, 1, 5, 4], [1, 2, 6, 5], [2, 3, 7, 6], [3, 0, 4, 7]])
+# VTK hexahedron faces, corners counter-clockwise seen from outside (for a positively oriented hex)
+HEX_FACES = np.array([[0, 3, 2, 1], [4, 5, 6, 7], [0, 1, 5, 4], [1, 2, 6, 5], [2, 3, 7, 6], [3, 0, 4, 7]])
+
+
+def paired_rows(keys: np.ndarray, n: int):
+    """Sort rows of small non-negative ints below ``n`` (each row sorted, 2–4 columns) so equal rows are
+    adjacent: ``(order, same)`` with ``same[i]`` true when rows ``order[i]`` and ``order[i + 1]`` are equal.
+    Two int64 sort keys per row instead of a row-wise ``np.unique`` (several times faster for 10^6 rows)."""
+    keys = np.asarray(keys, np.int64)
+    if n >= 3_000_000_000:                         # pragma: no cover - ids too large to pair in int64
+        order = np.lexsort(keys.T[::-1])
+        k = keys[order]
+        return order, np.all(k[1:] == k[:-1], axis=1)
+    pad = np.zeros(len(keys), np.int64)
+    cols = [keys[:, c] if c < keys.shape[1] else pad for c in range(4)]
+    ka, kb = cols[0] * n + cols[1], cols[2] * n + cols[3]
+    order = np.lexsort((kb, ka))
+    ka, kb = ka[order], kb[order]
+    return order, (ka[1:] == ka[:-1]) & (kb[1:] == kb[:-1])
 
 
 def _kuhn_face_diagonals() -> np.ndarray:
     """(6, 2): the diagonal the 0–6 split cuts each hex face along (local corner ids)."""
     edges = {tuple(sorted((int(a), int(b)))) for t in HEX_TETS for a in t for b in t if a != b}
     out = []
-    for f in _HEX_FACES:
+    for f in HEX_FACES:
         d = (f[0], f[2]) if tuple(sorted((int(f[0]), int(f[2])))) in edges else (f[1], f[3])
         out.append(d)
     return np.array(out)
@@ -770,19 +787,10 @@ def hex_split_conforms(hexes: np.ndarray) -> bool:
     may disagree, and the split would then leave cracks)."""
     if len(hexes) < 2:
         return True
-    keys = np.sort(hexes[:, _HEX_FACES], axis=2).reshape(-1, 4)
+    keys = np.sort(hexes[:, HEX_FACES], axis=2).reshape(-1, 4)
     diag = np.sort(hexes[:, _HEX_FACE_DIAG], axis=2).reshape(-1, 2)
-    n = int(hexes.max()) + 1
-    if n < 3_000_000_000:                          # two int64 keys per face instead of four
-        ka, kb = keys[:, 0] * n + keys[:, 1], keys[:, 2] * n + keys[:, 3]
-        order = np.lexsort((kb, ka))
-        ka, kb = ka[order], kb[order]
-        same = (ka[1:] == ka[:-1]) & (kb[1:] == kb[:-1])
-        dk = (diag[:, 0] * n + diag[:, 1])[order]
-        return bool(np.all(dk[1:][same] == dk[:-1][same]))
-    order = np.lexsort(keys.T[::-1])
-    k, d = keys[order], diag[order]
-    same = np.all(k[1:] == k[:-1], axis=1)
+    order, same = paired_rows(keys, int(hexes.max()) + 1)
+    d = diag[order]
     return bool(np.all(d[1:][same] == d[:-1][same]))
 
 
@@ -793,7 +801,7 @@ def conforming_hex_tets(points: np.ndarray, hexes: np.ndarray):
     cell_corners (H, 8))``: new point ``n + f`` is the mean of ``face_corners[f]``, point ``n + F + h``
     the mean of ``cell_corners[h]`` (n = len(points))."""
     n, H = len(points), len(hexes)
-    fc = hexes[:, _HEX_FACES]                                    # (H, 6, 4)
+    fc = hexes[:, HEX_FACES]                                     # (H, 6, 4)
     keys = np.sort(fc, axis=2).reshape(-1, 4)
     _, first, inv = np.unique(keys, axis=0, return_index=True, return_inverse=True)
     inv = inv.reshape(H, 6)

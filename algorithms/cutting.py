@@ -12,7 +12,8 @@ from typing import Callable, Mapping, Sequence
 
 import numpy as np
 
-from .contour import check_finite_value, check_time_index, contour_cells, contour_grid, contour_mesh
+from .contour import (HEX_FACES, check_finite_value, check_time_index, contour_cells, contour_grid, contour_mesh,
+                      paired_rows)
 from .datasets import (CellType, DatasetError, ImageData, PointCloud, RectilinearGrid, StructuredGrid,
                        TriangleMesh, UnstructuredGrid, _GridBase)
 from .progress import report
@@ -279,24 +280,14 @@ def brick_outline(grid: _GridBase, i=None, j=None, k=None) -> UnstructuredGrid:
 
 
 # outward faces in VTK vertex order
-_HEX_FACES = np.array([[0, 3, 2, 1], [4, 5, 6, 7], [0, 1, 5, 4], [1, 2, 6, 5], [2, 3, 7, 6], [3, 0, 4, 7]])
 _TET_FACES = np.array([[0, 2, 1], [0, 1, 3], [1, 2, 3], [0, 3, 2]])
 
 
 def _unshared(keys: np.ndarray, n: int) -> np.ndarray:
-    """Rows of ``keys`` (sorted point ids of faces, (F, 3|4)) that occur exactly once. Two int64 sort keys
-    per row instead of a row-wise unique (5x faster on 6·10^6 hexahedron faces)."""
-    keys = np.asarray(keys, np.int64)
+    """Rows of ``keys`` (sorted point ids of faces, (F, 3|4)) that occur exactly once."""
     if len(keys) == 0:
         return np.zeros(0, bool)
-    if n >= 3_000_000_000:                          # pragma: no cover - ids too large to pair
-        _, inv, cnt = np.unique(keys, axis=0, return_inverse=True, return_counts=True)
-        return cnt[inv.reshape(-1)] == 1
-    ka = keys[:, 0] * n + keys[:, 1]
-    kb = keys[:, 2] * n + (keys[:, 3] if keys.shape[1] > 3 else 0)
-    order = np.lexsort((kb, ka))
-    a, b = ka[order], kb[order]
-    same = (a[1:] == a[:-1]) & (b[1:] == b[:-1])
+    order, same = paired_rows(keys, n)
     dup = np.zeros(len(keys), bool)
     dup[1:] |= same
     dup[:-1] |= same
@@ -315,7 +306,7 @@ def outer_faces(ug: UnstructuredGrid) -> TriangleMesh:
     tris, owner = [], []
     hid, hconn = ug.cells_of_type(CellType.HEXAHEDRON)
     if len(hid):
-        q = hconn[:, _HEX_FACES].reshape(-1, 4)
+        q = hconn[:, HEX_FACES].reshape(-1, 4)
         qo = np.repeat(hid, 6)
         keep = _unshared(np.sort(q, axis=1), ug.n_points)
         q, qo = q[keep], qo[keep]
