@@ -1013,6 +1013,23 @@ def _lines_from_triangles(points, tris, parent, values, iso, point_data, cell_da
     return UnstructuredGrid.from_cells(verts, {"line": segs}, point_data=pd, cell_data=cd)
 
 
+def contour_kind(ds) -> str | None:
+    """What contouring ``ds`` (an iso-value or an implicit cut) yields: ``"surface"`` (a TriangleMesh, from
+    3-D grids and tetra/hexahedron cells), ``"lines"`` (line cells, from 2-D grids, meshes and
+    triangle/quad cells) or None when it has nothing to contour (point clouds, lines, vertices, 1-D grids)."""
+    from .datasets import CellType
+    if isinstance(ds, _GridBase):
+        n = sum(d > 1 for d in ds.dims)
+        return "surface" if n == 3 else "lines" if n == 2 else None
+    if isinstance(ds, TriangleMesh):
+        return "lines" if ds.n_faces else None
+    if isinstance(ds, UnstructuredGrid):
+        if np.isin(ds.cell_types, (CellType.TETRA, CellType.HEXAHEDRON)).any():
+            return "surface"
+        return "lines" if np.isin(ds.cell_types, (CellType.TRIANGLE, CellType.QUAD)).any() else None
+    return None
+
+
 def contour_mesh(mesh: TriangleMesh, values: np.ndarray, iso: float = 0.0, *, progress=None, cancel=None,
                  extra_point_data: dict | None = None) -> UnstructuredGrid:
     """Marching triangles on a TriangleMesh → UnstructuredGrid of line cells (polyline curves)."""

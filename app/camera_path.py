@@ -236,7 +236,7 @@ class CameraPath:
         ts = [k.t for k in self.keyframes]
         if any(b <= a for a, b in zip(ts, ts[1:])):
             raise ValueError(f"CameraPath.keyframes: times must be strictly increasing, got {ts}")
-        self._seconds_given = self.seconds is not None
+        self.seconds_given = self.seconds is not None   # the file / caller fixed the duration
         if self.seconds is None:
             if self.cameras:
                 self.seconds = len(self.cameras) / self.fps
@@ -273,7 +273,7 @@ class CameraPath:
         key = (self.loop, self.seconds, tuple((k.t, *k.position, *k.look_at, *k.up, k.fov) for k in self.keyframes))
         if self._interp is None or self._interp[0] != key:
             loop_s = None
-            if self.loop and len(self.keyframes) >= 2 and self._seconds_given:
+            if self.loop and len(self.keyframes) >= 2 and self.seconds_given:
                 loop_s = self.seconds - self.keyframes[0].t
                 if loop_s <= self.keyframes[-1].t - self.keyframes[0].t:
                     raise ValueError(f"CameraPath.seconds: a looping path must end after its last key "

@@ -13,7 +13,7 @@ import sys
 import numpy as np
 
 from algorithms import io
-from algorithms.datasets import DatasetError, TriangleMesh, _GridBase
+from algorithms.datasets import DatasetError, _GridBase
 
 from ._common import TerminalProgress, parse_floats, read_dataset
 
@@ -118,12 +118,9 @@ def run(args) -> int:
         kind = io.kind_of(ds)
     elif target is not None:
         kind = io.kind_of(target)
-    else:     # contours: surfaces of volumes, curves (line cells) of surfaces
-        from algorithms.datasets import CellType, UnstructuredGrid
-        flat = isinstance(ds, TriangleMesh) or (isinstance(ds, UnstructuredGrid) and not np.isin(
-            ds.cell_types, (CellType.TETRA, CellType.HEXAHEDRON)).any()) or (
-            isinstance(ds, _GridBase) and sum(d > 1 for d in ds.dims) < 3)         # slices: contour lines
-        kind = "cells" if flat else "surface"
+    else:     # contours: surfaces of volumes, curves (line cells) of surfaces and slices
+        from algorithms.contour import contour_kind
+        kind = "cells" if contour_kind(ds) == "lines" else "surface"
     io.check_output(args.output, kind)         # before the work, not after it
     bar = TerminalProgress("cut")
     fn = None

@@ -67,7 +67,7 @@ def run_convert(args) -> int:
     if args.fps is not None:
         kw["fps"] = args.fps
         if not cp.cameras:
-            kw["seconds"] = cp.seconds if cp._seconds_given else None
+            kw["seconds"] = cp.seconds if cp.seconds_given else None
     if args.size is not None:
         kw["render_width"], kw["render_height"] = args.size
     if kw:

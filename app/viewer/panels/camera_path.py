@@ -115,7 +115,7 @@ def _draw_file_row(state) -> None:
             cp = read_camera_path(ps.file)
             ps.fps = cp.fps
             ps.loop = cp.loop
-            ps.seconds = cp.seconds if getattr(cp, "_seconds_given", False) else None
+            ps.seconds = cp.seconds if cp.seconds_given else None
             ps.render_size = (cp.render_width, cp.render_height)
             keys = cp.extra.get("splatview_keyframes") if isinstance(cp.extra, dict) else None
             if cp.keyframes:

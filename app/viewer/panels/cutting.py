@@ -9,7 +9,7 @@ from imgui_bundle import imgui
 
 from ._util import attribute_range
 
-from algorithms.datasets import CellType, ImageData, PointCloud, TriangleMesh, UnstructuredGrid, _GridBase
+from algorithms.datasets import ImageData, PointCloud, UnstructuredGrid, _GridBase
 
 AXES = ["x", "y", "z"]
 FUNCTIONS = ["plane", "sphere", "cylinder", "quadric", "box"]
@@ -167,16 +167,9 @@ def probe_layer(state, source, target, at: str):
 
 
 def can_contour(ds) -> bool:
-    """Whether cuts and iso-contours apply: grids with two or more dims > 1, meshes with faces,
-    unstructured grids with tetra / hexahedron / triangle / quad cells (not point clouds, lines, vertices)."""
-    if isinstance(ds, _GridBase):
-        return sum(d > 1 for d in ds.dims) >= 2
-    if isinstance(ds, TriangleMesh):
-        return ds.n_faces > 0
-    if isinstance(ds, UnstructuredGrid):
-        return bool(np.isin(ds.cell_types, (CellType.TETRA, CellType.HEXAHEDRON, CellType.TRIANGLE,
-                                            CellType.QUAD)).any())
-    return False
+    """Whether cuts and iso-contours apply (see :func:`algorithms.contour.contour_kind`)."""
+    from algorithms.contour import contour_kind
+    return contour_kind(ds) is not None
 
 
 def _float3(label: str, values, speed: float):

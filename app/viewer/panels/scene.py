@@ -54,8 +54,7 @@ def poll_dialogs(state) -> None:
                 path = state.save_dialog.result()
                 state.save_dialog = None
                 if path:
-                    uid = getattr(state, "save_layer_uid", None)
-                    idx = next((i for i, x in enumerate(state.layers) if x.uid == uid), None)
+                    idx = next((i for i, x in enumerate(state.layers) if x.uid == state.save_layer_uid), None)
                     if idx is None:
                         state.error("save: the layer was deleted while the dialog was open")
                     else:
