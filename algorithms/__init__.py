@@ -1,9 +1,11 @@
-"""splatview's algorithm library: plain numpy/scipy, no GL, window or app imports.
+"""splatview's algorithm library: plain numpy/scipy/numba, no GL, window or app imports.
 
-Everything a viewer panel can do, a script can do with ``algorithms`` alone.
+Layout: ``core`` (data model, progress/cancel), ``io`` (readers and writers), and one folder per
+technique family — ``extract`` (cutting, contouring, implicit functions, probing, selection) and
+``points`` (splat attributes, surface sampling). Everything a viewer panel can do, a script can do
+with ``splatview.algorithms`` alone.
 """
-from .datasets import (  # noqa: F401
-    CellType, Dataset, DatasetError, ImageData, PointCloud, RectilinearGrid, StructuredGrid,
-    TriangleMesh, UnstructuredGrid,
+from .core import (  # noqa: F401
+    CancelToken, Cancelled, CellType, Dataset, DatasetError, ImageData, PointCloud, RectilinearGrid,
+    StructuredGrid, TriangleMesh, UnstructuredGrid,
 )
-from .progress import CancelToken, Cancelled  # noqa: F401

@@ -1,6 +1,6 @@
 """Headless rendering for scripts, notebooks and other projects' screenshot tests.
 
->>> from assets.surfaces import sphere_cloud              # doctest: +SKIP
+>>> from splatview.assets.surfaces import sphere_cloud              # doctest: +SKIP
 >>> img = render_image(sphere_cloud(50_000), mode="gaussian", size=(256, 256))   # doctest: +SKIP
 >>> img.shape                                              # doctest: +SKIP
 (256, 256, 3)

@@ -35,7 +35,7 @@ from pathlib import Path
 
 import numpy as np
 
-from algorithms.io import atomic_write
+from splatview.algorithms.io import atomic_write
 
 from .camera import Camera, bounding_sphere, look_at_rotation, rotated_bounds, up_rotation
 
@@ -330,7 +330,7 @@ class _Fields:
         self.path = path
 
     def err(self, fld: str, msg: str) -> ValueError:
-        from algorithms.datasets import DatasetError
+        from splatview.algorithms.core.datasets import DatasetError
         return DatasetError(f"{self.path}: {fld}: {msg}")
 
     def num(self, d: dict, key: str, where: str, *, default=None, lo=None, lo_open=False, hi=None, hi_open=False):
@@ -456,7 +456,7 @@ def camera_path_from_dict(doc, path="<camera path>") -> CameraPath:
 
 def read_camera_path(path) -> CameraPath:
     """Read a nerfstudio ``camera_path.json`` or a simple keyframe JSON file."""
-    from algorithms.datasets import DatasetError
+    from splatview.algorithms.core.datasets import DatasetError
     path = Path(path)
     try:
         text = path.read_text(encoding="utf-8")

@@ -10,8 +10,8 @@ import argparse
 import importlib
 import sys
 
-from algorithms.datasets import DatasetError
-from algorithms.progress import Cancelled
+from splatview.algorithms.core.datasets import DatasetError
+from splatview.algorithms.core.progress import Cancelled
 
 
 class CLIError(Exception):
@@ -33,9 +33,9 @@ def build_parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", metavar="COMMAND")
     for name in MODULES:
         try:
-            mod = importlib.import_module(f"app.commands.{name}")
+            mod = importlib.import_module(f"splatview.app.commands.{name}")
         except ModuleNotFoundError as exc:
-            if exc.name == f"app.commands.{name}":
+            if exc.name == f"splatview.app.commands.{name}":
                 continue  # command not built yet
             raise
         mod.register(sub)

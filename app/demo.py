@@ -12,5 +12,5 @@ OPTIONS = {
 
 
 def demo_layers() -> list[Layer]:
-    from assets.demo import demo_scene
+    from splatview.assets.demo import demo_scene
     return [Layer(name, ds, **OPTIONS.get(name, {})) for name, ds in demo_scene()]

@@ -50,7 +50,7 @@ def compare_to_golden(image: np.ndarray, golden_path, *, max_channel_diff: int =
         regenerate = os.environ.get("SPLATVIEW_REGENERATE_GOLDEN", "") == "1"
     if regenerate:
         golden_path.parent.mkdir(parents=True, exist_ok=True)
-        from algorithms.io import atomic_write
+        from splatview.algorithms.io import atomic_write
         with atomic_write(golden_path) as f:
             Image.fromarray(image).save(f, format="PNG")
         return Comparison(0, 0.0, float("inf"), True)

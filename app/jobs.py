@@ -19,7 +19,7 @@ import time
 import traceback
 from typing import Any, Callable
 
-from algorithms.progress import Cancelled, CancelToken
+from splatview.algorithms.core.progress import Cancelled, CancelToken
 
 __all__ = ["Job", "JobRunner", "Cancelled", "CancelToken"]
 

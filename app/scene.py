@@ -10,7 +10,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from algorithms.datasets import (Dataset, ImageData, PointCloud, RectilinearGrid, StructuredGrid, TriangleMesh,
+from splatview.algorithms.core.datasets import (Dataset, ImageData, PointCloud, RectilinearGrid, StructuredGrid, TriangleMesh,
                                  UnstructuredGrid)
 
 MODES = ("points", "disc", "gaussian", "sphere", "mesh")

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from algorithms.datasets import Dataset
+from splatview.algorithms.core.datasets import Dataset
 
 from .phantom import head_phantom
 from .surfaces import knot_cloud, torus_cloud

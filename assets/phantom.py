@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from algorithms.datasets import DatasetError, ImageData
+from splatview.algorithms.core.datasets import DatasetError, ImageData
 
 __all__ = ["head_phantom", "SHEPP_LOGAN_3D", "INTENSITIES", "MM_PER_UNIT", "euler_zxz", "phantom_value"]
 

@@ -20,8 +20,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from algorithms.datasets import DatasetError, PointCloud, TriangleMesh
-from algorithms.sampling import add_noise_and_outliers, check_count, check_fractions, rejection_sample
+from splatview.algorithms.core.datasets import DatasetError, PointCloud, TriangleMesh
+from splatview.algorithms.points.sampling import add_noise_and_outliers, check_count, check_fractions, rejection_sample
 
 __all__ = ["sphere_cloud", "torus_cloud", "knot_cloud", "box_cloud", "sphere_mesh", "torus_mesh", "box_mesh",
            "trefoil", "trefoil_frame"]

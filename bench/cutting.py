@@ -20,10 +20,10 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from algorithms.contour import isosurface, marching_cubes  # noqa: E402
-from algorithms.cutting import cut  # noqa: E402
-from algorithms.datasets import ImageData  # noqa: E402
-from algorithms.implicit import Plane  # noqa: E402
+from splatview.algorithms.extract.contour import isosurface, marching_cubes  # noqa: E402
+from splatview.algorithms.extract.cutting import cut  # noqa: E402
+from splatview.algorithms.core.datasets import ImageData  # noqa: E402
+from splatview.algorithms.extract.implicit import Plane  # noqa: E402
 
 
 def best_of(fn, repeat):

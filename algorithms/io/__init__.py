@@ -11,7 +11,7 @@ import os
 from pathlib import Path
 from typing import Callable
 
-from ..datasets import Dataset, DatasetError
+from ..core.datasets import Dataset, DatasetError
 from ._atomic import atomic_write  # noqa: F401
 from ._util import MAX_ALLOC_BYTES, check_alloc  # noqa: F401
 
@@ -103,7 +103,7 @@ _KIND_NAMES = {"points": "a point cloud", "surface": "a triangle mesh", "cells":
 
 def kind_of(ds) -> str:
     """The ``check_output`` kind of a dataset."""
-    from ..datasets import ImageData, PointCloud, RectilinearGrid, StructuredGrid, TriangleMesh
+    from ..core.datasets import ImageData, PointCloud, RectilinearGrid, StructuredGrid, TriangleMesh
     for cls, k in ((PointCloud, "points"), (TriangleMesh, "surface"), (ImageData, "image"),
                    (RectilinearGrid, "rectilinear"), (StructuredGrid, "structured")):
         if isinstance(ds, cls):

@@ -1,7 +1,7 @@
 """Shared helpers for readers: allocation guards against lying headers."""
 from __future__ import annotations
 
-from ..datasets import DatasetError
+from ..core.datasets import DatasetError
 
 MAX_ALLOC_BYTES = 8 * 1024**3  # never allocate more than this for one array from a header's claim
 
@@ -20,7 +20,7 @@ def check_alloc(path, what: str, count: int, itemsize: int, available: int | Non
 
 
 def _grid_formats(ds) -> str:
-    from ..datasets import ImageData, RectilinearGrid
+    from ..core.datasets import ImageData, RectilinearGrid
     if isinstance(ds, ImageData):
         return ".vti, .nrrd, .nii or .mhd"
     if isinstance(ds, RectilinearGrid):
@@ -34,7 +34,7 @@ def points_or_surface(path, ds, fmt: str, *, faces: bool = True):
     as is; an UnstructuredGrid without cells as a PointCloud, one of only triangle cells as a
     TriangleMesh (``faces=True``); structured grids and other cells are refused, naming formats
     that keep them."""
-    from ..datasets import (CELL_NAMES, CellType, PointCloud, TriangleMesh, UnstructuredGrid, _GridBase)
+    from ..core.datasets import (CELL_NAMES, CellType, PointCloud, TriangleMesh, UnstructuredGrid, _GridBase)
 
     if isinstance(ds, (PointCloud, TriangleMesh)):
         return ds

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..datasets import DatasetError, PointCloud, TriangleMesh
+from ..core.datasets import DatasetError, PointCloud, TriangleMesh
 from ._util import points_or_surface
 from . import atomic_write, register_reader, register_writer
 from .ply import fan_triangulate

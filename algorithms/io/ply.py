@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..datasets import DatasetError, PointCloud, TriangleMesh
+from ..core.datasets import DatasetError, PointCloud, TriangleMesh
 from ._util import points_or_surface
 from . import atomic_write, check_alloc, register_reader, register_writer
 from .xyz import TextTable, finite32, format_rows, float_fmt, read_bytes, wrap_dataset

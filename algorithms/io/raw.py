@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..datasets import DatasetError, ImageData
+from ..core.datasets import DatasetError, ImageData
 from . import MAX_ALLOC_BYTES, atomic_write, check_alloc, register_reader, register_writer
 
 # deflate cannot expand more than ~1032:1; a header claiming more than this from a compressed

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..datasets import DatasetError, TriangleMesh
+from ..core.datasets import DatasetError, TriangleMesh
 from . import atomic_write, register_reader, register_writer
 from .xyz import finite32, check_text, read_bytes, wrap_dataset
 

@@ -24,7 +24,7 @@ from xml.sax.saxutils import quoteattr
 
 import numpy as np
 
-from ..datasets import (CELL_NPOINTS, to_unstructured, DatasetError, ImageData, PointCloud, RectilinearGrid, StructuredGrid,
+from ..core.datasets import (CELL_NPOINTS, to_unstructured, DatasetError, ImageData, PointCloud, RectilinearGrid, StructuredGrid,
                         TriangleMesh, UnstructuredGrid)
 from . import MAX_ALLOC_BYTES, atomic_write, register_reader, register_writer
 from .raw import fail

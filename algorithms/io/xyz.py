@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..datasets import DatasetError, PointCloud
+from ..core.datasets import DatasetError, PointCloud
 from ._util import points_or_surface
 from . import atomic_write, register_reader, register_writer
 

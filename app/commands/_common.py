@@ -4,7 +4,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from algorithms.datasets import DatasetError
+from splatview.algorithms.core.datasets import DatasetError
 
 
 def parse_size(text: str) -> tuple[int, int]:
@@ -75,7 +75,7 @@ class TerminalProgress:
 
 
 def read_dataset(path):
-    from algorithms import io
+    from splatview.algorithms import io
     return io.read(path)
 
 

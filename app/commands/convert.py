@@ -1,7 +1,7 @@
 """``splatview convert IN OUT``: read any supported format and write another (by extension)."""
 from __future__ import annotations
 
-from algorithms import io
+from splatview.algorithms import io
 
 from ._common import read_dataset
 

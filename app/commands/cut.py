@@ -12,8 +12,8 @@ import sys
 
 import numpy as np
 
-from algorithms import io
-from algorithms.datasets import DatasetError, _GridBase
+from splatview.algorithms import io
+from splatview.algorithms.core.datasets import DatasetError, _GridBase
 
 from ._common import TerminalProgress, parse_floats, read_dataset
 
@@ -85,7 +85,7 @@ def register(sub) -> None:
 
 def _empty_note(ds, out, args, fn) -> str | None:
     """Why an iso-contour / implicit cut / probe came out empty (None when it did not)."""
-    from algorithms import cutting
+    from splatview.algorithms.extract import cutting
 
     if args.probe is not None:
         v = out.point_data.get("valid", out.cell_data.get("valid"))
@@ -105,9 +105,9 @@ def _empty_note(ds, out, args, fn) -> str | None:
 
 
 def run(args) -> int:
-    from algorithms import cutting, implicit
-    from algorithms.contour import isosurface
-    from algorithms.probe import probe
+    from splatview.algorithms.extract import cutting, implicit
+    from splatview.algorithms.extract.contour import isosurface
+    from splatview.algorithms.extract.probe import probe
 
     if args.scalar is not None and args.iso is None:
         raise DatasetError("--scalar only applies to --iso (implicit cuts, bricks, slices and probes carry "
@@ -119,7 +119,7 @@ def run(args) -> int:
     elif target is not None:
         kind = io.kind_of(target)
     else:     # contours: surfaces of volumes, curves (line cells) of surfaces and slices
-        from algorithms.contour import contour_kind
+        from splatview.algorithms.extract.contour import contour_kind
         kind = "cells" if contour_kind(ds) == "lines" else "surface"
     io.check_output(args.output, kind)         # before the work, not after it
     bar = TerminalProgress("cut")

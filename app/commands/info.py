@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import json
 
-from algorithms.datasets import describe
+from splatview.algorithms.core.datasets import describe
 
 from ._common import read_dataset
 

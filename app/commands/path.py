@@ -40,10 +40,10 @@ def register(subparsers) -> None:
 
 
 def run_orbit(args) -> int:
-    from algorithms import io
-    from app.camera_path import orbit_path, write_camera_path
+    from splatview.algorithms import io
+    from splatview.app.camera_path import orbit_path, write_camera_path
 
-    from app.cli import CLIError
+    from splatview.app.cli import CLIError
 
     if not (math.isfinite(args.fps) and args.fps > 0):  # orbit_path divides by fps before checking it
         raise CLIError(f"--fps must be a finite number > 0, got {args.fps:g}")
@@ -60,7 +60,7 @@ def run_orbit(args) -> int:
 def run_convert(args) -> int:
     import dataclasses
 
-    from app.camera_path import read_camera_path, write_camera_path
+    from splatview.app.camera_path import read_camera_path, write_camera_path
 
     cp = read_camera_path(args.input)
     kw = {}

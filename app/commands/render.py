@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from algorithms.datasets import PointCloud
+from splatview.algorithms.core.datasets import PointCloud
 
 from ..cli import CLIError
 from ..scene import MODES, Layer, RenderSettings
@@ -124,7 +124,7 @@ def run(args) -> int:
 def _save_png(path: Path, img: np.ndarray) -> None:
     from PIL import Image
 
-    from algorithms.io import atomic_write
+    from splatview.algorithms.io import atomic_write
     if path.suffix.lower() != ".png":
         raise CLIError(f"{path}: output image must be a .png")
     with atomic_write(path) as f:

@@ -2,9 +2,9 @@
 sampling of a triangle mesh (see :func:`algorithms.sampling.sample_surface`)."""
 from __future__ import annotations
 
-from algorithms import io
-from algorithms.datasets import TriangleMesh
-from algorithms.sampling import sample_surface
+from splatview.algorithms import io
+from splatview.algorithms.core.datasets import TriangleMesh
+from splatview.algorithms.points.sampling import sample_surface
 
 
 def register(subparsers) -> None:
@@ -22,7 +22,7 @@ def register(subparsers) -> None:
 
 
 def run(args) -> int:
-    from app.cli import CLIError
+    from splatview.app.cli import CLIError
 
     ds = io.read(args.mesh)
     if not isinstance(ds, TriangleMesh):

@@ -15,8 +15,8 @@ import sys
 
 import numpy as np
 
-from algorithms import io
-from algorithms.datasets import DatasetError, TriangleMesh
+from splatview.algorithms import io
+from splatview.algorithms.core.datasets import DatasetError, TriangleMesh
 
 from ._common import TerminalProgress, read_dataset
 
@@ -57,8 +57,8 @@ def _parse_components(text: str):
 def _point_components(ds, pts, args):
     """Connected components of a point selection on an ImageData: the selected grid points form a mask,
     labelled with 26- (vertex), 18- (edge) or 6- (face) connectivity; the kept points get ``component``."""
-    from algorithms.datasets import ImageData
-    from algorithms.selection import connected_components
+    from splatview.algorithms.core.datasets import ImageData
+    from splatview.algorithms.extract.selection import connected_components
     if not isinstance(ds, ImageData):
         raise DatasetError("--components with --points needs an ImageData input (cells: leave out --points)")
     mode, val = args.components
@@ -98,7 +98,7 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
-    from algorithms.selection import connected_components, select_by_gradient, select_cells, select_points
+    from splatview.algorithms.extract.selection import connected_components, select_by_gradient, select_cells, select_points
 
     ds = read_dataset(args.input)
     lo, hi = (args.min, None) if args.min is not None else (None, args.max) if args.max is not None \

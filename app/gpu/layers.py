@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from algorithms.datasets import (CellType, DatasetError, ImageData, PointCloud, RectilinearGrid, StructuredGrid, TriangleMesh,
+from splatview.algorithms.core.datasets import (CellType, DatasetError, ImageData, PointCloud, RectilinearGrid, StructuredGrid, TriangleMesh,
                                  UnstructuredGrid, colors_to_float)
-from algorithms.splats import knn_radii, splat_attributes
+from splatview.algorithms.points.splats import knn_radii, splat_attributes
 
 from ..scene import Layer, RenderSettings
 from .resources import Tracker
@@ -37,7 +37,7 @@ def finite_range(v: np.ndarray) -> tuple[float, float]:
 
 def _outer_faces(ug: UnstructuredGrid) -> TriangleMesh:
     """Boundary triangles of an unstructured grid, carrying point and cell attributes."""
-    from algorithms.cutting import outer_faces
+    from splatview.algorithms.extract.cutting import outer_faces
     return outer_faces(ug)
 
 
@@ -56,7 +56,7 @@ def grid_boundary_surface(grid):
     """The six boundary faces of a structured grid as one TriangleMesh with the point and cell attributes
     (the color-mapped surface of a brick). A grid with one non-flat axis (a curve through two slice axes)
     gives an UnstructuredGrid of line cells, a single-point grid one vertex cell."""
-    from algorithms.cutting import grid_surface, slice_axis
+    from splatview.algorithms.extract.cutting import grid_surface, slice_axis
     if sum(d > 1 for d in grid.dims) <= 1:
         n = grid.n_points
         cells = {"line": np.stack([np.arange(n - 1), np.arange(1, n)], axis=1)} if n > 1 else {"vertex": [[0]]}
@@ -116,7 +116,7 @@ class GpuLayer:
         self.volume_box = None
         ds = layer.dataset
         if isinstance(ds, (ImageData, RectilinearGrid, StructuredGrid)) and ds.times is not None:
-            from algorithms.cutting import slice_axes      # draw one time step: a static grid
+            from splatview.algorithms.extract.cutting import slice_axes      # draw one time step: a static grid
             ds = slice_axes(ds, {"t": min(max(int(layer.time_index), 0), ds.n_times - 1)})
         scalar = layer.scalar or settings.scalar
         if family in ("splats", "spheres"):

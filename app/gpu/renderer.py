@@ -10,8 +10,8 @@ from __future__ import annotations
 import numpy as np
 import moderngl
 
-import shaders
-from algorithms.datasets import PointCloud
+from splatview import shaders
+from splatview.algorithms.core.datasets import PointCloud
 
 from .. import colormaps
 from ..scene import PALETTE, Layer, RenderSettings, scene_bounds

@@ -48,7 +48,7 @@ def guarded_panel(label: str, fn, state):
 def save_png(path, img: np.ndarray) -> Path:
     from PIL import Image
 
-    from algorithms.io import atomic_write
+    from splatview.algorithms.io import atomic_write
     path = Path(path)
     if path.parent and not path.parent.exists():
         path.parent.mkdir(parents=True, exist_ok=True)
@@ -355,17 +355,20 @@ class ViewerApp:
         return self.exit_code
 
 
-def run_viewer(files=(), *, demo: bool = True, size=(1280, 800), screenshot=None, frames: int = 10,
-               scenario=None, scenario_args=None, log_path=None, up: str = "z") -> int:
-    """Open the viewer window on ``files`` (read in background jobs) or the demo scene; ``up`` is the world
-    axis shown upward."""
-    state = AppState()
+def run_viewer(files=(), *, layers=(), demo: bool = True, size=(1280, 800), screenshot=None, frames: int = 10,
+               scenario=None, scenario_args=None, log_path=None, up: str = "z", settings=None) -> int:
+    """Open the viewer window on ``files`` (read in background jobs), in-memory ``layers`` (Layer objects),
+    or the demo scene; ``up`` is the world axis shown upward; ``settings`` a RenderSettings to start from."""
+    state = AppState(settings=settings)
     state.up_axis = up
+    for ly in layers:
+        state.add_layer(ly.name, ly.dataset, mode=ly.mode, color=ly.color, scalar=ly.scalar,
+                        colormap=ly.colormap, scalar_range=ly.scalar_range, as_spheres=ly.as_spheres)
     if files:
         state.open_files(files)
-    elif demo:
+    elif demo and not layers:
         from ..demo import OPTIONS
-        from assets.demo import demo_scene
+        from splatview.assets.demo import demo_scene
         for name, ds in demo_scene():
             state.add_layer(name, ds, **OPTIONS.get(name, {}))
         state.selected = 0

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from algorithms.datasets import PointCloud, TriangleMesh
+from splatview.algorithms.core.datasets import PointCloud, TriangleMesh
 
 __all__ = ["depth_at", "world_at", "pick", "point_info"]
 

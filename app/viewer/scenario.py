@@ -113,7 +113,7 @@ def _smoke(ctx, app, state, result, say):
 
     # a slow job, cancelled from the status bar: normals with k = 256 on a hidden 300k-point cloud (~20 s of
     # work here, so it is certainly still running when the click lands, on any machine this runs on)
-    from algorithms.datasets import PointCloud
+    from splatview.algorithms.core.datasets import PointCloud
     from .panels import processing
     rng = np.random.default_rng(5)
     big = rng.normal(size=(300_000, 3)).astype(np.float32)

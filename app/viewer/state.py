@@ -10,7 +10,7 @@ from typing import Callable
 
 import numpy as np
 
-from algorithms.datasets import Dataset
+from splatview.algorithms.core.datasets import Dataset
 
 from ..camera import Camera
 from ..camera_path import CameraPath, Keyframe
@@ -205,7 +205,7 @@ class AppState:
 
     def open_files(self, paths) -> list[Job]:
         """Read files in background jobs; each becomes a layer (the file dialog, drop and CLI use this)."""
-        from algorithms import io
+        from splatview.algorithms import io
         jobs = []
         for p in paths:
             p = Path(str(p))
@@ -217,7 +217,7 @@ class AppState:
         return jobs
 
     def save_layer(self, i: int, path) -> Job | None:
-        from algorithms import io
+        from splatview.algorithms import io
         if not 0 <= i < len(self.layers):
             self.error("save: no layer selected")
             return None
@@ -236,8 +236,8 @@ class AppState:
     def _estimate_splats(self, ly: Layer) -> None:
         """Big clouds without normals or radii get them estimated in a background job (the render thread
         would otherwise stall on the KD-tree); until then the layer is previewed as points."""
-        from algorithms.datasets import PointCloud
-        from algorithms.splats import splat_attributes
+        from splatview.algorithms.core.datasets import PointCloud
+        from splatview.algorithms.points.splats import splat_attributes
         ds = ly.dataset
         if not isinstance(ds, PointCloud) or ly.as_spheres or ly.splat_attrs is not None \
                 or ds.n_points < self.SPLAT_JOB_MIN_POINTS:

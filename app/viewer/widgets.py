@@ -8,8 +8,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from algorithms.datasets import UnstructuredGrid
-from algorithms.implicit import Plane
+from splatview.algorithms.core.datasets import UnstructuredGrid
+from splatview.algorithms.extract.implicit import Plane
 
 from ..scene import Layer
 

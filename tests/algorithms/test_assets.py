@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from algorithms.datasets import DatasetError, ImageData, PointCloud, TriangleMesh
-from algorithms.sampling import sample_surface
-from assets import (box_cloud, box_mesh, demo_scene, head_phantom, knot_cloud, sphere_cloud, sphere_mesh,
+from splatview.algorithms.core.datasets import DatasetError, ImageData, PointCloud, TriangleMesh
+from splatview.algorithms.points.sampling import sample_surface
+from splatview.assets import (box_cloud, box_mesh, demo_scene, head_phantom, knot_cloud, sphere_cloud, sphere_mesh,
                     torus_cloud, torus_mesh)
 
 P_MIN = 1e-4  # chi-square p-value floor (fixed seeds)

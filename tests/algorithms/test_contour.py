@@ -2,8 +2,8 @@
 import numpy as np
 import pytest
 
-from algorithms.contour import isosurface, marching_cubes, mc_tables
-from algorithms.datasets import ImageData, TriangleMesh
+from splatview.algorithms.extract.contour import isosurface, marching_cubes, mc_tables
+from splatview.algorithms.core.datasets import ImageData, TriangleMesh
 
 
 def _sphere_field(n, c, r, dtype=np.float32):
@@ -22,7 +22,7 @@ def test_tables_cover_all_cases():
     tri, ntri = mc_tables()
     assert ntri[0] == 0 and ntri[255] == 0
     assert (ntri[1:255] > 0).all() and ntri.max() <= 5
-    from algorithms.contour import _EDGES
+    from splatview.algorithms.extract.contour import _EDGES
 
     for case in range(1, 255):
         above = [(case >> c) & 1 for c in range(8)]
@@ -89,7 +89,7 @@ def test_c_ordered_input_and_float64():
 
 
 def test_empty_and_cancel():
-    from algorithms.progress import CancelToken, Cancelled
+    from splatview.algorithms.core.progress import CancelToken, Cancelled
 
     d = np.asfortranarray(np.ones((8, 8, 8), np.float32))
     img = ImageData(d.shape, point_data={"d": d})

@@ -4,11 +4,11 @@ tiny length scales, attribute name clashes, slice winding."""
 import numpy as np
 import pytest
 
-from algorithms.contour import isosurface
-from algorithms.cutting import cut, grid_surface, slice_axes
-from algorithms.datasets import ImageData, PointCloud, StructuredGrid
-from algorithms.implicit import Plane
-from algorithms.probe import probe
+from splatview.algorithms.extract.contour import isosurface
+from splatview.algorithms.extract.cutting import cut, grid_surface, slice_axes
+from splatview.algorithms.core.datasets import ImageData, PointCloud, StructuredGrid
+from splatview.algorithms.extract.implicit import Plane
+from splatview.algorithms.extract.probe import probe
 
 
 def _grid(mirror=None):
@@ -86,7 +86,7 @@ def test_slice_surfaces_face_the_positive_axis(axis, normal):
 def _hex_ball(renumber: bool, n=9):
     """Hexes of an n³-point grid over [-1, 1]³ with f = |x|; optionally each hex's numbering turned by
     180 degrees about z or x at random (still valid, positively oriented VTK hexahedra)."""
-    from algorithms.datasets import UnstructuredGrid
+    from splatview.algorithms.core.datasets import UnstructuredGrid
     ax = np.linspace(-1, 1, n)
     P = np.stack(np.meshgrid(ax, ax, ax, indexing="ij"), -1).reshape(-1, 3, order="F")
     I = lambda i, j, k: i + n * (j + n * k)                                     # noqa: E731
@@ -110,7 +110,7 @@ def _hex_ball(renumber: bool, n=9):
 def test_hex_contours_are_closed_whatever_the_numbering(renumber):
     """Hexes numbered independently cut shared faces along different diagonals under the 0-6 split;
     the contour must still be closed and manifold, oriented outward, with the right area."""
-    from algorithms.contour import hex_split_conforms
+    from splatview.algorithms.extract.contour import hex_split_conforms
     ug = _hex_ball(renumber)
     _, hexes = ug.cells_of_type(12)
     assert hex_split_conforms(np.asarray(hexes, np.int64)) is (not renumber)
@@ -130,7 +130,7 @@ def test_probe_of_renumbered_hexes_is_exact_for_linear_fields():
     (the 24-tet split is used then) still gives exact values everywhere inside."""
     ug = _hex_ball(True)
     P = ug.points
-    from algorithms.probe import with_attributes
+    from splatview.algorithms.extract.probe import with_attributes
     ug = with_attributes(ug, point_data={"g": 2 * P[:, 0] - P[:, 1] + 0.5 * P[:, 2]})
     q = np.random.default_rng(1).uniform(-0.95, 0.95, (500, 3))
     out = probe(ug, PointCloud(q))
@@ -142,7 +142,7 @@ def test_probe_of_renumbered_hexes_is_continuous_across_faces():
     """f = x*y*z is not linear, so how a shared face is split into triangles shows: just left and right
     of interior faces x, y or z = const the probed values agree (the 0-6 split of turned hexes differed by up
     to ~h^2/4 there)."""
-    from algorithms.probe import with_attributes
+    from splatview.algorithms.extract.probe import with_attributes
     ug = _hex_ball(True)
     P = ug.points
     ug = with_attributes(ug, point_data={"g": P[:, 0] * P[:, 1] * P[:, 2]})

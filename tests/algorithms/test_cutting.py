@@ -2,13 +2,13 @@
 import numpy as np
 import pytest
 
-from algorithms.contour import HEX_TETS
-from algorithms.cutting import (brick_outline, cut, extract_brick, grid_surface, outer_faces, point_to_cell,
+from splatview.algorithms.extract.contour import HEX_TETS
+from splatview.algorithms.extract.cutting import (brick_outline, cut, extract_brick, grid_surface, outer_faces, point_to_cell,
                                 slice_axes, slice_axis)
-from algorithms.datasets import (ImageData, PointCloud, RectilinearGrid, StructuredGrid, TriangleMesh,
+from splatview.algorithms.core.datasets import (ImageData, PointCloud, RectilinearGrid, StructuredGrid, TriangleMesh,
                                  UnstructuredGrid)
-from algorithms.implicit import Box, Cylinder, Plane, Quadric, Sphere
-from algorithms.probe import probe
+from splatview.algorithms.extract.implicit import Box, Cylinder, Plane, Quadric, Sphere
+from splatview.algorithms.extract.probe import probe
 
 
 def _index_image(dims=(7, 6, 5), origin=(1.0, 2.0, 3.0), spacing=(0.5, 1.0, 2.0), times=None):
@@ -177,7 +177,7 @@ def test_grid_surface_and_outline():
 
 
 def test_outer_faces_of_hex_block():
-    from algorithms.selection import select_cells
+    from splatview.algorithms.extract.selection import select_cells
 
     img = _linear_image(n=5)
     ug = select_cells(img, "f", lo=-1e9, criterion="any")  # all 4x4x4 hexes
@@ -271,7 +271,7 @@ def test_sphere_cut_tetrahedral_grid():
 
 
 def test_hexahedral_ug_cut_and_cell_attr():
-    from algorithms.selection import select_cells
+    from splatview.algorithms.extract.selection import select_cells
 
     img = _linear_image(n=8)
     ug = select_cells(img, "f", lo=-1e9)  # all hexes, VTK order
@@ -369,7 +369,7 @@ def test_probe_onto_grid_cells_and_tet_source():
     # cells: value at the cell center
     oc = probe(ug, target, at="cells")
     cc = oc.cell_data["f"].reshape(-1, order="F")
-    from algorithms.probe import cell_centers
+    from splatview.algorithms.extract.probe import cell_centers
 
     centers = cell_centers(target)
     ok = oc.cell_data["valid"].reshape(-1, order="F") == 1
@@ -414,7 +414,7 @@ def test_locate_in_tets_overlapping_slivers_bounded_and_correct():
     entries into a fine bin grid; the locator coarsens its bins instead and still returns, for every
     query, a tet that contains it (barycentric weights >= 0 reproducing the point)."""
     import resource
-    from algorithms.probe import locate_in_tets
+    from splatview.algorithms.extract.probe import locate_in_tets
     rng = np.random.default_rng(4)
     T = 60_000
     pts = rng.random((4 * T, 3))

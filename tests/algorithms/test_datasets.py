@@ -5,7 +5,7 @@ import sys
 import numpy as np
 import pytest
 
-from algorithms.datasets import (DatasetError, ImageData, PointCloud, RectilinearGrid, StructuredGrid, TriangleMesh,
+from splatview.algorithms.core.datasets import (DatasetError, ImageData, PointCloud, RectilinearGrid, StructuredGrid, TriangleMesh,
                                  UnstructuredGrid, describe)
 
 
@@ -108,11 +108,10 @@ def test_describe_reports_counts_and_ranges():
 
 
 def test_algorithms_never_imports_gl():
-    code = ("import sys, algorithms, algorithms.io, algorithms.splats, algorithms.sampling\n"
-            "import pkgutil, importlib\n"
-            "for m in pkgutil.walk_packages(algorithms.__path__, 'algorithms.'):\n"
+    code = ("import sys, pkgutil, importlib, splatview.algorithms as A\n"
+            "for m in pkgutil.walk_packages(A.__path__, 'splatview.algorithms.'):\n"
             "    importlib.import_module(m.name)\n"
-            "bad = [m for m in ('moderngl', 'glfw', 'imgui_bundle', 'app') if m in sys.modules]\n"
+            "bad = [m for m in ('moderngl', 'glfw', 'imgui_bundle', 'splatview.app') if m in sys.modules]\n"
             "print(','.join(bad))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert out.returncode == 0, out.stderr

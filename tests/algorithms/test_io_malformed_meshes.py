@@ -9,8 +9,8 @@ import tracemalloc
 import numpy as np
 import pytest
 
-from algorithms import io
-from algorithms.datasets import DatasetError, PointCloud, TriangleMesh
+from splatview.algorithms import io
+from splatview.algorithms.core.datasets import DatasetError, PointCloud, TriangleMesh
 
 _PLY_V = "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
 _PLY_F = "element face 1\nproperty list uchar int vertex_indices\n"
@@ -213,8 +213,8 @@ def test_truncated_and_corrupted_valid_files(tmp_path):
 def test_binary_ply_list_length_past_the_end(tmp_path):
     """A face list claiming 4e9 indices in a 216-byte file: a DatasetError with the byte offset, fast."""
     import time
-    from algorithms import io
-    from algorithms.datasets import DatasetError
+    from splatview.algorithms import io
+    from splatview.algorithms.core.datasets import DatasetError
     head = (b"ply\nformat binary_little_endian 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
             b"property float z\nelement face 1\nproperty list uint int vertex_indices\nend_header\n")
     body = np.zeros(9, "<f4").tobytes() + np.array([4_000_000_000], "<u4").tobytes() + b"\0" * 8

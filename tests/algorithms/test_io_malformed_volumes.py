@@ -12,8 +12,8 @@ import zlib
 import numpy as np
 import pytest
 
-from algorithms import io
-from algorithms.datasets import DatasetError, ImageData, UnstructuredGrid
+from splatview.algorithms import io
+from splatview.algorithms.core.datasets import DatasetError, ImageData, UnstructuredGrid
 
 
 def _nrrd(tmp, name, header: str, data: bytes = b"", ext=".nrrd"):

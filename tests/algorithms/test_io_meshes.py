@@ -9,9 +9,9 @@ import time
 import numpy as np
 import pytest
 
-from algorithms import io
-from algorithms.datasets import DatasetError, PointCloud, TriangleMesh, colors_to_float
-from algorithms.io import ply as ply_mod
+from splatview.algorithms import io
+from splatview.algorithms.core.datasets import DatasetError, PointCloud, TriangleMesh, colors_to_float
+from splatview.algorithms.io import ply as ply_mod
 
 RNG = np.random.default_rng(1234)
 
@@ -313,7 +313,7 @@ def test_failed_write_leaves_target_untouched(tmp_path, ext, opts, monkeypatch):
     target = tmp_path / f"keep{ext}"
     target.write_bytes(b"old contents")
     m = _mesh(normals=True)
-    import algorithms.io._atomic as atomic_mod
+    import splatview.algorithms.io._atomic as atomic_mod
     real = os.fdopen
     monkeypatch.setattr(atomic_mod.os, "fdopen", lambda *a, **k: _FailingFile(real(*a, **k)))
     with pytest.raises(DatasetError, match=f"keep{re.escape(ext)}: write failed .No space"):
@@ -447,8 +447,8 @@ def test_ply_against_plyfile(tmp_path, text, order):
 def test_atomic_write_gives_normal_permissions(tmp_path):
     """Written files get 0666 minus the umask (not mkstemp's 0600); an existing file keeps its mode."""
     import os
-    from algorithms import io
-    from algorithms.datasets import PointCloud
+    from splatview.algorithms import io
+    from splatview.algorithms.core.datasets import PointCloud
     pc = PointCloud(np.zeros((3, 3)))
     mask = os.umask(0o022)
     try:

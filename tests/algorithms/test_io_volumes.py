@@ -12,10 +12,10 @@ import xml.etree.ElementTree as ET
 import numpy as np
 import pytest
 
-from algorithms import io
-from algorithms.datasets import (DatasetError, ImageData, PointCloud, RectilinearGrid, StructuredGrid,
+from splatview.algorithms import io
+from splatview.algorithms.core.datasets import (DatasetError, ImageData, PointCloud, RectilinearGrid, StructuredGrid,
                                  TriangleMesh, UnstructuredGrid)
-from algorithms.io import nifti
+from splatview.algorithms.io import nifti
 
 RNG = np.random.default_rng(42)
 DIMS = (5, 6, 7)

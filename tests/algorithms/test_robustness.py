@@ -4,11 +4,15 @@ cases that have a well-defined answer give it (checked against values worked out
 import numpy as np
 import pytest
 
-from algorithms import cutting, implicit, io, sampling, splats
-from algorithms.contour import isosurface, marching_cubes, marching_tetrahedra
-from algorithms.datasets import DatasetError, ImageData, PointCloud, TriangleMesh, UnstructuredGrid
-from algorithms.probe import probe
-from algorithms.selection import connected_components, select_by_gradient, select_cells, select_points
+from splatview.algorithms.extract import cutting, implicit
+
+from splatview.algorithms import io
+
+from splatview.algorithms.points import sampling, splats
+from splatview.algorithms.extract.contour import isosurface, marching_cubes, marching_tetrahedra
+from splatview.algorithms.core.datasets import DatasetError, ImageData, PointCloud, TriangleMesh, UnstructuredGrid
+from splatview.algorithms.extract.probe import probe
+from splatview.algorithms.extract.selection import connected_components, select_by_gradient, select_cells, select_points
 
 
 def _ball(n=6, times=False):
@@ -296,8 +300,8 @@ def test_write_errors_name_the_target(tmp_path):
 
 
 def test_probe_valid_name_must_not_hide_a_source_attribute():
-    from algorithms.datasets import ImageData
-    from algorithms.probe import probe
+    from splatview.algorithms.core.datasets import ImageData
+    from splatview.algorithms.extract.probe import probe
     src = ImageData((3, 3, 3), point_data={"valid": np.ones(27)})
     tgt = ImageData((2, 2, 2), spacing=(0.5, 0.5, 0.5))
     with pytest.raises(ValueError, match="already has an attribute 'valid'"):
@@ -309,7 +313,7 @@ def test_probe_valid_name_must_not_hide_a_source_attribute():
 def test_normals_and_radii_match_the_separate_estimates():
     """The fused estimate (one KD-tree query) gives the same normals and radii as pca_normals and
     knn_radii run separately."""
-    from assets.surfaces import torus_cloud
+    from splatview.assets.surfaces import torus_cloud
     p = torus_cloud(5000, seed=4).positions
     n1, r1 = splats.normals_and_radii(p, 10, 8)
     n2, r2 = splats.pca_normals(p, k=10), splats.knn_radii(p, k=8)

@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from algorithms.datasets import DatasetError, PointCloud, TriangleMesh
-from algorithms.sampling import OUTLIER_MARGIN, sample_surface
+from splatview.algorithms.core.datasets import DatasetError, PointCloud, TriangleMesh
+from splatview.algorithms.points.sampling import OUTLIER_MARGIN, sample_surface
 
 Z5 = 5.0  # sigmas allowed in proportion checks (fixed seeds; false failure odds ~ 1e-6)
 
@@ -166,8 +166,8 @@ def test_mesh_errors():
 
 def test_cli_sample(tmp_path, monkeypatch):
     """The CLI reads the mesh and writes the cloud through algorithms.io (stub format registered here)."""
-    from algorithms import io
-    from app.cli import main
+    from splatview.algorithms import io
+    from splatview.app.cli import main
 
     def read_npzmesh(path, **kw):
         d = np.load(path)

@@ -4,8 +4,8 @@ import time
 import numpy as np
 import pytest
 
-from algorithms.datasets import CellType, ImageData, PointCloud, TriangleMesh, UnstructuredGrid
-from algorithms.selection import (connected_components, grid_cell_connectivity, select_by_gradient, select_cells,
+from splatview.algorithms.core.datasets import CellType, ImageData, PointCloud, TriangleMesh, UnstructuredGrid
+from splatview.algorithms.extract.selection import (connected_components, grid_cell_connectivity, select_by_gradient, select_cells,
                                   select_points)
 
 
@@ -215,11 +215,11 @@ def test_grid_cell_connectivity_ids():
 
 
 def _read(path):
-    io = pytest.importorskip("algorithms.io")
+    io = pytest.importorskip("splatview.algorithms.io")
     try:
         return io.read(path)
     except Exception as exc:  # noqa: BLE001 - readers written by others
-        pytest.skip(f"algorithms.io cannot read {path.name} yet: {exc}")
+        pytest.skip(f"splatview.algorithms.io cannot read {path.name} yet: {exc}")
 
 
 def test_mri_cells_ge_50_count_matches_numpy(shared_data):
@@ -240,7 +240,7 @@ def test_mri_cells_ge_50_count_matches_numpy(shared_data):
 
 
 def test_ct_isosurface_500(shared_data):
-    from algorithms.contour import isosurface
+    from splatview.algorithms.extract.contour import isosurface
 
     img = _read(shared_data / "headsq" / "quarter.nhdr")
     m = isosurface(img, img.default_scalar(), 500.0)

@@ -7,8 +7,8 @@ import json
 import numpy as np
 import pytest
 
-from app.camera import Camera, bounding_sphere
-from app.camera_path import (CameraPath, Keyframe, orbit_path, quat_from_matrix, quat_slerp, quat_to_matrix,
+from splatview.app.camera import Camera, bounding_sphere
+from splatview.app.camera_path import (CameraPath, Keyframe, orbit_path, quat_from_matrix, quat_slerp, quat_to_matrix,
                              read_camera_path, write_camera_path)
 
 BOUNDS = np.array([[-1.0, -2.0, 0.0], [3.0, 1.0, 0.5]])
@@ -356,9 +356,9 @@ def test_orbit_path_errors():
 
 
 def test_cli_path_orbit_and_convert(tmp_path, monkeypatch, capsys):
-    from algorithms import io
-    from algorithms.datasets import PointCloud
-    from app.cli import main
+    from splatview.algorithms import io
+    from splatview.algorithms.core.datasets import PointCloud
+    from splatview.app.cli import main
 
     monkeypatch.setitem(io.READERS, ".boundsjson",
                         lambda path, **kw: PointCloud(np.array(json.loads(path.read_text()))))

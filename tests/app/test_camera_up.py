@@ -3,7 +3,7 @@ Stanford scans)."""
 import numpy as np
 import pytest
 
-from app.camera import Camera, up_rotation
+from splatview.app.camera import Camera, up_rotation
 
 B = np.array([[-1.0, -2.0, -0.5], [1.0, 2.0, 0.5]])
 
@@ -74,8 +74,8 @@ def test_arcball_keeps_distance_and_undoes():
 
 
 def test_orbit_path_rejects_bad_fps():
-    from app.camera_path import orbit_path
-    from app.camera_path import CameraPath
+    from splatview.app.camera_path import orbit_path
+    from splatview.app.camera_path import CameraPath
     for fps in (0, -1, float("nan"), 1e-8, 1e6):
         with pytest.raises(ValueError, match=r"fps must be in \[0.001, 1000\]"):
             orbit_path(B, frames=4, fps=fps)

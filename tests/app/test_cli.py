@@ -10,7 +10,7 @@ import pytest
 
 
 def sv(*args, timeout=240):
-    return subprocess.run([sys.executable, "-m", "app", *map(str, args)], capture_output=True, text=True,
+    return subprocess.run([sys.executable, "-m", "splatview", *map(str, args)], capture_output=True, text=True,
                           timeout=timeout)
 
 
@@ -68,10 +68,10 @@ def test_sample_convert_render_pipeline(shared_data, tmp_path):
     (("render", "S.ply", "-o", "o.jpg"), ".png"),
 ])
 def test_errors_are_one_line(tmp_path, args, words):
-    from algorithms import io
-    from assets.surfaces import sphere_cloud
+    from splatview.algorithms import io
+    from splatview.assets.surfaces import sphere_cloud
     io.write(tmp_path / "S.ply", sphere_cloud(300))
-    r = subprocess.run([sys.executable, "-m", "app", *args], capture_output=True, text=True, cwd=tmp_path, timeout=120)
+    r = subprocess.run([sys.executable, "-m", "splatview", *args], capture_output=True, text=True, cwd=tmp_path, timeout=120)
     assert r.returncode != 0
     lines = [ln for ln in r.stderr.strip().splitlines() if ln.strip()]
     assert "Traceback" not in r.stderr
@@ -92,8 +92,8 @@ def test_malformed_file_one_line_error(tmp_path):
 
 
 def test_render_scalar_must_exist(tmp_path):
-    from algorithms import io
-    from assets.surfaces import sphere_cloud
+    from splatview.algorithms import io
+    from splatview.assets.surfaces import sphere_cloud
     f = tmp_path / "s.ply"
     io.write(f, sphere_cloud(500))
     r = sv("render", f, "-o", tmp_path / "o.png", "--scalar", "nope")
@@ -103,8 +103,8 @@ def test_render_scalar_must_exist(tmp_path):
 def test_convert_mesh_and_cloud_to_vtu(tmp_path):
     """Meshes become triangle cells and clouds vertex cells in .vtu (so ParaView opens them), with
     their attributes kept."""
-    from algorithms import io
-    from assets.surfaces import sphere_cloud, sphere_mesh
+    from splatview.algorithms import io
+    from splatview.assets.surfaces import sphere_cloud, sphere_mesh
     m = tmp_path / "m.ply"
     io.write(m, sphere_mesh(2))
     assert sv("convert", m, tmp_path / "m.vtu").returncode == 0

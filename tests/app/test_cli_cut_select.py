@@ -8,9 +8,9 @@ import sys
 import numpy as np
 import pytest
 
-from algorithms import io
-from algorithms.datasets import ImageData
-from app.cli import main
+from splatview.algorithms import io
+from splatview.algorithms.core.datasets import ImageData
+from splatview.app.cli import main
 
 
 def _ramp_file(tmp_path, dims=(10, 4, 3)):
@@ -117,11 +117,11 @@ def test_mri_select_subprocess(shared_data, tmp_path):
     corners = [raw[a:a + 90, b:b + 108, c:c + 90] >= 50 for a in (0, 1) for b in (0, 1) for c in (0, 1)]
     want = int(np.logical_or.reduce(corners).sum())
     out = tmp_path / "mri.vtu"
-    r = subprocess.run([sys.executable, "-m", "app", "select", str(path), "-o", str(out), "--min", "50",
+    r = subprocess.run([sys.executable, "-m", "splatview", "select", str(path), "-o", str(out), "--min", "50",
                         "--criterion", "any"], capture_output=True, text=True, timeout=300)
     if r.returncode != 0 and "unknown file format" in r.stderr:
         pytest.skip(f"NIfTI reader not available: {r.stderr.strip()}")
     assert r.returncode == 0, r.stderr
-    r = subprocess.run([sys.executable, "-m", "app", "info", str(out), "--json"], capture_output=True, text=True,
+    r = subprocess.run([sys.executable, "-m", "splatview", "info", str(out), "--json"], capture_output=True, text=True,
                        timeout=300)
     assert json.loads(r.stdout)["cells"] == want

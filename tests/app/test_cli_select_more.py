@@ -7,12 +7,12 @@ import sys
 import numpy as np
 from scipy import ndimage
 
-from algorithms import io
-from algorithms.datasets import ImageData
+from splatview.algorithms import io
+from splatview.algorithms.core.datasets import ImageData
 
 
 def sv(*args):
-    return subprocess.run([sys.executable, "-m", "app", *map(str, args)], capture_output=True, text=True, timeout=120)
+    return subprocess.run([sys.executable, "-m", "splatview", *map(str, args)], capture_output=True, text=True, timeout=120)
 
 
 def blobs(tmp_path):

@@ -7,8 +7,8 @@ import time
 import numpy as np
 import pytest
 
-from algorithms.progress import Cancelled, report
-from app.jobs import Job, JobRunner
+from splatview.algorithms.core.progress import Cancelled, report
+from splatview.app.jobs import Job, JobRunner
 
 
 def _wait_poll(runner: JobRunner, timeout: float = 10.0):

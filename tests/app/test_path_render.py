@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from algorithms import io
-from algorithms.datasets import TriangleMesh
-from app.camera_path import orbit_path, read_camera_path, write_camera_path
-from assets.surfaces import sphere_mesh
+from splatview.algorithms import io
+from splatview.algorithms.core.datasets import TriangleMesh
+from splatview.app.camera_path import orbit_path, read_camera_path, write_camera_path
+from splatview.assets.surfaces import sphere_mesh
 
 
 def _two_spheres() -> TriangleMesh:
@@ -21,7 +21,7 @@ def _two_spheres() -> TriangleMesh:
 
 
 def sv(*args):
-    return subprocess.run([sys.executable, "-m", "app", *map(str, args)], capture_output=True, text=True, timeout=300)
+    return subprocess.run([sys.executable, "-m", "splatview", *map(str, args)], capture_output=True, text=True, timeout=300)
 
 
 def test_turntable_frames_follow_the_projection(tmp_path):

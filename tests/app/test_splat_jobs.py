@@ -4,8 +4,8 @@ import time
 
 import numpy as np
 
-from app.scene import Layer, RenderSettings
-from assets.surfaces import sphere_cloud
+from splatview.app.scene import Layer, RenderSettings
+from splatview.assets.surfaces import sphere_cloud
 
 
 def test_pending_layer_previews_as_points():
@@ -17,7 +17,7 @@ def test_pending_layer_previews_as_points():
 
 
 def test_viewer_state_estimates_splats_in_a_job():
-    from app.viewer.state import AppState
+    from splatview.app.viewer.state import AppState
     state = AppState()
     cloud = sphere_cloud(60_000, seed=2).replace(normals=None)
     ly = state.add_layer("big", cloud)

@@ -28,7 +28,7 @@ pytestmark = pytest.mark.skipif(shutil.which("xvfb-run") is None and not os.envi
 
 
 def _viewer_cmd(args):
-    base = [sys.executable, "-m", "app", "view", *args]
+    base = [sys.executable, "-m", "splatview", "view", *args]
     if shutil.which("xvfb-run"):
         return ["xvfb-run", "-a", "-s", "-screen 0 1280x800x24", *base]
     return base
@@ -50,8 +50,8 @@ def _run_smoke(tmp, src):
 
 @pytest.fixture(scope="module")
 def smoke_run(tmp_path_factory):
-    from algorithms import io
-    from assets.surfaces import sphere_cloud
+    from splatview.algorithms import io
+    from splatview.assets.surfaces import sphere_cloud
 
     tmp = tmp_path_factory.mktemp("viewer")
     cloud = sphere_cloud(N_POINTS, radius=1.0, seed=3)
@@ -123,12 +123,12 @@ def test_screenshot_contains_object_and_panels(smoke_run):
 
 def test_view_without_display_renders_headless(tmp_path):
     """`splatview view FILE` with no display falls back to a headless PNG and says so."""
-    from algorithms import io
-    from assets.surfaces import sphere_cloud
+    from splatview.algorithms import io
+    from splatview.assets.surfaces import sphere_cloud
     src = io.write(tmp_path / "s.ply", sphere_cloud(2000, seed=1))
     env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
     out = tmp_path / "out.png"
-    proc = subprocess.run([sys.executable, "-m", "app", "view", str(src), "--screenshot", str(out), "--size", "160x120"],
+    proc = subprocess.run([sys.executable, "-m", "splatview", "view", str(src), "--screenshot", str(out), "--size", "160x120"],
                           cwd=REPO, env=env, capture_output=True, text=True, timeout=120)
     if proc.returncode != 0 and "headless OpenGL" in proc.stderr:
         pytest.skip("no headless OpenGL here")
@@ -141,7 +141,7 @@ def test_view_without_display_renders_headless(tmp_path):
 def test_navigation_and_picking(smoke_run):
     """Double-click at the centre of the view picks the sphere point facing the default camera and makes it
     the pivot; a left drag orbits at constant distance; the wheel zooms in."""
-    from app.camera import DEFAULT_AZIMUTH, DEFAULT_ELEVATION
+    from splatview.app.camera import DEFAULT_AZIMUTH, DEFAULT_ELEVATION
     doc, _, _ = smoke_run
     nav = doc["nav"]
     assert nav["pick_double_click"] is True
@@ -161,7 +161,7 @@ def test_navigation_and_picking(smoke_run):
 def test_camera_path_record_play_save(smoke_run):
     """Two keys recorded 1 s apart at 10 fps play back through distinct interpolated views, end on the last
     key, and save as a nerfstudio file with 11 frames (t = 0, 0.1, ..., 1.0)."""
-    from app.camera_path import read_camera_path
+    from splatview.app.camera_path import read_camera_path
     doc, shot, _ = smoke_run
     cp = doc["camera_path"]
     assert cp["keys"] == 2 and cp["saved"] is True
@@ -179,7 +179,7 @@ def test_shared_bunny_modes_job_path_and_mp4(shared_data, tmp_path):
     render mode, run normals as a job and cancel a slow one, record and replay a camera path and save it;
     then render that path headless to MP4 and read the video back."""
     import imageio.v2 as imageio
-    from algorithms import io
+    from splatview.algorithms import io
     src = shared_data / "stanford-bunny.obj"
     mesh = io.read(src)
     used = np.unique(mesh.faces).size            # the file has vertices no face references: they get no splat
@@ -199,7 +199,7 @@ def test_shared_bunny_modes_job_path_and_mp4(shared_data, tmp_path):
     assert cp["saved"] is True and cp["end_at_last_key"] < 1e-6 and cp["distinct_positions"] >= 8
 
     video = tmp_path / "bunny.mp4"
-    r = subprocess.run([sys.executable, "-m", "app", "render", str(src), "--up", "y", "--camera-path",
+    r = subprocess.run([sys.executable, "-m", "splatview", "render", str(src), "--up", "y", "--camera-path",
                         str(tmp_path / cp["file"]), "--size", "160x120", "-o", str(video)],
                        cwd=REPO, capture_output=True, text=True, timeout=240)
     assert r.returncode == 0, r.stderr[-2000:]

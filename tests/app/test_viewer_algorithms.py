@@ -19,7 +19,7 @@ pytestmark = pytest.mark.skipif(shutil.which("xvfb-run") is None and not os.envi
 
 
 def two_blobs():
-    from algorithms.datasets import ImageData
+    from splatview.algorithms.core.datasets import ImageData
     n = 32
     im = ImageData((n, n, n), origin=(-1, -1, -1), spacing=(2 / (n - 1),) * 3)
     x, y, z = np.meshgrid(*[im.axis_coords(a) for a in range(3)], indexing="ij")
@@ -29,7 +29,7 @@ def two_blobs():
 
 @pytest.fixture(scope="module")
 def run(tmp_path_factory):
-    from algorithms import io
+    from splatview.algorithms import io
     tmp = tmp_path_factory.mktemp("viewer_alg")
     src = io.write(tmp / "blobs.vti", two_blobs())
     log, shot = tmp / "log.json", tmp / "shot.png"
@@ -47,9 +47,9 @@ def run(tmp_path_factory):
 
 
 def test_cutting_panel_results_match_the_api(run):
-    from algorithms.contour import isosurface
-    from algorithms.cutting import cut, extract_brick
-    from algorithms.implicit import Plane
+    from splatview.algorithms.extract.contour import isosurface
+    from splatview.algorithms.extract.cutting import cut, extract_brick
+    from splatview.algorithms.extract.implicit import Plane
     vol = two_blobs()
     (plane,) = run["plane_cut"]
     want = cut(vol, Plane(0, 0, 1, 0))
@@ -69,14 +69,14 @@ def test_cutting_panel_results_match_the_api(run):
 
 def test_path_field_opens_and_saves(run):
     """The volume was opened through the Scene panel's typed-path field, and saved back through it."""
-    from algorithms import io
+    from splatview.algorithms import io
     assert run["saved"] is not None
     back = io.read(run["saved"])
     assert back.dims == (32, 32, 32) and np.allclose(back.point_data["density"], two_blobs().point_data["density"])
 
 
 def test_selection_panel_results_match_the_api(run):
-    from algorithms.selection import connected_components, select_cells, select_points
+    from splatview.algorithms.extract.selection import connected_components, select_cells, select_points
     vol = two_blobs()
     (cells,) = run["cells"]
     want = select_cells(vol, "density", 0.5, 10.0, "all")

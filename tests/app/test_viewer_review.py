@@ -7,9 +7,9 @@ import pytest
 
 pytest.importorskip("imgui_bundle")
 
-from algorithms.datasets import ImageData, PointCloud  # noqa: E402
-from app.scene import Layer  # noqa: E402
-from app.viewer.state import AppState  # noqa: E402
+from splatview.algorithms.core.datasets import ImageData, PointCloud  # noqa: E402
+from splatview.app.scene import Layer  # noqa: E402
+from splatview.app.viewer.state import AppState  # noqa: E402
 
 
 def _cloud(n=100, seed=0):
@@ -49,7 +49,7 @@ def test_duplicate_keeps_volume_display():
 def test_panel_ranges_cached_without_keeping_arrays():
     """Selection / Cutting panels' attribute ranges (asked every frame) are cached per array and hold no
     reference to it."""
-    from app.viewer.panels import _util
+    from splatview.app.viewer.panels import _util
     ds = _cloud()
     assert _util.attribute_range(ds, "s") == (0.0, 99.0)
     assert _util.attribute_range(ds, "s") == (0.0, 99.0)
@@ -64,9 +64,9 @@ def test_panel_ranges_cached_without_keeping_arrays():
 def test_curve_result_renders_with_the_scene():
     """A curve through two slice axes (Cutting panel "Extract curve") arrives as a layer and the frame
     with it still renders (it used to fail, blanking the whole scene)."""
-    from algorithms.cutting import slice_axes
-    from app.api import headless_renderer, make_camera
-    from app.gpu.context import GLUnavailable
+    from splatview.algorithms.extract.cutting import slice_axes
+    from splatview.app.api import headless_renderer, make_camera
+    from splatview.app.gpu.context import GLUnavailable
     try:
         r = headless_renderer()
     except GLUnavailable as exc:
@@ -123,8 +123,8 @@ def test_cancelled_splat_job_leaves_a_points_preview():
 
 
 def test_save_dialog_saves_the_layer_it_was_opened_for(tmp_path):
-    from algorithms import io
-    from app.viewer.panels import scene
+    from splatview.algorithms import io
+    from splatview.app.viewer.panels import scene
 
     class Dialog:
         def __init__(self, path):
@@ -153,7 +153,7 @@ def test_save_dialog_saves_the_layer_it_was_opened_for(tmp_path):
 
 
 def test_loaded_path_keeps_its_duration_and_size(tmp_path):
-    from app.camera_path import CameraPath, Keyframe, read_camera_path, write_camera_path
+    from splatview.app.camera_path import CameraPath, Keyframe, read_camera_path, write_camera_path
     keys = [Keyframe(float(t), (3, 0, t), (0, 0, 0)) for t in (0, 1, 2)]
     src = tmp_path / "p.json"
     write_camera_path(src, CameraPath(keyframes=keys, fps=30, seconds=10.0, render_width=1920, render_height=1080))
@@ -167,7 +167,7 @@ def test_loaded_path_keeps_its_duration_and_size(tmp_path):
 
 
 def test_space_after_the_end_replays_from_the_start():
-    from app.camera_path import Keyframe
+    from splatview.app.camera_path import Keyframe
     st = AppState()
     st.path.keyframes = [Keyframe(0.0, (3, 0, 0), (0, 0, 0)), Keyframe(1.0, (0, 3, 0), (0, 0, 0))]
     st.path.t = st.path.duration
@@ -176,7 +176,7 @@ def test_space_after_the_end_replays_from_the_start():
 
 
 def test_path_cameras_keep_the_scene_up_axis():
-    from app.viewer.panels import camera_path as panel
+    from splatview.app.viewer.panels import camera_path as panel
     st = AppState()
     st.add_layer("c", _cloud())
     st.set_up_axis("y")
@@ -198,8 +198,8 @@ def test_screenshots_in_one_second_get_distinct_names(tmp_path, monkeypatch):
 
 
 def test_cutting_panel_offers_contours_only_where_they_can_work():
-    from algorithms.datasets import TriangleMesh, UnstructuredGrid
-    from app.viewer.panels.cutting import can_contour
+    from splatview.algorithms.core.datasets import TriangleMesh, UnstructuredGrid
+    from splatview.app.viewer.panels.cutting import can_contour
     pts = np.random.default_rng(0).random((6, 3))
     assert can_contour(ImageData((4, 4, 4))) and can_contour(ImageData((4, 4, 1)))
     assert not can_contour(ImageData((4, 1, 1)))

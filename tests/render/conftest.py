@@ -5,8 +5,8 @@ import pytest
 
 @pytest.fixture(scope="session")
 def renderer():
-    from app.api import headless_renderer
-    from app.gpu.context import GLUnavailable
+    from splatview.app.api import headless_renderer
+    from splatview.app.gpu.context import GLUnavailable
     try:
         return headless_renderer()
     except GLUnavailable as exc:

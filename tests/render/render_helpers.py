@@ -3,7 +3,7 @@ import numpy as np
 
 
 def render(renderer, layers, camera, size, **settings):
-    from app.scene import RenderSettings, as_layers
+    from splatview.app.scene import RenderSettings, as_layers
     st = RenderSettings(**settings)
     return renderer.render(as_layers(layers), camera, st, size)
 

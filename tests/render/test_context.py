@@ -34,7 +34,7 @@ def test_backend_renders_same_image(backend):
 
 
 def test_missing_gl_names_packages(monkeypatch):
-    from app.gpu import context
+    from splatview.app.gpu import context
     monkeypatch.setattr(context, "_cached", {})
 
     def fail():

@@ -2,8 +2,8 @@
 slices through a 3D texture, and unstructured line cells drawn where they project."""
 import numpy as np
 
-from algorithms.datasets import ImageData, UnstructuredGrid
-from app.camera import Camera
+from splatview.algorithms.core.datasets import ImageData, UnstructuredGrid
+from splatview.app.camera import Camera
 
 from render_helpers import render
 
@@ -30,7 +30,7 @@ def _expected(cols, cmap):
 def test_brick_surface_and_slices_show_the_scalar():
     """A volume with f = x seen down -z, unlit, gray colormap over [-1, 1]: in both the boundary-surface
     and the slices styles the pixel intensity along the middle row follows x (within 4/255)."""
-    from app.api import headless_renderer
+    from splatview.app.api import headless_renderer
     r = headless_renderer()
     cols = np.arange(S // 2 - 36, S // 2 + 36, 6)
     for style in ("surface", "slices"):
@@ -44,7 +44,7 @@ def test_brick_surface_and_slices_show_the_scalar():
 def test_line_cells_draw_on_their_projection():
     """A unit square outline of four line cells: the pixels on its projected edges are drawn, the
     interior and the outside stay background."""
-    from app.api import headless_renderer
+    from splatview.app.api import headless_renderer
     pts = [[-1, -1, 0], [1, -1, 0], [1, 1, 0], [-1, 1, 0]]
     ug = UnstructuredGrid.from_cells(pts, {"line": [[0, 1], [1, 2], [2, 3], [3, 0]]})
     img = render(headless_renderer(), ug, cam(), (S, S), background=(0, 0, 0), color=(1, 1, 1)).rgb()

@@ -10,11 +10,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from algorithms.datasets import PointCloud, TriangleMesh
-from app.camera import Camera
-from app.imagecompare import compare_to_golden
-from app.scene import Layer, RenderSettings
-from assets.surfaces import sphere_cloud, torus_cloud, torus_mesh
+from splatview.algorithms.core.datasets import PointCloud, TriangleMesh
+from splatview.app.camera import Camera
+from splatview.app.imagecompare import compare_to_golden
+from splatview.app.scene import Layer, RenderSettings
+from splatview.assets.surfaces import sphere_cloud, torus_cloud, torus_mesh
 
 from render_helpers import background_mask, render
 
@@ -37,7 +37,7 @@ def _scene(mode):
 def test_golden_mode(renderer, mode, regenerate_golden):
     """Each mode on a fixed scene: a torus colored by height (viridis) for the cloud modes, 40 random
     colored spheres for sphere mode, a Phong torus mesh for mesh mode, default framing."""
-    from app.api import make_camera
+    from splatview.app.api import make_camera
     ds = _scene(mode)
     layer = Layer(mode, ds)
     cam = make_camera((-60, 35, 2.6), [layer], (S, S))
@@ -80,7 +80,7 @@ def test_mesh_shading_modes_differ_and_wireframe_draws_edges(renderer):
     """Flat shading is piecewise constant over the facets (most neighbouring pixels exactly equal),
     Phong and Gouraud vary smoothly (few exactly equal neighbours); the wireframe overlay adds dark
     edge pixels."""
-    from assets.surfaces import sphere_mesh
+    from splatview.assets.surfaces import sphere_mesh
     m = sphere_mesh(2)
     imgs = {s: render(renderer, m, front(), (S, S), shading=s, background=(1, 1, 1)).rgb().astype(int)
             for s in ("flat", "gouraud", "phong")}
@@ -133,8 +133,8 @@ def test_no_gl_object_leaks_across_renders(renderer):
 
 def test_renderer_release_frees_everything():
     """A private renderer releases every GL object it created."""
-    from app.gpu.context import GLUnavailable, headless_context
-    from app.gpu.renderer import Renderer
+    from splatview.app.gpu.context import GLUnavailable, headless_context
+    from splatview.app.gpu.renderer import Renderer
     try:
         ctx = headless_context()
     except GLUnavailable as exc:

@@ -3,10 +3,10 @@ cell, point sets without faces, per-frame bounds and GL object counts."""
 import numpy as np
 import pytest
 
-from algorithms.datasets import ImageData, RectilinearGrid, TriangleMesh, UnstructuredGrid
-from app import colormaps
-from app.camera import Camera
-from app.scene import Layer, RenderSettings
+from splatview.algorithms.core.datasets import ImageData, RectilinearGrid, TriangleMesh, UnstructuredGrid
+from splatview.app import colormaps
+from splatview.app.camera import Camera
+from splatview.app.scene import Layer, RenderSettings
 
 from render_helpers import background_mask, render
 
@@ -16,8 +16,8 @@ PTS = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1], [1, 1, 1]], float)
 
 
 def _cam(layers, size=(96, 96)):
-    from app.api import make_camera
-    from app.scene import as_layers
+    from splatview.app.api import make_camera
+    from splatview.app.scene import as_layers
     return make_camera(None, as_layers(layers), size)
 
 
@@ -40,8 +40,8 @@ def test_curve_and_point_grids_render(renderer):
     """A curve through two slice axes (dims n×1×1, what the Cutting panel's "Extract curve" makes) is
     drawn as a colored polyline; a single-point grid as one point. Both used to raise in grid_surface
     and blank the whole frame."""
-    from algorithms.cutting import slice_axes
-    from assets.phantom import head_phantom
+    from splatview.algorithms.extract.cutting import slice_axes
+    from splatview.assets.phantom import head_phantom
     curve = slice_axes(head_phantom(16), {"x": 8, "y": 8})
     assert sorted(curve.dims) == [1, 1, 16]
     img = _shot(renderer, curve)
@@ -113,7 +113,7 @@ def test_vertex_cells_and_faceless_mesh_are_drawn(renderer):
 def test_cell_scalar_keeps_smooth_normals(renderer):
     """A constant cell scalar and the same constant as a point scalar give the same Phong image: coloring
     per face must not replace the smooth vertex normals by face normals (faceted spheres)."""
-    from assets.surfaces import sphere_mesh
+    from splatview.assets.surfaces import sphere_mesh
     m = sphere_mesh(3)
     a = m.replace(cell_data={"v": np.full(m.n_faces, 0.5)})
     b = m.replace(point_data={"v": np.full(m.n_points, 0.5)})
@@ -127,7 +127,7 @@ def test_cell_scalar_keeps_smooth_normals(renderer):
 def test_bounds_not_recomputed_every_frame(renderer, monkeypatch):
     """Frame bounds come from a per-layer cache: a 10^6-point cloud's O(N) bounds run once per layer
     version, not once per frame."""
-    from algorithms.datasets import PointCloud
+    from splatview.algorithms.core.datasets import PointCloud
     ly = Layer("c", PointCloud(np.random.default_rng(1).random((200, 3)), radii=np.full(200, 0.01)))
     calls = []
     orig = Layer.bounds
@@ -162,7 +162,7 @@ def test_sphere_layer_in_surfel_mode_is_drawn(renderer, mode):
     """A cloud with radii flagged as spheres (the Render panel's global sphere mode sets the flag) but
     shown in a surfel mode by its own layer mode gets real normals: it used to get zero normals and
     vanish."""
-    from algorithms.datasets import PointCloud
+    from splatview.algorithms.core.datasets import PointCloud
     p = np.random.default_rng(0).random((300, 3))
     ds = PointCloud(p, radii=np.full(300, 0.03))
     a = _shot(renderer, Layer("a", ds, mode=mode, as_spheres=True), lighting=True)
@@ -174,9 +174,9 @@ def test_sphere_layer_in_surfel_mode_is_drawn(renderer, mode):
 def test_degenerate_bounds_are_widened_and_identical_points_render():
     """All points at one place: the scene bounds become a unit box around it, so the default camera
     frames it and the splats show."""
-    from algorithms.datasets import PointCloud as _PC
-    from app.api import render_image as _ri
-    from app.scene import combine_bounds
+    from splatview.algorithms.core.datasets import PointCloud as _PC
+    from splatview.app.api import render_image as _ri
+    from splatview.app.scene import combine_bounds
     b = combine_bounds([np.array([[2.0, 3, 4], [2.0, 3, 4]])])
     assert np.allclose(b, [[1.5, 2.5, 3.5], [2.5, 3.5, 4.5]])
     pc = _PC(np.tile([2.0, 3.0, 4.0], (50, 1)), normals=np.tile([0, 0, 1.0], (50, 1)))
@@ -188,10 +188,10 @@ def test_degenerate_bounds_are_widened_and_identical_points_render():
 def test_one_bad_layer_is_isolated_only_when_asked(monkeypatch):
     """With isolate_errors the renderer skips a layer whose GPU data cannot be built and records why;
     the other layers still draw. Without it the error propagates."""
-    from app.api import headless_renderer, make_camera
-    from app.gpu import layers as gl_layers
-    from app.scene import Layer as _L, RenderSettings as _RS
-    from assets.surfaces import sphere_mesh as _sm
+    from splatview.app.api import headless_renderer, make_camera
+    from splatview.app.gpu import layers as gl_layers
+    from splatview.app.scene import Layer as _L, RenderSettings as _RS
+    from splatview.assets.surfaces import sphere_mesh as _sm
     r = headless_renderer()
     good, bad = _L("good", _sm(2)), _L("bad", _sm(2, center=(3, 0, 0)))
     orig = gl_layers.GpuLayer._build_mesh
@@ -210,8 +210,8 @@ def test_one_bad_layer_is_isolated_only_when_asked(monkeypatch):
 
 
 def test_overlay_layers_do_not_change_the_scene_bounds():
-    from app.scene import Layer as _L, scene_bounds
-    from assets.surfaces import sphere_mesh as _sm
+    from splatview.app.scene import Layer as _L, scene_bounds
+    from splatview.assets.surfaces import sphere_mesh as _sm
     a = _L("a", _sm(1))
     w = _L("widget", _sm(1, center=(10, 0, 0)), overlay=True)
     assert np.allclose(scene_bounds([a, w]), scene_bounds([a]))
@@ -219,9 +219,9 @@ def test_overlay_layers_do_not_change_the_scene_bounds():
 
 def test_zero_length_normals_do_not_give_black_pixels():
     """A mesh whose stored normals are all zero still shades (Phong / Gouraud) instead of NaN-black."""
-    from algorithms.datasets import TriangleMesh as _TM
-    from app.api import render_image as _ri
-    from app.camera import Camera as _C
+    from splatview.algorithms.core.datasets import TriangleMesh as _TM
+    from splatview.app.api import render_image as _ri
+    from splatview.app.camera import Camera as _C
     m = _TM([[-1, -1, 0], [1, -1, 0], [0, 1, 0]], [[0, 1, 2]], normals=np.zeros((3, 3)))
     cam = _C(position=(0, 0, 4), target=(0, 0, 0), up=(0, 1, 0))
     for shading in ("phong", "gouraud"):
@@ -233,7 +233,7 @@ def test_zero_length_normals_do_not_give_black_pixels():
 def test_time_step_of_a_grid_is_drawn():
     """An ImageData with a time axis whose scalar is 0 at step 0 and 1 at step 1: with the gray colormap
     over [0, 1], unlit, the drawn surface is black at time 0 and white at time 1."""
-    from app.api import render_image as _ri
+    from splatview.app.api import render_image as _ri
     im = ImageData((4, 4, 4), origin=(-1, -1, -1), spacing=(2 / 3,) * 3,
                    point_data={"f": np.stack([np.zeros((4, 4, 4)), np.ones((4, 4, 4))], axis=3)}, times=[0.0, 1.0])
     cam = Camera(position=(0, 0, 5), target=(0, 0, 0), up=(0, 1, 0))

@@ -4,9 +4,9 @@ back), orthographic views that never cut the scene, a bounded sphere-texture cac
 import numpy as np
 import pytest
 
-from algorithms.datasets import PointCloud
-from app.scene import Layer, RenderSettings
-from assets.surfaces import sphere_cloud, sphere_mesh
+from splatview.algorithms.core.datasets import PointCloud
+from splatview.app.scene import Layer, RenderSettings
+from splatview.assets.surfaces import sphere_cloud, sphere_mesh
 
 from render_helpers import render
 
@@ -14,7 +14,7 @@ S = 96
 
 
 def _cam(layers, camera=None, size=(S, S), **kw):
-    from app.api import make_camera
+    from splatview.app.api import make_camera
     return make_camera(camera, layers, size, **kw)
 
 
@@ -112,7 +112,7 @@ def test_sphere_texture_cache_is_bounded(renderer):
 
 
 def test_alpha_is_coverage(renderer):
-    from app.api import render_image
+    from splatview.app.api import render_image
     c = sphere_cloud(20_000, seed=6)
     for mode in ("points", "disc", "gaussian", "mesh"):
         img = render_image(c if mode != "mesh" else sphere_mesh(4), mode=mode, size=(64, 64), alpha=True,

@@ -3,9 +3,9 @@ sphere impostors, agreement with the mesh, and object pixels where the projectio
 import numpy as np
 import pytest
 
-from algorithms.datasets import PointCloud, TriangleMesh
-from app.camera import Camera
-from assets.surfaces import sphere_cloud, sphere_mesh
+from splatview.algorithms.core.datasets import PointCloud, TriangleMesh
+from splatview.app.camera import Camera
+from splatview.assets.surfaces import sphere_cloud, sphere_mesh
 
 from render_helpers import background_mask, disk_mask, render
 
@@ -160,16 +160,16 @@ def test_bunny_gaussian_splats_agree_with_phong_mesh(renderer, shared_data, reco
     """The Stanford bunny as Gaussian splats of its vertices vs the mesh with Phong shading, same
     camera and light: PSNR over the mesh's silhouette >= 28 dB, and the splat silhouette differs from
     the mesh's in under 3% of its area (splats overhang edges by up to their radius)."""
-    from algorithms import io
-    from app.api import make_camera
-    from app.scene import Layer
+    from splatview.algorithms import io
+    from splatview.app.api import make_camera
+    from splatview.app.scene import Layer
     mesh = io.read(shared_data / "stanford-bunny.obj")
     size = (320, 320)
     cam = make_camera((30, 10, 2.2), [Layer("b", mesh)], size)
     col = (0.8, 0.7, 0.6)
     m = render(renderer, mesh, cam, size, mode="mesh", shading="phong", color=col, background=(0, 0, 0)).rgb()
     g = render(renderer, mesh, cam, size, mode="gaussian", color=col, background=(0, 0, 0)).rgb()
-    from app.imagecompare import psnr
+    from splatview.app.imagecompare import psnr
     sil_m, sil_g = m.sum(axis=-1) > 0, g.sum(axis=-1) > 0
     value = psnr(m, g, sil_m)
     differ = float((sil_m != sil_g).sum() / sil_m.sum())
@@ -246,8 +246,8 @@ def test_point_sprites_and_quads_give_the_same_image(renderer, mode):
     """Splats drawn as GL point sprites (one vertex each) and as instanced quads ray-cast the same discs:
     the images agree, also for big tilted splats near the corners of a wide perspective view (the
     sprite must cover every disc's projection)."""
-    from app.api import make_camera
-    from app.scene import Layer as _L
+    from splatview.app.api import make_camera
+    from splatview.app.scene import Layer as _L
     rng = np.random.default_rng(5)
     pos = rng.uniform(-1, 1, (400, 3))
     nrm = rng.normal(size=(400, 3))
@@ -266,8 +266,8 @@ def test_point_sprites_and_quads_give_the_same_image(renderer, mode):
 
 def test_auto_primitive_uses_sprites_far_and_quads_close(renderer):
     """auto: a distant view of small splats uses point sprites; flying into the cloud switches to quads."""
-    from app.api import make_camera
-    from app.scene import Layer as _L
+    from splatview.app.api import make_camera
+    from splatview.app.scene import Layer as _L
     cloud = sphere_cloud(20_000, seed=6)
     layer = _L("s", cloud)
     render(renderer, [layer], make_camera((0, 0, 3.0), [layer], (S, S)), (S, S), mode="disc", splat_primitive="auto")

@@ -9,7 +9,7 @@ from imgui_bundle import imgui
 
 from ._util import attribute_range
 
-from algorithms.datasets import ImageData, PointCloud, UnstructuredGrid, _GridBase
+from splatview.algorithms.core.datasets import ImageData, PointCloud, UnstructuredGrid, _GridBase
 
 AXES = ["x", "y", "z"]
 FUNCTIONS = ["plane", "sphere", "cylinder", "quadric", "box"]
@@ -81,7 +81,7 @@ def plane_from_offset(bounds, normal, frac: float):
 
 
 def implicit_function(kind: str):
-    from algorithms import implicit
+    from splatview.algorithms.extract import implicit
     if kind == "plane":
         return implicit.Plane.from_point_normal(OPTS.widget_point, OPTS.widget_normal)
     if kind == "sphere":
@@ -94,7 +94,7 @@ def implicit_function(kind: str):
 
 
 def cut_layer(state, layer, phi, label: str):
-    from algorithms.cutting import cut
+    from splatview.algorithms.extract.cutting import cut
     ds = layer.dataset
     if isinstance(ds, PointCloud):      # a cloud has no cells to contour: keep the side where phi >= 0
         def job(progress, cancel):
@@ -108,7 +108,7 @@ def cut_layer(state, layer, phi, label: str):
 
 
 def iso_layer(state, layer, scalar: str, value: float):
-    from algorithms.contour import isosurface
+    from splatview.algorithms.extract.contour import isosurface
     ds = layer.dataset
 
     def job(progress, cancel):
@@ -118,7 +118,7 @@ def iso_layer(state, layer, scalar: str, value: float):
 
 def brick_layer(state, layer, extents, stride: int):
     """The brick as its color-mapped boundary surface, inside the wireframe of the source extent."""
-    from algorithms.cutting import brick_outline, extract_brick
+    from splatview.algorithms.extract.cutting import brick_outline, extract_brick
     ds = layer.dataset
     (i, j, k) = [tuple(int(v) for v in e) for e in extents]
     label = f"{i[0]}:{i[1]},{j[0]}:{j[1]},{k[0]}:{k[1]}" + (f",{stride}" if stride != 1 else "")
@@ -132,7 +132,7 @@ def brick_layer(state, layer, extents, stride: int):
 
 def slice_layers(state, layer, axes: list[int], indices, time_index=None):
     """One slice per axis in ``axes`` (or, with ``curve``, one curve through two axes)."""
-    from algorithms.cutting import slice_axes, slice_axis
+    from splatview.algorithms.extract.cutting import slice_axes, slice_axis
     ds = layer.dataset
 
     def job(progress, cancel):
@@ -147,7 +147,7 @@ def slice_layers(state, layer, axes: list[int], indices, time_index=None):
 
 
 def curve_layer(state, layer, axes: list[int], indices):
-    from algorithms.cutting import slice_axes
+    from splatview.algorithms.extract.cutting import slice_axes
     ds = layer.dataset
     spec = {AXES[a]: int(indices[a]) for a in axes}
 
@@ -158,7 +158,7 @@ def curve_layer(state, layer, axes: list[int], indices):
 
 
 def probe_layer(state, source, target, at: str):
-    from algorithms.probe import probe
+    from splatview.algorithms.extract.probe import probe
 
     def job(progress, cancel):
         return probe(source.dataset, target.dataset, at=at, progress=progress, cancel=cancel)
@@ -168,7 +168,7 @@ def probe_layer(state, source, target, at: str):
 
 def can_contour(ds) -> bool:
     """Whether cuts and iso-contours apply (see :func:`algorithms.contour.contour_kind`)."""
-    from algorithms.contour import contour_kind
+    from splatview.algorithms.extract.contour import contour_kind
     return contour_kind(ds) is not None
 
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from imgui_bundle import imgui
 
-from algorithms.datasets import PointCloud, TriangleMesh
+from splatview.algorithms.core.datasets import PointCloud, TriangleMesh
 
 
 class _Opts:
@@ -27,7 +27,7 @@ def _cloud_of(ds):
 
 
 def estimate_normals(state, layer, k: int):
-    from algorithms.splats import pca_normals
+    from splatview.algorithms.points.splats import pca_normals
     src = _cloud_of(layer.dataset)
     if src is None:
         state.error(f"normals: {layer.name} is not a point cloud or mesh")
@@ -42,7 +42,7 @@ def estimate_normals(state, layer, k: int):
 
 
 def estimate_radii(state, layer, k: int, scale: float):
-    from algorithms.splats import knn_radii
+    from splatview.algorithms.points.splats import knn_radii
     src = _cloud_of(layer.dataset)
     if src is None:
         state.error(f"radii: {layer.name} is not a point cloud or mesh")
@@ -56,7 +56,7 @@ def estimate_radii(state, layer, k: int, scale: float):
 
 
 def sample_mesh(state, layer, n: int, noise: float):
-    from algorithms.sampling import sample_surface
+    from splatview.algorithms.points.sampling import sample_surface
     if not isinstance(layer.dataset, TriangleMesh):
         state.error(f"sampling: {layer.name} is not a triangle mesh")
         return None

@@ -6,14 +6,14 @@ from pathlib import Path
 
 from imgui_bundle import imgui
 
-from algorithms.datasets import PointCloud
+from splatview.algorithms.core.datasets import PointCloud
 from ...scene import MODES, PALETTE
 
 _MODE_ITEMS = ["(global)"] + list(MODES)
 
 
 def open_file_dialog(state) -> None:
-    from algorithms import io
+    from splatview.algorithms import io
     try:
         from imgui_bundle import portable_file_dialogs as pfd
         pats = " ".join("*" + e for e in io.readable_extensions())
@@ -24,7 +24,7 @@ def open_file_dialog(state) -> None:
 
 
 def save_file_dialog(state, index: int) -> None:
-    from algorithms import io
+    from splatview.algorithms import io
     try:
         from imgui_bundle import portable_file_dialogs as pfd
         ly = state.layers[index]

@@ -9,7 +9,7 @@ from imgui_bundle import imgui
 
 from ._util import attribute_range
 
-from algorithms.datasets import ImageData, PointCloud, RectilinearGrid, TriangleMesh, UnstructuredGrid
+from splatview.algorithms.core.datasets import ImageData, PointCloud, RectilinearGrid, TriangleMesh, UnstructuredGrid
 
 CRITERIA = ["any", "all", "center"]
 CRITERIA_LABELS = ["one vertex (any)", "all vertices", "cell center"]
@@ -43,7 +43,7 @@ def _scalar_names(ds) -> list[str]:
 
 
 def select_points_layer(state, layer, scalar: str, op: str, *, value=None, lo=None, hi=None, tol=None):
-    from algorithms import selection
+    from splatview.algorithms.extract import selection
     ds = layer.dataset
     desc = f"in [{lo:.4g}, {hi:.4g}]" if op == "range" else f"{'~' if op == 'approx' else op} {value:.4g}"
 
@@ -53,7 +53,7 @@ def select_points_layer(state, layer, scalar: str, op: str, *, value=None, lo=No
 
 
 def select_cells_layer(state, layer, scalar: str, lo, hi, criterion: str):
-    from algorithms import selection
+    from splatview.algorithms.extract import selection
     ds = layer.dataset
 
     def job(progress, cancel):
@@ -63,7 +63,7 @@ def select_cells_layer(state, layer, scalar: str, lo, hi, criterion: str):
 
 
 def gradient_layer(state, layer, scalar: str, min_magnitude: float):
-    from algorithms import selection
+    from splatview.algorithms.extract import selection
     ds = layer.dataset
 
     def job(progress, cancel):
@@ -73,7 +73,7 @@ def gradient_layer(state, layer, scalar: str, min_magnitude: float):
 
 def components_layer(state, layer, connectivity: str = "vertex", mode: str = "all", min_size: int | None = None,
                      seed_point=None):
-    from algorithms import selection
+    from splatview.algorithms.extract import selection
     ds = layer.dataset
     kw = {}
     if mode == "min_size":

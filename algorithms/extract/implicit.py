@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .datasets import DatasetError
+from ..core.datasets import DatasetError
 
 __all__ = ["ImplicitFunction", "Plane", "Sphere", "Cylinder", "Quadric", "Box"]
 

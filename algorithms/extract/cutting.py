@@ -14,9 +14,9 @@ import numpy as np
 
 from .contour import (HEX_FACES, check_finite_value, check_time_index, contour_cells, contour_grid, contour_mesh,
                       paired_rows)
-from .datasets import (CellType, DatasetError, ImageData, PointCloud, RectilinearGrid, StructuredGrid,
+from ..core.datasets import (CellType, DatasetError, ImageData, PointCloud, RectilinearGrid, StructuredGrid,
                        TriangleMesh, UnstructuredGrid, _GridBase)
-from .progress import report
+from ..core.progress import report
 
 __all__ = [
     "extract_brick",

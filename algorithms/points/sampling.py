@@ -12,7 +12,7 @@
 The helpers :func:`add_noise_and_outliers` and :func:`rejection_sample` are shared with the
 procedural generators in ``assets/``.
 
->>> from algorithms.datasets import TriangleMesh
+>>> from splatview.algorithms.core.datasets import TriangleMesh
 >>> m = TriangleMesh([[0, 0, 0], [1, 0, 0], [0, 1, 0]], [[0, 1, 2]])
 >>> pc = sample_surface(m, 100, seed=1)
 >>> pc.n_points, bool((pc.normals[:, 2] == 1).all())
@@ -25,8 +25,8 @@ from typing import Callable
 
 import numpy as np
 
-from .datasets import DatasetError, PointCloud, TriangleMesh
-from .progress import CancelToken, ProgressFn, report
+from ..core.datasets import DatasetError, PointCloud, TriangleMesh
+from ..core.progress import CancelToken, ProgressFn, report
 
 __all__ = ["sample_surface", "add_noise_and_outliers", "rejection_sample", "check_count", "check_fractions",
            "random_unit_vectors", "MAX_SAMPLES", "OUTLIER_MARGIN"]

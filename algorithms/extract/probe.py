@@ -14,9 +14,9 @@ from __future__ import annotations
 import numpy as np
 
 from .contour import HEX_TETS, _extend, check_time_index, volume_tets
-from .datasets import (Dataset, DatasetError, ImageData, PointCloud, RectilinearGrid, StructuredGrid,
+from ..core.datasets import (Dataset, DatasetError, ImageData, PointCloud, RectilinearGrid, StructuredGrid,
                        TriangleMesh, UnstructuredGrid, _GridBase)
-from .progress import report
+from ..core.progress import report
 
 try:
     from numba import njit

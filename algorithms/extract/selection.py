@@ -21,10 +21,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from .datasets import (CELL_NPOINTS, CellType, DatasetError, ImageData, PointCloud, RectilinearGrid,
+from ..core.datasets import (CELL_NPOINTS, CellType, DatasetError, ImageData, PointCloud, RectilinearGrid,
                        StructuredGrid, TriangleMesh, UnstructuredGrid, _GridBase)
 from .contour import check_time_index
-from .progress import report
+from ..core.progress import report
 
 __all__ = [
     "select_points",

@@ -31,8 +31,8 @@ from functools import lru_cache
 
 import numpy as np
 
-from .datasets import DatasetError, ImageData, StructuredGrid, TriangleMesh, UnstructuredGrid, _GridBase
-from .progress import report
+from ..core.datasets import DatasetError, ImageData, StructuredGrid, TriangleMesh, UnstructuredGrid, _GridBase
+from ..core.progress import report
 
 __all__ = [
     "marching_cubes",
@@ -734,7 +734,7 @@ HEX_TETS = _hex_to_tets_table()
 def cells_to_tets(ug: UnstructuredGrid) -> tuple[np.ndarray, np.ndarray]:
     """Tetrahedra (T,4) and their parent cell ids (T,) from the tetra and hexahedron cells of ``ug``
     (hexahedra split into 6 tets along the 0–6 diagonal)."""
-    from .datasets import CellType
+    from ..core.datasets import CellType
 
     tets, parent = [], []
     ids, conn = ug.cells_of_type(CellType.TETRA)
@@ -822,7 +822,7 @@ def volume_tets(ug: UnstructuredGrid):
     Hexahedra take the 0–6 split when it conforms (:func:`hex_split_conforms`), else the 24-tet split of
     :func:`conforming_hex_tets`; then ``ext = (face_corners, cell_corners)`` says how to extend point
     arrays to the added centre points (:func:`_extend`), else ``ext`` is None."""
-    from .datasets import CellType
+    from ..core.datasets import CellType
     tets, parent = cells_to_tets(ug)
     hex_ids, hexes = ug.cells_of_type(CellType.HEXAHEDRON)
     if not len(hex_ids) or hex_split_conforms(np.asarray(hexes, np.int64)):
@@ -957,7 +957,7 @@ def contour_cells(ug: UnstructuredGrid, values: np.ndarray, iso: float = 0.0, *,
     """Contour an UnstructuredGrid: its tetra/hexahedron cells by marching tetrahedra (→ TriangleMesh);
     when it has no volume cells, its triangle/quad cells by marching triangles (→ UnstructuredGrid of
     lines). Point attributes are interpolated, cell attributes copied from the source cell."""
-    from .datasets import CellType
+    from ..core.datasets import CellType
 
     values = np.asarray(values).reshape(-1)
     if len(values) != ug.n_points:
@@ -1017,7 +1017,7 @@ def contour_kind(ds) -> str | None:
     """What contouring ``ds`` (an iso-value or an implicit cut) yields: ``"surface"`` (a TriangleMesh, from
     3-D grids and tetra/hexahedron cells), ``"lines"`` (line cells, from 2-D grids, meshes and
     triangle/quad cells) or None when it has nothing to contour (point clouds, lines, vertices, 1-D grids)."""
-    from .datasets import CellType
+    from ..core.datasets import CellType
     if isinstance(ds, _GridBase):
         n = sum(d > 1 for d in ds.dims)
         return "surface" if n == 3 else "lines" if n == 2 else None

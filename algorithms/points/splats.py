@@ -11,8 +11,8 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial import cKDTree
 
-from .datasets import DatasetError, PointCloud, TriangleMesh
-from .progress import CancelToken, ProgressFn, report
+from ..core.datasets import DatasetError, PointCloud, TriangleMesh
+from ..core.progress import CancelToken, ProgressFn, report
 
 __all__ = ["knn_radii", "pca_normals", "normals_and_radii", "splat_attributes", "mesh_vertex_radii"]
 

@@ -1,0 +1,1 @@
+"""Point-cloud techniques: splat attributes (k-NN radii, PCA normals) and surface sampling."""
