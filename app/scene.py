@@ -171,7 +171,7 @@ class Layer:
         b = self.dataset.bounds.astype(np.float64).copy()
         if isinstance(self.dataset, PointCloud) and self.dataset.radii is not None and self.dataset.n_points:
             r = self.dataset.radii.astype(np.float64)
-            p = self.dataset.positions.astype(np.float64)
+            p = self.dataset.points.astype(np.float64)
             b = np.stack([(p - r[:, None]).min(axis=0), (p + r[:, None]).max(axis=0)])
         return b
 

@@ -29,7 +29,7 @@ def demo_scene(n_torus: int = 200_000, n_knot: int = 60_000, phantom_n: int = 12
     coloured by the cosine of its curve parameter: no seam) and ``"head phantom"`` (ImageData, scalar
     ``"density"``)."""
     torus = torus_cloud(n_torus, major_radius=70.0, minor_radius=25.0, center=(-220.0, 0.0, 0.0), seed=1)
-    torus = torus.replace(colors=scalar_colors(torus.positions[:, 2]))
+    torus = torus.replace(colors=scalar_colors(torus.points[:, 2]))
     knot = knot_cloud(n_knot, scale=25.0, tube_radius=9.0, center=(220.0, 0.0, 0.0), seed=2)
     knot = knot.replace(colors=scalar_colors(np.cos(knot.point_data["t"]), "plasma"))
     return [("torus", torus), ("trefoil knot", knot), ("head phantom", head_phantom(phantom_n))]

@@ -69,11 +69,11 @@ def main(argv=None):
 
     # ours
     t, m = best_of(lambda: isosurface(img, "d", 0.0), args.repeat)
-    add("splatview isosurface (TriangleMesh + attribute)", "iso-contour", t, m.vertices, m.faces)
+    add("splatview isosurface (TriangleMesh + attribute)", "iso-contour", t, m.points, m.faces)
     t, r = best_of(lambda: marching_cubes(d, 0.0), args.repeat)
     add("splatview marching_cubes kernel (index space)", "iso-contour", t, None, r[0], quality=False)
     t, m = best_of(lambda: cut(img, Plane(*plane)), args.repeat)
-    add("splatview cut(Plane) (φ eval + contour + attribute)", "plane cut", t, m.vertices, m.faces, quality=False)
+    add("splatview cut(Plane) (φ eval + contour + attribute)", "plane cut", t, m.points, m.faces, quality=False)
 
     # scikit-image
     try:

@@ -121,6 +121,7 @@ def _bounds(p: np.ndarray) -> np.ndarray:
 class Dataset:
     """Common interface: ``n_points``, ``n_cells``, ``bounds`` (2,3), ``point_data``, ``cell_data``."""
 
+    points: np.ndarray            # (N, 3): the one name of every dataset's point array
     point_data: dict[str, np.ndarray]
     cell_data: dict[str, np.ndarray]
 
@@ -135,10 +136,6 @@ class Dataset:
     @property
     def bounds(self) -> np.ndarray:
         return _bounds(self.points)
-
-    @property
-    def points(self) -> np.ndarray:  # pragma: no cover - overridden
-        raise NotImplementedError
 
     def attribute(self, name: str) -> tuple[str, np.ndarray]:
         """Find an attribute by name; returns (``'point'`` | ``'cell'``, array)."""
@@ -177,9 +174,9 @@ class PointCloud(Dataset):
     4
     """
 
-    def __init__(self, positions, normals=None, radii=None, colors=None, point_data: Mapping | None = None):
-        self.positions = _as_array("PointCloud.positions", positions, np.float32, (-1, 3), finite=True)
-        n = len(self.positions)
+    def __init__(self, points, normals=None, radii=None, colors=None, point_data: Mapping | None = None):
+        self.points = _as_array("PointCloud.points", points, np.float32, (-1, 3), finite=True)
+        n = len(self.points)
         self.normals = None if normals is None else _as_array("PointCloud.normals", normals, np.float32, (n, 3), finite=True)
         self.radii = None if radii is None else _as_array("PointCloud.radii", radii, np.float32, (n,), finite=True)
         if self.radii is not None and n and self.radii.min() < 0:
@@ -189,24 +186,20 @@ class PointCloud(Dataset):
         self.cell_data = {}
 
     @property
-    def points(self) -> np.ndarray:
-        return self.positions
-
-    @property
     def n_points(self) -> int:
-        return len(self.positions)
+        return len(self.points)
 
     def subset(self, idx) -> "PointCloud":
         """A new cloud of the points ``idx`` (indices or boolean mask), every attribute kept."""
         idx = np.asarray(idx)
         take = (lambda a: None if a is None else a[idx])
         return PointCloud(
-            self.positions[idx], take(self.normals), take(self.radii), take(self.colors),
+            self.points[idx], take(self.normals), take(self.radii), take(self.colors),
             {k: v[idx] for k, v in self.point_data.items()},
         )
 
     def replace(self, **kw) -> "PointCloud":
-        d = dict(positions=self.positions, normals=self.normals, radii=self.radii, colors=self.colors,
+        d = dict(points=self.points, normals=self.normals, radii=self.radii, colors=self.colors,
                  point_data=self.point_data)
         d.update(kw)
         return PointCloud(**d)
@@ -249,10 +242,10 @@ class TriangleMesh(Dataset):
     Optional ``normals`` (N,3) per vertex and ``colors`` (N,3|4) per vertex.
     """
 
-    def __init__(self, vertices, faces, normals=None, colors=None,
+    def __init__(self, points, faces, normals=None, colors=None,
                  point_data: Mapping | None = None, cell_data: Mapping | None = None):
-        self.vertices = _as_array("TriangleMesh.vertices", vertices, np.float32, (-1, 3), finite=True)
-        n = len(self.vertices)
+        self.points = _as_array("TriangleMesh.points", points, np.float32, (-1, 3), finite=True)
+        n = len(self.points)
         self.faces = _index_array("TriangleMesh.faces", faces, 3)
         _check_indices("TriangleMesh.faces", self.faces, n)
         self.normals = None if normals is None else _as_array("TriangleMesh.normals", normals, np.float32, (n, 3), finite=True)
@@ -261,12 +254,8 @@ class TriangleMesh(Dataset):
         self.cell_data = _check_attrs("TriangleMesh", "cell_data", cell_data, len(self.faces))
 
     @property
-    def points(self) -> np.ndarray:
-        return self.vertices
-
-    @property
     def n_points(self) -> int:
-        return len(self.vertices)
+        return len(self.points)
 
     @property
     def n_cells(self) -> int:
@@ -278,7 +267,7 @@ class TriangleMesh(Dataset):
 
     def face_normals(self, normalize: bool = True) -> np.ndarray:
         """Per-face normals (M,3) float64 (zero for degenerate faces); area-weighted when not normalized."""
-        v = self.vertices.astype(np.float64)
+        v = self.points.astype(np.float64)
         f = self.faces
         n = np.cross(v[f[:, 1]] - v[f[:, 0]], v[f[:, 2]] - v[f[:, 0]])
         if normalize:
@@ -302,7 +291,7 @@ class TriangleMesh(Dataset):
         return vn.astype(np.float32)
 
     def replace(self, **kw) -> "TriangleMesh":
-        d = dict(vertices=self.vertices, faces=self.faces, normals=self.normals, colors=self.colors,
+        d = dict(points=self.points, faces=self.faces, normals=self.normals, colors=self.colors,
                  point_data=self.point_data, cell_data=self.cell_data)
         d.update(kw)
         return TriangleMesh(**d)
@@ -575,7 +564,7 @@ def to_unstructured(ds: Dataset) -> UnstructuredGrid:
             pd.setdefault("normals", ds.normals)
         if ds.colors is not None:
             pd.setdefault("colors", ds.colors)
-        return UnstructuredGrid.from_cells(ds.vertices, {"triangle": ds.faces}, pd, ds.cell_data)
+        return UnstructuredGrid.from_cells(ds.points, {"triangle": ds.faces}, pd, ds.cell_data)
     if isinstance(ds, PointCloud):
         pd = dict(ds.point_data)
         for name in ("normals", "radii", "colors"):
@@ -583,7 +572,7 @@ def to_unstructured(ds: Dataset) -> UnstructuredGrid:
             if a is not None:
                 pd.setdefault(name, a)
         cells = {"vertex": np.arange(ds.n_points).reshape(-1, 1)}
-        return UnstructuredGrid.from_cells(ds.positions, cells, pd)
+        return UnstructuredGrid.from_cells(ds.points, cells, pd)
     raise DatasetError(f"cannot store a {type(ds).__name__} as an unstructured grid")
 
 

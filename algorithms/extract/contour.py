@@ -1039,7 +1039,7 @@ def contour_mesh(mesh: TriangleMesh, values: np.ndarray, iso: float = 0.0, *, pr
     iso = check_finite_value("contour: iso value", iso)
     check_no_nan("contour: the contoured values", values)
     report(progress, cancel, 0.0, "marching triangles")
-    out = _lines_from_triangles(mesh.vertices, mesh.faces, np.arange(mesh.n_faces), values, iso,
+    out = _lines_from_triangles(mesh.points, mesh.faces, np.arange(mesh.n_faces), values, iso,
                                 mesh.point_data, mesh.cell_data, extra_point_data or {})
     report(progress, cancel, 1.0, "contour done")
     return out

@@ -63,7 +63,7 @@ def cell_centers(ds) -> np.ndarray:
         c = point_to_cell(ds, gp.astype(np.float64))
         return c.reshape(-1, 3, order="F")
     if isinstance(ds, TriangleMesh):
-        return ds.vertices.astype(np.float64)[ds.faces].mean(axis=1)
+        return ds.points.astype(np.float64)[ds.faces].mean(axis=1)
     if isinstance(ds, UnstructuredGrid):
         out = np.zeros((ds.n_cells, 3))
         pts = ds.points.astype(np.float64)

@@ -298,7 +298,7 @@ def subset_cells(ds, cell_ids: np.ndarray, extra_cell_data: dict | None = None):
     if isinstance(ds, TriangleMesh):
         faces = ds.faces[ids]
         used, inv = np.unique(faces.reshape(-1), return_inverse=True)
-        return TriangleMesh(ds.vertices[used], inv.reshape(-1, 3),
+        return TriangleMesh(ds.points[used], inv.reshape(-1, 3),
                             normals=None if ds.normals is None else ds.normals[used],
                             colors=None if ds.colors is None else ds.colors[used],
                             point_data={k: v[used] for k, v in ds.point_data.items()},

@@ -139,7 +139,7 @@ def write_stl(path, ds, ascii: bool = False, **options) -> None:
     path = Path(path)
     if not isinstance(ds, TriangleMesh):
         raise DatasetError(f"{path}: STL stores triangles; cannot write a {type(ds).__name__}")
-    tri = ds.vertices[ds.faces]  # (M, 3, 3)
+    tri = ds.points[ds.faces]  # (M, 3, 3)
     nrm = ds.face_normals().astype(np.float32)
     with atomic_write(path, "w" if ascii else "wb") as f:
         if ascii:

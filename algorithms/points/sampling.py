@@ -141,7 +141,7 @@ def _face_weights(mesh: TriangleMesh, areas: np.ndarray, density) -> np.ndarray:
     if density is None:
         return areas
     if callable(density):
-        v = mesh.vertices.astype(np.float64)
+        v = mesh.points.astype(np.float64)
         cent = v[mesh.faces].mean(axis=1)
         try:
             w = np.asarray(density(cent), dtype=np.float64)
@@ -218,7 +218,7 @@ def sample_surface(mesh: TriangleMesh, n: int, seed=0, *, noise: float = 0.0, ou
         raise DatasetError("density: the weighted area is zero (all weights zero on faces with area)")
     rng = _rng(seed)
 
-    v = mesh.vertices.astype(np.float64)
+    v = mesh.points.astype(np.float64)
     f = mesh.faces
     fn = mesh.face_normals(normalize=True)
     cdf = np.cumsum(w)

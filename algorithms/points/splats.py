@@ -152,7 +152,7 @@ def mesh_vertex_radii(mesh: TriangleMesh, factor: float = 0.65) -> np.ndarray:
     """
     factor = _positive("mesh_vertex_radii: factor", factor)
     f = mesh.faces
-    v = mesh.vertices.astype(np.float64)
+    v = mesh.points.astype(np.float64)
     e = np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]])
     length = np.linalg.norm(v[e[:, 0]] - v[e[:, 1]], axis=1)
     out = np.zeros(len(v))
@@ -170,7 +170,7 @@ def splat_attributes(ds, k: int = 8, *, progress: ProgressFn | None = None,
     ``index`` maps each splat to its source point (a mesh's unreferenced vertices are left out).
     """
     if isinstance(ds, TriangleMesh):
-        pos = ds.vertices
+        pos = ds.points
         used = np.zeros(len(pos), bool)
         used[ds.faces.reshape(-1)] = True
         nrm = ds.vertex_normals()
@@ -178,7 +178,7 @@ def splat_attributes(ds, k: int = 8, *, progress: ProgressFn | None = None,
         rad = mesh_vertex_radii(ds)[index]
         pos, nrm = pos[index], nrm[index]
     elif isinstance(ds, PointCloud):
-        pos, nrm, rad = ds.positions, ds.normals, ds.radii
+        pos, nrm, rad = ds.points, ds.normals, ds.radii
         index = np.arange(len(pos))
     else:
         raise DatasetError(f"cannot splat a {type(ds).__name__}")

@@ -74,7 +74,7 @@ def grid_boundary_surface(grid):
     off = np.cumsum([0] + [p.n_points for p in parts[:-1]])
     names = set.intersection(*[set(p.point_data) for p in parts])
     cnames = set.intersection(*[set(p.cell_data) for p in parts])
-    return TriangleMesh(np.concatenate([p.vertices for p in parts]),
+    return TriangleMesh(np.concatenate([p.points for p in parts]),
                         np.concatenate([p.faces + o for p, o in zip(parts, off)]),
                         point_data={k: np.concatenate([p.point_data[k] for p in parts]) for k in names},
                         cell_data={k: np.concatenate([p.cell_data[k] for p in parts]) for k in cnames})
@@ -168,9 +168,9 @@ class GpuLayer:
         if isinstance(ds, UnstructuredGrid):
             ds = PointCloud(ds.points, point_data=ds.point_data)
         elif isinstance(ds, TriangleMesh) and ds.n_faces == 0:   # no faces: every vertex is a splat
-            ds = PointCloud(ds.vertices, normals=ds.normals, colors=ds.colors, point_data=ds.point_data)
+            ds = PointCloud(ds.points, normals=ds.normals, colors=ds.colors, point_data=ds.point_data)
         if spheres:                                # sphere centers with radii: no surfel normals needed
-            pos = ds.positions
+            pos = ds.points
             idx = np.arange(len(pos))
             rad = ds.radii if ds.radii is not None else 0.5 * knn_radii(pos, k=settings.splat_k)
             nrm = np.zeros_like(pos)
@@ -178,7 +178,7 @@ class GpuLayer:
             pos, nrm, rad, idx = layer.splat_attrs
             self.has_normals = True
         elif layer.splats_pending:                 # estimation still running: a plain preview
-            pos, idx = ds.positions, np.arange(ds.n_points)
+            pos, idx = ds.points, np.arange(ds.n_points)
             nrm = ds.normals if ds.normals is not None else np.zeros_like(pos)
             rad = ds.radii if ds.radii is not None else np.full(len(pos), _preview_radius(ds), np.float32)
             self.has_normals = ds.normals is not None
@@ -234,7 +234,7 @@ class GpuLayer:
         if mesh.n_faces == 0 and not len(lines) and not len(verts):
             verts = np.arange(ds.n_points)            # nothing else to draw: the points themselves
             vert_cells = None
-        v = mesh.vertices
+        v = mesh.points
         f = mesh.faces
         nrm = mesh.vertex_normals()
         col = self._colors(mesh, len(v))
@@ -268,7 +268,7 @@ class GpuLayer:
             "nrm": t.buffer(np.ascontiguousarray(nrm, np.float32)),
             "col": t.buffer(np.ascontiguousarray(col)),
             "scal": t.buffer(np.ascontiguousarray(sc, np.float32)),
-            "edge_pos": t.buffer(np.ascontiguousarray(mesh.vertices, np.float32)),
+            "edge_pos": t.buffer(np.ascontiguousarray(mesh.points, np.float32)),
         }
         self.index = t.buffer(np.ascontiguousarray(f, np.int32))
         self.edges = t.buffer(np.ascontiguousarray(e, np.int32))

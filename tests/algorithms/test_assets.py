@@ -30,7 +30,7 @@ def test_sphere_on_surface_normals_and_equal_area_bands():
     c, r, n = np.array([1.0, -2.0, 0.5]), 2.0, 200_000
     pc = sphere_cloud(n, radius=r, center=c, seed=1)
     assert isinstance(pc, PointCloud) and pc.n_points == n
-    d = pc.positions.astype(np.float64) - c
+    d = pc.points.astype(np.float64) - c
     assert np.abs(np.linalg.norm(d, axis=1) - r).max() < 1e-5
     assert np.abs(pc.normals - d / r).max() < 1e-5
     assert np.allclose(np.linalg.norm(pc.normals, axis=1), 1, atol=1e-6)
@@ -44,7 +44,7 @@ def test_sphere_on_surface_normals_and_equal_area_bands():
 def test_sphere_nonuniform_density_follows_height():
     a, n = 3.0, 200_000
     pc = sphere_cloud(n, seed=2, nonuniform=a)
-    z = pc.positions[:, 2].astype(np.float64)
+    z = pc.points[:, 2].astype(np.float64)
     edges = np.linspace(-1, 1, 11)
     h0, h1 = (edges[:-1] + 1) / 2, (edges[1:] + 1) / 2
     w = (h1 - h0) + a * (h1**2 - h0**2) / 2  # integral of 1 + a h over each band (area uniform in z)
@@ -57,19 +57,19 @@ def test_sphere_nonuniform_density_follows_height():
 def test_sphere_noise_std_and_outliers():
     n, noise = 100_000, 0.005
     pc = sphere_cloud(n, radius=1.0, seed=3, noise=noise)
-    dr = np.linalg.norm(pc.positions.astype(np.float64), axis=1) - 1.0
+    dr = np.linalg.norm(pc.points.astype(np.float64), axis=1) - 1.0
     want = noise * 2 * np.sqrt(3)  # bounding-box diagonal of the unit sphere
     assert abs(dr.std() - want) / want < 0.02
     f = 0.05
     pc = sphere_cloud(n, seed=4, outliers=f)
     mask = pc.point_data["outlier"].astype(bool)
     assert mask.mean() == pytest.approx(f, abs=1 / n)
-    dr = np.abs(np.linalg.norm(pc.positions.astype(np.float64), axis=1) - 1.0)
+    dr = np.abs(np.linalg.norm(pc.points.astype(np.float64), axis=1) - 1.0)
     assert dr[~mask].max() < 1e-5
     # uniform in the box [-1.1*sqrt(3)... ]: expected fraction within 1e-3 of the sphere is ~ 4*pi*2e-3/V tiny
     assert (dr[mask] > 1e-3).mean() > 0.99
     lim = 1 + 0.1 * 2 * np.sqrt(3)
-    assert np.abs(pc.positions[mask]).max() <= lim + 1e-5
+    assert np.abs(pc.points[mask]).max() <= lim + 1e-5
 
 
 # ----------------------------------------------------------------------------- torus
@@ -78,7 +78,7 @@ def test_sphere_noise_std_and_outliers():
 def test_torus_surface_normals_and_area_element():
     R, r, n = 2.0, 0.7, 200_000
     pc = torus_cloud(n, major_radius=R, minor_radius=r, seed=5)
-    p = pc.positions.astype(np.float64)
+    p = pc.points.astype(np.float64)
     rho = np.hypot(p[:, 0], p[:, 1])
     assert np.abs(np.hypot(rho - R, p[:, 2]) - r).max() < 1e-5
     ring = np.c_[p[:, 0] / rho * R, p[:, 1] / rho * R, np.zeros(n)]
@@ -133,7 +133,7 @@ def _closest_t(p):
 def test_knot_tube_surface_normals_and_arclength_density():
     rho, n = 0.3, 60_000
     pc = knot_cloud(n, scale=1.0, tube_radius=rho, seed=6)
-    p = pc.positions.astype(np.float64)
+    p = pc.points.astype(np.float64)
     t = _closest_t(p)
     off = p - _trefoil(t)
     assert np.abs(np.linalg.norm(off, axis=1) - rho).max() < 1e-5
@@ -170,7 +170,7 @@ def test_knot_rejects_self_intersecting_tube():
 def test_box_faces_normals_and_uniformity():
     size, c, n = np.array([2.0, 1.0, 0.5]), np.array([0.5, 0.0, -1.0]), 120_000
     pc = box_cloud(n, size=size, center=c, seed=7)
-    q = (pc.positions.astype(np.float64) - c) / (size / 2)
+    q = (pc.points.astype(np.float64) - c) / (size / 2)
     assert np.abs(np.abs(q).max(axis=1) - 1).max() < 1e-6
     axis = np.abs(q).argmax(axis=1)
     want = np.zeros((n, 3))
@@ -198,7 +198,7 @@ def _edges_manifold(m: TriangleMesh) -> tuple[int, bool]:
 
 def _outward(m: TriangleMesh, center) -> bool:
     fn = m.face_normals()
-    cen = m.vertices[m.faces].mean(axis=1) - center
+    cen = m.points[m.faces].mean(axis=1) - center
     return bool((np.einsum("ij,ij->i", fn, cen) > 0).all())
 
 
@@ -206,7 +206,7 @@ def _outward(m: TriangleMesh, center) -> bool:
 def test_icosphere(k):
     m = sphere_mesh(k, radius=1.5, center=(1, 1, 1))
     assert m.n_faces == 20 * 4**k
-    assert np.abs(np.linalg.norm(m.vertices - 1.0, axis=1) - 1.5).max() < 1e-5
+    assert np.abs(np.linalg.norm(m.points - 1.0, axis=1) - 1.5).max() < 1e-5
     ne, closed = _edges_manifold(m)
     assert closed and m.n_points - ne + m.n_faces == 2
     assert _outward(m, np.ones(3))
@@ -223,7 +223,7 @@ def test_torus_and_box_meshes():
     assert closed and t.n_points - ne + t.n_faces == 0
     # outward: normal points away from the tube's centre circle
     fn = t.face_normals()
-    cen = t.vertices[t.faces].mean(1).astype(np.float64)
+    cen = t.points[t.faces].mean(1).astype(np.float64)
     ring = cen.copy()
     ring[:, 2] = 0
     ring[:, :2] *= 2.0 / np.linalg.norm(ring[:, :2], axis=1, keepdims=True)
@@ -234,7 +234,7 @@ def test_torus_and_box_meshes():
     assert _outward(b, np.array([0, 0, 1.0]))
     # sampling the box mesh gives points on the box with the face's axis normal
     pc = sample_surface(b, 20_000, seed=0)
-    q = (pc.positions - [0, 0, 1]) / [1, 1.5, 2]
+    q = (pc.points - [0, 0, 1]) / [1, 1.5, 2]
     assert np.abs(np.abs(q).max(axis=1) - 1).max() < 1e-5
     ax = np.abs(q).argmax(axis=1)
     assert np.allclose(np.abs(pc.normals[np.arange(len(ax)), ax]), 1)

@@ -40,10 +40,10 @@ def test_sphere_closed_manifold_and_area():
     assert set(_edge_use_counts(m.faces).tolist()) == {2}  # closed, every edge in 2 triangles
     area = m.face_areas().sum()
     assert abs(area - 4 * np.pi * r * r) / (4 * np.pi * r * r) < 0.01
-    dist = np.linalg.norm(m.vertices - np.array(c), axis=1)
+    dist = np.linalg.norm(m.points - np.array(c), axis=1)
     assert np.abs(dist - r).max() < 0.1  # linear interpolation of an exact distance field
     # outward orientation: positive enclosed volume ≈ 4/3 π r³
-    v = m.vertices.astype(np.float64)
+    v = m.points.astype(np.float64)
     f = m.faces
     vol = np.einsum("ij,ij->i", v[f[:, 0]], np.cross(v[f[:, 1]], v[f[:, 2]])).sum() / 6
     assert abs(vol - 4 / 3 * np.pi * r ** 3) / (4 / 3 * np.pi * r ** 3) < 0.01

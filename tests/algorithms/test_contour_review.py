@@ -23,7 +23,7 @@ def _grid(mirror=None):
 def test_normals_point_to_increasing_values_on_mirrored_grids(mirror):
     sg = _grid(mirror)
     m = isosurface(sg, "r", 0.6)
-    c = m.vertices[m.faces].mean(axis=1)
+    c = m.points[m.faces].mean(axis=1)
     assert (np.einsum("ij,ij->i", m.face_normals(), c) > 0).all()      # outward: r grows outward
     pc = cut(sg, Plane(1, 2, 3, 0.1))
     assert (pc.face_normals() @ np.array([1.0, 2, 3]) > 0).all()
@@ -120,7 +120,7 @@ def test_hex_contours_are_closed_whatever_the_numbering(renumber):
     assert np.all(cnt == 2)                                   # closed 2-manifold: no cracks
     V, E, F = m.n_points, len(cnt), m.n_faces
     assert V - E + F == 2
-    c = m.vertices[m.faces].mean(axis=1)
+    c = m.points[m.faces].mean(axis=1)
     assert (np.einsum("ij,ij->i", m.face_normals(), c) > 0).all()
     assert abs(m.face_areas().sum() / (4 * np.pi * 0.49) - 1) < 0.05      # h = 0.25 at R = 0.7: ~3.4% low
 
@@ -174,15 +174,15 @@ def test_c_ordered_grids_contour_like_fortran_ordered_ones():
     a, b = out["C"], out["F"]
     assert a.n_faces == b.n_faces and a.n_points == b.n_points
     def verts(m):       # the same edge crossings (the in-cell fans may differ: the axes are swapped)
-        g = np.round(m.vertices.astype(np.float64), 5)
+        g = np.round(m.points.astype(np.float64), 5)
         return g[np.lexsort(g.T[::-1])]
     assert np.allclose(verts(a), verts(b), atol=1e-5)
     e = np.sort(np.concatenate([a.faces[:, [0, 1]], a.faces[:, [1, 2]], a.faces[:, [2, 0]]]), axis=1)
     assert np.all(np.unique(e, axis=0, return_counts=True)[1] == 2)       # closed
-    c = a.vertices[a.faces].mean(axis=1)
+    c = a.points[a.faces].mean(axis=1)
     assert (np.einsum("ij,ij->i", a.face_normals(), c) > 0).all()
     assert abs(a.face_areas().sum() / b.face_areas().sum() - 1) < 1e-3
-    assert np.allclose(a.point_data["x"], a.vertices, atol=1e-5)      # the vector field is the position
+    assert np.allclose(a.point_data["x"], a.points, atol=1e-5)      # the vector field is the position
 
 
 @pytest.mark.parametrize("axis", ["x", "y", "z"])

@@ -161,7 +161,7 @@ def test_grid_surface_and_outline():
     m = grid_surface(s)
     assert m.n_points == 7 * 6 and m.n_faces == 2 * 6 * 5
     assert np.allclose(m.face_areas().sum(), (6 * 0.5) * (5 * 1.0))
-    assert np.allclose(m.vertices[:, 2], 3.0 + 3 * 2.0)
+    assert np.allclose(m.points[:, 2], 3.0 + 3 * 2.0)
     assert np.array_equal(m.point_data["code"], s.flat(s.point_data["code"]))
     assert len(m.cell_data["code"]) == m.n_faces
     with pytest.raises(Exception):
@@ -185,7 +185,7 @@ def test_outer_faces_of_hex_block():
     assert of.n_faces == 6 * 16 * 2  # 16 quads per side, 2 triangles each
     assert np.allclose(of.face_areas().sum(), 6 * 16.0)
     # outward: the enclosed volume is +64
-    v = of.vertices.astype(float)
+    v = of.points.astype(float)
     f = of.faces
     vol = np.einsum("ij,ij->i", v[f[:, 0]], np.cross(v[f[:, 1]], v[f[:, 2]])).sum() / 6
     assert vol == pytest.approx(64.0)
@@ -227,7 +227,7 @@ def test_plane_cut_reproduces_linear_field(plane):
     img = _linear_image(coef=coef, origin=(0.5, -1.0, 0.25), spacing=(1.0, 0.8, 1.2))
     m = cut(img, Plane(*plane))
     assert isinstance(m, TriangleMesh) and m.n_faces > 0
-    v = m.vertices.astype(np.float64)
+    v = m.points.astype(np.float64)
     assert np.allclose(v @ coef, m.point_data["f"], atol=1e-4)  # the field at the contour vertices
     a, b, c, d = plane
     assert np.abs(v @ np.array([a, b, c]) + d).max() / np.linalg.norm([a, b, c]) < 1e-4  # on the plane
@@ -236,19 +236,19 @@ def test_plane_cut_reproduces_linear_field(plane):
 def test_plane_cut_through_grid_points_merges_vertices():
     img = _linear_image(n=6)
     m = cut(img, Plane(1, 0, 0, -2))  # x = 2 passes exactly through a grid layer
-    assert np.allclose(m.vertices[:, 0], 2.0)
+    assert np.allclose(m.points[:, 0], 2.0)
     assert np.allclose(m.face_areas().sum(), 25.0)
-    assert len(np.unique(m.vertices, axis=0)) == m.n_points  # no duplicated vertices
+    assert len(np.unique(m.points, axis=0)) == m.n_points  # no duplicated vertices
 
 
 def test_sphere_cut_image_area_and_radius():
     c, r = np.array([10.2, 9.7, 10.4]), 6.5
     img = _linear_image(n=22)
     m = cut(img, Sphere(c, r))
-    dist = np.linalg.norm(m.vertices - c, axis=1)
+    dist = np.linalg.norm(m.points - c, axis=1)
     assert np.abs(dist - r).max() < 0.05  # signed distance: exact up to linear interpolation along edges
     assert abs(m.face_areas().sum() - 4 * np.pi * r * r) / (4 * np.pi * r * r) < 0.02
-    assert np.allclose(m.vertices.astype(float) @ [0.3, -0.7, 1.1], m.point_data["f"], atol=1e-4)
+    assert np.allclose(m.points.astype(float) @ [0.3, -0.7, 1.1], m.point_data["f"], atol=1e-4)
 
 
 def test_sphere_cut_tetrahedral_grid():
@@ -256,15 +256,15 @@ def test_sphere_cut_tetrahedral_grid():
     ug, _, _ = _tet_grid(16, field=lambda p: p @ np.array([1.0, 2.0, -1.0]))
     m = cut(ug, Sphere(c, r))
     assert isinstance(m, TriangleMesh) and m.n_faces > 0
-    dist = np.linalg.norm(m.vertices - c, axis=1)
+    dist = np.linalg.norm(m.points - c, axis=1)
     assert np.abs(dist - r).max() < 0.1
     area = m.face_areas().sum()
     assert abs(area - 4 * np.pi * r * r) / (4 * np.pi * r * r) < 0.03
-    assert np.allclose(m.vertices.astype(float) @ [1.0, 2.0, -1.0], m.point_data["f"], atol=1e-4)
+    assert np.allclose(m.points.astype(float) @ [1.0, 2.0, -1.0], m.point_data["f"], atol=1e-4)
     e = np.sort(np.concatenate([m.faces[:, [0, 1]], m.faces[:, [1, 2]], m.faces[:, [2, 0]]]), axis=1)
     _, cnt = np.unique(e, axis=0, return_counts=True)
     assert set(cnt.tolist()) == {2}  # consistent diagonals → closed surface
-    v = m.vertices.astype(np.float64)
+    v = m.points.astype(np.float64)
     f = m.faces
     vol = np.einsum("ij,ij->i", v[f[:, 0]], np.cross(v[f[:, 1]], v[f[:, 2]])).sum() / 6
     assert vol > 0  # oriented outwards (towards increasing φ)
@@ -278,7 +278,7 @@ def test_hexahedral_ug_cut_and_cell_attr():
     ug = UnstructuredGrid(ug.points, ug.cell_types, ug.connectivity, ug.offsets, ug.point_data,
                           {"cid": np.arange(ug.n_cells, dtype=np.int32)})
     m = cut(ug, Plane(1, 1, 0, -7.3))
-    v = m.vertices.astype(float)
+    v = m.points.astype(float)
     assert np.abs(v[:, 0] + v[:, 1] - 7.3).max() < 1e-4
     assert np.allclose(v @ [0.3, -0.7, 1.1], m.point_data["f"], atol=1e-4)
     assert np.array_equal(m.cell_data["cid"], m.cell_data["source_cell"])
@@ -312,7 +312,7 @@ def test_cut_quadric_cylinder_box_run():
         assert m.n_faces > 0
         # quadric: raw polynomial (error ~ h²|φ''|/8 per axis); box: the edges/corners get chamfered
         tol = {Quadric: 0.3, Box: 0.25}.get(type(fn), 0.1)
-        assert np.abs(fn(m.vertices.astype(np.float64))).max() < tol
+        assert np.abs(fn(m.points.astype(np.float64))).max() < tol
     b = cut(img, Box((3.3, 3.3, 3.3), (11.6, 11.7, 10.2)))
     assert np.allclose(b.bounds, [[3.3, 3.3, 3.3], [11.6, 11.7, 10.2]], atol=1e-4)
 
@@ -321,11 +321,11 @@ def test_cut_rectilinear_and_structured():
     x = np.array([0, 1, 2.5, 3, 4.5, 6, 7, 9.0])
     rg = RectilinearGrid(x, x, x, {"f": np.zeros((8, 8, 8))})
     m = cut(rg, Plane(1, 0, 0, -2.7))
-    assert np.allclose(m.vertices[:, 0], 2.7, atol=1e-5) and np.allclose(m.face_areas().sum(), 81.0)
+    assert np.allclose(m.points[:, 0], 2.7, atol=1e-5) and np.allclose(m.face_areas().sum(), 81.0)
     gp = np.stack(np.meshgrid(x, x, x, indexing="ij"), axis=-1)
     sg = StructuredGrid(gp)
     ms = cut(sg, Plane(0, 1, 0, -4.0))
-    assert np.allclose(ms.vertices[:, 1], 4.0, atol=1e-5) and np.allclose(ms.face_areas().sum(), 81.0)
+    assert np.allclose(ms.points[:, 1], 4.0, atol=1e-5) and np.allclose(ms.face_areas().sum(), 81.0)
 
 
 def test_cut_pointcloud_rejected():
@@ -348,7 +348,7 @@ def test_probe_linear_field_exact_and_outside_flagged():
     f, valid = out.point_data["f"], out.point_data["valid"]
     assert valid.dtype == np.uint8
     assert np.array_equal(valid, np.r_[np.ones(200), np.zeros(3), np.ones(2)].astype(np.uint8))
-    assert np.allclose(f[valid == 1], out.positions[valid == 1].astype(float) @ coef, atol=1e-4)
+    assert np.allclose(f[valid == 1], out.points[valid == 1].astype(float) @ coef, atol=1e-4)
     assert np.isnan(f[valid == 0]).all()
 
 
@@ -388,7 +388,7 @@ def test_probe_rectilinear_and_mesh_target():
     rg = RectilinearGrid(x, y, z, {"f": 2 * X - Y + 3 * Z})
     mesh = TriangleMesh([[0.2, 0.3, 0.0], [2.9, 3.9, 0.9], [1.0, 2.0, -1.0], [8, 0, 0]], [[0, 1, 2], [1, 2, 3]])
     out = probe(rg, mesh)
-    v = out.vertices.astype(float)
+    v = out.points.astype(float)
     assert np.array_equal(out.point_data["valid"], [1, 1, 1, 0])
     assert np.allclose(out.point_data["f"][:3], 2 * v[:3, 0] - v[:3, 1] + 3 * v[:3, 2], atol=1e-5)
     oc = probe(rg, mesh, at="cells")
@@ -406,7 +406,7 @@ def test_probe_structured_source():
     q = PointCloud([[1.0, 1.0, 1.0], [2.5, 3.1, 0.2], [-1, 0, 0]])
     out = probe(sg, q)
     assert np.array_equal(out.point_data["valid"], [1, 1, 0])
-    assert np.allclose(out.point_data["f"][:2], q.positions[:2].astype(float) @ [1, -1, 0.5], atol=1e-4)
+    assert np.allclose(out.point_data["f"][:2], q.points[:2].astype(float) @ [1, -1, 0.5], atol=1e-4)
 
 
 def test_locate_in_tets_overlapping_slivers_bounded_and_correct():

@@ -11,8 +11,8 @@ from splatview.algorithms.core.datasets import (DatasetError, ImageData, PointCl
 
 def test_pointcloud_shapes_and_dtypes():
     pc = PointCloud(np.zeros((5, 3), np.float64), normals=np.ones((5, 3)), radii=np.ones(5), colors=np.zeros((5, 4)))
-    assert pc.positions.dtype == np.float32 and pc.n_points == 5
-    with pytest.raises(DatasetError, match=r"PointCloud.positions: expected shape \(N, 3\), got \(5, 2\)"):
+    assert pc.points.dtype == np.float32 and pc.n_points == 5
+    with pytest.raises(DatasetError, match=r"PointCloud.points: expected shape \(N, 3\), got \(5, 2\)"):
         PointCloud(np.zeros((5, 2)))
     with pytest.raises(DatasetError, match=r"PointCloud.normals: expected shape \(5, 3\)"):
         PointCloud(np.zeros((5, 3)), normals=np.zeros((4, 3)))

@@ -52,7 +52,7 @@ def test_ply_cloud_round_trip(tmp_path, opts):
     assert (b"format ascii" if opts.get("ascii") else want) in head
     q = io.read(p)
     assert isinstance(q, PointCloud)
-    for k in ("positions", "normals", "radii", "colors"):
+    for k in ("points", "normals", "radii", "colors"):
         _eq(getattr(q, k), getattr(pc, k))
     assert q.colors.dtype == np.uint8
     assert set(q.point_data) == set(pc.point_data)
@@ -66,7 +66,7 @@ def test_ply_mesh_round_trip(tmp_path, opts):
     m = _mesh()
     q = io.read(io.write(tmp_path / "m.ply", m, **opts))
     assert isinstance(q, TriangleMesh)
-    for k in ("vertices", "faces", "normals", "colors"):
+    for k in ("points", "faces", "normals", "colors"):
         _eq(getattr(q, k), getattr(m, k))
     for k in ("region", "q", "uv"):
         _eq(q.cell_data[k], m.cell_data[k])
@@ -137,7 +137,7 @@ def test_ply_1m_points_speed(tmp_path):
     t1 = time.perf_counter()
     q = io.read(p)
     t2 = time.perf_counter()
-    _eq(q.positions, pc.positions)
+    _eq(q.points, pc.points)
     _eq(q.colors, pc.colors)
     assert t1 - t0 < 5 and t2 - t1 < 5, (t1 - t0, t2 - t1)  # ~0.2 s each on a quiet machine
 
@@ -170,7 +170,7 @@ f 2//1 5//1 3//1
     p = tmp_path / "q.obj"
     p.write_text(text)
     m = io.read(p)
-    _eq(m.vertices, [[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0], [2, 0, 0]])
+    _eq(m.points, [[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0], [2, 0, 0]])
     _eq(m.faces, [[0, 1, 2], [0, 2, 3], [1, 4, 2]])
     _eq(m.normals, [[0, 0, 1]] * 5)
 
@@ -185,13 +185,13 @@ def test_obj_inconsistent_normals_dropped(tmp_path):
 def test_obj_round_trip(tmp_path):
     m = _mesh()
     q = io.read(io.write(tmp_path / "m.obj", m))
-    for k in ("vertices", "faces", "normals"):
+    for k in ("points", "faces", "normals"):
         _eq(getattr(q, k), getattr(m, k))
     np.testing.assert_allclose(q.colors, colors_to_float(m.colors), atol=1e-7)
     pc = PointCloud(RNG.random((40, 3)))
     q = io.read(io.write(tmp_path / "p.obj", pc))
     assert isinstance(q, PointCloud)
-    _eq(q.positions, pc.positions)
+    _eq(q.points, pc.points)
 
 
 # ----------------------------------------------------------------------------- OFF
@@ -215,7 +215,7 @@ def test_off_variants(tmp_path):
 def test_off_round_trip(tmp_path, normals):
     m = _mesh(normals=normals)
     q = io.read(io.write(tmp_path / "m.off", m))
-    for k in ("vertices", "faces", "colors"):
+    for k in ("points", "faces", "colors"):
         _eq(getattr(q, k), getattr(m, k))
     if normals:
         _eq(q.normals, m.normals)
@@ -236,7 +236,7 @@ def test_stl_round_trip(tmp_path, ascii):
         assert p.read_bytes().startswith(b"solid")
     q = io.read(p, face_normals=True)
     assert q.n_faces == m.n_faces and q.n_points == len(used)  # duplicates merged, unused vertices gone
-    _eq(q.vertices[q.faces], m.vertices[m.faces])
+    _eq(q.points[q.faces], m.points[m.faces])
     np.testing.assert_allclose(q.cell_data["normal"], m.face_normals(), atol=1e-6)
 
 
@@ -247,7 +247,7 @@ def test_stl_binary_starting_with_solid(tmp_path):
     data[:10] = b"solid fake"
     p.write_bytes(bytes(data))
     q = io.read(p)
-    _eq(q.vertices, m.vertices)
+    _eq(q.points, m.points)
     _eq(q.faces, m.faces)
 
 
@@ -259,7 +259,7 @@ def test_xyz_round_trip(tmp_path):
                     colors=RNG.integers(0, 256, (300, 3)).astype(np.uint8), radii=RNG.random(300),
                     point_data={"v": RNG.random(300)})
     q = io.read(io.write(tmp_path / "c.xyz", pc))
-    for k in ("positions", "normals", "colors", "radii"):
+    for k in ("points", "normals", "colors", "radii"):
         _eq(getattr(q, k), getattr(pc, k))
     _eq(q.point_data["v"], pc.point_data["v"])
     pc2 = PointCloud(RNG.normal(size=(10, 3)), colors=RNG.integers(0, 256, (10, 3)).astype(np.uint8))
@@ -271,7 +271,7 @@ def test_xyz_round_trip(tmp_path):
 def test_xyz_plain_columns(tmp_path):
     p = tmp_path / "a.xyz"
     p.write_text("0 0 0\n1,2,3\n\n4 5 6  # tail comment\n")
-    _eq(io.read(p).positions, [[0, 0, 0], [1, 2, 3], [4, 5, 6]])
+    _eq(io.read(p).points, [[0, 0, 0], [1, 2, 3], [4, 5, 6]])
     p9 = tmp_path / "b.xyz"
     p9.write_text("0 0 0 0 0 1 255 0 0\n1 1 1 0 1 0 0 128 0\n")
     q = io.read(p9)
@@ -401,9 +401,9 @@ def test_real_bun045_binary_round_trip_with_range_grid(shared_data, tmp_path):
         else:
             parts += b"\x00"
     p = tmp_path / "bun_bin.ply"
-    p.write_bytes(head + bytes(parts) + pc.positions.astype("<f4").tobytes())
+    p.write_bytes(head + bytes(parts) + pc.points.astype("<f4").tobytes())
     q = io.read(p)
-    _eq(q.positions, pc.positions)
+    _eq(q.points, pc.points)
 
 
 # ----------------------------------------------------------------------------- cross-check with plyfile
@@ -427,7 +427,7 @@ def test_ply_against_plyfile(tmp_path, text, order):
     plyfile.PlyData([plyfile.PlyElement.describe(v, "vertex"), plyfile.PlyElement.describe(f, "face")],
                     text=text, byte_order=order).write(str(p))
     m = io.read(p)
-    _eq(m.vertices, np.stack([v["x"], v["y"], v["z"]], 1))
+    _eq(m.points, np.stack([v["x"], v["y"], v["z"]], 1))
     _eq(m.normals, np.stack([v["nx"], v["ny"], v["nz"]], 1))
     _eq(m.colors, np.stack([v["red"], v["green"], v["blue"]], 1))
     _eq(m.point_data["quality"], v["quality"])

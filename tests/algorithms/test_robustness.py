@@ -314,7 +314,7 @@ def test_normals_and_radii_match_the_separate_estimates():
     """The fused estimate (one KD-tree query) gives the same normals and radii as pca_normals and
     knn_radii run separately."""
     from splatview.assets.surfaces import torus_cloud
-    p = torus_cloud(5000, seed=4).positions
+    p = torus_cloud(5000, seed=4).points
     n1, r1 = splats.normals_and_radii(p, 10, 8)
     n2, r2 = splats.pca_normals(p, k=10), splats.knn_radii(p, k=8)
     assert np.allclose(r1, r2)

@@ -25,7 +25,7 @@ def test_area_ratio_3_to_1():
     n = 200_000
     pc = sample_surface(two_triangles(), n, seed=3)
     assert isinstance(pc, PointCloud) and pc.n_points == n
-    on_a = np.abs(pc.positions[:, 2]) < 1e-6  # independent of face_index: the plane tells
+    on_a = np.abs(pc.points[:, 2]) < 1e-6  # independent of face_index: the plane tells
     frac = on_a.mean()
     sd = np.sqrt(0.75 * 0.25 / n)
     assert abs(frac - 0.75) < Z5 * sd
@@ -40,7 +40,7 @@ def test_uniform_inside_triangle_chi_square():
     a, b, c = np.array([0.0, 0, 0]), np.array([4.0, 0, 0]), np.array([1.0, 3, 0])
     n = 120_000
     pc = sample_surface(TriangleMesh([a, b, c], [[0, 1, 2]]), n, seed=5)
-    p = pc.positions[:, :2].astype(np.float64)
+    p = pc.points[:, :2].astype(np.float64)
     # barycentric coordinates computed from the positions (independent of the sampler)
     T = np.array([b[:2] - a[:2], c[:2] - a[:2]]).T
     lam = np.linalg.solve(T, (p - a[:2]).T).T
@@ -65,23 +65,23 @@ def test_normals_exact_and_winding():
     # seen from +z this triangle is clockwise, so its winding normal is -z
     m = TriangleMesh([[0, 0, 0], [0, 1, 0], [1, 0, 0], [0, 0, 2], [0, 1, 2], [0, 0, 3]], [[0, 1, 2], [3, 4, 5]])
     pc = sample_surface(m, 5000, seed=1)
-    z0 = np.abs(pc.positions[:, 2]) < 1e-6
+    z0 = np.abs(pc.points[:, 2]) < 1e-6
     assert np.allclose(pc.normals[z0], [0, 0, -1], atol=1e-7)
     # second face: x = 0 plane, (b-a) x (c-a) = (0,1,0) x (0,0,1) = +x
     assert np.allclose(pc.normals[~z0], [1, 0, 0], atol=1e-7)
     assert np.allclose(np.linalg.norm(pc.normals, axis=1), 1, atol=1e-6)
-    assert np.allclose(pc.positions[~z0, 0], 0, atol=1e-6)
+    assert np.allclose(pc.points[~z0, 0], 0, atol=1e-6)
 
 
 def test_noise_std_along_normal():
     n, noise = 100_000, 0.01
     pc = sample_surface(unit_square(), n, seed=2, noise=noise)
-    z = pc.positions[:, 2].astype(np.float64)
+    z = pc.points[:, 2].astype(np.float64)
     want = noise * np.sqrt(2.0)  # bounding-box diagonal of the unit square
     assert abs(z.std() - want) / want < 0.02
     assert abs(z.mean()) < 5 * want / np.sqrt(n)
     # in-plane coordinates untouched: still inside the square
-    assert (pc.positions[:, :2] >= -1e-6).all() and (pc.positions[:, :2] <= 1 + 1e-6).all()
+    assert (pc.points[:, :2] >= -1e-6).all() and (pc.points[:, :2] <= 1 + 1e-6).all()
 
 
 def test_outliers_fraction_and_box():
@@ -93,13 +93,13 @@ def test_outliers_fraction_and_box():
     assert mask.sum() == round(f * n) and np.array_equal(mask, fi == -1)
     diag = np.sqrt(2.0)
     lo, hi = np.array([0, 0, 0]) - OUTLIER_MARGIN * diag, np.array([1, 1, 0]) + OUTLIER_MARGIN * diag
-    o = pc.positions[mask]
+    o = pc.points[mask]
     assert (o >= lo - 1e-6).all() and (o <= hi + 1e-6).all()
     # uniform in the enlarged box: almost none lie on the square's plane, z spread ~ uniform over the margin
     assert (np.abs(o[:, 2]) > 1e-3).mean() > 0.98
     assert abs(o[:, 2].mean()) < 0.01
     assert np.allclose(np.linalg.norm(pc.normals[mask], axis=1), 1, atol=1e-5)
-    assert np.allclose(pc.positions[~mask, 2], 0, atol=1e-7)
+    assert np.allclose(pc.points[~mask, 2], 0, atol=1e-7)
 
 
 def test_density_weights_array_and_callable():
@@ -107,10 +107,10 @@ def test_density_weights_array_and_callable():
     n = 100_000
     pc = sample_surface(m, n, seed=7, density=np.array([1.0, 3.0]))
     # face 1 ([0,2,3]) lies above the diagonal y > x
-    above = pc.positions[:, 1] > pc.positions[:, 0]
+    above = pc.points[:, 1] > pc.points[:, 0]
     assert abs(above.mean() - 0.75) < Z5 * np.sqrt(0.75 * 0.25 / n)
     pc2 = sample_surface(m, n, seed=7, density=lambda c: np.where(c[:, 1] > c[:, 0], 0.0, 1.0))
-    assert (pc2.positions[:, 1] <= pc2.positions[:, 0] + 1e-6).all()
+    assert (pc2.points[:, 1] <= pc2.points[:, 0] + 1e-6).all()
 
 
 def test_interpolates_colors_and_point_data():
@@ -120,7 +120,7 @@ def test_interpolates_colors_and_point_data():
     m = TriangleMesh(v, f, colors=colors, point_data={"s": v[:, 0] + 2 * v[:, 1]},
                      cell_data={"label": np.array([7, 9], np.int32)})
     pc = sample_surface(m, 4000, seed=0)
-    p = pc.positions.astype(np.float64)
+    p = pc.points.astype(np.float64)
     assert pc.colors.dtype == np.uint8
     assert np.abs(pc.colors[:, 0].astype(float) - p[:, 0] * 100).max() <= 0.51
     assert np.abs(pc.colors[:, 1].astype(float) - p[:, 1] * 100).max() <= 0.51
@@ -133,8 +133,8 @@ def test_interpolates_colors_and_point_data():
 def test_deterministic_seed():
     m = two_triangles()
     a, b, c = (sample_surface(m, 1000, seed=s) for s in (11, 11, 12))
-    assert np.array_equal(a.positions, b.positions)
-    assert not np.array_equal(a.positions, c.positions)
+    assert np.array_equal(a.points, b.points)
+    assert not np.array_equal(a.points, c.points)
 
 
 def test_degenerate_faces_never_sampled():
@@ -178,14 +178,14 @@ def test_cli_sample(tmp_path, monkeypatch):
     def write_npzcloud(path, ds, **kw):
         written["ds"] = ds
         with open(path, "wb") as fh:
-            np.savez(fh, p=ds.positions)
+            np.savez(fh, p=ds.points)
 
     monkeypatch.setitem(io.READERS, ".npzmesh", read_npzmesh)
     monkeypatch.setitem(io.WRITERS, ".npzcloud", write_npzcloud)
     mesh = tmp_path / "m.npzmesh"
     m = two_triangles()
     with open(mesh, "wb") as fh:
-        np.savez(fh, v=m.vertices, f=m.faces)
+        np.savez(fh, v=m.points, f=m.faces)
     out = tmp_path / "c.npzcloud"
     rc = main(["sample", str(mesh), "-n", "500", "--seed", "3", "--noise", "0.001", "--outliers", "0.1",
                "-o", str(out)])

@@ -24,7 +24,7 @@ def test_select_points_ops():
     ge = select_points(img, "f", ">=", 5.5)
     assert isinstance(ge, PointCloud) and ge.n_points == 4 * 12  # i = 6..9
     assert np.all(ge.point_data["f"] >= 6) and ge.point_data["v"].shape == (48, 3)
-    assert np.array_equal(img.points[ge.point_data["source_index"]], ge.positions)
+    assert np.array_equal(img.points[ge.point_data["source_index"]], ge.points)
     assert select_points(img, "f", "<=", 2).n_points == 3 * 12
     assert select_points(img, "f", "range", lo=2, hi=4).n_points == 3 * 12
     assert select_points(img, "f", "approx", 3.0, tol=0.01).n_points == 12
@@ -55,7 +55,7 @@ def test_select_by_gradient():
     out = select_by_gradient(img, "step", 0.1)
     assert out.n_points == 2 * 5 * 4  # central differences see the jump at i = 2 and i = 3
     assert np.allclose(out.point_data["gradient_magnitude"], 1.0 / (2 * 0.5))
-    assert set(np.unique(np.round(out.positions[:, 0], 3)).tolist()) == {1.0, 1.5}
+    assert set(np.unique(np.round(out.points[:, 0], 3)).tolist()) == {1.0, 1.5}
 
 
 # ----------------------------------------------------------------------------- cells
@@ -270,5 +270,5 @@ def test_index_maps_compose_through_chained_selections():
     cloud = PointCloud(pos, point_data={"h": pos[:, 2].astype(np.float32)})
     once = select_points(cloud, "h", ">=", 0.5)
     twice = select_points(once, "h", "<=", 0.75)
-    assert np.array_equal(pos[twice.point_data["source_index"]], twice.positions)
+    assert np.array_equal(pos[twice.point_data["source_index"]], twice.points)
     assert np.all((pos[twice.point_data["source_index"], 2] >= 0.5) & (pos[twice.point_data["source_index"], 2] <= 0.75))

@@ -58,7 +58,7 @@ def test_cut_plane_sphere_probe(tmp_path, capsys):
     plane = tmp_path / "p.ply"
     assert main(["cut", str(src), "-o", str(plane), "--plane", "1,0,0,-3.3"]) == 0  # x = 3.3 in world units
     m = io.read(plane)
-    assert np.allclose(m.vertices[:, 0], 3.3, atol=1e-5)
+    assert np.allclose(m.points[:, 0], 3.3, atol=1e-5)
     assert np.allclose(m.face_areas().sum(), 11 * 1 * 11 * 2)  # the y-z extent of the volume
     assert np.allclose(m.point_data["f"], (3.3 - 1) / 0.5, atol=1e-4)  # f = i = (x - 1) / 0.5
     sph = tmp_path / "s.vtu"

@@ -30,7 +30,7 @@ def _scene(mode):
     if mode == "mesh":
         return torus_mesh()
     cloud = torus_cloud(60_000, seed=2)
-    return cloud.replace(point_data={"height": cloud.positions[:, 2].astype(np.float32)})
+    return cloud.replace(point_data={"height": cloud.points[:, 2].astype(np.float32)})
 
 
 @pytest.mark.parametrize("mode", ["points", "disc", "gaussian", "sphere", "mesh"])

@@ -23,8 +23,8 @@ def test_layers_colored_by_one_scalar_share_its_range(renderer):
     0..10 (the legend's range), so B is brighter than all of A under the gray map."""
     a = sphere_cloud(3000, seed=1)
     b = sphere_cloud(3000, seed=2)
-    a = a.replace(positions=a.positions - np.float32([1.3, 0, 0]), point_data={"s": (a.positions[:, 2] > 0).astype(np.float32)})
-    b = b.replace(positions=b.positions + np.float32([1.3, 0, 0]), point_data={"s": np.where(b.positions[:, 2] > 0, 10, 5).astype(np.float32)})
+    a = a.replace(points=a.points - np.float32([1.3, 0, 0]), point_data={"s": (a.points[:, 2] > 0).astype(np.float32)})
+    b = b.replace(points=b.points + np.float32([1.3, 0, 0]), point_data={"s": np.where(b.points[:, 2] > 0, 10, 5).astype(np.float32)})
     layers = [Layer("a", a), Layer("b", b)]
     cam = _cam(layers, (-90, 0, 1.6), size=(192, 96))
     fr = render(renderer, layers, cam, (192, 96), mode="disc", scalar="s", colormap="gray", lighting=False,

@@ -99,7 +99,7 @@ def cut_layer(state, layer, phi, label: str):
     if isinstance(ds, PointCloud):      # a cloud has no cells to contour: keep the side where phi >= 0
         def job(progress, cancel):
             progress(0.0, "clipping")
-            return ds.subset(np.flatnonzero(phi(ds.positions) >= 0))
+            return ds.subset(np.flatnonzero(phi(ds.points) >= 0))
         return state.run_job(f"clip {label}", job, layer_name=f"{layer.name} clip {label}")
 
     def job(progress, cancel):

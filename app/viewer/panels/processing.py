@@ -22,7 +22,7 @@ def _cloud_of(ds):
     if isinstance(ds, PointCloud):
         return ds
     if isinstance(ds, TriangleMesh):
-        return PointCloud(ds.vertices, colors=ds.colors, point_data=ds.point_data)
+        return PointCloud(ds.points, colors=ds.colors, point_data=ds.point_data)
     return None
 
 
@@ -35,7 +35,7 @@ def estimate_normals(state, layer, k: int):
     name = f"{layer.name} normals k={k}"
 
     def job(progress, cancel):
-        n = pca_normals(src.positions, k=k, progress=progress, cancel=cancel)
+        n = pca_normals(src.points, k=k, progress=progress, cancel=cancel)
         return src.replace(normals=n)
 
     return state.run_job(f"normals k={k}", job, layer_name=name)
@@ -49,7 +49,7 @@ def estimate_radii(state, layer, k: int, scale: float):
         return None
 
     def job(progress, cancel):
-        r = knn_radii(src.positions, k=k, scale=scale, progress=progress, cancel=cancel)
+        r = knn_radii(src.points, k=k, scale=scale, progress=progress, cancel=cancel)
         return src.replace(radii=r)
 
     return state.run_job(f"radii k={k}", job, layer_name=f"{layer.name} radii k={k}")
