@@ -6,7 +6,7 @@ The everyday calls::
     mesh = splatview.read("bunny.obj")                        # any readable format
     img = splatview.render_image(mesh, mode="gaussian")       # (H, W, 3) uint8, headless
     splatview.show(mesh, cloud, mode="disc")                  # the viewer; returns when it closes
-    splatview.write(mesh, "bunny.ply")                        # atomic
+    splatview.write("bunny.ply", mesh)                        # atomic
 
 Importing ``splatview`` or ``splatview.algorithms`` loads no GL, window or imgui module; the
 renderer is imported on the first render. The library lives in :mod:`splatview.algorithms` (numpy/scipy/numba, no GL), the renderer, viewer and
