@@ -18,12 +18,10 @@ from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-
-from splatview.algorithms.extract.contour import isosurface, marching_cubes  # noqa: E402
-from splatview.algorithms.extract.cutting import cut  # noqa: E402
-from splatview.algorithms.core.datasets import ImageData  # noqa: E402
-from splatview.algorithms.extract.implicit import Plane  # noqa: E402
+from splatview.algorithms.core.datasets import ImageData
+from splatview.algorithms.extract.contour import isosurface, marching_cubes
+from splatview.algorithms.extract.cutting import cut
+from splatview.algorithms.extract.implicit import Plane
 
 
 def best_of(fn, repeat):
@@ -134,7 +132,8 @@ def main(argv=None):
     print()
     print(table)
     if args.markdown:
-        Path(args.markdown).write_text(f"# Cutting / contouring benchmark\n\n`bench/cutting.py`\n\n{machine}\n\n{table}\n")
+        Path(args.markdown).write_text(
+            f"# Cutting / contouring benchmark\n\n`bench/cutting.py`\n\n{machine}\n\n{table}\n")
     return 0
 
 

@@ -8,17 +8,27 @@ The everyday calls::
     splatview.show(mesh, cloud, mode="disc")                  # the viewer; returns when it closes
     splatview.write("bunny.ply", mesh)                        # atomic
 
-Importing ``splatview`` or ``splatview.algorithms`` loads no GL, window or imgui module; the
-renderer is imported on the first render. The library lives in :mod:`splatview.algorithms` (numpy/scipy/numba, no GL), the renderer, viewer and
-command line in :mod:`splatview.app`, procedural sample data in :mod:`splatview.assets`.
+The library lives in :mod:`splatview.algorithms` (numpy/scipy/numba, no GL), the renderer, viewer
+and command line in :mod:`splatview.app`, procedural sample data in :mod:`splatview.assets`.
+Importing ``splatview`` or ``splatview.algorithms`` loads no GL, window or imgui module; the renderer
+is imported on the first render.
 """
 from __future__ import annotations
 
 from pathlib import Path
 
-from .algorithms import (  # noqa: F401
-    CancelToken, Cancelled, CellType, Dataset, DatasetError, ImageData, PointCloud, RectilinearGrid,
-    StructuredGrid, TriangleMesh, UnstructuredGrid,
+from .algorithms import (
+    Cancelled,
+    CancelToken,
+    CellType,
+    Dataset,
+    DatasetError,
+    ImageData,
+    PointCloud,
+    RectilinearGrid,
+    StructuredGrid,
+    TriangleMesh,
+    UnstructuredGrid,
 )
 from .algorithms.io import read, write
 
