@@ -6,6 +6,6 @@ technique family — ``extract`` (cutting, contouring, implicit functions, probi
 with ``splatview.algorithms`` alone.
 """
 from .core import (  # noqa: F401
-    CancelToken, Cancelled, CellType, Dataset, DatasetError, ImageData, PointCloud, RectilinearGrid,
+    CancelToken, Cancelled, CellType, Dataset, DatasetError, Grid, ImageData, PointCloud, RectilinearGrid,
     StructuredGrid, TriangleMesh, UnstructuredGrid,
 )

@@ -29,6 +29,7 @@ __all__ = [
     "Dataset",
     "PointCloud",
     "TriangleMesh",
+    "Grid",
     "ImageData",
     "RectilinearGrid",
     "StructuredGrid",
@@ -157,7 +158,7 @@ class Dataset:
 
 
 def _ncomp(ds: Dataset, a: np.ndarray) -> int:
-    if isinstance(ds, _GridBase):
+    if isinstance(ds, Grid):
         extra = a.ndim - 3 - (1 if ds.times is not None else 0)
         return 1 if extra == 0 else a.shape[-1]
     return 1 if a.ndim == 1 else a.shape[1]
@@ -315,7 +316,11 @@ def _check_dims(name: str, dims) -> tuple[int, int, int]:
     return d
 
 
-class _GridBase(Dataset):
+class Grid(Dataset):
+    """Base class of the structured grids (:class:`ImageData`, :class:`RectilinearGrid`,
+    :class:`StructuredGrid`): ``dims`` (nx, ny, nz) points, attributes shaped ``(nx, ny, nz[, nt][, C])``
+    (x fastest in flat form, see :meth:`flat`), an optional time axis ``times`` (nt,)."""
+
     dims: tuple[int, int, int]
     times: np.ndarray | None
 
@@ -362,7 +367,7 @@ class _GridBase(Dataset):
         return a.reshape((-1,) + rest, order="F")
 
 
-class ImageData(_GridBase):
+class ImageData(Grid):
     """Uniform grid: point (i,j,k) sits at ``origin + (i,j,k) * spacing``."""
 
     def __init__(self, dims, origin=(0, 0, 0), spacing=(1, 1, 1), point_data: Mapping | None = None,
@@ -398,7 +403,7 @@ class ImageData(_GridBase):
         return f"ImageData(dims={self.dims}{t}, spacing={tuple(float(s) for s in self.spacing)}, {list(self.point_data)})"
 
 
-class RectilinearGrid(_GridBase):
+class RectilinearGrid(Grid):
     """Axis-aligned grid with monotonically increasing coordinates per axis."""
 
     def __init__(self, x, y, z, point_data: Mapping | None = None, cell_data: Mapping | None = None, times=None):
@@ -424,7 +429,7 @@ class RectilinearGrid(_GridBase):
         return np.array([[c[0] for c in self.coords], [c[-1] for c in self.coords]])
 
 
-class StructuredGrid(_GridBase):
+class StructuredGrid(Grid):
     """Curvilinear grid: ``grid_points[i, j, k]`` is the position of node (i, j, k)."""
 
     def __init__(self, grid_points, point_data: Mapping | None = None, cell_data: Mapping | None = None, times=None):
@@ -589,7 +594,7 @@ def describe(ds: Dataset) -> dict:
         "spacing": None,
         "attributes": [],
     }
-    if isinstance(ds, _GridBase):
+    if isinstance(ds, Grid):
         out["dims"] = list(ds.dims) + ([ds.n_times] if ds.times is not None else [])
         if isinstance(ds, ImageData):
             out["spacing"] = [float(s) for s in ds.spacing]

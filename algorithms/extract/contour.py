@@ -31,7 +31,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from ..core.datasets import DatasetError, ImageData, StructuredGrid, TriangleMesh, UnstructuredGrid, _GridBase
+from ..core.datasets import DatasetError, ImageData, StructuredGrid, TriangleMesh, UnstructuredGrid, Grid
 from ..core.progress import report
 
 __all__ = [
@@ -534,7 +534,7 @@ def check_time_index(dataset, time_index, who: str) -> int | None:
         if not (isinstance(time_index, (float, np.floating)) and float(time_index).is_integer()):
             raise ValueError(f"{who}: time_index must be an integer, got {time_index!r}")
     ti = int(time_index)
-    nt = dataset.n_times if isinstance(dataset, _GridBase) else 0
+    nt = dataset.n_times if isinstance(dataset, Grid) else 0
     if nt == 0:
         if ti != 0:
             raise ValueError(f"{who}: time_index {ti} given, but the {type(dataset).__name__} has no time axis")
@@ -572,7 +572,7 @@ def check_no_nan(name: str, values: np.ndarray) -> None:
                                "needs finite values (fill them, or cut a brick / selection without them)")
 
 
-def _grid_time_slice(grid: _GridBase, a: np.ndarray, time_index: int | None) -> np.ndarray:
+def _grid_time_slice(grid: Grid, a: np.ndarray, time_index: int | None) -> np.ndarray:
     if grid.times is None:
         return a
     ti = 0 if time_index is None else int(time_index)
@@ -586,7 +586,7 @@ def _edge_axis(p0, p1, dims) -> np.ndarray:
     return np.where(d == 1, 0, np.where(d == dims[0], 1, 2)).astype(np.int8)
 
 
-def _grid_positions(grid: _GridBase, p0, p1, t, axis) -> np.ndarray:
+def _grid_positions(grid: Grid, p0, p1, t, axis) -> np.ndarray:
     """World positions of edge points without building every grid point."""
     nx, ny, _ = grid.dims
     if isinstance(grid, ImageData):
@@ -608,7 +608,7 @@ def _grid_positions(grid: _GridBase, p0, p1, t, axis) -> np.ndarray:
     return (a + (b - a) * tt).astype(np.float32)
 
 
-def contour_grid(grid: _GridBase, values: np.ndarray, iso: float = 0.0, *, time_index: int | None = None,
+def contour_grid(grid: Grid, values: np.ndarray, iso: float = 0.0, *, time_index: int | None = None,
                  progress=None, cancel=None, extra_point_data: dict | None = None,
                  _checked: bool = False) -> TriangleMesh:
     """Marching cubes on any structured grid (ImageData, RectilinearGrid, StructuredGrid) with the
@@ -1018,7 +1018,7 @@ def contour_kind(ds) -> str | None:
     3-D grids and tetra/hexahedron cells), ``"lines"`` (line cells, from 2-D grids, meshes and
     triangle/quad cells) or None when it has nothing to contour (point clouds, lines, vertices, 1-D grids)."""
     from ..core.datasets import CellType
-    if isinstance(ds, _GridBase):
+    if isinstance(ds, Grid):
         n = sum(d > 1 for d in ds.dims)
         return "surface" if n == 3 else "lines" if n == 2 else None
     if isinstance(ds, TriangleMesh):
@@ -1056,7 +1056,7 @@ def isosurface(dataset, scalar: str | None = None, value: float = 0.0, *, time_i
     kind, a = dataset.attribute(name)
     if kind != "point":
         raise DatasetError(f"isosurface: {name!r} is a cell attribute; contouring needs a point attribute")
-    if isinstance(dataset, _GridBase):
+    if isinstance(dataset, Grid):
         a = _grid_time_slice(dataset, a, time_index)
         if a.ndim != 3:
             raise DatasetError(f"isosurface: {name!r} has {a.shape[-1]} components; need a scalar")

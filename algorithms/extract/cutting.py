@@ -15,7 +15,7 @@ import numpy as np
 from .contour import (HEX_FACES, check_finite_value, check_time_index, contour_cells, contour_grid, contour_mesh,
                       paired_rows)
 from ..core.datasets import (CellType, DatasetError, ImageData, PointCloud, RectilinearGrid, StructuredGrid,
-                       TriangleMesh, UnstructuredGrid, _GridBase)
+                       TriangleMesh, UnstructuredGrid, Grid)
 from ..core.progress import report
 
 __all__ = [
@@ -82,7 +82,7 @@ def _take3(a: np.ndarray, idx: Sequence[np.ndarray]) -> np.ndarray:
     return np.ascontiguousarray(a[np.ix_(*idx)]) if a.ndim == 3 else a[np.ix_(*idx)]
 
 
-def extract_brick(grid: _GridBase, i=None, j=None, k=None, stride=1, *, clamp: bool = False) -> _GridBase:
+def extract_brick(grid: Grid, i=None, j=None, k=None, stride=1, *, clamp: bool = False) -> Grid:
     """The sub-grid of points ``i0..i1 × j0..j1 × k0..k1`` (inclusive; ``None`` = the whole axis),
     keeping every ``stride``-th point from the low end (``i1`` itself is kept only when
     ``(i1 - i0) % stride == 0``, as in VTK's extract-VOI).
@@ -95,7 +95,7 @@ def extract_brick(grid: _GridBase, i=None, j=None, k=None, stride=1, *, clamp: b
     The time axis (if any) is kept whole. Out-of-range extents raise ``ValueError`` unless
     ``clamp=True``; inverted extents always raise.
     """
-    if not isinstance(grid, _GridBase):
+    if not isinstance(grid, Grid):
         raise DatasetError(f"extract_brick: needs ImageData, RectilinearGrid or StructuredGrid, got {type(grid).__name__}")
     st = _strides(stride, grid.dims)
     exts = [_extent(nm, e, n, clamp) for nm, e, n in zip("ijk", (i, j, k), grid.dims)]
@@ -124,7 +124,7 @@ def _same_grid(grid, pidx, pd, cd, st=(1, 1, 1), times=None):
 # ----------------------------------------------------------------------------- slicing
 
 
-def point_to_cell(grid: _GridBase, a: np.ndarray) -> np.ndarray:
+def point_to_cell(grid: Grid, a: np.ndarray) -> np.ndarray:
     """Point attribute → cell attribute: the mean of each cell's corner values (axes of size 1 are
     not averaged). Integer data gives float32."""
     out = np.asarray(a)
@@ -158,7 +158,7 @@ def _index_for(spec, n: int, axis: str) -> int:
     return v
 
 
-def slice_axes(grid: _GridBase, indices: Mapping[str, int | str | None]) -> _GridBase:
+def slice_axes(grid: Grid, indices: Mapping[str, int | str | None]) -> Grid:
     """Fix one or more axes (``'x'``/``'y'``/``'z'`` point index, ``'t'`` time step; value an int or
     ``'middle'``): each fixed spatial axis leaves a grid with that dim = 1 (d → d−1; two axes → a
     curve), a fixed ``'t'`` leaves one time step (no time axis).
@@ -167,7 +167,7 @@ def slice_axes(grid: _GridBase, indices: Mapping[str, int | str | None]) -> _Gri
     (point → cell averaging, same names); a source cell attribute whose name is not a point
     attribute keeps the source cell layer next to the slice (index ``min(c, ncells-1)``).
     """
-    if not isinstance(grid, _GridBase):
+    if not isinstance(grid, Grid):
         raise DatasetError(f"slice: needs a structured grid, got {type(grid).__name__}")
     if not isinstance(indices, Mapping):
         raise ValueError(f"slice: indices must be a mapping axis -> index such as {{'z': 3}}, got {indices!r}")
@@ -204,7 +204,7 @@ def slice_axes(grid: _GridBase, indices: Mapping[str, int | str | None]) -> _Gri
     return _same_grid(out, [np.arange(d) for d in out.dims], pd, cd, times=times)
 
 
-def slice_axis(grid: _GridBase, axis: str = "z", index: int | str = "middle") -> _GridBase:
+def slice_axis(grid: Grid, axis: str = "z", index: int | str = "middle") -> Grid:
     """One axis slice (see :func:`slice_axes`); ``index='middle'`` takes ``(n-1)//2``."""
     return slice_axes(grid, {axis: index})
 
@@ -216,11 +216,11 @@ def _flat_ids(dims) -> np.ndarray:
     return np.arange(int(np.prod(dims))).reshape(dims, order="F")
 
 
-def grid_surface(grid: _GridBase, *, time_index: int | None = None) -> TriangleMesh:
+def grid_surface(grid: Grid, *, time_index: int | None = None) -> TriangleMesh:
     """A grid with exactly one dim == 1 (a slice, or one face of a brick) → TriangleMesh over its
     points (two triangles per quad), point attributes copied, each cell attribute copied onto its two
     triangles; time-dependent attributes take step ``time_index`` (default 0)."""
-    if not isinstance(grid, _GridBase):
+    if not isinstance(grid, Grid):
         raise DatasetError(f"grid_surface: needs a structured grid, got {type(grid).__name__}")
     flat_axes = [a for a in range(3) if grid.dims[a] == 1]
     if len(flat_axes) != 1:
@@ -251,11 +251,11 @@ def grid_surface(grid: _GridBase, *, time_index: int | None = None) -> TriangleM
 _BOX_EDGES = [(0, 1), (2, 3), (4, 5), (6, 7), (0, 2), (1, 3), (4, 6), (5, 7), (0, 4), (1, 5), (2, 6), (3, 7)]
 
 
-def brick_outline(grid: _GridBase, i=None, j=None, k=None) -> UnstructuredGrid:
+def brick_outline(grid: Grid, i=None, j=None, k=None) -> UnstructuredGrid:
     """The wireframe of a grid's index extent (default: the whole grid): the 12 box edges as line
     cells (ImageData / RectilinearGrid: 8 corner points, 12 segments; StructuredGrid: each edge is
     the polyline through the grid points along it)."""
-    if not isinstance(grid, _GridBase):
+    if not isinstance(grid, Grid):
         raise DatasetError(f"brick_outline: needs a structured grid, got {type(grid).__name__}")
     exts = [_extent(nm, e, n, False) for nm, e, n in zip("ijk", (i, j, k), grid.dims)]
     corners = np.array([[exts[0][c & 1], exts[1][(c >> 1) & 1], exts[2][(c >> 2) & 1]] for c in range(8)])
@@ -353,7 +353,7 @@ def evaluate_implicit(dataset, phi: Callable) -> np.ndarray:
     vals = np.asarray(phi(np.asarray(dataset.points, np.float64)), np.float64).reshape(-1)
     if len(vals) != dataset.n_points:
         raise DatasetError(f"cut: the implicit function returned {len(vals)} values for {dataset.n_points} points")
-    if isinstance(dataset, _GridBase):
+    if isinstance(dataset, Grid):
         return vals.reshape(dataset.dims, order="F")
     return vals
 
@@ -383,7 +383,7 @@ def cut(dataset, phi: Callable, *, value: float = 0.0, time_index: int | None = 
                            f"{vals.size} points; φ must be finite everywhere on the data")
     report(progress, cancel, 0.2, "contouring")
     sub = _sub(progress, 0.2, 1.0)
-    if isinstance(dataset, _GridBase):
+    if isinstance(dataset, Grid):
         return contour_grid(dataset, vals, value, time_index=time_index, progress=sub, cancel=cancel)
     if isinstance(dataset, UnstructuredGrid):
         return contour_cells(dataset, vals, value, progress=sub, cancel=cancel)

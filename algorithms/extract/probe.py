@@ -15,7 +15,7 @@ import numpy as np
 
 from .contour import HEX_TETS, _extend, check_time_index, volume_tets
 from ..core.datasets import (Dataset, DatasetError, ImageData, PointCloud, RectilinearGrid, StructuredGrid,
-                       TriangleMesh, UnstructuredGrid, _GridBase)
+                       TriangleMesh, UnstructuredGrid, Grid)
 from ..core.progress import report
 
 try:
@@ -52,7 +52,7 @@ def with_attributes(ds, point_data=None, cell_data=None):
 
 def cell_centers(ds) -> np.ndarray:
     """(n_cells, 3) float64 cell centers (grids: flat, x fastest)."""
-    if isinstance(ds, _GridBase):
+    if isinstance(ds, Grid):
         if isinstance(ds, StructuredGrid):
             gp = ds.grid_points
         else:
@@ -74,7 +74,7 @@ def cell_centers(ds) -> np.ndarray:
 
 
 def _time(ds, a, time_index):
-    if isinstance(ds, _GridBase) and ds.times is not None:
+    if isinstance(ds, Grid) and ds.times is not None:
         ti = 0 if time_index is None else int(time_index)
         if not 0 <= ti < ds.n_times:
             raise ValueError(f"probe: time_index {ti} out of range [0, {ds.n_times})")
@@ -319,7 +319,7 @@ def _probe_tets(src, q, time_index):
     out = {}
     for nm, arr in src.point_data.items():
         a = _time(src, arr, time_index)
-        a = src.flat(a) if isinstance(src, _GridBase) else a
+        a = src.flat(a) if isinstance(src, Grid) else a
         if ext:
             a = _extend(a, *ext[0])
         v = a[corners].astype(np.float64)  # (n, 4[, C])
@@ -328,7 +328,7 @@ def _probe_tets(src, q, time_index):
     cell = parent[tt]
     for nm, arr in src.cell_data.items():
         a = _time(src, arr, time_index)
-        a = src.flat(a) if isinstance(src, _GridBase) else a
+        a = src.flat(a) if isinstance(src, Grid) else a
         out.setdefault(nm, _nan_fill(a[cell], valid))
     return out, valid
 
@@ -374,7 +374,7 @@ def probe(source, target, *, at: str = "points", time_index: int | None = None, 
                            "(use ImageData, RectilinearGrid, StructuredGrid or an UnstructuredGrid with volume cells)")
     report(progress, cancel, 0.9, "attaching attributes")
     vals[valid_name] = valid.astype(np.uint8)
-    if isinstance(target, _GridBase):
+    if isinstance(target, Grid):
         shape = target.dims if at == "points" else target.cell_dims
         new = {}
         for nm, v in vals.items():

@@ -22,7 +22,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..core.datasets import (CELL_NPOINTS, CellType, DatasetError, ImageData, PointCloud, RectilinearGrid,
-                       StructuredGrid, TriangleMesh, UnstructuredGrid, _GridBase)
+                       StructuredGrid, TriangleMesh, UnstructuredGrid, Grid)
 from .contour import check_time_index
 from ..core.progress import report
 
@@ -40,7 +40,7 @@ __all__ = [
 
 
 def _tsel(ds, a, time_index):
-    if isinstance(ds, _GridBase) and ds.times is not None:
+    if isinstance(ds, Grid) and ds.times is not None:
         ti = 0 if time_index is None else int(time_index)
         if not 0 <= ti < ds.n_times:
             raise ValueError(f"time_index {ti} out of range [0, {ds.n_times})")
@@ -75,7 +75,7 @@ def _scalar(ds, scalar, time_index):
     name = scalar or ds.default_scalar()
     kind, a = ds.attribute(name)
     a = _tsel(ds, a, time_index)
-    spatial = 3 if isinstance(ds, _GridBase) else 1
+    spatial = 3 if isinstance(ds, Grid) else 1
     if a.ndim != spatial:
         raise DatasetError(f"{type(ds).__name__}: attribute {name!r} has {a.shape[-1]} components; "
                            "selection needs a scalar")
@@ -92,13 +92,13 @@ def _in_range(v: np.ndarray, lo, hi) -> np.ndarray:
 
 
 def _flat_point_data(ds, time_index=None) -> dict:
-    if isinstance(ds, _GridBase):
+    if isinstance(ds, Grid):
         return {k: ds.flat(_tsel(ds, v, time_index)) for k, v in ds.point_data.items()}
     return dict(ds.point_data)
 
 
 def _flat_cell_data(ds, time_index=None) -> dict:
-    if isinstance(ds, _GridBase):
+    if isinstance(ds, Grid):
         return {k: ds.flat(_tsel(ds, v, time_index)) for k, v in ds.cell_data.items()}
     return dict(ds.cell_data)
 
@@ -119,7 +119,7 @@ def _points_out(ds, idx: np.ndarray, time_index=None, extra: dict | None = None)
                                       "source_index": _composed(ds.point_data, "source_index", idx)})
     pd = {k: v[idx] for k, v in _flat_point_data(ds, time_index).items()}
     pd.update(extra or {})
-    pd["source_index"] = _composed(ds.point_data, "source_index", idx) if not isinstance(ds, _GridBase) else idx
+    pd["source_index"] = _composed(ds.point_data, "source_index", idx) if not isinstance(ds, Grid) else idx
     return PointCloud(ds.points[idx], point_data=pd)
 
 
@@ -141,7 +141,7 @@ def select_points(dataset, scalar: str | None = None, op: str = ">=", value: flo
     name, kind, a = _scalar(dataset, scalar, time_index)
     if kind != "point":
         raise DatasetError(f"select_points: {name!r} is a cell attribute; use select_cells")
-    v = dataset.flat(a) if isinstance(dataset, _GridBase) else a
+    v = dataset.flat(a) if isinstance(dataset, Grid) else a
     if op in (">=", "ge", "min"):
         if value is None:
             raise ValueError("select_points: op '>=' needs value")
@@ -167,7 +167,7 @@ def select_points(dataset, scalar: str | None = None, op: str = ">=", value: flo
     return out
 
 
-def select_by_gradient(grid: _GridBase, scalar: str | None = None, min_magnitude: float = 0.0, *,
+def select_by_gradient(grid: Grid, scalar: str | None = None, min_magnitude: float = 0.0, *,
                        time_index: int | None = None, progress=None, cancel=None) -> PointCloud:
     """Points of an ImageData / RectilinearGrid where ``|∇f| >= min_magnitude`` (central differences
     in world units, ``np.gradient`` with the grid spacing; one-sided at the borders). The output
@@ -202,7 +202,7 @@ def select_by_gradient(grid: _GridBase, scalar: str | None = None, min_magnitude
 _HEX_OFF = [(0, 0, 0), (1, 0, 0), (1, 1, 0), (0, 1, 0), (0, 0, 1), (1, 0, 1), (1, 1, 1), (0, 1, 1)]
 
 
-def _grid_cell_kind(grid: _GridBase):
+def _grid_cell_kind(grid: Grid):
     live = [a for a in range(3) if grid.dims[a] > 1]
     if len(live) == 3:
         return "hexahedron", [tuple(o) for o in _HEX_OFF]
@@ -221,7 +221,7 @@ def _grid_cell_kind(grid: _GridBase):
     raise DatasetError(f"grid with dims {grid.dims} has no cells")
 
 
-def grid_cell_connectivity(grid: _GridBase, cell_ids: np.ndarray | None = None):
+def grid_cell_connectivity(grid: Grid, cell_ids: np.ndarray | None = None):
     """(VTK type name, (M, npts) point ids) of the grid's cells ``cell_ids`` (flat, x fastest; default
     all): hexahedra in VTK order for 3-D grids, quads for 2-D, lines for 1-D."""
     kind, offs = _grid_cell_kind(grid)
@@ -238,7 +238,7 @@ def grid_cell_connectivity(grid: _GridBase, cell_ids: np.ndarray | None = None):
     return kind, conn
 
 
-def _corner_views(grid: _GridBase, a: np.ndarray, offs):
+def _corner_views(grid: Grid, a: np.ndarray, offs):
     """Per cell, the values of its corners: a list of arrays of shape cell_dims."""
     views = []
     for o in offs:
@@ -358,7 +358,7 @@ def select_cells(dataset, scalar: str | None = None, lo: float | None = None, hi
         raise DatasetError("select_cells: a PointCloud has no cells; use select_points")
     report(progress, cancel, 0.0, "testing cells")
     name, kind, a = _scalar(dataset, scalar, time_index)
-    if isinstance(dataset, _GridBase):
+    if isinstance(dataset, Grid):
         m = _cell_mask_grid(dataset, kind, a, lo, hi, criterion)
         report(progress, cancel, 0.5, "copying cells")
         out = _grid_cells_out(dataset, np.flatnonzero(m), time_index)

@@ -34,11 +34,11 @@ def points_or_surface(path, ds, fmt: str, *, faces: bool = True):
     as is; an UnstructuredGrid without cells as a PointCloud, one of only triangle cells as a
     TriangleMesh (``faces=True``); structured grids and other cells are refused, naming formats
     that keep them."""
-    from ..core.datasets import (CELL_NAMES, CellType, PointCloud, TriangleMesh, UnstructuredGrid, _GridBase)
+    from ..core.datasets import (CELL_NAMES, CellType, Grid, PointCloud, TriangleMesh, UnstructuredGrid)
 
     if isinstance(ds, (PointCloud, TriangleMesh)):
         return ds
-    if isinstance(ds, _GridBase):
+    if isinstance(ds, Grid):
         raise DatasetError(f"{path}: {fmt} stores {'point clouds and triangle meshes' if faces else 'points'}; this {type(ds).__name__} "
                            f"with dims {ds.dims} would lose its grid (write {_grid_formats(ds)})")
     if isinstance(ds, UnstructuredGrid):

@@ -13,7 +13,7 @@ import sys
 import numpy as np
 
 from splatview.algorithms import io
-from splatview.algorithms.core.datasets import DatasetError, _GridBase
+from splatview.algorithms.core.datasets import DatasetError, Grid
 
 from ._common import TerminalProgress, parse_floats, read_dataset
 
@@ -125,7 +125,7 @@ def run(args) -> int:
     bar = TerminalProgress("cut")
     fn = None
     if args.brick is not None or args.slice is not None:
-        if not isinstance(ds, _GridBase):
+        if not isinstance(ds, Grid):
             raise DatasetError(f"{args.input}: --brick and --slice need a structured grid, got {type(ds).__name__}")
         if args.brick is not None:
             ext, stride = args.brick
@@ -150,7 +150,7 @@ def run(args) -> int:
         out = cutting.cut(ds, fn, time_index=args.time, progress=bar)
     bar.done()
     io.write(args.output, out)
-    extra = f", dims {'x'.join(map(str, out.dims))}" if isinstance(out, _GridBase) else ""
+    extra = f", dims {'x'.join(map(str, out.dims))}" if isinstance(out, Grid) else ""
     print(f"wrote {args.output} ({type(out).__name__}, {out.n_points} points, {out.n_cells} cells{extra})")
     note = _empty_note(ds, out, args, fn)
     if note:

@@ -9,7 +9,7 @@ from imgui_bundle import imgui
 
 from ._util import attribute_range
 
-from splatview.algorithms.core.datasets import ImageData, PointCloud, UnstructuredGrid, _GridBase
+from splatview.algorithms.core.datasets import Grid, ImageData, PointCloud, UnstructuredGrid
 
 AXES = ["x", "y", "z"]
 FUNCTIONS = ["plane", "sphere", "cylinder", "quadric", "box"]
@@ -50,7 +50,7 @@ def _reset_for(state, layer) -> None:
     OPTS.center, OPTS.radius = [float(x) for x in c], r
     OPTS.box_min = [float(x) for x in c - r]
     OPTS.box_max = [float(x) for x in c + r]
-    if isinstance(ds, _GridBase):
+    if isinstance(ds, Grid):
         OPTS.brick = [[d // 4, (3 * d) // 4] for d in ds.dims]
         OPTS.slice_idx = [(d - 1) // 2 for d in ds.dims]
     scal = _scalars(ds)
@@ -63,7 +63,7 @@ def _reset_for(state, layer) -> None:
 
 def _scalars(ds) -> list[str]:
     return [k for k, v in ds.point_data.items()
-            if (v.ndim == (3 + (ds.times is not None) if isinstance(ds, _GridBase) else 1))]
+            if (v.ndim == (3 + (ds.times is not None) if isinstance(ds, Grid) else 1))]
 
 
 
@@ -260,7 +260,7 @@ def draw_cutting_panel(state) -> None:
         if imgui.button("Iso-surface"):
             iso_layer(state, ly, OPTS.iso_scalar, OPTS.iso_value)
 
-    if isinstance(ds, _GridBase):
+    if isinstance(ds, Grid):
         # ---- brick / VOI
         imgui.separator_text("Brick (index extents, inclusive)")
         for a in range(3):
@@ -294,7 +294,7 @@ def draw_cutting_panel(state) -> None:
 
     # ---- probing
     others = [x for x in state.layers if x is not ly]
-    if others and (isinstance(ds, (_GridBase, UnstructuredGrid))):
+    if others and (isinstance(ds, (Grid, UnstructuredGrid))):
         imgui.separator_text("Probe (resample onto another layer)")
         names = [x.name for x in others]
         OPTS.probe_target = min(OPTS.probe_target, len(names) - 1)
