@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import re
 import sys
 
 from splatview.algorithms.core.datasets import DatasetError
@@ -18,8 +19,19 @@ class CLIError(Exception):
     """A user-facing error from a command (bad arguments, missing files)."""
 
 
+#: an argument that starts like a negative number (``-5``, ``-.5``, ``-1e3``, ``-60,25,2.6``, ``-1:4``) is a value,
+#: never an option: no option of this command line starts with a dash and a digit
+_NEGATIVE_NUMBER = re.compile(r"^-\.?\d")
+
+
 class _Parser(argparse.ArgumentParser):
-    """Argument errors print one line (no usage block) and exit with code 2."""
+    """Argument errors print one line (no usage block) and exit with code 2. Values may start with a minus
+    sign: ``--camera -60,25,2.6`` and ``--plane -1,0,0,-5`` read like ``--camera=-60,25,2.6`` (argparse alone
+    takes only a single plain negative number such as ``-5`` for a value)."""
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        self._negative_number_matcher = _NEGATIVE_NUMBER     # also used by the subcommands' parsers
 
     def error(self, message: str):
         self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
@@ -47,8 +59,10 @@ def main(argv: list[str] | None = None) -> int:
     debug = "--debug" in argv
     if not debug:       # library and numpy warnings as one line each, without the source line
         import warnings
-        warnings.formatwarning = lambda message, category, *a, **k: \
-            f"splatview: warning: {str(message).strip().splitlines()[0] if str(message).strip() else category.__name__}\n"
+        def one_line(message, category, *a, **k) -> str:
+            text = str(message).strip()
+            return f"splatview: warning: {text.splitlines()[0] if text else category.__name__}\n"
+        warnings.formatwarning = one_line
     try:
         parser = build_parser()
         if not [a for a in argv if a != "--debug"]:
