@@ -8,12 +8,15 @@ every writer writes atomically through :func:`atomic_write`.
 from __future__ import annotations
 
 import os
+import warnings
 from pathlib import Path
 from typing import Callable
 
+import numpy as np
+
 from ..core.datasets import Dataset, DatasetError
 from ._atomic import atomic_write  # noqa: F401
-from ._util import MAX_ALLOC_BYTES, check_alloc  # noqa: F401
+from ._util import MAX_ALLOC_BYTES, check_alloc, held_warnings  # noqa: F401
 
 READERS: dict[str, Callable[..., Dataset]] = {}
 WRITERS: dict[str, Callable[..., None]] = {}
@@ -60,13 +63,19 @@ def read(path, **options) -> Dataset:
     if not path.is_file():         # a FIFO, socket or device would block or never end
         raise DatasetError(f"{path}: not a regular file")
     try:
-        return reader(path, **options)
+        # numpy's floating-point warnings (overflow in a cast, ...) say nothing a reader's own checks do not;
+        # the reader's warnings are held back and emitted only when the read succeeds
+        with held_warnings() as pending, np.errstate(all="ignore"):
+            ds = reader(path, **options)
     except DatasetError:
         raise
     except (MemoryError, OverflowError) as exc:
         raise DatasetError(f"{path}: data too large or header inconsistent ({type(exc).__name__}: {exc})") from None
     except (ValueError, IndexError, KeyError, UnicodeDecodeError, EOFError, OSError) as exc:
         raise DatasetError(f"{path}: malformed {ext[1:].upper()} file ({type(exc).__name__}: {exc})") from None
+    for message in pending:
+        warnings.warn(message, UserWarning, stacklevel=2)
+    return ds
 
 
 def write(path, dataset: Dataset, **options) -> Path:

@@ -1,9 +1,39 @@
 """Shared helpers for readers: allocation guards against lying headers."""
 from __future__ import annotations
 
+import contextlib
+import contextvars
+import re
+import warnings
+
 from ..core.datasets import DatasetError
 
 MAX_ALLOC_BYTES = 8 * 1024**3  # never allocate more than this for one array from a header's claim
+
+
+_PENDING: contextvars.ContextVar[list | None] = contextvars.ContextVar("splatview_read_warnings", default=None)
+
+
+def warn(message: str) -> None:
+    """A reader's warning (``"<file>: what was ignored"``). Inside :func:`~splatview.algorithms.io.read` it is
+    held back and emitted only when the read succeeds, so a read that ends in an error reports the error
+    alone; outside a read it is emitted at once as a :class:`UserWarning`."""
+    pending = _PENDING.get()
+    if pending is None:
+        warnings.warn(message, UserWarning, stacklevel=3)
+    else:
+        pending.append(message)
+
+
+@contextlib.contextmanager
+def held_warnings():
+    """Collect :func:`warn` messages for the duration of one read (per thread / task, via a context
+    variable). Yields the list; the caller emits it on success."""
+    token = _PENDING.set([])
+    try:
+        yield _PENDING.get()
+    finally:
+        _PENDING.reset(token)
 
 
 def check_alloc(path, what: str, count: int, itemsize: int, available: int | None = None) -> None:
@@ -51,3 +81,49 @@ def points_or_surface(path, ds, fmt: str, *, faces: bool = True):
         raise DatasetError(f"{path}: {fmt} cannot store the cells of this UnstructuredGrid ({kinds}); "
                            f"write .vtu to keep them")
     raise DatasetError(f"{path}: {fmt} cannot store a {type(ds).__name__}")
+
+
+MAX_NAME_BYTES = 255  # the usual file-system limit on one file name
+
+_PATTERN_CONV = re.compile(r"%([-+ #0]*)(\d*)(?:\.(\d*))?([diouxX])")
+
+
+def expand_pattern(path, where: str, fmt: str, lo: int, hi: int, step: int, max_files: int) -> list[str]:
+    """The data-file names of a NRRD ``data file: fmt min max step`` / MetaImage ``ElementDataFile = fmt min
+    max step`` header, checked before anything is formatted.
+
+    Parameters
+    ----------
+    path : the header file (named in errors).
+    where : the header location for errors, e.g. ``"line 7: data file"``.
+    fmt : a printf pattern with exactly one integer conversion (``%d``, ``%03i``, ``%x`` ...); ``%%`` is a
+        literal percent sign.
+    lo, hi, step : the index range, ``hi`` included.
+    max_files : the most files the header's sizes allow (each file holds at least one element).
+
+    Returns
+    -------
+    list of str : ``len == (hi - lo) // step + 1`` file names, none longer than :data:`MAX_NAME_BYTES`.
+    """
+    if step == 0:
+        raise DatasetError(f"{path}: {where}: step 0")
+    if (hi - lo) * step < 0:
+        raise DatasetError(f"{path}: {where}: bad range {lo} {hi} {step} (the step goes away from the end)")
+    n = (hi - lo) // step + 1
+    if n > max_files:
+        raise DatasetError(f"{path}: {where}: the range {lo} {hi} {step} names {n} files but the sizes in the "
+                           f"header allow at most {max_files}")
+    convs = [m for m in _PATTERN_CONV.finditer(fmt)]
+    rest = _PATTERN_CONV.sub("", fmt).replace("%%", "")
+    if len(convs) != 1 or "%" in rest:
+        raise DatasetError(f"{path}: {where}: bad file-name pattern {fmt[:60]!r} (expected one integer conversion "
+                           "such as %d or %03d)")
+    width, prec = convs[0].group(2), convs[0].group(3)
+    if len(fmt) > MAX_NAME_BYTES or (width and int(width) > MAX_NAME_BYTES) or (prec and int(prec) > MAX_NAME_BYTES):
+        raise DatasetError(f"{path}: {where}: file-name pattern {fmt[:60]!r} makes names longer than "
+                           f"{MAX_NAME_BYTES} characters")
+    names = [fmt % i for i in range(lo, hi + (1 if step > 0 else -1), step)]
+    long = next((s for s in names if len(s) > MAX_NAME_BYTES), None)
+    if long is not None:
+        raise DatasetError(f"{path}: {where}: file name {long[:60]!r}... longer than {MAX_NAME_BYTES} characters")
+    return names

@@ -12,13 +12,13 @@ non-identity TransformMatrix is ignored with a :class:`UserWarning`. The attribu
 """
 from __future__ import annotations
 
-import warnings
 import zlib
 from pathlib import Path
 
 import numpy as np
 
 from . import atomic_write, register_reader, register_writer
+from ._util import expand_pattern, warn
 from .raw import (element_count, fail, file_to_grid, grid_to_flat, make_image, parse_ascii_numbers,
                   pick_array, read_block, split_attr, to_array, writable)
 
@@ -147,7 +147,7 @@ def read_metaimage(path, **_ignored):
     for key in ("TransformMatrix", "Rotation", "Orientation"):
         m = _nums(path, fields, key, nd * nd)
         if m is not None and not np.allclose(np.array(m).reshape(nd, nd), np.eye(nd)):
-            warnings.warn(f"{path}: {key} is not the identity; the rotation is ignored", UserWarning, stacklevel=3)
+            warn(f"{path}: {key} is not the identity; the rotation is ignored")
             break
     binary = _bool(path, fields, "BinaryData", True)
     compressed = _bool(path, fields, "CompressedData", False)
@@ -173,11 +173,11 @@ def read_metaimage(path, **_ignored):
     elif len(toks) >= 4 and "%" in toks[0]:
         try:
             lo, hi, step = int(toks[1]), int(toks[2]), int(toks[3])
-            if step == 0 or (hi - lo) * step < 0 or (hi - lo) // step + 1 > 1_000_000:
-                raise ValueError("bad range")
-            files = [(path.parent / (toks[0] % i), 0) for i in range(lo, hi + (1 if step > 0 else -1), step)]
-        except (TypeError, ValueError) as exc:
-            raise fail(path, f"line {ln}: bad ElementDataFile pattern {v!r} ({exc})") from None
+        except ValueError:
+            raise fail(path, f"line {ln}: bad ElementDataFile pattern {v[:80]!r} (expected 'pattern min max step "
+                             "[subdim]')") from None
+        names = expand_pattern(path, f"line {ln}: ElementDataFile", toks[0], lo, hi, step, max(count, 1))
+        files = [(path.parent / nm, 0) for nm in names]
     else:
         files = [(path.parent / v, 0)]
     for fname, _ in files:

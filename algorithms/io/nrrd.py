@@ -17,12 +17,12 @@ The attribute is named after the ``content:`` field, else ``"scalars"``.
 from __future__ import annotations
 
 import re
-import warnings
 from pathlib import Path
 
 import numpy as np
 
 from . import atomic_write, register_reader, register_writer
+from ._util import expand_pattern, warn
 from .raw import (element_count, fail, grid_to_flat, make_image,
                   parse_ascii_numbers, pick_array, read_block, split_attr, to_array, writable)
 
@@ -190,7 +190,7 @@ def read_nrrd(path, oblique: str = "norms", **_ignored):
     try:
         d = int(v)
     except ValueError:
-        raise fail(path, f"line {ln}: dimension: expected an integer, got {v!r}") from None
+        raise fail(path, f"line {ln}: dimension: expected an integer, got {v[:80]!r}") from None
     if not 1 <= d <= 5:
         raise fail(path, f"line {ln}: dimension {d} not supported (1 to 5)")
 
@@ -204,7 +204,7 @@ def read_nrrd(path, oblique: str = "norms", **_ignored):
     try:
         sizes = [int(t) for t in v.split()]
     except ValueError:
-        raise fail(path, f"line {ln}: sizes: expected integers, got {v!r}") from None
+        raise fail(path, f"line {ln}: sizes: expected integers, got {v[:80]!r}") from None
     if len(sizes) != d:
         raise fail(path, f"line {ln}: sizes: {len(sizes)} values for dimension {d}")
     if min(sizes) < 1:
@@ -234,7 +234,7 @@ def read_nrrd(path, oblique: str = "norms", **_ignored):
         try:
             return int(v)
         except ValueError:
-            raise fail(path, f"line {ln}: {name}: expected an integer, got {v!r}") from None
+            raise fail(path, f"line {ln}: {name}: expected an integer, got {v[:80]!r}") from None
 
     byte_skip = _int_field("byte skip", 0)
     line_skip = _int_field("line skip", 0)
@@ -316,7 +316,7 @@ def read_nrrd(path, oblique: str = "norms", **_ignored):
         try:
             sdim = int(v)
         except ValueError:
-            raise fail(path, f"line {ln}: space dimension: expected an integer, got {v!r}") from None
+            raise fail(path, f"line {ln}: space dimension: expected an integer, got {v[:80]!r}") from None
         if not 1 <= sdim <= 3 and sdim != 4:
             raise fail(path, f"line {ln}: space dimension {sdim} not supported")
     origin = np.zeros(3)
@@ -354,8 +354,8 @@ def read_nrrd(path, oblique: str = "norms", **_ignored):
         if perm is None:
             if oblique == "error":
                 raise fail(path, "space directions are not axis-aligned (oblique volume)")
-            warnings.warn(f"{path}: space directions are not axis-aligned; using their lengths as "
-                          f"spacing and ignoring the rotation", UserWarning, stacklevel=3)
+            warn(f"{path}: space directions are not axis-aligned; using their lengths as "
+                 f"spacing and ignoring the rotation")
             perm, signed = [0, 1, 2], np.linalg.norm(m, axis=1)
     else:
         perm, signed = [0, 1, 2], np.ones(3)
@@ -383,7 +383,7 @@ def read_nrrd(path, oblique: str = "norms", **_ignored):
                 pass
 
     # ---- data
-    files = _data_files(path, h)
+    files = _data_files(path, h, count)
     nfiles = len(files)
     if count % nfiles:
         raise fail(path, f"{count} elements cannot be split evenly over {nfiles} data files")
@@ -435,7 +435,7 @@ def _axis_aligned(m: np.ndarray):
     return perm, np.array(signed)
 
 
-def _data_files(path: Path, h: _Header) -> list[tuple[Path, int]]:
+def _data_files(path: Path, h: _Header, max_files: int) -> list[tuple[Path, int]]:
     v, ln = _field(path, h, "data file")
     if v is None:
         if h.data_start is None:
@@ -454,15 +454,8 @@ def _data_files(path: Path, h: _Header) -> list[tuple[Path, int]]:
         try:
             lo, hi, step = int(toks[1]), int(toks[2]), int(toks[3])
         except ValueError:
-            raise fail(path, f"line {ln}: data file: expected 'format min max step [subdim]', got {v!r}") from None
-        if step == 0:
-            raise fail(path, f"line {ln}: data file: step 0")
-        if (hi - lo) // step + 1 > 1_000_000 or (hi - lo) * step < 0:
-            raise fail(path, f"line {ln}: data file: bad range {lo} {hi} {step}")
-        try:
-            names = [toks[0] % i for i in range(lo, hi + (1 if step > 0 else -1), step)]
-        except (TypeError, ValueError) as exc:
-            raise fail(path, f"line {ln}: data file: bad format {toks[0]!r} ({exc})") from None
+            raise fail(path, f"line {ln}: data file: expected 'format min max step [subdim]', got {v[:80]!r}") from None
+        names = expand_pattern(path, f"line {ln}: data file", toks[0], lo, hi, step, max(max_files, 1))
     else:
         names = [v]
     out = []

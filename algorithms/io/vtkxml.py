@@ -16,7 +16,6 @@ import base64
 import binascii
 import lzma
 import re
-import warnings
 import zlib
 from pathlib import Path
 from xml.etree import ElementTree as ET
@@ -27,6 +26,7 @@ import numpy as np
 from ..core.datasets import (CELL_NPOINTS, to_unstructured, DatasetError, ImageData, PointCloud, RectilinearGrid, StructuredGrid,
                         TriangleMesh, UnstructuredGrid)
 from . import MAX_ALLOC_BYTES, atomic_write, register_reader, register_writer
+from ._util import warn
 from .raw import fail
 
 _VTK_TYPES = {"Int8": "i1", "UInt8": "u1", "Int16": "i2", "UInt16": "u2", "Int32": "i4", "UInt32": "u4",
@@ -78,6 +78,10 @@ class _File:
         except ET.ParseError as exc:
             line, col = getattr(exc, "position", (0, 0))
             raise fail(path, f"line {line}, column {col}: malformed XML ({exc})") from None
+        except (LookupError, ValueError) as exc:  # encoding="foo", or a codec that is not a text encoding
+            m = re.search(rb'<\?xml[^>]*encoding\s*=\s*["\']([^"\']{0,40})', head[:200])
+            enc = m.group(1).decode("latin-1") if m else "?"
+            raise fail(path, f"line 1: unsupported XML encoding {enc!r} ({type(exc).__name__}: {exc})") from None
         if self.root.tag != "VTKFile":
             raise fail(path, f"root element is <{self.root.tag}>, expected <VTKFile>")
         bo = self.root.get("byte_order", "LittleEndian")
@@ -293,8 +297,7 @@ class _File:
         for i, el in enumerate(parent.findall("DataArray")):
             name = el.get("Name") or f"array{i}"
             if el.get("type") not in _VTK_TYPES:
-                warnings.warn(f"{self.path}: skipping DataArray {name!r} of type {el.get('type')!r}", UserWarning,
-                              stacklevel=4)
+                warn(f"{self.path}: skipping DataArray {name!r} of type {el.get('type')!r}")
                 continue
             out[name] = self.array(el, n, name)
         return out
@@ -396,8 +399,7 @@ def read_vti(path, **_ignored) -> ImageData:
     spacing = np.array(_floats_attr(f, el, "Spacing", 3, [1, 1, 1]), float)
     direction = _floats_attr(f, el, "Direction", 9, None)
     if direction is not None and not np.allclose(np.reshape(direction, (3, 3)), np.eye(3)):
-        warnings.warn(f"{path}: ImageData Direction is not the identity; the rotation is ignored", UserWarning,
-                      stacklevel=3)
+        warn(f"{path}: ImageData Direction is not the identity; the rotation is ignored")
     if (spacing <= 0).any():
         raise fail(path, f"ImageData Spacing must be > 0, got {spacing.tolist()}")
     origin = origin + np.array(whole[0::2]) * spacing
