@@ -17,6 +17,16 @@ Grid arrays are indexed ``a[i, j, k]`` with i along x (x varies fastest in files
 are Fortran-ordered views of the file data). A point attribute of a grid has shape
 ``dims`` (scalar) or ``dims + (c,)`` (c components); with a time axis of nt steps the time index
 comes after the spatial ones: ``dims + (nt,)`` or ``dims + (nt, c)``.
+
+Read-only arrays and derived data
+---------------------------------
+After validation every array a dataset stores (coordinates, indices, normals, radii, colors, attributes,
+time values) is read-only (``flags.writeable`` is False), so data derived from them can be computed once
+and cached on the dataset: :attr:`Dataset.bounds` and :meth:`Dataset.value_range` are O(N) the first
+time and free afterwards. An array handed in with the right dtype and shape is not copied: the dataset
+keeps a read-only *view* of it, and the caller's own array object stays writable. Writing into that
+array afterwards would change the dataset behind its caches' back and is not supported; to change data,
+copy it (``a.copy()``) and build a new dataset (``replace()``), which starts with fresh caches.
 """
 from __future__ import annotations
 
@@ -119,27 +129,109 @@ def _bounds(p: np.ndarray) -> np.ndarray:
     return np.stack([p.min(axis=0), p.max(axis=0)]).astype(np.float64)
 
 
+def _frozen(a: np.ndarray) -> np.ndarray:
+    """A read-only view of ``a`` (no copy; ``a`` itself keeps its flags)."""
+    v = a.view()
+    v.flags.writeable = False
+    return v
+
+
+def _seal(ds: "Dataset") -> None:
+    """Make every array a dataset stores read-only: plain array attributes, the arrays of attribute
+    mappings and of lists (a rectilinear grid's coordinates). Called at the end of construction."""
+    for key, val in list(vars(ds).items()):
+        if key.startswith("_"):
+            continue
+        if isinstance(val, np.ndarray):
+            setattr(ds, key, _frozen(val))
+        elif isinstance(val, dict):
+            for k, a in val.items():
+                if isinstance(a, np.ndarray):
+                    val[k] = _frozen(a)
+        elif isinstance(val, list):
+            val[:] = [_frozen(a) if isinstance(a, np.ndarray) else a for a in val]
+
+
+def _finite_min_max(a: np.ndarray) -> tuple[float, float] | None:
+    """Min and max of the finite values of ``a`` (any shape); None when there is none."""
+    if a.size == 0:
+        return None
+    if a.dtype.kind == "f":
+        ok = np.isfinite(a)
+        if not ok.all():
+            a = a[ok]
+            if a.size == 0:
+                return None
+    return float(a.min()), float(a.max())
+
+
 class Dataset:
-    """Common interface: ``n_points``, ``n_cells``, ``bounds`` (2,3), ``point_data``, ``cell_data``."""
+    """Common interface of every dataset.
+
+    Arrays are read-only after construction (see the module notes); derived data is cached on the
+    dataset: :attr:`bounds` and :meth:`value_range` are computed once.
+
+    Attributes
+    ----------
+    points : ndarray, shape (N, 3)
+        The one name of every dataset's point array (float32; computed on access for uniform and
+        rectilinear grids).
+    point_data : dict of str to ndarray
+        Point attributes, first axis N (grids: ``dims`` leading axes).
+    cell_data : dict of str to ndarray
+        Cell attributes, first axis M (grids: ``cell_dims`` leading axes).
+    """
 
     points: np.ndarray            # (N, 3): the one name of every dataset's point array
     point_data: dict[str, np.ndarray]
     cell_data: dict[str, np.ndarray]
+    _spatial_axes = 1             # leading axes of an attribute array that index points or cells
 
     @property
     def n_points(self) -> int:  # pragma: no cover - overridden
+        """Number of points N."""
         raise NotImplementedError
 
     @property
     def n_cells(self) -> int:
+        """Number of cells M (faces of a mesh, cells of a grid; 0 for a point cloud)."""
         return 0
+
+    def _cached(self, key, compute):
+        cache = self.__dict__.setdefault("_derived", {})
+        if key not in cache:
+            cache[key] = compute()
+        return cache[key]
+
+    def _compute_bounds(self) -> np.ndarray:
+        return _bounds(self.points)
 
     @property
     def bounds(self) -> np.ndarray:
-        return _bounds(self.points)
+        """Axis-aligned bounds, shape (2, 3) float64: ``[min xyz, max xyz]`` of the points (zeros when there
+        are none). Computed once and cached; the returned array is read-only."""
+        return self._cached("bounds", lambda: _frozen(np.asarray(self._compute_bounds(), np.float64)))
 
     def attribute(self, name: str) -> tuple[str, np.ndarray]:
-        """Find an attribute by name; returns (``'point'`` | ``'cell'``, array)."""
+        """Find an attribute by name (point attributes first).
+
+        Parameters
+        ----------
+        name : str
+            Attribute name.
+
+        Returns
+        -------
+        association : {'point', 'cell'}
+            Where the attribute lives.
+        values : ndarray, shape (N, ...) or (M, ...)
+            The stored (read-only) array.
+
+        Raises
+        ------
+        DatasetError
+            When there is no attribute of that name (the message lists those there are).
+        """
         if name in self.point_data:
             return "point", self.point_data[name]
         if name in self.cell_data:
@@ -147,8 +239,85 @@ class Dataset:
         have = sorted(self.point_data) + sorted(self.cell_data)
         raise DatasetError(f"{type(self).__name__}: no attribute {name!r} (have: {', '.join(have) or 'none'})")
 
+    def value_range(self, name: str, component: int | None = None,
+                    time_step: int | None = None) -> tuple[float, float] | None:
+        """Finite minimum and maximum of a point or cell attribute, cached per (name, component, time step).
+
+        NaN and infinite values are ignored. A vector attribute gives the range of its Euclidean
+        magnitude unless ``component`` picks one component. Unlike a color map's display range, a
+        constant attribute gives ``(v, v)``: widening it is the caller's choice.
+
+        Parameters
+        ----------
+        name : str
+            A point or cell attribute (point attributes first, as :meth:`attribute`).
+        component : int, optional
+            Component index in ``[0, C)`` of a C-component attribute; None: the values of a scalar,
+            the magnitude of a vector.
+        time_step : int, optional
+            For grids with a time axis: the step in ``[0, n_times)`` to range over; None: all steps.
+            Must be None for datasets without a time axis.
+
+        Returns
+        -------
+        tuple of (float, float) or None
+            ``(min, max)``; None when the attribute holds no finite value (empty, or all NaN/inf).
+
+        Raises
+        ------
+        DatasetError
+            Unknown attribute, component or time step out of range, or a time step on data without
+            a time axis.
+        """
+        _, arr = self.attribute(name)
+        key = ("value_range", name, component, time_step)
+        cache = self.__dict__.setdefault("_derived", {})
+        hit = cache.get(key)
+        if hit is not None and hit[0] is arr:       # the same array object: still valid (arrays are read-only)
+            return hit[1]
+        out = _finite_min_max(self._range_values(name, arr, component, time_step))
+        cache[key] = (arr, out)
+        return out
+
+    def _range_values(self, name: str, a: np.ndarray, component: int | None, time_step: int | None) -> np.ndarray:
+        """The values :meth:`value_range` reduces: one time step, one component or the magnitude."""
+        owner = type(self).__name__
+        times = getattr(self, "times", None)
+        lead = self._spatial_axes + (times is not None)     # axes before the component axis
+        if time_step is not None:
+            if times is None:
+                raise DatasetError(f"{owner}.value_range({name!r}): time_step given, but the data has no time axis")
+            t = int(time_step)
+            if not 0 <= t < len(times):
+                raise DatasetError(f"{owner}.value_range({name!r}): time_step {t} out of range [0, {len(times)})")
+            a = a[(slice(None),) * (lead - 1) + (t,)]
+            lead -= 1
+        ncomp = 1 if a.ndim == lead else a.shape[-1]
+        if component is not None:
+            c = int(component)
+            if not 0 <= c < ncomp:
+                raise DatasetError(f"{owner}.value_range({name!r}): component {c} out of range [0, {ncomp})")
+            return a if a.ndim == lead else a[..., c]
+        if a.ndim == lead:
+            return a
+        if ncomp == 1:
+            return a[..., 0]
+        f = a if a.dtype.kind == "f" else a.astype(np.float64)
+        return np.linalg.norm(f, axis=-1)
+
     def default_scalar(self) -> str:
-        """The name of the only scalar (1-component) attribute; an error when there is not exactly one."""
+        """The name of the only scalar (1-component) attribute.
+
+        Returns
+        -------
+        str
+            The attribute name.
+
+        Raises
+        ------
+        DatasetError
+            When there is not exactly one scalar attribute.
+        """
         names = [k for k, v in {**self.point_data, **self.cell_data}.items() if _ncomp(self, v) == 1]
         if len(names) != 1:
             raise DatasetError(
@@ -170,6 +339,35 @@ def _ncomp(ds: Dataset, a: np.ndarray) -> int:
 class PointCloud(Dataset):
     """Scattered points with optional normals, radii, colors and named attributes.
 
+    Parameters
+    ----------
+    points : array_like, shape (N, 3)
+        Positions, finite; stored as float32.
+    normals : array_like, shape (N, 3), optional
+        Per-point normals, finite; float32.
+    radii : array_like, shape (N,), optional
+        Per-point radii >= 0; float32.
+    colors : array_like, shape (N, 3) or (N, 4), optional
+        uint8 (or integers in [0, 255]) or floats (clipped to [0, 1], float32).
+    point_data : mapping of str to array_like, optional
+        Named attributes of shape (N,) or (N, C).
+
+    Attributes
+    ----------
+    points : ndarray, shape (N, 3) float32
+    normals, radii, colors : ndarray or None
+        As above, read-only.
+    point_data : dict of str to ndarray
+    cell_data : dict
+        Always empty.
+
+    Raises
+    ------
+    DatasetError
+        Naming the array and the fault (shape, dtype, non-finite value, negative radius, ...).
+
+    Examples
+    --------
     >>> pc = PointCloud(np.zeros((4, 3)), radii=np.ones(4))
     >>> pc.n_points
     4
@@ -178,20 +376,46 @@ class PointCloud(Dataset):
     def __init__(self, points, normals=None, radii=None, colors=None, point_data: Mapping | None = None):
         self.points = _as_array("PointCloud.points", points, np.float32, (-1, 3), finite=True)
         n = len(self.points)
-        self.normals = None if normals is None else _as_array("PointCloud.normals", normals, np.float32, (n, 3), finite=True)
+        self.normals = None if normals is None else _as_array("PointCloud.normals", normals, np.float32, (n, 3),
+                                                              finite=True)
         self.radii = None if radii is None else _as_array("PointCloud.radii", radii, np.float32, (n,), finite=True)
         if self.radii is not None and n and self.radii.min() < 0:
             raise DatasetError("PointCloud.radii: radii must be >= 0, found a negative value")
         self.colors = None if colors is None else _check_colors("PointCloud.colors", colors, n)
         self.point_data = _check_attrs("PointCloud", "point_data", point_data, n)
         self.cell_data = {}
+        _seal(self)
 
     @property
     def n_points(self) -> int:
+        """Number of points N."""
         return len(self.points)
 
+    @property
+    def bounds_with_radii(self) -> np.ndarray:
+        """Bounds of the spheres ``points ± radii``, shape (2, 3) float64 (:attr:`bounds` when the cloud has
+        no radii or no points). Computed once and cached; read-only."""
+        def compute():
+            if self.radii is None or not self.n_points:
+                return self.bounds
+            r = self.radii.astype(np.float64)[:, None]
+            p = self.points.astype(np.float64)
+            return _frozen(np.stack([(p - r).min(axis=0), (p + r).max(axis=0)]))
+        return self._cached("bounds_with_radii", compute)
+
     def subset(self, idx) -> "PointCloud":
-        """A new cloud of the points ``idx`` (indices or boolean mask), every attribute kept."""
+        """A new cloud of some of the points, every attribute kept (fresh caches).
+
+        Parameters
+        ----------
+        idx : array_like, shape (K,) int or (N,) bool
+            Point indices or a mask.
+
+        Returns
+        -------
+        PointCloud
+            K points.
+        """
         idx = np.asarray(idx)
         take = (lambda a: None if a is None else a[idx])
         return PointCloud(
@@ -200,6 +424,18 @@ class PointCloud(Dataset):
         )
 
     def replace(self, **kw) -> "PointCloud":
+        """A new cloud with some constructor arguments replaced (validated again, fresh caches).
+
+        Parameters
+        ----------
+        **kw
+            Any of ``points``, ``normals``, ``radii``, ``colors``, ``point_data``; the others are shared
+            (read-only, not copied).
+
+        Returns
+        -------
+        PointCloud
+        """
         d = dict(points=self.points, normals=self.normals, radii=self.radii, colors=self.colors,
                  point_data=self.point_data)
         d.update(kw)
@@ -228,7 +464,18 @@ def _check_colors(name: str, c, n: int) -> np.ndarray:
 
 
 def colors_to_float(colors: np.ndarray) -> np.ndarray:
-    """Colors as float32 in [0, 1] (uint8 divided by 255)."""
+    """Colors as float32 in [0, 1].
+
+    Parameters
+    ----------
+    colors : ndarray, shape (N, 3) or (N, 4)
+        uint8 (divided by 255) or float colors.
+
+    Returns
+    -------
+    ndarray, shape (N, 3) or (N, 4) float32
+        A new array.
+    """
     if colors.dtype == np.uint8:
         return colors.astype(np.float32) / 255.0
     return colors.astype(np.float32)
@@ -238,9 +485,35 @@ def colors_to_float(colors: np.ndarray) -> np.ndarray:
 
 
 class TriangleMesh(Dataset):
-    """Triangles (M,3) int32 over vertices (N,3) float32, with point and cell attributes.
+    """Triangles over vertices, with point and cell attributes.
 
-    Optional ``normals`` (N,3) per vertex and ``colors`` (N,3|4) per vertex.
+    Parameters
+    ----------
+    points : array_like, shape (N, 3)
+        Vertex positions, finite; float32.
+    faces : array_like, shape (M, 3)
+        Vertex indices in [0, N) (integers, or integral floats); int32.
+    normals : array_like, shape (N, 3), optional
+        Per-vertex normals; float32.
+    colors : array_like, shape (N, 3) or (N, 4), optional
+        Per-vertex colors (as :class:`PointCloud`).
+    point_data : mapping of str to array_like, optional
+        Attributes of shape (N,) or (N, C).
+    cell_data : mapping of str to array_like, optional
+        Per-face attributes of shape (M,) or (M, C).
+
+    Attributes
+    ----------
+    points : ndarray, shape (N, 3) float32
+    faces : ndarray, shape (M, 3) int32
+    normals, colors : ndarray or None
+    point_data, cell_data : dict of str to ndarray
+        All read-only.
+
+    Raises
+    ------
+    DatasetError
+        Naming the array and the fault (index out of range, shape, dtype, non-finite value, ...).
     """
 
     def __init__(self, points, faces, normals=None, colors=None,
@@ -249,25 +522,41 @@ class TriangleMesh(Dataset):
         n = len(self.points)
         self.faces = _index_array("TriangleMesh.faces", faces, 3)
         _check_indices("TriangleMesh.faces", self.faces, n)
-        self.normals = None if normals is None else _as_array("TriangleMesh.normals", normals, np.float32, (n, 3), finite=True)
+        self.normals = None if normals is None else _as_array("TriangleMesh.normals", normals, np.float32, (n, 3),
+                                                              finite=True)
         self.colors = None if colors is None else _check_colors("TriangleMesh.colors", colors, n)
         self.point_data = _check_attrs("TriangleMesh", "point_data", point_data, n)
         self.cell_data = _check_attrs("TriangleMesh", "cell_data", cell_data, len(self.faces))
+        _seal(self)
 
     @property
     def n_points(self) -> int:
+        """Number of vertices N."""
         return len(self.points)
 
     @property
     def n_cells(self) -> int:
+        """Number of faces M."""
         return len(self.faces)
 
     @property
     def n_faces(self) -> int:
+        """Number of faces M."""
         return len(self.faces)
 
     def face_normals(self, normalize: bool = True) -> np.ndarray:
-        """Per-face normals (M,3) float64 (zero for degenerate faces); area-weighted when not normalized."""
+        """Per-face normals (counter-clockwise faces point toward the viewer).
+
+        Parameters
+        ----------
+        normalize : bool
+            Unit normals (zero for degenerate faces); False: the cross products, of length twice the
+            face area.
+
+        Returns
+        -------
+        ndarray, shape (M, 3) float64
+        """
         v = self.points.astype(np.float64)
         f = self.faces
         n = np.cross(v[f[:, 1]] - v[f[:, 0]], v[f[:, 2]] - v[f[:, 0]])
@@ -277,10 +566,22 @@ class TriangleMesh(Dataset):
         return n
 
     def face_areas(self) -> np.ndarray:
+        """Face areas.
+
+        Returns
+        -------
+        ndarray, shape (M,) float64
+        """
         return 0.5 * np.linalg.norm(self.face_normals(normalize=False), axis=1)
 
     def vertex_normals(self) -> np.ndarray:
-        """Area-weighted vertex normals (N,3) float32; the stored ones when present."""
+        """Vertex normals: the stored ones when present, else area-weighted face normals.
+
+        Returns
+        -------
+        ndarray, shape (N, 3) float32
+            Unit normals (zero at vertices of no or only degenerate faces); the stored array is read-only.
+        """
         if self.normals is not None:
             return self.normals
         fn = self.face_normals(normalize=False)
@@ -292,6 +593,17 @@ class TriangleMesh(Dataset):
         return vn.astype(np.float32)
 
     def replace(self, **kw) -> "TriangleMesh":
+        """A new mesh with some constructor arguments replaced (validated again, fresh caches).
+
+        Parameters
+        ----------
+        **kw
+            Any of ``points``, ``faces``, ``normals``, ``colors``, ``point_data``, ``cell_data``.
+
+        Returns
+        -------
+        TriangleMesh
+        """
         d = dict(points=self.points, faces=self.faces, normals=self.normals, colors=self.colors,
                  point_data=self.point_data, cell_data=self.cell_data)
         d.update(kw)
@@ -319,18 +631,34 @@ def _check_dims(name: str, dims) -> tuple[int, int, int]:
 class Grid(Dataset):
     """Base class of the structured grids (:class:`ImageData`, :class:`RectilinearGrid`,
     :class:`StructuredGrid`): ``dims`` (nx, ny, nz) points, attributes shaped ``(nx, ny, nz[, nt][, C])``
-    (x fastest in flat form, see :meth:`flat`), an optional time axis ``times`` (nt,)."""
+    (x fastest in flat form, see :meth:`flat`), an optional time axis ``times`` (nt,).
+
+    Attributes
+    ----------
+    dims : tuple of 3 int
+        Points per axis (nx, ny, nz).
+    times : ndarray, shape (nt,) float64, or None
+        Time values of the time axis (read-only).
+    point_data : dict of str to ndarray
+        Shapes ``dims``, ``dims + (C,)``, or with a time axis ``dims + (nt,)``, ``dims + (nt, C)``.
+    cell_data : dict of str to ndarray
+        As ``point_data`` with :attr:`cell_dims`.
+    """
 
     dims: tuple[int, int, int]
     times: np.ndarray | None
+    _spatial_axes = 3
 
     def _init_attrs(self, point_data, cell_data, times):
         name = type(self).__name__
         self.times = None if times is None else _as_array(f"{name}.times", times, np.float64, (-1,), finite=True)
         tshape = () if self.times is None else (len(self.times),)
         cdims = tuple(max(d - 1, 1) for d in self.dims)
-        self.point_data = {k: self._check_grid_attr("point_data", k, v, self.dims + tshape) for k, v in (point_data or {}).items()}
-        self.cell_data = {k: self._check_grid_attr("cell_data", k, v, cdims + tshape) for k, v in (cell_data or {}).items()}
+        self.point_data = {k: self._check_grid_attr("point_data", k, v, self.dims + tshape)
+                           for k, v in (point_data or {}).items()}
+        self.cell_data = {k: self._check_grid_attr("cell_data", k, v, cdims + tshape)
+                          for k, v in (cell_data or {}).items()}
+        _seal(self)
 
     def _check_grid_attr(self, kind, key, a, shape):
         name = type(self).__name__
@@ -347,28 +675,66 @@ class Grid(Dataset):
 
     @property
     def n_points(self) -> int:
+        """Number of grid points ``nx * ny * nz``."""
         return int(np.prod(self.dims))
 
     @property
     def n_cells(self) -> int:
+        """Number of cells (a flat axis counts as one cell layer; 0 for a single point)."""
         return int(np.prod([max(d - 1, 1) for d in self.dims])) if self.n_points > 1 else 0
 
     @property
     def n_times(self) -> int:
+        """Number of time steps nt (0 without a time axis)."""
         return 0 if self.times is None else len(self.times)
 
     @property
     def cell_dims(self) -> tuple[int, ...]:
+        """Cells per axis ``(max(nx-1, 1), max(ny-1, 1), max(nz-1, 1))``."""
         return tuple(max(d - 1, 1) for d in self.dims)
 
     def flat(self, a: np.ndarray) -> np.ndarray:
-        """A grid attribute flattened to (n, ...) with x fastest (the file / VTK order)."""
+        """A grid attribute flattened with x fastest (the file / VTK order).
+
+        Parameters
+        ----------
+        a : ndarray, shape (nx, ny, nz, ...)
+            A point or cell attribute of this grid.
+
+        Returns
+        -------
+        ndarray, shape (nx * ny * nz, ...)
+            A view where the memory layout allows (Fortran-ordered arrays), else a copy.
+        """
         rest = a.shape[3:]
         return a.reshape((-1,) + rest, order="F")
 
 
 class ImageData(Grid):
-    """Uniform grid: point (i,j,k) sits at ``origin + (i,j,k) * spacing``."""
+    """Uniform grid: point (i,j,k) sits at ``origin + (i,j,k) * spacing``.
+
+    Parameters
+    ----------
+    dims : sequence of 3 int
+        Points per axis (nx, ny, nz), each >= 1.
+    origin, spacing : sequence of 3 float
+        Position of point (0,0,0) and the step per axis (> 0).
+    point_data : mapping of str to array_like, optional
+        Arrays of shape ``dims`` or ``dims + (C,)`` (with a time axis ``dims + (nt,)`` or
+        ``dims + (nt, C)``), or flat (nx*ny*nz,) arrays in file order (x fastest).
+    cell_data : mapping of str to array_like, optional
+        As ``point_data`` with ``cell_dims`` in place of ``dims``.
+    times : array_like, shape (nt,), optional
+        Time values of a time axis.
+
+    Attributes
+    ----------
+    dims : tuple of 3 int
+    origin, spacing : ndarray, shape (3,) float64
+    times : ndarray, shape (nt,) float64, or None
+    point_data, cell_data : dict of str to ndarray
+        All arrays read-only.
+    """
 
     def __init__(self, dims, origin=(0, 0, 0), spacing=(1, 1, 1), point_data: Mapping | None = None,
                  cell_data: Mapping | None = None, times=None):
@@ -379,20 +745,40 @@ class ImageData(Grid):
             raise DatasetError(f"ImageData.spacing: must be > 0, got {[float(v) for v in self.spacing]}")
         self._init_attrs(point_data, cell_data, times)
 
-    @property
-    def bounds(self) -> np.ndarray:
+    def _compute_bounds(self) -> np.ndarray:
         return np.stack([self.origin, self.origin + (np.array(self.dims) - 1) * self.spacing])
 
     def axis_coords(self, axis: int) -> np.ndarray:
+        """Coordinates of the grid points along one axis.
+
+        Parameters
+        ----------
+        axis : {0, 1, 2}
+
+        Returns
+        -------
+        ndarray, shape (dims[axis],) float64
+        """
         return self.origin[axis] + np.arange(self.dims[axis]) * self.spacing[axis]
 
     @property
     def points(self) -> np.ndarray:
-        """All grid points (n,3), x fastest."""
+        """All grid points, shape (nx*ny*nz, 3) float32, x fastest (computed on each access)."""
         g = np.meshgrid(*[self.axis_coords(a) for a in range(3)], indexing="ij")
         return np.stack([x.reshape(-1, order="F") for x in g], axis=1).astype(np.float32)
 
     def replace(self, **kw) -> "ImageData":
+        """A new grid with some constructor arguments replaced (validated again, fresh caches).
+
+        Parameters
+        ----------
+        **kw
+            Any of ``dims``, ``origin``, ``spacing``, ``point_data``, ``cell_data``, ``times``.
+
+        Returns
+        -------
+        ImageData
+        """
         d = dict(dims=self.dims, origin=self.origin, spacing=self.spacing, point_data=self.point_data,
                  cell_data=self.cell_data, times=self.times)
         d.update(kw)
@@ -400,11 +786,28 @@ class ImageData(Grid):
 
     def __repr__(self) -> str:
         t = f", nt={self.n_times}" if self.times is not None else ""
-        return f"ImageData(dims={self.dims}{t}, spacing={tuple(float(s) for s in self.spacing)}, {list(self.point_data)})"
+        sp = tuple(float(s) for s in self.spacing)
+        return f"ImageData(dims={self.dims}{t}, spacing={sp}, {list(self.point_data)})"
 
 
 class RectilinearGrid(Grid):
-    """Axis-aligned grid with monotonically increasing coordinates per axis."""
+    """Axis-aligned grid with strictly increasing coordinates per axis.
+
+    Parameters
+    ----------
+    x, y, z : array_like, shape (nx,), (ny,), (nz,)
+        Coordinates per axis, finite and strictly increasing.
+    point_data, cell_data, times
+        As :class:`ImageData`.
+
+    Attributes
+    ----------
+    coords : list of 3 ndarray, shapes (nx,), (ny,), (nz,) float64
+    dims : tuple of 3 int
+    times : ndarray, shape (nt,) float64, or None
+    point_data, cell_data : dict of str to ndarray
+        All arrays read-only.
+    """
 
     def __init__(self, x, y, z, point_data: Mapping | None = None, cell_data: Mapping | None = None, times=None):
         self.coords = []
@@ -417,20 +820,47 @@ class RectilinearGrid(Grid):
         self._init_attrs(point_data, cell_data, times)
 
     def axis_coords(self, axis: int) -> np.ndarray:
+        """Coordinates of the grid points along one axis.
+
+        Parameters
+        ----------
+        axis : {0, 1, 2}
+
+        Returns
+        -------
+        ndarray, shape (dims[axis],) float64
+            The stored (read-only) array.
+        """
         return self.coords[axis]
 
     @property
     def points(self) -> np.ndarray:
+        """All grid points, shape (nx*ny*nz, 3) float32, x fastest (computed on each access)."""
         g = np.meshgrid(*self.coords, indexing="ij")
         return np.stack([a.reshape(-1, order="F") for a in g], axis=1).astype(np.float32)
 
-    @property
-    def bounds(self) -> np.ndarray:
+    def _compute_bounds(self) -> np.ndarray:
         return np.array([[c[0] for c in self.coords], [c[-1] for c in self.coords]])
 
 
 class StructuredGrid(Grid):
-    """Curvilinear grid: ``grid_points[i, j, k]`` is the position of node (i, j, k)."""
+    """Curvilinear grid: ``grid_points[i, j, k]`` is the position of node (i, j, k).
+
+    Parameters
+    ----------
+    grid_points : array_like, shape (nx, ny, nz, 3)
+        Node positions, finite; float64.
+    point_data, cell_data, times
+        As :class:`ImageData`.
+
+    Attributes
+    ----------
+    grid_points : ndarray, shape (nx, ny, nz, 3) float64
+    dims : tuple of 3 int
+    times : ndarray, shape (nt,) float64, or None
+    point_data, cell_data : dict of str to ndarray
+        All arrays read-only.
+    """
 
     def __init__(self, grid_points, point_data: Mapping | None = None, cell_data: Mapping | None = None, times=None):
         gp = np.asarray(grid_points, dtype=np.float64)
@@ -444,14 +874,27 @@ class StructuredGrid(Grid):
 
     @property
     def points(self) -> np.ndarray:
+        """All nodes, shape (nx*ny*nz, 3) float32, x fastest (a new array on each access)."""
         return self.grid_points.reshape(-1, 3, order="F").astype(np.float32)
+
+    def _compute_bounds(self) -> np.ndarray:
+        # min/max of the float64 nodes rounded to float32 equal those of the float32 points (rounding is
+        # monotonic), without making the float32 copy
+        gp = self.grid_points.reshape(-1, 3)
+        return np.stack([gp.min(axis=0), gp.max(axis=0)]).astype(np.float32).astype(np.float64)
 
 
 # ----------------------------------------------------------------------------- unstructured grid
 
 
 class CellType:
-    """VTK cell type codes."""
+    """VTK cell type codes (the values of :attr:`UnstructuredGrid.cell_types`).
+
+    Attributes
+    ----------
+    VERTEX, LINE, TRIANGLE, QUAD, TETRA, HEXAHEDRON : int
+        1, 3, 5, 9, 10, 12.
+    """
 
     VERTEX = 1
     LINE = 3
@@ -461,19 +904,49 @@ class CellType:
     HEXAHEDRON = 12
 
 
+#: points per cell of each :class:`CellType` code
 CELL_NPOINTS = {CellType.VERTEX: 1, CellType.LINE: 2, CellType.TRIANGLE: 3, CellType.QUAD: 4,
                 CellType.TETRA: 4, CellType.HEXAHEDRON: 8}
+#: the name of each :class:`CellType` code (the keys :meth:`UnstructuredGrid.from_cells` takes)
 CELL_NAMES = {CellType.VERTEX: "vertex", CellType.LINE: "line", CellType.TRIANGLE: "triangle",
               CellType.QUAD: "quad", CellType.TETRA: "tetra", CellType.HEXAHEDRON: "hexahedron"}
 _NAME_TO_TYPE = {v: k for k, v in CELL_NAMES.items()}
 
 
 class UnstructuredGrid(Dataset):
-    """Points (N,3) and cells of mixed VTK types stored VTK-style.
+    """Points and cells of mixed VTK types stored VTK-style.
 
-    ``cell_types`` (M,) uint8, ``offsets`` (M+1,) int64 into ``connectivity`` (K,) int32.
     Build from homogeneous blocks with :meth:`from_cells`.
     Hexahedra use VTK's vertex order (bottom quad counter-clockwise, then the top quad).
+
+    Parameters
+    ----------
+    points : array_like, shape (N, 3)
+        Finite positions; float32.
+    cell_types : array_like, shape (M,) int
+        :class:`CellType` codes.
+    connectivity : array_like, shape (K,) int
+        Point indices in [0, N) of every cell, cell after cell.
+    offsets : array_like, shape (M + 1,) int
+        Cell i is ``connectivity[offsets[i]:offsets[i + 1]]``; ``offsets[0] == 0``, ``offsets[-1] == K``.
+    point_data : mapping of str to array_like, optional
+        Attributes of shape (N,) or (N, C).
+    cell_data : mapping of str to array_like, optional
+        Attributes of shape (M,) or (M, C).
+
+    Attributes
+    ----------
+    points : ndarray, shape (N, 3) float32
+    cell_types : ndarray, shape (M,) uint8
+    connectivity : ndarray, shape (K,) int32
+    offsets : ndarray, shape (M + 1,) int64
+    point_data, cell_data : dict of str to ndarray
+        All arrays read-only.
+
+    Raises
+    ------
+    DatasetError
+        Unknown cell type, wrong point count of a cell, offsets not matching, index out of range, ...
     """
 
     def __init__(self, points, cell_types, connectivity, offsets, point_data: Mapping | None = None,
@@ -503,11 +976,25 @@ class UnstructuredGrid(Dataset):
         _check_indices("UnstructuredGrid.connectivity", self.connectivity, n)
         self.point_data = _check_attrs("UnstructuredGrid", "point_data", point_data, n)
         self.cell_data = _check_attrs("UnstructuredGrid", "cell_data", cell_data, m)
+        _seal(self)
 
     @classmethod
     def from_cells(cls, points, cells: Mapping[str, np.ndarray] | Iterable[tuple[str, np.ndarray]],
                    point_data=None, cell_data=None) -> "UnstructuredGrid":
-        """Build from blocks ``{"tetra": (M,4), "hexahedron": (K,8), ...}`` (cells in block order)."""
+        """Build from homogeneous blocks of cells (cells numbered in block order).
+
+        Parameters
+        ----------
+        points : array_like, shape (N, 3)
+        cells : mapping or iterable of (str, array_like)
+            ``{"tetra": (M1, 4), "hexahedron": (M2, 8), ...}``; names are those of :data:`CELL_NAMES`.
+        point_data, cell_data : mapping of str to array_like, optional
+            As the constructor (cell attributes of length M1 + M2 + ...).
+
+        Returns
+        -------
+        UnstructuredGrid
+        """
         items = list(cells.items()) if isinstance(cells, Mapping) else list(cells)
         types, conn, counts = [], [], []
         for name, arr in items:
@@ -526,18 +1013,34 @@ class UnstructuredGrid(Dataset):
 
     @property
     def points(self) -> np.ndarray:
+        """Point positions, shape (N, 3) float32 (read-only)."""
         return self.pts
 
     @property
     def n_points(self) -> int:
+        """Number of points N."""
         return len(self.pts)
 
     @property
     def n_cells(self) -> int:
+        """Number of cells M."""
         return len(self.cell_types)
 
     def cells_of_type(self, cell_type: int) -> tuple[np.ndarray, np.ndarray]:
-        """(cell ids (k,), connectivity (k, npts)) of every cell of ``cell_type``."""
+        """The cells of one type.
+
+        Parameters
+        ----------
+        cell_type : int
+            A :class:`CellType` code.
+
+        Returns
+        -------
+        ids : ndarray, shape (k,) int64
+            Their cell ids.
+        connectivity : ndarray, shape (k, npts) int32
+            Their point indices (npts from :data:`CELL_NPOINTS`).
+        """
         ids = np.flatnonzero(self.cell_types == cell_type)
         npts = CELL_NPOINTS[cell_type]
         if len(ids) == 0:
@@ -546,7 +1049,13 @@ class UnstructuredGrid(Dataset):
         return ids, self.connectivity[idx]
 
     def cell_blocks(self) -> list[tuple[str, np.ndarray, np.ndarray]]:
-        """[(type name, cell ids, connectivity)] for each type present."""
+        """The cells grouped by type, in type-code order.
+
+        Returns
+        -------
+        list of (str, ndarray, ndarray)
+            ``(type name, cell ids (k,), connectivity (k, npts))`` for each type present.
+        """
         out = []
         for t in sorted(set(np.unique(self.cell_types).tolist())):
             ids, c = self.cells_of_type(t)
@@ -559,8 +1068,23 @@ class UnstructuredGrid(Dataset):
 
 
 def to_unstructured(ds: Dataset) -> UnstructuredGrid:
-    """A TriangleMesh as triangle cells, a PointCloud as vertex cells (normals, radii and colors become
-    point attributes), an UnstructuredGrid as is — for formats that store unstructured grids (.vtu)."""
+    """A dataset as an unstructured grid, for formats that store those (.vtu).
+
+    Parameters
+    ----------
+    ds : Dataset
+        A TriangleMesh (becomes triangle cells), a PointCloud (vertex cells; normals, radii and colors
+        become point attributes) or an UnstructuredGrid (returned as is).
+
+    Returns
+    -------
+    UnstructuredGrid
+
+    Raises
+    ------
+    DatasetError
+        For the structured grids.
+    """
     if isinstance(ds, UnstructuredGrid):
         return ds
     if isinstance(ds, TriangleMesh):
@@ -582,7 +1106,20 @@ def to_unstructured(ds: Dataset) -> UnstructuredGrid:
 
 
 def describe(ds: Dataset) -> dict:
-    """A JSON-ready summary (used by ``splatview info``)."""
+    """A JSON-ready summary (used by ``splatview info``).
+
+    Parameters
+    ----------
+    ds : Dataset
+
+    Returns
+    -------
+    dict
+        ``type``, ``points``, ``faces``, ``cells``, ``bounds`` ([[x, y, z], [x, y, z]]), ``dims`` (with nt
+        appended for a time axis) and ``spacing``/``origin`` (uniform grids), and ``attributes``: one dict
+        per array (``name``, ``association``, ``dtype``, ``components``, ``range`` = finite [min, max]
+        over all components, None when there is no finite value).
+    """
     b = ds.bounds
     out: dict = {
         "type": type(ds).__name__,
