@@ -21,7 +21,8 @@ from __future__ import annotations
 import numpy as np
 
 from splatview.algorithms.core.datasets import DatasetError, PointCloud, TriangleMesh
-from splatview.algorithms.points.sampling import add_noise_and_outliers, check_count, check_fractions, rejection_sample
+from splatview.algorithms.core.validate import count, nonnegative_number, positive_number
+from splatview.algorithms.points.sampling import add_noise_and_outliers, check_fractions, rejection_sample
 
 __all__ = ["sphere_cloud", "torus_cloud", "knot_cloud", "box_cloud", "sphere_mesh", "torus_mesh", "box_mesh",
            "trefoil", "trefoil_frame"]
@@ -36,26 +37,6 @@ def _center(center) -> np.ndarray:
     if c.shape != (3,) or not np.isfinite(c).all():
         raise DatasetError(f"center: expected a number or 3 finite numbers, got {center!r}")
     return c
-
-
-def _positive(name: str, x) -> float:
-    try:
-        v = float(x)
-    except (TypeError, ValueError):
-        raise DatasetError(f"{name}: expected a positive number, got {x!r}") from None
-    if not np.isfinite(v) or v <= 0:
-        raise DatasetError(f"{name}: expected a positive number, got {x!r}")
-    return v
-
-
-def _nonuniform(a) -> float:
-    try:
-        v = float(a)
-    except (TypeError, ValueError):
-        raise DatasetError(f"nonuniform: expected a number >= 0, got {a!r}") from None
-    if not np.isfinite(v) or v < 0:
-        raise DatasetError(f"nonuniform: expected a number >= 0, got {a!r}")
-    return v
 
 
 def _height_factor(z, zmin, zmax, a):
@@ -81,9 +62,9 @@ def _finish(rng, pos, nrm, center, noise, outliers, bounds, point_data) -> Point
 
 
 def _prep(n, seed, noise, outliers, nonuniform, center):
-    n = check_count(n)
+    n = count(n)
     noise, outliers = check_fractions(noise, outliers)
-    a = _nonuniform(nonuniform)
+    a = nonnegative_number("nonuniform", nonuniform)
     rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
     return n, noise, outliers, a, rng, _center(center)
 
@@ -96,7 +77,7 @@ def sphere_cloud(n: int, radius: float = 1.0, center=0.0, seed=0, noise: float =
     """Points on the sphere ``|p - center| = radius`` (normalized Gaussian vectors: exactly uniform),
     normals pointing outward. Attributes ``"u"`` (longitude, radians in [-pi, pi]), ``"v"`` (latitude)."""
     n, noise, outliers, a, rng, c = _prep(n, seed, noise, outliers, nonuniform, center)
-    r = _positive("radius", radius)
+    r = positive_number("radius", radius)
 
     def propose(m):
         g = rng.standard_normal((m, 3))
@@ -114,8 +95,8 @@ def sphere_cloud(n: int, radius: float = 1.0, center=0.0, seed=0, noise: float =
 
 
 def _check_torus(R, r):
-    R = _positive("major_radius", R)
-    r = _positive("minor_radius", r)
+    R = positive_number("major_radius", R)
+    r = positive_number("minor_radius", r)
     if r >= R:
         raise DatasetError(f"minor_radius: must be smaller than major_radius ({R}), got {r}")
     return R, r
@@ -177,8 +158,8 @@ def knot_cloud(n: int, scale: float = 1.0, tube_radius: float = 0.35, center=0.0
     ``cos th N + sin th B``. Area-uniform by rejection on the area element
     ``rho |c'| (1 - rho kappa cos th)``. Attributes ``"t"`` (curve parameter) and ``"theta"``."""
     n, noise, outliers, a, rng, c0 = _prep(n, seed, noise, outliers, nonuniform, center)
-    s = _positive("scale", scale)
-    rho = _positive("tube_radius", tube_radius)
+    s = positive_number("scale", scale)
+    rho = positive_number("tube_radius", tube_radius)
     if rho > _KNOT_MAX_TUBE * s:
         raise DatasetError(f"tube_radius: must be <= {_KNOT_MAX_TUBE} * scale = {_KNOT_MAX_TUBE * s} "
                            f"(else the tube self-intersects), got {rho}")
@@ -257,7 +238,7 @@ def sphere_mesh(subdiv: int = 3, radius: float = 1.0, center=0.0) -> TriangleMes
     the sphere; vertex normals are the exact radial directions."""
     if isinstance(subdiv, bool) or not isinstance(subdiv, (int, np.integer)) or not 0 <= subdiv <= 8:
         raise DatasetError(f"subdiv: expected an integer in [0, 8], got {subdiv!r}")
-    r = _positive("radius", radius)
+    r = positive_number("radius", radius)
     c = _center(center)
     p = (1 + 5**0.5) / 2
     v = np.array([[-1, p, 0], [1, p, 0], [-1, -p, 0], [1, -p, 0], [0, -1, p], [0, 1, p], [0, -1, -p], [0, 1, -p],

@@ -1,6 +1,24 @@
-"""What every technique family shares: the data model, progress and cancellation."""
+"""What every technique family shares.
+
+* :mod:`.datasets` — the data model (PointCloud, TriangleMesh, the grids, UnstructuredGrid) and
+  :class:`DatasetError`, the one exception for bad data and bad arguments (a ``ValueError``);
+* :mod:`.cells` — cell tables and topology (corner/edge/face tables, grid cells, shared-face pairing,
+  boundary facets, edges, adjacency);
+* :mod:`.tets` — tetrahedra from volume cells (hexahedron splits, conformity);
+* :mod:`.attributes` — time steps, interpolation along edges, point → cell, cell centres, index maps;
+* :mod:`.validate` — argument checks, each raising :class:`DatasetError` naming the argument;
+* :mod:`.progress` — progress callbacks and cancellation.
+"""
 from .datasets import (  # noqa: F401
-    CellType, Dataset, DatasetError, Grid, ImageData, PointCloud, RectilinearGrid, StructuredGrid,
-    TriangleMesh, UnstructuredGrid,
+    CellType,
+    Dataset,
+    DatasetError,
+    Grid,
+    ImageData,
+    PointCloud,
+    RectilinearGrid,
+    StructuredGrid,
+    TriangleMesh,
+    UnstructuredGrid,
 )
-from .progress import CancelToken, Cancelled  # noqa: F401
+from .progress import Cancelled, CancelToken  # noqa: F401

@@ -31,21 +31,35 @@ from functools import lru_cache
 
 import numpy as np
 
-from ..core.datasets import DatasetError, ImageData, StructuredGrid, TriangleMesh, UnstructuredGrid, Grid
+from ..core.attributes import FlatView, flat_cell_data, flat_point_data, interpolate_attrs, lerp, time_step
+from ..core.cells import CUBE_CORNERS, CUBE_EDGES, grid_triangles
+from ..core.datasets import (
+    CellType,
+    Dataset,
+    DatasetError,
+    Grid,
+    ImageData,
+    StructuredGrid,
+    TriangleMesh,
+    UnstructuredGrid,
+)
 from ..core.progress import report
+from ..core.tets import extend_to_centres, volume_tets
+from ..core.validate import finite_number, finite_values
+from ..core.validate import time_index as check_time_index
 
 __all__ = [
     "marching_cubes",
     "marching_tetrahedra",
     "marching_triangles",
     "interpolate_attrs",
+    "contour",
     "contour_grid",
     "contour_cells",
     "contour_mesh",
+    "contour_kind",
     "isosurface",
     "mc_tables",
-    "check_time_index",
-    "check_finite_value",
 ]
 
 try:  # numba is a hard requirement in practice; keep import errors readable
@@ -53,14 +67,9 @@ try:  # numba is a hard requirement in practice; keep import errors readable
 except ImportError:  # pragma: no cover
     njit = None
 
+
 # ----------------------------------------------------------------------------- marching-cubes tables
 
-# corner c = dx + 2*dy + 4*dz
-_CORNERS = np.array([[c & 1, (c >> 1) & 1, (c >> 2) & 1] for c in range(8)])
-# edges: 4 along x, 4 along y, 4 along z (the order the numba kernel uses)
-_EDGES = np.array([(0, 1), (2, 3), (4, 5), (6, 7),
-                   (0, 2), (1, 3), (4, 6), (5, 7),
-                   (0, 4), (1, 5), (2, 6), (3, 7)])
 
 
 def _face_cycles() -> list[list[int]]:
@@ -68,14 +77,14 @@ def _face_cycles() -> list[list[int]]:
     faces = []
     for axis in range(3):
         for side in (0, 1):
-            cs = [c for c in range(8) if _CORNERS[c, axis] == side]
+            cs = [c for c in range(8) if CUBE_CORNERS[c, axis] == side]
             normal = np.zeros(3)
             normal[axis] = 1.0 if side else -1.0
             u = np.zeros(3)
             u[(axis + 1) % 3] = 1.0
             v = np.cross(normal, u)
-            ctr = _CORNERS[cs].mean(axis=0)
-            ang = [np.arctan2((_CORNERS[c] - ctr) @ v, (_CORNERS[c] - ctr) @ u) for c in cs]
+            ctr = CUBE_CORNERS[cs].mean(axis=0)
+            ang = [np.arctan2((CUBE_CORNERS[c] - ctr) @ v, (CUBE_CORNERS[c] - ctr) @ u) for c in cs]
             faces.append([cs[i] for i in np.argsort(ang)])
     return faces
 
@@ -99,7 +108,7 @@ def _fan(loop: list[int], share_face: np.ndarray) -> list[tuple[int, int, int]]:
 
 def _build_tables():
     edge_of = {}
-    for e, (a, b) in enumerate(_EDGES):
+    for e, (a, b) in enumerate(CUBE_EDGES):
         edge_of[(a, b)] = edge_of[(b, a)] = e
     faces = _face_cycles()
     share_face = np.zeros((12, 12), bool)
@@ -114,8 +123,7 @@ def _build_tables():
         above = [(case >> c) & 1 for c in range(8)]
         nxt = {}
         for f in faces:
-            xs, ns = [], []  # exits (above -> below) and entries (below -> above), in CCW order
-            order = []
+            order = []  # crossed edges in CCW order: exits (above -> below) 'x', entries 'n'
             for k in range(4):
                 a, b = f[k], f[(k + 1) % 4]
                 if above[a] != above[b]:
@@ -151,10 +159,10 @@ def _build_tables():
         for t, (a, b, c) in enumerate(tris):
             tri[case, 3 * t:3 * t + 3] = (a, b, c)
     # orientation check on case 254 (only corner 0 below): normal must point away from corner 0
-    mid = _CORNERS[_EDGES].mean(axis=1)
+    mid = CUBE_CORNERS[CUBE_EDGES].mean(axis=1)
     a, b, c = tri[254, :3]
     n = np.cross(mid[b] - mid[a], mid[c] - mid[a])
-    if n @ (mid[a] - _CORNERS[0]) < 0:  # points towards the below corner: flip everything
+    if n @ (mid[a] - CUBE_CORNERS[0]) < 0:  # points towards the below corner: flip everything
         for case in range(256):
             for t in range(ntri[case]):
                 tri[case, 3 * t + 1], tri[case, 3 * t + 2] = tri[case, 3 * t + 2], tri[case, 3 * t + 1]
@@ -410,7 +418,7 @@ def marching_cubes(values: np.ndarray, iso: float, progress=None, cancel=None):
     v = a.T  # (nz, ny, nx); C-contiguous when a is Fortran-ordered (the grid convention)
     if not v.flags.c_contiguous:
         v = np.ascontiguousarray(v)
-    iso = check_finite_value("marching_cubes: iso", iso)
+    iso = finite_number("marching_cubes: iso", iso)
     report(progress, cancel, 0.0, "classifying points")
     nxp = ((nx + 7) // 8) * 8
     nw = nxp // 8
@@ -454,36 +462,6 @@ def marching_cubes(values: np.ndarray, iso: float, progress=None, cancel=None):
 # ----------------------------------------------------------------------------- attribute resampling
 
 
-class _FlatView:
-    """``grid.flat(a)[idx]`` without flattening a whole C-ordered grid array (a transposing copy): the
-    picked flat ids (x fastest) are unravelled and read from the 3-D array directly."""
-
-    def __init__(self, a: np.ndarray):
-        self.a = np.asarray(a)
-        self.dtype = self.a.dtype
-
-    def __getitem__(self, idx):
-        a = self.a
-        if a.flags.f_contiguous:
-            return a.reshape((-1,) + a.shape[3:], order="F")[idx]
-        return a[np.unravel_index(idx, a.shape[:3], order="F")]
-
-
-def _lerp(a: np.ndarray, p0, p1, t) -> np.ndarray:
-    a0 = a[p0]
-    a1 = a[p1]
-    if a.dtype.kind != "f":
-        a0 = a0.astype(np.float32)
-        a1 = a1.astype(np.float32)
-    tt = t.reshape((-1,) + (1,) * (a0.ndim - 1)).astype(a0.dtype, copy=False)
-    return a0 + (a1 - a0) * tt
-
-
-def interpolate_attrs(attrs: dict[str, np.ndarray], p0, p1, t) -> dict[str, np.ndarray]:
-    """Linear interpolation of flat attributes (n,) or (n, C) along edges ``p0 → p1`` at ``t``."""
-    return {k: _lerp(np.asarray(a), p0, p1, t) for k, a in attrs.items()}
-
-
 _SNAP_T = 1e-6     # edge fraction under which a contour vertex is taken to sit on the edge's end point
 
 
@@ -525,62 +503,6 @@ def _merge_endpoint_vertices(faces, p0, p1, t, n_points):
 # ----------------------------------------------------------------------------- grids
 
 
-def check_time_index(dataset, time_index, who: str) -> int | None:
-    """Validate a ``time_index`` argument: ``None`` (step 0 of time-dependent data), or an integer in
-    ``[0, n_times)``; a dataset without a time axis accepts only ``None`` or 0. Returns it as an int."""
-    if time_index is None:
-        return None
-    if isinstance(time_index, (bool, np.bool_)) or not isinstance(time_index, (int, np.integer)):
-        if not (isinstance(time_index, (float, np.floating)) and float(time_index).is_integer()):
-            raise ValueError(f"{who}: time_index must be an integer, got {time_index!r}")
-    ti = int(time_index)
-    nt = dataset.n_times if isinstance(dataset, Grid) else 0
-    if nt == 0:
-        if ti != 0:
-            raise ValueError(f"{who}: time_index {ti} given, but the {type(dataset).__name__} has no time axis")
-        return ti
-    if not 0 <= ti < nt:
-        raise ValueError(f"{who}: time_index {ti} out of range [0, {nt})")
-    return ti
-
-
-def check_finite_value(name: str, value) -> float:
-    """``value`` as a finite float, or a ValueError naming ``name``."""
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a number, got {value!r}") from None
-    if not np.isfinite(v):
-        raise ValueError(f"{name} must be a finite number, got {value!r}")
-    return v
-
-
-def _finite(v: np.ndarray) -> bool:
-    """All values finite. min and max propagate NaN and expose ±inf without a boolean mask of the
-    array's size: two vectorized passes over 16M floats take ~6 ms, ``isfinite(v).all()`` ~8 ms, and a
-    per-element numba loop (not vectorized: NaN-exact float compares) ~30 ms."""
-    return bool(np.isfinite(v.min()) and np.isfinite(v.max()))
-
-
-def check_no_nan(name: str, values: np.ndarray) -> None:
-    """Contouring needs a value at every point: NaN (or inf) would put vertices at arbitrary places."""
-    v = np.asarray(values)
-    if v.dtype.kind == "f" and v.size and not _finite(v):
-        bad = ~np.isfinite(v)
-        if bad.any():
-            raise DatasetError(f"{name}: {int(bad.sum())} of {v.size} values are NaN or infinite; contouring "
-                               "needs finite values (fill them, or cut a brick / selection without them)")
-
-
-def _grid_time_slice(grid: Grid, a: np.ndarray, time_index: int | None) -> np.ndarray:
-    if grid.times is None:
-        return a
-    ti = 0 if time_index is None else int(time_index)
-    if not 0 <= ti < grid.n_times:
-        raise ValueError(f"time_index {ti} out of range [0, {grid.n_times})")
-    return a[:, :, :, ti]
-
-
 def _edge_axis(p0, p1, dims) -> np.ndarray:
     d = p1 - p0
     return np.where(d == 1, 0, np.where(d == dims[0], 1, 2)).astype(np.int8)
@@ -620,10 +542,10 @@ def contour_grid(grid: Grid, values: np.ndarray, iso: float = 0.0, *, time_index
         raise DatasetError(f"contour: expected values of shape {grid.dims}, got {vals.shape}")
     if sum(d > 1 for d in grid.dims) < 2:
         raise DatasetError(f"contour: needs a 2-D or 3-D grid (at least two dims > 1), got dims {grid.dims}")
-    iso = check_finite_value("contour: iso value", iso)
+    iso = finite_number("contour: iso value", iso)
     time_index = check_time_index(grid, time_index, "contour")
     if not _checked:
-        check_no_nan("contour: the contoured values", vals)
+        finite_values("contour: the contoured values", vals)
     if sum(d > 1 for d in grid.dims) == 2:
         return _contour_flat_grid(grid, vals, iso, time_index, progress, cancel, extra_point_data)
     if vals.flags.c_contiguous and not vals.flags.f_contiguous:
@@ -642,10 +564,10 @@ def contour_grid(grid: Grid, values: np.ndarray, iso: float = 0.0, *, time_index
         faces = _world_orientation(grid, faces, cells)
     pd = {}
     for k, a in grid.point_data.items():
-        pd[k] = _lerp(_FlatView(_grid_time_slice(grid, a, time_index)), p0, p1, t)
+        pd[k] = lerp(FlatView(time_step(grid, a, time_index)), p0, p1, t)
     for k, a in (extra_point_data or {}).items():
-        pd[k] = _lerp(np.asarray(a), p0, p1, t)
-    cd = {k: _FlatView(_grid_time_slice(grid, a, time_index))[cells] for k, a in grid.cell_data.items()}
+        pd[k] = lerp(np.asarray(a), p0, p1, t)
+    cd = {k: FlatView(time_step(grid, a, time_index))[cells] for k, a in grid.cell_data.items()}
     cd["source_cell"] = cells.astype(np.int64)
     return TriangleMesh(verts, faces, point_data=pd, cell_data=cd)
 
@@ -654,8 +576,9 @@ def _contour_flat_grid(grid, vals, iso, time_index, progress, cancel, extra_poin
     """A 2-D grid (a slice): contour lines by marching triangles over its cells split in two; an
     UnstructuredGrid of line cells whose ``source_cell`` is the grid cell (x fastest) each segment
     crossed."""
-    from .cutting import grid_surface
-    mesh = grid_surface(grid, time_index=time_index)
+    faces, tri_cell = grid_triangles(grid.dims)
+    mesh = TriangleMesh(grid.points, faces, point_data=flat_point_data(grid, time_index),
+                        cell_data={k: v[tri_cell] for k, v in flat_cell_data(grid, time_index).items()})
     out = contour_mesh(mesh, vals.reshape(-1, order="F"), iso, progress=progress, cancel=cancel,
                        extra_point_data=extra_point_data)
     cd = dict(out.cell_data)
@@ -701,144 +624,6 @@ def _world_orientation(grid, faces: np.ndarray, cells: np.ndarray) -> np.ndarray
 
 
 # ----------------------------------------------------------------------------- marching tetrahedra
-
-# VTK hexahedron corner → (dx, dy, dz)
-_HEX_XYZ = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0], [0, 0, 1], [1, 0, 1], [1, 1, 1], [0, 1, 1]])
-
-
-def _hex_to_tets_table() -> np.ndarray:
-    """The 6 tetrahedra of the Kuhn split of a VTK hexahedron along its diagonal 0–6 (each face is cut
-    along the diagonal through its corner nearest corner 0, so face-sharing hexes of a structured
-    grid agree); tets are positively oriented."""
-    lookup = {tuple(c): i for i, c in enumerate(_HEX_XYZ)}
-    tets = []
-    import itertools
-
-    for perm in itertools.permutations(range(3)):
-        p = np.zeros(3, int)
-        ids = [lookup[tuple(p)]]
-        for ax in perm:
-            p = p.copy()
-            p[ax] = 1
-            ids.append(lookup[tuple(p)])
-        a, b, c, d = (_HEX_XYZ[i] for i in ids)
-        if np.dot(np.cross(b - a, c - a), d - a) < 0:
-            ids[1], ids[2] = ids[2], ids[1]
-        tets.append(ids)
-    return np.array(tets)
-
-
-HEX_TETS = _hex_to_tets_table()
-
-
-def cells_to_tets(ug: UnstructuredGrid) -> tuple[np.ndarray, np.ndarray]:
-    """Tetrahedra (T,4) and their parent cell ids (T,) from the tetra and hexahedron cells of ``ug``
-    (hexahedra split into 6 tets along the 0–6 diagonal)."""
-    from ..core.datasets import CellType
-
-    tets, parent = [], []
-    ids, conn = ug.cells_of_type(CellType.TETRA)
-    tets.append(conn)
-    parent.append(ids)
-    ids, conn = ug.cells_of_type(CellType.HEXAHEDRON)
-    if len(ids):
-        tets.append(conn[:, HEX_TETS].reshape(-1, 4))
-        parent.append(np.repeat(ids, 6))
-    return np.concatenate(tets).astype(np.int64), np.concatenate(parent).astype(np.int64)
-
-
-# VTK hexahedron faces, corners counter-clockwise seen from outside (for a positively oriented hex)
-HEX_FACES = np.array([[0, 3, 2, 1], [4, 5, 6, 7], [0, 1, 5, 4], [1, 2, 6, 5], [2, 3, 7, 6], [3, 0, 4, 7]])
-
-
-def paired_rows(keys: np.ndarray, n: int):
-    """Sort rows of small non-negative ints below ``n`` (each row sorted, 2–4 columns) so equal rows are
-    adjacent: ``(order, same)`` with ``same[i]`` true when rows ``order[i]`` and ``order[i + 1]`` are equal.
-    Two int64 sort keys per row instead of a row-wise ``np.unique`` (several times faster for 10^6 rows)."""
-    keys = np.asarray(keys, np.int64)
-    if n >= 3_000_000_000:                         # pragma: no cover - ids too large to pair in int64
-        order = np.lexsort(keys.T[::-1])
-        k = keys[order]
-        return order, np.all(k[1:] == k[:-1], axis=1)
-    pad = np.zeros(len(keys), np.int64)
-    cols = [keys[:, c] if c < keys.shape[1] else pad for c in range(4)]
-    ka, kb = cols[0] * n + cols[1], cols[2] * n + cols[3]
-    order = np.lexsort((kb, ka))
-    ka, kb = ka[order], kb[order]
-    return order, (ka[1:] == ka[:-1]) & (kb[1:] == kb[:-1])
-
-
-def _kuhn_face_diagonals() -> np.ndarray:
-    """(6, 2): the diagonal the 0–6 split cuts each hex face along (local corner ids)."""
-    edges = {tuple(sorted((int(a), int(b)))) for t in HEX_TETS for a in t for b in t if a != b}
-    out = []
-    for f in HEX_FACES:
-        d = (f[0], f[2]) if tuple(sorted((int(f[0]), int(f[2])))) in edges else (f[1], f[3])
-        out.append(d)
-    return np.array(out)
-
-
-_HEX_FACE_DIAG = _kuhn_face_diagonals()
-
-
-def hex_split_conforms(hexes: np.ndarray) -> bool:
-    """Whether the 0–6 split of every hexahedron cuts each face it shares with another one along the same
-    diagonal (true for hexes from structured grids; hexes numbered independently, e.g. from a mesher,
-    may disagree, and the split would then leave cracks)."""
-    if len(hexes) < 2:
-        return True
-    keys = np.sort(hexes[:, HEX_FACES], axis=2).reshape(-1, 4)
-    diag = np.sort(hexes[:, _HEX_FACE_DIAG], axis=2).reshape(-1, 2)
-    order, same = paired_rows(keys, int(hexes.max()) + 1)
-    d = diag[order]
-    return bool(np.all(d[1:][same] == d[:-1][same]))
-
-
-def conforming_hex_tets(points: np.ndarray, hexes: np.ndarray):
-    """A split of hexahedra into tetrahedra that always conforms across shared faces, whatever their
-    numbering: each face is cut into 4 triangles around its centre (shared by both hexes), each joined to
-    the hex centre (24 tets per hex). Returns ``(tets (24H, 4), parent_hex (24H,), face_corners (F, 4),
-    cell_corners (H, 8))``: new point ``n + f`` is the mean of ``face_corners[f]``, point ``n + F + h``
-    the mean of ``cell_corners[h]`` (n = len(points))."""
-    n, H = len(points), len(hexes)
-    fc = hexes[:, HEX_FACES]                                     # (H, 6, 4)
-    keys = np.sort(fc, axis=2).reshape(-1, 4)
-    _, first, inv = np.unique(keys, axis=0, return_index=True, return_inverse=True)
-    inv = inv.reshape(H, 6)
-    face_corners = fc.reshape(-1, 4)[first]
-    F = len(face_corners)
-    fid = n + inv                                                # (H, 6) face-centre point ids
-    cid = n + F + np.arange(H)                                   # (H,) cell-centre point ids
-    a = fc
-    b = np.roll(fc, -1, axis=2)
-    tets = np.stack([a, b, np.repeat(fid[:, :, None], 4, axis=2), np.broadcast_to(cid[:, None, None], a.shape)],
-                    axis=3).reshape(-1, 4)
-    parent = np.repeat(np.arange(H), 24)
-    return tets.astype(np.int64), parent, face_corners, hexes
-
-
-def volume_tets(ug: UnstructuredGrid):
-    """Tetrahedra of the volume cells of ``ug`` for contouring and probing: ``(tets, parent, ext)``.
-    Hexahedra take the 0–6 split when it conforms (:func:`hex_split_conforms`), else the 24-tet split of
-    :func:`conforming_hex_tets`; then ``ext = (face_corners, cell_corners)`` says how to extend point
-    arrays to the added centre points (:func:`_extend`), else ``ext`` is None."""
-    from ..core.datasets import CellType
-    tets, parent = cells_to_tets(ug)
-    hex_ids, hexes = ug.cells_of_type(CellType.HEXAHEDRON)
-    if not len(hex_ids) or hex_split_conforms(np.asarray(hexes, np.int64)):
-        return tets, parent, None
-    tet_ids, tet_conn = ug.cells_of_type(CellType.TETRA)
-    htets, hpar, fcor, ccor = conforming_hex_tets(ug.points, np.asarray(hexes, np.int64))
-    tets = np.concatenate([np.asarray(tet_conn, np.int64).reshape(-1, 4), htets])
-    parent = np.concatenate([tet_ids, hex_ids[hpar]]).astype(np.int64)
-    return tets, parent, (fcor, ccor)
-
-
-def _extend(a: np.ndarray, face_corners, cell_corners) -> np.ndarray:
-    a = np.asarray(a)
-    f = a[face_corners].astype(np.float64).mean(axis=1)
-    c = a[cell_corners].astype(np.float64).mean(axis=1)
-    return np.concatenate([a.astype(np.float64), f, c])
 
 
 def _edge_vertices(ea, eb, values, iso):
@@ -900,7 +685,8 @@ def marching_tetrahedra(points: np.ndarray, tets: np.ndarray, values: np.ndarray
             eb.append(np.stack([tets[sel, w] for _, w in tri], axis=1))
             src.append(sel)
     if not ea:
-        return np.zeros((0, 3), np.int32), np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros(0), np.zeros(0, np.int64)
+        return (np.zeros((0, 3), np.int32), np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros(0),
+                np.zeros(0, np.int64))
     ea = np.concatenate(ea)
     eb = np.concatenate(eb)
     src = np.concatenate(src)
@@ -938,7 +724,8 @@ def marching_triangles(tris: np.ndarray, values: np.ndarray, iso: float = 0.0):
             eb.append(np.stack([tris[sel, w], tris[sel, z]], axis=1))
             src.append(sel)
     if not ea:
-        return np.zeros((0, 2), np.int32), np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros(0), np.zeros(0, np.int64)
+        return (np.zeros((0, 2), np.int32), np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros(0),
+                np.zeros(0, np.int64))
     ea = np.concatenate(ea)
     eb = np.concatenate(eb)
     src = np.concatenate(src)
@@ -948,30 +735,24 @@ def marching_triangles(tris: np.ndarray, values: np.ndarray, iso: float = 0.0):
     return segs.astype(np.int32), p0, p1, t, src
 
 
-def _flat_attrs(ds) -> tuple[dict, dict]:
-    return dict(ds.point_data), dict(ds.cell_data)
-
-
 def contour_cells(ug: UnstructuredGrid, values: np.ndarray, iso: float = 0.0, *, progress=None, cancel=None,
                   extra_point_data: dict | None = None):
     """Contour an UnstructuredGrid: its tetra/hexahedron cells by marching tetrahedra (→ TriangleMesh);
     when it has no volume cells, its triangle/quad cells by marching triangles (→ UnstructuredGrid of
     lines). Point attributes are interpolated, cell attributes copied from the source cell."""
-    from ..core.datasets import CellType
-
     values = np.asarray(values).reshape(-1)
     if len(values) != ug.n_points:
         raise DatasetError(f"contour: expected {ug.n_points} values, got {len(values)}")
-    iso = check_finite_value("contour: iso value", iso)
-    check_no_nan("contour: the contoured values", values)
+    iso = finite_number("contour: iso value", iso)
+    finite_values("contour: the contoured values", values)
     report(progress, cancel, 0.0, "marching tetrahedra")
     tets, parent, ext = volume_tets(ug)     # conforming even for independently numbered hexes
     extra = extra_point_data or {}
     pts, pdata = ug.points, {**ug.point_data, **extra}
     if ext is not None:
-        pts = _extend(pts, *ext)
-        values = _extend(values, *ext)
-        pdata = {k: _extend(a, *ext) for k, a in pdata.items()}
+        pts = extend_to_centres(pts, *ext)
+        values = extend_to_centres(values, *ext)
+        pdata = {k: extend_to_centres(a, *ext) for k, a in pdata.items()}
     if len(tets):
         faces, p0, p1, t, src = marching_tetrahedra(pts, tets, values, iso)
         faces, p0, p1, t, ok = _merge_endpoint_vertices(faces, p0, p1, t, len(pts))
@@ -979,7 +760,7 @@ def contour_cells(ug: UnstructuredGrid, values: np.ndarray, iso: float = 0.0, *,
             src = src[ok]
         report(progress, cancel, 0.8, "resampling attributes")
         cells = parent[src]
-        verts = _lerp(pts, p0, p1, t)
+        verts = lerp(pts, p0, p1, t)
         pd = interpolate_attrs(pdata, p0, p1, t)
         cd = {k: a[cells] for k, a in ug.cell_data.items()}
         cd["source_cell"] = cells
@@ -1006,7 +787,7 @@ def _lines_from_triangles(points, tris, parent, values, iso, point_data, cell_da
     if ok is not None:
         src = src[ok]
     cells = parent[src]
-    verts = _lerp(np.asarray(points), p0, p1, t)
+    verts = lerp(np.asarray(points), p0, p1, t)
     pd = interpolate_attrs({**point_data, **extra}, p0, p1, t)
     cd = {k: a[cells] for k, a in cell_data.items()}
     cd["source_cell"] = cells
@@ -1017,7 +798,6 @@ def contour_kind(ds) -> str | None:
     """What contouring ``ds`` (an iso-value or an implicit cut) yields: ``"surface"`` (a TriangleMesh, from
     3-D grids and tetra/hexahedron cells), ``"lines"`` (line cells, from 2-D grids, meshes and
     triangle/quad cells) or None when it has nothing to contour (point clouds, lines, vertices, 1-D grids)."""
-    from ..core.datasets import CellType
     if isinstance(ds, Grid):
         n = sum(d > 1 for d in ds.dims)
         return "surface" if n == 3 else "lines" if n == 2 else None
@@ -1036,8 +816,8 @@ def contour_mesh(mesh: TriangleMesh, values: np.ndarray, iso: float = 0.0, *, pr
     values = np.asarray(values).reshape(-1)
     if len(values) != mesh.n_points:
         raise DatasetError(f"contour: expected {mesh.n_points} values, got {len(values)}")
-    iso = check_finite_value("contour: iso value", iso)
-    check_no_nan("contour: the contoured values", values)
+    iso = finite_number("contour: iso value", iso)
+    finite_values("contour: the contoured values", values)
     report(progress, cancel, 0.0, "marching triangles")
     out = _lines_from_triangles(mesh.points, mesh.faces, np.arange(mesh.n_faces), values, iso,
                                 mesh.point_data, mesh.cell_data, extra_point_data or {})
@@ -1050,24 +830,59 @@ def isosurface(dataset, scalar: str | None = None, value: float = 0.0, *, time_i
     """Contour the point scalar ``scalar`` (default: the dataset's only scalar) at ``value``:
     grids → TriangleMesh (marching cubes), UnstructuredGrid volume cells → TriangleMesh (marching
     tetrahedra), TriangleMesh → UnstructuredGrid of lines (marching triangles)."""
-    value = check_finite_value("isosurface: value", value)
+    value = finite_number("isosurface: value", value)
     time_index = check_time_index(dataset, time_index, "isosurface")
     name = scalar or dataset.default_scalar()
     kind, a = dataset.attribute(name)
     if kind != "point":
         raise DatasetError(f"isosurface: {name!r} is a cell attribute; contouring needs a point attribute")
     if isinstance(dataset, Grid):
-        a = _grid_time_slice(dataset, a, time_index)
+        a = time_step(dataset, a, time_index)
         if a.ndim != 3:
             raise DatasetError(f"isosurface: {name!r} has {a.shape[-1]} components; need a scalar")
-        check_no_nan(f"isosurface: scalar {name!r}", a)
-        return contour_grid(dataset, a, value, time_index=time_index, progress=progress, cancel=cancel,
-                            _checked=True)
-    if a.ndim != 1:
+    elif a.ndim != 1:
         raise DatasetError(f"isosurface: {name!r} has {a.shape[1]} components; need a scalar")
-    check_no_nan(f"isosurface: scalar {name!r}", a)
+    finite_values(f"isosurface: scalar {name!r}", a)
+    return contour(dataset, a, value, time_index=time_index, progress=progress, cancel=cancel, who="isosurface",
+                   _checked=True)
+
+
+def contour(dataset: Dataset, values: np.ndarray, iso: float = 0.0, *, time_index: int | None = None,
+            progress=None, cancel=None, extra_point_data: dict | None = None, who: str = "contour",
+            _checked: bool = False) -> Dataset:
+    """Contour per-point ``values`` of any dataset with cells at ``iso``: the one dispatch from a dataset
+    type to its contouring algorithm (used by :func:`isosurface` and :func:`~.cutting.cut`).
+
+    Parameters
+    ----------
+    dataset : Grid, UnstructuredGrid or TriangleMesh
+    values : array
+        Per-point values: grid-shaped (nx, ny, nz) for grids, (N,) otherwise.
+    iso : float
+        The contour value.
+    time_index : int, optional
+        Time step of a time-dependent grid's attributes to resample (default 0).
+    progress, cancel
+        Progress callback and cancel token (:mod:`~splatview.algorithms.core.progress`).
+    extra_point_data : mapping name -> (N,) or (N, C) array, optional
+        More flat per-point arrays to resample onto the contour (e.g. the implicit function).
+    who : str
+        The technique, for messages.
+
+    Returns
+    -------
+    TriangleMesh or UnstructuredGrid
+        3-D grids and tetra/hexahedron cells: a TriangleMesh (marching cubes / tetrahedra); 2-D grids,
+        triangle/quad cells and meshes: an UnstructuredGrid of line cells (marching triangles). Every
+        point attribute is interpolated, every cell attribute copied, plus ``source_cell`` (M,) int64.
+    """
+    if isinstance(dataset, Grid):
+        return contour_grid(dataset, values, iso, time_index=time_index, progress=progress, cancel=cancel,
+                            extra_point_data=extra_point_data, _checked=_checked)
     if isinstance(dataset, UnstructuredGrid):
-        return contour_cells(dataset, a, value, progress=progress, cancel=cancel)
+        return contour_cells(dataset, values, iso, progress=progress, cancel=cancel,
+                             extra_point_data=extra_point_data)
     if isinstance(dataset, TriangleMesh):
-        return contour_mesh(dataset, a, value, progress=progress, cancel=cancel)
-    raise DatasetError(f"isosurface: cannot contour a {type(dataset).__name__}")
+        return contour_mesh(dataset, values, iso, progress=progress, cancel=cancel,
+                            extra_point_data=extra_point_data)
+    raise DatasetError(f"{who}: cannot contour a {type(dataset).__name__}")

@@ -12,13 +12,26 @@ from typing import Callable, Mapping, Sequence
 
 import numpy as np
 
-from .contour import (HEX_FACES, check_finite_value, check_time_index, contour_cells, contour_grid, contour_mesh,
-                      paired_rows)
-from ..core.datasets import (CellType, DatasetError, ImageData, PointCloud, RectilinearGrid, StructuredGrid,
-                       TriangleMesh, UnstructuredGrid, Grid)
+from ..core.attributes import flat_cell_data, flat_point_data, point_to_cell, time_step
+from ..core.cells import CUBE_EDGES, boundary_faces, grid_triangles
+from ..core.datasets import (
+    CellType,
+    DatasetError,
+    Grid,
+    ImageData,
+    PointCloud,
+    RectilinearGrid,
+    StructuredGrid,
+    TriangleMesh,
+    UnstructuredGrid,
+)
 from ..core.progress import report
+from ..core.validate import finite_number, integer
+from ..core.validate import time_index as check_time_index
+from .contour import contour
 
 __all__ = [
+    "brick_indices",
     "extract_brick",
     "slice_axis",
     "slice_axes",
@@ -40,46 +53,71 @@ def _extent(name: str, ext, n: int, clamp: bool) -> tuple[int, int]:
     if ext is None:
         return 0, n - 1
     try:
-        lo, hi = (_integer(e) for e in ext)
+        lo, hi = (integer("extent", e) for e in ext)
     except (TypeError, ValueError):
-        raise ValueError(f"extract_brick: extent {name} must be a pair (lo, hi) of integers, got {ext!r}") from None
+        raise DatasetError(f"extract_brick: extent {name} must be a pair (lo, hi) of integers, got {ext!r}") from None
     if lo > hi:
-        raise ValueError(f"extract_brick: extent {name}=({lo}, {hi}) is inverted (lo > hi)")
+        raise DatasetError(f"extract_brick: extent {name}=({lo}, {hi}) is inverted (lo > hi)")
     if clamp:
         lo, hi = max(lo, 0), min(hi, n - 1)
         if lo > hi:
-            raise ValueError(f"extract_brick: extent {name} lies outside [0, {n - 1}]")
+            raise DatasetError(f"extract_brick: extent {name} lies outside [0, {n - 1}]")
     elif lo < 0 or hi > n - 1:
-        raise ValueError(f"extract_brick: extent {name}=({lo}, {hi}) out of range [0, {n - 1}]")
+        raise DatasetError(f"extract_brick: extent {name}=({lo}, {hi}) out of range [0, {n - 1}]")
     return lo, hi
-
-
-def _integer(v) -> int:
-    """An integral number as int (1.0 ok); TypeError / ValueError for anything else (0.5, NaN, '3', True)."""
-    if isinstance(v, (bool, np.bool_)) or isinstance(v, (str, bytes)):
-        raise TypeError(v)
-    if isinstance(v, (int, np.integer)):
-        return int(v)
-    f = float(v)
-    if not f.is_integer():
-        raise ValueError(v)
-    return int(f)
 
 
 def _strides(stride, dims) -> tuple[int, int, int]:
     """Per-axis strides, each an integer >= 1; strides beyond an axis's size act as its size (one point)."""
     try:
         s = (stride,) * 3 if np.isscalar(stride) else tuple(stride)
-        s = tuple(_integer(v) for v in s)
-    except (TypeError, ValueError):
+        s = tuple(integer("stride", v) for v in s)
+    except (TypeError, ValueError):     # DatasetError is a ValueError
         s = ()
     if len(s) != 3 or any(v < 1 for v in s):
-        raise ValueError(f"extract_brick: stride must be a positive integer or three of them, got {stride!r}")
+        raise DatasetError(f"extract_brick: stride must be a positive integer or three of them, got {stride!r}")
     return tuple(min(v, max(int(n), 1)) for v, n in zip(s, dims))
 
 
 def _take3(a: np.ndarray, idx: Sequence[np.ndarray]) -> np.ndarray:
     return np.ascontiguousarray(a[np.ix_(*idx)]) if a.ndim == 3 else a[np.ix_(*idx)]
+
+
+def brick_indices(dims, i=None, j=None, k=None, stride=1, *, clamp: bool = False
+                  ) -> tuple[list[np.ndarray], list[np.ndarray]]:
+    """The point and cell indices per axis of a brick (VOI) of a grid of ``dims`` points; see
+    :func:`extract_brick` for the rules.
+
+    Parameters
+    ----------
+    dims : (3,) ints
+        Grid points per axis.
+    i, j, k : (lo, hi) pairs of ints, optional
+        Inclusive index extents; None is the whole axis.
+    stride : int or (3,) ints
+        Keep every ``stride``-th point from the low end.
+    clamp : bool
+        Clamp out-of-range extents instead of refusing them.
+
+    Returns
+    -------
+    points : list of 3 int arrays
+        Point indices kept along x, y, z (lengths: the brick's dims).
+    cells : list of 3 int arrays
+        Source cell index along x, y, z of each output cell.
+    """
+    dims = tuple(int(d) for d in dims)
+    st = _strides(stride, dims)
+    exts = [_extent(nm, e, n, clamp) for nm, e, n in zip("ijk", (i, j, k), dims)]
+    pidx = [np.arange(lo, hi + 1, s) for (lo, hi), s in zip(exts, st)]
+    ncell = tuple(max(d - 1, 1) for d in dims)
+    cidx = []
+    for ax, p in enumerate(pidx):
+        if len(p) > 1:
+            cidx.append(p[:-1])
+        else:
+            cidx.append(np.array([min(int(p[0]), ncell[ax] - 1)]))
+    return pidx, cidx
 
 
 def extract_brick(grid: Grid, i=None, j=None, k=None, stride=1, *, clamp: bool = False) -> Grid:
@@ -92,21 +130,29 @@ def extract_brick(grid: Grid, i=None, j=None, k=None, stride=1, *, clamp: bool =
     ``a`` along an axis spans source points ``idx[a] .. idx[a+1]`` and takes the value of the first
     source cell of that span (cell ``idx[a]``); with stride 1 this is exactly the sub-block of cells
     ``i0 .. i1-1``. An axis reduced to one point keeps the cell layer ``min(i0, ncells-1)``.
-    The time axis (if any) is kept whole. Out-of-range extents raise ``ValueError`` unless
-    ``clamp=True``; inverted extents always raise.
+    The time axis (if any) is kept whole. Out-of-range extents raise ``DatasetError`` unless
+    ``clamp=True``; inverted extents always raise. The index arrays: :func:`brick_indices`.
+
+    Parameters
+    ----------
+    grid : Grid
+    i, j, k : (lo, hi) pairs of ints, optional
+        Inclusive point-index extents per axis; None is the whole axis.
+    stride : int or (3,) ints
+        Keep every ``stride``-th point.
+    clamp : bool
+        Clamp out-of-range extents to the grid instead of refusing them.
+
+    Returns
+    -------
+    Grid
+        Of the same type, dims ``(len(points_x), len(points_y), len(points_z))``.
     """
     if not isinstance(grid, Grid):
-        raise DatasetError(f"extract_brick: needs ImageData, RectilinearGrid or StructuredGrid, got {type(grid).__name__}")
+        raise DatasetError("extract_brick: needs ImageData, RectilinearGrid or StructuredGrid, "
+                           f"got {type(grid).__name__}")
+    pidx, cidx = brick_indices(grid.dims, i, j, k, stride, clamp=clamp)
     st = _strides(stride, grid.dims)
-    exts = [_extent(nm, e, n, clamp) for nm, e, n in zip("ijk", (i, j, k), grid.dims)]
-    pidx = [np.arange(lo, hi + 1, s) for (lo, hi), s in zip(exts, st)]
-    ncell = grid.cell_dims
-    cidx = []
-    for ax, p in enumerate(pidx):
-        if len(p) > 1:
-            cidx.append(p[:-1])
-        else:
-            cidx.append(np.array([min(int(p[0]), ncell[ax] - 1)]))
     pd = {nm: _take3(a, pidx) for nm, a in grid.point_data.items()}
     cd = {nm: _take3(a, cidx) for nm, a in grid.cell_data.items()}
     return _same_grid(grid, pidx, pd, cd, st, grid.times)
@@ -124,37 +170,19 @@ def _same_grid(grid, pidx, pd, cd, st=(1, 1, 1), times=None):
 # ----------------------------------------------------------------------------- slicing
 
 
-def point_to_cell(grid: Grid, a: np.ndarray) -> np.ndarray:
-    """Point attribute → cell attribute: the mean of each cell's corner values (axes of size 1 are
-    not averaged). Integer data gives float32."""
-    out = np.asarray(a)
-    if out.shape[:3] != tuple(grid.dims):
-        raise DatasetError(f"point_to_cell: expected a point attribute of shape {tuple(grid.dims)}[+ extra axes], "
-                           f"got {out.shape}")
-    if out.dtype.kind != "f":
-        out = out.astype(np.float32)
-    for ax in range(3):
-        n = grid.dims[ax]
-        if n > 1:
-            lo = np.take(out, np.arange(n - 1), axis=ax)
-            hi = np.take(out, np.arange(1, n), axis=ax)
-            out = 0.5 * (lo + hi)
-    return out.astype(np.asarray(a).dtype if np.asarray(a).dtype.kind == "f" else np.float32)
-
-
 def _index_for(spec, n: int, axis: str) -> int:
     if spec is None or (isinstance(spec, str) and spec == "middle"):
         return (n - 1) // 2
     if isinstance(spec, (bool, np.bool_)):
-        raise ValueError(f"slice: index for axis {axis!r} must be an integer or 'middle', got {spec!r}")
+        raise DatasetError(f"slice: index for axis {axis!r} must be an integer or 'middle', got {spec!r}")
     try:
         v = int(spec)
     except (TypeError, ValueError):
-        raise ValueError(f"slice: index for axis {axis!r} must be an integer or 'middle', got {spec!r}") from None
+        raise DatasetError(f"slice: index for axis {axis!r} must be an integer or 'middle', got {spec!r}") from None
     if v != spec and not isinstance(spec, str):
-        raise ValueError(f"slice: index for axis {axis!r} must be an integer, got {spec!r}")
+        raise DatasetError(f"slice: index for axis {axis!r} must be an integer, got {spec!r}")
     if not 0 <= v < n:
-        raise ValueError(f"slice: index {v} on axis {axis!r} out of range [0, {n - 1}]")
+        raise DatasetError(f"slice: index {v} on axis {axis!r} out of range [0, {n - 1}]")
     return v
 
 
@@ -170,23 +198,23 @@ def slice_axes(grid: Grid, indices: Mapping[str, int | str | None]) -> Grid:
     if not isinstance(grid, Grid):
         raise DatasetError(f"slice: needs a structured grid, got {type(grid).__name__}")
     if not isinstance(indices, Mapping):
-        raise ValueError(f"slice: indices must be a mapping axis -> index such as {{'z': 3}}, got {indices!r}")
+        raise DatasetError(f"slice: indices must be a mapping axis -> index such as {{'z': 3}}, got {indices!r}")
     if not indices:
-        raise ValueError("slice: give at least one axis")
+        raise DatasetError("slice: give at least one axis")
     ext: list = [None, None, None]
     tsel = None
     for key, spec in indices.items():
         key_l = key.lower() if isinstance(key, str) else key
         if key_l == "t":
             if grid.times is None:
-                raise ValueError("slice: the grid has no time axis")
+                raise DatasetError("slice: the grid has no time axis")
             tsel = _index_for(spec, grid.n_times, "t")
             continue
         if key_l not in _AXES:
-            raise ValueError(f"slice: unknown axis {key!r} (use x, y, z or t)")
+            raise DatasetError(f"slice: unknown axis {key!r} (use x, y, z or t)")
         ax = _AXES[key_l]
         if ext[ax] is not None:
-            raise ValueError(f"slice: axis {'xyz'[ax]!r} given twice (keys {list(indices)})")
+            raise DatasetError(f"slice: axis {'xyz'[ax]!r} given twice (keys {list(indices)})")
         c = _index_for(spec, grid.dims[ax], "xyz"[ax])
         ext[ax] = (c, c)
     out = extract_brick(grid, *ext)
@@ -194,8 +222,8 @@ def slice_axes(grid: Grid, indices: Mapping[str, int | str | None]) -> Grid:
     cd_src = dict(out.cell_data)
     times = out.times
     if tsel is not None:
-        pd = {nm: a[:, :, :, tsel] for nm, a in pd.items()}
-        cd_src = {nm: a[:, :, :, tsel] for nm, a in cd_src.items()}
+        pd = {nm: time_step(out, a, tsel) for nm, a in pd.items()}
+        cd_src = {nm: time_step(out, a, tsel) for nm, a in cd_src.items()}
         times = None
     tmp = _same_grid(out, [np.arange(d) for d in out.dims], pd, {}, times=times)
     cd = {nm: point_to_cell(tmp, a) for nm, a in pd.items()}
@@ -212,43 +240,17 @@ def slice_axis(grid: Grid, axis: str = "z", index: int | str = "middle") -> Grid
 # ----------------------------------------------------------------------------- drawable geometry
 
 
-def _flat_ids(dims) -> np.ndarray:
-    return np.arange(int(np.prod(dims))).reshape(dims, order="F")
-
-
 def grid_surface(grid: Grid, *, time_index: int | None = None) -> TriangleMesh:
     """A grid with exactly one dim == 1 (a slice, or one face of a brick) → TriangleMesh over its
     points (two triangles per quad), point attributes copied, each cell attribute copied onto its two
     triangles; time-dependent attributes take step ``time_index`` (default 0)."""
     if not isinstance(grid, Grid):
         raise DatasetError(f"grid_surface: needs a structured grid, got {type(grid).__name__}")
-    flat_axes = [a for a in range(3) if grid.dims[a] == 1]
-    if len(flat_axes) != 1:
-        raise DatasetError(f"grid_surface: needs a grid with exactly one dim of size 1, got dims {grid.dims}")
+    faces, tri_cell = grid_triangles(grid.dims)
     time_index = check_time_index(grid, time_index, "grid_surface")
-    a, b = [ax for ax in range(3) if ax != flat_axes[0]]
-    ids = _flat_ids(grid.dims).squeeze(axis=flat_axes[0])  # (na, nb)
-    q00, q10, q11, q01 = ids[:-1, :-1], ids[1:, :-1], ids[1:, 1:], ids[:-1, 1:]
-    quads = np.stack([x.reshape(-1, order="F") for x in (q00, q10, q11, q01)], axis=1)
-    faces = np.concatenate([quads[:, [0, 1, 2]], quads[:, [0, 2, 3]]], axis=0)
-    if flat_axes[0] == 1:          # in-plane axes (x, z): x × z = −y; wind so every slice faces +axis
-        faces = faces[:, ::-1]
-    nq = len(quads)
-    tri_cell = np.concatenate([np.arange(nq), np.arange(nq)])
-    order = np.argsort(tri_cell, kind="stable")
-    faces, tri_cell = faces[order], tri_cell[order]
-
-    def tsl(arr):
-        if grid.times is None:
-            return arr
-        return arr[:, :, :, 0 if time_index is None else int(time_index)]
-
-    pd = {nm: grid.flat(tsl(v)) for nm, v in grid.point_data.items()}
-    cd = {nm: grid.flat(tsl(v))[tri_cell] for nm, v in grid.cell_data.items()}
+    pd = flat_point_data(grid, time_index)
+    cd = {nm: v[tri_cell] for nm, v in flat_cell_data(grid, time_index).items()}
     return TriangleMesh(grid.points, faces, point_data=pd, cell_data=cd)
-
-
-_BOX_EDGES = [(0, 1), (2, 3), (4, 5), (6, 7), (0, 2), (1, 3), (4, 6), (5, 7), (0, 4), (1, 5), (2, 6), (3, 7)]
 
 
 def brick_outline(grid: Grid, i=None, j=None, k=None) -> UnstructuredGrid:
@@ -262,10 +264,10 @@ def brick_outline(grid: Grid, i=None, j=None, k=None) -> UnstructuredGrid:
     if not isinstance(grid, StructuredGrid):
         coords = [grid.axis_coords(a) for a in range(3)]
         pts = np.array([[coords[a][corners[c, a]] for a in range(3)] for c in range(8)])
-        return UnstructuredGrid.from_cells(pts, {"line": np.array(_BOX_EDGES)})
+        return UnstructuredGrid.from_cells(pts, {"line": CUBE_EDGES.copy()})
     pts, lines = [], []
     off = 0
-    for a, b in _BOX_EDGES:
+    for a, b in CUBE_EDGES:
         ca, cb = corners[a], corners[b]
         ax = int(np.flatnonzero(ca != cb)[0]) if np.any(ca != cb) else 0
         steps = np.arange(ca[ax], cb[ax] + 1)
@@ -276,24 +278,8 @@ def brick_outline(grid: Grid, i=None, j=None, k=None) -> UnstructuredGrid:
         if n > 1:
             lines.append(np.stack([np.arange(n - 1), np.arange(1, n)], axis=1) + off)
         off += n
-    return UnstructuredGrid.from_cells(np.concatenate(pts), {"line": np.concatenate(lines) if lines else np.zeros((0, 2))})
-
-
-# outward faces in VTK vertex order
-_TET_FACES = np.array([[0, 2, 1], [0, 1, 3], [1, 2, 3], [0, 3, 2]])
-
-
-def _unshared(keys: np.ndarray, n: int) -> np.ndarray:
-    """Rows of ``keys`` (sorted point ids of faces, (F, 3|4)) that occur exactly once."""
-    if len(keys) == 0:
-        return np.zeros(0, bool)
-    order, same = paired_rows(keys, n)
-    dup = np.zeros(len(keys), bool)
-    dup[1:] |= same
-    dup[:-1] |= same
-    out = np.empty(len(keys), bool)
-    out[order] = ~dup
-    return out
+    segs = np.concatenate(lines) if lines else np.zeros((0, 2))
+    return UnstructuredGrid.from_cells(np.concatenate(pts), {"line": segs})
 
 
 def outer_faces(ug: UnstructuredGrid) -> TriangleMesh:
@@ -303,37 +289,9 @@ def outer_faces(ug: UnstructuredGrid) -> TriangleMesh:
     compacted), each face carries its cell's attributes and ``source_cell``."""
     if not isinstance(ug, UnstructuredGrid):
         raise DatasetError(f"outer_faces: needs an UnstructuredGrid, got {type(ug).__name__}")
-    tris, owner = [], []
-    hid, hconn = ug.cells_of_type(CellType.HEXAHEDRON)
-    if len(hid):
-        q = hconn[:, HEX_FACES].reshape(-1, 4)
-        qo = np.repeat(hid, 6)
-        keep = _unshared(np.sort(q, axis=1), ug.n_points)
-        q, qo = q[keep], qo[keep]
-        tris += [q[:, [0, 1, 2]], q[:, [0, 2, 3]]]
-        owner += [qo, qo]
-    tid, tconn = ug.cells_of_type(CellType.TETRA)
-    if len(tid):
-        f = tconn[:, _TET_FACES].reshape(-1, 3)
-        fo = np.repeat(tid, 4)
-        keep = _unshared(np.sort(f, axis=1), ug.n_points)
-        tris.append(f[keep])
-        owner.append(fo[keep])
-    sid, sconn = ug.cells_of_type(CellType.TRIANGLE)
-    if len(sid):
-        tris.append(sconn)
-        owner.append(sid)
-    qid, qconn = ug.cells_of_type(CellType.QUAD)
-    if len(qid):
-        tris += [qconn[:, [0, 1, 2]], qconn[:, [0, 2, 3]]]
-        owner += [qid, qid]
-    if tris:
-        faces = np.concatenate(tris).astype(np.int64)
-        own = np.concatenate(owner).astype(np.int64)
-        order = np.argsort(own, kind="stable")
-        faces, own = faces[order], own[order]
-    else:
-        faces, own = np.zeros((0, 3), np.int64), np.zeros(0, np.int64)
+    blocks = {ct: ug.cells_of_type(ct) for ct in (CellType.HEXAHEDRON, CellType.TETRA, CellType.TRIANGLE,
+                                                   CellType.QUAD)}
+    faces, own = boundary_faces(blocks, ug.n_points)
     used, inv = np.unique(faces.reshape(-1), return_inverse=True)
     faces = inv.reshape(-1, 3)
     pd = {nm: a[used] for nm, a in ug.point_data.items()}
@@ -372,8 +330,8 @@ def cut(dataset, phi: Callable, *, value: float = 0.0, time_index: int | None = 
     if isinstance(dataset, PointCloud):
         raise DatasetError("cut: a PointCloud has no cells to cut; use probe or select_points instead")
     if not callable(phi):
-        raise ValueError(f"cut: phi must be a callable (N,3) -> (N,), e.g. implicit.Plane(0, 0, 1, 0), got {phi!r}")
-    value = check_finite_value("cut: value", value)
+        raise DatasetError(f"cut: phi must be a callable (N,3) -> (N,), e.g. implicit.Plane(0, 0, 1, 0), got {phi!r}")
+    value = finite_number("cut: value", value)
     time_index = check_time_index(dataset, time_index, "cut")
     report(progress, cancel, 0.0, "evaluating the implicit function")
     vals = evaluate_implicit(dataset, phi)
@@ -383,13 +341,7 @@ def cut(dataset, phi: Callable, *, value: float = 0.0, time_index: int | None = 
                            f"{vals.size} points; φ must be finite everywhere on the data")
     report(progress, cancel, 0.2, "contouring")
     sub = _sub(progress, 0.2, 1.0)
-    if isinstance(dataset, Grid):
-        return contour_grid(dataset, vals, value, time_index=time_index, progress=sub, cancel=cancel)
-    if isinstance(dataset, UnstructuredGrid):
-        return contour_cells(dataset, vals, value, progress=sub, cancel=cancel)
-    if isinstance(dataset, TriangleMesh):
-        return contour_mesh(dataset, vals, value, progress=sub, cancel=cancel)
-    raise DatasetError(f"cut: cannot cut a {type(dataset).__name__}")
+    return contour(dataset, vals, value, time_index=time_index, progress=sub, cancel=cancel, who="cut")
 
 
 def _sub(progress, lo, hi):

@@ -9,48 +9,22 @@ from __future__ import annotations
 import numpy as np
 
 from ..core.datasets import DatasetError
+from ..core.validate import fmt_numbers as _fmt
+from ..core.validate import point_array, positive_number, vector
 
 __all__ = ["ImplicitFunction", "Plane", "Sphere", "Cylinder", "Quadric", "Box"]
 
 
 def _pts(points) -> np.ndarray:
-    p = np.asarray(points, dtype=np.float64)
-    if p.ndim != 2 or p.shape[1] != 3:
-        raise DatasetError(f"implicit function: expected points of shape (N, 3), got {p.shape}")
-    return p
-
-
-def _fmt(v) -> str:
-    """Numbers for messages and reprs: ``(1, 0.5, 2)``, never ``np.float64(...)``."""
-    try:
-        a = np.asarray(v, dtype=np.float64).reshape(-1)
-    except (TypeError, ValueError):
-        return repr(v)
-    return "(" + ", ".join(f"{x:g}" for x in a) + ")"
-
-
-def _count(n: int) -> str:
-    return "a finite number" if n == 1 else f"{n} finite numbers"
+    return point_array("implicit function: points", points)
 
 
 def _vec(name, v, n=3) -> np.ndarray:
-    try:
-        a = np.asarray(v, dtype=np.float64).reshape(-1)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name}: expected {_count(n)}, got {v!r}") from None
-    if a.shape != (n,) or not np.isfinite(a).all():
-        raise ValueError(f"{name}: expected {_count(n)}, got {_fmt(v)}")
-    return a
+    return vector(name, v, n)
 
 
 def _radius(name, r) -> float:
-    try:
-        v = float(r)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name}: radius must be a number, got {r!r}") from None
-    if not (np.isfinite(v) and v > 0):
-        raise ValueError(f"{name}: radius must be a finite number > 0, got {r!r}")
-    return v
+    return positive_number(f"{name}: radius", r)
 
 
 class ImplicitFunction:
@@ -86,7 +60,7 @@ class Plane(ImplicitFunction):
         d = _vec("Plane offset D", (D,), 1)[0]
         scale = float(np.abs(n).max())
         if scale == 0:
-            raise ValueError("Plane: the normal (A, B, C) must not be zero")
+            raise DatasetError("Plane: the normal (A, B, C) must not be zero")
         n, d = n / scale, d / scale  # |n| computed without overflow for huge coefficients
         ln = float(np.linalg.norm(n))
         self.coeffs = np.array([A, B, C, D], np.float64)
@@ -129,7 +103,7 @@ class Cylinder(ImplicitFunction):
         a = _vec("Cylinder axis", axis)
         scale = float(np.abs(a).max())
         if scale == 0:
-            raise ValueError("Cylinder: the axis must not be zero")
+            raise DatasetError("Cylinder: the axis must not be zero")
         a = a / scale  # |a| computed without overflow for huge components
         self.axis = a / float(np.linalg.norm(a))
         self.radius = _radius("Cylinder", radius)
@@ -153,7 +127,7 @@ class Quadric(ImplicitFunction):
             coeffs = tuple(coeffs[0])
         self.coeffs = _vec("Quadric coefficients", coeffs, 10)
         if not np.any(self.coeffs[:9]):
-            raise ValueError(f"Quadric: a0..a8 are all zero, so φ is the constant {self.coeffs[9]:g} and has no "
+            raise DatasetError(f"Quadric: a0..a8 are all zero, so φ is the constant {self.coeffs[9]:g} and has no "
                              "surface φ = 0")
 
     def eval_xyz(self, x, y, z):
@@ -172,7 +146,7 @@ class Box(ImplicitFunction):
         self.min = _vec("Box min", bmin)
         self.max = _vec("Box max", bmax)
         if np.any(self.max <= self.min):
-            raise ValueError(f"Box: max {_fmt(self.max)} must exceed min {_fmt(self.min)} on every axis")
+            raise DatasetError(f"Box: max {_fmt(self.max)} must exceed min {_fmt(self.min)} on every axis")
 
     def eval_xyz(self, x, y, z):
         c = 0.5 * (self.min + self.max)

@@ -13,10 +13,21 @@ from __future__ import annotations
 
 import numpy as np
 
-from .contour import HEX_TETS, _extend, check_time_index, volume_tets
-from ..core.datasets import (Dataset, DatasetError, ImageData, PointCloud, RectilinearGrid, StructuredGrid,
-                       TriangleMesh, UnstructuredGrid, Grid)
+from ..core.attributes import cell_centers, time_step, with_attributes
+from ..core.cells import grid_cells
+from ..core.datasets import (
+    Dataset,
+    DatasetError,
+    Grid,
+    ImageData,
+    PointCloud,
+    RectilinearGrid,
+    StructuredGrid,
+    UnstructuredGrid,
+)
 from ..core.progress import report
+from ..core.tets import extend_to_centres, hex_tets, volume_tets
+from ..core.validate import time_index as check_time_index
 
 try:
     from numba import njit
@@ -29,57 +40,6 @@ _EPS = 1e-6
 
 
 # ----------------------------------------------------------------------------- helpers
-
-
-def with_attributes(ds, point_data=None, cell_data=None):
-    """A copy of ``ds`` (same geometry) with ``point_data`` / ``cell_data`` replaced (``None`` keeps)."""
-    pd = ds.point_data if point_data is None else point_data
-    cd = ds.cell_data if cell_data is None else cell_data
-    if isinstance(ds, PointCloud):
-        return ds.replace(point_data=pd)
-    if isinstance(ds, TriangleMesh):
-        return ds.replace(point_data=pd, cell_data=cd)
-    if isinstance(ds, ImageData):
-        return ds.replace(point_data=pd, cell_data=cd)
-    if isinstance(ds, RectilinearGrid):
-        return RectilinearGrid(*ds.coords, point_data=pd, cell_data=cd, times=ds.times)
-    if isinstance(ds, StructuredGrid):
-        return StructuredGrid(ds.grid_points, point_data=pd, cell_data=cd, times=ds.times)
-    if isinstance(ds, UnstructuredGrid):
-        return UnstructuredGrid(ds.points, ds.cell_types, ds.connectivity, ds.offsets, pd, cd)
-    raise DatasetError(f"cannot attach attributes to a {type(ds).__name__}")
-
-
-def cell_centers(ds) -> np.ndarray:
-    """(n_cells, 3) float64 cell centers (grids: flat, x fastest)."""
-    if isinstance(ds, Grid):
-        if isinstance(ds, StructuredGrid):
-            gp = ds.grid_points
-        else:
-            ax = [np.asarray(ds.axis_coords(a), np.float64) for a in range(3)]
-            gp = np.stack(np.meshgrid(*ax, indexing="ij"), axis=-1)
-        from .cutting import point_to_cell
-
-        c = point_to_cell(ds, gp.astype(np.float64))
-        return c.reshape(-1, 3, order="F")
-    if isinstance(ds, TriangleMesh):
-        return ds.points.astype(np.float64)[ds.faces].mean(axis=1)
-    if isinstance(ds, UnstructuredGrid):
-        out = np.zeros((ds.n_cells, 3))
-        pts = ds.points.astype(np.float64)
-        for _, ids, conn in ds.cell_blocks():
-            out[ids] = pts[conn].mean(axis=1)
-        return out
-    raise DatasetError(f"{type(ds).__name__} has no cells")
-
-
-def _time(ds, a, time_index):
-    if isinstance(ds, Grid) and ds.times is not None:
-        ti = 0 if time_index is None else int(time_index)
-        if not 0 <= ti < ds.n_times:
-            raise ValueError(f"probe: time_index {ti} out of range [0, {ds.n_times})")
-        return a[:, :, :, ti]
-    return a
 
 
 def _nan_fill(vals: np.ndarray, valid: np.ndarray) -> np.ndarray:
@@ -122,7 +82,7 @@ def _probe_rect(src, q: np.ndarray, time_index):
     dims = src.dims
     out = {}
     for nm, arr in src.point_data.items():
-        a = _time(src, arr, time_index)
+        a = time_step(src, arr, time_index)
         acc = None
         for c in range(8):
             idx, w = [], np.ones(len(q))
@@ -142,7 +102,7 @@ def _probe_rect(src, q: np.ndarray, time_index):
         out[nm] = _nan_fill(acc.astype(np.float32) if arr.dtype != np.float64 else acc, valid)
     cd = src.cell_dims
     for nm, arr in src.cell_data.items():
-        a = _time(src, arr, time_index)
+        a = time_step(src, arr, time_index)
         idx = []
         for ax in range(3):
             i0, f, _ = locs[ax]
@@ -292,21 +252,16 @@ def locate_in_tets(points: np.ndarray, tets: np.ndarray, q: np.ndarray, eps: flo
 def _source_tets(src):
     """(points, tets, parent cell) of a StructuredGrid or UnstructuredGrid source."""
     if isinstance(src, StructuredGrid):
-        nx, ny, nz = src.dims
         if min(src.dims) < 2:
             raise DatasetError(f"probe: a StructuredGrid source needs every dim ≥ 2, got {src.dims}")
-        ids = np.arange(src.n_points).reshape(src.dims, order="F")
-        c = [ids[:-1, :-1, :-1], ids[1:, :-1, :-1], ids[1:, 1:, :-1], ids[:-1, 1:, :-1],
-             ids[:-1, :-1, 1:], ids[1:, :-1, 1:], ids[1:, 1:, 1:], ids[:-1, 1:, 1:]]
-        hexes = np.stack([x.reshape(-1, order="F") for x in c], axis=1)
-        tets = hexes[:, HEX_TETS].reshape(-1, 4)
-        parent = np.repeat(np.arange(len(hexes)), 6)
+        _, hexes = grid_cells(src.dims)
+        tets, parent = hex_tets(hexes)
         return src.points, tets, parent
     tets, parent, ext = volume_tets(src)   # conforming: the interpolant stays continuous across faces
     if len(tets) == 0:
         raise DatasetError("probe: the UnstructuredGrid source has no tetra or hexahedron cells")
     if ext is not None:
-        return _extend(src.points, *ext), tets, parent, ext
+        return extend_to_centres(src.points, *ext), tets, parent, ext
     return src.points, tets, parent
 
 
@@ -318,16 +273,16 @@ def _probe_tets(src, q, time_index):
     corners = tets[tt]  # (n, 4)
     out = {}
     for nm, arr in src.point_data.items():
-        a = _time(src, arr, time_index)
+        a = time_step(src, arr, time_index)
         a = src.flat(a) if isinstance(src, Grid) else a
         if ext:
-            a = _extend(a, *ext[0])
+            a = extend_to_centres(a, *ext[0])
         v = a[corners].astype(np.float64)  # (n, 4[, C])
         r = (v * w.reshape(w.shape + (1,) * (v.ndim - 2))).sum(axis=1)
         out[nm] = _nan_fill(r.astype(np.float32) if arr.dtype != np.float64 else r, valid)
     cell = parent[tt]
     for nm, arr in src.cell_data.items():
-        a = _time(src, arr, time_index)
+        a = time_step(src, arr, time_index)
         a = src.flat(a) if isinstance(src, Grid) else a
         out.setdefault(nm, _nan_fill(a[cell], valid))
     return out, valid
@@ -349,15 +304,15 @@ def probe(source, target, *, at: str = "points", time_index: int | None = None, 
     gets the sampled values repeated over its time steps.
     """
     if at not in ("points", "cells"):
-        raise ValueError(f"probe: at must be 'points' or 'cells', got {at!r}")
+        raise DatasetError(f"probe: at must be 'points' or 'cells', got {at!r}")
     for role, ds in (("source", source), ("target", target)):
         if not isinstance(ds, Dataset):
             raise DatasetError(f"probe: the {role} must be a dataset, got {type(ds).__name__}")
     time_index = check_time_index(source, time_index, "probe")
     if not isinstance(valid_name, str) or not valid_name:
-        raise ValueError(f"probe: valid_name must be a non-empty string, got {valid_name!r}")
+        raise DatasetError(f"probe: valid_name must be a non-empty string, got {valid_name!r}")
     if valid_name in source.point_data or valid_name in source.cell_data:
-        raise ValueError(f"probe: the source already has an attribute {valid_name!r}; pass another valid_name")
+        raise DatasetError(f"probe: the source already has an attribute {valid_name!r}; pass another valid_name")
     report(progress, cancel, 0.0, "locating target points")
     if at == "points":
         q = np.asarray(target.points, np.float64)

@@ -20,11 +20,23 @@ its other vertices. Thresholds themselves must be numbers and not NaN (±inf is 
 from __future__ import annotations
 
 import numpy as np
+from scipy import ndimage
 
-from ..core.datasets import (CELL_NPOINTS, CellType, DatasetError, ImageData, PointCloud, RectilinearGrid,
-                       StructuredGrid, TriangleMesh, UnstructuredGrid, Grid)
-from .contour import check_time_index
+from ..core.attributes import cell_centers, composed_index, flat_cell_data, flat_point_data, time_step, with_attributes
+from ..core.cells import cell_components, grid_cell_offsets, grid_cells
+from ..core.datasets import (
+    CellType,
+    DatasetError,
+    Grid,
+    ImageData,
+    PointCloud,
+    RectilinearGrid,
+    TriangleMesh,
+    UnstructuredGrid,
+)
 from ..core.progress import report
+from ..core.validate import threshold, vector
+from ..core.validate import time_index as check_time_index
 
 __all__ = [
     "select_points",
@@ -39,42 +51,14 @@ __all__ = [
 # ----------------------------------------------------------------------------- helpers
 
 
-def _tsel(ds, a, time_index):
-    if isinstance(ds, Grid) and ds.times is not None:
-        ti = 0 if time_index is None else int(time_index)
-        if not 0 <= ti < ds.n_times:
-            raise ValueError(f"time_index {ti} out of range [0, {ds.n_times})")
-        return a[:, :, :, ti]
-    return a
-
-
 def _threshold(who: str, name: str, v):
-    """A threshold as float (None stays None); NaN or non-numbers raise naming the parameter."""
-    if v is None:
-        return None
-    try:
-        f = float(v)
-    except (TypeError, ValueError):
-        raise ValueError(f"{who}: {name} must be a number, got {v!r}") from None
-    if np.isnan(f):
-        raise ValueError(f"{who}: {name} is NaN; no value compares with NaN, so nothing would be selected")
-    return f
-
-
-def _point3(who: str, name: str, p) -> np.ndarray:
-    try:
-        a = np.asarray(p, dtype=np.float64).reshape(-1)
-    except (TypeError, ValueError):
-        a = np.zeros(0)
-    if a.shape != (3,) or not np.isfinite(a).all():
-        raise ValueError(f"{who}: {name} must be 3 finite numbers (x, y, z), got {p!r}")
-    return a
+    return threshold(f"{who}: {name}", v)
 
 
 def _scalar(ds, scalar, time_index):
     name = scalar or ds.default_scalar()
     kind, a = ds.attribute(name)
-    a = _tsel(ds, a, time_index)
+    a = time_step(ds, a, time_index)
     spatial = 3 if isinstance(ds, Grid) else 1
     if a.ndim != spatial:
         raise DatasetError(f"{type(ds).__name__}: attribute {name!r} has {a.shape[-1]} components; "
@@ -91,35 +75,15 @@ def _in_range(v: np.ndarray, lo, hi) -> np.ndarray:
     return m
 
 
-def _flat_point_data(ds, time_index=None) -> dict:
-    if isinstance(ds, Grid):
-        return {k: ds.flat(_tsel(ds, v, time_index)) for k, v in ds.point_data.items()}
-    return dict(ds.point_data)
-
-
-def _flat_cell_data(ds, time_index=None) -> dict:
-    if isinstance(ds, Grid):
-        return {k: ds.flat(_tsel(ds, v, time_index)) for k, v in ds.cell_data.items()}
-    return dict(ds.cell_data)
-
-
-def _composed(ds_data: dict, key: str, ids: np.ndarray) -> np.ndarray:
-    """``ids`` mapped through the input's own index map ``key`` when it has one (chained selections)."""
-    prev = ds_data.get(key)
-    if prev is not None and np.ndim(prev) == 1 and np.issubdtype(np.asarray(prev).dtype, np.integer):
-        return np.asarray(prev, np.int64)[ids]
-    return ids
-
-
 def _points_out(ds, idx: np.ndarray, time_index=None, extra: dict | None = None) -> PointCloud:
     idx = np.asarray(idx, np.int64)
     if isinstance(ds, PointCloud):
         pc = ds.subset(idx)
         return pc.replace(point_data={**pc.point_data, **(extra or {}),
-                                      "source_index": _composed(ds.point_data, "source_index", idx)})
-    pd = {k: v[idx] for k, v in _flat_point_data(ds, time_index).items()}
+                                      "source_index": composed_index(ds.point_data, "source_index", idx)})
+    pd = {k: v[idx] for k, v in flat_point_data(ds, time_index).items()}
     pd.update(extra or {})
-    pd["source_index"] = _composed(ds.point_data, "source_index", idx) if not isinstance(ds, Grid) else idx
+    pd["source_index"] = composed_index(ds.point_data, "source_index", idx) if not isinstance(ds, Grid) else idx
     return PointCloud(ds.points[idx], point_data=pd)
 
 
@@ -144,24 +108,24 @@ def select_points(dataset, scalar: str | None = None, op: str = ">=", value: flo
     v = dataset.flat(a) if isinstance(dataset, Grid) else a
     if op in (">=", "ge", "min"):
         if value is None:
-            raise ValueError("select_points: op '>=' needs value")
+            raise DatasetError("select_points: op '>=' needs value")
         m = v >= value
     elif op in ("<=", "le", "max"):
         if value is None:
-            raise ValueError("select_points: op '<=' needs value")
+            raise DatasetError("select_points: op '<=' needs value")
         m = v <= value
     elif op == "range":
         if lo is None and hi is None:
-            raise ValueError("select_points: op 'range' needs lo and/or hi")
+            raise DatasetError("select_points: op 'range' needs lo and/or hi")
         if lo is not None and hi is not None and lo > hi:
-            raise ValueError(f"select_points: empty range lo={lo} > hi={hi}")
+            raise DatasetError(f"select_points: empty range lo={lo} > hi={hi}")
         m = _in_range(v, lo, hi)
     elif op in ("approx", "~", "≈"):
         if value is None or tol is None or tol < 0:
-            raise ValueError("select_points: op 'approx' needs value and tol >= 0")
+            raise DatasetError("select_points: op 'approx' needs value and tol >= 0")
         m = np.abs(v.astype(np.float64) - value) <= tol
     else:
-        raise ValueError(f"select_points: unknown op {op!r} (use '>=', '<=', 'range', 'approx')")
+        raise DatasetError(f"select_points: unknown op {op!r} (use '>=', '<=', 'range', 'approx')")
     out = _points_out(dataset, np.flatnonzero(m), time_index)
     report(progress, cancel, 1.0, "selection done")
     return out
@@ -176,7 +140,7 @@ def select_by_gradient(grid: Grid, scalar: str | None = None, min_magnitude: flo
         raise DatasetError(f"select_by_gradient: needs ImageData or RectilinearGrid, got {type(grid).__name__}")
     min_magnitude = _threshold("select_by_gradient", "min_magnitude", min_magnitude)
     if min_magnitude is None:
-        raise ValueError("select_by_gradient: min_magnitude must be a number, got None")
+        raise DatasetError("select_by_gradient: min_magnitude must be a number, got None")
     time_index = check_time_index(grid, time_index, "select_by_gradient")
     report(progress, cancel, 0.0, "computing the gradient")
     name, kind, a = _scalar(grid, scalar, time_index)
@@ -199,43 +163,23 @@ def select_by_gradient(grid: Grid, scalar: str | None = None, min_magnitude: flo
 
 # ----------------------------------------------------------------------------- cell selection
 
-_HEX_OFF = [(0, 0, 0), (1, 0, 0), (1, 1, 0), (0, 1, 0), (0, 0, 1), (1, 0, 1), (1, 1, 1), (0, 1, 1)]
+def grid_cell_connectivity(grid: Grid, cell_ids: np.ndarray | None = None) -> tuple[str, np.ndarray]:
+    """The grid's cells as explicit cells (:func:`~splatview.algorithms.core.cells.grid_cells`).
 
+    Parameters
+    ----------
+    grid : Grid
+    cell_ids : (M,) int array, optional
+        Flat cell ids (x fastest); default every cell.
 
-def _grid_cell_kind(grid: Grid):
-    live = [a for a in range(3) if grid.dims[a] > 1]
-    if len(live) == 3:
-        return "hexahedron", [tuple(o) for o in _HEX_OFF]
-    if len(live) == 2:
-        a, b = live
-        offs = []
-        for da, db in ((0, 0), (1, 0), (1, 1), (0, 1)):
-            o = [0, 0, 0]
-            o[a], o[b] = da, db
-            offs.append(tuple(o))
-        return "quad", offs
-    if len(live) == 1:
-        o = [0, 0, 0]
-        o[live[0]] = 1
-        return "line", [(0, 0, 0), tuple(o)]
-    raise DatasetError(f"grid with dims {grid.dims} has no cells")
-
-
-def grid_cell_connectivity(grid: Grid, cell_ids: np.ndarray | None = None):
-    """(VTK type name, (M, npts) point ids) of the grid's cells ``cell_ids`` (flat, x fastest; default
-    all): hexahedra in VTK order for 3-D grids, quads for 2-D, lines for 1-D."""
-    kind, offs = _grid_cell_kind(grid)
-    cdims = grid.cell_dims
-    nx, ny, _ = grid.dims
-    if cell_ids is None:
-        cell_ids = np.arange(int(np.prod(cdims)))
-    c = np.asarray(cell_ids, np.int64)
-    i = c % cdims[0]
-    r = c // cdims[0]
-    j = r % cdims[1]
-    k = r // cdims[1]
-    conn = np.stack([(i + o[0]) + nx * ((j + o[1]) + ny * (k + o[2])) for o in offs], axis=1)
-    return kind, conn
+    Returns
+    -------
+    kind : str
+        VTK type name: ``"hexahedron"`` for 3-D grids, ``"quad"`` for 2-D, ``"line"`` for 1-D.
+    connectivity : (M, 8 | 4 | 2) int64
+        Flat point ids of each cell's corners (VTK order).
+    """
+    return grid_cells(grid.dims, cell_ids)
 
 
 def _corner_views(grid: Grid, a: np.ndarray, offs):
@@ -250,13 +194,13 @@ def _corner_views(grid: Grid, a: np.ndarray, offs):
 
 def _check_criterion(criterion):
     if criterion not in ("any", "all", "center"):
-        raise ValueError(f"select_cells: criterion must be 'any', 'all' or 'center', got {criterion!r}")
+        raise DatasetError(f"select_cells: criterion must be 'any', 'all' or 'center', got {criterion!r}")
 
 
 def _cell_mask_grid(grid, kind, a, lo, hi, criterion):
     if kind == "cell":
         return _in_range(grid.flat(a), lo, hi)
-    _, offs = _grid_cell_kind(grid)
+    _, offs = grid_cell_offsets(grid.dims)
     if criterion == "center":
         mean = None
         for v in _corner_views(grid, a, offs):
@@ -294,7 +238,7 @@ def subset_cells(ds, cell_ids: np.ndarray, extra_cell_data: dict | None = None):
     kept, ``source_cell`` added unless present in ``extra_cell_data``; composed with the input's own
     ``source_cell`` when it has one)."""
     ids = np.asarray(cell_ids, np.int64)
-    extra = {"source_cell": _composed(ds.cell_data, "source_cell", ids), **(extra_cell_data or {})}
+    extra = {"source_cell": composed_index(ds.cell_data, "source_cell", ids), **(extra_cell_data or {})}
     if isinstance(ds, TriangleMesh):
         faces = ds.faces[ids]
         used, inv = np.unique(faces.reshape(-1), return_inverse=True)
@@ -320,8 +264,8 @@ def _grid_cells_out(grid, ids, time_index, extra_cell_data=None) -> Unstructured
     kind, conn = grid_cell_connectivity(grid, ids)
     used, inv = np.unique(conn.reshape(-1), return_inverse=True)
     pts = grid.points[used]
-    pd = {k: v[used] for k, v in _flat_point_data(grid, time_index).items()}
-    cd = {k: v[ids] for k, v in _flat_cell_data(grid, time_index).items()}
+    pd = {k: v[used] for k, v in flat_point_data(grid, time_index).items()}
+    cd = {k: v[ids] for k, v in flat_cell_data(grid, time_index).items()}
     cd["source_cell"] = np.asarray(ids, np.int64)
     cd.update(extra_cell_data or {})
     return UnstructuredGrid.from_cells(pts, {kind: inv.reshape(conn.shape)}, point_data=pd, cell_data=cd)
@@ -351,9 +295,9 @@ def select_cells(dataset, scalar: str | None = None, lo: float | None = None, hi
     hi = _threshold("select_cells", "hi", hi)
     time_index = check_time_index(dataset, time_index, "select_cells")
     if lo is None and hi is None:
-        raise ValueError("select_cells: give lo and/or hi")
+        raise DatasetError("select_cells: give lo and/or hi")
     if lo is not None and hi is not None and lo > hi:
-        raise ValueError(f"select_cells: empty range lo={lo} > hi={hi}")
+        raise DatasetError(f"select_cells: empty range lo={lo} > hi={hi}")
     if isinstance(dataset, PointCloud):
         raise DatasetError("select_cells: a PointCloud has no cells; use select_points")
     report(progress, cancel, 0.0, "testing cells")
@@ -372,46 +316,11 @@ def select_cells(dataset, scalar: str | None = None, lo: float | None = None, hi
 
 # ----------------------------------------------------------------------------- connected components
 
-_CELL_EDGES = {
-    CellType.LINE: [(0, 1)],
-    CellType.TRIANGLE: [(0, 1), (1, 2), (2, 0)],
-    CellType.QUAD: [(0, 1), (1, 2), (2, 3), (3, 0)],
-    CellType.TETRA: [(0, 1), (1, 2), (2, 0), (0, 3), (1, 3), (2, 3)],
-    CellType.HEXAHEDRON: [(0, 1), (1, 2), (2, 3), (3, 0), (4, 5), (5, 6), (6, 7), (7, 4),
-                          (0, 4), (1, 5), (2, 6), (3, 7)],
-}
-_CELL_FACES = {
-    CellType.TETRA: [(0, 1, 2), (0, 1, 3), (1, 2, 3), (0, 2, 3)],
-    CellType.HEXAHEDRON: [(0, 1, 2, 3), (4, 5, 6, 7), (0, 1, 5, 4), (1, 2, 6, 5), (2, 3, 7, 6), (3, 0, 4, 7)],
-}
-_DIM = {CellType.VERTEX: 0, CellType.LINE: 1, CellType.TRIANGLE: 2, CellType.QUAD: 2,
-        CellType.TETRA: 3, CellType.HEXAHEDRON: 3}
-
-
-def _cell_keys(ds, connectivity: str):
-    """(cell index (E,), key row (E, 4) int64 padded with -1): the shared entities of each cell."""
-    cells_out, keys_out = [], []
+def _cell_blocks(ds):
+    """(cell type, ids, connectivity) of the cells of a TriangleMesh or UnstructuredGrid."""
     if isinstance(ds, TriangleMesh):
-        blocks = [(CellType.TRIANGLE, np.arange(ds.n_faces), ds.faces)]
-    else:
-        blocks = [(int(ds.cell_types[ids[0]]), ids, conn) for _, ids, conn in ds.cell_blocks()]
-    for ct, ids, conn in blocks:
-        conn = conn.astype(np.int64)
-        d = _DIM[ct]
-        if connectivity == "vertex" or d <= 1 or (connectivity == "edge" and d < 1):
-            ents = [(q,) for q in range(CELL_NPOINTS[ct])]
-        elif connectivity == "edge" or d == 2:
-            ents = _CELL_EDGES[ct]
-        else:
-            ents = _CELL_FACES[ct]
-        for e in ents:
-            k = np.full((len(ids), 4), -1, np.int64)
-            k[:, :len(e)] = np.sort(conn[:, list(e)], axis=1)
-            keys_out.append(k)
-            cells_out.append(ids)
-    if not keys_out:
-        return np.zeros(0, np.int64), np.zeros((0, 4), np.int64)
-    return np.concatenate(cells_out), np.concatenate(keys_out)
+        return [(CellType.TRIANGLE, np.arange(ds.n_faces), ds.faces)]
+    return [(int(ds.cell_types[ids[0]]), ids, conn) for _, ids, conn in ds.cell_blocks()]
 
 
 def _relabel_by_size(labels: np.ndarray, n: int):
@@ -443,15 +352,16 @@ def connected_components(dataset, connectivity="vertex", mode: str = "all", *, m
     cells (images: the others set to background).
     """
     if mode not in ("all", "largest", "min_size", "seed"):
-        raise ValueError(f"connected_components: unknown mode {mode!r} (use all, largest, min_size, seed)")
+        raise DatasetError(f"connected_components: unknown mode {mode!r} (use all, largest, min_size, seed)")
     if mode == "min_size":
         ok = isinstance(min_size, (int, np.integer)) and not isinstance(min_size, (bool, np.bool_))
         if not ok or min_size < 1:
-            raise ValueError(f"connected_components: mode 'min_size' needs an integer min_size >= 1, got {min_size!r}")
+            raise DatasetError("connected_components: mode 'min_size' needs an integer min_size >= 1, "
+                               f"got {min_size!r}")
     if mode == "seed":
         if seed_point is None:
-            raise ValueError("connected_components: mode 'seed' needs seed_point")
-        seed_point = _point3("connected_components", "seed_point", seed_point)
+            raise DatasetError("connected_components: mode 'seed' needs seed_point")
+        seed_point = vector("connected_components: seed_point", seed_point)
     report(progress, cancel, 0.0, "labelling components")
     if isinstance(dataset, ImageData):
         return _image_components(dataset, connectivity, mode, min_size, seed_point, mask)
@@ -459,37 +369,19 @@ def connected_components(dataset, connectivity="vertex", mode: str = "all", *, m
         raise DatasetError(f"connected_components: needs an UnstructuredGrid, TriangleMesh or ImageData + mask, "
                            f"got {type(dataset).__name__}")
     if connectivity not in ("vertex", "edge", "face"):
-        raise ValueError(f"connected_components: connectivity must be vertex, edge or face, got {connectivity!r}")
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import connected_components as cc
-
+        raise DatasetError(f"connected_components: connectivity must be vertex, edge or face, got {connectivity!r}")
     m = dataset.n_cells
-    cid, keys = _cell_keys(dataset, connectivity)
-    if len(keys):
-        _, kid = np.unique(keys, axis=0, return_inverse=True)
-        kid = kid.reshape(-1)
-        nk = int(kid.max()) + 1
-    else:
-        kid, nk = np.zeros(0, np.int64), 0
-    g = coo_matrix((np.ones(len(cid), np.int8), (cid, m + kid)), shape=(m + nk, m + nk)).tocsr()
     report(progress, cancel, 0.5, "connected components")
-    _, lab = cc(g, directed=False)
-    lab = lab[:m]
-    _, lab = np.unique(lab, return_inverse=True)
-    lab = lab.reshape(-1)
+    lab = cell_components(m, _cell_blocks(dataset), connectivity)
     ncomp = int(lab.max()) + 1 if m else 0
     labels, sizes = _relabel_by_size(lab, ncomp) if m else (np.zeros(0, np.int32), np.zeros(0, np.int64))
     if mode == "all":
-        from .probe import with_attributes
-
         return with_attributes(dataset, cell_data={**dataset.cell_data, "component": labels})
     if mode == "largest":
         keep = labels == 0
     elif mode == "min_size":
         keep = sizes[labels] >= min_size
     else:
-        from .probe import cell_centers
-
         if m == 0:
             raise DatasetError("connected_components: no cells to seed from")
         c = cell_centers(dataset)
@@ -499,20 +391,18 @@ def connected_components(dataset, connectivity="vertex", mode: str = "all", *, m
 
 
 def _image_components(img, connectivity, mode, min_size, seed_point, mask):
-    from scipy import ndimage
-
     if mask is None:
-        raise ValueError("connected_components: an ImageData needs mask= (boolean grid array or attribute name)")
+        raise DatasetError("connected_components: an ImageData needs mask= (boolean grid array or attribute name)")
     if isinstance(mask, str):
         kind, a = img.attribute(mask)
         if kind != "point":
             raise DatasetError(f"connected_components: mask {mask!r} must be a point attribute")
-        mask = _tsel(img, a, None) != 0
+        mask = time_step(img, a, None) != 0
     mask = np.asarray(mask, bool)
     if mask.shape != tuple(img.dims):
         raise DatasetError(f"connected_components: mask shape {mask.shape} != dims {img.dims}")
     if connectivity not in _IMG_CONN:
-        raise ValueError(f"connected_components: image connectivity must be 6, 18, 26 (or face, edge, vertex), "
+        raise DatasetError(f"connected_components: image connectivity must be 6, 18, 26 (or face, edge, vertex), "
                          f"got {connectivity!r}")
     st = ndimage.generate_binary_structure(3, _IMG_CONN[connectivity])
     lab, n = ndimage.label(mask, structure=st)

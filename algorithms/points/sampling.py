@@ -20,34 +20,21 @@ procedural generators in ``assets/``.
 """
 from __future__ import annotations
 
-import numbers
 from typing import Callable
 
 import numpy as np
 
 from ..core.datasets import DatasetError, PointCloud, TriangleMesh
 from ..core.progress import CancelToken, ProgressFn, report
+from ..core.validate import MAX_COUNT, count
 
-__all__ = ["sample_surface", "add_noise_and_outliers", "rejection_sample", "check_count", "check_fractions",
+__all__ = ["sample_surface", "sample_triangles", "add_noise_and_outliers", "rejection_sample", "check_fractions",
            "random_unit_vectors", "MAX_SAMPLES", "OUTLIER_MARGIN"]
 
-MAX_SAMPLES = 10**8
+MAX_SAMPLES = MAX_COUNT
 #: outliers are drawn in the bounding box enlarged by this fraction of its diagonal on every side
 OUTLIER_MARGIN = 0.1
 _CHUNK = 1 << 22
-
-
-def check_count(n, name: str = "n") -> int:
-    """``n`` as an int in [1, MAX_SAMPLES]; a :class:`DatasetError` otherwise."""
-    if isinstance(n, bool) or not isinstance(n, numbers.Integral):
-        if isinstance(n, float) and n.is_integer():
-            n = int(n)
-        else:
-            raise DatasetError(f"{name}: expected an integer number of points, got {n!r}")
-    n = int(n)
-    if n < 1 or n > MAX_SAMPLES:
-        raise DatasetError(f"{name}: number of points must be in [1, {MAX_SAMPLES}], got {n}")
-    return n
 
 
 def check_fractions(noise, outliers) -> tuple[float, float]:
@@ -103,7 +90,8 @@ def rejection_sample(rng: np.random.Generator, n: int, propose: Callable[[int], 
 
 
 def add_noise_and_outliers(rng: np.random.Generator, positions: np.ndarray, normals: np.ndarray,
-                           noise: float, outliers: float, bounds: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+                           noise: float, outliers: float,
+                           bounds: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Offset each point along its normal by N(0, (noise * diag)^2) and replace ``round(outliers * n)``
     randomly chosen points by points uniform in ``bounds`` (2,3) enlarged by ``OUTLIER_MARGIN * diag``
     on every side, with random unit normals. ``diag`` is the diagonal of ``bounds``.
@@ -152,7 +140,8 @@ def _face_weights(mesh: TriangleMesh, areas: np.ndarray, density) -> np.ndarray:
         try:
             w = np.asarray(density, dtype=np.float64)
         except (TypeError, ValueError):
-            raise DatasetError(f"density: expected a callable or a per-face array, got {type(density).__name__}") from None
+            raise DatasetError("density: expected a callable or a per-face array, "
+                               f"got {type(density).__name__}") from None
         what = "density"
     if w.ndim == 0:
         w = np.full(len(areas), float(w))
@@ -181,6 +170,62 @@ def _cast_like(vals: np.ndarray, like: np.ndarray) -> np.ndarray:
     return vals.astype(like.dtype)
 
 
+def sample_triangles(points: np.ndarray, faces: np.ndarray, n: int, rng: np.random.Generator, *,
+                     weights: np.ndarray | None = None, progress: ProgressFn | None = None,
+                     cancel: CancelToken | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Draw ``n`` points on triangles: a face with probability proportional to its weight, a point
+    uniformly inside it (square-root trick).
+
+    Parameters
+    ----------
+    points : (N, 3) array
+        Vertex positions.
+    faces : (M, 3) int array
+        Triangles.
+    n : int
+        Number of samples.
+    rng : numpy.random.Generator
+    weights : (M,) float array, optional
+        Face weights >= 0 with a positive sum (default: the face areas).
+
+    Returns
+    -------
+    positions : (n, 3) float64
+    face_index : (n,) int64
+        The face each sample lies on (an index map into ``faces``).
+    bary : (n, 3) float64
+        Barycentric coordinates of each sample in its face.
+    """
+    v = np.asarray(points, np.float64)
+    f = np.asarray(faces)
+    if weights is None:
+        weights = 0.5 * np.linalg.norm(np.cross(v[f[:, 1]] - v[f[:, 0]], v[f[:, 2]] - v[f[:, 0]]), axis=1)
+    w = np.asarray(weights, np.float64)
+    cdf = np.cumsum(w)
+    cdf /= cdf[-1]
+    pos = np.empty((n, 3), np.float64)
+    fidx = np.empty(n, np.int64)
+    bary = np.empty((n, 3), np.float64)
+    for start in range(0, n, _CHUNK):
+        report(progress, cancel, start / n, "sampling surface")
+        m = min(_CHUNK, n - start)
+        fi = np.searchsorted(cdf, rng.random(m), side="right")
+        fi = np.minimum(fi, len(cdf) - 1)
+        # guard against float round-off picking a zero-weight face at a cdf plateau
+        zero = w[fi] <= 0
+        if zero.any():
+            nz = np.flatnonzero(w > 0)
+            fi[zero] = nz[np.searchsorted(nz, fi[zero]).clip(max=len(nz) - 1)]
+        s = np.sqrt(rng.random(m))
+        r2 = rng.random(m)
+        b = np.stack([1.0 - s, s * (1.0 - r2), s * r2], axis=1)
+        tri = v[f[fi]]  # (m,3,3)
+        pos[start:start + m] = np.einsum("mk,mkd->md", b, tri)
+        fidx[start:start + m] = fi
+        bary[start:start + m] = b
+    return pos, fidx, bary
+
+
 def sample_surface(mesh: TriangleMesh, n: int, seed=0, *, noise: float = 0.0, outliers: float = 0.0,
                    density=None, progress: ProgressFn | None = None,
                    cancel: CancelToken | None = None) -> PointCloud:
@@ -206,7 +251,7 @@ def sample_surface(mesh: TriangleMesh, n: int, seed=0, *, noise: float = 0.0, ou
     """
     if not isinstance(mesh, TriangleMesh):
         raise DatasetError(f"sample_surface: expected a TriangleMesh, got {type(mesh).__name__}")
-    n = check_count(n)
+    n = count(n)
     noise, outliers = check_fractions(noise, outliers)
     areas = mesh.face_areas()
     if mesh.n_faces == 0 or not np.isfinite(areas).all() or areas.sum() <= 0:
@@ -218,32 +263,9 @@ def sample_surface(mesh: TriangleMesh, n: int, seed=0, *, noise: float = 0.0, ou
         raise DatasetError("density: the weighted area is zero (all weights zero on faces with area)")
     rng = _rng(seed)
 
-    v = mesh.points.astype(np.float64)
     f = mesh.faces
     fn = mesh.face_normals(normalize=True)
-    cdf = np.cumsum(w)
-    cdf /= cdf[-1]
-
-    pos = np.empty((n, 3), np.float64)
-    fidx = np.empty(n, np.int64)
-    bary = np.empty((n, 3), np.float64)
-    for start in range(0, n, _CHUNK):
-        report(progress, cancel, start / n, "sampling surface")
-        m = min(_CHUNK, n - start)
-        fi = np.searchsorted(cdf, rng.random(m), side="right")
-        fi = np.minimum(fi, len(cdf) - 1)
-        # guard against float round-off picking a zero-weight face at a cdf plateau
-        zero = w[fi] <= 0
-        if zero.any():
-            nz = np.flatnonzero(w > 0)
-            fi[zero] = nz[np.searchsorted(nz, fi[zero]).clip(max=len(nz) - 1)]
-        s = np.sqrt(rng.random(m))
-        r2 = rng.random(m)
-        b = np.stack([1.0 - s, s * (1.0 - r2), s * r2], axis=1)
-        tri = v[f[fi]]  # (m,3,3)
-        pos[start:start + m] = np.einsum("mk,mkd->md", b, tri)
-        fidx[start:start + m] = fi
-        bary[start:start + m] = b
+    pos, fidx, bary = sample_triangles(mesh.points, f, n, rng, weights=w, progress=progress, cancel=cancel)
     nrm = fn[fidx]
 
     pd: dict[str, np.ndarray] = {}

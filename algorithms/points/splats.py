@@ -11,8 +11,10 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial import cKDTree
 
+from ..core.cells import face_edges
 from ..core.datasets import DatasetError, PointCloud, TriangleMesh
 from ..core.progress import CancelToken, ProgressFn, report
+from ..core.validate import integer, point_array, positive_number, vector
 
 __all__ = ["knn_radii", "pca_normals", "normals_and_radii", "splat_attributes", "mesh_vertex_radii"]
 
@@ -24,30 +26,14 @@ def _chunk(k: int) -> int:
 
 
 def _check_points(points) -> np.ndarray:
-    p = np.asarray(points, dtype=np.float64)
-    if p.ndim != 2 or p.shape[1] != 3:
-        raise DatasetError(f"points: expected shape (N, 3), got {p.shape}")
-    if p.size and not np.isfinite(p).all():
-        raise DatasetError("points: non-finite coordinate")
-    return p
+    return point_array("points", points, finite=True)
 
 
 def _check_k(k, n: int) -> int:
-    if isinstance(k, (bool, np.bool_)) or not isinstance(k, (int, np.integer)) or k < 1:
-        raise ValueError(f"k must be an integer >= 1, got {k!r}")
+    k = integer("k", k, lo=1)
     if k > 256:
-        raise ValueError(f"k = {k} is too large (at most 256 neighbours)")
+        raise DatasetError(f"k = {k} is too large (at most 256 neighbours)")
     return int(min(k, max(n - 1, 1)))
-
-
-def _positive(name: str, v) -> float:
-    try:
-        f = float(v)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a positive number, got {v!r}") from None
-    if not (np.isfinite(f) and f > 0):
-        raise ValueError(f"{name} must be a positive number, got {v!r}")
-    return f
 
 
 def knn_radii(points, k: int = 8, scale: float = 1.0, *, tree: cKDTree | None = None,
@@ -59,7 +45,7 @@ def knn_radii(points, k: int = 8, scale: float = 1.0, *, tree: cKDTree | None = 
     """
     p = _check_points(points)
     n = len(p)
-    scale = _positive("knn_radii: scale", scale)
+    scale = positive_number("knn_radii: scale", scale)
     if n == 0:
         return np.zeros(0, np.float32)
     if n == 1:
@@ -90,9 +76,7 @@ def pca_normals(points, k: int = 10, *, viewpoint=None, tree: cKDTree | None = N
         raise DatasetError(f"pca_normals: need at least 3 points, got {n}")
     k = max(_check_k(k, n), min(3, n - 1))
     if viewpoint is not None:
-        vp = np.asarray(viewpoint, dtype=np.float64) if np.ndim(viewpoint) == 1 else np.zeros(0)
-        if vp.shape != (3,) or not np.isfinite(vp).all():
-            raise ValueError(f"pca_normals: viewpoint must be 3 finite numbers, got {viewpoint!r}")
+        viewpoint = vector("pca_normals: viewpoint", viewpoint)
     tree = tree or cKDTree(p)
     normals = np.empty((n, 3), np.float32)
     step = _chunk(k)
@@ -150,10 +134,10 @@ def mesh_vertex_radii(mesh: TriangleMesh, factor: float = 0.65) -> np.ndarray:
     well-shaped mesh's vertices cover every triangle, while overhanging the silhouette far less than
     radii from the k-th neighbour.
     """
-    factor = _positive("mesh_vertex_radii: factor", factor)
+    factor = positive_number("mesh_vertex_radii: factor", factor)
     f = mesh.faces
     v = mesh.points.astype(np.float64)
-    e = np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]])
+    e = face_edges(f)
     length = np.linalg.norm(v[e[:, 0]] - v[e[:, 1]], axis=1)
     out = np.zeros(len(v))
     np.maximum.at(out, e[:, 0], length)

@@ -22,7 +22,7 @@ def test_tables_cover_all_cases():
     tri, ntri = mc_tables()
     assert ntri[0] == 0 and ntri[255] == 0
     assert (ntri[1:255] > 0).all() and ntri.max() <= 5
-    from splatview.algorithms.extract.contour import _EDGES
+    from splatview.algorithms.core.cells import CUBE_EDGES as _EDGES
 
     for case in range(1, 255):
         above = [(case >> c) & 1 for c in range(8)]

@@ -110,7 +110,7 @@ def _hex_ball(renumber: bool, n=9):
 def test_hex_contours_are_closed_whatever_the_numbering(renumber):
     """Hexes numbered independently cut shared faces along different diagonals under the 0-6 split;
     the contour must still be closed and manifold, oriented outward, with the right area."""
-    from splatview.algorithms.extract.contour import hex_split_conforms
+    from splatview.algorithms.core.tets import hex_split_conforms
     ug = _hex_ball(renumber)
     _, hexes = ug.cells_of_type(12)
     assert hex_split_conforms(np.asarray(hexes, np.int64)) is (not renumber)

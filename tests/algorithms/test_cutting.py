@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from splatview.algorithms.extract.contour import HEX_TETS
+from splatview.algorithms.core.tets import HEX_TETS
 from splatview.algorithms.extract.cutting import (brick_outline, cut, extract_brick, grid_surface, outer_faces, point_to_cell,
                                 slice_axes, slice_axis)
 from splatview.algorithms.core.datasets import (ImageData, PointCloud, RectilinearGrid, StructuredGrid, TriangleMesh,

@@ -73,7 +73,7 @@ def test_point_to_cell_wrong_shape():
     (lambda: implicit.Sphere((0, 0, 0), float("inf")), "radius must be a finite number > 0, got inf"),
     (lambda: implicit.Sphere((0, 0, 0), "a"), "radius must be a number"),
     (lambda: implicit.Cylinder((0, 0, 0), (0, 0, 1), float("inf")), "radius must be a finite number > 0"),
-    (lambda: implicit.Plane(1, 0, 0, float("inf")), "Plane offset D: expected a finite number"),
+    (lambda: implicit.Plane(1, 0, 0, float("inf")), "Plane offset D must be a finite number"),
     (lambda: implicit.Plane("a", 0, 0), r"Plane normal \(A, B, C\)"),
     (lambda: implicit.Quadric(*[0] * 10), "a0..a8 are all zero"),
     (lambda: implicit.Quadric(*([0] * 9 + [1])), "constant 1"),
@@ -230,7 +230,7 @@ def test_sample_bad_seed(seed):
 
 def test_splat_parameters_checked():
     p = np.random.default_rng(0).random((6, 3))
-    with pytest.raises(ValueError, match="scale must be a positive number, got 'a'"):
+    with pytest.raises(ValueError, match="scale must be a number > 0, got 'a'"):
         splats.knn_radii(p, scale="a")
     with pytest.raises(ValueError, match="k must be an integer >= 1, got True"):
         splats.knn_radii(p, k=True)
@@ -240,7 +240,7 @@ def test_splat_parameters_checked():
         splats.pca_normals(p, viewpoint=(0, 0))
     with pytest.raises(ValueError, match="viewpoint must be 3 finite numbers"):
         splats.pca_normals(p, viewpoint=(np.nan, 0, 0))
-    with pytest.raises(ValueError, match="factor must be a positive number"):
+    with pytest.raises(ValueError, match="factor must be a finite number > 0"):
         splats.mesh_vertex_radii(TRI, -1)
 
 
