@@ -15,10 +15,10 @@ void main() {
     vec3 v = u_ortho ? vec3(0.0, 0.0, 1.0) : normalize(-v_eye);
 #if defined(UNLIT)
     f_color = vec4(v_color.rgb, 1.0);
-#elif SHADING == 1
+#elif SHADING == SHADING_GOURAUD
     f_color = vec4(v_color.rgb, 1.0);
 #else
-#if SHADING == 0
+#if SHADING == SHADING_FLAT
     vec3 n = normalize(cross(dFdx(v_eye), dFdy(v_eye)));
 #else
     vec3 n = safe_normal(v_normal, v);

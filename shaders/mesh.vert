@@ -1,4 +1,5 @@
-// mesh.vert — triangle meshes; SHADING is 0 flat, 1 Gouraud (lit per vertex), 2 Phong.
+// mesh.vert — triangle meshes; SHADING is SHADING_FLAT, SHADING_GOURAUD (lit per vertex) or SHADING_PHONG
+// (splatview.shaders.Shading).
 #include "common.glsl"
 #include "colormap.glsl"
 #include "lighting.glsl"
@@ -18,7 +19,7 @@ void main() {
     v_eye = e.xyz;
     v_normal = mat3(u_view) * a_normal;
     vec4 c = base_color(a_color, a_scalar);
-#if SHADING == 1 && !defined(UNLIT)
+#if SHADING == SHADING_GOURAUD && !defined(UNLIT)
     vec3 v = u_ortho ? vec3(0.0, 0.0, 1.0) : normalize(-e.xyz);
     vec3 n = safe_normal(v_normal, v);
     if (dot(n, v) < 0.0) n = -n;
