@@ -1,5 +1,4 @@
 """Render tests run headless (EGL on Mesa llvmpipe, OSMesa as fallback) at fixed sizes and seeds."""
-import numpy as np
 import pytest
 
 

@@ -1,11 +1,14 @@
 """Grids and line cells in the renderer: a brick's boundary surface colored by its scalar, volume
-slices through a 3D texture, and unstructured line cells drawn where they project."""
+slices through a 3D texture, unstructured line cells drawn where they project, curves and single points
+of sliced grids, grids with only cell attributes, and time steps."""
 import numpy as np
+from render_helpers import BLACK, background_mask, colormap_ends, has_color, render, shot
 
-from splatview.algorithms.core.datasets import ImageData, UnstructuredGrid
+from splatview.algorithms.core.datasets import ImageData, RectilinearGrid, UnstructuredGrid
 from splatview.app.camera import Camera
+from splatview.app.scene import Layer
 
-from render_helpers import render
+BG = BLACK
 
 S = 128
 
@@ -54,3 +57,57 @@ def test_line_cells_draw_on_their_projection():
     assert on[e0 - 1:e0 + 2, S // 2].any() and on[e1 - 2:e1 + 1, S // 2].any()
     assert not on[e0 + 4:e1 - 4, e0 + 4:e1 - 4].any()
     assert not on[:e0 - 4].any() and not on[e1 + 4:].any()
+
+
+def test_curve_and_point_grids_render(renderer):
+    """A curve through two slice axes (dims n×1×1, what the Cutting panel's "Extract curve" makes) is
+    drawn as a colored polyline; a single-point grid as one point. Both used to raise in grid_surface
+    and blank the whole frame."""
+    from splatview.algorithms.extract.cutting import slice_axes
+    from splatview.assets.phantom import head_phantom
+    curve = slice_axes(head_phantom(16), {"x": 8, "y": 8})
+    assert sorted(curve.dims) == [1, 1, 16]
+    img = shot(renderer, curve)
+    assert (~background_mask(img, BG)).sum() > 10
+    one = ImageData((1, 1, 1), point_data={"s": np.array([2.0])})
+    img = shot(renderer, one, point_size=4.0)
+    assert 0 < (~background_mask(img, BG)).sum() <= 64
+
+
+def test_imagedata_without_point_data_uses_surface(renderer):
+    """An ImageData with only a cell attribute (or none) has nothing to put in a 3D texture: it is drawn
+    as its boundary surface, colored by the cell scalar, instead of failing the frame."""
+    c = np.zeros((3, 3, 3))
+    c[0] = 1.0
+    grid = ImageData((4, 4, 4), cell_data={"c": c})
+    img = shot(renderer, grid, scalar="c")
+    lo, hi = colormap_ends()
+    assert has_color(img, lo) and has_color(img, hi)
+    bare = ImageData((4, 4, 4))
+    assert (~background_mask(shot(renderer, bare), BG)).sum() > 100
+
+
+def test_grid_surface_shows_cell_scalar(renderer):
+    """The surface style of a RectilinearGrid colors by a cell attribute (it used to drop cell data and
+    fall back to the palette color)."""
+    c = np.zeros((2, 2, 2))
+    c[1] = 1.0
+    g = RectilinearGrid([0, 1, 3], [0, 1, 2], [0, 1, 2], cell_data={"c": c})
+    img = shot(renderer, Layer("g", g, volume_style="surface"), scalar="c")
+    lo, hi = colormap_ends()
+    assert has_color(img, lo) and has_color(img, hi)
+
+
+def test_time_step_of_a_grid_is_drawn():
+    """An ImageData with a time axis whose scalar is 0 at step 0 and 1 at step 1: with the gray colormap
+    over [0, 1], unlit, the drawn surface is black at time 0 and white at time 1."""
+    from splatview.app.api import render_image as _ri
+    im = ImageData((4, 4, 4), origin=(-1, -1, -1), spacing=(2 / 3,) * 3,
+                   point_data={"f": np.stack([np.zeros((4, 4, 4)), np.ones((4, 4, 4))], axis=3)}, times=[0.0, 1.0])
+    cam = Camera(position=(0, 0, 5), target=(0, 0, 0), up=(0, 1, 0))
+    vals = []
+    for t in (0, 1):
+        img = _ri(Layer("v", im, time_index=t), camera=cam, size=(64, 64), lighting=False, colormap="gray",
+                  scalar_range=(0.0, 1.0), background=(0.5, 0.0, 0.0), legend=False)
+        vals.append(img[32, 32].astype(int))
+    assert vals[0].max() <= 2 and vals[1].min() >= 253, vals

@@ -9,14 +9,13 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from render_helpers import background_mask, render
 
 from splatview.algorithms.core.datasets import PointCloud, TriangleMesh
 from splatview.app.camera import Camera
 from splatview.app.imagecompare import compare_to_golden
 from splatview.app.scene import Layer, RenderSettings
 from splatview.assets.surfaces import sphere_cloud, torus_cloud, torus_mesh
-
-from render_helpers import background_mask, render
 
 GOLDEN = Path(__file__).parent / "golden"
 S = 256

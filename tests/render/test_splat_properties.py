@@ -2,12 +2,12 @@
 sphere impostors, agreement with the mesh, and object pixels where the projection says."""
 import numpy as np
 import pytest
+from render_helpers import BLACK, background_mask, disk_mask, render, shot
 
-from splatview.algorithms.core.datasets import PointCloud, TriangleMesh
+from splatview.algorithms.core.datasets import PointCloud
 from splatview.app.camera import Camera
+from splatview.app.scene import Layer
 from splatview.assets.surfaces import sphere_cloud, sphere_mesh
-
-from render_helpers import background_mask, disk_mask, render
 
 BG = (1.0, 1.0, 1.0)
 S = 256
@@ -182,7 +182,8 @@ def test_bunny_gaussian_splats_agree_with_phong_mesh(renderer, shared_data, reco
 
 def test_disc_depth_is_true_ray_disc_hit(renderer):
     """One large tilted disc: the depth buffer unprojects to points on the disc's plane (perspective)."""
-    n = np.array([0.3, 0.2, 1.0]); n /= np.linalg.norm(n)
+    n = np.array([0.3, 0.2, 1.0])
+    n /= np.linalg.norm(n)
     cloud = PointCloud([[0.0, 0.0, 0.0]], normals=[n], radii=[1.0])
     f = render(renderer, cloud, front_camera(4.0, 40.0), (128, 128), mode="disc", px_clamp=(0, 1e4))
     d = f.depth()
@@ -277,3 +278,17 @@ def test_auto_primitive_uses_sprites_far_and_quads_close(renderer):
     assert renderer.last_primitive[layer.uid] == "quads"
     render(renderer, [layer], make_camera((0, 0, 3.0), [layer], (S, S)), (S, S), mode="disc")
     assert renderer.last_primitive[layer.uid] == "quads"            # the default
+
+
+@pytest.mark.parametrize("mode", ["disc", "gaussian"])
+def test_sphere_layer_in_surfel_mode_is_drawn(renderer, mode):
+    """A cloud with radii flagged as spheres (the Render panel's global sphere mode sets the flag) but
+    shown in a surfel mode by its own layer mode gets real normals: it used to get zero normals and
+    vanish."""
+    from splatview.algorithms.core.datasets import PointCloud
+    p = np.random.default_rng(0).random((300, 3))
+    ds = PointCloud(p, radii=np.full(300, 0.03))
+    a = shot(renderer, Layer("a", ds, mode=mode, as_spheres=True), lighting=True)
+    b = shot(renderer, Layer("b", ds, mode=mode), lighting=True)
+    assert (~background_mask(a, BLACK)).sum() > 100
+    assert np.abs(a.astype(int) - b.astype(int)).max() <= 2
