@@ -14,7 +14,7 @@ from typing import Callable
 
 import numpy as np
 
-from ..core.datasets import Dataset, DatasetError
+from ..core.datasets import Dataset, DatasetError, ImageData, PointCloud, RectilinearGrid, StructuredGrid, TriangleMesh
 from ._atomic import atomic_write  # noqa: F401
 from ._util import MAX_ALLOC_BYTES, check_alloc, held_warnings  # noqa: F401
 
@@ -112,7 +112,6 @@ _KIND_NAMES = {"points": "a point cloud", "surface": "a triangle mesh", "cells":
 
 def kind_of(ds) -> str:
     """The ``check_output`` kind of a dataset."""
-    from ..core.datasets import ImageData, PointCloud, RectilinearGrid, StructuredGrid, TriangleMesh
     for cls, k in ((PointCloud, "points"), (TriangleMesh, "surface"), (ImageData, "image"),
                    (RectilinearGrid, "rectilinear"), (StructuredGrid, "structured")):
         if isinstance(ds, cls):

@@ -6,6 +6,8 @@ import os
 import tempfile
 from pathlib import Path
 
+from ..core.datasets import DatasetError
+
 
 def _target_mode(path: Path) -> int:
     """The existing target's permission bits, else 0666 minus the process umask."""
@@ -23,13 +25,11 @@ def atomic_write(path, mode: str = "wb"):
     path = Path(path)
     folder = path.parent if str(path.parent) else Path(".")
     if not folder.exists():
-        from ..core.datasets import DatasetError
         raise DatasetError(f"{path}: folder {folder} does not exist")
     try:
         # a short name: ".<target>.XXXX.tmp" could exceed the 255-byte name limit for a long target name
         fd, tmp = tempfile.mkstemp(prefix=f".{path.name[:40]}.", suffix=".tmp", dir=folder)
     except OSError as exc:
-        from ..core.datasets import DatasetError
         raise DatasetError(f"{path}: cannot write in folder {folder} ({exc.strerror or exc})") from None
     try:
         with os.fdopen(fd, mode, **({} if "b" in mode else {"encoding": "utf-8", "newline": "\n"})) as f:
@@ -41,7 +41,6 @@ def atomic_write(path, mode: str = "wb"):
     except OSError as exc:                     # disk full, quota, file size limit: name the target
         with contextlib.suppress(OSError):
             os.unlink(tmp)
-        from ..core.datasets import DatasetError
         raise DatasetError(f"{path}: write failed ({exc.strerror or exc}); the target was left as it was") from None
     except BaseException:
         with contextlib.suppress(OSError):

@@ -6,7 +6,17 @@ import contextvars
 import re
 import warnings
 
-from ..core.datasets import DatasetError
+from ..core.datasets import (
+    CELL_NAMES,
+    CellType,
+    DatasetError,
+    Grid,
+    ImageData,
+    PointCloud,
+    RectilinearGrid,
+    TriangleMesh,
+    UnstructuredGrid,
+)
 
 MAX_ALLOC_BYTES = 8 * 1024**3  # never allocate more than this for one array from a header's claim
 
@@ -50,7 +60,6 @@ def check_alloc(path, what: str, count: int, itemsize: int, available: int | Non
 
 
 def _grid_formats(ds) -> str:
-    from ..core.datasets import ImageData, RectilinearGrid
     if isinstance(ds, ImageData):
         return ".vti, .nrrd, .nii or .mhd"
     if isinstance(ds, RectilinearGrid):
@@ -64,8 +73,6 @@ def points_or_surface(path, ds, fmt: str, *, faces: bool = True):
     as is; an UnstructuredGrid without cells as a PointCloud, one of only triangle cells as a
     TriangleMesh (``faces=True``); structured grids and other cells are refused, naming formats
     that keep them."""
-    from ..core.datasets import (CELL_NAMES, CellType, Grid, PointCloud, TriangleMesh, UnstructuredGrid)
-
     if isinstance(ds, (PointCloud, TriangleMesh)):
         return ds
     if isinstance(ds, Grid):
