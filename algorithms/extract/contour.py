@@ -91,7 +91,16 @@ def _face_cycles() -> list[list[int]]:
 
 @lru_cache(maxsize=1)
 def mc_tables() -> tuple[np.ndarray, np.ndarray]:
-    """``(tri_table (256, 16) int8 of edge ids, -1 padded; n_tri (256,) int8)``."""
+    """The marching-cubes case table (built once, cached).
+
+    Returns
+    -------
+    tri_table : (256, 16) int8
+        Per case (bit ``c`` set: cube corner ``c`` above), up to 5 triangles as cube-edge ids
+        (:data:`~splatview.algorithms.core.cells.CUBE_EDGES`), -1 padded.
+    n_tri : (256,) int8
+        Triangles per case.
+    """
     return _build_tables()
 
 
@@ -397,12 +406,31 @@ def _byte_masks(nx: int, nw: int):
     return mk(nx - 1), mk(nx)
 
 
-def marching_cubes(values: np.ndarray, iso: float, progress=None, cancel=None):
-    """Contour a grid scalar ``values[i, j, k]`` (shape (nx, ny, nz)) at ``iso`` in index space.
+def marching_cubes(values: np.ndarray, iso: float, progress=None, cancel=None
+                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Contour a grid scalar at ``iso`` in index space (the array-level half of :func:`contour_grid`).
 
-    Returns ``(faces (M,3) int32, p0 (V,) int64, p1 (V,) int64, t (V,) float32, cells (M,) int64,
-    axis (V,) int8)``: vertex q lies on the edge from flat point ``p0[q]`` to ``p1[q]`` (x fastest) at
-    fraction ``t[q]``; ``cells`` is the flat (x fastest) index of the cell each triangle came from.
+    Parameters
+    ----------
+    values : (nx, ny, nz) real array
+        The scalar, ``values[i, j, k]`` with i along x (Fortran order is fastest).
+    iso : float
+        The contour value (finite).
+    progress, cancel
+        Progress callback and cancel token.
+
+    Returns
+    -------
+    faces : (M, 3) int32
+        Triangles over the contour vertices, normals towards increasing value.
+    p0, p1 : (V,) int64
+        Vertex ``q`` lies on the grid edge from flat point ``p0[q]`` to ``p1[q]`` (x fastest) ...
+    t : (V,) float32
+        ... at fraction ``t[q]``.
+    cells : (M,) int64
+        Flat (x fastest) index of the cell each triangle came from.
+    axis : (V,) int8
+        Axis (0, 1, 2) of each vertex's edge.
     """
     if njit is None:  # pragma: no cover
         raise RuntimeError("marching_cubes needs numba")
@@ -532,11 +560,32 @@ def _grid_positions(grid: Grid, p0, p1, t, axis) -> np.ndarray:
 
 def contour_grid(grid: Grid, values: np.ndarray, iso: float = 0.0, *, time_index: int | None = None,
                  progress=None, cancel=None, extra_point_data: dict | None = None,
-                 _checked: bool = False) -> TriangleMesh:
-    """Marching cubes on any structured grid (ImageData, RectilinearGrid, StructuredGrid) with the
-    scalar ``values`` (grid-shaped, (nx, ny, nz)); every point attribute is interpolated onto the
-    contour vertices, every cell attribute copied onto the triangles cut from its cell.
-    ``extra_point_data`` adds flat (n,) or (n, C) arrays to resample (e.g. the implicit function)."""
+                 _checked: bool = False) -> TriangleMesh | UnstructuredGrid:
+    """Marching cubes on any structured grid (ImageData, RectilinearGrid, StructuredGrid); a 2-D grid
+    gives contour lines (marching triangles over its cells split in two).
+
+    Parameters
+    ----------
+    grid : Grid
+        At least two dims > 1.
+    values : (nx, ny, nz) array
+        The contoured scalar (finite).
+    iso : float
+        The contour value.
+    time_index : int, optional
+        Time step of time-dependent attributes to resample (default 0).
+    progress, cancel
+        Progress callback and cancel token.
+    extra_point_data : mapping name -> (N,) or (N, C) array, optional
+        More flat per-point arrays to resample (e.g. the implicit function).
+
+    Returns
+    -------
+    TriangleMesh or UnstructuredGrid
+        3-D grids: a TriangleMesh; 2-D grids: line cells. Every point attribute is interpolated onto the
+        contour vertices, every cell attribute copied from the cell each element was cut from, and
+        ``source_cell`` (M,) int64 is that cell's flat (x fastest) id.
+    """
     vals = np.asarray(values)
     if vals.shape != tuple(grid.dims):
         raise DatasetError(f"contour: expected values of shape {grid.dims}, got {vals.shape}")
@@ -663,9 +712,32 @@ def _tet_case_table():
 _TET_CASES = _tet_case_table()
 
 
-def marching_tetrahedra(points: np.ndarray, tets: np.ndarray, values: np.ndarray, iso: float = 0.0):
-    """Contour linear tetrahedra. Returns ``(faces (M,3), p0, p1, t, tet_of_face (M,))``; triangles are
-    oriented with the normal towards increasing value."""
+def marching_tetrahedra(points: np.ndarray, tets: np.ndarray, values: np.ndarray, iso: float = 0.0
+                        ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Contour linear tetrahedra (the array-level half of :func:`contour_cells`).
+
+    Parameters
+    ----------
+    points : (N, 3) array
+        Point positions (to orient the triangles).
+    tets : (T, 4) int array
+        Tetrahedra.
+    values : (N,) array
+        The contoured scalar.
+    iso : float
+        The contour value.
+
+    Returns
+    -------
+    faces : (M, 3) int32
+        Triangles over the contour vertices, normals towards increasing value.
+    p0, p1 : (V,) int64
+        Vertex ``q`` lies on the edge from point ``p0[q]`` to ``p1[q]`` ...
+    t : (V,) float64
+        ... at fraction ``t[q]``.
+    tet : (M,) int64
+        The tet each triangle was cut from (an index map into ``tets``).
+    """
     tets = np.asarray(tets, np.int64)
     values = np.asarray(values)
     if tets.ndim != 2 or tets.shape[1] != 4:
@@ -705,8 +777,30 @@ def marching_tetrahedra(points: np.ndarray, tets: np.ndarray, values: np.ndarray
     return faces, p0, p1, t, src
 
 
-def marching_triangles(tris: np.ndarray, values: np.ndarray, iso: float = 0.0):
-    """Contour linear triangles into segments. Returns ``(segments (M,2), p0, p1, t, tri_of_segment)``."""
+def marching_triangles(tris: np.ndarray, values: np.ndarray, iso: float = 0.0
+                       ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Contour linear triangles into segments (the array-level half of :func:`contour_mesh`).
+
+    Parameters
+    ----------
+    tris : (T, 3) int array
+        Triangles.
+    values : (N,) array
+        The contoured scalar.
+    iso : float
+        The contour value.
+
+    Returns
+    -------
+    segments : (M, 2) int32
+        Segments over the contour vertices, grouped by triangle.
+    p0, p1 : (V,) int64
+        Vertex ``q`` lies on the edge from point ``p0[q]`` to ``p1[q]`` ...
+    t : (V,) float64
+        ... at fraction ``t[q]``.
+    tri : (M,) int64
+        The triangle each segment was cut from (an index map into ``tris``).
+    """
     tris = np.asarray(tris, np.int64)
     values = np.asarray(values)
     if tris.ndim != 2 or tris.shape[1] != 3:
@@ -736,10 +830,29 @@ def marching_triangles(tris: np.ndarray, values: np.ndarray, iso: float = 0.0):
 
 
 def contour_cells(ug: UnstructuredGrid, values: np.ndarray, iso: float = 0.0, *, progress=None, cancel=None,
-                  extra_point_data: dict | None = None):
-    """Contour an UnstructuredGrid: its tetra/hexahedron cells by marching tetrahedra (→ TriangleMesh);
-    when it has no volume cells, its triangle/quad cells by marching triangles (→ UnstructuredGrid of
-    lines). Point attributes are interpolated, cell attributes copied from the source cell."""
+                  extra_point_data: dict | None = None) -> TriangleMesh | UnstructuredGrid:
+    """Contour an UnstructuredGrid: its tetra/hexahedron cells by marching tetrahedra (hexahedra split
+    conformingly, :func:`~splatview.algorithms.core.tets.volume_tets`); when it has no volume cells, its
+    triangle/quad cells by marching triangles.
+
+    Parameters
+    ----------
+    ug : UnstructuredGrid
+    values : (N,) array
+        The contoured scalar (finite).
+    iso : float
+        The contour value.
+    progress, cancel
+        Progress callback and cancel token.
+    extra_point_data : mapping name -> (N,) or (N, C) array, optional
+        More per-point arrays to resample.
+
+    Returns
+    -------
+    TriangleMesh or UnstructuredGrid
+        A TriangleMesh from volume cells, else an UnstructuredGrid of line cells; point attributes
+        interpolated, cell attributes copied from the source cell, ``source_cell`` (M,) int64.
+    """
     values = np.asarray(values).reshape(-1)
     if len(values) != ug.n_points:
         raise DatasetError(f"contour: expected {ug.n_points} values, got {len(values)}")
@@ -795,9 +908,19 @@ def _lines_from_triangles(points, tris, parent, values, iso, point_data, cell_da
 
 
 def contour_kind(ds) -> str | None:
-    """What contouring ``ds`` (an iso-value or an implicit cut) yields: ``"surface"`` (a TriangleMesh, from
-    3-D grids and tetra/hexahedron cells), ``"lines"`` (line cells, from 2-D grids, meshes and
-    triangle/quad cells) or None when it has nothing to contour (point clouds, lines, vertices, 1-D grids)."""
+    """What contouring ``ds`` (an iso-value or an implicit cut) yields.
+
+    Parameters
+    ----------
+    ds : Dataset
+
+    Returns
+    -------
+    str or None
+        ``"surface"`` (a TriangleMesh, from 3-D grids and tetra/hexahedron cells), ``"lines"`` (line cells,
+        from 2-D grids, meshes and triangle/quad cells) or None when it has nothing to contour (point
+        clouds, lines, vertices, 1-D grids).
+    """
     if isinstance(ds, Grid):
         n = sum(d > 1 for d in ds.dims)
         return "surface" if n == 3 else "lines" if n == 2 else None
@@ -812,7 +935,26 @@ def contour_kind(ds) -> str | None:
 
 def contour_mesh(mesh: TriangleMesh, values: np.ndarray, iso: float = 0.0, *, progress=None, cancel=None,
                  extra_point_data: dict | None = None) -> UnstructuredGrid:
-    """Marching triangles on a TriangleMesh → UnstructuredGrid of line cells (polyline curves)."""
+    """Marching triangles on a TriangleMesh: contour curves.
+
+    Parameters
+    ----------
+    mesh : TriangleMesh
+    values : (N,) array
+        The contoured scalar (finite).
+    iso : float
+        The contour value.
+    progress, cancel
+        Progress callback and cancel token.
+    extra_point_data : mapping name -> (N,) or (N, C) array, optional
+        More per-point arrays to resample.
+
+    Returns
+    -------
+    UnstructuredGrid
+        Line cells; point attributes interpolated, cell attributes copied from the cut triangle,
+        ``source_cell`` (M,) int64.
+    """
     values = np.asarray(values).reshape(-1)
     if len(values) != mesh.n_points:
         raise DatasetError(f"contour: expected {mesh.n_points} values, got {len(values)}")
@@ -825,11 +967,29 @@ def contour_mesh(mesh: TriangleMesh, values: np.ndarray, iso: float = 0.0, *, pr
     return out
 
 
-def isosurface(dataset, scalar: str | None = None, value: float = 0.0, *, time_index: int | None = None,
-               progress=None, cancel=None):
-    """Contour the point scalar ``scalar`` (default: the dataset's only scalar) at ``value``:
-    grids → TriangleMesh (marching cubes), UnstructuredGrid volume cells → TriangleMesh (marching
-    tetrahedra), TriangleMesh → UnstructuredGrid of lines (marching triangles)."""
+def isosurface(dataset: Dataset, scalar: str | None = None, value: float = 0.0, *, time_index: int | None = None,
+               progress=None, cancel=None) -> TriangleMesh | UnstructuredGrid:
+    """Contour a point scalar at ``value``: grids → TriangleMesh (marching cubes; 2-D grids → lines),
+    UnstructuredGrid volume cells → TriangleMesh (marching tetrahedra), TriangleMesh → UnstructuredGrid
+    of lines (marching triangles).
+
+    Parameters
+    ----------
+    dataset : Grid, UnstructuredGrid or TriangleMesh
+    scalar : str, optional
+        A 1-component point attribute; default the dataset's only scalar.
+    value : float
+        The iso value (finite).
+    time_index : int, optional
+        Time step of a time-dependent grid (default 0).
+    progress, cancel
+        Progress callback and cancel token.
+
+    Returns
+    -------
+    TriangleMesh or UnstructuredGrid
+        See :func:`contour`.
+    """
     value = finite_number("isosurface: value", value)
     time_index = check_time_index(dataset, time_index, "isosurface")
     name = scalar or dataset.default_scalar()

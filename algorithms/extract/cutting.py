@@ -16,6 +16,7 @@ from ..core.attributes import flat_cell_data, flat_point_data, point_to_cell, ti
 from ..core.cells import CUBE_EDGES, boundary_faces, grid_triangles
 from ..core.datasets import (
     CellType,
+    Dataset,
     DatasetError,
     Grid,
     ImageData,
@@ -25,7 +26,7 @@ from ..core.datasets import (
     TriangleMesh,
     UnstructuredGrid,
 )
-from ..core.progress import report
+from ..core.progress import Stepper, report
 from ..core.validate import finite_number, integer
 from ..core.validate import time_index as check_time_index
 from .contour import contour
@@ -194,6 +195,18 @@ def slice_axes(grid: Grid, indices: Mapping[str, int | str | None]) -> Grid:
     Point attributes are copied. Cell attributes of the result are made from its point attributes
     (point → cell averaging, same names); a source cell attribute whose name is not a point
     attribute keeps the source cell layer next to the slice (index ``min(c, ncells-1)``).
+
+    Parameters
+    ----------
+    grid : Grid
+    indices : mapping axis -> index
+        Keys ``'x'``, ``'y'``, ``'z'`` (or ``'i'``, ``'j'``, ``'k'``, 0, 1, 2) and ``'t'``; values a point
+        (time step) index or ``'middle'``.
+
+    Returns
+    -------
+    Grid
+        Of the same type; every fixed spatial axis has dim 1.
     """
     if not isinstance(grid, Grid):
         raise DatasetError(f"slice: needs a structured grid, got {type(grid).__name__}")
@@ -233,7 +246,20 @@ def slice_axes(grid: Grid, indices: Mapping[str, int | str | None]) -> Grid:
 
 
 def slice_axis(grid: Grid, axis: str = "z", index: int | str = "middle") -> Grid:
-    """One axis slice (see :func:`slice_axes`); ``index='middle'`` takes ``(n-1)//2``."""
+    """One axis slice (see :func:`slice_axes`).
+
+    Parameters
+    ----------
+    grid : Grid
+    axis : str
+        ``'x'``, ``'y'``, ``'z'`` or ``'t'``.
+    index : int or 'middle'
+        ``'middle'`` takes ``(n - 1) // 2``.
+
+    Returns
+    -------
+    Grid
+    """
     return slice_axes(grid, {axis: index})
 
 
@@ -241,9 +267,22 @@ def slice_axis(grid: Grid, axis: str = "z", index: int | str = "middle") -> Grid
 
 
 def grid_surface(grid: Grid, *, time_index: int | None = None) -> TriangleMesh:
-    """A grid with exactly one dim == 1 (a slice, or one face of a brick) → TriangleMesh over its
-    points (two triangles per quad), point attributes copied, each cell attribute copied onto its two
-    triangles; time-dependent attributes take step ``time_index`` (default 0)."""
+    """A grid with exactly one dim == 1 (a slice, or one face of a brick) as a TriangleMesh over its
+    points (two triangles per cell, :func:`~splatview.algorithms.core.cells.grid_triangles`).
+
+    Parameters
+    ----------
+    grid : Grid
+        Exactly one dim of size 1.
+    time_index : int, optional
+        Time step of time-dependent attributes (default 0).
+
+    Returns
+    -------
+    TriangleMesh
+        ``n_points`` = the grid's; point attributes copied (flat, x fastest), each cell attribute copied
+        onto the cell's two triangles (2Q faces for Q cells).
+    """
     if not isinstance(grid, Grid):
         raise DatasetError(f"grid_surface: needs a structured grid, got {type(grid).__name__}")
     faces, tri_cell = grid_triangles(grid.dims)
@@ -256,7 +295,19 @@ def grid_surface(grid: Grid, *, time_index: int | None = None) -> TriangleMesh:
 def brick_outline(grid: Grid, i=None, j=None, k=None) -> UnstructuredGrid:
     """The wireframe of a grid's index extent (default: the whole grid): the 12 box edges as line
     cells (ImageData / RectilinearGrid: 8 corner points, 12 segments; StructuredGrid: each edge is
-    the polyline through the grid points along it)."""
+    the polyline through the grid points along it).
+
+    Parameters
+    ----------
+    grid : Grid
+    i, j, k : (lo, hi) pairs of ints, optional
+        Inclusive index extents; None is the whole axis.
+
+    Returns
+    -------
+    UnstructuredGrid
+        Line cells, no attributes.
+    """
     if not isinstance(grid, Grid):
         raise DatasetError(f"brick_outline: needs a structured grid, got {type(grid).__name__}")
     exts = [_extent(nm, e, n, False) for nm, e, n in zip("ijk", (i, j, k), grid.dims)]
@@ -286,7 +337,18 @@ def outer_faces(ug: UnstructuredGrid) -> TriangleMesh:
     """The boundary of the volume cells of ``ug``: faces of hexahedra / tetrahedra used by exactly one
     cell, as a TriangleMesh (quads split in two), outward oriented for positively oriented cells;
     triangle and quad cells are boundary by themselves. Point attributes are copied (points are
-    compacted), each face carries its cell's attributes and ``source_cell``."""
+    compacted), each face carries its cell's attributes and ``source_cell``. The array-level half:
+    :func:`~splatview.algorithms.core.cells.boundary_faces`.
+
+    Parameters
+    ----------
+    ug : UnstructuredGrid
+
+    Returns
+    -------
+    TriangleMesh
+        The boundary triangles; cell data ``source_cell`` (F,) int64.
+    """
     if not isinstance(ug, UnstructuredGrid):
         raise DatasetError(f"outer_faces: needs an UnstructuredGrid, got {type(ug).__name__}")
     blocks = {ct: ug.cells_of_type(ct) for ct in (CellType.HEXAHEDRON, CellType.TETRA, CellType.TRIANGLE,
@@ -304,8 +366,20 @@ def outer_faces(ug: UnstructuredGrid) -> TriangleMesh:
 
 
 def evaluate_implicit(dataset, phi: Callable) -> np.ndarray:
-    """φ on the points of ``dataset``: grid-shaped (nx, ny, nz) for grids, flat (N,) otherwise.
-    ImageData / RectilinearGrid are evaluated from their axis vectors when φ supports it."""
+    """φ on the points of ``dataset``; ImageData / RectilinearGrid are evaluated from their axis vectors
+    when φ supports it (:meth:`ImplicitFunction.on_axes`).
+
+    Parameters
+    ----------
+    dataset : Dataset
+    phi : callable (N, 3) -> (N,)
+        The implicit function.
+
+    Returns
+    -------
+    numpy.ndarray
+        float64, grid-shaped (nx, ny, nz) for grids, flat (N,) otherwise.
+    """
     if isinstance(dataset, (ImageData, RectilinearGrid)) and hasattr(phi, "on_axes"):
         return phi.on_axes(*(dataset.axis_coords(a) for a in range(3)))
     vals = np.asarray(phi(np.asarray(dataset.points, np.float64)), np.float64).reshape(-1)
@@ -316,7 +390,8 @@ def evaluate_implicit(dataset, phi: Callable) -> np.ndarray:
     return vals
 
 
-def cut(dataset, phi: Callable, *, value: float = 0.0, time_index: int | None = None, progress=None, cancel=None):
+def cut(dataset: Dataset, phi: Callable, *, value: float = 0.0, time_index: int | None = None, progress=None,
+        cancel=None) -> TriangleMesh | UnstructuredGrid:
     """Cut ``dataset`` with the implicit function ``phi`` (any callable (N,3) → (N,)): evaluate φ on
     the source points and contour φ = ``value``, resampling every source point attribute onto the
     cut by linear interpolation along the crossed edges (cell attributes: copied from the cut cell,
@@ -326,6 +401,26 @@ def cut(dataset, phi: Callable, *, value: float = 0.0, time_index: int | None = 
     * UnstructuredGrid with tetra / hexahedra → TriangleMesh (marching tetrahedra; hexes in 6 tets)
     * UnstructuredGrid with only triangles / quads, TriangleMesh → UnstructuredGrid of line cells
       (marching triangles)
+
+    The array-level halves: ``phi(points)`` and :func:`~.contour.marching_cubes`,
+    :func:`~.contour.marching_tetrahedra`, :func:`~.contour.marching_triangles`.
+
+    Parameters
+    ----------
+    dataset : Grid, UnstructuredGrid or TriangleMesh
+    phi : callable (N, 3) -> (N,)
+        The implicit function, e.g. :class:`~.implicit.Plane`; finite on every point.
+    value : float
+        Cut at φ = ``value``.
+    time_index : int, optional
+        Time step of a time-dependent grid's attributes (default 0).
+    progress, cancel
+        Progress callback and cancel token.
+
+    Returns
+    -------
+    TriangleMesh or UnstructuredGrid
+        See :func:`~.contour.contour`; the resampled attributes include every source point attribute.
     """
     if isinstance(dataset, PointCloud):
         raise DatasetError("cut: a PointCloud has no cells to cut; use probe or select_points instead")
@@ -340,11 +435,5 @@ def cut(dataset, phi: Callable, *, value: float = 0.0, time_index: int | None = 
         raise DatasetError(f"cut: the implicit function {phi!r} is NaN or infinite at {int(bad.sum())} of "
                            f"{vals.size} points; φ must be finite everywhere on the data")
     report(progress, cancel, 0.2, "contouring")
-    sub = _sub(progress, 0.2, 1.0)
+    sub = Stepper(progress, cancel, 0.2, 1.0)
     return contour(dataset, vals, value, time_index=time_index, progress=sub, cancel=cancel, who="cut")
-
-
-def _sub(progress, lo, hi):
-    if progress is None:
-        return None
-    return lambda f, msg="": progress(lo + (hi - lo) * f, msg)

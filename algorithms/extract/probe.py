@@ -34,7 +34,7 @@ try:
 except ImportError:  # pragma: no cover
     njit = None
 
-__all__ = ["probe", "cell_centers", "with_attributes", "locate_in_tets"]
+__all__ = ["probe", "cell_centers", "with_attributes", "locate_in_tets", "locate_on_axes"]
 
 _EPS = 1e-6
 
@@ -73,12 +73,44 @@ def _axis_locate(coords: np.ndarray, x: np.ndarray, uniform: tuple | None):
     return i0, np.clip(f, 0.0, 1.0), valid
 
 
-def _probe_rect(src, q: np.ndarray, time_index):
+def locate_on_axes(axes, q: np.ndarray, *, origin=None, spacing=None
+                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Locate query points in a rectilinear grid: the cell each lies in and its trilinear fractions
+    (the array-level half of probing ImageData and RectilinearGrid sources).
+
+    Parameters
+    ----------
+    axes : three 1-D arrays
+        Increasing coordinates along x, y, z (lengths nx, ny, nz).
+    q : (n, 3) array
+        Query points.
+    origin, spacing : (3,) arrays, optional
+        For a uniform grid: located arithmetically instead of by search (same result).
+
+    Returns
+    -------
+    i0 : (n, 3) int64
+        Lower point index of the containing cell per axis (0 on axes of one point).
+    frac : (n, 3) float64
+        Fraction in [0, 1] along each axis from ``i0`` to ``i0 + 1``.
+    valid : (n,) bool
+        Inside the grid (within a relative tolerance of 1e-6 of its extent).
+    """
+    q = np.asarray(q, np.float64)
     locs = []
     for a in range(3):
-        uni = (float(src.origin[a]), float(src.spacing[a])) if isinstance(src, ImageData) else None
-        locs.append(_axis_locate(np.asarray(src.axis_coords(a), np.float64), q[:, a], uni))
-    valid = locs[0][2] & locs[1][2] & locs[2][2]
+        uni = None if origin is None else (float(origin[a]), float(spacing[a]))
+        locs.append(_axis_locate(np.asarray(axes[a], np.float64), q[:, a], uni))
+    return (np.stack([lc[0] for lc in locs], axis=1), np.stack([lc[1] for lc in locs], axis=1),
+            locs[0][2] & locs[1][2] & locs[2][2])
+
+
+def _probe_rect(src, q: np.ndarray, time_index):
+    uniform = isinstance(src, ImageData)
+    i0s, fracs, valid = locate_on_axes([src.axis_coords(a) for a in range(3)], q,
+                                       origin=src.origin if uniform else None,
+                                       spacing=src.spacing if uniform else None)
+    locs = [(i0s[:, a], fracs[:, a]) for a in range(3)]
     dims = src.dims
     out = {}
     for nm, arr in src.point_data.items():
@@ -87,7 +119,7 @@ def _probe_rect(src, q: np.ndarray, time_index):
         for c in range(8):
             idx, w = [], np.ones(len(q))
             for ax in range(3):
-                i0, f, _ = locs[ax]
+                i0, f = locs[ax]
                 hi = (c >> ax) & 1
                 if dims[ax] == 1:
                     if hi:
@@ -105,7 +137,7 @@ def _probe_rect(src, q: np.ndarray, time_index):
         a = time_step(src, arr, time_index)
         idx = []
         for ax in range(3):
-            i0, f, _ = locs[ax]
+            i0, f = locs[ax]
             ci = np.where(f >= 1.0, i0 + 1, i0) if dims[ax] > 1 else i0
             idx.append(np.clip(ci, 0, cd[ax] - 1))
         out.setdefault(nm, _nan_fill(a[idx[0], idx[1], idx[2]], valid))
@@ -189,8 +221,29 @@ if njit is not None:
                 tet_out[p] = -1
 
 
-def locate_in_tets(points: np.ndarray, tets: np.ndarray, q: np.ndarray, eps: float = 1e-7):
-    """For each query point: the containing tet (or -1) and its 4 barycentric weights."""
+def locate_in_tets(points: np.ndarray, tets: np.ndarray, q: np.ndarray, eps: float = 1e-7
+                   ) -> tuple[np.ndarray, np.ndarray]:
+    """Locate query points in tetrahedra (the array-level half of probing StructuredGrid and
+    UnstructuredGrid sources), with a uniform bin grid over the tets' bounding boxes.
+
+    Parameters
+    ----------
+    points : (N, 3) array
+        Tet corner positions.
+    tets : (T, 4) int array
+        Tetrahedra.
+    q : (n, 3) array
+        Query points.
+    eps : float
+        Barycentric tolerance: a point at most ``eps`` outside its nearest tet still counts as inside.
+
+    Returns
+    -------
+    tet : (n,) int64
+        The containing tet per query point, -1 outside every tet.
+    weights : (n, 4) float64
+        Its barycentric weights (interpolate a point array ``a`` as ``(a[tets[tet]] * weights).sum(1)``).
+    """
     pts = np.asarray(points, np.float64)
     tets = np.asarray(tets, np.int64)
     q = np.ascontiguousarray(q, np.float64)
@@ -291,8 +344,8 @@ def _probe_tets(src, q, time_index):
 # ----------------------------------------------------------------------------- entry point
 
 
-def probe(source, target, *, at: str = "points", time_index: int | None = None, progress=None, cancel=None,
-          valid_name: str = "valid"):
+def probe(source: Dataset, target: Dataset, *, at: str = "points", time_index: int | None = None, progress=None,
+          cancel=None, valid_name: str = "valid") -> Dataset:
     """Resample every attribute of ``source`` at the points (``at='points'``: linear interpolation)
     or the cell centers (``at='cells'``: the interpolated value at the center, constant over the
     cell) of ``target``. Returns ``target`` with the new attributes (a source attribute replaces a
@@ -302,6 +355,25 @@ def probe(source, target, *, at: str = "points", time_index: int | None = None, 
     hexahedron cells (barycentric in tets). Targets: any dataset (``at='cells'`` needs cells).
     Time-dependent sources are sampled at ``time_index`` (default 0); a time-dependent grid target
     gets the sampled values repeated over its time steps.
+
+    Parameters
+    ----------
+    source : ImageData, RectilinearGrid, StructuredGrid or UnstructuredGrid
+    target : Dataset
+    at : {'points', 'cells'}
+        Sample at the target's points or at its cell centres.
+    time_index : int, optional
+        Time step of a time-dependent source (default 0).
+    progress, cancel
+        Progress callback and cancel token.
+    valid_name : str
+        Name of the inside/outside attribute.
+
+    Returns
+    -------
+    Dataset
+        ``target`` (same type and geometry) with every source attribute (float, NaN outside) and
+        ``valid_name`` (uint8, 1 inside) as point (``at='points'``) or cell attributes.
     """
     if at not in ("points", "cells"):
         raise DatasetError(f"probe: at must be 'points' or 'cells', got {at!r}")

@@ -26,6 +26,7 @@ from ..core.attributes import cell_centers, composed_index, flat_cell_data, flat
 from ..core.cells import cell_components, grid_cell_offsets, grid_cells
 from ..core.datasets import (
     CellType,
+    Dataset,
     DatasetError,
     Grid,
     ImageData,
@@ -39,8 +40,11 @@ from ..core.validate import threshold, vector
 from ..core.validate import time_index as check_time_index
 
 __all__ = [
+    "point_mask",
     "select_points",
+    "gradient_magnitude",
     "select_by_gradient",
+    "cell_mask",
     "select_cells",
     "grid_cell_connectivity",
     "subset_cells",
@@ -90,12 +94,76 @@ def _points_out(ds, idx: np.ndarray, time_index=None, extra: dict | None = None)
 # ----------------------------------------------------------------------------- point selection
 
 
+def point_mask(values: np.ndarray, op: str = ">=", value: float | None = None, *, lo: float | None = None,
+               hi: float | None = None, tol: float | None = None) -> np.ndarray:
+    """Which values satisfy a criterion (the array-level half of :func:`select_points`); NaN satisfies
+    none.
+
+    Parameters
+    ----------
+    values : (N,) array
+    op : {'>=', '<=', 'range', 'approx'}
+        ``v >= value``, ``v <= value``, ``lo <= v <= hi`` (either bound may be None) or
+        ``|v - value| <= tol``.
+    value, lo, hi, tol : float, optional
+        The thresholds ``op`` needs (numbers, not NaN).
+
+    Returns
+    -------
+    (N,) bool
+    """
+    v = np.asarray(values)
+    value = _threshold("select_points", "value", value)
+    lo = _threshold("select_points", "lo", lo)
+    hi = _threshold("select_points", "hi", hi)
+    tol = _threshold("select_points", "tol", tol)
+    if op in (">=", "ge", "min"):
+        if value is None:
+            raise DatasetError("select_points: op '>=' needs value")
+        return v >= value
+    if op in ("<=", "le", "max"):
+        if value is None:
+            raise DatasetError("select_points: op '<=' needs value")
+        return v <= value
+    if op == "range":
+        if lo is None and hi is None:
+            raise DatasetError("select_points: op 'range' needs lo and/or hi")
+        if lo is not None and hi is not None and lo > hi:
+            raise DatasetError(f"select_points: empty range lo={lo} > hi={hi}")
+        return _in_range(v, lo, hi)
+    if op in ("approx", "~", "≈"):
+        if value is None or tol is None or tol < 0:
+            raise DatasetError("select_points: op 'approx' needs value and tol >= 0")
+        return np.abs(v.astype(np.float64) - value) <= tol
+    raise DatasetError(f"select_points: unknown op {op!r} (use '>=', '<=', 'range', 'approx')")
+
+
 def select_points(dataset, scalar: str | None = None, op: str = ">=", value: float | None = None, *,
                   lo: float | None = None, hi: float | None = None, tol: float | None = None,
                   time_index: int | None = None, progress=None, cancel=None) -> PointCloud:
     """The points whose point scalar satisfies ``op``: ``'>='`` / ``'<='`` against ``value``,
     ``'range'`` (``lo <= v <= hi``; either bound may be None), ``'approx'`` (``|v - value| <= tol``).
-    Output: a PointCloud of those points with every point attribute and ``source_index``."""
+    The array-level half: :func:`point_mask`.
+
+    Parameters
+    ----------
+    dataset : Dataset
+    scalar : str, optional
+        A 1-component point attribute; default the dataset's only scalar.
+    op : {'>=', '<=', 'range', 'approx'}
+    value, lo, hi, tol : float, optional
+        The thresholds ``op`` needs.
+    time_index : int, optional
+        Time step of a time-dependent grid (default 0).
+    progress, cancel
+        Progress callback and cancel token.
+
+    Returns
+    -------
+    PointCloud
+        The selected points with every point attribute and ``source_index`` (K,) int64, the index map
+        back to the source's points (composed with the source's own ``source_index``).
+    """
     value = _threshold("select_points", "value", value)
     lo = _threshold("select_points", "lo", lo)
     hi = _threshold("select_points", "hi", hi)
@@ -106,36 +174,61 @@ def select_points(dataset, scalar: str | None = None, op: str = ">=", value: flo
     if kind != "point":
         raise DatasetError(f"select_points: {name!r} is a cell attribute; use select_cells")
     v = dataset.flat(a) if isinstance(dataset, Grid) else a
-    if op in (">=", "ge", "min"):
-        if value is None:
-            raise DatasetError("select_points: op '>=' needs value")
-        m = v >= value
-    elif op in ("<=", "le", "max"):
-        if value is None:
-            raise DatasetError("select_points: op '<=' needs value")
-        m = v <= value
-    elif op == "range":
-        if lo is None and hi is None:
-            raise DatasetError("select_points: op 'range' needs lo and/or hi")
-        if lo is not None and hi is not None and lo > hi:
-            raise DatasetError(f"select_points: empty range lo={lo} > hi={hi}")
-        m = _in_range(v, lo, hi)
-    elif op in ("approx", "~", "≈"):
-        if value is None or tol is None or tol < 0:
-            raise DatasetError("select_points: op 'approx' needs value and tol >= 0")
-        m = np.abs(v.astype(np.float64) - value) <= tol
-    else:
-        raise DatasetError(f"select_points: unknown op {op!r} (use '>=', '<=', 'range', 'approx')")
+    m = point_mask(v, op, value, lo=lo, hi=hi, tol=tol)
     out = _points_out(dataset, np.flatnonzero(m), time_index)
     report(progress, cancel, 1.0, "selection done")
     return out
+
+
+def gradient_magnitude(values: np.ndarray, spacing) -> np.ndarray:
+    """``|∇f|`` of a grid scalar by central differences (one-sided at the borders, ``np.gradient``);
+    axes of one point contribute nothing.
+
+    Parameters
+    ----------
+    values : (nx, ny, nz) array
+    spacing : three floats or three 1-D arrays
+        Per axis the uniform spacing or the point coordinates (lengths nx, ny, nz).
+
+    Returns
+    -------
+    (nx, ny, nz) float64
+    """
+    a = np.asarray(values).astype(np.float64)
+    g2 = np.zeros(a.shape)
+    for ax in range(3):
+        if a.shape[ax] < 2:
+            continue
+        g = np.gradient(a, spacing[ax], axis=ax)
+        g2 += g * g
+    return np.sqrt(g2)
 
 
 def select_by_gradient(grid: Grid, scalar: str | None = None, min_magnitude: float = 0.0, *,
                        time_index: int | None = None, progress=None, cancel=None) -> PointCloud:
     """Points of an ImageData / RectilinearGrid where ``|∇f| >= min_magnitude`` (central differences
     in world units, ``np.gradient`` with the grid spacing; one-sided at the borders). The output
-    PointCloud carries every point attribute, ``gradient_magnitude`` and ``source_index``."""
+    PointCloud carries every point attribute, ``gradient_magnitude`` and ``source_index``. The
+    array-level half: :func:`gradient_magnitude`.
+
+    Parameters
+    ----------
+    grid : ImageData or RectilinearGrid
+    scalar : str, optional
+        A 1-component point attribute; default the grid's only scalar.
+    min_magnitude : float
+        Threshold in attribute units per world unit.
+    time_index : int, optional
+        Time step of a time-dependent grid (default 0).
+    progress, cancel
+        Progress callback and cancel token.
+
+    Returns
+    -------
+    PointCloud
+        The selected points; ``gradient_magnitude`` (K,) float32 and ``source_index`` (K,) int64 (flat
+        grid point ids, x fastest) among their point attributes.
+    """
     if not isinstance(grid, (ImageData, RectilinearGrid)):
         raise DatasetError(f"select_by_gradient: needs ImageData or RectilinearGrid, got {type(grid).__name__}")
     min_magnitude = _threshold("select_by_gradient", "min_magnitude", min_magnitude)
@@ -146,15 +239,8 @@ def select_by_gradient(grid: Grid, scalar: str | None = None, min_magnitude: flo
     name, kind, a = _scalar(grid, scalar, time_index)
     if kind != "point":
         raise DatasetError(f"select_by_gradient: {name!r} is a cell attribute")
-    a = a.astype(np.float64)
-    g2 = np.zeros(a.shape)
-    for ax in range(3):
-        if grid.dims[ax] < 2:
-            continue
-        sp = float(grid.spacing[ax]) if isinstance(grid, ImageData) else grid.coords[ax]
-        g = np.gradient(a, sp, axis=ax)
-        g2 += g * g
-    mag = np.sqrt(g2)
+    spacing = [float(grid.spacing[ax]) if isinstance(grid, ImageData) else grid.coords[ax] for ax in range(3)]
+    mag = gradient_magnitude(a, spacing)
     report(progress, cancel, 0.8, "selecting points")
     flat = mag.reshape(-1, order="F")
     idx = np.flatnonzero(flat >= min_magnitude)
@@ -218,25 +304,61 @@ def _cell_mask_grid(grid, kind, a, lo, hi, criterion):
     return m.reshape(-1, order="F")
 
 
+def cell_mask(point_values: np.ndarray, connectivity: np.ndarray, lo: float | None = None, hi: float | None = None,
+              criterion: str = "any") -> np.ndarray:
+    """Which cells pass a range test on a point scalar (the array-level half of :func:`select_cells`).
+
+    Parameters
+    ----------
+    point_values : (N,) array
+    connectivity : (M, npts) int array
+        Cells of one type.
+    lo, hi : float, optional
+        Inclusive range; a missing bound is open.
+    criterion : {'any', 'all', 'center'}
+        At least one vertex in range, every vertex, or the mean of the vertices.
+
+    Returns
+    -------
+    (M,) bool
+    """
+    _check_criterion(criterion)
+    a = np.asarray(point_values)
+    conn = np.asarray(connectivity)
+    if criterion == "center":
+        return _in_range(a[conn].astype(np.float64).mean(axis=1), lo, hi)
+    inr = _in_range(a, lo, hi)[conn]
+    return inr.any(axis=1) if criterion == "any" else inr.all(axis=1)
+
+
 def _cell_mask_blocks(ds, kind, a, lo, hi, criterion, blocks):
     if kind == "cell":
         return _in_range(a, lo, hi)
-    inr = _in_range(a, lo, hi)
     m = np.zeros(ds.n_cells, bool)
     for ids, conn in blocks:
-        if criterion == "any":
-            m[ids] = inr[conn].any(axis=1)
-        elif criterion == "all":
-            m[ids] = inr[conn].all(axis=1)
-        else:
-            m[ids] = _in_range(a[conn].astype(np.float64).mean(axis=1), lo, hi)
+        m[ids] = cell_mask(a, conn, lo, hi, criterion)
     return m
 
 
-def subset_cells(ds, cell_ids: np.ndarray, extra_cell_data: dict | None = None):
-    """The cells ``cell_ids`` of a TriangleMesh / UnstructuredGrid (points compacted, attributes
-    kept, ``source_cell`` added unless present in ``extra_cell_data``; composed with the input's own
-    ``source_cell`` when it has one)."""
+def subset_cells(ds: TriangleMesh | UnstructuredGrid, cell_ids: np.ndarray,
+                 extra_cell_data: dict | None = None) -> TriangleMesh | UnstructuredGrid:
+    """The cells ``cell_ids`` of a TriangleMesh / UnstructuredGrid.
+
+    Parameters
+    ----------
+    ds : TriangleMesh or UnstructuredGrid
+    cell_ids : (K,) int array
+        The cells to keep, in output order.
+    extra_cell_data : mapping name -> (K,) array, optional
+        More cell attributes for the output.
+
+    Returns
+    -------
+    TriangleMesh or UnstructuredGrid
+        Of the type of ``ds``; points compacted, attributes kept, ``source_cell`` (K,) int64 added
+        (composed with the input's own ``source_cell`` when it has one) unless ``extra_cell_data`` has
+        it.
+    """
     ids = np.asarray(cell_ids, np.int64)
     extra = {"source_cell": composed_index(ds.cell_data, "source_cell", ids), **(extra_cell_data or {})}
     if isinstance(ds, TriangleMesh):
@@ -277,8 +399,9 @@ def _blocks(ds):
     return [(ids, conn) for _, ids, conn in ds.cell_blocks()]
 
 
-def select_cells(dataset, scalar: str | None = None, lo: float | None = None, hi: float | None = None,
-                 criterion: str = "any", *, time_index: int | None = None, progress=None, cancel=None):
+def select_cells(dataset: Dataset, scalar: str | None = None, lo: float | None = None, hi: float | None = None,
+                 criterion: str = "any", *, time_index: int | None = None, progress=None,
+                 cancel=None) -> TriangleMesh | UnstructuredGrid:
     """Cells whose scalar lies in ``[lo, hi]`` (a missing bound is open).
 
     ``criterion`` for a point scalar: ``'any'`` — at least one vertex in range (one-vertex
@@ -288,7 +411,26 @@ def select_cells(dataset, scalar: str | None = None, lo: float | None = None, hi
     Output: ImageData / RectilinearGrid / StructuredGrid → UnstructuredGrid of hexahedra (VTK order;
     quads / lines for 2-D / 1-D grids); UnstructuredGrid → UnstructuredGrid; TriangleMesh →
     TriangleMesh. Points are compacted, the copied cells keep their attributes, points theirs, and
-    ``source_cell`` maps each output cell to its source cell (flat, x fastest for grids).
+    ``source_cell`` maps each output cell to its source cell (flat, x fastest for grids). The
+    array-level half: :func:`cell_mask`.
+
+    Parameters
+    ----------
+    dataset : Grid, UnstructuredGrid or TriangleMesh
+    scalar : str, optional
+        A 1-component point or cell attribute; default the dataset's only scalar.
+    lo, hi : float, optional
+        Inclusive range (at least one); ±inf allowed, NaN not.
+    criterion : {'any', 'all', 'center'}
+    time_index : int, optional
+        Time step of a time-dependent grid (default 0).
+    progress, cancel
+        Progress callback and cancel token.
+
+    Returns
+    -------
+    TriangleMesh or UnstructuredGrid
+        The selected cells with ``source_cell`` (K,) int64.
     """
     _check_criterion(criterion)
     lo = _threshold("select_cells", "lo", lo)
@@ -334,8 +476,8 @@ def _relabel_by_size(labels: np.ndarray, n: int):
 _IMG_CONN = {"face": 1, "edge": 2, "vertex": 3, 6: 1, 18: 2, 26: 3}
 
 
-def connected_components(dataset, connectivity="vertex", mode: str = "all", *, min_size: int | None = None,
-                         seed_point=None, mask=None, progress=None, cancel=None):
+def connected_components(dataset: Dataset, connectivity="vertex", mode: str = "all", *, min_size: int | None = None,
+                         seed_point=None, mask=None, progress=None, cancel=None) -> Dataset:
     """Connected components.
 
     * UnstructuredGrid / TriangleMesh (e.g. a :func:`select_cells` result): cells are connected when
@@ -349,7 +491,29 @@ def connected_components(dataset, connectivity="vertex", mode: str = "all", *, m
     ``mode``: ``'all'`` (label everything), ``'largest'``, ``'min_size'`` (components with at least
     ``min_size`` cells / points) or ``'seed'`` (the component of the cell whose center is nearest to
     ``seed_point``; on images, of the nearest in-mask point). Non-``all`` modes return only the kept
-    cells (images: the others set to background).
+    cells (images: the others set to background). The array-level half:
+    :func:`~splatview.algorithms.core.cells.cell_components`.
+
+    Parameters
+    ----------
+    dataset : UnstructuredGrid, TriangleMesh or ImageData
+    connectivity : {'vertex', 'edge', 'face'} or {6, 18, 26}
+    mode : {'all', 'largest', 'min_size', 'seed'}
+    min_size : int, optional
+        For ``mode='min_size'``.
+    seed_point : (3,) floats, optional
+        For ``mode='seed'``.
+    mask : (nx, ny, nz) bool array or str, optional
+        ImageData only: the in-mask points, or the name of a point attribute (nonzero = in).
+    progress, cancel
+        Progress callback and cancel token.
+
+    Returns
+    -------
+    Dataset
+        ``mode='all'``: ``dataset`` with cell attribute ``component`` (M,) int32 (images: point attribute,
+        0 = background). Other modes: the kept cells (:func:`subset_cells`, with ``component`` and
+        ``source_cell``); images: the same grid with the other components set to 0.
     """
     if mode not in ("all", "largest", "min_size", "seed"):
         raise DatasetError(f"connected_components: unknown mode {mode!r} (use all, largest, min_size, seed)")
