@@ -60,6 +60,7 @@ class Mode(str, enum.Enum):
 
     @property
     def splats(self) -> bool:
+        """Whether the mode draws splats (points, discs, Gaussians or spheres)."""
         return self in (Mode.POINTS, Mode.DISC, Mode.GAUSSIAN, Mode.SPHERE)
 
 
@@ -274,7 +275,19 @@ def splat_estimates(layer: Layer, settings: RenderSettings, mode: Mode) -> froze
 
 
 def geometry_key(layer: Layer, settings: RenderSettings, mode: Mode) -> tuple:
-    """What the geometry of ``layer`` in ``mode`` depends on: built again only when this changes."""
+    """What the geometry of ``layer`` in ``mode`` depends on: built again only when this changes.
+
+    Parameters
+    ----------
+    layer : Layer
+    settings : RenderSettings
+    mode : Mode
+
+    Returns
+    -------
+    tuple
+        Hashable; equal keys give equal geometry.
+    """
     kind = "spheres" if _sphere_centers(layer, mode) else ("splats" if mode.splats else mode.value)
     return (layer.uid, layer.version, kind, layer.scalar or settings.scalar, settings.splat_k, layer.as_spheres,
             layer.splats_pending, layer.splat_attrs is not None, layer.time_index,
@@ -762,7 +775,20 @@ def shared_scalar_ranges(items, settings: RenderSettings) -> dict:
 
 
 def color_range(layer: Layer, geo: RenderGeometry, settings: RenderSettings, shared: dict) -> tuple[float, float]:
-    """The colormap range of a layer: its own, the settings', the shared automatic one, or its data's."""
+    """The colormap range of a layer: its own, the settings', the shared automatic one, or its data's.
+
+    Parameters
+    ----------
+    layer : Layer
+    geo : RenderGeometry
+    settings : RenderSettings
+    shared : dict
+        :func:`shared_scalar_ranges` of this frame.
+
+    Returns
+    -------
+    (float, float)
+    """
     rng = layer.scalar_range or settings.scalar_range
     if rng:
         return tuple(float(x) for x in rng)

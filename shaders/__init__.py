@@ -43,7 +43,13 @@ _ENUMS = (("COLOR_MODE", ColorMode), ("SHADING", Shading))
 
 
 def enum_defines() -> str:
-    """``#define`` lines for every member of the shared enums (``COLOR_MODE_UNIFORM 1`` ...)."""
+    """``#define`` lines for every member of the shared enums.
+
+    Returns
+    -------
+    str
+        One line per member, ``#define COLOR_MODE_UNIFORM 1`` and so on.
+    """
     return "".join(f"#define {prefix}_{m.name} {int(m)}\n" for prefix, e in _ENUMS for m in e)
 
 

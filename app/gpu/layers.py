@@ -34,7 +34,20 @@ class GpuLayer:
         self.state: dict[str, object] = {}          # what a pass last wrote into a dynamic buffer
 
     def buffer(self, name: str, data: np.ndarray | None = None, reserve: int = 0):
-        """The buffer ``name``, uploaded from ``data`` (or ``reserve`` bytes) the first time it is asked for."""
+        """The buffer ``name``, uploaded from ``data`` (or ``reserve`` bytes) the first time it is asked for.
+
+        Parameters
+        ----------
+        name : str
+        data : array, optional
+            Any shape and dtype; uploaded as contiguous bytes.
+        reserve : int
+            Bytes to allocate when there is no ``data`` (a dynamic buffer the pass writes).
+
+        Returns
+        -------
+        moderngl.Buffer
+        """
         b = self.buffers.get(name)
         if b is None:
             b = self.buffers[name] = self.t.buffer(np.ascontiguousarray(data) if data is not None else None,
@@ -49,7 +62,22 @@ class GpuLayer:
         return tex
 
     def vao(self, program, kind: str, content: Callable[[], list], index: str | None = None):
-        """The vertex array of ``program`` (a ShaderProgram) for ``kind``, built from ``content()`` once."""
+        """The vertex array of ``program`` for ``kind``, built from ``content()`` once.
+
+        Parameters
+        ----------
+        program : ShaderProgram
+        kind : str
+            Which binding of the buffers (a pass may bind them in several ways).
+        content : callable
+            Returns moderngl's vertex-array content list ``[(buffer, format, attribute...), ...]``.
+        index : str, optional
+            Name of the index buffer.
+
+        Returns
+        -------
+        moderngl.VertexArray
+        """
         key = (id(program.gl), kind)
         v = self.vaos.get(key)
         if v is None:

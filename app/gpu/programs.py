@@ -57,6 +57,11 @@ class ShaderProgram:
     def set(self, name: str, value) -> None:
         """Set a uniform: 4x4 arrays as matrices, bytes written as they are, anything else as its value.
 
+        Parameters
+        ----------
+        name : str
+        value : number, bool, tuple, (4, 4) array or bytes
+
         Raises
         ------
         UniformError

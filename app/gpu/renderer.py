@@ -151,7 +151,18 @@ class Renderer:
 
     # ------------------------------------------------------------------ resources
     def program(self, spec: ProgramSpec, defines: dict | None = None) -> ShaderProgram:
-        """The compiled program of ``spec`` with ``defines`` (compiled once per variant)."""
+        """The compiled program of ``spec`` with ``defines`` (compiled once per variant).
+
+        Parameters
+        ----------
+        spec : ProgramSpec
+        defines : dict, optional
+            ``#define`` name -> value of the variant.
+
+        Returns
+        -------
+        ShaderProgram
+        """
         key = (spec, tuple(sorted((defines or {}).items())))
         p = self._programs.get(key)
         if p is None:
@@ -159,6 +170,7 @@ class Renderer:
         return p
 
     def colormap_texture(self, name: str) -> moderngl.Texture:
+        """The 256x1 RGB float texture of colormap ``name`` (created once)."""
         tex = self._colormaps.get(name)
         if tex is None:
             tab = np.ascontiguousarray(colormaps.table(name), np.float32)
@@ -244,7 +256,23 @@ class Renderer:
     def render(self, layers: list[Layer], camera, settings: RenderSettings, size: tuple[int, int],
                isolate_errors: bool = False) -> Frame:
         """Draw ``layers``. With ``isolate_errors`` (the viewer) a layer whose data cannot be drawn is skipped
-        and its error kept in ``layer_errors[uid]``; otherwise the error propagates (scripts, CLI)."""
+        and its error kept in ``layer_errors[uid]``; otherwise the error propagates (scripts, CLI).
+
+        Parameters
+        ----------
+        layers : list of Layer
+            Drawn in order (hidden and empty ones skipped); their list position picks the default color.
+        camera : Camera
+        settings : RenderSettings
+        size : (int, int)
+            Width and height in pixels, each in [1, 8192].
+        isolate_errors : bool
+
+        Returns
+        -------
+        Frame
+            Reads this render's pixels (``rgb()`` (H, W, 3) uint8, ``depth()`` (H, W) float32) until the next.
+        """
         settings.validate()
         self.render_serial += 1
         self.layer_errors = {}
