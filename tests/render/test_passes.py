@@ -43,3 +43,25 @@ def test_undeclared_uniform_is_an_error_and_an_optimised_away_one_is_not(rendere
 def test_every_mode_has_one_pass(renderer):
     owners = {m: [p.name for p in renderer.passes if m in p.modes] for m in Mode}
     assert all(len(v) == 1 for v in owners.values()), owners
+
+
+def test_uniform_declarations_are_unconditional():
+    """declared_uniforms reads the source without a preprocessor: it holds only while no uniform is
+    declared inside #if/#ifdef blocks (a variant would then lack a name the parser lists)."""
+    from importlib import resources
+
+    from splatview import shaders
+    root = resources.files(shaders.__name__)
+    files = [f for f in root.iterdir() if f.name.endswith((".vert", ".frag"))]
+    files += [f for f in (root / "include").iterdir() if f.name.endswith(".glsl")]
+    assert len(files) >= 15
+    for f in files:
+        depth = 0
+        for line in f.read_text(encoding="utf-8").splitlines():
+            s = line.strip()
+            if s.startswith("#if"):
+                depth += 1
+            elif s.startswith("#endif"):
+                depth -= 1
+            elif s.startswith("uniform "):
+                assert depth == 0, f"{f.name}: {s}"
