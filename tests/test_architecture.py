@@ -287,3 +287,57 @@ def test_checks_flag_library_imports_of_the_app_and_top_level_names(tmp_path):
     assert [m.split(" [")[0] for m in msgs] == ["algorithms/core/c.py:2:", "assets/d.py:1:"], msgs
     msgs = check_top_level_names(proj[1])
     assert len(msgs) == 1 and msgs[0].startswith("app/e.py:1: [top-level-name]"), msgs
+
+
+# ----------------------------------------------------------------------------- public functions are documented
+
+#: modules whose public functions carry numpydoc Parameters / Returns sections and return annotations
+DOCUMENTED = ("algorithms/core", "algorithms/extract", "algorithms/points")
+UNDOCUMENTED_FILES = ("algorithms/core/datasets.py",)     # the data model documents its classes itself
+
+
+def check_docs(repo: Path) -> list[str]:
+    """Public functions and methods (no leading underscore, in ``__all__`` when the module has one) of
+    :data:`DOCUMENTED` without a ``Parameters`` or ``Returns`` section or a return annotation."""
+    out = []
+    for folder in DOCUMENTED:
+        for f in sorted((repo / folder).rglob("*.py")):
+            rel = str(f.relative_to(repo))
+            if rel in UNDOCUMENTED_FILES or f.name.startswith("_"):
+                continue
+            tree = ast.parse(f.read_text(encoding="utf-8"))
+            public = None
+            for node in tree.body:
+                if isinstance(node, ast.Assign) and any(getattr(t, "id", None) == "__all__" for t in node.targets):
+                    public = {ast.literal_eval(e) for e in node.value.elts}
+            for node, owner in _public_defs(tree):
+                name = node.name if owner is None else f"{owner}.{node.name}"
+                if public is not None and (owner or node.name) not in public:
+                    continue
+                doc = ast.get_docstring(node) or ""
+                missing = [s for s in ("Parameters", "Returns") if f"{s}\n---" not in doc]
+                args = node.args.args + node.args.kwonlyargs + node.args.posonlyargs
+                if not [a for a in args if a.arg not in ("self", "cls")] and not node.args.vararg:
+                    missing = [s for s in missing if s != "Parameters"]      # nothing to describe
+                if isinstance(node.returns, ast.Constant) and node.returns.value is None:
+                    missing = [s for s in missing if s != "Returns"]         # annotated ``-> None``
+                if node.returns is None:
+                    missing.append("return annotation")
+                if missing:
+                    out.append(f"{rel}:{node.lineno}: [docs] {name} lacks {', '.join(missing)}")
+    return out
+
+
+def _public_defs(tree: ast.Module):
+    for node in tree.body:
+        if isinstance(node, ast.FunctionDef) and not node.name.startswith("_"):
+            yield node, None
+        elif isinstance(node, ast.ClassDef) and not node.name.startswith("_"):
+            for m in node.body:
+                if isinstance(m, ast.FunctionDef) and not m.name.startswith("_"):
+                    yield m, node.name
+
+
+def test_public_functions_have_numpydoc_sections_and_return_annotations():
+    msgs = check_docs(REPO)
+    assert not msgs, _report(msgs)

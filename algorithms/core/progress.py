@@ -25,19 +25,39 @@ class CancelToken:
         self._event = threading.Event()
 
     def cancel(self) -> None:
+        """Ask the algorithm holding this token to stop (any thread)."""
         self._event.set()
 
     @property
     def cancelled(self) -> bool:
+        """Whether :meth:`cancel` was called.
+
+        Returns
+        -------
+        bool
+        """
         return self._event.is_set()
 
     def check(self) -> None:
+        """Raise :class:`Cancelled` when :meth:`cancel` was called."""
         if self._event.is_set():
             raise Cancelled("cancelled")
 
 
 def report(progress: ProgressFn | None, cancel: CancelToken | None, fraction: float, message: str = "") -> None:
-    """Report ``fraction`` in [0, 1] and raise :class:`Cancelled` when cancellation was asked for."""
+    """Report ``fraction`` in [0, 1] and raise :class:`Cancelled` when cancellation was asked for.
+
+    Parameters
+    ----------
+    progress : callable (fraction, message) -> None, optional
+        Receives ``fraction`` clamped to [0, 1].
+    cancel : CancelToken, optional
+        Checked first.
+    fraction : float
+        How far the algorithm is.
+    message : str
+        What it is doing.
+    """
     if cancel is not None:
         cancel.check()
     if progress is not None:
@@ -54,5 +74,16 @@ class Stepper:
         report(self.progress, self.cancel, self.lo + (self.hi - self.lo) * fraction, message)
 
     def sub(self, lo: float, hi: float) -> "Stepper":
+        """A Stepper for the part ``[lo, hi]`` (fractions of this one's range).
+
+        Parameters
+        ----------
+        lo, hi : float
+            Within [0, 1].
+
+        Returns
+        -------
+        Stepper
+        """
         span = self.hi - self.lo
         return Stepper(self.progress, self.cancel, self.lo + span * lo, self.lo + span * hi)

@@ -32,14 +32,38 @@ class ImplicitFunction:
     uniform or rectilinear grid is evaluated from its three axis vectors without building every point."""
 
     def eval_xyz(self, x, y, z) -> np.ndarray:  # pragma: no cover - overridden
+        """φ at coordinates given per axis (what a subclass implements).
+
+        Parameters
+        ----------
+        x, y, z : arrays
+            Broadcastable float64 coordinate arrays.
+
+        Returns
+        -------
+        numpy.ndarray
+            φ, of the broadcast shape.
+        """
         raise NotImplementedError
 
     def __call__(self, points) -> np.ndarray:
+        """φ at points: ``phi(points (N, 3)) -> (N,) float64``."""
         p = _pts(points)
         return np.asarray(self.eval_xyz(p[:, 0], p[:, 1], p[:, 2]), np.float64)
 
     def on_axes(self, x, y, z) -> np.ndarray:
-        """φ on the tensor grid of axis coordinates: (len(x), len(y), len(z)), Fortran-ordered."""
+        """φ on the tensor grid of axis coordinates, without building every point.
+
+        Parameters
+        ----------
+        x, y, z : 1-D arrays
+            Axis coordinates (lengths nx, ny, nz).
+
+        Returns
+        -------
+        (nx, ny, nz) float64
+            Fortran-ordered.
+        """
         # evaluate on (nz, ny, nx) C-ordered broadcasts: the transpose is the Fortran-ordered result
         X = np.asarray(x, np.float64)[None, None, :]
         Y = np.asarray(y, np.float64)[None, :, None]
@@ -69,10 +93,33 @@ class Plane(ImplicitFunction):
 
     @classmethod
     def from_point_normal(cls, point, normal) -> "Plane":
+        """The plane through ``point`` with normal ``normal``.
+
+        Parameters
+        ----------
+        point, normal : (3,) floats
+            ``normal`` not zero.
+
+        Returns
+        -------
+        Plane
+        """
         p, n = _vec("point", point), _vec("normal", normal)
         return cls(n[0], n[1], n[2], -float(n @ p))
 
-    def eval_xyz(self, x, y, z):
+    def eval_xyz(self, x, y, z) -> np.ndarray:
+        """φ at coordinates given per axis (:meth:`ImplicitFunction.eval_xyz`).
+
+        Parameters
+        ----------
+        x, y, z : arrays
+            Broadcastable float64 coordinate arrays.
+
+        Returns
+        -------
+        numpy.ndarray
+            φ, of the broadcast shape.
+        """
         n = self.normal
         return n[0] * x + n[1] * y + n[2] * z + self.offset
 
@@ -87,7 +134,19 @@ class Sphere(ImplicitFunction):
         self.center = _vec("Sphere center", center)
         self.radius = _radius("Sphere", radius)
 
-    def eval_xyz(self, x, y, z):
+    def eval_xyz(self, x, y, z) -> np.ndarray:
+        """φ at coordinates given per axis (:meth:`ImplicitFunction.eval_xyz`).
+
+        Parameters
+        ----------
+        x, y, z : arrays
+            Broadcastable float64 coordinate arrays.
+
+        Returns
+        -------
+        numpy.ndarray
+            φ, of the broadcast shape.
+        """
         c = self.center
         return np.sqrt((x - c[0]) ** 2 + (y - c[1]) ** 2 + (z - c[2]) ** 2) - self.radius
 
@@ -108,7 +167,19 @@ class Cylinder(ImplicitFunction):
         self.axis = a / float(np.linalg.norm(a))
         self.radius = _radius("Cylinder", radius)
 
-    def eval_xyz(self, x, y, z):
+    def eval_xyz(self, x, y, z) -> np.ndarray:
+        """φ at coordinates given per axis (:meth:`ImplicitFunction.eval_xyz`).
+
+        Parameters
+        ----------
+        x, y, z : arrays
+            Broadcastable float64 coordinate arrays.
+
+        Returns
+        -------
+        numpy.ndarray
+            φ, of the broadcast shape.
+        """
         dx, dy, dz = x - self.point[0], y - self.point[1], z - self.point[2]
         a = self.axis
         along = dx * a[0] + dy * a[1] + dz * a[2]
@@ -130,7 +201,19 @@ class Quadric(ImplicitFunction):
             raise DatasetError(f"Quadric: a0..a8 are all zero, so φ is the constant {self.coeffs[9]:g} and has no "
                              "surface φ = 0")
 
-    def eval_xyz(self, x, y, z):
+    def eval_xyz(self, x, y, z) -> np.ndarray:
+        """φ at coordinates given per axis (:meth:`ImplicitFunction.eval_xyz`).
+
+        Parameters
+        ----------
+        x, y, z : arrays
+            Broadcastable float64 coordinate arrays.
+
+        Returns
+        -------
+        numpy.ndarray
+            φ, of the broadcast shape.
+        """
         a = self.coeffs
         return (a[0] * x * x + a[1] * y * y + a[2] * z * z + a[3] * x * y + a[4] * y * z + a[5] * x * z
                 + a[6] * x + a[7] * y + a[8] * z + a[9])
@@ -148,7 +231,19 @@ class Box(ImplicitFunction):
         if np.any(self.max <= self.min):
             raise DatasetError(f"Box: max {_fmt(self.max)} must exceed min {_fmt(self.min)} on every axis")
 
-    def eval_xyz(self, x, y, z):
+    def eval_xyz(self, x, y, z) -> np.ndarray:
+        """φ at coordinates given per axis (:meth:`ImplicitFunction.eval_xyz`).
+
+        Parameters
+        ----------
+        x, y, z : arrays
+            Broadcastable float64 coordinate arrays.
+
+        Returns
+        -------
+        numpy.ndarray
+            φ, of the broadcast shape.
+        """
         c = 0.5 * (self.min + self.max)
         h = 0.5 * (self.max - self.min)
         qx, qy, qz = np.abs(x - c[0]) - h[0], np.abs(y - c[1]) - h[1], np.abs(z - c[2]) - h[2]

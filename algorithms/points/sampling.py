@@ -38,7 +38,19 @@ _CHUNK = 1 << 22
 
 
 def check_fractions(noise, outliers) -> tuple[float, float]:
-    """Validate ``noise >= 0`` and ``0 <= outliers < 1`` (both finite numbers)."""
+    """Validate ``noise >= 0`` and ``0 <= outliers < 1`` (both finite numbers).
+
+    Parameters
+    ----------
+    noise : float
+        Std as a fraction of the bounding-box diagonal.
+    outliers : float
+        Fraction of points replaced.
+
+    Returns
+    -------
+    (noise, outliers) : (float, float)
+    """
     try:
         noise_f, out_f = float(noise), float(outliers)
     except (TypeError, ValueError):
@@ -52,7 +64,17 @@ def check_fractions(noise, outliers) -> tuple[float, float]:
 
 
 def random_unit_vectors(rng: np.random.Generator, n: int) -> np.ndarray:
-    """``n`` directions uniform on the unit sphere (normalized Gaussian vectors), float64 (n,3)."""
+    """``n`` directions uniform on the unit sphere (normalized Gaussian vectors).
+
+    Parameters
+    ----------
+    rng : numpy.random.Generator
+    n : int
+
+    Returns
+    -------
+    (n, 3) float64
+    """
     v = rng.standard_normal((n, 3))
     ln = np.linalg.norm(v, axis=1, keepdims=True)
     bad = ln[:, 0] < 1e-12
@@ -67,7 +89,23 @@ def rejection_sample(rng: np.random.Generator, n: int, propose: Callable[[int], 
                      accept_prob: Callable[..., np.ndarray], *, max_rounds: int = 1000) -> tuple:
     """Draw ``n`` accepted samples: ``propose(m)`` returns a tuple of arrays of length m,
     ``accept_prob(*arrays)`` the acceptance probability in [0, 1] of each (an error if above 1,
-    which would bias the result). Returns the tuple of accepted arrays, each of length n."""
+    which would bias the result).
+
+    Parameters
+    ----------
+    rng : numpy.random.Generator
+    n : int
+        Samples wanted.
+    propose : callable m -> tuple of (m, ...) arrays
+    accept_prob : callable (*arrays) -> (m,) probabilities
+    max_rounds : int
+        Proposal rounds before giving up.
+
+    Returns
+    -------
+    tuple of arrays
+        The accepted samples, each of length n.
+    """
     got: list[tuple] = []
     have = 0
     for _ in range(max_rounds):
@@ -96,7 +134,24 @@ def add_noise_and_outliers(rng: np.random.Generator, positions: np.ndarray, norm
     randomly chosen points by points uniform in ``bounds`` (2,3) enlarged by ``OUTLIER_MARGIN * diag``
     on every side, with random unit normals. ``diag`` is the diagonal of ``bounds``.
 
-    Returns (positions, normals, outlier mask) as new float64 arrays (inputs untouched)."""
+    Parameters
+    ----------
+    rng : numpy.random.Generator
+    positions, normals : (n, 3) arrays
+    noise : float
+        Std as a fraction of the diagonal.
+    outliers : float
+        Fraction in [0, 1).
+    bounds : (2, 3) array
+        Bounding box (min, max).
+
+    Returns
+    -------
+    positions : (n, 3) float64
+    normals : (n, 3) float64
+    outlier : (n,) bool
+        New arrays; the inputs are untouched.
+    """
     pos = np.array(positions, dtype=np.float64)
     nrm = np.array(normals, dtype=np.float64)
     n = len(pos)

@@ -38,10 +38,27 @@ def _check_k(k, n: int) -> int:
 
 def knn_radii(points, k: int = 8, scale: float = 1.0, *, tree: cKDTree | None = None,
               progress: ProgressFn | None = None, cancel: CancelToken | None = None) -> np.ndarray:
-    """Radius per point: ``scale`` × distance to the k-th nearest neighbour (float32, (N,)).
+    """Radius per point: ``scale`` × distance to the k-th nearest neighbour.
 
     Duplicated points (zero distance) get the median radius so that no splat vanishes (0.05 when every
     point coincides).
+
+    Parameters
+    ----------
+    points : (N, 3) array
+        Finite coordinates.
+    k : int
+        Neighbour rank, 1..256 (capped at N - 1).
+    scale : float
+        Factor > 0.
+    tree : scipy.spatial.cKDTree, optional
+        A tree over ``points`` to reuse.
+    progress, cancel
+        Progress callback and cancel token.
+
+    Returns
+    -------
+    (N,) float32
     """
     p = _check_points(points)
     n = len(p)
@@ -66,9 +83,26 @@ def knn_radii(points, k: int = 8, scale: float = 1.0, *, tree: cKDTree | None = 
 
 def pca_normals(points, k: int = 10, *, viewpoint=None, tree: cKDTree | None = None,
                 progress: ProgressFn | None = None, cancel: CancelToken | None = None) -> np.ndarray:
-    """Unit normals (N,3) float32 from the smallest principal axis of each k-neighbourhood.
+    """Unit normals from the smallest principal axis of each k-neighbourhood.
 
     Orientation: toward ``viewpoint`` when given, else away from the cloud's centroid.
+
+    Parameters
+    ----------
+    points : (N, 3) array
+        Finite coordinates, N >= 3.
+    k : int
+        Neighbours per fit, 1..256 (at least 3).
+    viewpoint : (3,) floats, optional
+        Normals are flipped to face it.
+    tree : scipy.spatial.cKDTree, optional
+        A tree over ``points`` to reuse.
+    progress, cancel
+        Progress callback and cancel token.
+
+    Returns
+    -------
+    (N, 3) float32
     """
     p = _check_points(points)
     n = len(p)
@@ -105,7 +139,23 @@ def _orient(normals: np.ndarray, p: np.ndarray, viewpoint=None) -> np.ndarray:
 
 def normals_and_radii(points, k_normals: int = 10, k_radii: int = 8, *, progress: ProgressFn | None = None,
                       cancel: CancelToken | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """:func:`pca_normals` and :func:`knn_radii` (scale 1) from one KD-tree query per point."""
+    """:func:`pca_normals` and :func:`knn_radii` (scale 1) from one KD-tree query per point.
+
+    Parameters
+    ----------
+    points : (N, 3) array
+        Finite coordinates, N >= 3.
+    k_normals, k_radii : int
+        Neighbours for the normal fit and the radius rank.
+    progress, cancel
+        Progress callback and cancel token.
+
+    Returns
+    -------
+    normals : (N, 3) float32
+        Oriented away from the centroid.
+    radii : (N,) float32
+    """
     p = _check_points(points)
     n = len(p)
     if n < 3:
@@ -133,6 +183,16 @@ def mesh_vertex_radii(mesh: TriangleMesh, factor: float = 0.65) -> np.ndarray:
     0.65 exceeds the circumradius of an equilateral triangle (edge / √3 ≈ 0.577 edge), so the discs of a
     well-shaped mesh's vertices cover every triangle, while overhanging the silhouette far less than
     radii from the k-th neighbour.
+
+    Parameters
+    ----------
+    mesh : TriangleMesh
+    factor : float
+        Factor > 0.
+
+    Returns
+    -------
+    (N,) float32
     """
     factor = positive_number("mesh_vertex_radii: factor", factor)
     f = mesh.faces
@@ -152,6 +212,22 @@ def splat_attributes(ds, k: int = 8, *, progress: ProgressFn | None = None,
     Stored normals and radii are kept; missing ones are estimated (mesh normals from its faces, mesh
     radii from :func:`mesh_vertex_radii`, cloud radii from :func:`knn_radii`).
     ``index`` maps each splat to its source point (a mesh's unreferenced vertices are left out).
+
+    Parameters
+    ----------
+    ds : PointCloud or TriangleMesh
+    k : int
+        Neighbour rank for estimated cloud radii.
+    progress, cancel
+        Progress callback and cancel token.
+
+    Returns
+    -------
+    positions : (S, 3) float32
+    normals : (S, 3) float32
+    radii : (S,) float32
+    index : (S,) int64
+        Source point of each splat.
     """
     if isinstance(ds, TriangleMesh):
         pos = ds.points
