@@ -11,10 +11,10 @@ from typing import Sequence
 
 import numpy as np
 
-from .camera import Camera, rotated_bounds, up_rotation
+from .camera import FRAME_MARGIN, Camera, bounding_sphere, rotated_bounds, up_rotation
 from .scene import Layer, RenderSettings, as_layers, scene_bounds
 
-__all__ = ["render_image", "render_frame", "make_camera", "headless_renderer", "draw_legend"]
+__all__ = ["render_image", "render_frame", "make_camera", "framing_points", "headless_renderer", "draw_legend"]
 
 _renderer = None
 MAX_SIZE = 8192    # per side; a Gaussian frame at 8192² needs ~2.3 GB of float targets
@@ -30,34 +30,120 @@ def headless_renderer():
     return _renderer
 
 
+#: at most this many of the data's points are projected to frame it (a regular subsample beyond)
+FRAMING_MAX_POINTS = 1_000_000
+
+
+def framing_points(layers: Sequence[Layer], settings: RenderSettings | None = None,
+                   max_points: int = FRAMING_MAX_POINTS) -> tuple[np.ndarray, np.ndarray]:
+    """The points the default framing fits, with a radius each: every visible, non-overlay layer's points
+    (a cloud's with its radii), the eight corners of a uniform or rectilinear grid's box; a regular subsample
+    when there are more than ``max_points``. With ``settings``, layers drawn as splats also count their
+    splats' overhang where it is cheap to know: a mesh's (0.65 of its long edges, as the splat radii are), a
+    cloud's radii already estimated; both scaled by ``radius_scale``.
+
+    Parameters
+    ----------
+    layers : sequence of Layer
+        The scene.
+    settings : RenderSettings, optional
+        The render settings (mode, radius scale) the layers are drawn with.
+    max_points : int
+        Upper bound on the number of points returned (>= 8).
+
+    Returns
+    -------
+    points : numpy.ndarray, shape (K, 3), float64
+        K = 0 when no layer has points.
+    radii : numpy.ndarray, shape (K,), float64
+        Zero where a point has no radius.
+    """
+    from splatview.algorithms.core.datasets import ImageData, PointCloud, RectilinearGrid, TriangleMesh
+
+    from .camera import box_corners
+
+    parts, total = [], 0
+    for ly in layers:
+        ds = ly.dataset
+        if not ly.visible or ly.overlay or not ds.n_points:
+            continue
+        if isinstance(ds, (ImageData, RectilinearGrid)):
+            parts.append((box_corners(ds.bounds), 0.0))
+            total += 8
+            continue
+        rad = ds.radii if isinstance(ds, PointCloud) and ds.radii is not None else 0.0
+        mode = ly.effective_mode(settings) if settings is not None else None
+        if mode in ("disc", "gaussian", "sphere"):
+            if isinstance(ds, TriangleMesh) and mode != "sphere" and len(ds.faces):
+                f = ds.faces[:: max(1, len(ds.faces) // 100_000)]          # a sample of the edges
+                e = ds.points[f] - ds.points[np.roll(f, 1, axis=1)]
+                rad = 0.65 * float(np.percentile(np.linalg.norm(e.reshape(-1, 3), axis=1), 90))
+            elif ly.splat_attrs is not None and np.isscalar(rad) and len(ly.splat_attrs[0]) == ds.n_points:
+                rad = ly.splat_attrs[2]
+            rad = rad * settings.radius_scale
+        parts.append((ds.points, rad))
+        total += ds.n_points
+    if not parts:
+        return np.zeros((0, 3)), np.zeros(0)
+    step = max(1, -(-total // max(int(max_points), 8)))
+    pts = [np.asarray(p[::step], dtype=np.float64) for p, _ in parts]
+    rad = [np.broadcast_to(np.asarray(r if np.isscalar(r) else r[::step], dtype=np.float64), (len(q),))
+           for q, (_, r) in zip(pts, parts)]
+    return np.concatenate(pts), np.concatenate(rad)
+
+
 def make_camera(camera, layers: Sequence[Layer], size, fov: float = 45.0, ortho: bool = False,
-                up: str = "z") -> Camera:
-    """A Camera from ``None`` (default framing of the bounds), ``(az, el, dist)`` (degrees, bounding-sphere
-    radii) or a Camera (returned as is). ``up``: the world axis shown upward (``"y"`` for y-up data such as
-    the Stanford scans); azimuth turns about it."""
+                up: str = "z", settings: RenderSettings | None = None) -> Camera:
+    """The camera a render uses.
+
+    Parameters
+    ----------
+    camera : None, (azimuth, elevation, distance) or Camera
+        None: the default framing (:meth:`Camera.default_for_bounds` fitted to :func:`framing_points`: the
+        data's projected extent takes :data:`~splatview.app.camera.FRAME_FILL` of the limiting image
+        dimension); ``(az, el, dist)``: degrees about the world axis ``up`` and bounding-sphere radii
+        (:meth:`Camera.from_orbit`); a Camera is returned as is.
+    layers : sequence of Layer
+        The visible layers (their bounds and points).
+    size : (int, int)
+        Image width and height in pixels.
+    fov : float
+        Vertical field of view in degrees, in (0, 180).
+    ortho : bool
+        Orthographic projection.
+    up : str
+        The world axis shown upward (``"y"`` for y-up data such as the Stanford scans); azimuth turns about it.
+    settings : RenderSettings, optional
+        The settings the layers are drawn with (the default framing then counts the splats' size).
+
+    Returns
+    -------
+    Camera
+    """
     if isinstance(camera, Camera):
         return camera
     if not (np.isfinite(fov) and 0.0 < fov < 180.0):
         raise ValueError(f"field of view must be in (0, 180) degrees, got {fov}")
-    R = up_rotation(up)
-    bounds = rotated_bounds(scene_bounds(layers), R.T)    # the bounds in the camera module's z-up frame
     aspect = size[0] / size[1]
     if camera is None:
-        cam = Camera.default_for_bounds(bounds, fov=fov, aspect=aspect)   # local z-up frame; rotated below
-    else:
-        try:
-            az, el, dist = (float(x) for x in camera)
-        except (TypeError, ValueError):
-            raise ValueError(f"camera must be a Camera, None or (azimuth, elevation, distance), got {camera!r}") from None
-        if not np.isfinite([az, el, dist]).all():
-            raise ValueError(f"camera azimuth, elevation and distance must be finite, got {az}, {el}, {dist}")
-        if dist <= 0:
-            raise ValueError(f"camera distance must be a positive number of radii, got {dist}")
-        cam = Camera.from_orbit(bounds, az, el, dist, fov)
-        if ortho:
-            from .camera import bounding_sphere
-            _, r = bounding_sphere(bounds)
-            cam.ortho_height = 2.0 * r * 1.05 * max(1.0, 1.0 / aspect) * dist / Camera.fit_distance_radii(fov, aspect)
+        points, radii = framing_points(layers, settings)
+        return Camera.default_for_bounds(scene_bounds(layers), fov=fov, aspect=aspect, up=up, points=points,
+                                         radii=radii, ortho=ortho)
+    R = up_rotation(up)
+    bounds = rotated_bounds(scene_bounds(layers), R.T)    # the bounds in the camera module's z-up frame
+    try:
+        az, el, dist = (float(x) for x in camera)
+    except (TypeError, ValueError):
+        raise ValueError(f"camera must be a Camera, None or (azimuth, elevation, distance), got {camera!r}") from None
+    if not np.isfinite([az, el, dist]).all():
+        raise ValueError(f"camera azimuth, elevation and distance must be finite, got {az}, {el}, {dist}")
+    if dist <= 0:
+        raise ValueError(f"camera distance must be a positive number of radii, got {dist}")
+    cam = Camera.from_orbit(bounds, az, el, dist, fov)
+    if ortho:
+        _, r = bounding_sphere(bounds)       # the sphere's apparent size at this distance in perspective
+        fit = Camera.fit_distance_radii(fov, aspect)
+        cam.ortho_height = 2.0 * r * FRAME_MARGIN * max(1.0, 1.0 / aspect) * dist / fit
     cam.ortho = bool(ortho)
     return cam.rotated(R) if up != "z" else cam
 
@@ -71,7 +157,7 @@ def render_frame(data, *, mode: str | None = None, camera=None, size=(512, 512),
         st.mode = mode
     st.validate()
     w, h = _size(size)
-    cam = make_camera(camera, [ly for ly in layers if ly.visible], (w, h), fov=fov, ortho=ortho, up=up)
+    cam = make_camera(camera, [ly for ly in layers if ly.visible], (w, h), fov=fov, ortho=ortho, up=up, settings=st)
     return headless_renderer().render(layers, cam, st, (w, h))
 
 

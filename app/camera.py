@@ -19,17 +19,22 @@ from __future__ import annotations
 
 import copy as _copy
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 
-__all__ = ["Camera", "WORLD_UP", "bounding_sphere", "look_at_rotation", "STANDARD_VIEWS", "up_rotation", "rotated_bounds"]
+__all__ = ["Camera", "Framing", "WORLD_UP", "FRAME_FILL", "bounding_sphere", "box_corners", "frame_points",
+           "look_at_rotation", "STANDARD_VIEWS", "up_rotation", "rotated_bounds"]
 
 WORLD_UP = np.array([0.0, 0.0, 1.0])
 #: default view direction angles of :meth:`Camera.default_for_bounds`
 DEFAULT_AZIMUTH = -60.0
 DEFAULT_ELEVATION = 25.0
-#: slack around the bounding sphere when framing (1.0 = touching the frame)
+#: slack around the bounding sphere of :meth:`Camera.from_orbit`'s orthographic height (1.0 = touching the frame)
 FRAME_MARGIN = 1.05
+#: the share of the limiting image dimension the data's projected extent takes in :meth:`Camera.fit` and
+#: :meth:`Camera.default_for_bounds`
+FRAME_FILL = 0.9
 
 #: ``standard_view`` axes: the direction the camera LOOKS along (ParaView's "view direction"), and its up
 STANDARD_VIEWS = {
@@ -112,11 +117,102 @@ def up_rotation(up: str) -> np.ndarray:
     return np.eye(3) + k + k @ k          # 90° rotation (Rodrigues with sin = 1, cos = 0)
 
 
+def box_corners(bounds) -> np.ndarray:
+    """The eight corners of an axis-aligned box.
+
+    Parameters
+    ----------
+    bounds : array_like, shape (2, 3)
+        ``[[xmin, ymin, zmin], [xmax, ymax, zmax]]``.
+
+    Returns
+    -------
+    numpy.ndarray, shape (8, 3), float64
+        The corners, x slowest.
+    """
+    b = np.asarray(bounds, dtype=np.float64).reshape(2, 3)
+    return np.array([[x, y, z] for x in b[:, 0] for y in b[:, 1] for z in b[:, 2]])
+
+
 def rotated_bounds(bounds, R) -> np.ndarray:
     """Axis-aligned bounds (2,3) of the box ``bounds`` rotated by the 3x3 matrix ``R``."""
-    b = np.asarray(bounds, dtype=np.float64).reshape(2, 3)
-    corners = np.array([[x, y, z] for x in b[:, 0] for y in b[:, 1] for z in b[:, 2]]) @ np.asarray(R).T
+    corners = box_corners(bounds) @ np.asarray(R).T
     return np.stack([corners.min(axis=0), corners.max(axis=0)])
+
+
+class Framing(NamedTuple):
+    """Where a camera looking along a given direction stands to frame a set of points (see
+    :func:`frame_points`)."""
+
+    target: np.ndarray          #: (3,) look-at point of the perspective framing
+    distance: float             #: perspective: distance from ``target`` back along the view direction
+    ortho_target: np.ndarray    #: (3,) look-at point of the orthographic framing
+    ortho_height: float         #: orthographic: full visible height in world units
+
+
+def frame_points(points, forward, up, fov: float = 45.0, aspect: float = 1.0, fill: float = FRAME_FILL,
+                 radii=None) -> Framing:
+    """Framing of ``points`` seen along ``forward``: their projected extent takes ``fill`` of the limiting
+    image dimension (width or height, whichever the data reaches first), centred, for a perspective camera
+    with vertical field of view ``fov`` and for an orthographic one.
+
+    Perspective: the smallest distance at which every point lies inside the frustum shrunk by ``fill``; the
+    conditions ``|x_i - c| <= s (d + z_i)`` (``x`` lateral, ``z`` depth, ``s = fill * tan(half fov)``) for
+    every point give the distance and the lateral centre in closed form per image axis, so the extreme
+    points of the limiting axis land at exactly ``±fill`` in normalized device coordinates. Orthographic:
+    the bounding rectangle of the projected points, centred.
+
+    Parameters
+    ----------
+    points : array_like, shape (N, 3)
+        World points, N >= 1 (for a box, its :func:`box_corners`).
+    forward : array_like, shape (3,)
+        View direction (need not be unit length).
+    up : array_like, shape (3,)
+        Up hint, orthogonalized against ``forward``.
+    fov : float
+        Vertical field of view in degrees, in (0, 180).
+    aspect : float
+        Image width / height, > 0.
+    fill : float
+        Share of the limiting image dimension, in (0, 1].
+    radii : array_like, shape (N,), optional
+        Radius of a sphere around each point that must fit too (splats, spheres).
+
+    Returns
+    -------
+    Framing
+        ``target`` (3,), ``distance``, ``ortho_target`` (3,), ``ortho_height``.
+    """
+    P = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+    if not len(P) or not np.isfinite(P).all():
+        raise ValueError(f"frame_points: expected finite (N, 3) points with N >= 1, got shape {P.shape}")
+    if not (0.0 < float(fov) < 180.0 and float(aspect) > 0 and 0.0 < float(fill) <= 1.0):
+        raise ValueError(f"frame_points: need fov in (0, 180), aspect > 0, fill in (0, 1]; got {fov}, {aspect}, {fill}")
+    rad = np.zeros(len(P)) if radii is None else np.abs(np.asarray(radii, dtype=np.float64).reshape(-1))
+    if rad.shape != (len(P),) or not np.isfinite(rad).all():
+        raise ValueError(f"frame_points: radii must be {len(P)} finite numbers, got shape {rad.shape}")
+    R = look_at_rotation(forward, up)             # columns: right, up, back
+    c0 = (P.min(axis=0) + P.max(axis=0)) / 2.0
+    q = (P - c0) @ R
+    x, y, z = q[:, 0], q[:, 1], -q[:, 2]          # z: depth beyond the plane through c0
+    size = float(np.linalg.norm(P.max(axis=0) - P.min(axis=0))) + 2.0 * float(rad.max())
+    tiny = 1e-9 * max(size, float(np.abs(c0).max()), 1e-30)
+    # orthographic: the projected bounding rectangle
+    lo_x, hi_x, lo_y, hi_y = (x - rad).min(), (x + rad).max(), (y - rad).min(), (y + rad).max()
+    half = max((hi_y - lo_y) / 2.0, (hi_x - lo_x) / 2.0 / float(aspect), tiny)
+    ortho_target = c0 + R[:, 0] * (lo_x + hi_x) / 2.0 + R[:, 1] * (lo_y + hi_y) / 2.0
+    # perspective: per image axis, the distance d and centre c with |v_i - c| + r_i <= s (d + z_i) for all i
+    ty = float(fill) * np.tan(np.radians(float(fov)) / 2.0)
+    dist, centre = [], []
+    for v, s in ((x, ty * float(aspect)), (y, ty)):
+        a = ((v + rad) / s - z).max()
+        b = ((rad - v) / s - z).max()
+        dist.append((a + b) / 2.0)
+        centre.append(s * (a - b) / 2.0)
+    d = max(dist[0], dist[1], float((rad - z).max()) + max(tiny, 1e-3 * size))   # every point in front
+    target = c0 + R[:, 0] * centre[0] + R[:, 1] * centre[1]
+    return Framing(target, float(d), ortho_target, float(2.0 * half / float(fill)))
 
 
 @dataclass
@@ -302,19 +398,41 @@ class Camera:
         return float(margin / np.sin(min(half_y, half_x)))
 
     @classmethod
-    def default_for_bounds(cls, bounds, fov: float = 45.0, aspect: float = 1.0, up: str = "z") -> "Camera":
-        """The default framing: a fixed oblique direction (azimuth -60°, elevation 25° about the world axis
-        ``up``), distance so the whole bounding sphere is in view at this ``aspect``. Depends only on the
-        bounds (and fov/aspect/up)."""
+    def default_for_bounds(cls, bounds, fov: float = 45.0, aspect: float = 1.0, up: str = "z", points=None,
+                           radii=None, ortho: bool = False) -> "Camera":
+        """The default framing: a fixed oblique view direction (azimuth -60°, elevation 25° about the world
+        axis ``up``) and the view fitted to the data by :meth:`fit` (its projected extent takes
+        :data:`FRAME_FILL` of the limiting image dimension). Depends only on its arguments.
+
+        Parameters
+        ----------
+        bounds : array_like, shape (2, 3)
+            The scene's bounds (the automatic near/far planes and the framing when ``points`` is None).
+        fov : float
+            Vertical field of view in degrees.
+        aspect : float
+            Image width / height.
+        up : str
+            World axis shown upward: ``"x"``, ``"-x"``, ``"y"``, ``"-y"``, ``"z"`` or ``"-z"``.
+        points : array_like, shape (N, 3), optional
+            The data's points to frame (tighter than the bounds' corners); None: the box corners.
+        radii : array_like, shape (N,), optional
+            Radius around each of ``points`` that must fit too.
+        ortho : bool
+            Orthographic camera (framed for the orthographic projection).
+
+        Returns
+        -------
+        Camera
+            A new camera.
+        """
         R = up_rotation(up)
-        local = rotated_bounds(bounds, R.T) if up != "z" else bounds
-        cam = cls.from_orbit(local, DEFAULT_AZIMUTH, DEFAULT_ELEVATION, cls.fit_distance_radii(fov, aspect), fov)
-        _, r = bounding_sphere(bounds)
-        cam.ortho_height = 2.0 * r * FRAME_MARGIN * max(1.0, 1.0 / float(aspect))
-        if up != "z":
-            cam = cam.rotated(R)
-            cam.scene_bounds = np.asarray(bounds, dtype=np.float64).reshape(2, 3)
-        return cam
+        az, el = np.radians(DEFAULT_AZIMUTH), np.radians(DEFAULT_ELEVATION)
+        back = R @ np.array([np.cos(el) * np.cos(az), np.cos(el) * np.sin(az), np.sin(el)])
+        cam_up = R @ np.array([-np.sin(el) * np.cos(az), -np.sin(el) * np.sin(az), np.cos(el)])
+        c, r = bounding_sphere(bounds)
+        cam = cls(position=c + back * r, target=c, up=cam_up, fov_y=fov, ortho=ortho, world_up=R @ WORLD_UP)
+        return cam.fit(bounds, aspect, points=points, radii=radii)
 
     @classmethod
     def from_camera_to_world(cls, c2w, fov: float = 45.0, focus_distance: float = 1.0, **kw) -> "Camera":
@@ -396,16 +514,43 @@ class Camera:
             self.ortho_height /= f
         return self
 
-    def fit(self, bounds, aspect: float = 1.0) -> "Camera":
-        """Keep the view direction, look at the centre of ``bounds`` from the distance at which its bounding
-        sphere fits the view (also sets ``ortho_height`` and ``scene_bounds``)."""
-        c, r = bounding_sphere(bounds)
-        fwd = self.forward
-        dist = self.fit_distance_radii(self.fov_y, aspect) * r
-        self.target = c
-        self.position = c - fwd * dist
-        self.ortho_height = 2.0 * r * FRAME_MARGIN * max(1.0, 1.0 / float(aspect))
-        self.scene_bounds = np.asarray(bounds, dtype=np.float64).reshape(2, 3)
+    def fit(self, bounds, aspect: float = 1.0, points=None, radii=None, fill: float = FRAME_FILL) -> "Camera":
+        """Keep the view direction and frame the data: its projected extent takes ``fill`` of the limiting image
+        dimension, centred (:func:`frame_points`), for this camera's projection. Also sets ``ortho_height``
+        (for perspective cameras: the orthographic framing's) and ``scene_bounds``.
+
+        Parameters
+        ----------
+        bounds : array_like, shape (2, 3)
+            The scene's bounds; framed by its eight corners when ``points`` is None.
+        aspect : float
+            Image width / height.
+        points : array_like, shape (N, 3), optional
+            The data's points to frame instead of the box corners (N >= 1).
+        radii : array_like, shape (N,), optional
+            Radius around each of ``points`` that must fit too.
+        fill : float
+            Share of the limiting image dimension, in (0, 1].
+
+        Returns
+        -------
+        Camera
+            This camera, changed in place.
+        """
+        b = np.asarray(bounds, dtype=np.float64).reshape(2, 3)
+        bounding_sphere(b)                                    # validates
+        fwd, up = self.forward, self.true_up
+        fr = None
+        if points is not None and len(np.asarray(points).reshape(-1, 3)):
+            fr = frame_points(points, fwd, up, self.fov_y, aspect, fill, radii)
+            if fr.ortho_height * fill <= 1e-6 * bounding_sphere(b)[1]:   # all points in one spot: the box
+                fr = None
+        if fr is None:
+            fr = frame_points(box_corners(b), fwd, up, self.fov_y, aspect, fill)
+        self.target = fr.ortho_target if self.ortho else fr.target
+        self.position = self.target - fwd * fr.distance
+        self.ortho_height = fr.ortho_height
+        self.scene_bounds = b
         return self
 
     def standard_view(self, axis: str, bounds=None, aspect: float = 1.0) -> "Camera":

@@ -30,7 +30,8 @@ def add_render_options(p) -> None:
     p.add_argument("--up", choices=("x", "-x", "y", "-y", "z", "-z"), default="z",
                    help="world axis shown upward (y for the Stanford scans)")
     p.add_argument("--radius-scale", type=float, default=1.0)
-    p.add_argument("--px-clamp", type=parse_floats(2, "px-clamp"), metavar="MIN,MAX", help="splat radius limits in pixels")
+    p.add_argument("--px-clamp", type=parse_floats(2, "px-clamp"), metavar="MIN,MAX",
+                   help="splat radius limits in pixels")
     p.add_argument("--splat-k", type=int, default=10, help="neighbours for splat radii (k-th nearest)")
     p.add_argument("--cutoff", type=float, default=2.0, help="Gaussian cutoff (standard deviations at the disc border)")
     p.add_argument("--eps", type=float, default=1.0, help="Gaussian visibility offset in median splat radii")
@@ -75,7 +76,7 @@ def load_layers(files, settings: RenderSettings, time_index: int = 0) -> list[La
         spheres = settings.mode == "sphere" and isinstance(ds, PointCloud) and ds.radii is not None
         layers.append(Layer(Path(f).name, ds, as_spheres=spheres, time_index=time_index))
     if settings.scalar:
-        if not any(settings.scalar in ly.dataset.point_data or settings.scalar in ly.dataset.cell_data for ly in layers):
+        if not any(settings.scalar in {**ly.dataset.point_data, **ly.dataset.cell_data} for ly in layers):
             have = sorted({k for ly in layers for k in list(ly.dataset.point_data) + list(ly.dataset.cell_data)})
             raise CLIError(f"no attribute {settings.scalar!r} in the input (have: {', '.join(have) or 'none'})")
         colormaps.table(settings.colormap)  # validates the name
@@ -109,7 +110,7 @@ def run(args) -> int:
     if args.camera_path:
         return _render_path(args, layers, settings, renderer)
     size = args.size or (800, 600)
-    cam = make_camera(args.camera, layers, size, fov=args.fov, ortho=args.ortho, up=args.up)
+    cam = make_camera(args.camera, layers, size, fov=args.fov, ortho=args.ortho, up=args.up, settings=settings)
     frame = renderer.render(layers, cam, settings, size)
     img = frame.rgb()
     if frame.legend is not None:
@@ -196,7 +197,8 @@ def _thumbnails(args, settings) -> int:
     for f in args.files:
         try:
             layers = load_layers([f], settings)
-            cam = make_camera(args.camera, layers, size, fov=args.fov, ortho=args.ortho, up=args.up)
+            cam = make_camera(args.camera, layers, size, fov=args.fov, ortho=args.ortho, up=args.up,
+                              settings=settings)
             img = renderer.render(layers, cam, settings, size).rgb()
             target = out / (Path(f).name + ".png")
             _save_png(target, img)

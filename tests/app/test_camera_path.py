@@ -8,8 +8,16 @@ import numpy as np
 import pytest
 
 from splatview.app.camera import Camera, bounding_sphere
-from splatview.app.camera_path import (CameraPath, Keyframe, orbit_path, quat_from_matrix, quat_slerp, quat_to_matrix,
-                             read_camera_path, write_camera_path)
+from splatview.app.camera_path import (
+    CameraPath,
+    Keyframe,
+    orbit_path,
+    quat_from_matrix,
+    quat_slerp,
+    quat_to_matrix,
+    read_camera_path,
+    write_camera_path,
+)
 
 BOUNDS = np.array([[-1.0, -2.0, 0.0], [3.0, 1.0, 0.5]])
 
@@ -58,22 +66,61 @@ def test_matrices_conventions():
     assert cam.project([0, -5 + f, 0], 1.0)[0][2] == pytest.approx(1.0, abs=1e-6)
 
 
+def box_corners_of(b):
+    return np.array([[x, y, z] for x in b[:, 0] for y in b[:, 1] for z in b[:, 2]], float)
+
+
+def check_fills(ndc, fill=0.9):
+    """Every point in view at most ``fill`` from the centre; on the limiting axis the extremes are at ±fill
+    (the data fills that share of the image, centred); the other axis no further out than fill."""
+    xy = ndc[:, :2]
+    assert (np.abs(xy) <= fill + 1e-9).all() and (np.abs(ndc[:, 2]) < 1).all()
+    lim = int(np.argmax(np.abs(xy).max(axis=0)))
+    assert xy[:, lim].max() == pytest.approx(fill, abs=1e-9)
+    assert xy[:, lim].min() == pytest.approx(-fill, abs=1e-9)
+
+
 @pytest.mark.parametrize("aspect", [0.4, 1.0, 16 / 9, 3.0])
 @pytest.mark.parametrize("fov", [30.0, 45.0, 70.0])
-def test_default_framing_contains_bounding_sphere(aspect, fov):
-    cam = Camera.default_for_bounds(BOUNDS, fov=fov, aspect=aspect)
-    c, r = (BOUNDS[0] + BOUNDS[1]) / 2, np.linalg.norm(BOUNDS[1] - BOUNDS[0]) / 2
-    assert np.allclose(cam.target, c)
-    ndc = cam.project(sphere_points(c, r), aspect)
-    assert (np.abs(ndc[:, :2]) <= 1).all() and (np.abs(ndc[:, 2]) < 1).all()
-    assert np.abs(ndc[:, :2]).max() > 0.7  # and it is not framed absurdly small
-    # depends only on the bounds (not on any previous state)
-    again = Camera.default_for_bounds(BOUNDS.copy(), fov=fov, aspect=aspect)
-    assert np.allclose(again.view_matrix(), cam.view_matrix())
-    # orthographic framing holds it too
-    cam.ortho = True
-    ndc = cam.project(sphere_points(c, r), aspect)
-    assert (np.abs(ndc) <= 1).all()
+def test_default_framing_fills_the_view(aspect, fov):
+    """The box's projected corners reach 90% of the limiting image dimension, centred, in perspective and
+    orthographic views; the framing depends only on the bounds (and fov/aspect)."""
+    corners = box_corners_of(BOUNDS)
+    for ortho in (False, True):
+        cam = Camera.default_for_bounds(BOUNDS, fov=fov, aspect=aspect, ortho=ortho)
+        assert cam.ortho is ortho
+        check_fills(cam.project(corners, aspect))
+        again = Camera.default_for_bounds(BOUNDS.copy(), fov=fov, aspect=aspect, ortho=ortho)
+        assert np.allclose(again.view_matrix(), cam.view_matrix())
+        # the default view direction: azimuth -60°, elevation 25° from the target
+        back = -cam.forward
+        assert np.degrees(np.arcsin(back[2])) == pytest.approx(25.0)
+        assert np.degrees(np.arctan2(back[1], back[0])) == pytest.approx(-60.0)
+
+
+@pytest.mark.parametrize("aspect", [0.5, 1.0, 2.5])
+def test_framing_fits_the_points_not_the_box(aspect):
+    """Given the data's points (a sphere of points), the points fill the view and the box corners fall
+    outside it: the fit is tighter than the bounding box."""
+    c, r = np.array([1.0, -2.0, 0.5]), 3.0
+    pts = sphere_points(c, r, n=20000)
+    b = np.stack([pts.min(axis=0), pts.max(axis=0)])
+    for ortho in (False, True):
+        cam = Camera.default_for_bounds(b, aspect=aspect, points=pts, ortho=ortho)
+        check_fills(cam.project(pts, aspect))
+        assert np.abs(cam.project(box_corners_of(b), aspect)[:, :2]).max() > 1.0
+        # a point cloud with radii: the spheres fit (their rims reach 0.9 at most)
+        rad = np.full(len(pts), 0.2)
+        cam = Camera.default_for_bounds(b, aspect=aspect, points=pts, radii=rad, ortho=ortho)
+        ndc = cam.project(pts, aspect)
+        assert np.abs(ndc[:, :2]).max() < 0.9 * (1 - 0.2 / (r + 0.2)) + 0.02
+
+
+def test_framing_single_point_uses_the_box():
+    """Points that all coincide cannot set a scale: the bounds' box is framed instead."""
+    b = np.array([[-1.0, -1, -1], [1, 1, 1]])
+    cam = Camera.default_for_bounds(b, points=np.zeros((5, 3)))
+    check_fills(cam.project(box_corners_of(b), 1.0))
 
 
 def test_from_orbit_and_c2w_round_trip():
@@ -120,8 +167,11 @@ def test_orbit_pan_zoom_fit_standard_views():
     cam = Camera(position=[10, 10, 10], target=[5, 5, 5])
     cam.fit(BOUNDS, aspect=2.0)
     assert np.allclose(cam.forward, -np.ones(3) / np.sqrt(3))
-    c, r = bounding_sphere(BOUNDS)
-    assert (np.abs(cam.project(sphere_points(c, r), 2.0)) <= 1).all()
+    check_fills(cam.project(box_corners_of(BOUNDS), 2.0))
+    cam.ortho = True
+    cam.fit(BOUNDS, aspect=0.5)
+    assert np.allclose(cam.forward, -np.ones(3) / np.sqrt(3))
+    check_fills(cam.project(box_corners_of(BOUNDS), 0.5))
     for axis, d in {"+x": [1, 0, 0], "-y": [0, -1, 0], "+z": [0, 0, 1], "-z": [0, 0, -1]}.items():
         cam.standard_view(axis)
         assert np.allclose(cam.forward, d)

@@ -19,16 +19,15 @@ def test_up_rotation_maps_z_to_axis(up):
 
 def test_default_framing_with_y_up():
     cam = Camera.default_for_bounds(B, aspect=1.5, up="y")
-    c = B.mean(axis=0)
-    assert np.allclose(cam.target, c)
+    assert np.allclose(cam.world_up, [0, 1, 0])
     assert cam.true_up[1] > 0.85                        # elevation 25°: up tilts, mostly +y
     # elevation above the y-up "ground": the camera sits 25° above the xz plane seen from the target
-    off = (cam.position - c) / np.linalg.norm(cam.position - c)
+    off = (cam.position - cam.target) / cam.distance
     assert np.isclose(np.degrees(np.arcsin(off[1])), 25.0, atol=1e-6)
-    # the whole bounding sphere is in view
-    r = np.linalg.norm(B[1] - B[0]) / 2
-    ang = np.degrees(np.arcsin(r / np.linalg.norm(cam.position - c)))
-    assert ang < 22.5
+    # the box is in view and fills 90% of the limiting image dimension
+    corners = np.array([[x, y, z] for x in B[:, 0] for y in B[:, 1] for z in B[:, 2]])
+    ndc = cam.project(corners, 1.5)
+    assert np.abs(ndc[:, :2]).max() == pytest.approx(0.9, abs=1e-9) and (np.abs(ndc[:, 2]) < 1).all()
 
 
 def test_orbit_turns_about_world_up_and_keeps_elevation():
@@ -74,8 +73,7 @@ def test_arcball_keeps_distance_and_undoes():
 
 
 def test_orbit_path_rejects_bad_fps():
-    from splatview.app.camera_path import orbit_path
-    from splatview.app.camera_path import CameraPath
+    from splatview.app.camera_path import CameraPath, orbit_path
     for fps in (0, -1, float("nan"), 1e-8, 1e6):
         with pytest.raises(ValueError, match=r"fps must be in \[0.001, 1000\]"):
             orbit_path(B, frames=4, fps=fps)
