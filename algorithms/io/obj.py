@@ -8,6 +8,7 @@ statements are ignored. A file without faces reads as a :class:`PointCloud`.
 """
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 import numpy as np
@@ -19,11 +20,12 @@ from .ply import fan_triangulate
 from .xyz import finite32, check_text, float_fmt, format_rows, read_bytes, wrap_dataset
 
 
-def _floats(path, rows, linenos, what, ncols):
-    """A list of token lists -> (n, ncols) float64; errors name the line."""
+def _floats(path, rows, linenos, what, ncols, strict=False):
+    """A list of token lists -> (n, ncols) float64; errors name the line. ``strict``: check every token's
+    syntax (Python's float() also takes ``1_0``)."""
     try:
         a = np.array(rows, dtype=np.float64)
-        if a.ndim == 2 and a.shape[1] == ncols:
+        if a.ndim == 2 and a.shape[1] == ncols and not strict:
             return a
     except (ValueError, TypeError):
         pass
@@ -31,10 +33,10 @@ def _floats(path, rows, linenos, what, ncols):
         if len(r) != ncols:
             raise DatasetError(f"{path}: line {ln}: {what}: expected {ncols} numbers, found {len(r)}")
         for tok in r:
-            try:
-                float(tok)
-            except ValueError:
+            if _FLOAT.fullmatch(tok) is None:
                 raise DatasetError(f"{path}: line {ln}: {what}: not a number: {tok.decode('latin-1')[:40]!r}") from None
+    if strict:
+        return np.array(rows, dtype=np.float64)
     raise DatasetError(f"{path}: {what}: could not parse numbers")  # pragma: no cover
 
 
@@ -79,20 +81,21 @@ def read_obj(path, **options):
                 slash = True
     if not v_rows:
         raise DatasetError(f"{path}: no vertices ('v' lines) found")
-    verts = _floats(path, v_rows, v_lines, "vertex", 3)
+    strict = b"_" in data
+    verts = _floats(path, v_rows, v_lines, "vertex", 3, strict)
     nv = len(verts)
     bad = np.flatnonzero(~finite32(verts))
     if len(bad):
         raise DatasetError(f"{path}: line {v_lines[bad[0]]}: vertex {bad[0]}: non-finite coordinate (NaN or inf)")
     normals_src = None
     if vn_rows:
-        normals_src = _floats(path, vn_rows, vn_lines, "normal", 3)
+        normals_src = _floats(path, vn_rows, vn_lines, "normal", 3, strict)
         bad = np.flatnonzero(~finite32(normals_src))
         if len(bad):
             raise DatasetError(f"{path}: line {vn_lines[bad[0]]}: normal {bad[0]}: non-finite value (NaN or inf)")
     colors = None
     if v6 and len(v6) == nv:
-        colors = _floats(path, [c for _, c, _ in v6], [ln for _, _, ln in v6], "vertex color", 3)
+        colors = _floats(path, [c for _, c, _ in v6], [ln for _, _, ln in v6], "vertex color", 3, strict)
         if not np.isfinite(colors).all() or colors.min() < 0 or colors.max() > 1:
             colors = None  # not colors after all
         else:
@@ -121,16 +124,17 @@ def read_obj(path, **options):
     return wrap_dataset(path, TriangleMesh, verts, tris, normals=normals, colors=colors)
 
 
+_INT = re.compile(rb"-?[0-9]{1,18}")
+_INTS = re.compile(rb"(?:-?[0-9]{1,18}\n)*")
+_FLOAT = re.compile(rb"[+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?|[+-]?(?:nan|inf|infinity)", re.I)
+
+
 def _ints(path, toks, f_lines, corner_face, what):
-    try:
+    """Index tokens written as integers (``-?[0-9]+``; ``+3``, ``1e2``, ``1_0`` are refused) -> int64."""
+    if _INTS.fullmatch(b"\n".join(toks) + b"\n" if toks else b""):
         return np.array(toks, dtype=np.int64)
-    except (ValueError, TypeError, OverflowError):
-        pass
     for k, t in enumerate(toks):
-        try:
-            ok = abs(int(t)) < 2 ** 62
-        except ValueError:
-            ok = False
+        ok = _INT.fullmatch(t) is not None
         if not ok:
             ln = f_lines[corner_face[k]]
             raise DatasetError(f"{path}: line {ln}: face {corner_face[k]}: bad {what} {t.decode('latin-1')[:40]!r}")

@@ -27,7 +27,7 @@ def read_off(path, **options):
     if not lines:
         raise DatasetError(f"{path}: no data (only blank lines or comments)")
     h = int(lines[0])
-    htoks = t.data[t.line_start[h]:t.line_end[h]].split()
+    htoks = t.line_tokens(h)
     try:
         key = htoks[0].decode("ascii")
     except UnicodeDecodeError:
@@ -47,7 +47,7 @@ def read_off(path, **options):
         if len(lines) < 2:
             raise t.error(h, "missing the 'vertices faces edges' count line")
         c = int(lines[1])
-        counts = _counts(path, t, c, t.data[t.line_start[c]:t.line_end[c]].split())
+        counts = _counts(path, t, c, t.line_tokens(c))
         p = 2
     nv, nf = counts
     rest = len(lines) - p
@@ -91,6 +91,7 @@ def read_off(path, **options):
     nt = t.ntok[fl]
     vals = t.values(int(fl[0]), int(fl[-1]) + 1)
     off = np.concatenate([[0], np.cumsum(nt)[:-1]])
+    t.check_ints(int(fl[0]), off, "face vertex count")
     cnt = as_int(path, "face vertex count", vals[off], lambda i: f"line {t.lineno(fl[i])}: face {i}")
     small = np.flatnonzero(cnt < 3)
     if len(small):
@@ -104,6 +105,7 @@ def read_off(path, **options):
     tot = int(cnt.sum())
     owner = np.repeat(np.arange(len(cnt)), cnt)
     idx = np.repeat(off + 1, cnt) + (np.arange(tot) - np.repeat(np.cumsum(cnt) - cnt, cnt))
+    t.check_ints(int(fl[0]), idx, "vertex index")
     vi = as_int(path, "vertex index", vals[idx], lambda j: f"line {t.lineno(fl[owner[j]])}: face {owner[j]}")
     bad = np.flatnonzero((vi < 0) | (vi >= nv))
     if len(bad):

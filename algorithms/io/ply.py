@@ -341,7 +341,15 @@ def _ascii_element(t: TextTable, e: _Element, el_lines: np.ndarray):
         return {p.name: (np.zeros(0, p.dtype) if not p.is_list else (np.zeros(0, p.dtype), np.zeros(0, np.int64)))
                 for p in e.props}
     nt = t.ntok[el_lines]
-    vals = t.values(int(el_lines[0]), int(el_lines[-1]) + 1)
+    l0 = int(el_lines[0])
+    vals = t.values(l0, int(el_lines[-1]) + 1)
+
+
+    def cast(name, at, dtype, rows_lines):
+        if dtype.kind != "f":
+            t.check_ints(l0, at, f"element {e.name!r} property {name!r}")
+        return _ascii_cast(t, e, rows_lines, name, vals[at], dtype)
+
     line_off = np.concatenate([[0], np.cumsum(nt)[:-1]])
     line_end = line_off + nt
     if not any(p.is_list for p in e.props):
@@ -357,8 +365,7 @@ def _ascii_element(t: TextTable, e: _Element, el_lines: np.ndarray):
             i = short[0]
             raise t.error(el_lines[i], f"element {e.name!r} item {i}: too few values (missing {p.name!r})")
         if p.is_list:
-            c = vals[cur]
-            cnt = _ascii_cast(t, e, el_lines, p.name + " (list length)", c, p.count_dtype).astype(np.int64)
+            cnt = cast(p.name + " (list length)", cur, p.count_dtype, el_lines).astype(np.int64)
             neg = np.flatnonzero(cnt < 0)
             if len(neg):
                 raise t.error(el_lines[neg[0]], f"element {e.name!r} item {neg[0]}: negative list length")
@@ -371,11 +378,11 @@ def _ascii_element(t: TextTable, e: _Element, el_lines: np.ndarray):
             tot = int(cnt.sum())
             idx = np.repeat(cur, cnt) + (np.arange(tot) - np.repeat(np.cumsum(cnt) - cnt, cnt))
             li = np.repeat(np.arange(n), cnt)
-            v = _ascii_cast(t, e, el_lines[li] if tot else el_lines[:0], p.name, vals[idx], p.dtype)
+            v = cast(p.name, idx, p.dtype, el_lines[li]) if tot else np.zeros(0, p.dtype)
             cols[p.name] = (v, cnt)
             cur = cur + cnt
         else:
-            cols[p.name] = _ascii_cast(t, e, el_lines, p.name, vals[cur], p.dtype)
+            cols[p.name] = cast(p.name, cur, p.dtype, el_lines)
             cur = cur + 1
     extra = np.flatnonzero(cur != line_end)
     if len(extra):

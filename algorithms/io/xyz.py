@@ -16,12 +16,9 @@ import numpy as np
 from ..core.datasets import DatasetError, PointCloud
 from ._util import points_or_surface
 from . import atomic_write, register_reader, register_writer
+from ._text import INT, scan
 
 # ----------------------------------------------------------------------------- shared text helpers
-
-_SPACE = np.zeros(256, bool)
-_SPACE[[9, 10, 11, 12, 13, 32]] = True
-
 
 def read_bytes(path: Path) -> bytes:
     data = Path(path).read_bytes()
@@ -61,10 +58,12 @@ def float_fmt(a: np.ndarray) -> str:
 
 
 class TextTable:
-    """Whitespace-separated numbers in a byte block, one record per line, parsed with numpy.
+    """Whitespace-separated numbers in a byte block, one record per line, converted in one pass
+    (:func:`~splatview.algorithms.io._text.scan`).
 
     ``ntok[i]`` is the number of tokens on line ``i`` (0-based within the block; the file line number is
-    ``first_line + i``); :meth:`values` parses the tokens of a range of lines into float64.
+    ``first_line + i``); :meth:`values` gives the tokens of a range of lines as float64 and
+    :meth:`int_syntax` tells which of them are written as integers.
     """
 
     def __init__(self, path, data: bytes, first_line: int = 1, comment: bytes | None = b"#", commas: bool = False,
@@ -72,33 +71,17 @@ class TextTable:
         self.path = path
         self.first_line = first_line
         self.offset = offset
-        check_text(path, data, first_line)
-        if commas and b"," in data:
-            data = data.replace(b",", b" ")
-        u = np.frombuffer(data, np.uint8)
-        nl = np.flatnonzero(u == 10)
-        self.line_start = np.concatenate([[0], nl + 1])
-        self.line_end = np.concatenate([nl, [len(u)]])
-        if comment is not None and comment in data:
-            u = u.copy()
-            h = np.flatnonzero(u == comment[0])
-            hl = np.searchsorted(nl, h)
-            first = np.concatenate([[True], hl[1:] != hl[:-1]])
-            h, hl = h[first], hl[first]
-            ln = self.line_end[hl] - h  # blank from each line's first '#' to its end
-            tot = int(ln.sum())
-            if tot:
-                u[np.repeat(h, ln) + (np.arange(tot) - np.repeat(np.cumsum(ln) - ln, ln))] = 32
-            data = u.tobytes()
         self.data = data
-        self.u = u
-        sp = _SPACE[u]
-        start = ~sp
-        start[1:] &= sp[:-1]
-        tok = np.flatnonzero(start)
-        self.tok_line = np.searchsorted(nl, tok)
-        self.ntok = np.bincount(self.tok_line, minlength=len(self.line_start)).astype(np.int64)
-        self.n_lines = len(self.line_start)
+        self.comment = comment
+        self.commas = commas
+        self.ntok, self.vals, self.flags, self.nbad, nul = scan(data, comment, commas)
+        if nul >= 0:
+            line = first_line + data.count(b"\n", 0, nul)
+            raise DatasetError(f"{path}: line {line} (byte offset {nul}): binary data (NUL byte) in a text file")
+        self.tok_off = np.zeros(len(self.ntok) + 1, np.int64)
+        np.cumsum(self.ntok, out=self.tok_off[1:])
+        self.n_lines = len(self.ntok)
+        self._starts = None
 
     def lineno(self, i) -> int:
         return self.first_line + int(i)
@@ -106,43 +89,83 @@ class TextTable:
     def nonempty(self) -> np.ndarray:
         return np.flatnonzero(self.ntok > 0)
 
+    def _line_bytes(self, i) -> bytes:
+        i = int(i)
+        if i < 64:                     # header lines: no index of the whole text needed
+            a = 0
+            for _ in range(i):
+                a = self.data.find(b"\n", a) + 1
+                if a == 0:
+                    return b""
+            b = self.data.find(b"\n", a)
+            return self.data[a:b if b >= 0 else len(self.data)]
+        if self._starts is None:
+            nl = np.flatnonzero(np.frombuffer(self.data, np.uint8) == 10)
+            self._starts = np.concatenate([[0], nl + 1, [len(self.data) + 1]])
+        return self.data[self._starts[i]:self._starts[i + 1] - 1]
+
+    def line_tokens(self, i) -> list[bytes]:
+        """The tokens of line ``i`` as bytes (comment removed, commas as separators when so configured)."""
+        s = self._line_bytes(i)
+        if self.comment:
+            s = s.split(self.comment, 1)[0]
+        if self.commas:
+            s = s.replace(b",", b" ")
+        return s.split()
+
     def line_text(self, i) -> str:
-        s = self.data[self.line_start[i]:self.line_end[i]]
-        return s.decode("latin-1").strip()[:60]
+        return self._line_bytes(i).decode("latin-1").strip()[:60]
 
     def error(self, i, msg) -> DatasetError:
         return DatasetError(f"{self.path}: line {self.lineno(i)}: {msg}")
+
+    def token_line(self, k: int) -> tuple[int, int]:
+        """(line, position on that line) of token ``k`` (counted over the whole block)."""
+        line = int(np.searchsorted(self.tok_off, k, side="right")) - 1
+        return line, int(k - self.tok_off[line])
+
+    def token_text(self, k: int) -> str:
+        line, j = self.token_line(k)
+        toks = self.line_tokens(line)
+        return toks[j].decode("latin-1")[:40] if j < len(toks) else "?"
+
+    def _bad_token(self, k: int) -> DatasetError:
+        line, j = self.token_line(k)
+        toks = self.line_tokens(line)
+        tok = toks[j] if j < len(toks) else b"?"
+        hi = next((b for b in tok if b >= 128), None)
+        if hi is not None:
+            return self.error(line, f"non-ASCII byte 0x{hi:02x} where a number was expected")
+        return self.error(line, f"not a number: {tok.decode('latin-1')[:40]!r}")
 
     def values(self, l0: int, l1: int) -> np.ndarray:
         """All tokens of lines ``l0 .. l1-1`` as float64 (errors name the offending line)."""
         if l1 <= l0:
             return np.zeros(0)
-        a, b = int(self.line_start[l0]), int(self.line_end[l1 - 1])
-        want = int(self.ntok[l0:l1].sum())
-        seg = self.u[a:b]
-        hi = np.flatnonzero(seg >= 128)
-        if len(hi):
-            i = int(np.searchsorted(self.line_end, a + hi[0]))
-            raise self.error(i, f"non-ASCII byte 0x{int(seg[hi[0]]):02x} where a number was expected")
-        text = self.data[a:b].decode("ascii")
-        try:
-            vals = np.fromstring(text, sep=" ") if want else np.zeros(0)
-        except ValueError:
-            vals = None
-        if vals is None or len(vals) != want:
-            self._locate_bad(l0, l1)
-            raise DatasetError(f"{self.path}: lines {self.lineno(l0)}-{self.lineno(l1 - 1)}: could not parse numbers")
-        return vals
+        a, b = int(self.tok_off[l0]), int(self.tok_off[l1])
+        if self.nbad:
+            bad = np.flatnonzero((self.flags[a:b] & 3) != 0)
+            if len(bad):
+                raise self._bad_token(a + int(bad[0]))
+        return self.vals[a:b]
 
-    def _locate_bad(self, l0, l1):
-        for i in range(l0, l1):
-            if not self.ntok[i]:
-                continue
-            for t in self.data[self.line_start[i]:self.line_end[i]].split():
-                try:
-                    float(t)
-                except ValueError:
-                    raise self.error(i, f"not a number: {t.decode('latin-1')[:40]!r}") from None
+    def int_syntax(self, l0: int, l1: int) -> np.ndarray:
+        """For the tokens of lines ``l0 .. l1-1`` (as :meth:`values` gives them): written as an integer."""
+        if l1 <= l0:
+            return np.zeros(0, bool)
+        return (self.flags[int(self.tok_off[l0]):int(self.tok_off[l1])] & INT) != 0
+
+    def check_ints(self, l0: int, idx: np.ndarray, what: str) -> None:
+        """Refuse tokens ``idx`` (indices into :meth:`values` of lines from ``l0``) not written as integers
+        (``1e2``, ``3.0``, ``+3``), naming the line."""
+        if len(idx) == 0:
+            return
+        base = int(self.tok_off[l0])
+        ok = (self.flags[base + idx] & INT) != 0
+        if not ok.all():
+            k = base + int(idx[int(np.flatnonzero(~ok)[0])])
+            line, _ = self.token_line(k)
+            raise self.error(line, f"{what}: {self.token_text(k)!r} is not an integer")
 
     def rows(self, lines: np.ndarray, ncols: int, what: str) -> np.ndarray:
         """The tokens of consecutive non-empty ``lines`` as an (n, ncols) array; every line must hold

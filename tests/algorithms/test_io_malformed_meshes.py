@@ -11,6 +11,13 @@ import pytest
 
 from splatview.algorithms import io
 from splatview.algorithms.core.datasets import DatasetError, PointCloud, TriangleMesh
+from splatview.algorithms.io._text import scan
+
+
+@pytest.fixture(autouse=True, scope="module")
+def _compiled_text_scanner():
+    """The time limits below are for reading; the text scanner's one-off compilation is not timed."""
+    scan(b"1 2\n")
 
 _PLY_V = "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
 _PLY_F = "element face 1\nproperty list uchar int vertex_indices\n"
