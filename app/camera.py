@@ -1,10 +1,12 @@
 """The camera: position / target / up, perspective or orthographic, and the viewer's navigation.
 
-Pure numpy (no GL). Conventions:
+numpy and pyrr (no GL): pyrr builds the look-at, perspective and orthographic matrices and the axis
+rotations. Conventions:
 
 * OpenGL: the camera looks along its -z axis, +y is up, +x right; clip space z in [-1, 1].
 * Matrices are float32 4x4 numpy arrays for column-vector math (``M @ p``); upload them to GL
-  transposed (or with ``transpose=True``) since GL expects column-major memory.
+  transposed (or with ``transpose=True``) since GL expects column-major memory. (pyrr's own matrices
+  are for row vectors: this module transposes them.)
 * World up is +z (:data:`WORLD_UP`). ``camera_to_world()`` is the nerfstudio / OpenGL c2w matrix with
   columns (right, up, back, position).
 * Navigation methods (:meth:`Camera.orbit`, :meth:`pan`, :meth:`zoom`, :meth:`fit`, :meth:`standard_view`)
@@ -22,6 +24,7 @@ from dataclasses import dataclass, field
 from typing import NamedTuple
 
 import numpy as np
+from pyrr import matrix33, matrix44
 
 __all__ = ["Camera", "Framing", "WORLD_UP", "FRAME_FILL", "bounding_sphere", "box_corners", "frame_points",
            "look_at_rotation", "STANDARD_VIEWS", "up_rotation", "rotated_bounds"]
@@ -70,32 +73,36 @@ def bounding_sphere(bounds) -> tuple[np.ndarray, float]:
 
 
 def look_at_rotation(forward, up) -> np.ndarray:
-    """Rotation (3,3) with columns (right, up', back) for a camera looking along ``forward``; ``up`` is only a
-    hint (orthogonalized); if parallel to ``forward`` another axis is used."""
+    """The rotation of a camera looking along ``forward`` (pyrr's OpenGL look-at).
+
+    Parameters
+    ----------
+    forward : array_like, shape (3,)
+        View direction, non-zero (need not be unit length).
+    up : array_like, shape (3,)
+        Up hint, orthogonalized against ``forward``; when parallel to it (or zero) another axis is used.
+
+    Returns
+    -------
+    numpy.ndarray, shape (3, 3), float64
+        Columns (right, up', back): the camera-to-world rotation.
+    """
     f = _normalize(np.asarray(forward, dtype=np.float64))
     if not np.linalg.norm(f) > 0:
         raise ValueError("Camera: view direction is zero (position equals target)")
     u = np.asarray(up, dtype=np.float64)
-    s = np.cross(f, u)
-    if np.linalg.norm(s) < 1e-9 * max(1.0, float(np.linalg.norm(u))):
+    if np.linalg.norm(np.cross(f, u)) < 1e-9 * max(1.0, float(np.linalg.norm(u))):
         for alt in ((0, 0, 1), (0, 1, 0), (1, 0, 0)):
-            s = np.cross(f, alt)
-            if np.linalg.norm(s) > 1e-6:
+            u = np.array(alt, dtype=np.float64)
+            if np.linalg.norm(np.cross(f, u)) > 1e-6:
                 break
-    s = _normalize(s)
-    u2 = np.cross(s, f)
-    return np.stack([s, u2, -f], axis=1)
+    # pyrr's look-at is row-major (row vectors): its upper 3x3 holds (right, up', -forward) as columns
+    return matrix44.create_look_at(np.zeros(3), f, u, dtype=np.float64)[:3, :3].copy()
 
 
 def _rotation(axis, angle_rad: float) -> np.ndarray:
-    """Rodrigues rotation matrix about a unit axis."""
-    a = _normalize(np.asarray(axis, dtype=np.float64))
-    x, y, z = a
-    c, s = np.cos(angle_rad), np.sin(angle_rad)
-    C = 1 - c
-    return np.array([[c + x * x * C, x * y * C - z * s, x * z * C + y * s],
-                     [y * x * C + z * s, c + y * y * C, y * z * C - x * s],
-                     [z * x * C - y * s, z * y * C + x * s, c + z * z * C]])
+    """Rotation (3, 3) by ``angle_rad`` about ``axis`` (right-handed, column vectors; pyrr's is for row vectors)."""
+    return matrix33.create_from_axis_rotation(np.asarray(axis, dtype=np.float64), float(angle_rad)).T
 
 
 _UP = {"z": (0, 0, 1), "-z": (0, 0, -1), "y": (0, 1, 0), "-y": (0, -1, 0), "x": (1, 0, 0), "-x": (-1, 0, 0)}
@@ -306,10 +313,8 @@ class Camera:
     def view_matrix(self, dtype=np.float32) -> np.ndarray:
         """World-to-camera 4x4 (float32 unless ``dtype`` says otherwise; ``v_cam = V @ p``)."""
         R = self.rotation()
-        m = np.eye(4)
-        m[:3, :3] = R.T
-        m[:3, 3] = -R.T @ (self.position - self._ortho_backoff() * self.forward)
-        return m.astype(dtype)
+        eye = self.position - self._ortho_backoff() * self.forward
+        return matrix44.create_look_at(eye, eye - R[:, 2], R[:, 1], dtype=np.float64).T.astype(dtype)
 
     def near_far(self) -> tuple[float, float]:
         """Clip distances: explicit ones, else from ``scene_bounds`` (the bounding sphere's extent along the
@@ -339,21 +344,13 @@ class Camera:
         if not aspect > 0:
             raise ValueError(f"Camera.projection_matrix: aspect must be > 0, got {aspect}")
         n, f = self.near_far()
-        m = np.zeros((4, 4))
         if self.ortho:
             h = self.ortho_height / 2.0
             w = h * aspect
-            m[0, 0], m[1, 1] = 1.0 / w, 1.0 / h
-            m[2, 2] = -2.0 / (f - n)
-            m[2, 3] = -(f + n) / (f - n)
-            m[3, 3] = 1.0
+            m = matrix44.create_orthogonal_projection(-w, w, -h, h, n, f, dtype=np.float64)
         else:
-            t = 1.0 / np.tan(np.radians(self.fov_y) / 2.0)
-            m[0, 0], m[1, 1] = t / aspect, t
-            m[2, 2] = (f + n) / (n - f)
-            m[2, 3] = 2.0 * f * n / (n - f)
-            m[3, 2] = -1.0
-        return m.astype(dtype)
+            m = matrix44.create_perspective_projection(self.fov_y, aspect, n, f, dtype=np.float64)
+        return m.T.astype(dtype)          # pyrr's matrices are for row vectors
 
     def view_projection(self, aspect: float) -> np.ndarray:
         return (self.projection_matrix(aspect, np.float64) @ self.view_matrix(np.float64)).astype(np.float32)

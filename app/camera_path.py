@@ -1,6 +1,6 @@
 """Camera paths: keyframes, interpolation, nerfstudio ``camera_path.json`` I/O and turntable orbits.
 
-Pure numpy (no GL). A :class:`CameraPath` holds either keyframes (interpolated) or explicit per-frame cameras
+numpy and pyrr (no GL). A :class:`CameraPath` holds either keyframes (interpolated) or explicit per-frame cameras
 (as read from a nerfstudio ``camera_path[]``), plus ``fps``, ``seconds``, ``render_width``, ``render_height``.
 Frame ``i`` is shown at time ``i / fps`` (a fake clock, never wall time): ``frame_count = round(seconds * fps)``.
 
@@ -34,6 +34,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+from pyrr import matrix33, quaternion
 
 from splatview.algorithms.io import atomic_write
 
@@ -47,43 +48,66 @@ __all__ = ["Keyframe", "CameraPath", "read_camera_path", "write_camera_path", "o
 
 
 def quat_from_matrix(R) -> np.ndarray:
-    """Unit quaternion (w, x, y, z) of a rotation matrix (Shepperd's method), w >= 0."""
-    m = np.asarray(R, dtype=np.float64)
-    tr = m[0, 0] + m[1, 1] + m[2, 2]
-    if tr > 0:
-        s = math.sqrt(tr + 1.0) * 2
-        q = [0.25 * s, (m[2, 1] - m[1, 2]) / s, (m[0, 2] - m[2, 0]) / s, (m[1, 0] - m[0, 1]) / s]
-    elif m[0, 0] > m[1, 1] and m[0, 0] > m[2, 2]:
-        s = math.sqrt(1.0 + m[0, 0] - m[1, 1] - m[2, 2]) * 2
-        q = [(m[2, 1] - m[1, 2]) / s, 0.25 * s, (m[0, 1] + m[1, 0]) / s, (m[0, 2] + m[2, 0]) / s]
-    elif m[1, 1] > m[2, 2]:
-        s = math.sqrt(1.0 + m[1, 1] - m[0, 0] - m[2, 2]) * 2
-        q = [(m[0, 2] - m[2, 0]) / s, (m[0, 1] + m[1, 0]) / s, 0.25 * s, (m[1, 2] + m[2, 1]) / s]
-    else:
-        s = math.sqrt(1.0 + m[2, 2] - m[0, 0] - m[1, 1]) * 2
-        q = [(m[1, 0] - m[0, 1]) / s, (m[0, 2] + m[2, 0]) / s, (m[1, 2] + m[2, 1]) / s, 0.25 * s]
-    q = np.array(q)
+    """The unit quaternion of a rotation matrix (pyrr's conversion, re-ordered to (w, x, y, z)).
+
+    Parameters
+    ----------
+    R : array_like, shape (3, 3)
+        A rotation matrix (column vectors: ``R @ v``).
+
+    Returns
+    -------
+    numpy.ndarray, shape (4,), float64
+        ``(w, x, y, z)``, unit length, ``w >= 0``.
+    """
+    x, y, z, w = quaternion.create_from_matrix(np.asarray(R, dtype=np.float64))
+    q = np.array([w, x, y, z])
     q /= np.linalg.norm(q)
     return q if q[0] >= 0 else -q
 
 
 def quat_to_matrix(q) -> np.ndarray:
+    """The rotation matrix of a quaternion (pyrr's conversion).
+
+    Parameters
+    ----------
+    q : array_like, shape (4,)
+        ``(w, x, y, z)``, any non-zero length (normalized first).
+
+    Returns
+    -------
+    numpy.ndarray, shape (3, 3), float64
+        The rotation for column vectors (``R @ v``).
+    """
     w, x, y, z = np.asarray(q, dtype=np.float64) / np.linalg.norm(q)
-    return np.array([
-        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
-    ])
+    return matrix33.create_from_quaternion(np.array([x, y, z, w]), dtype=np.float64)
 
 
 def quat_slerp(q0, q1, u: float) -> np.ndarray:
-    """Spherical linear interpolation along the shorter arc, ``u`` in [0, 1]."""
+    """Spherical linear interpolation along the shorter arc.
+
+    Not pyrr's ``quaternion.slerp``: for quaternions closer than ``dot >= 0.95`` (rotations up to 36° apart)
+    it returns an unnormalized linear blend, toward ``q1`` even where it chose ``-q1`` for the shorter arc,
+    so keys about 180° of quaternion angle apart interpolate through a near-zero quaternion.
+
+    Parameters
+    ----------
+    q0, q1 : array_like, shape (4,)
+        Unit quaternions ``(w, x, y, z)``.
+    u : float
+        Interpolation parameter in [0, 1] (0 gives ``q0``).
+
+    Returns
+    -------
+    numpy.ndarray, shape (4,), float64
+        A unit quaternion at angle fraction ``u`` from ``q0`` toward ``q1`` (or ``-q1``).
+    """
     q0 = np.asarray(q0, dtype=np.float64)
     q1 = np.asarray(q1, dtype=np.float64)
     d = float(np.dot(q0, q1))
     if d < 0:
         q1, d = -q1, -d
-    if d > 0.9995:
+    if d > 0.9995:                    # nearly equal: the linear blend, normalized, is exact to round-off
         q = q0 + u * (q1 - q0)
         return q / np.linalg.norm(q)
     th = math.acos(min(d, 1.0))
