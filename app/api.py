@@ -7,12 +7,15 @@
 """
 from __future__ import annotations
 
-from typing import Sequence
+from typing import TYPE_CHECKING, Sequence
 
 import numpy as np
 
 from .camera import FRAME_MARGIN, Camera, bounding_sphere, rotated_bounds, up_rotation
 from .scene import Layer, RenderSettings, as_layers, scene_bounds
+
+if TYPE_CHECKING:                       # the GL modules load on first render, not on import
+    from .gpu.renderer import Frame, Renderer
 
 __all__ = ["render_image", "render_frame", "make_camera", "framing_points", "headless_renderer", "draw_legend"]
 
@@ -20,8 +23,14 @@ _renderer = None
 MAX_SIZE = 8192    # per side; a Gaussian frame at 8192² needs ~2.3 GB of float targets
 
 
-def headless_renderer():
-    """The process-wide headless renderer (EGL, or OSMesa as fallback), created on first use."""
+def headless_renderer() -> Renderer:
+    """The process-wide headless renderer (EGL, or OSMesa as fallback), created on first use.
+
+    Returns
+    -------
+    Renderer
+        The same renderer on every call.
+    """
     global _renderer
     if _renderer is None:
         from .gpu.context import headless_context
@@ -149,8 +158,22 @@ def make_camera(camera, layers: Sequence[Layer], size, fov: float = 45.0, ortho:
 
 
 def render_frame(data, *, mode: str | None = None, camera=None, size=(512, 512), settings: RenderSettings | None = None,
-                 fov: float = 45.0, ortho: bool = False, up: str = "z", **options):
-    """Render and return the renderer's Frame (read it with ``.rgb()``, ``.rgba()``, ``.depth()``)."""
+                 fov: float = 45.0, ortho: bool = False, up: str = "z", **options) -> Frame:
+    """Render headless and return the renderer's frame.
+
+    Parameters
+    ----------
+    data : Dataset, Layer, or a list of them (or of ``(name, dataset)`` pairs)
+        What to draw.
+    mode, camera, size, settings, fov, ortho, up, **options
+        As in :func:`render_image`.
+
+    Returns
+    -------
+    Frame
+        Read it with ``.rgb()`` (H, W, 3) uint8, ``.rgba()`` (H, W, 4) uint8, ``.depth()`` (H, W) float32;
+        ``.legend`` is the colorbar to draw, or None.
+    """
     layers = as_layers(data)
     st = (settings or RenderSettings()).copy(**options)
     if mode is not None:
@@ -164,12 +187,39 @@ def render_frame(data, *, mode: str | None = None, camera=None, size=(512, 512),
 def render_image(data, *, mode: str | None = None, camera=None, size=(512, 512), settings: RenderSettings | None = None,
                  fov: float = 45.0, ortho: bool = False, up: str = "z", alpha: bool = False,
                  legend: bool | None = None, **options) -> np.ndarray:
-    """Render datasets or layers headless; returns an (H, W, 3) (or (H, W, 4) with ``alpha``) uint8 image.
+    """Render datasets or layers headless to an image.
 
-    ``mode``: points | disc | gaussian | sphere | mesh (None: by dataset type). ``camera``: None for the
-    default framing, ``(azimuth, elevation, distance in bounding-sphere radii)`` or a :class:`Camera`.
-    Other keywords are :class:`~app.scene.RenderSettings` fields (``radius_scale``, ``lighting``, ``color``,
-    ``background``, ``scalar``, ``colormap``, ``edl``, ...).
+    Parameters
+    ----------
+    data : Dataset, Layer, or a list of them (or of ``(name, dataset)`` pairs)
+        What to draw.
+    mode : str, optional
+        points | disc | gaussian | sphere | mesh (None: by dataset type).
+    camera : None, (azimuth, elevation, distance) or Camera
+        None: the default framing (the data fills 90% of the limiting image dimension); degrees and
+        bounding-sphere radii; or a :class:`~splatview.app.camera.Camera` (see :func:`make_camera`).
+    size : (int, int)
+        Width and height in pixels, each in [1, 8192].
+    settings : RenderSettings, optional
+        Base settings; ``options`` override their fields.
+    fov : float
+        Vertical field of view in degrees.
+    ortho : bool
+        Orthographic projection.
+    up : str
+        World axis shown upward (``"y"`` for y-up scans).
+    alpha : bool
+        Return RGBA with alpha = coverage.
+    legend : bool, optional
+        Draw the colorbar when coloring by a scalar (None: whenever there is one).
+    **options
+        :class:`~splatview.app.scene.RenderSettings` fields (``radius_scale``, ``lighting``, ``color``,
+        ``background``, ``scalar``, ``colormap``, ``edl``, ...).
+
+    Returns
+    -------
+    numpy.ndarray, shape (H, W, 3) or (H, W, 4), uint8
+        The image (RGBA with ``alpha``).
     """
     frame = render_frame(data, mode=mode, camera=camera, size=size, settings=settings, fov=fov, ortho=ortho, up=up,
                          **options)
@@ -191,7 +241,24 @@ def _size(size) -> tuple[int, int]:
 
 
 def draw_legend(img: np.ndarray, cmap: str, rng, title: str | None = None) -> np.ndarray:
-    """Composite a vertical colorbar with its range (and the scalar's name) at the right edge."""
+    """Composite a vertical colorbar with its range (and the scalar's name) at the right edge.
+
+    Parameters
+    ----------
+    img : numpy.ndarray, shape (H, W, 3) or (H, W, 4), uint8
+        The image; returned unchanged when smaller than 96x64.
+    cmap : str
+        Colormap name.
+    rng : (float, float)
+        The scalar range the colormap spans.
+    title : str, optional
+        The scalar's name, shown above the bar (16 characters at most).
+
+    Returns
+    -------
+    numpy.ndarray, same shape as ``img``, uint8
+        A new image (RGBA keeps its alpha, opaque where the legend was drawn).
+    """
     from PIL import Image, ImageDraw
 
     from . import colormaps

@@ -60,8 +60,19 @@ def _normalize(v: np.ndarray) -> np.ndarray:
 
 
 def bounding_sphere(bounds) -> tuple[np.ndarray, float]:
-    """(center, radius) of the sphere through the corners of ``bounds`` (2,3); radius >= a tiny positive
-    value so empty or flat bounds still frame."""
+    """The sphere through the corners of a box.
+
+    Parameters
+    ----------
+    bounds : array_like, shape (2, 3)
+        ``[[xmin, ymin, zmin], [xmax, ymax, zmax]]``, finite.
+
+    Returns
+    -------
+    center : numpy.ndarray, shape (3,), float64
+    radius : float
+        Half the box diagonal; a small positive value for an empty box, so it still frames.
+    """
     b = np.asarray(bounds, dtype=np.float64).reshape(2, 3)
     if not np.isfinite(b).all():
         raise ValueError(f"bounds: expected finite (2,3) bounds, got {bounds!r}")
@@ -109,7 +120,18 @@ _UP = {"z": (0, 0, 1), "-z": (0, 0, -1), "y": (0, 1, 0), "-y": (0, -1, 0), "x": 
 
 
 def up_rotation(up: str) -> np.ndarray:
-    """Rotation taking +z (the camera module's world up) to the axis ``up``."""
+    """The rotation taking +z (the camera module's world up) to the axis ``up`` (a quarter or half turn,
+    exact: its entries are 0 and ±1).
+
+    Parameters
+    ----------
+    up : str
+        ``"x"``, ``"-x"``, ``"y"``, ``"-y"``, ``"z"`` or ``"-z"``.
+
+    Returns
+    -------
+    numpy.ndarray, shape (3, 3), float64
+    """
     if up not in _UP:
         raise ValueError(f"up must be one of {', '.join(_UP)}, got {up!r}")
     u = np.array(_UP[up], float)
@@ -142,7 +164,20 @@ def box_corners(bounds) -> np.ndarray:
 
 
 def rotated_bounds(bounds, R) -> np.ndarray:
-    """Axis-aligned bounds (2,3) of the box ``bounds`` rotated by the 3x3 matrix ``R``."""
+    """The axis-aligned bounds of a rotated box.
+
+    Parameters
+    ----------
+    bounds : array_like, shape (2, 3)
+        The box.
+    R : array_like, shape (3, 3)
+        Rotation (column vectors: ``R @ p``).
+
+    Returns
+    -------
+    numpy.ndarray, shape (2, 3), float64
+        Bounds of the box's rotated corners.
+    """
     corners = box_corners(bounds) @ np.asarray(R).T
     return np.stack([corners.min(axis=0), corners.max(axis=0)])
 
@@ -260,7 +295,19 @@ class Camera:
             raise ValueError("Camera: position equals target")
 
     def rotated(self, R) -> "Camera":
-        """A copy with position, target and up rotated by the 3x3 world rotation ``R`` (about the origin)."""
+        """A copy with position, target, up and world up rotated about the origin (and the scene bounds'
+        box too).
+
+        Parameters
+        ----------
+        R : array_like, shape (3, 3)
+            World rotation (column vectors).
+
+        Returns
+        -------
+        Camera
+            A new camera.
+        """
         R = np.asarray(R, dtype=np.float64)
         cam = self.copy()
         cam.position, cam.target, cam.up = R @ self.position, R @ self.target, R @ self.up
@@ -269,33 +316,54 @@ class Camera:
         return cam
 
     def copy(self) -> "Camera":
+        """A deep copy.
+
+        Returns
+        -------
+        Camera
+        """
         return _copy.deepcopy(self)
 
     # ------------------------------------------------------------------ frames
 
     @property
     def forward(self) -> np.ndarray:
+        """numpy.ndarray, shape (3,): the unit view direction (position toward target)."""
         return _normalize(self.target - self.position)
 
     @property
     def distance(self) -> float:
+        """float: the distance from the position to the target."""
         return float(np.linalg.norm(self.target - self.position))
 
     def rotation(self) -> np.ndarray:
-        """(3,3) camera-to-world rotation, columns (right, up, back)."""
+        """The camera-to-world rotation.
+
+        Returns
+        -------
+        numpy.ndarray, shape (3, 3), float64
+            Columns (right, up, back).
+        """
         return look_at_rotation(self.target - self.position, self.up)
 
     @property
     def right(self) -> np.ndarray:
+        """numpy.ndarray, shape (3,): the view's unit right vector."""
         return self.rotation()[:, 0]
 
     @property
     def true_up(self) -> np.ndarray:
-        """The orthogonalized up vector actually used."""
+        """numpy.ndarray, shape (3,): the orthogonalized up vector actually used."""
         return self.rotation()[:, 1]
 
     def camera_to_world(self) -> np.ndarray:
-        """4x4 float64 c2w (OpenGL/nerfstudio: columns right, up, back, position)."""
+        """The camera-to-world matrix (OpenGL / nerfstudio c2w).
+
+        Returns
+        -------
+        numpy.ndarray, shape (4, 4), float64
+            Columns right, up, back, position.
+        """
         m = np.eye(4)
         m[:3, :3] = self.rotation()
         m[:3, 3] = self.position
@@ -311,7 +379,18 @@ class Camera:
         return max(0.0, 1.02 * r - depth + 1e-3 * max(r, 1e-9))
 
     def view_matrix(self, dtype=np.float32) -> np.ndarray:
-        """World-to-camera 4x4 (float32 unless ``dtype`` says otherwise; ``v_cam = V @ p``)."""
+        """The world-to-camera matrix (``v_cam = V @ p``); orthographic views move its origin back so that
+        the whole scene lies in front of the near plane.
+
+        Parameters
+        ----------
+        dtype : numpy dtype
+            Of the result.
+
+        Returns
+        -------
+        numpy.ndarray, shape (4, 4)
+        """
         R = self.rotation()
         eye = self.position - self._ortho_backoff() * self.forward
         return matrix44.create_look_at(eye, eye - R[:, 2], R[:, 1], dtype=np.float64).T.astype(dtype)
@@ -319,7 +398,13 @@ class Camera:
     def near_far(self) -> tuple[float, float]:
         """Clip distances: explicit ones, else from ``scene_bounds`` (the bounding sphere's extent along the
         view axis, with slack), else from the target distance. Orthographic views measure them from the
-        view origin of :meth:`view_matrix`, moved back when the camera sits inside the scene."""
+        view origin of :meth:`view_matrix`, moved back when the camera sits inside the scene.
+
+        Returns
+        -------
+        near, far : float
+            ``0 < near < far``.
+        """
         d = self.distance
         if self.scene_bounds is not None:
             c, r = bounding_sphere(self.scene_bounds)
@@ -339,7 +424,19 @@ class Camera:
         return near, far
 
     def projection_matrix(self, aspect: float, dtype=np.float32) -> np.ndarray:
-        """Camera-to-clip 4x4 float32 (OpenGL, clip z in [-1, 1]); ``aspect`` = width / height."""
+        """The camera-to-clip matrix (OpenGL, clip z in [-1, 1]), perspective or orthographic.
+
+        Parameters
+        ----------
+        aspect : float
+            Width / height, > 0.
+        dtype : numpy dtype
+            Of the result.
+
+        Returns
+        -------
+        numpy.ndarray, shape (4, 4)
+        """
         aspect = float(aspect)
         if not aspect > 0:
             raise ValueError(f"Camera.projection_matrix: aspect must be > 0, got {aspect}")
@@ -353,17 +450,51 @@ class Camera:
         return m.T.astype(dtype)          # pyrr's matrices are for row vectors
 
     def view_projection(self, aspect: float) -> np.ndarray:
+        """Projection times view, computed in float64.
+
+        Parameters
+        ----------
+        aspect : float
+            Width / height.
+
+        Returns
+        -------
+        numpy.ndarray, shape (4, 4), float32
+        """
         return (self.projection_matrix(aspect, np.float64) @ self.view_matrix(np.float64)).astype(np.float32)
 
     def project(self, points, aspect: float) -> np.ndarray:
-        """World points (k,3) to normalized device coordinates (k,3) (float64 math)."""
+        """World points to normalized device coordinates (float64 math).
+
+        Parameters
+        ----------
+        points : array_like, shape (K, 3) or (3,)
+            World points.
+        aspect : float
+            Width / height.
+
+        Returns
+        -------
+        numpy.ndarray, shape (K, 3), float64
+            x, y in [-1, 1] inside the view; z in [-1, 1] between the near and far planes.
+        """
         p = np.atleast_2d(np.asarray(points, dtype=np.float64))
         M = self.projection_matrix(aspect, np.float64) @ self.view_matrix(np.float64)
         h = np.c_[p, np.ones(len(p))] @ M.T
         return h[:, :3] / h[:, 3:4]
 
     def world_per_pixel(self, viewport_height_px: float) -> float:
-        """World units per pixel in the plane through the target (for pan)."""
+        """World units per pixel in the plane through the target (for pan).
+
+        Parameters
+        ----------
+        viewport_height_px : float
+            The view's height in pixels.
+
+        Returns
+        -------
+        float
+        """
         if self.ortho:
             return self.ortho_height / float(viewport_height_px)
         return 2.0 * self.distance * np.tan(np.radians(self.fov_y) / 2.0) / float(viewport_height_px)
@@ -373,9 +504,28 @@ class Camera:
     @classmethod
     def from_orbit(cls, bounds, az_deg: float, el_deg: float, dist_radii: float = 2.5, fov: float = 45.0,
                    **kw) -> "Camera":
-        """Looking at the centre of ``bounds`` from azimuth ``az_deg`` (counter-clockwise from +x about +z) and
-        elevation ``el_deg`` at ``dist_radii`` bounding-sphere radii. The up vector is the elevation tangent,
-        so it is well defined at the poles."""
+        """A camera looking at the centre of ``bounds`` from a direction on its bounding sphere. The up vector
+        is the elevation tangent, so it is well defined at the poles. (``--camera AZ,EL,DIST``.)
+
+        Parameters
+        ----------
+        bounds : array_like, shape (2, 3)
+            The scene's bounds.
+        az_deg : float
+            Azimuth in degrees, counter-clockwise from +x about +z.
+        el_deg : float
+            Elevation in degrees above the xy plane.
+        dist_radii : float
+            Distance from the centre in bounding-sphere radii, > 0.
+        fov : float
+            Vertical field of view in degrees.
+        **kw
+            Other :class:`Camera` fields (``ortho``, ``ortho_height``, ``near``, ...).
+
+        Returns
+        -------
+        Camera
+        """
         c, r = bounding_sphere(bounds)
         if not float(dist_radii) > 0:
             raise ValueError(f"dist_radii: must be > 0, got {dist_radii}")
@@ -389,7 +539,22 @@ class Camera:
 
     @staticmethod
     def fit_distance_radii(fov: float = 45.0, aspect: float = 1.0, margin: float = FRAME_MARGIN) -> float:
-        """Distance (in bounding-sphere radii) at which a sphere fits both the vertical and horizontal fov."""
+        """The distance at which a sphere fits both the vertical and the horizontal field of view.
+
+        Parameters
+        ----------
+        fov : float
+            Vertical field of view in degrees.
+        aspect : float
+            Width / height.
+        margin : float
+            Slack factor (1: the sphere touches the frame).
+
+        Returns
+        -------
+        float
+            In sphere radii.
+        """
         half_y = np.radians(float(fov)) / 2.0
         half_x = np.arctan(float(aspect) * np.tan(half_y))
         return float(margin / np.sin(min(half_y, half_x)))
@@ -433,8 +598,23 @@ class Camera:
 
     @classmethod
     def from_camera_to_world(cls, c2w, fov: float = 45.0, focus_distance: float = 1.0, **kw) -> "Camera":
-        """From a 4x4 (or 3x4) OpenGL c2w matrix; the target is ``focus_distance`` along the view axis and the
-        up vector is the matrix's y column (roll kept)."""
+        """A camera from an OpenGL camera-to-world matrix; the up vector is the matrix's y column (roll kept).
+
+        Parameters
+        ----------
+        c2w : array_like, shape (4, 4) or (3, 4)
+            Columns right, up, back, position.
+        fov : float
+            Vertical field of view in degrees.
+        focus_distance : float
+            Distance of the target along the view axis.
+        **kw
+            Other :class:`Camera` fields.
+
+        Returns
+        -------
+        Camera
+        """
         m = np.asarray(c2w, dtype=np.float64)
         if m.shape not in ((4, 4), (3, 4)) or not np.isfinite(m).all():
             raise ValueError(f"camera_to_world: expected a finite 4x4 or 3x4 matrix, got shape {m.shape}")
@@ -448,9 +628,20 @@ class Camera:
     # ------------------------------------------------------------------ navigation (in place)
 
     def orbit(self, dx_deg: float, dy_deg: float) -> "Camera":
-        """Turntable orbit around the target: ``dx_deg`` about the world up axis (+z; positive moves the camera
-        counter-clockwise seen from above), ``dy_deg`` up (elevation), stopping 0.5° short of the poles.
-        The distance to the target is kept."""
+        """Turntable orbit around the target, stopping 0.5° short of the poles; the distance is kept.
+
+        Parameters
+        ----------
+        dx_deg : float
+            Degrees about the world up axis (positive: counter-clockwise seen from above).
+        dy_deg : float
+            Degrees of elevation (positive: up).
+
+        Returns
+        -------
+        Camera
+            This camera, changed in place.
+        """
         off = self.position - self.target
         up = self.true_up
         if dx_deg:
@@ -472,7 +663,18 @@ class Camera:
     def arcball(self, p0, p1) -> "Camera":
         """Arcball (Shoemake) rotation around the target for a drag from ``p0`` to ``p1``, both in
         normalized viewport coordinates (x right, y up, [-1, 1] across the shorter side). The scene turns
-        with the cursor; distance to the target is kept. Points outside the ball map onto its rim."""
+        with the cursor; distance to the target is kept. Points outside the ball map onto its rim.
+
+        Parameters
+        ----------
+        p0, p1 : (float, float)
+            Drag start and end.
+
+        Returns
+        -------
+        Camera
+            This camera, changed in place.
+        """
         def on_ball(p):
             x, y = float(p[0]), float(p[1])
             d = x * x + y * y
@@ -489,8 +691,18 @@ class Camera:
         return self
 
     def pan(self, dx: float, dy: float) -> "Camera":
-        """Move position and target by ``dx`` along the view's right and ``dy`` along its up (world units in
-        the view plane; see :meth:`world_per_pixel`)."""
+        """Move position and target in the view plane (see :meth:`world_per_pixel`).
+
+        Parameters
+        ----------
+        dx, dy : float
+            World units along the view's right and up.
+
+        Returns
+        -------
+        Camera
+            This camera, changed in place.
+        """
         R = self.rotation()
         delta = float(dx) * R[:, 0] + float(dy) * R[:, 1]
         self.position = self.position + delta
@@ -500,7 +712,20 @@ class Camera:
     def zoom(self, factor: float, toward=None) -> "Camera":
         """Zoom in by ``factor`` (> 1 closer, < 1 away). Without ``toward`` the camera moves toward the target;
         with a world point ``toward`` (e.g. the point under the cursor) the view is scaled about that point,
-        so it stays at the same place on screen. Orthographic cameras also scale ``ortho_height``."""
+        so it stays at the same place on screen. Orthographic cameras also scale ``ortho_height``.
+
+        Parameters
+        ----------
+        factor : float
+            Zoom factor, > 0.
+        toward : array_like, shape (3,), optional
+            World point to zoom about.
+
+        Returns
+        -------
+        Camera
+            This camera, changed in place.
+        """
         f = float(factor)
         if not (np.isfinite(f) and f > 0):
             raise ValueError(f"zoom: factor must be > 0, got {factor}")
@@ -553,7 +778,22 @@ class Camera:
     def standard_view(self, axis: str, bounds=None, aspect: float = 1.0) -> "Camera":
         """Look along ``axis`` ('+x', '-x', '+y', '-y', '+z', '-z'; the view direction, as in ParaView),
         keeping the target and distance (or fitting ``bounds`` when given). Up is the world up axis, or for
-        views along it +y (z up) / -z (other up axes)."""
+        views along it +y (z up) / -z (other up axes).
+
+        Parameters
+        ----------
+        axis : str
+            The view direction.
+        bounds : array_like, shape (2, 3), optional
+            Frame this box (see :meth:`fit`).
+        aspect : float
+            Width / height (with ``bounds``).
+
+        Returns
+        -------
+        Camera
+            This camera, changed in place.
+        """
         if axis not in STANDARD_VIEWS:
             raise ValueError(f"standard_view: axis must be one of {', '.join(STANDARD_VIEWS)}, got {axis!r}")
         d, up = (np.asarray(x, dtype=np.float64) for x in STANDARD_VIEWS[axis])

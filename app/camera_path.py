@@ -32,6 +32,7 @@ import json
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Iterator
 
 import numpy as np
 from pyrr import matrix33, quaternion
@@ -136,9 +137,23 @@ class Keyframe:
         self.fov = float(self.fov)
 
     def rotation(self) -> np.ndarray:
+        """The key's camera-to-world rotation.
+
+        Returns
+        -------
+        numpy.ndarray, shape (3, 3), float64
+            Columns (right, up, back).
+        """
         return look_at_rotation(self.look_at - self.position, self.up)
 
     def to_json(self) -> dict:
+        """The key as a JSON object.
+
+        Returns
+        -------
+        dict
+            ``t``, ``position``, ``look_at``, ``up``, ``fov``.
+        """
         return {"t": self.t, "position": self.position.tolist(), "look_at": self.look_at.tolist(),
                 "up": self.up.tolist(), "fov": self.fov}
 
@@ -277,10 +292,12 @@ class CameraPath:
 
     @property
     def aspect(self) -> float:
+        """float: render width / height."""
         return self.render_width / self.render_height
 
     @property
     def frame_count(self) -> int:
+        """int: number of frames (explicit cameras, else ``round(seconds * fps)``, at least 1 with keys)."""
         if self.cameras:
             return len(self.cameras)
         if not self.keyframes:
@@ -288,10 +305,31 @@ class CameraPath:
         return max(1, int(round(self.seconds * self.fps)))
 
     def time_of(self, frame_index: int) -> float:
+        """The time of a frame on the path's clock.
+
+        Parameters
+        ----------
+        frame_index : int
+
+        Returns
+        -------
+        float
+            ``frame_index / fps`` seconds.
+        """
         return frame_index / self.fps
 
     def camera_at_time(self, t: float) -> Camera:
-        """The interpolated keyframe camera at time ``t`` seconds (clamped to the key range)."""
+        """The interpolated keyframe camera at a time.
+
+        Parameters
+        ----------
+        t : float
+            Seconds (clamped to the key range; looping paths wrap).
+
+        Returns
+        -------
+        Camera
+        """
         if not self.keyframes:
             raise ValueError("CameraPath: no keyframes to interpolate")
         key = (self.loop, self.seconds, tuple((k.t, *k.position, *k.look_at, *k.up, k.fov) for k in self.keyframes))
@@ -306,7 +344,17 @@ class CameraPath:
         return self._interp[1].at(float(t))
 
     def camera_at(self, frame_index: int) -> Camera:
-        """The camera of frame ``frame_index`` (time ``frame_index / fps``)."""
+        """The camera of a frame (at time ``frame_index / fps``, or the frame's explicit camera).
+
+        Parameters
+        ----------
+        frame_index : int
+            In ``[0, frame_count)``.
+
+        Returns
+        -------
+        Camera
+        """
         n = self.frame_count
         i = int(frame_index)
         if not 0 <= i < n:
@@ -316,13 +364,28 @@ class CameraPath:
             return Camera.from_camera_to_world(c2w, fov)
         return self.camera_at_time(self.time_of(i))
 
-    def frames(self):
+    def frames(self) -> Iterator[Camera]:
+        """Every frame's camera in order.
+
+        Yields
+        ------
+        Camera
+        """
         for i in range(self.frame_count):
             yield self.camera_at(i)
 
     # ------------------------------------------------------------------ nerfstudio form
 
     def to_nerfstudio(self) -> dict:
+        """The path as a nerfstudio ``camera_path.json`` document.
+
+        Returns
+        -------
+        dict
+            ``camera_path`` (one ``camera_to_world`` row-major 16-list, ``fov``, ``aspect`` per frame),
+            ``render_width``, ``render_height``, ``fps``, ``seconds``, foreign fields kept, and the keys
+            under ``splatview_keyframes``.
+        """
         out = dict(self.extra)
         cams = []
         for i in range(self.frame_count):
@@ -402,7 +465,24 @@ def _short(v) -> str:
 
 
 def camera_path_from_dict(doc, path="<camera path>") -> CameraPath:
-    """Parse an already-loaded JSON document (nerfstudio or simple keyframe form)."""
+    """A camera path from an already-loaded JSON document (nerfstudio or simple keyframe form).
+
+    Parameters
+    ----------
+    doc : dict
+        The document.
+    path : str or Path
+        Named in error messages.
+
+    Returns
+    -------
+    CameraPath
+
+    Raises
+    ------
+    DatasetError
+        Naming the file and the field that is wrong.
+    """
     F = _Fields(path)
     if not isinstance(doc, dict):
         raise F.err("top level", f"expected a JSON object, got {type(doc).__name__}")
@@ -479,7 +559,21 @@ def camera_path_from_dict(doc, path="<camera path>") -> CameraPath:
 
 
 def read_camera_path(path) -> CameraPath:
-    """Read a nerfstudio ``camera_path.json`` or a simple keyframe JSON file."""
+    """Read a nerfstudio ``camera_path.json`` or a simple keyframe JSON file.
+
+    Parameters
+    ----------
+    path : str or Path
+
+    Returns
+    -------
+    CameraPath
+
+    Raises
+    ------
+    DatasetError
+        When the file is missing, unreadable, not JSON or has a bad field.
+    """
     from splatview.algorithms.core.datasets import DatasetError
     path = Path(path)
     try:
@@ -496,7 +590,19 @@ def read_camera_path(path) -> CameraPath:
 
 
 def write_camera_path(path, cp: CameraPath) -> Path:
-    """Write ``cp`` in nerfstudio form, atomically."""
+    """Write a camera path in nerfstudio form, atomically.
+
+    Parameters
+    ----------
+    path : str or Path
+        The JSON file.
+    cp : CameraPath
+
+    Returns
+    -------
+    Path
+        ``path``.
+    """
     path = Path(path)
     doc = cp.to_nerfstudio()
     with atomic_write(path, "w") as f:
@@ -514,7 +620,33 @@ def orbit_path(bounds, frames: int = 120, elevation: float = 20.0, distance: flo
     """A turntable: ``frames`` cameras at ``distance`` bounding-sphere radii from the centre of ``bounds``,
     elevation ``elevation`` degrees, azimuth ``start_azimuth + 360 * i / frames`` (counter-clockwise about +z),
     all looking at the centre. Seamless when looped (the last frame is one step before the first).
-    ``up``: the world axis the turntable turns about ("y" for y-up data)."""
+
+    Parameters
+    ----------
+    bounds : array_like, shape (2, 3)
+        The scene's bounds.
+    frames : int
+        Number of cameras, in [1, 1000000].
+    elevation : float
+        Degrees in [-90, 90].
+    distance : float
+        Bounding-sphere radii, > 0.
+    fps : float
+        Frame rate in [0.001, 1000].
+    size : (int, int)
+        Render width and height.
+    fov : float
+        Vertical field of view in degrees.
+    start_azimuth : float
+        Azimuth of the first camera in degrees.
+    up : str
+        The world axis the turntable turns about (``"y"`` for y-up data).
+
+    Returns
+    -------
+    CameraPath
+        With explicit per-frame cameras.
+    """
     if isinstance(frames, bool) or int(frames) != frames or not 1 <= int(frames) <= 1_000_000:
         raise ValueError(f"orbit_path: frames must be an integer in [1, 1000000], got {frames!r}")
     frames = int(frames)

@@ -18,6 +18,9 @@ import numpy as np
 
 @dataclass
 class Comparison:
+    """The measured difference of two images: the largest channel difference, the fraction of pixels over
+    the limit, the PSNR in dB, and whether the comparison passed."""
+
     max_diff: int
     fraction_over: float
     psnr: float
@@ -25,7 +28,20 @@ class Comparison:
 
 
 def psnr(a: np.ndarray, b: np.ndarray, mask: np.ndarray | None = None) -> float:
-    """Peak signal-to-noise ratio in dB of two uint8 images (over ``mask`` when given)."""
+    """Peak signal-to-noise ratio of two uint8 images.
+
+    Parameters
+    ----------
+    a, b : numpy.ndarray, shape (H, W, C) uint8
+        The images (same shape).
+    mask : numpy.ndarray, shape (H, W) bool, optional
+        Only these pixels count.
+
+    Returns
+    -------
+    float
+        PSNR in dB (``inf`` for identical images).
+    """
     d = a.astype(np.float64) - b.astype(np.float64)
     if mask is not None:
         d = d[mask]
@@ -34,6 +50,21 @@ def psnr(a: np.ndarray, b: np.ndarray, mask: np.ndarray | None = None) -> float:
 
 
 def compare(a: np.ndarray, b: np.ndarray, max_channel_diff: int = 8, max_fraction: float = 0.005) -> Comparison:
+    """Compare two images with a tolerance.
+
+    Parameters
+    ----------
+    a, b : numpy.ndarray, shape (H, W, C) uint8
+        The images; different shapes never pass.
+    max_channel_diff : int
+        A pixel differs when any channel differs by more than this.
+    max_fraction : float
+        The comparison passes when at most this fraction of the pixels differ.
+
+    Returns
+    -------
+    Comparison
+    """
     if a.shape != b.shape:
         return Comparison(255, 1.0, 0.0, False)
     d = np.abs(a.astype(np.int16) - b.astype(np.int16)).max(axis=-1)
@@ -43,6 +74,31 @@ def compare(a: np.ndarray, b: np.ndarray, max_channel_diff: int = 8, max_fractio
 
 def compare_to_golden(image: np.ndarray, golden_path, *, max_channel_diff: int = 8, max_fraction: float = 0.005,
                       regenerate: bool | None = None, failure_dir=None) -> Comparison:
+    """Compare an image with a golden PNG (see the module docstring), or rewrite the golden file.
+
+    Parameters
+    ----------
+    image : numpy.ndarray, shape (H, W, C) uint8
+        The rendered image.
+    golden_path : str or Path
+        The golden PNG.
+    max_channel_diff, max_fraction
+        The tolerance, as in :func:`compare`.
+    regenerate : bool, optional
+        Write ``image`` as the golden file instead of comparing; None: ``SPLATVIEW_REGENERATE_GOLDEN=1``.
+    failure_dir : str or Path, optional
+        Where the actual and diff images go on failure (default ``_failures`` beside the golden folder).
+
+    Returns
+    -------
+    Comparison
+        When it passed (or was regenerated).
+
+    Raises
+    ------
+    AssertionError
+        When the golden file is missing or the images differ beyond the tolerance.
+    """
     from PIL import Image
 
     golden_path = Path(golden_path)
