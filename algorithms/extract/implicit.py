@@ -15,18 +15,6 @@ from ..core.validate import point_array, positive_number, vector
 __all__ = ["ImplicitFunction", "Plane", "Sphere", "Cylinder", "Quadric", "Box"]
 
 
-def _pts(points) -> np.ndarray:
-    return point_array("implicit function: points", points)
-
-
-def _vec(name, v, n=3) -> np.ndarray:
-    return vector(name, v, n)
-
-
-def _radius(name, r) -> float:
-    return positive_number(f"{name}: radius", r)
-
-
 class ImplicitFunction:
     """Base class: subclasses implement :meth:`eval_xyz` on broadcastable coordinate arrays, so a
     uniform or rectilinear grid is evaluated from its three axis vectors without building every point."""
@@ -48,7 +36,7 @@ class ImplicitFunction:
 
     def __call__(self, points) -> np.ndarray:
         """φ at points: ``phi(points (N, 3)) -> (N,) float64``."""
-        p = _pts(points)
+        p = point_array("implicit function: points", points)
         return np.asarray(self.eval_xyz(p[:, 0], p[:, 1], p[:, 2]), np.float64)
 
     def on_axes(self, x, y, z) -> np.ndarray:
@@ -80,8 +68,8 @@ class Plane(ImplicitFunction):
     normal's side)."""
 
     def __init__(self, A: float, B: float, C: float, D: float = 0.0):
-        n = _vec("Plane normal (A, B, C)", (A, B, C))
-        d = _vec("Plane offset D", (D,), 1)[0]
+        n = vector("Plane normal (A, B, C)", (A, B, C))
+        d = vector("Plane offset D", (D,), 1)[0]
         scale = float(np.abs(n).max())
         if scale == 0:
             raise DatasetError("Plane: the normal (A, B, C) must not be zero")
@@ -104,7 +92,7 @@ class Plane(ImplicitFunction):
         -------
         Plane
         """
-        p, n = _vec("point", point), _vec("normal", normal)
+        p, n = vector("point", point), vector("normal", normal)
         return cls(n[0], n[1], n[2], -float(n @ p))
 
     def eval_xyz(self, x, y, z) -> np.ndarray:
@@ -131,8 +119,8 @@ class Sphere(ImplicitFunction):
     """φ = |x − c| − R."""
 
     def __init__(self, center, radius: float):
-        self.center = _vec("Sphere center", center)
-        self.radius = _radius("Sphere", radius)
+        self.center = vector("Sphere center", center)
+        self.radius = positive_number("Sphere: radius", radius)
 
     def eval_xyz(self, x, y, z) -> np.ndarray:
         """φ at coordinates given per axis (:meth:`ImplicitFunction.eval_xyz`).
@@ -158,14 +146,14 @@ class Cylinder(ImplicitFunction):
     """Infinite cylinder: φ = distance to the axis line (through ``point`` along ``axis``) − R."""
 
     def __init__(self, point, axis, radius: float):
-        self.point = _vec("Cylinder point", point)
-        a = _vec("Cylinder axis", axis)
+        self.point = vector("Cylinder point", point)
+        a = vector("Cylinder axis", axis)
         scale = float(np.abs(a).max())
         if scale == 0:
             raise DatasetError("Cylinder: the axis must not be zero")
         a = a / scale  # |a| computed without overflow for huge components
         self.axis = a / float(np.linalg.norm(a))
-        self.radius = _radius("Cylinder", radius)
+        self.radius = positive_number("Cylinder: radius", radius)
 
     def eval_xyz(self, x, y, z) -> np.ndarray:
         """φ at coordinates given per axis (:meth:`ImplicitFunction.eval_xyz`).
@@ -196,7 +184,7 @@ class Quadric(ImplicitFunction):
     def __init__(self, *coeffs):
         if len(coeffs) == 1 and np.ndim(coeffs[0]) == 1:
             coeffs = tuple(coeffs[0])
-        self.coeffs = _vec("Quadric coefficients", coeffs, 10)
+        self.coeffs = vector("Quadric coefficients", coeffs, 10)
         if not np.any(self.coeffs[:9]):
             raise DatasetError(f"Quadric: a0..a8 are all zero, so φ is the constant {self.coeffs[9]:g} and has no "
                              "surface φ = 0")
@@ -226,8 +214,8 @@ class Box(ImplicitFunction):
     """Signed distance to the axis-aligned box [min, max] (negative inside)."""
 
     def __init__(self, bmin, bmax):
-        self.min = _vec("Box min", bmin)
-        self.max = _vec("Box max", bmax)
+        self.min = vector("Box min", bmin)
+        self.max = vector("Box max", bmax)
         if np.any(self.max <= self.min):
             raise DatasetError(f"Box: max {_fmt(self.max)} must exceed min {_fmt(self.min)} on every axis")
 
