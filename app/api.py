@@ -40,7 +40,7 @@ def headless_renderer() -> Renderer:
 
 
 #: at most this many of the data's points are projected to frame it (a regular subsample beyond)
-FRAMING_MAX_POINTS = 1_000_000
+FRAMING_MAX_POINTS = 200_000
 
 
 def framing_points(layers: Sequence[Layer], settings: RenderSettings | None = None,

@@ -231,14 +231,20 @@ def frame_points(points, forward, up, fov: float = 45.0, aspect: float = 1.0, fi
         raise ValueError(f"frame_points: expected finite (N, 3) points with N >= 1, got shape {P.shape}")
     if not (0.0 < float(fov) < 180.0 and float(aspect) > 0 and 0.0 < float(fill) <= 1.0):
         raise ValueError(f"frame_points: need fov in (0, 180), aspect > 0, fill in (0, 1]; got {fov}, {aspect}, {fill}")
-    rad = np.zeros(len(P)) if radii is None else np.abs(np.asarray(radii, dtype=np.float64).reshape(-1))
-    if rad.shape != (len(P),) or not np.isfinite(rad).all():
-        raise ValueError(f"frame_points: radii must be {len(P)} finite numbers, got shape {rad.shape}")
+    rad = 0.0
+    if radii is not None:
+        rad = np.abs(np.asarray(radii, dtype=np.float64).reshape(-1))
+        if rad.shape != (len(P),) or not np.isfinite(rad).all():
+            raise ValueError(f"frame_points: radii must be {len(P)} finite numbers, got shape {rad.shape}")
+        rad = rad if rad.any() else 0.0
     R = look_at_rotation(forward, up)             # columns: right, up, back
-    c0 = (P.min(axis=0) + P.max(axis=0)) / 2.0
-    q = (P - c0) @ R
-    x, y, z = q[:, 0], q[:, 1], -q[:, 2]          # z: depth beyond the plane through c0
-    size = float(np.linalg.norm(P.max(axis=0) - P.min(axis=0))) + 2.0 * float(rad.max())
+    Pt = np.ascontiguousarray(P.T)                # (3, N): fast per-coordinate passes
+    lo, hi = Pt.min(axis=1), Pt.max(axis=1)
+    c0 = (lo + hi) / 2.0
+    Pt -= c0[:, None]
+    x, y, z = (R[0, k] * Pt[0] + R[1, k] * Pt[1] + R[2, k] * Pt[2] for k in range(3))
+    z = -z                                        # depth beyond the plane through c0
+    size = float(np.linalg.norm(hi - lo)) + 2.0 * float(np.max(rad))
     tiny = 1e-9 * max(size, float(np.abs(c0).max()), 1e-30)
     # orthographic: the projected bounding rectangle
     lo_x, hi_x, lo_y, hi_y = (x - rad).min(), (x + rad).max(), (y - rad).min(), (y + rad).max()
