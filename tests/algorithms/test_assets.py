@@ -10,8 +10,17 @@ from scipy import stats
 
 from splatview.algorithms.core.datasets import DatasetError, ImageData, PointCloud, TriangleMesh
 from splatview.algorithms.points.sampling import sample_surface
-from splatview.assets import (box_cloud, box_mesh, demo_scene, head_phantom, knot_cloud, sphere_cloud, sphere_mesh,
-                    torus_cloud, torus_mesh)
+from splatview.assets import (
+    box_cloud,
+    box_mesh,
+    demo_scene,
+    head_phantom,
+    knot_cloud,
+    sphere_cloud,
+    sphere_mesh,
+    torus_cloud,
+    torus_mesh,
+)
 
 P_MIN = 1e-4  # chi-square p-value floor (fixed seeds)
 
@@ -37,7 +46,8 @@ def test_sphere_on_surface_normals_and_equal_area_bands():
     # Archimedes: equal-height z bands have equal area; equal longitude sectors too
     ok, chi2 = chi2_ok(np.histogram(d[:, 2], bins=20, range=(-r, r))[0], np.full(20, 1 / 20))
     assert ok, chi2
-    ok, chi2 = chi2_ok(np.histogram(np.arctan2(d[:, 1], d[:, 0]), bins=16, range=(-np.pi, np.pi))[0], np.full(16, 1 / 16))
+    counts = np.histogram(np.arctan2(d[:, 1], d[:, 0]), bins=16, range=(-np.pi, np.pi))[0]
+    ok, chi2 = chi2_ok(counts, np.full(16, 1 / 16))
     assert ok, chi2
 
 
@@ -91,7 +101,8 @@ def test_torus_surface_normals_and_area_element():
     assert ok, chi2
     # the outer half (rho > R) holds (pi R + 2 r) / (2 pi R) of the area
     assert abs((rho > R).mean() - (np.pi * R + 2 * r) / (2 * np.pi * R)) < 5 * np.sqrt(0.25 / n)
-    ok, chi2 = chi2_ok(np.histogram(np.arctan2(p[:, 1], p[:, 0]), bins=12, range=(-np.pi, np.pi))[0], np.full(12, 1 / 12))
+    counts = np.histogram(np.arctan2(p[:, 1], p[:, 0]), bins=12, range=(-np.pi, np.pi))[0]
+    ok, chi2 = chi2_ok(counts, np.full(12, 1 / 12))
     assert ok, chi2
 
 

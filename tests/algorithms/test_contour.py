@@ -2,8 +2,8 @@
 import numpy as np
 import pytest
 
-from splatview.algorithms.extract.contour import isosurface, marching_cubes, mc_tables
 from splatview.algorithms.core.datasets import ImageData, TriangleMesh
+from splatview.algorithms.extract.contour import isosurface, marching_cubes, mc_tables
 
 
 def _sphere_field(n, c, r, dtype=np.float32):
@@ -89,7 +89,7 @@ def test_c_ordered_input_and_float64():
 
 
 def test_empty_and_cancel():
-    from splatview.algorithms.core.progress import CancelToken, Cancelled
+    from splatview.algorithms.core.progress import Cancelled, CancelToken
 
     d = np.asfortranarray(np.ones((8, 8, 8), np.float32))
     img = ImageData(d.shape, point_data={"d": d})

@@ -4,9 +4,9 @@ tiny length scales, attribute name clashes, slice winding."""
 import numpy as np
 import pytest
 
+from splatview.algorithms.core.datasets import ImageData, PointCloud, StructuredGrid
 from splatview.algorithms.extract.contour import isosurface
 from splatview.algorithms.extract.cutting import cut, grid_surface, slice_axes
-from splatview.algorithms.core.datasets import ImageData, PointCloud, StructuredGrid
 from splatview.algorithms.extract.implicit import Plane
 from splatview.algorithms.extract.probe import probe
 

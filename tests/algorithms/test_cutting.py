@@ -2,11 +2,25 @@
 import numpy as np
 import pytest
 
+from splatview.algorithms.core.datasets import (
+    ImageData,
+    PointCloud,
+    RectilinearGrid,
+    StructuredGrid,
+    TriangleMesh,
+    UnstructuredGrid,
+)
 from splatview.algorithms.core.tets import HEX_TETS
-from splatview.algorithms.extract.cutting import (brick_outline, cut, extract_brick, grid_surface, outer_faces, point_to_cell,
-                                slice_axes, slice_axis)
-from splatview.algorithms.core.datasets import (ImageData, PointCloud, RectilinearGrid, StructuredGrid, TriangleMesh,
-                                 UnstructuredGrid)
+from splatview.algorithms.extract.cutting import (
+    brick_outline,
+    cut,
+    extract_brick,
+    grid_surface,
+    outer_faces,
+    point_to_cell,
+    slice_axes,
+    slice_axis,
+)
 from splatview.algorithms.extract.implicit import Box, Cylinder, Plane, Quadric, Sphere
 from splatview.algorithms.extract.probe import probe
 
@@ -205,11 +219,13 @@ def test_implicit_functions_values():
     assert np.allclose(Cylinder((0, 0, 0), (0, 0, 5), 1)(p), [-1, np.sqrt(5) - 1, 2])
     q = Quadric(1, 2, 3, 4, 5, 6, 7, 8, 9, 10)
     x, y, z = p.T
-    assert np.allclose(q(p), x * x + 2 * y * y + 3 * z * z + 4 * x * y + 5 * y * z + 6 * x * z + 7 * x + 8 * y + 9 * z + 10)
+    assert np.allclose(q(p), x * x + 2 * y * y + 3 * z * z + 4 * x * y + 5 * y * z + 6 * x * z
+                       + 7 * x + 8 * y + 9 * z + 10)
     assert np.allclose(Box((-1, -1, -1), (1, 1, 1))(p), [-1, np.sqrt(0 + 1 + 1), np.sqrt(4 + 9)])
     # the grid fast path equals the point path
     img = ImageData((4, 5, 6), (0.5, -1, 2), (0.3, 0.7, 1.1))
-    for fn in (Plane(1, 2, 3, 4), Sphere((1, 1, 3), 1.5), Cylinder((0, 0, 0), (1, 1, 0), 1), q, Box((0, 0, 2), (1, 1, 4))):
+    for fn in (Plane(1, 2, 3, 4), Sphere((1, 1, 3), 1.5), Cylinder((0, 0, 0), (1, 1, 0), 1), q,
+               Box((0, 0, 2), (1, 1, 4))):
         on = fn.on_axes(*(img.axis_coords(a) for a in range(3)))
         assert np.allclose(on.reshape(-1, order="F"), fn(img.points.astype(np.float64)), atol=1e-5)
     with pytest.raises(ValueError):
@@ -414,6 +430,7 @@ def test_locate_in_tets_overlapping_slivers_bounded_and_correct():
     entries into a fine bin grid; the locator coarsens its bins instead and still returns, for every
     query, a tet that contains it (barycentric weights >= 0 reproducing the point)."""
     import resource
+
     from splatview.algorithms.extract.probe import locate_in_tets
     rng = np.random.default_rng(4)
     T = 60_000

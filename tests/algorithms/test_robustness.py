@@ -4,15 +4,13 @@ cases that have a well-defined answer give it (checked against values worked out
 import numpy as np
 import pytest
 
-from splatview.algorithms.extract import cutting, implicit
-
 from splatview.algorithms import io
-
-from splatview.algorithms.points import sampling, splats
-from splatview.algorithms.extract.contour import isosurface, marching_cubes, marching_tetrahedra
 from splatview.algorithms.core.datasets import DatasetError, ImageData, PointCloud, TriangleMesh, UnstructuredGrid
+from splatview.algorithms.extract import cutting, implicit
+from splatview.algorithms.extract.contour import isosurface, marching_cubes, marching_tetrahedra
 from splatview.algorithms.extract.probe import probe
 from splatview.algorithms.extract.selection import connected_components, select_by_gradient, select_cells, select_points
+from splatview.algorithms.points import sampling, splats
 
 
 def _ball(n=6, times=False):

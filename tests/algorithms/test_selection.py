@@ -5,8 +5,13 @@ import numpy as np
 import pytest
 
 from splatview.algorithms.core.datasets import CellType, ImageData, PointCloud, TriangleMesh, UnstructuredGrid
-from splatview.algorithms.extract.selection import (connected_components, grid_cell_connectivity, select_by_gradient, select_cells,
-                                  select_points)
+from splatview.algorithms.extract.selection import (
+    connected_components,
+    grid_cell_connectivity,
+    select_by_gradient,
+    select_cells,
+    select_points,
+)
 
 
 def _ramp(dims=(10, 4, 3)):
@@ -271,4 +276,5 @@ def test_index_maps_compose_through_chained_selections():
     once = select_points(cloud, "h", ">=", 0.5)
     twice = select_points(once, "h", "<=", 0.75)
     assert np.array_equal(pos[twice.point_data["source_index"]], twice.points)
-    assert np.all((pos[twice.point_data["source_index"], 2] >= 0.5) & (pos[twice.point_data["source_index"], 2] <= 0.75))
+    z = pos[twice.point_data["source_index"], 2]
+    assert np.all((z >= 0.5) & (z <= 0.75))
