@@ -67,6 +67,7 @@ def read(path, **options) -> Dataset:
         # the reader's warnings are held back and emitted only when the read succeeds
         with held_warnings() as pending, np.errstate(all="ignore"):
             ds = reader(path, **options)
+            _check_extent(path, ds)
     except DatasetError:
         raise
     except (MemoryError, OverflowError) as exc:
@@ -76,6 +77,17 @@ def read(path, **options) -> Dataset:
     for message in pending:
         warnings.warn(message, UserWarning, stacklevel=2)
     return ds
+
+
+_F32MAX = float(np.finfo(np.float32).max)
+
+
+def _check_extent(path, ds) -> None:
+    """Every later step (framing, rendering) works in float32: refuse an extent beyond its range."""
+    if ds.n_points:
+        b = np.asarray(ds.bounds, np.float64)
+        if not (np.isfinite(b).all() and np.abs(b).max() <= _F32MAX):
+            raise DatasetError(f"{path}: the data's extent {b.tolist()} is beyond the float32 range")
 
 
 def write(path, dataset: Dataset, **options) -> Path:
