@@ -24,7 +24,8 @@ def add_render_options(p) -> None:
     p.add_argument("--mode", choices=MODES, help="render mode (default: by dataset type)")
     p.add_argument("--size", type=parse_size, help="image size WxH (default 800x600, or the camera path's)")
     p.add_argument("--camera", type=parse_floats(3, "camera"), metavar="AZ,EL,DIST",
-                   help="azimuth and elevation in degrees, distance in bounding-sphere radii")
+                   help="azimuth and elevation in degrees, distance in bounding-sphere radii (default: azimuth "
+                        "-60, elevation 25, the data filling 90%% of the image's width or height)")
     p.add_argument("--fov", type=float, default=45.0, help="vertical field of view in degrees")
     p.add_argument("--ortho", action="store_true", help="orthographic projection")
     p.add_argument("--up", choices=("x", "-x", "y", "-y", "z", "-z"), default="z",
