@@ -1,8 +1,12 @@
 """The interactive viewer: an imgui-bundle window with the scene and docked panels.
 
-``run_viewer(files)`` opens it (see app.py); :class:`AppState` (state.py) is the single state object;
-panels (panels/) draw from and edit it; navigation is in input.py, picking in picking.py; long work runs as
-jobs (app/jobs.py). Importing this package does not import imgui; its modules do.
+``run_viewer(files)`` opens it (see app.py). :class:`AppState` (state.py) is the model: layers, settings,
+camera, the panels' options (options.py: dataclasses of values), the camera path, messages and jobs.
+The window's GL handles, dialogs and caches are a separate :class:`ViewRuntime` (runtime.py) owned by the
+runner. Everything the panels (panels/), the keyboard shortcuts (input.py) and the scripted scenarios
+(scenario.py) do beyond editing a value is a command (commands.py: open, save, cut, iso-surface, select,
+estimate normals, record keyframe, ...), a plain function of the AppState that runs without a window;
+long work runs as jobs (app/jobs.py). Importing this package does not import imgui; the GUI modules do.
 """
 from __future__ import annotations
 

@@ -2,7 +2,10 @@
 ``post_init``. Each frame: the GUI callback handles input, polls jobs and dialogs and notes the scene area
 (the dock space's central node); ``custom_background`` renders the layers with :class:`Renderer` into its
 offscreen framebuffer at the scene area's pixel size and draws that texture into the window; imgui then draws
-the docked panels over it; ``before_swap`` reads the finished window (scene + panels) for screenshots."""
+the docked panels over it; ``before_swap`` reads the finished window (scene + panels) for screenshots.
+
+:class:`ViewerApp` holds the model (:class:`AppState`) and the window's runtime (:class:`ViewRuntime`: GL
+handles, dialogs, caches); panels get both, commands (commands.py) only the model."""
 from __future__ import annotations
 
 import json
@@ -10,11 +13,19 @@ import os
 import sys
 import time
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
+from ..scene import RenderSettings
+from . import commands
+from .dialogs import open_file_dialog, poll_dialogs, save_file_dialog
 from .input import Navigator
+from .runtime import ViewRuntime
 from .state import AppState
+
+if TYPE_CHECKING:
+    from imgui_bundle import hello_imgui
 
 __all__ = ["ViewerApp", "run_viewer"]
 
@@ -26,7 +37,7 @@ uniform sampler2D tex; in vec2 v_uv; out vec4 color;
 void main() { color = vec4(texture(tex, v_uv).rgb, 1.0); }"""
 
 
-def guarded_panel(label: str, fn, state):
+def guarded_panel(label: str, fn, state, view):
     """A panel function that never takes the viewer down: an exception is shown in the log (once per
     message) and imgui's begin/end stack is restored to where the panel started."""
     from imgui_bundle import imgui
@@ -35,7 +46,7 @@ def guarded_panel(label: str, fn, state):
         rec = imgui.internal.ErrorRecoveryState()
         imgui.internal.error_recovery_store_state(rec)
         try:
-            fn(state)
+            fn(state, view)
         except Exception as exc:  # noqa: BLE001 - a panel bug must not close the app
             imgui.internal.error_recovery_try_to_recover_state(rec)
             msg = f"{label} panel: {type(exc).__name__}: {str(exc).strip().splitlines()[0] if str(exc).strip() else ''}"
@@ -62,6 +73,7 @@ class ViewerApp:
                  scenario: str | None = None, scenario_args: dict | None = None, log_path: str | None = None,
                  title: str = "splatview"):
         self.state = state
+        self.view = ViewRuntime()
         self.size = (int(size[0]), int(size[1]))
         self.screenshot = screenshot
         self.frames = max(1, int(frames))
@@ -85,18 +97,17 @@ class ViewerApp:
     def post_init(self) -> None:
         from ..gpu.context import attach_current_context, gl_info
         from ..gpu.renderer import Renderer
-        st = self.state
-        st.ctx = ctx = attach_current_context()
-        st.renderer = Renderer(ctx)
-        st.gl_renderer = gl_info(ctx)
+        st, view = self.state, self.view
+        view.ctx = ctx = attach_current_context()
+        view.renderer = Renderer(ctx)
+        view.gl_renderer = gl_info(ctx)
         self._screen = ctx.detect_framebuffer(0)
         prog = ctx.program(vertex_shader=_BLIT_VS, fragment_shader=_BLIT_FS)
         quad = ctx.buffer(np.array([-1, -1, 1, -1, -1, 1, 1, 1], np.float32).tobytes())
         self._blit = (prog, quad, ctx.vertex_array(prog, [(quad, "2f", "in_pos")]))
-        st.log(f"gl {st.gl_renderer}")
+        st.log(f"gl {view.gl_renderer}")
         try:
             import glfw
-
             from imgui_bundle.glfw_utils import glfw_window_hello_imgui
             win = glfw_window_hello_imgui()
             self._prev_drop = glfw.set_drop_callback(win, self.on_drop)
@@ -104,10 +115,16 @@ class ViewerApp:
             st.info(f"drag and drop unavailable: {exc}")
 
     def on_drop(self, window, paths) -> None:
-        """GLFW file drop: open the files (chained to any previous drop callback)."""
+        """GLFW file drop: open the files (chained to any previous drop callback).
+
+        Parameters
+        ----------
+        window : GLFW window
+        paths : list of str
+        """
         paths = [str(p) for p in paths]
         self.state.log(f"drop {len(paths)} file(s)")
-        self.state.open_files(paths)
+        commands.open_files(self.state, paths)
         if callable(self._prev_drop):
             try:
                 self._prev_drop(window, paths)
@@ -133,74 +150,72 @@ class ViewerApp:
         from imgui_bundle import imgui
 
         from .panels import draw_legend_overlay
-        from .panels.camera_path import advance_playback
-        from .panels.scene import poll_dialogs
-        st = self.state
+        st, view = self.state, self.view
         io = imgui.get_io()
-        st.fb_scale = float(io.display_framebuffer_scale.x) or 1.0
+        view.fb_scale = float(io.display_framebuffer_scale.x) or 1.0
         x, y, w, h = self._scene_rect()
-        s = st.fb_scale
+        s = view.fb_scale
         st.viewport = (int(round(x * s)), int(round(y * s)), max(1, int(round(w * s))), max(1, int(round(h * s))))
         st.jobs.poll()
-        poll_dialogs(st)
+        poll_dialogs(st, view)
+        view.forget(st.layers)
         if st.pending_fit and st.visible_layers():
-            st.reset_view()
+            commands.reset_view(st)
             st.pending_fit = False
         elif st.camera is None:
-            st.reset_view()
-        self.nav.handle(st)
-        advance_playback(st)
-        draw_legend_overlay(st)
+            commands.reset_view(st)
+        self.nav.handle(st, view)
+        commands.advance_playback(st)
+        draw_legend_overlay(st, view)
         busy = st.jobs.busy or st.path.playing or self.scenario is not None or self.screenshot is not None
         self.rp.fps_idling.enable_idling = not busy
 
     def show_menus(self) -> None:
         from imgui_bundle import imgui
 
-        from .panels.scene import open_file_dialog, save_file_dialog
         st = self.state
         if imgui.begin_menu("File"):
             if imgui.menu_item("Open...", "", False)[0]:
-                open_file_dialog(st)
+                open_file_dialog(st, self.view)
             if imgui.menu_item("Save layer as...", "", False, st.current is not None)[0]:
-                save_file_dialog(st, st.selected)
+                save_file_dialog(st, self.view, st.selected)
             if imgui.menu_item("Screenshot", "P", False)[0]:
-                st.request_screenshot()
+                commands.request_screenshot(st)
             imgui.end_menu()
         if imgui.begin_menu("Camera"):
             if imgui.menu_item("Fit", "F", False)[0]:
-                st.fit_view()
+                commands.fit_view(st)
             if imgui.menu_item("Reset", "R", False)[0]:
-                st.reset_view()
+                commands.reset_view(st)
             for i, axis in enumerate(("+x", "-x", "+y", "-y", "+z", "-z")):
                 if imgui.menu_item(f"Look along {axis.upper()}", str(i + 1), False)[0]:
-                    st.standard_view(axis)
+                    commands.standard_view(st, axis)
             ortho = st.camera is not None and st.camera.ortho
             if imgui.menu_item("Orthographic", "O", ortho)[0]:
-                st.toggle_ortho()
+                commands.toggle_ortho(st)
             if imgui.menu_item("Arcball rotation", "", st.orbit_style == "arcball")[0]:
                 st.orbit_style = "turntable" if st.orbit_style == "arcball" else "arcball"
             if imgui.begin_menu("Up axis"):
                 for axis in ("z", "y", "x", "-z", "-y", "-x"):
                     if imgui.menu_item(f"{axis} up", "", st.up_axis == axis)[0]:
-                        st.set_up_axis(axis)
+                        commands.set_up_axis(st, axis)
                 imgui.end_menu()
             imgui.end_menu()
 
     def show_status(self) -> None:
         from .panels import draw_status_bar
-        draw_status_bar(self.state)
+        draw_status_bar(self.state, self.view)
 
     def background(self) -> None:
         import moderngl
         from imgui_bundle import imgui
-        st = self.state
+        st, view = self.state, self.view
         now = time.perf_counter()
         if self._last_t is not None:
-            st.frame_ms = 0.9 * st.frame_ms + 0.1 * (now - self._last_t) * 1000 if st.frame_ms else \
+            view.frame_ms = 0.9 * view.frame_ms + 0.1 * (now - self._last_t) * 1000 if view.frame_ms else \
                 (now - self._last_t) * 1000
         self._last_t = now
-        ctx = st.ctx
+        ctx = view.ctx
         if ctx is None:
             return
         io = imgui.get_io()
@@ -216,34 +231,34 @@ class ViewerApp:
         if st.camera is not None:
             t0 = time.perf_counter()
             try:
-                st.frame = st.renderer.render(st.render_layers(), st.camera, st.settings, (vw, vh),
-                                              isolate_errors=True)
+                view.frame = view.renderer.render(view.scene_layers(st), st.camera, st.settings, (vw, vh),
+                                                  isolate_errors=True)
                 self._last_error = None
-                for uid, msg in st.renderer.layer_errors.items():     # a layer that cannot be drawn
-                    if st.layer_error_shown.get(uid) != msg:
+                for uid, msg in view.renderer.layer_errors.items():     # a layer that cannot be drawn
+                    if view.layer_error_shown.get(uid) != msg:
                         name = next((ly.name for ly in st.layers if ly.uid == uid), f"layer {uid}")
                         st.error(f"cannot draw {name}: {msg}")
-                        st.layer_error_shown[uid] = msg
+                        view.layer_error_shown[uid] = msg
             except Exception as exc:  # noqa: BLE001 - the viewer never dies from a bad layer or setting
-                st.frame = None
+                view.frame = None
                 msg = f"render failed: {type(exc).__name__}: {exc}"
                 if msg != self._last_error:
                     st.error(msg)
                     self._last_error = msg
-            st.render_ms = (time.perf_counter() - t0) * 1000
+            view.render_ms = (time.perf_counter() - t0) * 1000
             screen.use()
-            if st.frame is not None:
+            if view.frame is not None:
                 prog, _, vao = self._blit
                 ctx.disable(moderngl.DEPTH_TEST | moderngl.BLEND | moderngl.CULL_FACE)
                 ctx.viewport = (vx, fbh - vy - vh, vw, vh)
-                st.frame.target.color.use(location=0)
+                view.frame.target.color.use(location=0)
                 prog["tex"].value = 0
                 vao.render(moderngl.TRIANGLE_STRIP)
                 ctx.viewport = (0, 0, fbw, fbh)
 
     def before_swap(self) -> None:
         st = self.state
-        if not st.screenshot_requests or st.ctx is None:
+        if not st.screenshot_requests or self.view.ctx is None:
             return
         from imgui_bundle import imgui
         io = imgui.get_io()
@@ -268,11 +283,11 @@ class ViewerApp:
 
     def after_swap(self) -> None:
         st = self.state
-        st.frame_index += 1
+        self.view.frame_index += 1
         if self.screenshot and not self._auto_shot_requested and self.scenario_done:
             waited = time.monotonic() - self._start
-            if st.frame_index >= self.frames and (not st.jobs.busy or waited > 300):
-                st.request_screenshot(self.screenshot)
+            if self.view.frame_index >= self.frames and (not st.jobs.busy or waited > 300):
+                commands.request_screenshot(st, self.screenshot)
                 self._auto_shot_requested = True
                 st.exit_requested = True
         if st.exit_requested and not st.screenshot_requests:
@@ -283,9 +298,9 @@ class ViewerApp:
         st.jobs.shutdown(timeout=2.0)
         if self.log_path:
             self.write_log()
-        if st.renderer is not None:
+        if self.view.renderer is not None:
             try:
-                st.renderer.release()
+                self.view.renderer.release()
             except Exception:  # noqa: BLE001
                 pass
 
@@ -295,7 +310,7 @@ class ViewerApp:
         doc.update({"layers": [ly.name for ly in st.layers], "n_layers": len(st.layers),
                     "screenshots": st.screenshots_saved, "viewport": list(st.viewport),
                     "errors": [m[2] for m in st.messages if m[1] == "error"], "log": st.log_lines,
-                    "frames": st.frame_index, "gl": st.gl_renderer})
+                    "frames": self.view.frame_index, "gl": self.view.gl_renderer})
         Path(self.log_path).write_text(json.dumps(doc, indent=1))
 
     def register_tests(self) -> None:
@@ -304,7 +319,13 @@ class ViewerApp:
             register(self, self.scenario)
 
     # ------------------------------------------------------------------ setup
-    def params(self):
+    def params(self) -> hello_imgui.RunnerParams:
+        """The hello_imgui runner parameters: window, dock layout, panels and callbacks.
+
+        Returns
+        -------
+        hello_imgui.RunnerParams
+        """
         from imgui_bundle import hello_imgui, imgui
 
         from .panels import BOTTOM, TOP, panel_specs
@@ -326,7 +347,7 @@ class ViewerApp:
                   hello_imgui.DockingSplit(TOP, BOTTOM, imgui.Dir.down, 0.55)]
         windows = []
         for label, fn, space in panel_specs():
-            w = hello_imgui.DockableWindow(label, space, guarded_panel(label, fn, self.state))
+            w = hello_imgui.DockableWindow(label, space, guarded_panel(label, fn, self.state, self.view))
             windows.append(w)
         rp.docking_params.docking_splits = splits
         rp.docking_params.dockable_windows = windows
@@ -346,10 +367,23 @@ class ViewerApp:
         return rp
 
     def focus(self, label: str) -> None:
-        """Bring a docked panel's tab to the front at the next frame."""
+        """Bring a docked panel's tab to the front at the next frame.
+
+        Parameters
+        ----------
+        label : str
+            The panel's label (:func:`panels.panel_specs`).
+        """
         self.rp.docking_params.focus_dockable_window(label)
 
     def run(self) -> int:
+        """Open the window and run until it closes.
+
+        Returns
+        -------
+        int
+            The exit code.
+        """
         from imgui_bundle import hello_imgui
         hello_imgui.run(self.params())
         return self.exit_code
@@ -357,20 +391,48 @@ class ViewerApp:
 
 def run_viewer(files=(), *, layers=(), demo: bool = True, size=(1280, 800), screenshot=None, frames: int = 10,
                scenario=None, scenario_args=None, log_path=None, up: str = "z", settings=None) -> int:
-    """Open the viewer window on ``files`` (read in background jobs), in-memory ``layers`` (Layer objects),
-    or the demo scene; ``up`` is the world axis shown upward; ``settings`` a RenderSettings to start from."""
-    state = AppState(settings=settings)
-    state.up_axis = up
+    """Open the viewer window and return when it closes.
+
+    Parameters
+    ----------
+    files : sequence of str or Path
+        Files read in background jobs, one layer each.
+    layers : sequence of Layer
+        In-memory layers (their display options kept).
+    demo : bool
+        The demo scene when neither files nor layers are given.
+    size : (int, int)
+        Window size.
+    screenshot : str, optional
+        Save a screenshot of the window after ``frames`` frames (and the jobs) and exit.
+    frames : int
+    scenario : str, optional
+        A scripted run (scenario.py) under the imgui test engine.
+    scenario_args : dict, optional
+    log_path : str, optional
+        Where a scripted run writes its JSON log.
+    up : str
+        The world axis shown upward.
+    settings : RenderSettings, optional
+        The render settings to start from.
+
+    Returns
+    -------
+    int
+        The exit code.
+    """
+    state = AppState(settings=settings or RenderSettings(), up_axis=up)
     for ly in layers:
-        state.add_layer(ly.name, ly.dataset, mode=ly.mode, color=ly.color, scalar=ly.scalar,
-                        colormap=ly.colormap, scalar_range=ly.scalar_range, as_spheres=ly.as_spheres)
+        commands.add_layer(state, ly.name, ly.dataset, mode=ly.mode, color=ly.color, scalar=ly.scalar,
+                           colormap=ly.colormap, scalar_range=ly.scalar_range, as_spheres=ly.as_spheres)
     if files:
-        state.open_files(files)
+        commands.open_files(state, files)
     elif demo and not layers:
-        from ..demo import OPTIONS
         from splatview.assets.demo import demo_scene
+
+        from ..demo import OPTIONS
         for name, ds in demo_scene():
-            state.add_layer(name, ds, **OPTIONS.get(name, {}))
+            commands.add_layer(state, name, ds, **OPTIONS.get(name, {}))
         state.selected = 0
     app = ViewerApp(state, size=size, screenshot=screenshot, frames=frames, scenario=scenario,
                     scenario_args=scenario_args, log_path=log_path)

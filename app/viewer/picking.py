@@ -1,5 +1,5 @@
 """Picking: the depth under the cursor (read from the last frame), unprojected to a world point, then the
-nearest point of the visible layers (a cKDTree per layer, cached per layer version in the state)."""
+nearest point of the visible layers (a cKDTree per layer, cached per layer version in the runtime)."""
 from __future__ import annotations
 
 import numpy as np
@@ -10,7 +10,21 @@ __all__ = ["depth_at", "world_at", "pick", "point_info"]
 
 
 def depth_at(frame, x: float, y: float, radius: int = 3) -> float | None:
-    """The nearest window depth (< 1) in a (2 radius + 1)² window around pixel (x, y) (top-left origin)."""
+    """The nearest window depth (< 1) in a (2 radius + 1)² window around pixel (x, y) (top-left origin).
+
+    Parameters
+    ----------
+    frame : Frame or None
+        The last rendered frame.
+    x, y : float
+        Pixel in the frame.
+    radius : int
+
+    Returns
+    -------
+    float or None
+        None over the background or outside the frame.
+    """
     if frame is None:
         return None
     w, h = frame.size
@@ -31,7 +45,19 @@ def depth_at(frame, x: float, y: float, radius: int = 3) -> float | None:
 
 def world_at(frame, x: float, y: float, fallback_point=None) -> np.ndarray | None:
     """World point under pixel (x, y): on the surface when there is one, else on the plane through
-    ``fallback_point`` parallel to the image."""
+    ``fallback_point`` parallel to the image.
+
+    Parameters
+    ----------
+    frame : Frame or None
+    x, y : float
+        Pixel in the frame (top-left origin).
+    fallback_point : array_like, shape (3,), optional
+
+    Returns
+    -------
+    ndarray, shape (3,), or None
+    """
     d = depth_at(frame, x, y)
     if d is None:
         if fallback_point is None or frame is None:
@@ -44,6 +70,19 @@ def world_at(frame, x: float, y: float, fallback_point=None) -> np.ndarray | Non
 
 
 def point_info(layer, index: int) -> dict:
+    """What the Scene panel shows of a picked point: layer, index, position and attribute values.
+
+    Parameters
+    ----------
+    layer : Layer
+    index : int
+        Point index.
+
+    Returns
+    -------
+    dict
+        ``layer``, ``uid``, ``index``, ``position`` (3 floats), ``attributes`` (name -> float or list).
+    """
     ds = layer.dataset
     pts = ds.points
     info = {"layer": layer.name, "uid": layer.uid, "index": int(index),
@@ -72,17 +111,30 @@ def point_info(layer, index: int) -> dict:
     return info
 
 
-def pick(state, x: float, y: float) -> dict | None:
-    """Pick at frame pixel (x, y): returns the info of the nearest visible point to the surface point under
-    the cursor (and stores it in ``state.pick``), or None when the cursor is over the background."""
-    frame = state.frame
+def pick(state, view, x: float, y: float) -> dict | None:
+    """Pick at pixel (x, y) of ``view``'s last frame: the nearest visible point to the surface point under
+    the cursor, stored in ``state.pick``.
+
+    Parameters
+    ----------
+    state : AppState
+    view : ViewRuntime
+    x, y : float
+        Pixel in the frame (top-left origin).
+
+    Returns
+    -------
+    dict or None
+        :func:`point_info` plus ``distance`` and ``surface_point``; None over the background.
+    """
+    frame = view.frame
     d = depth_at(frame, x, y)
     if d is None:
         return None
     world = frame.unproject(x, y, d)
     best = None
     for ly in state.visible_layers():
-        tree, pts = state.kdtree(ly)
+        tree, _ = view.kdtree(ly)
         dist, idx = tree.query(world)
         if best is None or dist < best[0]:
             best = (float(dist), ly, int(idx))

@@ -16,6 +16,8 @@ import time
 
 import numpy as np
 
+from . import commands
+
 SCENARIOS = ("smoke", "algorithms")
 
 
@@ -43,6 +45,14 @@ def _click(ctx, ref: str, result) -> bool:
 
 
 def register(app, name: str) -> None:
+    """Register scenario ``name`` with the imgui test engine and queue it (``register_tests`` callback).
+
+    Parameters
+    ----------
+    app : ViewerApp
+    name : str
+        One of :data:`SCENARIOS`.
+    """
     from imgui_bundle import hello_imgui, imgui
     if name not in SCENARIOS:
         raise ValueError(f"unknown test script {name!r} (have: {', '.join(SCENARIOS)})")
@@ -53,7 +63,7 @@ def register(app, name: str) -> None:
     eio.config_watchdog_warning = 120.0
     eio.config_watchdog_kill_test = 240.0
     test = imgui.test_engine.register_test(engine, "splatview", name)
-    state = app.state
+    state, view = app.state, app.view
     result = app.scenario_args.setdefault("result", {})
 
     def say(msg):
@@ -62,7 +72,7 @@ def register(app, name: str) -> None:
 
     def run(ctx):
         try:
-            {"smoke": _smoke, "algorithms": _algorithms}[name](ctx, app, state, result, say)
+            {"smoke": _smoke, "algorithms": _algorithms}[name](ctx, app, state, view, result, say)
         except Exception as exc:  # noqa: BLE001 - report, then let the app exit normally
             import traceback
             result["exception"] = f"{type(exc).__name__}: {exc}"
@@ -77,7 +87,7 @@ def register(app, name: str) -> None:
     imgui.test_engine.queue_test(engine, test)
 
 
-def _smoke(ctx, app, state, result, say):
+def _smoke(ctx, app, state, view, result, say):
     ctx.yield_(3)
     files = app.scenario_args.get("files") or []
     if not files:
@@ -95,7 +105,7 @@ def _smoke(ctx, app, state, result, say):
     for m in ("points", "gaussian", "sphere", "mesh", "disc"):
         _click(ctx, f"**/{m}##mode", result)
         ctx.yield_(3)
-        stats = dict(state.renderer.last_stats)
+        stats = dict(view.renderer.last_stats)
         modes.append({"clicked": m, "mode": state.settings.mode, "splats": stats.get("splats", 0),
                       "triangles": stats.get("triangles", 0)})
         say(f"mode {m} -> {state.settings.mode} splats={stats.get('splats', 0)}")
@@ -114,26 +124,25 @@ def _smoke(ctx, app, state, result, say):
     # a slow job, cancelled from the status bar: normals with k = 256 on a hidden 300k-point cloud (~20 s of
     # work here, so it is certainly still running when the click lands, on any machine this runs on)
     from splatview.algorithms.core.datasets import PointCloud
-    from .panels import processing
     rng = np.random.default_rng(5)
     big = rng.normal(size=(300_000, 3)).astype(np.float32)
     big /= np.linalg.norm(big, axis=1, keepdims=True)
     keep_selected = state.selected
-    state.add_layer("slow-input", PointCloud(big, normals=big, radii=np.full(len(big), 0.01, np.float32)),
-                    visible=False)
-    processing.OPTS.normals_k = 256
+    commands.add_layer(state, "slow-input", PointCloud(big, normals=big, radii=np.full(len(big), 0.01, np.float32)),
+                       visible=False)
+    state.options.processing.normals_k = 256
     ctx.yield_(1)
     n2 = len(state.layers)
     _click(ctx, "**/Estimate normals", result)
     started = _wait(ctx, lambda: state.jobs.busy, 10)
     job = state.jobs.jobs[-1] if state.jobs.jobs else None
-    frames_while_running = state.frame_index
+    frames_while_running = view.frame_index
     ctx.yield_(2)
     running = job is not None and job.active
     _click(ctx, "**/Cancel", result)
     t0 = time.monotonic()
     _wait(ctx, lambda: job is None or job in state.jobs.history, 60)   # finished and delivered
-    frames_while_running = state.frame_index - frames_while_running
+    frames_while_running = view.frame_index - frames_while_running
     last = job
     cancelled = bool(started and running and last is not None and last.state == "cancelled")
     result["cancel"] = {"started": started, "running_at_click": running, "state": last.state if last else None,
@@ -142,7 +151,7 @@ def _smoke(ctx, app, state, result, say):
     result["layers_after_cancel"] = len(state.layers)
     result["no_layer_from_cancel"] = len(state.layers) == n2
     say(f"cancelled={cancelled} layers={len(state.layers)}")
-    processing.OPTS.normals_k = 10
+    state.options.processing.normals_k = 10
     state.delete_layer(n2 - 1)
     state.selected = keep_selected
 
@@ -181,9 +190,9 @@ def _smoke(ctx, app, state, result, say):
     # navigation and picking with synthesized mouse input over the scene
     from imgui_bundle import imgui
     state.selected = 0
-    state.reset_view()           # the default framing (its view direction is what the test expects)
+    commands.reset_view(state)   # the default framing (its view direction is what the test expects)
     ctx.yield_(3)
-    s = state.fb_scale or 1.0
+    s = view.fb_scale or 1.0
     vx, vy, vw, vh = (v / s for v in state.viewport)
     center = imgui.ImVec2(vx + vw / 2, vy + vh / 2)
     nav = {}
@@ -217,10 +226,10 @@ def _smoke(ctx, app, state, result, say):
 
 def _finish(ctx, app, state, result) -> None:
     """Reset the view (so the screenshot shows the scene), save the screenshot and ask to exit."""
-    state.reset_view()
+    commands.reset_view(state)
     ctx.yield_(5)
     shot = app.screenshot or "splatview-scenario.png"
-    state.request_screenshot(shot)
+    commands.request_screenshot(state, shot)
     app._auto_shot_requested = True
     ctx.yield_(3)
     result["screenshot"] = shot
@@ -243,10 +252,9 @@ def _click_and_wait(ctx, state, ref, result, timeout_s=60.0) -> list:
     return [_describe(ly) for ly in state.layers[n:]]
 
 
-def _algorithms(ctx, app, state, result, say):
+def _algorithms(ctx, app, state, view, result, say):
     from imgui_bundle import imgui
-
-    from .panels import cutting, selection
+    cutting, selection = state.options.cutting, state.options.selection
     ctx.yield_(3)
     files = app.scenario_args.get("files") or []
     if not files:
@@ -261,15 +269,15 @@ def _algorithms(ctx, app, state, result, say):
     app.focus("Cutting")
     ctx.yield_(3)
     out = {}
-    cutting.OPTS.function = 0                   # plane, z normal through the middle (the panel's default)
-    cutting.OPTS.normal, cutting.OPTS.offset = [0.0, 0.0, 1.0], 0.5
+    cutting.function = "plane"                  # z normal through the middle (the panel's default)
+    cutting.normal, cutting.offset = [0.0, 0.0, 1.0], 0.5
     ctx.yield_(2)
     out["widget_enabled"] = state.plane_widget.enabled
     p0 = state.plane_widget.point.copy()
     out["plane_cut"] = _click_and_wait(ctx, state, "//Cutting/Cut", result)
     state.selected = 0
     ctx.yield_(2)
-    cutting.OPTS.iso_value = 0.5
+    cutting.iso_value = 0.5
     out["iso"] = _click_and_wait(ctx, state, "//Cutting/Iso-surface", result)
     state.selected = 0
     ctx.yield_(2)
@@ -280,9 +288,9 @@ def _algorithms(ctx, app, state, result, say):
     # the plane widget follows a right drag over the scene
     state.selected = 0
     ctx.yield_(2)
-    state.reset_view()
+    commands.reset_view(state)
     ctx.yield_(2)
-    s = state.fb_scale or 1.0
+    s = view.fb_scale or 1.0
     vx, vy, vw, vh = (v / s for v in state.viewport)
     if not ctx.is_error():
         ctx.mouse_move_to_pos(imgui.ImVec2(vx + vw / 2, vy + vh / 2))
@@ -296,16 +304,16 @@ def _algorithms(ctx, app, state, result, say):
     app.focus("Selection")
     state.selected = 0
     ctx.yield_(3)
-    selection.OPTS.scalar, selection.OPTS.for_uid = "density", vol.uid
-    selection.OPTS.op = 2
-    selection.OPTS.lo, selection.OPTS.hi = 0.5, 10.0
-    selection.OPTS.criterion = 1                # all vertices
+    selection.scalar, selection.for_uid = "density", vol.uid
+    selection.op = "range"
+    selection.lo, selection.hi = 0.5, 10.0
+    selection.criterion = "all"
     ctx.yield_(2)
     out["cells"] = _click_and_wait(ctx, state, "//Selection/Select cells", result)
     state.selected = 0
     ctx.yield_(2)
-    selection.OPTS.scalar, selection.OPTS.for_uid, selection.OPTS.op = "density", vol.uid, 2
-    selection.OPTS.lo, selection.OPTS.hi = 0.5, 10.0
+    selection.scalar, selection.for_uid, selection.op = "density", vol.uid, "range"
+    selection.lo, selection.hi = 0.5, 10.0
     ctx.yield_(1)
     out["points"] = _click_and_wait(ctx, state, "//Selection/Select points", result)
     # components of the cell selection
@@ -313,7 +321,7 @@ def _algorithms(ctx, app, state, result, say):
     if idx is not None:
         state.selected = idx
         ctx.yield_(3)
-        selection.OPTS.mode = 0
+        selection.mode = "all"
         out["components"] = _click_and_wait(ctx, state, "//Selection/Connected components", result)
     # save the volume back through the path field
     import os as _os

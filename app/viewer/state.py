@@ -1,12 +1,11 @@
-"""The viewer's single state object. Panels read and edit it and call its methods (commands); only the
-runner (app.py) makes GL calls. Long work goes through :attr:`AppState.jobs` (app/jobs.py); a job's result
-(a dataset or a list of ``(name, dataset)``) is appended as new layers on the render thread."""
+"""The viewer's model: :class:`AppState` holds the layers, render settings, camera, the panels' options
+(options.py), the camera-path editor, messages and the job runner. It holds no GL handle, cache or dialog
+(those are the window's :class:`~splatview.app.viewer.runtime.ViewRuntime`), so it works without a window.
+Panels edit it and call commands (commands.py); long work goes through :attr:`AppState.jobs` (app/jobs.py)."""
 from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field
-from pathlib import Path
-from typing import Callable
 
 import numpy as np
 
@@ -16,6 +15,8 @@ from ..camera import Camera
 from ..camera_path import CameraPath, Keyframe
 from ..jobs import Job, JobRunner
 from ..scene import Layer, RenderSettings, scene_bounds
+from .options import PanelOptions
+from .widgets import PlaneWidget
 
 __all__ = ["AppState", "PathState"]
 
@@ -38,6 +39,17 @@ class PathState:
     render_size: tuple[int, int] | None = None   # a loaded path's render_width x render_height
 
     def path(self, size=(1280, 720)) -> CameraPath:
+        """The camera path to play or save: the keyframes sorted by time, or the loaded per-frame path.
+
+        Parameters
+        ----------
+        size : (int, int)
+            Render width and height unless the loaded path has its own.
+
+        Returns
+        -------
+        CameraPath
+        """
         if self.explicit is not None and not self.keyframes:
             return self.explicit
         keys = sorted(self.keyframes, key=lambda k: k.t)
@@ -56,6 +68,11 @@ class PathState:
 
     @property
     def duration(self) -> float:
+        """Returns
+        -------
+        float
+            Seconds from the first to the last frame's time (a loaded path may hold its last key).
+        """
         if self.explicit is not None and not self.keyframes:
             return self.explicit.frame_count / self.explicit.fps
         last = max((k.t for k in self.keyframes), default=0.0)
@@ -64,62 +81,105 @@ class PathState:
         return last
 
 
+@dataclass(eq=False)
 class AppState:
-    def __init__(self, layers: list[Layer] | None = None, settings: RenderSettings | None = None):
-        self.layers: list[Layer] = list(layers or [])
-        self.settings = settings or RenderSettings()
-        self.camera: Camera | None = None
-        self.up_axis = "z"                      # world axis shown upward; orbits turn about it
-        self.path_text = ""                     # the Scene panel's typed path (open / save without a dialog)
-        self.layer_error_shown: dict[int, str] = {}   # renderer errors already in the Log, per layer
-        self.orbit_style = "turntable"          # turntable (about the up axis) | arcball (free rotation)
-        from .widgets import PlaneWidget
-        self.plane_widget = PlaneWidget()       # the cutting plane (shown while the Cutting panel uses it)
-        self.selected = 0 if self.layers else -1
-        self.jobs = JobRunner()
-        self._splat_jobs: dict[int, Job] = {}   # layer uid -> its background splat-attribute job
-        self.messages: list[tuple[float, str, str]] = []     # (time, level, text)
-        self.pick: dict | None = None
-        self.path = PathState()
-        # runtime (set by the runner)
-        self.ctx = None
-        self.renderer = None
-        self.frame = None
-        self.gl_renderer = "?"
-        self.viewport = (0, 0, 1, 1)          # scene area in framebuffer pixels, top-left origin (x, y, w, h)
-        self.fb_scale = 1.0
-        self.frame_ms = 0.0
-        self.render_ms = 0.0
-        self.frame_index = 0
-        self.screenshot_requests: list[str] = []
-        self.screenshots_saved: list[str] = []
-        self.exit_requested = False
-        self.open_dialog = None               # pending pfd dialogs
-        self.save_dialog = None
-        self.save_layer_uid: int | None = None
-        self.pending_fit = True
-        self._kd: dict[int, tuple[int, object, np.ndarray]] = {}
-        self._bounds: dict[int, tuple] = {}   # id(dataset) -> (dataset, bounds, layer bounds or None)
-        self.log_lines: list[str] = []        # machine-readable lines (scripted runs print them)
+    """The viewer's model and options (see the module docstring); ``AppState(layers, settings)``."""
+
+    layers: list[Layer] = field(default_factory=list)
+    settings: RenderSettings = field(default_factory=RenderSettings)
+    camera: Camera | None = None
+    up_axis: str = "z"                      # world axis shown upward; orbits turn about it
+    orbit_style: str = "turntable"          # turntable (about the up axis) | arcball (free rotation)
+    selected: int = -1                      # index of the current layer (-1: none)
+    pick: dict | None = None                # the picked point's info (picking.point_info)
+    path: PathState = field(default_factory=PathState)
+    options: PanelOptions = field(default_factory=PanelOptions)
+    plane_widget: PlaneWidget = field(default_factory=PlaneWidget)   # the Cutting panel's plane
+    path_text: str = ""                     # the Scene panel's typed path (open / save without a dialog)
+    viewport: tuple[int, int, int, int] = (0, 0, 1, 1)   # scene area in framebuffer pixels (x, y, w, h), top-left
+    pending_fit: bool = True                # frame the scene once its first layer is visible
+    jobs: JobRunner = field(default_factory=JobRunner)
+    splat_jobs: dict[int, Job] = field(default_factory=dict)   # layer uid -> its splat-attribute estimate
+    messages: list[tuple[float, str, str]] = field(default_factory=list)   # (time, level, text)
+    log_lines: list[str] = field(default_factory=list)         # machine-readable lines (scripted runs)
+    screenshot_requests: list[str] = field(default_factory=list)
+    screenshots_saved: list[str] = field(default_factory=list)
+    exit_requested: bool = False
+
+    def __post_init__(self):
+        self.layers = list(self.layers)
+        if self.layers and self.selected < 0:
+            self.selected = 0
 
     # ------------------------------------------------------------------ messages
     def info(self, text: str) -> None:
+        """Add an info message (status bar, Log).
+
+        Parameters
+        ----------
+        text : str
+        """
         self.messages.append((time.time(), "info", str(text)))
         del self.messages[:-200]
 
     def error(self, text: str) -> None:
+        """Add an error message (status bar in red, Log).
+
+        Parameters
+        ----------
+        text : str
+        """
         self.messages.append((time.time(), "error", str(text)))
         del self.messages[:-200]
 
     def log(self, text: str) -> None:
+        """Add a machine-readable line (written to a scripted run's log).
+
+        Parameters
+        ----------
+        text : str
+        """
         self.log_lines.append(str(text))
 
     # ------------------------------------------------------------------ layers
     @property
     def current(self) -> Layer | None:
+        """Returns
+        -------
+        Layer or None
+            The selected layer.
+        """
         return self.layers[self.selected] if 0 <= self.selected < len(self.layers) else None
 
+    def layer_index(self, uid: int) -> int | None:
+        """Index of the layer with ``uid`` (layers move; uids stay).
+
+        Parameters
+        ----------
+        uid : int
+
+        Returns
+        -------
+        int or None
+            None when that layer is gone.
+        """
+        return next((i for i, ly in enumerate(self.layers) if ly.uid == uid), None)
+
     def add_layer(self, name: str, ds: Dataset, **kw) -> Layer:
+        """Append a layer (a unique name: ``name (2)``, ...) and select it. The viewer adds layers through
+        :func:`commands.add_layer`, which also starts the splat-attribute estimate of big clouds.
+
+        Parameters
+        ----------
+        name : str
+        ds : Dataset
+        **kw
+            Display options (:class:`~splatview.app.scene.Layer` fields).
+
+        Returns
+        -------
+        Layer
+        """
         names = {ly.name for ly in self.layers}
         base, n = str(name), 2
         while name in names:
@@ -128,235 +188,79 @@ class AppState:
         ly = Layer(name, ds, **kw)
         first = not any(x.visible for x in self.layers)
         self.layers.append(ly)
-        self._estimate_splats(ly)
         self.selected = len(self.layers) - 1
         if first:
             self.pending_fit = True
         return ly
 
     def delete_layer(self, i: int) -> None:
+        """Remove layer ``i``; its splat-attribute job is cancelled and its picked point cleared.
+
+        Parameters
+        ----------
+        i : int
+        """
         if 0 <= i < len(self.layers):
             ly = self.layers.pop(i)
-            job = self._splat_jobs.pop(ly.uid, None)
+            job = self.splat_jobs.pop(ly.uid, None)
             if job is not None and job.active:
                 job.cancel()                      # nobody will draw its result
-            self._kd.pop(ly.uid, None)
-            if not any(x.dataset is ly.dataset for x in self.layers):
-                self._bounds.pop(id(ly.dataset), None)
             if self.pick and self.pick.get("uid") == ly.uid:
                 self.pick = None
             self.selected = min(self.selected, len(self.layers) - 1)
 
-    def duplicate_layer(self, i: int) -> Layer | None:
-        if not 0 <= i < len(self.layers):
-            return None
-        src = self.layers[i]
-        return self.add_layer(src.name + " copy", src.dataset, visible=src.visible, mode=src.mode, color=src.color,
-                              scalar=src.scalar, colormap=src.colormap, scalar_range=src.scalar_range,
-                              as_spheres=src.as_spheres, splat_attrs=src.splat_attrs, volume_style=src.volume_style,
-                              slice_position=src.slice_position, slice_show=src.slice_show,
-                              time_index=src.time_index)
-
     def move_layer(self, i: int, d: int) -> None:
+        """Move layer ``i`` by ``d`` places (it stays selected).
+
+        Parameters
+        ----------
+        i, d : int
+        """
         j = i + d
         if 0 <= i < len(self.layers) and 0 <= j < len(self.layers):
             self.layers[i], self.layers[j] = self.layers[j], self.layers[i]
             self.selected = j
 
-    # ------------------------------------------------------------------ jobs
-    def run_job(self, name: str, fn: Callable, *, on_result: Callable | None = None, layer_name: str | None = None,
-                on_end: Callable | None = None, **layer_kw) -> Job:
-        """Run ``fn(progress, cancel)`` off the render thread. Its result (a dataset, a list of datasets or of
-        ``(name, dataset)``) becomes new layers unless ``on_result(result)`` handles it."""
+    def rename_layer(self, ly: Layer, name: str) -> None:
+        """Rename ``ly`` (a blank name is ignored); the picked-point line follows.
 
-        def done(job: Job):
-            if job.state == "done":
-                try:
-                    if on_result is not None:
-                        on_result(job.result)
-                    else:
-                        added = self._add_result(job.result, layer_name or name, **layer_kw)
-                        self.info(f"{name}: done in {job.elapsed:.2f} s" + (f" -> {', '.join(added)}" if added else ""))
-                except Exception as exc:  # noqa: BLE001 - a bad result is reported like a failed job
-                    text = str(exc).strip()
-                    job.state = "error"
-                    job.error = f"{type(exc).__name__}: {text.splitlines()[0]}" if text else type(exc).__name__
-            if job.state == "cancelled":
-                self.info(f"{name}: cancelled")
-            elif job.state != "done":
-                self.error(f"{name} failed: {job.error}")
-            self.log(f"job {name!r} {job.state}" + (f" ({job.error})" if job.error else ""))
-            if on_end is not None:
-                on_end(job)
-
-        return self.jobs.submit(name, fn, done)
-
-    def _add_result(self, result, name: str, **kw) -> list[str]:
-        if result is None:
-            return []
-        items = result if isinstance(result, (list, tuple)) and not isinstance(result, Dataset) else [result]
-        pairs = []
-        for it in items:       # check every item first: a bad one adds nothing
-            nm, ds = it if isinstance(it, tuple) and len(it) == 2 else (name, it)
-            if not isinstance(ds, Dataset):
-                raise TypeError(f"job result is not a dataset: {type(ds).__name__}")
-            pairs.append((nm, ds))
-        return [self.add_layer(str(nm), ds, **kw).name for nm, ds in pairs]
-
-    def open_files(self, paths) -> list[Job]:
-        """Read files in background jobs; each becomes a layer (the file dialog, drop and CLI use this)."""
-        from splatview.algorithms import io
-        jobs = []
-        for p in paths:
-            p = Path(str(p))
-
-            def read(progress, cancel, p=p):
-                progress(0.0, f"reading {p.name}")
-                return io.read(p)
-            jobs.append(self.run_job(f"open {p.name}", read, layer_name=p.name))
-        return jobs
-
-    def save_layer(self, i: int, path) -> Job | None:
-        from splatview.algorithms import io
-        if not 0 <= i < len(self.layers):
-            self.error("save: no layer selected")
-            return None
-        ds, path = self.layers[i].dataset, Path(str(path))
-
-        def write(progress, cancel):
-            progress(0.0, f"writing {path.name}")
-            io.write(path, ds)
-            return path
-
-        return self.run_job(f"save {path.name}", write, on_result=lambda p: self.info(f"saved {p}"))
-
-    # ------------------------------------------------------------------ camera
-    SPLAT_JOB_MIN_POINTS = 20_000
-
-    def _estimate_splats(self, ly: Layer) -> None:
-        """Big clouds without normals or radii get them estimated in a background job (the render thread
-        would otherwise stall on the KD-tree); until then the layer is previewed as points."""
-        from splatview.algorithms.core.datasets import PointCloud
-        from splatview.algorithms.points.splats import splat_attributes
-        ds = ly.dataset
-        if not isinstance(ds, PointCloud) or ly.as_spheres or ly.splat_attrs is not None \
-                or ds.n_points < self.SPLAT_JOB_MIN_POINTS:
-            return
-        if ds.normals is not None and ds.radii is not None:
-            return
-        ly.splats_pending = True
-        k = self.settings.splat_k
-
-        def job(progress, cancel):
-            return splat_attributes(ds, k=k, progress=progress, cancel=cancel)
-
-        def done(attrs):
-            ly.splat_attrs = attrs
-            ly.splats_pending = False
-
-        def finished(j):
-            self._splat_jobs.pop(ly.uid, None)
-            if j.state == "cancelled":
-                # stay a points preview: estimating on the render thread now would freeze the window
-                self.info(f"{ly.name}: shown as points until its normals/radii are estimated (Processing panel)")
-            elif j.state != "done":
-                ly.splats_pending = False          # fall back to estimating on the render thread
-        self._splat_jobs[ly.uid] = self.run_job(f"splat attributes {ly.name}", job, on_result=done, on_end=finished)
-
-    def render_layers(self) -> list[Layer]:
-        """The layers to draw this frame: the scene's plus the 3D widgets."""
-        w = self.plane_widget
-        active = w.enabled and self.frame_index - w.shown_frame <= 2    # only while the Cutting panel shows it
-        extra = w.layer(self.bounds()) if active else None
-        return self.layers + ([extra] if extra is not None else [])
+        Parameters
+        ----------
+        ly : Layer
+        name : str
+        """
+        if name.strip():
+            ly.name = name
+            if self.pick and self.pick.get("uid") == ly.uid:
+                self.pick["layer"] = name
 
     def visible_layers(self) -> list[Layer]:
+        """Returns
+        -------
+        list of Layer
+            The visible layers that have points.
+        """
         return [ly for ly in self.layers if ly.visible and ly.dataset.n_points]
 
-    def dataset_bounds(self, ds: Dataset) -> np.ndarray:
-        """``ds.bounds``, cached per dataset (datasets are never changed in place): panels and the plane
-        widget ask every frame, and a cloud's bounds are an O(N) reduction."""
-        hit = self._bounds.get(id(ds))
-        if hit is None or hit[0] is not ds:
-            live = {id(ly.dataset) for ly in self.layers}     # drop deleted layers' datasets (no leak)
-            for k in [k for k in self._bounds if k not in live]:
-                del self._bounds[k]
-            hit = self._bounds[id(ds)] = [ds, ds.bounds, None]
-        return hit[1]
+    def bounds(self, bounds_of=None) -> np.ndarray:
+        """Bounds of the visible layers (radii included).
 
-    def layer_bounds(self, ly: Layer) -> np.ndarray:
-        """``ly.bounds()`` (radii included), cached per dataset like :meth:`dataset_bounds`."""
-        self.dataset_bounds(ly.dataset)
-        hit = self._bounds[id(ly.dataset)]
-        if hit[2] is None:
-            hit[2] = ly.bounds()
-        return hit[2]
+        Parameters
+        ----------
+        bounds_of : callable, optional
+            ``bounds_of(layer) -> (2, 3)``: cached bounds (:meth:`ViewRuntime.layer_bounds`).
 
-    def bounds(self) -> np.ndarray:
-        return scene_bounds(self.layers, self.layer_bounds)
+        Returns
+        -------
+        ndarray, shape (2, 3)
+        """
+        return scene_bounds(self.layers, bounds_of)
 
     @property
     def aspect(self) -> float:
+        """Returns
+        -------
+        float
+            Width / height of the scene area: the camera's aspect.
+        """
         return max(self.viewport[2], 1) / max(self.viewport[3], 1)
-
-    def fit_view(self) -> None:
-        if self.camera is None:
-            self.camera = Camera.default_for_bounds(self.bounds(), aspect=self.aspect, up=self.up_axis)
-        else:
-            self.camera.fit(self.bounds(), self.aspect)
-
-    def reset_view(self) -> None:
-        ortho = self.camera.ortho if self.camera is not None else False
-        self.camera = Camera.default_for_bounds(self.bounds(), aspect=self.aspect, up=self.up_axis)
-        self.camera.ortho = ortho
-
-    def set_up_axis(self, axis: str) -> None:
-        """Show world axis ``axis`` ('x', '-x', 'y', ...) upward and reset the view."""
-        self.up_axis = axis
-        self.reset_view()
-
-    def standard_view(self, axis: str) -> None:
-        if self.camera is None:
-            self.reset_view()
-        self.camera.standard_view(axis, self.bounds(), self.aspect)
-
-    def toggle_ortho(self) -> None:
-        if self.camera is None:
-            self.reset_view()
-        cam = self.camera
-        if not cam.ortho:   # keep the apparent size at the target
-            cam.ortho_height = 2.0 * cam.distance * np.tan(np.radians(cam.fov_y) / 2.0)
-        cam.ortho = not cam.ortho
-
-    def set_pivot(self, point) -> None:
-        """Make ``point`` the orbit pivot: the camera keeps its orientation and looks at the point."""
-        cam = self.camera
-        p = np.asarray(point, np.float64)
-        fwd = cam.forward
-        d = float(np.dot(p - cam.position, fwd))
-        if d <= 1e-9 * max(cam.distance, 1e-12):
-            d = cam.distance
-        cam.position = p - fwd * d
-        cam.target = p
-
-    def kdtree(self, layer: Layer):
-        """A cKDTree over the layer's points, cached per layer version."""
-        from scipy.spatial import cKDTree
-        hit = self._kd.get(layer.uid)
-        if hit is not None and hit[0] == layer.version and hit[3] is layer.dataset:
-            return hit[1], hit[2]
-        pts = np.asarray(layer.dataset.points, np.float64)
-        tree = cKDTree(pts)
-        self._kd[layer.uid] = (layer.version, tree, pts, layer.dataset)
-        return tree, pts
-
-    # ------------------------------------------------------------------ screenshots
-    def request_screenshot(self, path=None) -> None:
-        """Queue a window screenshot; without a path: ``splatview-YYYYmmdd-HHMMSS[-N].png``, never one that
-        exists or is already queued (two shots in one second get -2, -3, ...)."""
-        if path is None:
-            stem = time.strftime("splatview-%Y%m%d-%H%M%S")
-            path, n = f"{stem}.png", 2
-            while Path(path).exists() or path in self.screenshot_requests:
-                path, n = f"{stem}-{n}.png", n + 1
-        self.screenshot_requests.append(str(path))

@@ -1,10 +1,12 @@
 """3D widgets drawn over the scene: the cutting plane (its outline inside the scene bounds and its normal).
 
 The plane widget is moved with the mouse (right drag over the scene moves it along its normal) or the
-Cutting panel's controls; its geometry is an extra layer of line cells that the renderer draws with the
-scene, rebuilt only when the plane or the bounds change.
+Cutting panel's controls; its geometry (:func:`widget_layer`) is an extra layer of line cells that the
+renderer draws with the scene (the runtime rebuilds it only when the plane or the bounds change).
 """
 from __future__ import annotations
+
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -13,12 +15,23 @@ from splatview.algorithms.extract.implicit import Plane
 
 from ..scene import Layer
 
-_BOX_EDGES = [(0, 1), (2, 3), (4, 5), (6, 7), (0, 2), (1, 3), (4, 6), (5, 7), (0, 4), (1, 5), (2, 6), (3, 7)]
+_BOX_EDGES = ((0, 1), (2, 3), (4, 5), (6, 7), (0, 2), (1, 3), (4, 6), (5, 7), (0, 4), (1, 5), (2, 6), (3, 7))
 
 
 def plane_polygon(bounds, point, normal) -> np.ndarray:
-    """Vertices (k, 3) of the plane's intersection with the box ``bounds``, in order around the polygon
-    (k = 0 when the plane misses the box)."""
+    """The plane's intersection with the box ``bounds``, its vertices in order around the polygon.
+
+    Parameters
+    ----------
+    bounds : array_like, shape (2, 3)
+    point : array_like, shape (3,)
+    normal : array_like, shape (3,)
+
+    Returns
+    -------
+    ndarray, shape (k, 3)
+        k = 0 when the plane misses the box.
+    """
     b = np.asarray(bounds, np.float64)
     n = np.asarray(normal, np.float64)
     n = n / np.linalg.norm(n)
@@ -43,18 +56,25 @@ def plane_polygon(bounds, point, normal) -> np.ndarray:
     return pts[np.argsort(ang)]
 
 
+@dataclass
 class PlaneWidget:
-    """The interactive cutting plane: a point and a unit normal."""
+    """The interactive cutting plane: a point and a unit normal; ``enabled`` while the Cutting panel's
+    function is the plane, drawn while that panel was shown in the last frames (``shown_frame``)."""
 
-    def __init__(self):
-        self.enabled = False
-        self.shown_frame = -10            # the last frame the Cutting panel used the widget
-        self.point = np.zeros(3)
-        self.normal = np.array([0.0, 0.0, 1.0])
-        self._layer: Layer | None = None
-        self._key = None
+    enabled: bool = False
+    shown_frame: int = -10
+    point: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    normal: np.ndarray = field(default_factory=lambda: np.array([0.0, 0.0, 1.0]))
 
     def set(self, point=None, normal=None) -> None:
+        """Place the plane (a zero or non-finite normal is ignored).
+
+        Parameters
+        ----------
+        point : array_like, shape (3,), optional
+        normal : array_like, shape (3,), optional
+            Normalized.
+        """
         if point is not None:
             self.point = np.asarray(point, np.float64).copy()
         if normal is not None:
@@ -64,35 +84,58 @@ class PlaneWidget:
                 self.normal = n / ln
 
     def move(self, distance: float) -> None:
+        """Move the plane along its normal.
+
+        Parameters
+        ----------
+        distance : float
+            World units.
+        """
         self.point = self.point + self.normal * float(distance)
 
     def plane(self) -> Plane:
+        """Returns
+        -------
+        Plane
+            The implicit function of the plane.
+        """
         return Plane.from_point_normal(self.point, self.normal)
 
     def clip_plane(self) -> tuple[float, float, float, float]:
-        """(a, b, c, d) keeping the positive side: a x + b y + c z + d >= 0."""
+        """Returns
+        -------
+        (float, float, float, float)
+            (a, b, c, d) keeping the positive side: a x + b y + c z + d >= 0.
+        """
         n = self.normal
         return float(n[0]), float(n[1]), float(n[2]), float(-n @ self.point)
 
-    def layer(self, bounds) -> Layer | None:
-        """The widget's geometry as a layer of line cells, or None when disabled or off the scene."""
-        if not self.enabled:
-            return None
-        key = (tuple(np.round(self.point, 12)), tuple(np.round(self.normal, 12)),
-               tuple(np.round(np.asarray(bounds).ravel(), 12)))
-        if key == self._key and self._layer is not None:
-            return self._layer
-        poly = plane_polygon(bounds, self.point, self.normal)
-        if len(poly) == 0:
-            self._layer, self._key = None, key
-            return None
-        c = poly.mean(axis=0)
-        size = np.linalg.norm(np.asarray(bounds)[1] - np.asarray(bounds)[0])
-        tip = c + self.normal * 0.15 * size
-        pts = np.vstack([poly, c, tip])
-        k = len(poly)
-        lines = [[i, (i + 1) % k] for i in range(k)] + [[k, k + 1]]
-        ug = UnstructuredGrid.from_cells(pts, {"line": lines})
-        self._layer = Layer("plane widget", ug, color=(1.0, 0.85, 0.1), overlay=True)
-        self._key = key
-        return self._layer
+
+def widget_layer(point, normal, bounds) -> Layer | None:
+    """The plane widget's geometry as an overlay layer of line cells: the plane's outline inside ``bounds``
+    and its normal from the outline's centre.
+
+    Parameters
+    ----------
+    point : array_like, shape (3,)
+    normal : array_like, shape (3,)
+    bounds : array_like, shape (2, 3)
+
+    Returns
+    -------
+    Layer or None
+        None when the plane misses the box.
+    """
+    poly = plane_polygon(bounds, point, normal)
+    if len(poly) == 0:
+        return None
+    n = np.asarray(normal, np.float64)
+    n = n / np.linalg.norm(n)
+    c = poly.mean(axis=0)
+    size = np.linalg.norm(np.asarray(bounds)[1] - np.asarray(bounds)[0])
+    tip = c + n * 0.15 * size
+    pts = np.vstack([poly, c, tip])
+    k = len(poly)
+    lines = [[i, (i + 1) % k] for i in range(k)] + [[k, k + 1]]
+    ug = UnstructuredGrid.from_cells(pts, {"line": lines})
+    return Layer("plane widget", ug, color=(1.0, 0.85, 0.1), overlay=True)

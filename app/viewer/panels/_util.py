@@ -1,25 +1,27 @@
-"""Helpers shared by the panels."""
+"""Widgets shared by the panels."""
 from __future__ import annotations
 
-import weakref
-
-import numpy as np
-
-_RANGES: dict = {}
+from imgui_bundle import imgui
 
 
-def attribute_range(ds, name) -> tuple[float, float]:
-    """Finite range of a point (or cell) attribute, cached per array: panels ask every frame, and a
-    big cloud or volume costs an O(N) pass each time. Only weak references are kept, so a deleted
-    layer's arrays are freed."""
-    arr = ds.point_data.get(name, ds.cell_data.get(name))
-    hit = _RANGES.get((id(arr), name))
-    if hit is not None and hit[0]() is arr:
-        return hit[1]
-    a = np.asarray(arr, np.float64)
-    a = a[np.isfinite(a)]
-    rng = (float(a.min()), float(a.max())) if a.size else (0.0, 1.0)
-    if len(_RANGES) > 64:
-        _RANGES.clear()
-    _RANGES[(id(arr), name)] = (weakref.ref(arr), rng)
-    return rng
+def combo_value(label: str, value, choices, labels=None):
+    """A combo box over ``choices`` that edits the chosen value itself (not its index); ``labels`` are
+    shown instead of the values when given. A value not among the choices shows as the first and is
+    returned unchanged until the user picks one.
+
+    Returns
+    -------
+    changed : bool
+        Whether the user picked an entry this frame.
+    value : the picked element of ``choices``, else ``value``
+    """
+    choices = list(choices)
+    cur = choices.index(value) if value in choices else 0
+    changed, cur = imgui.combo(label, cur, [str(x) for x in (labels if labels is not None else choices)])
+    return changed, choices[cur] if changed else value
+
+
+def float3(label: str, values, speed: float):
+    """``drag_float3`` over a list of three floats; returns (changed, [x, y, z])."""
+    changed, v = imgui.drag_float3(label, list(values), speed, 0.0, 0.0, "%.4g")
+    return changed, [float(x) for x in v]

@@ -5,9 +5,14 @@ from imgui_bundle import imgui
 
 from ... import colormaps
 from ...scene import MODES, SHADINGS
+from ._util import combo_value
 
-MODE_LABELS = {None: "auto", "points": "points", "disc": "disc", "gaussian": "gaussian", "sphere": "sphere",
-               "mesh": "mesh"}
+SPLAT_PRIMITIVES = ("quads", "points", "auto")
+SPHERE_VARIANTS = ("analytic", "texture")
+
+
+def _mode_label(mode: str | None) -> str:
+    return "auto" if mode is None else mode
 
 
 def _scalars(state) -> list[str]:
@@ -17,17 +22,20 @@ def _scalars(state) -> list[str]:
     return sorted(out)
 
 
-def draw_render_panel(state) -> None:
+def _draw_modes(state) -> None:
     st = state.settings
     imgui.text("mode")
     for i, m in enumerate((None,) + MODES):
         if i % 3:
             imgui.same_line()
-        if imgui.radio_button(f"{MODE_LABELS[m]}##mode", st.mode == m):
+        if imgui.radio_button(f"{_mode_label(m)}##mode", st.mode == m):
             st.mode = m
             for ly in state.layers:   # sphere impostors read the radii of clouds that have them
                 ly.as_spheres = m == "sphere" and getattr(ly.dataset, "radii", None) is not None
-            state.log(f"mode {MODE_LABELS[m]}")
+            state.log(f"mode {_mode_label(m)}")
+
+
+def _draw_splat_settings(st) -> None:
     _, st.radius_scale = imgui.slider_float("radius scale", st.radius_scale, 0.05, 10.0, "%.2f",
                                             imgui.SliderFlags_.logarithmic)
     changed, clamp = imgui.drag_float2("px clamp", list(st.px_clamp), 0.1, 0.0, 512.0, "%.1f")
@@ -38,24 +46,18 @@ def draw_render_panel(state) -> None:
         _, st.gauss_cutoff = imgui.slider_float("cutoff (sigma)", st.gauss_cutoff, 0.5, 4.0)
         _, st.gauss_eps = imgui.slider_float("epsilon", st.gauss_eps, 0.0, 10.0)
         imgui.tree_pop()
-    prims = ["quads", "points", "auto"]
-    changed, cur = imgui.combo("splat primitive", prims.index(st.splat_primitive), prims)
-    if changed:
-        st.splat_primitive = prims[cur]
+    _, st.splat_primitive = combo_value("splat primitive", st.splat_primitive, SPLAT_PRIMITIVES)
     if imgui.is_item_hovered():
         imgui.set_tooltip("disc/Gaussian splats as instanced quads, GL point sprites, or sprites when they fit")
     _, st.point_size = imgui.slider_float("point size", st.point_size, 1.0, 16.0)
+
+
+def _draw_shading(st) -> None:
     _, st.lighting = imgui.checkbox("lighting", st.lighting)
     imgui.same_line()
     _, st.two_sided = imgui.checkbox("two-sided", st.two_sided)
-    cur = SHADINGS.index(st.shading)
-    changed, cur = imgui.combo("shading", cur, list(SHADINGS))
-    if changed:
-        st.shading = SHADINGS[cur]
-    variants = ["analytic", "texture"]
-    changed, cur = imgui.combo("sphere variant", variants.index(st.sphere_variant), variants)
-    if changed:
-        st.sphere_variant = variants[cur]
+    _, st.shading = combo_value("shading", st.shading, SHADINGS)
+    _, st.sphere_variant = combo_value("sphere variant", st.sphere_variant, SPHERE_VARIANTS)
     _, st.wireframe = imgui.checkbox("wireframe", st.wireframe)
     imgui.same_line()
     _, st.bbox = imgui.checkbox("bounding box", st.bbox)
@@ -66,24 +68,24 @@ def draw_render_panel(state) -> None:
     changed, bg = imgui.color_edit3("background", list(st.background))
     if changed:
         st.background = tuple(bg)
-    imgui.separator()
-    names = ["(none)"] + _scalars(state)
-    cur = names.index(st.scalar) if st.scalar in names else 0
-    changed, cur = imgui.combo("scalar", cur, names)
+
+
+def _draw_color_mapping(state, view) -> None:
+    st = state.settings
+    names = [None] + _scalars(state)
+    changed, scalar = combo_value("scalar", st.scalar if st.scalar in names else None, names,
+                                  ["(none)"] + names[1:])
     if changed:
-        st.scalar = None if cur == 0 else names[cur]
-        st.scalar_range = None
+        st.scalar, st.scalar_range = scalar, None
     cms = colormaps.names()
-    changed, ci = imgui.combo("colormap", cms.index(st.colormap) if st.colormap in cms else 0, cms)
-    if changed:
-        st.colormap = cms[ci]
+    _, st.colormap = combo_value("colormap", st.colormap, cms)
     auto = st.scalar_range is None
     changed, auto = imgui.checkbox("auto range", auto)
     if changed:
         if auto:
             st.scalar_range = None
         else:
-            leg = state.frame.legend if state.frame is not None else None
+            leg = view.frame.legend if view.frame is not None else None
             st.scalar_range = tuple(leg[1]) if leg else (0.0, 1.0)
     if st.scalar_range is not None:
         lo, hi = st.scalar_range
@@ -94,13 +96,38 @@ def draw_render_panel(state) -> None:
     _, st.legend = imgui.checkbox("legend", st.legend)
 
 
-def draw_legend_overlay(state) -> None:
-    """A colorbar at the right edge of the scene area (background draw list: under the panels)."""
-    fr = state.frame
+def draw_render_panel(state, view) -> None:
+    """The Render panel: mode, splat and shading settings, color mapping.
+
+    Parameters
+    ----------
+    state : AppState
+        The viewer's model.
+    view : ViewRuntime
+        The window's runtime.
+    """
+    _draw_modes(state)
+    _draw_splat_settings(state.settings)
+    _draw_shading(state.settings)
+    imgui.separator()
+    _draw_color_mapping(state, view)
+
+
+def draw_legend_overlay(state, view) -> None:
+    """A colorbar at the right edge of the scene area (background draw list: under the panels).
+
+    Parameters
+    ----------
+    state : AppState
+        The viewer's model.
+    view : ViewRuntime
+        The window's runtime.
+    """
+    fr = view.frame
     if fr is None or fr.legend is None or not state.settings.legend:
         return
     cmap, rng, title = fr.legend
-    s = state.fb_scale or 1.0
+    s = view.fb_scale or 1.0
     vx, vy, vw, vh = (v / s for v in state.viewport)
     if vw < 120 or vh < 120:
         return

@@ -4,14 +4,23 @@ from __future__ import annotations
 
 from imgui_bundle import imgui
 
-RED = imgui.ImVec4(1.0, 0.45, 0.4, 1.0)
+RED = (1.0, 0.45, 0.4, 1.0)
 
 
-def draw_status_bar(state) -> None:
-    st = state.renderer.last_stats if state.renderer is not None else {}
-    imgui.text(f"{state.frame_ms:5.1f} ms/frame (render {state.render_ms:5.1f} ms) | "
+def draw_status_bar(state, view) -> None:
+    """The status bar: timings, counts, GL renderer, the running job with Cancel, the last message.
+
+    Parameters
+    ----------
+    state : AppState
+        The viewer's model.
+    view : ViewRuntime
+        The window's runtime.
+    """
+    st = view.renderer.last_stats if view.renderer is not None else {}
+    imgui.text(f"{view.frame_ms:5.1f} ms/frame (render {view.render_ms:5.1f} ms) | "
                f"{st.get('splats', 0):,} splats | {st.get('triangles', 0):,} triangles | "
-               f"{state.gl_renderer.split('|')[0].strip()[:32]}")
+               f"{view.gl_renderer.split('|')[0].strip()[:32]}")
     running = state.jobs.running
     if running:
         job = running[0]
@@ -29,6 +38,6 @@ def draw_status_bar(state) -> None:
         _, level, text = state.messages[-1]
         imgui.same_line()
         if level == "error":
-            imgui.text_colored(RED, "| " + text[:100])
+            imgui.text_colored(imgui.ImVec4(*RED), "| " + text[:100])
         else:
             imgui.text_disabled("| " + text[:100])

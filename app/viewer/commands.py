@@ -1,0 +1,1217 @@
+"""The viewer's commands: everything the panels, the keyboard shortcuts, the menus and the scripted
+scenarios do to the model beyond editing one value. Each is a function of an
+:class:`~splatview.app.viewer.state.AppState` (no window, no GL, no imgui), so it is unit-tested headless.
+
+Long work runs as a background job (:func:`run_job`): the command returns the :class:`~splatview.app.jobs.Job`
+at once, and the job's result (a dataset, or a list of datasets or ``(name, dataset)`` pairs) is added as new
+layers when the runner's poll delivers it (on the render thread); the input layer stays. A command that
+cannot run on its input reports why in the Log (``state.error``) and returns None.
+
+Groups: layers and jobs (add, duplicate, open, save), camera (fit, reset, views, ortho, pivot, screenshot),
+camera path (record, orbit, playback, save, load), cutting (cut, iso-surface, brick, slices, curve, probe),
+selection (points, cells, gradient, connected components) and processing (normals, radii, surface samples).
+"""
+from __future__ import annotations
+
+import time
+from pathlib import Path
+from typing import TYPE_CHECKING, Callable
+
+import numpy as np
+
+from splatview.algorithms.core.datasets import Dataset, PointCloud, TriangleMesh
+
+from ..api import framing_points
+from ..camera import Camera
+from ..camera_path import Keyframe, orbit_path, read_camera_path, write_camera_path
+from ..jobs import Job
+from ..scene import Layer
+from .options import AXES
+
+if TYPE_CHECKING:
+    from splatview.algorithms.extract.implicit import ImplicitFunction
+
+    from .state import AppState
+
+SPLAT_JOB_MIN_POINTS = 20_000     # clouds this big get normals/radii estimated in a job, not when drawn
+
+
+# ============================================================================ layers and jobs
+
+def run_job(state: AppState, name: str, fn: Callable, *, on_result: Callable | None = None,
+            layer_name: str | None = None, on_end: Callable | None = None, **layer_kw) -> Job:
+    """Run ``fn(progress, cancel)`` off the render thread.
+
+    Parameters
+    ----------
+    state : AppState
+    name : str
+        The job's name (status bar, Log).
+    fn : callable
+        ``fn(progress, cancel) -> result``: a dataset, a list of datasets or of ``(name, dataset)``.
+    on_result : callable, optional
+        ``on_result(result)`` handles the result instead of adding it as layers.
+    layer_name : str, optional
+        Name of the new layers (default: ``name``).
+    on_end : callable, optional
+        ``on_end(job)`` after the job ended in any state.
+    **layer_kw
+        Display options of the new layers (:class:`~splatview.app.scene.Layer` fields).
+
+    Returns
+    -------
+    Job
+        Already started; a result that is not a dataset turns it into an error (nothing is added).
+    """
+
+    def done(job: Job):
+        if job.state == "done":
+            try:
+                if on_result is not None:
+                    on_result(job.result)
+                else:
+                    added = _add_result(state, job.result, layer_name or name, **layer_kw)
+                    state.info(f"{name}: done in {job.elapsed:.2f} s" + (f" -> {', '.join(added)}" if added else ""))
+            except Exception as exc:  # noqa: BLE001 - a bad result is reported like a failed job
+                text = str(exc).strip()
+                job.state = "error"
+                job.error = f"{type(exc).__name__}: {text.splitlines()[0]}" if text else type(exc).__name__
+        if job.state == "cancelled":
+            state.info(f"{name}: cancelled")
+        elif job.state != "done":
+            state.error(f"{name} failed: {job.error}")
+        state.log(f"job {name!r} {job.state}" + (f" ({job.error})" if job.error else ""))
+        if on_end is not None:
+            on_end(job)
+
+    return state.jobs.submit(name, fn, done)
+
+
+def _add_result(state: AppState, result, name: str, **kw) -> list[str]:
+    if result is None:
+        return []
+    items = result if isinstance(result, (list, tuple)) and not isinstance(result, Dataset) else [result]
+    pairs = []
+    for it in items:       # check every item first: a bad one adds nothing
+        nm, ds = it if isinstance(it, tuple) and len(it) == 2 else (name, it)
+        if not isinstance(ds, Dataset):
+            raise TypeError(f"job result is not a dataset: {type(ds).__name__}")
+        pairs.append((nm, ds))
+    return [add_layer(state, str(nm), ds, **kw).name for nm, ds in pairs]
+
+
+def add_layer(state: AppState, name: str, ds: Dataset, **kw) -> Layer:
+    """Add ``ds`` as a new, selected layer (:meth:`AppState.add_layer`); a cloud of at least
+    :data:`SPLAT_JOB_MIN_POINTS` points without normals or radii gets them estimated in a background job,
+    previewed as points until then (the render thread would stall on the KD-tree).
+
+    Parameters
+    ----------
+    state : AppState
+        The viewer's model.
+    name : str
+        Layer name (made unique: ``name (2)``, ...).
+    ds : Dataset
+        The data.
+    **kw
+        Display options (:class:`~splatview.app.scene.Layer` fields).
+
+    Returns
+    -------
+    Layer
+    """
+    ly = state.add_layer(name, ds, **kw)
+    estimate_splats(state, ly)
+    return ly
+
+
+def estimate_splats(state: AppState, ly: Layer) -> Job | None:
+    """Start the splat-attribute (normals, radii) job of a big cloud that lacks them. A cancelled
+    estimate leaves the layer a points preview (the Processing panel can estimate them).
+
+    Parameters
+    ----------
+    state : AppState
+        The viewer's model.
+    ly : Layer
+
+    Returns
+    -------
+    Job or None
+        None when the layer needs no estimate (not a cloud, small, or normals and radii present).
+    """
+    from splatview.algorithms.points.splats import splat_attributes
+    ds = ly.dataset
+    if not isinstance(ds, PointCloud) or ly.as_spheres or ly.splat_attrs is not None \
+            or ds.n_points < SPLAT_JOB_MIN_POINTS or (ds.normals is not None and ds.radii is not None):
+        return None
+    ly.splats_pending = True
+    k = state.settings.splat_k
+
+    def job(progress, cancel):
+        return splat_attributes(ds, k=k, progress=progress, cancel=cancel)
+
+    def done(attrs):
+        ly.splat_attrs = attrs
+        ly.splats_pending = False
+
+    def finished(j):
+        state.splat_jobs.pop(ly.uid, None)
+        if j.state == "cancelled":
+            # stay a points preview: estimating on the render thread now would freeze the window
+            state.info(f"{ly.name}: shown as points until its normals/radii are estimated (Processing panel)")
+        elif j.state != "done":
+            ly.splats_pending = False          # fall back to estimating on the render thread
+    state.splat_jobs[ly.uid] = job_ = run_job(state, f"splat attributes {ly.name}", job, on_result=done,
+                                              on_end=finished)
+    return job_
+
+
+def duplicate_layer(state: AppState, i: int) -> Layer | None:
+    """A copy of layer ``i`` with its display options (the dataset is shared: datasets are immutable).
+
+    Parameters
+    ----------
+    state : AppState
+        The viewer's model.
+    i : int
+        Layer index.
+
+    Returns
+    -------
+    Layer or None
+        None when ``i`` is out of range.
+    """
+    if not 0 <= i < len(state.layers):
+        return None
+    src = state.layers[i]
+    return add_layer(state, src.name + " copy", src.dataset, visible=src.visible, mode=src.mode, color=src.color,
+                     scalar=src.scalar, colormap=src.colormap, scalar_range=src.scalar_range,
+                     as_spheres=src.as_spheres, splat_attrs=src.splat_attrs, volume_style=src.volume_style,
+                     slice_position=src.slice_position, slice_show=src.slice_show, time_index=src.time_index)
+
+
+def open_files(state: AppState, paths) -> list[Job]:
+    """Read files in background jobs; each becomes a layer named after the file (dialog, drop, CLI).
+
+    Parameters
+    ----------
+    state : AppState
+        The viewer's model.
+    paths : iterable of str or Path
+
+    Returns
+    -------
+    list of Job
+        One per file.
+    """
+    from splatview.algorithms import io
+    jobs = []
+    for p in paths:
+        p = Path(str(p))
+
+        def read(progress, cancel, p=p):
+            progress(0.0, f"reading {p.name}")
+            return io.read(p)
+        jobs.append(run_job(state, f"open {p.name}", read, layer_name=p.name))
+    return jobs
+
+
+def open_typed_paths(state: AppState, text: str) -> list[Job]:
+    """Open the ``;``-separated paths of the Scene panel's path field (``~`` expanded).
+
+    Parameters
+    ----------
+    state : AppState
+        The viewer's model.
+    text : str
+
+    Returns
+    -------
+    list of Job
+        Empty when a file does not exist (reported in the Log; nothing is opened).
+    """
+    paths = [Path(p.strip()).expanduser() for p in text.split(";") if p.strip()]
+    missing = [p for p in paths if not p.exists()]
+    if missing:
+        state.error(f"open: no such file: {missing[0]}")
+        return []
+    return open_files(state, [str(p) for p in paths])
+
+
+def save_layer(state: AppState, i: int, path) -> Job | None:
+    """Write layer ``i``'s dataset to ``path`` in a job (the format follows the extension, ``~`` expanded).
+
+    Parameters
+    ----------
+    state : AppState
+        The viewer's model.
+    i : int
+        Layer index.
+    path : str or Path
+
+    Returns
+    -------
+    Job or None
+        None when ``i`` is out of range (reported in the Log).
+    """
+    from splatview.algorithms import io
+    if not 0 <= i < len(state.layers):
+        state.error("save: no layer selected")
+        return None
+    ds, path = state.layers[i].dataset, Path(str(path)).expanduser()
+
+    def write(progress, cancel):
+        progress(0.0, f"writing {path.name}")
+        io.write(path, ds)
+        return path
+
+    return run_job(state, f"save {path.name}", write, on_result=lambda p: state.info(f"saved {p}"))
+
+
+# ============================================================================ camera
+
+def fit_view(state: AppState) -> None:
+    """Frame the visible layers, keeping the view direction (F).
+
+    Parameters
+    ----------
+    state : AppState
+        The viewer's model.
+
+    Returns
+    -------
+    None
+    """
+    pts, rad = framing_points(state.layers, state.settings)
+    if state.camera is None:
+        state.camera = Camera.default_for_bounds(state.bounds(), aspect=state.aspect, up=state.up_axis, points=pts,
+                                                 radii=rad)
+    else:
+        state.camera.fit(state.bounds(), state.aspect, points=pts, radii=rad)
+
+
+def reset_view(state: AppState) -> None:
+    """The default camera for the visible layers (R); orthographic stays orthographic.
+
+    Parameters
+    ----------
+    state : AppState
+        The viewer's model.
+
+    Returns
+    -------
+    None
+    """
+    ortho = state.camera.ortho if state.camera is not None else False
+    pts, rad = framing_points(state.layers, state.settings)
+    state.camera = Camera.default_for_bounds(state.bounds(), aspect=state.aspect, up=state.up_axis, points=pts,
+                                             radii=rad, ortho=ortho)
+
+
+def set_up_axis(state: AppState, axis: str) -> None:
+    """Show world axis ``axis`` upward and reset the view.
+
+    Parameters
+    ----------
+    state : AppState
+        The viewer's model.
+    axis : str
+        'x', '-x', 'y', '-y', 'z' or '-z'.
+
+    Returns
+    -------
+    None
+    """
+    state.up_axis = axis
+    reset_view(state)
+
+
+def standard_view(state: AppState, axis: str) -> None:
+    """Look along ``axis``, framing the scene (keys 1-6).
+
+    Parameters
+    ----------
+    state : AppState
+        The viewer's model.
+    axis : str
+        The view direction: '+x', '-x', '+y', '-y', '+z' or '-z'.
+
+    Returns
+    -------
+    None
+    """
+    if state.camera is None:
+        reset_view(state)
+    state.camera.standard_view(axis, state.bounds(), state.aspect)
+
+
+def toggle_ortho(state: AppState) -> None:
+    """Perspective <-> orthographic, keeping the apparent size at the target (O).
+
+    Parameters
+    ----------
+    state : AppState
+        The viewer's model.
+
+    Returns
+    -------
+    None
+    """
+    if state.camera is None:
+        reset_view(state)
+    cam = state.camera
+    if not cam.ortho:
+        cam.ortho_height = 2.0 * cam.distance * np.tan(np.radians(cam.fov_y) / 2.0)
+    cam.ortho = not cam.ortho
+
+
+def set_pivot(state: AppState, point) -> None:
+    """Make ``point`` the orbit pivot: the camera keeps its orientation and looks at the point.
+
+    Parameters
+    ----------
+    state : AppState
+        The viewer's model.
+    point : array_like, shape (3,)
+
+    Returns
+    -------
+    None
+    """
+    cam = state.camera
+    p = np.asarray(point, np.float64)
+    fwd = cam.forward
+    d = float(np.dot(p - cam.position, fwd))
+    if d <= 1e-9 * max(cam.distance, 1e-12):
+        d = cam.distance
+    cam.position = p - fwd * d
+    cam.target = p
+
+
+def request_screenshot(state: AppState, path=None) -> str:
+    """Queue a window screenshot (P); without a path: ``splatview-YYYYmmdd-HHMMSS[-N].png``, never one that
+    exists or is already queued (two shots in one second get -2, -3, ...).
+
+    Parameters
+    ----------
+    state : AppState
+        The viewer's model.
+    path : str or Path, optional
+
+    Returns
+    -------
+    str
+        The path queued.
+    """
+    if path is None:
+        stem = time.strftime("splatview-%Y%m%d-%H%M%S")
+        path, n = f"{stem}.png", 2
+        while Path(path).exists() or path in state.screenshot_requests:
+            path, n = f"{stem}-{n}.png", n + 1
+    state.screenshot_requests.append(str(path))
+    return str(path)
+
+
+# ============================================================================ camera path
+
+def _keep_world_up(state: AppState, cam: Camera) -> Camera:
+    """A camera from the path turns about the scene's up axis afterwards, as the one it replaces did."""
+    if state.camera is not None:
+        cam.world_up = state.camera.world_up.copy()
+    return cam
+
+
+def record_keyframe(state: AppState) -> Keyframe | None:
+    """Append the current view as a keyframe, ``path.step`` seconds after the last one (K).
+
+    Parameters
+    ----------
+    state : AppState
+        The viewer's model.
+
+    Returns
+    -------
+    Keyframe or None
+        None without a camera.
+    """
+    cam = state.camera
+    if cam is None:
+        return None
+    ps = state.path
+    ps.explicit = None
+    t = 0.0 if not ps.keyframes else max(k.t for k in ps.keyframes) + ps.step
+    key = Keyframe(t, cam.position.copy(), cam.target.copy(), cam.true_up.copy(), cam.fov_y)
+    ps.keyframes.append(key)
+    state.info(f"keyframe {len(ps.keyframes)} at t={t:.2f}s")
+    return key
+
+
+def generate_orbit(state: AppState, n_keys: int = 12) -> None:
+    """Replace the keyframes by a looping orbit around the scene about the up axis, ``path.orbit_frames``
+    frames long.
+
+    Parameters
+    ----------
+    state : AppState
+        The viewer's model.
+    n_keys : int
+        Keyframes around the circle.
+
+    Returns
+    -------
+    None
+    """
+    ps = state.path
+    b = state.bounds()
+    seconds = ps.orbit_frames / ps.fps
+    cp = orbit_path(b, frames=n_keys, fps=ps.fps, fov=state.camera.fov_y if state.camera else 45.0, up=state.up_axis)
+    center = (b[0] + b[1]) / 2
+    keys = []
+    for i, (c2w, fov, _) in enumerate(cp.cameras):
+        pos = np.asarray(c2w)[:3, 3]
+        keys.append(Keyframe(i * seconds / n_keys, pos, center, np.asarray(c2w)[:3, 1], fov))
+    ps.keyframes, ps.explicit, ps.loop, ps.t = keys, None, True, 0.0
+    ps.seconds = None
+    state.info(f"orbit path: {n_keys} keys, {seconds:.1f} s")
+
+
+def _path_camera(state: AppState, t: float) -> Camera:
+    path = state.path.path(state.viewport[2:])
+    if path.keyframes:
+        return path.camera_at_time(t)
+    i = int(round(t * path.fps))
+    return path.camera_at(i % path.frame_count if state.path.loop else min(i, path.frame_count - 1))
+
+
+def advance_playback(state: AppState) -> None:
+    """Called once per frame before rendering: move the fake clock (t += 1/fps) and set the camera;
+    playback stops at the end unless the path loops.
+
+    Parameters
+    ----------
+    state : AppState
+        The viewer's model.
+
+    Returns
+    -------
+    None
+    """
+    ps = state.path
+    if not ps.playing:
+        return
+    try:
+        if ps.path(state.viewport[2:]).frame_count == 0:
+            ps.playing = False
+            return
+        cam = _path_camera(state, ps.t)
+    except ValueError as exc:
+        ps.playing = False
+        state.error(f"camera path: {exc}")
+        return
+    cam.ortho = False
+    state.camera = _keep_world_up(state, cam)
+    ps.t += 1.0 / ps.fps
+    if ps.t > ps.duration + 1e-9 and not ps.loop:   # a looping path wraps inside the interpolation
+        ps.t = ps.duration
+        ps.playing = False
+
+
+def seek_path(state: AppState, t: float) -> None:
+    """Show the path's view at time ``t`` (the time slider).
+
+    Parameters
+    ----------
+    state : AppState
+        The viewer's model.
+    t : float
+        Seconds.
+
+    Returns
+    -------
+    None
+    """
+    ps = state.path
+    if not ps.keyframes and ps.explicit is None:
+        return
+    ps.t = float(t)
+    try:
+        state.camera = _keep_world_up(state, _path_camera(state, ps.t))
+    except ValueError as exc:
+        state.error(f"camera path: {exc}")
+
+
+def view_keyframe(state: AppState, key: Keyframe) -> None:
+    """Look from keyframe ``key`` (turning about the scene's up axis afterwards).
+
+    Parameters
+    ----------
+    state : AppState
+        The viewer's model.
+    key : Keyframe
+
+    Returns
+    -------
+    None
+    """
+    state.camera = _keep_world_up(state, Camera(position=key.position, target=key.look_at, up=key.up, fov_y=key.fov))
+
+
+def set_keyframe_view(state: AppState, key: Keyframe) -> None:
+    """Store the current view in keyframe ``key`` (its time stays).
+
+    Parameters
+    ----------
+    state : AppState
+        The viewer's model.
+    key : Keyframe
+
+    Returns
+    -------
+    None
+    """
+    cam = state.camera
+    if cam is not None:
+        key.position, key.look_at = cam.position.copy(), cam.target.copy()
+        key.up, key.fov = cam.true_up.copy(), cam.fov_y
+
+
+def set_keyframe_time(state: AppState, key: Keyframe, t: float) -> bool:
+    """Move ``key`` to time ``t`` (clamped to >= 0) unless another key has that time; the keys stay
+    sorted by time.
+
+    Parameters
+    ----------
+    state : AppState
+        The viewer's model.
+    key : Keyframe
+    t : float
+        Seconds.
+
+    Returns
+    -------
+    bool
+        Whether the key moved.
+    """
+    ps = state.path
+    t = max(0.0, float(t))
+    if any(k is not key and k.t == t for k in ps.keyframes):
+        return False
+    key.t = t
+    ps.keyframes.sort(key=lambda q: q.t)
+    return True
+
+
+def swap_keyframes(state: AppState, i: int, j: int) -> None:
+    """Exchange the views of keys ``i`` and ``j``; the time slots stay (reordering in the list).
+
+    Parameters
+    ----------
+    state : AppState
+        The viewer's model.
+    i, j : int
+        Key indices.
+
+    Returns
+    -------
+    None
+    """
+    keys = state.path.keyframes
+    if 0 <= i < len(keys) and 0 <= j < len(keys) and i != j:
+        a, b = keys[i], keys[j]
+        a.t, b.t = b.t, a.t
+        keys[i], keys[j] = b, a
+
+
+def clear_path(state: AppState) -> None:
+    """Remove every keyframe and a loaded path (with its duration and render size); stop playback.
+
+    Parameters
+    ----------
+    state : AppState
+        The viewer's model.
+    """
+    ps = state.path
+    ps.keyframes.clear()
+    ps.explicit = None
+    ps.playing = False
+    ps.seconds = ps.render_size = None
+
+
+def save_path(state: AppState, path=None) -> Path | None:
+    """Write the path as nerfstudio ``camera_path.json``.
+
+    Parameters
+    ----------
+    state : AppState
+        The viewer's model.
+    path : str or Path, optional
+        Default: the panel's file field (``state.path.file``).
+
+    Returns
+    -------
+    Path or None
+        The file written; None when there is no path yet or writing failed (reported in the Log).
+    """
+    ps = state.path
+    if not ps.keyframes and ps.explicit is None:
+        state.error("save path: no keyframes yet (Record keyframe or Orbit path first)")
+        return None
+    try:
+        out = write_camera_path(ps.file if path is None else path, ps.path(state.viewport[2:]))
+    except (ValueError, OSError) as exc:
+        state.error(f"save path: {exc}")
+        return None
+    state.info(f"camera path saved: {out}")
+    return out
+
+
+def load_path(state: AppState, path=None) -> bool:
+    """Read a camera path; it keeps its fps, loop, seconds and render size.
+
+    Parameters
+    ----------
+    state : AppState
+        The viewer's model.
+    path : str or Path, optional
+        Default: the panel's file field (``state.path.file``).
+
+    Returns
+    -------
+    bool
+        Whether it was read (a failure is reported in the Log).
+    """
+    ps = state.path
+    try:
+        cp = read_camera_path(ps.file if path is None else path)
+    except (ValueError, OSError) as exc:
+        state.error(f"load path: {exc}")
+        return False
+    ps.fps, ps.loop = cp.fps, cp.loop
+    ps.seconds = cp.seconds if cp.seconds_given else None
+    ps.render_size = (cp.render_width, cp.render_height)
+    keys = cp.extra.get("splatview_keyframes") if isinstance(cp.extra, dict) else None
+    if cp.keyframes:
+        ps.keyframes, ps.explicit = list(cp.keyframes), None
+    else:
+        ps.keyframes, ps.explicit = [], cp
+    ps.t = 0.0
+    state.info(f"camera path loaded: {cp.frame_count} frames" + (" (keyframes)" if keys else ""))
+    return True
+
+
+# ============================================================================ cutting
+
+def can_contour(ds) -> bool:
+    """Whether cuts and iso-contours apply (see :func:`splatview.algorithms.extract.contour.contour_kind`).
+
+    Parameters
+    ----------
+    ds : Dataset
+
+    Returns
+    -------
+    bool
+    """
+    from splatview.algorithms.extract.contour import contour_kind
+    return contour_kind(ds) is not None
+
+
+def plane_from_offset(bounds, normal, frac: float) -> tuple[np.ndarray, np.ndarray]:
+    """The plane with ``normal`` through fraction ``frac`` of ``bounds`` along it.
+
+    Parameters
+    ----------
+    bounds : array_like, shape (2, 3)
+    normal : array_like, shape (3,)
+    frac : float
+        0: the box corner lowest along the normal, 1: the highest.
+
+    Returns
+    -------
+    point : ndarray, shape (3,)
+    normal : ndarray, shape (3,), unit length
+    """
+    b = np.asarray(bounds, np.float64)
+    n = np.asarray(normal, np.float64)
+    n = n / (np.linalg.norm(n) or 1.0)
+    corners = np.array([[x, y, z] for x in b[:, 0] for y in b[:, 1] for z in b[:, 2]])
+    d = corners @ n
+    t = d.min() + frac * (d.max() - d.min())
+    c = (b[0] + b[1]) / 2
+    return c + (t - c @ n) * n, n
+
+
+def implicit_function(state: AppState) -> ImplicitFunction:
+    """The Cutting panel's implicit function (``state.options.cutting.function``); the plane is the
+    plane widget's.
+
+    Parameters
+    ----------
+    state : AppState
+        The viewer's model.
+
+    Returns
+    -------
+    ImplicitFunction
+        ``phi(points (N, 3)) -> (N,)``.
+
+    Raises
+    ------
+    ValueError
+        An unknown function or bad parameters (a zero normal, a negative radius).
+    """
+    from splatview.algorithms.extract import implicit
+    o, w = state.options.cutting, state.plane_widget
+    if o.function == "plane":
+        return implicit.Plane.from_point_normal(w.point, w.normal)
+    if o.function == "sphere":
+        return implicit.Sphere(o.center, o.radius)
+    if o.function == "cylinder":
+        return implicit.Cylinder(o.center, o.axis, o.radius)
+    if o.function == "quadric":
+        return implicit.Quadric(*o.quadric)
+    if o.function == "box":
+        return implicit.Box(o.box_min, o.box_max)
+    raise ValueError(f"implicit function must be one of plane, sphere, cylinder, quadric, box, got {o.function!r}")
+
+
+def cut(state: AppState, layer: Layer, phi, label: str) -> Job:
+    """The surface phi = 0 through ``layer``; of a cloud, its points where phi >= 0.
+
+    Parameters
+    ----------
+    state : AppState
+        The viewer's model.
+    layer : Layer
+        The input layer (kept).
+    phi : ImplicitFunction
+        ``phi(points (N, 3)) -> (N,)``.
+    label : str
+        Names the job and the new layer.
+
+    Returns
+    -------
+    Job
+        The started job; its result arrives as new layers when the runner is polled.
+    """
+    from splatview.algorithms.extract.cutting import cut as cut_dataset
+    ds = layer.dataset
+    if isinstance(ds, PointCloud):      # a cloud has no cells to contour: keep the side where phi >= 0
+        def clip(progress, cancel):
+            progress(0.0, "clipping")
+            return ds.subset(np.flatnonzero(phi(ds.points) >= 0))
+        return run_job(state, f"clip {label}", clip, layer_name=f"{layer.name} clip {label}")
+
+    def job(progress, cancel):
+        return cut_dataset(ds, phi, progress=progress, cancel=cancel)
+    return run_job(state, f"cut {label}", job, layer_name=f"{layer.name} cut {label}")
+
+
+def cut_with_options(state: AppState, layer: Layer) -> Job | None:
+    """:func:`cut` by the Cutting panel's function.
+
+    Parameters
+    ----------
+    state : AppState
+        The viewer's model.
+    layer : Layer
+        The input layer (kept).
+
+    Returns
+    -------
+    Job or None
+        None when the function's parameters are bad (reported in the Log).
+    """
+    try:
+        phi = implicit_function(state)
+    except ValueError as exc:
+        state.error(f"cut: {exc}")
+        return None
+    return cut(state, layer, phi, state.options.cutting.function)
+
+
+def isosurface(state: AppState, layer: Layer, scalar: str, value: float) -> Job:
+    """The iso-surface (iso-lines of a 2-D grid) ``scalar = value`` of ``layer``.
+
+    Parameters
+    ----------
+    state : AppState
+        The viewer's model.
+    layer : Layer
+        The input layer (kept).
+    scalar : str
+        A point attribute.
+    value : float
+
+    Returns
+    -------
+    Job
+        The started job; its result arrives as new layers when the runner is polled.
+    """
+    from splatview.algorithms.extract.contour import isosurface as iso
+    ds = layer.dataset
+
+    def job(progress, cancel):
+        return iso(ds, scalar, value, progress=progress, cancel=cancel)
+    return run_job(state, f"iso {scalar}={value:.4g}", job, layer_name=f"{layer.name} iso {scalar}={value:.4g}")
+
+
+def brick(state: AppState, layer: Layer, extents, stride: int = 1) -> Job:
+    """The grid's brick ``extents`` every ``stride`` points, drawn as its color-mapped boundary surface,
+    plus the wireframe of the source extent (two layers).
+
+    Parameters
+    ----------
+    state : AppState
+        The viewer's model.
+    layer : Layer
+        The input layer (kept).
+    extents : sequence of three (lo, hi)
+        Inclusive index ranges along i, j, k.
+    stride : int
+
+    Returns
+    -------
+    Job
+        The started job; its result arrives as new layers when the runner is polled.
+    """
+    from splatview.algorithms.extract.cutting import brick_outline, extract_brick
+    ds = layer.dataset
+    (i, j, k) = [tuple(int(v) for v in e) for e in extents]
+    label = f"{i[0]}:{i[1]},{j[0]}:{j[1]},{k[0]}:{k[1]}" + (f",{stride}" if stride != 1 else "")
+
+    def job(progress, cancel):
+        progress(0.0, "brick")
+        out = extract_brick(ds, i, j, k, stride)
+        return [(f"{layer.name} brick {label}", out), (f"{layer.name} extent", brick_outline(ds))]
+    return run_job(state, f"brick {label}", job, volume_style="surface")
+
+
+def slices(state: AppState, layer: Layer, axes, indices, time_index: int | None = None) -> Job:
+    """One slice layer per axis in ``axes``.
+
+    Parameters
+    ----------
+    state : AppState
+        The viewer's model.
+    layer : Layer
+        The input layer (kept).
+    axes : sequence of int
+        Axes 0, 1, 2 (x, y, z).
+    indices : sequence of three int
+        The grid index of each axis' slice.
+    time_index : int, optional
+        Of a grid with a time axis: the step the slices take.
+
+    Returns
+    -------
+    Job
+        The started job; its result arrives as new layers when the runner is polled.
+    """
+    from splatview.algorithms.extract.cutting import slice_axes, slice_axis
+    ds = layer.dataset
+
+    def job(progress, cancel):
+        out = []
+        for n, ax in enumerate(axes):
+            progress(n / max(len(axes), 1), f"slice {AXES[ax]}")
+            out.append((f"{layer.name} slice {AXES[ax]}={indices[ax]}", slice_axis(ds, AXES[ax], int(indices[ax]))))
+        if time_index is not None and ds.times is not None:
+            out = [(nm, slice_axes(s, {"t": int(time_index)})) for nm, s in out]
+        return out
+    return run_job(state, "slices", job)
+
+
+def curve(state: AppState, layer: Layer, axes, indices) -> Job:
+    """The grid line along the third axis through two fixed ones.
+
+    Parameters
+    ----------
+    state : AppState
+        The viewer's model.
+    layer : Layer
+        The input layer (kept).
+    axes : sequence of two int
+        The fixed axes.
+    indices : sequence of three int
+        Grid index per axis.
+
+    Returns
+    -------
+    Job
+        The started job; its result arrives as new layers when the runner is polled.
+    """
+    from splatview.algorithms.extract.cutting import slice_axes
+    ds = layer.dataset
+    spec = {AXES[a]: int(indices[a]) for a in axes}
+    label = ",".join(f"{k}={v}" for k, v in spec.items())
+
+    def job(progress, cancel):
+        return slice_axes(ds, spec)
+    return run_job(state, f"curve {label}", job, layer_name=f"{layer.name} curve {label}")
+
+
+def probe(state: AppState, source: Layer, target: Layer, at: str = "points") -> Job:
+    """``source``'s attributes resampled at ``target``'s points or cell centres.
+
+    Parameters
+    ----------
+    state : AppState
+        The viewer's model.
+    source : Layer
+        A grid or unstructured grid.
+    target : Layer
+        Where to sample.
+    at : {'points', 'cells'}
+
+    Returns
+    -------
+    Job
+        The started job; its result arrives as new layers when the runner is polled.
+    """
+    from splatview.algorithms.extract.probe import probe as probe_dataset
+
+    def job(progress, cancel):
+        return probe_dataset(source.dataset, target.dataset, at=at, progress=progress, cancel=cancel)
+    return run_job(state, f"probe {source.name} -> {target.name}", job,
+                   layer_name=f"{target.name} probed from {source.name}")
+
+
+# ============================================================================ selection
+
+def select_points(state: AppState, layer: Layer, scalar: str, op: str, *, value=None, lo=None, hi=None,
+                  tol=None) -> Job:
+    """The points whose ``scalar`` satisfies ``op``, as a point cloud.
+
+    Parameters
+    ----------
+    state : AppState
+        The viewer's model.
+    layer : Layer
+        The input layer (kept).
+    scalar : str
+    op : {'>=', '<=', 'approx', 'range'}
+        Compare with ``value`` (``approx``: within ``tol``), or ``range``: lo <= scalar <= hi.
+    value, lo, hi, tol : float, optional
+
+    Returns
+    -------
+    Job
+        The started job; its result arrives as new layers when the runner is polled.
+    """
+    from splatview.algorithms.extract import selection
+    ds = layer.dataset
+    desc = f"in [{lo:.4g}, {hi:.4g}]" if op == "range" else f"{'~' if op == 'approx' else op} {value:.4g}"
+
+    def job(progress, cancel):
+        return selection.select_points(ds, scalar, op, value, lo=lo, hi=hi, tol=tol, progress=progress, cancel=cancel)
+    return run_job(state, "select points", job, layer_name=f"{layer.name} points {scalar} {desc}")
+
+
+def select_points_with_options(state: AppState, layer: Layer) -> Job:
+    """:func:`select_points` by the Selection panel's attribute and predicate.
+
+    Parameters
+    ----------
+    state : AppState
+        The viewer's model.
+    layer : Layer
+        The input layer (kept).
+
+    Returns
+    -------
+    Job
+        The started job; its result arrives as new layers when the runner is polled.
+    """
+    o = state.options.selection
+    if o.op == "range":
+        return select_points(state, layer, o.scalar, o.op, lo=o.lo, hi=o.hi)
+    return select_points(state, layer, o.scalar, o.op, value=o.value, tol=o.tol if o.op == "approx" else None)
+
+
+def select_cells(state: AppState, layer: Layer, scalar: str, lo: float, hi: float, criterion: str = "any") -> Job:
+    """The cells with ``scalar`` in [lo, hi] by ``criterion``.
+
+    Parameters
+    ----------
+    state : AppState
+        The viewer's model.
+    layer : Layer
+        The input layer (kept).
+    scalar : str
+    lo, hi : float
+    criterion : {'any', 'all', 'center'}
+        At one vertex, at all vertices, or at the cell centre.
+
+    Returns
+    -------
+    Job
+        The started job; its result arrives as new layers when the runner is polled.
+    """
+    from splatview.algorithms.extract import selection
+    ds = layer.dataset
+
+    def job(progress, cancel):
+        return selection.select_cells(ds, scalar, lo, hi, criterion, progress=progress, cancel=cancel)
+    return run_job(state, "select cells", job,
+                   layer_name=f"{layer.name} cells {scalar} in [{lo:.4g}, {hi:.4g}] ({criterion})")
+
+
+def select_by_gradient(state: AppState, layer: Layer, scalar: str, min_magnitude: float) -> Job:
+    """The grid points where ``|grad scalar| >= min_magnitude``.
+
+    Parameters
+    ----------
+    state : AppState
+        The viewer's model.
+    layer : Layer
+        The input layer (kept).
+    scalar : str
+        A point attribute of a uniform or rectilinear grid.
+    min_magnitude : float
+
+    Returns
+    -------
+    Job
+        The started job; its result arrives as new layers when the runner is polled.
+    """
+    from splatview.algorithms.extract import selection
+    ds = layer.dataset
+
+    def job(progress, cancel):
+        return selection.select_by_gradient(ds, scalar, min_magnitude, progress=progress, cancel=cancel)
+    return run_job(state, "select by gradient", job, layer_name=f"{layer.name} |grad {scalar}| >= {min_magnitude:.4g}")
+
+
+def components(state: AppState, layer: Layer, connectivity: str = "vertex", mode: str = "all",
+               min_size: int | None = None, seed_point=None) -> Job | None:
+    """Connected components of ``layer``'s cells.
+
+    Parameters
+    ----------
+    state : AppState
+        The viewer's model.
+    layer : Layer
+        The input layer (kept).
+    connectivity : {'vertex', 'edge', 'face'}
+        What neighbouring cells share.
+    mode : {'all', 'largest', 'min_size', 'seed'}
+        All labelled, the largest, those of ``min_size`` cells or more, or the one containing ``seed_point``.
+    min_size : int, optional
+    seed_point : array_like, shape (3,), optional
+        The picked point (mode ``seed``).
+
+    Returns
+    -------
+    Job or None
+        The started job; None when the input cannot be used (the reason is in the Log).
+    """
+    from splatview.algorithms.extract import selection
+    ds = layer.dataset
+    kw = {}
+    if mode == "min_size":
+        kw["min_size"] = int(min_size)
+    if mode == "seed":
+        if seed_point is None:
+            state.error("components: pick a point first (double-click or Ctrl+click in the view)")
+            return None
+        kw["seed_point"] = np.asarray(seed_point, np.float64)
+
+    def job(progress, cancel):
+        return selection.connected_components(ds, connectivity, mode, progress=progress, cancel=cancel, **kw)
+    return run_job(state, f"components ({mode})", job, layer_name=f"{layer.name} components {mode}")
+
+
+# ============================================================================ processing
+
+def _cloud_of(ds) -> PointCloud | None:
+    if isinstance(ds, PointCloud):
+        return ds
+    if isinstance(ds, TriangleMesh):
+        return PointCloud(ds.points, colors=ds.colors, point_data=ds.point_data)
+    return None
+
+
+def estimate_normals(state: AppState, layer: Layer, k: int) -> Job | None:
+    """PCA normals from ``k`` neighbours: a copy of the cloud (of a mesh's vertices) with normals.
+
+    Parameters
+    ----------
+    state : AppState
+        The viewer's model.
+    layer : Layer
+        The input layer (kept).
+    k : int
+
+    Returns
+    -------
+    Job or None
+        The started job; None when the input cannot be used (the reason is in the Log).
+    """
+    from splatview.algorithms.points.splats import pca_normals
+    src = _cloud_of(layer.dataset)
+    if src is None:
+        state.error(f"normals: {layer.name} is not a point cloud or mesh")
+        return None
+
+    def job(progress, cancel):
+        return src.replace(normals=pca_normals(src.points, k=k, progress=progress, cancel=cancel))
+    return run_job(state, f"normals k={k}", job, layer_name=f"{layer.name} normals k={k}")
+
+
+def estimate_radii(state: AppState, layer: Layer, k: int, scale: float = 1.0) -> Job | None:
+    """Splat radii: ``scale`` times the distance to the ``k``-th neighbour.
+
+    Parameters
+    ----------
+    state : AppState
+        The viewer's model.
+    layer : Layer
+        The input layer (kept).
+    k : int
+    scale : float
+
+    Returns
+    -------
+    Job or None
+        The started job; None when the input cannot be used (the reason is in the Log).
+    """
+    from splatview.algorithms.points.splats import knn_radii
+    src = _cloud_of(layer.dataset)
+    if src is None:
+        state.error(f"radii: {layer.name} is not a point cloud or mesh")
+        return None
+
+    def job(progress, cancel):
+        return src.replace(radii=knn_radii(src.points, k=k, scale=scale, progress=progress, cancel=cancel))
+    return run_job(state, f"radii k={k}", job, layer_name=f"{layer.name} radii k={k}")
+
+
+def sample_surface(state: AppState, layer: Layer, n: int, noise: float = 0.0) -> Job | None:
+    """``n`` points sampled uniformly on a triangle mesh (seed 0), displaced by ``noise`` along the normal.
+
+    Parameters
+    ----------
+    state : AppState
+        The viewer's model.
+    layer : Layer
+        The input layer (kept).
+    n : int
+    noise : float
+        Gaussian displacement along the normal, std as a fraction of the bounding-box diagonal.
+
+    Returns
+    -------
+    Job or None
+        The started job; None when the input cannot be used (the reason is in the Log).
+    """
+    from splatview.algorithms.points.sampling import sample_surface as sample
+    if not isinstance(layer.dataset, TriangleMesh):
+        state.error(f"sampling: {layer.name} is not a triangle mesh")
+        return None
+    mesh = layer.dataset
+
+    def job(progress, cancel):
+        return sample(mesh, n, seed=0, noise=noise, progress=progress, cancel=cancel)
+    return run_job(state, f"sample {n}", job, layer_name=f"{layer.name} samples {n}")

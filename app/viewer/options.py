@@ -1,0 +1,85 @@
+"""The panels' options: plain dataclasses holding the values the user chose (a predicate is ``"range"``, a
+function ``"plane"``, a probe target a layer uid), never combo-box indices. They live in
+:attr:`AppState.options <splatview.app.viewer.state.AppState.options>`; the panels edit them, the commands
+read them, and a scripted scenario sets them like a user would."""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+__all__ = ["AXES", "FUNCTIONS", "CRITERIA", "CRITERIA_LABELS", "PREDICATES", "CONNECTIVITY", "KEEP", "PROBE_AT",
+           "CuttingOptions", "SelectionOptions", "ProcessingOptions", "PanelOptions"]
+
+AXES = ("x", "y", "z")
+FUNCTIONS = ("plane", "sphere", "cylinder", "quadric", "box")
+CRITERIA = ("any", "all", "center")
+CRITERIA_LABELS = ("one vertex (any)", "all vertices", "cell center")
+PREDICATES = (">=", "<=", "range", "approx")
+CONNECTIVITY = ("vertex", "edge", "face")
+KEEP = ("all", "largest", "min_size", "seed")
+PROBE_AT = ("points", "cells")
+
+
+def _z() -> list[float]:
+    return [0.0, 0.0, 1.0]
+
+
+@dataclass
+class CuttingOptions:
+    """Cutting panel: the implicit function and its parameters, iso-surface, brick, slices, probe."""
+
+    function: str = "plane"                 # one of FUNCTIONS
+    normal: list[float] = field(default_factory=_z)
+    offset: float = 0.5                     # plane position: fraction of the bounds along the normal
+    live_clip: bool = False                 # the renderer clips the scene by the plane
+    center: list[float] | None = None       # sphere / cylinder (defaults from the layer's bounds)
+    radius: float | None = None
+    axis: list[float] = field(default_factory=_z)
+    quadric: list[float] = field(default_factory=lambda: [1.0, 1.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -1.0])
+    box_min: list[float] | None = None
+    box_max: list[float] | None = None
+    for_uid: int = -1                       # the layer the defaults above were taken from
+    iso_scalar: str = ""
+    iso_value: float = 0.0
+    brick: list[list[int]] | None = None    # [[i0, i1], [j0, j1], [k0, k1]], inclusive
+    stride: int = 1
+    slice_idx: list[int] | None = None      # per axis
+    slice_on: list[bool] = field(default_factory=lambda: [True, True, True])
+    slice_time: int = 0
+    probe_target: int | None = None         # uid of the layer probed onto
+    probe_at: str = "points"                # one of PROBE_AT
+
+
+@dataclass
+class SelectionOptions:
+    """Selection panel: the attribute, the point predicate, the cell criterion, connected components."""
+
+    scalar: str = ""
+    for_uid: int = -1                       # the layer the attribute and range were taken from
+    op: str = "range"                       # one of PREDICATES
+    value: float = 0.0
+    lo: float = 0.0
+    hi: float = 1.0
+    tol: float = 0.0
+    criterion: str = "any"                  # one of CRITERIA
+    grad_min: float = 0.0
+    connectivity: str = "vertex"            # one of CONNECTIVITY
+    mode: str = "all"                       # which components to keep: one of KEEP
+    min_size: int = 10
+
+
+@dataclass
+class ProcessingOptions:
+    """Processing panel: PCA normals, k-NN radii, surface sampling."""
+
+    normals_k: int = 10
+    radii_k: int = 8
+    radii_scale: float = 1.0
+    sample_n: int = 100_000
+    sample_noise: float = 0.0
+
+
+@dataclass
+class PanelOptions:
+    cutting: CuttingOptions = field(default_factory=CuttingOptions)
+    selection: SelectionOptions = field(default_factory=SelectionOptions)
+    processing: ProcessingOptions = field(default_factory=ProcessingOptions)

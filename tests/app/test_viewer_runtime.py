@@ -1,0 +1,101 @@
+"""The window's runtime (app/viewer/runtime.py) without a window: the derived data it caches for the panels
+and picking (bounds, attribute ranges, KD-trees, the plane widget's geometry) is computed once and let go
+with its layer; the layers a frame draws."""
+from __future__ import annotations
+
+import gc
+import weakref
+
+import numpy as np
+import pytest
+
+from splatview.algorithms.core.datasets import ImageData, PointCloud
+from splatview.app.scene import Layer
+from splatview.app.viewer import commands
+from splatview.app.viewer.runtime import ViewRuntime
+from splatview.app.viewer.state import AppState
+
+
+def _cloud(n=100, seed=0):
+    return PointCloud(np.random.default_rng(seed).random((n, 3)), radii=np.full(n, 0.01),
+                      point_data={"s": np.arange(n, dtype=float)})
+
+
+def test_bounds_computed_once_and_released(monkeypatch):
+    """The panels and the plane widget ask for bounds every frame: a layer's (O(N)) bounds are computed once,
+    and the cached dataset is dropped when its layer is deleted."""
+    st, view = AppState(), ViewRuntime()
+    ly = commands.add_layer(st, "c", _cloud())
+    calls = []
+    orig = Layer.bounds
+    monkeypatch.setattr(Layer, "bounds", lambda self: calls.append(1) or orig(self))
+    b = [view.bounds(st) for _ in range(5)]
+    assert len(calls) == 1 and np.allclose(b[0], orig(ly))
+    assert view.dataset_bounds(ly.dataset) is view.dataset_bounds(ly.dataset)
+    ref = weakref.ref(ly.dataset)
+    st.delete_layer(0)
+    view.forget(st.layers)
+    del ly
+    gc.collect()
+    assert ref() is None
+    assert np.allclose(view.bounds(st), [[-1, -1, -1], [1, 1, 1]])
+
+
+def test_attribute_ranges_cached_and_released():
+    st, view = AppState(), ViewRuntime()
+    ly = commands.add_layer(st, "c", _cloud())
+    arr = ly.dataset.point_data["s"]
+    assert view.attribute_range(ly.dataset, "s") == (0.0, 99.0)
+    assert view._ranges[(id(arr), "s")][1] == (0.0, 99.0)
+    ref = weakref.ref(arr)
+    st.delete_layer(0)
+    view.forget(st.layers)
+    del ly, arr
+    gc.collect()
+    assert ref() is None and view._ranges == {}
+
+
+def test_kdtree_rebuilt_only_when_the_layer_changes():
+    st, view = AppState(), ViewRuntime()
+    ly = commands.add_layer(st, "c", _cloud())
+    t1, pts = view.kdtree(ly)
+    assert view.kdtree(ly)[0] is t1 and pts.dtype == np.float64
+    ly.touch()
+    assert view.kdtree(ly)[0] is not t1
+    assert view.kdtree(ly)[0].query(ly.dataset.points[7])[1] == 7
+
+
+def test_plane_widget_drawn_only_while_the_cutting_panel_shows_it():
+    st, view = AppState(), ViewRuntime()
+    commands.add_layer(st, "c", _cloud())
+    w = st.plane_widget
+    w.enabled, w.shown_frame = True, 0
+    w.set([0.5, 0.5, 0.5], [0, 0, 1])
+    layers = view.scene_layers(st)
+    assert len(layers) == 2 and layers[-1].overlay
+    assert view.scene_layers(st)[-1] is layers[-1]             # unchanged plane and bounds: the same geometry
+    w.move(0.1)
+    assert view.scene_layers(st)[-1] is not layers[-1]
+    z = view.scene_layers(st)[-1].dataset.points[:4, 2]
+    assert np.allclose(z, 0.6)
+    view.frame_index = 10                                       # the panel has not been drawn for a while
+    assert view.scene_layers(st) == st.layers
+
+
+def test_curve_result_renders_with_the_scene():
+    """A curve through two slice axes (Cutting panel "Extract curve") arrives as a layer and the frame
+    with it still renders."""
+    from splatview.algorithms.extract.cutting import slice_axes
+    from splatview.app.api import headless_renderer, make_camera
+    from splatview.app.gpu.context import GLUnavailable
+    try:
+        r = headless_renderer()
+    except GLUnavailable as exc:
+        pytest.skip(f"no headless OpenGL: {exc}")
+    st, view = AppState(), ViewRuntime()
+    vol = ImageData((8, 8, 8), point_data={"s": np.arange(512.0)})
+    commands.add_layer(st, "vol", vol)
+    commands.add_layer(st, "curve", slice_axes(vol, {"x": 3, "y": 4}))
+    cam = make_camera(None, st.layers, (64, 64))
+    frame = r.render(view.scene_layers(st), cam, st.settings, (64, 64))
+    assert frame.rgb().shape == (64, 64, 3)
