@@ -128,8 +128,8 @@ def test_view_without_display_renders_headless(tmp_path):
     src = io.write(tmp_path / "s.ply", sphere_cloud(2000, seed=1))
     env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
     out = tmp_path / "out.png"
-    proc = subprocess.run([sys.executable, "-m", "splatview", "view", str(src), "--screenshot", str(out), "--size", "160x120"],
-                          cwd=REPO, env=env, capture_output=True, text=True, timeout=120)
+    proc = subprocess.run([sys.executable, "-m", "splatview", "view", str(src), "--screenshot", str(out),
+                           "--size", "160x120"], cwd=REPO, env=env, capture_output=True, text=True, timeout=120)
     if proc.returncode != 0 and "headless OpenGL" in proc.stderr:
         pytest.skip("no headless OpenGL here")
     assert proc.returncode == 0, proc.stderr
@@ -179,6 +179,7 @@ def test_shared_bunny_modes_job_path_and_mp4(shared_data, tmp_path):
     render mode, run normals as a job and cancel a slow one, record and replay a camera path and save it;
     then render that path headless to MP4 and read the video back."""
     import imageio.v2 as imageio
+
     from splatview.algorithms import io
     src = shared_data / "stanford-bunny.obj"
     mesh = io.read(src)

@@ -7,11 +7,9 @@ import json
 import os
 import shutil
 import subprocess
-import sys
 
 import numpy as np
 import pytest
-
 from test_viewer import _viewer_cmd
 
 pytestmark = pytest.mark.skipif(shutil.which("xvfb-run") is None and not os.environ.get("DISPLAY"),
@@ -82,7 +80,8 @@ def test_selection_panel_results_match_the_api(run):
     want = select_cells(vol, "density", 0.5, 10.0, "all")
     assert cells["type"] == "UnstructuredGrid" and cells["cells"] == want.n_cells > 0
     (pts,) = run["points"]
-    assert pts["type"] == "PointCloud" and pts["points"] == select_points(vol, "density", "range", lo=0.5, hi=10.0).n_points
+    want_points = select_points(vol, "density", "range", lo=0.5, hi=10.0)
+    assert pts["type"] == "PointCloud" and pts["points"] == want_points.n_points
     (comp,) = run["components"]
     labelled = connected_components(want, "vertex", "all")
     assert comp["cells"] == labelled.n_cells
