@@ -43,7 +43,7 @@ def _floats(path, rows, linenos, what, ncols, strict=False):
 @register_reader(".obj")
 def read_obj(path, **options):
     path = Path(path)
-    data = read_bytes(path)
+    data = read_bytes(path, text=True)
     check_text(path, data)
     v_rows, v_lines, v6 = [], [], []
     vn_rows, vn_lines = [], []

@@ -21,7 +21,7 @@ _HEAD = re.compile(r"(ST)?(C)?(N)?(4)?(n)?OFF")
 @register_reader(".off")
 def read_off(path, **options):
     path = Path(path)
-    data = read_bytes(path)
+    data = read_bytes(path, text=True)
     t = TextTable(path, data, comment=b"#")
     lines = list(t.nonempty())
     if not lines:

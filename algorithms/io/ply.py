@@ -447,7 +447,9 @@ def _colors(cols: dict):
 @register_reader(".ply")
 def read_ply(path, **options):
     path = Path(path)
-    data = read_bytes(path)
+    with open(path, "rb") as f:
+        head = f.read(4096)
+    data = read_bytes(path, text=b"\nformat ascii " in head)
     fmt, elements, start, nhl = _parse_header(path, data)
     vert = next((e for e in elements if e.name == "vertex"), None)
     if vert is None:

@@ -48,6 +48,12 @@ class _File:
             raise fail(path, "empty file (expected a VTK XML file)")
         if size > MAX_ALLOC_BYTES:
             raise fail(path, f"file of {size} bytes is over the size limit")
+        if size > 1 << 20:      # a huge file that is not one VTK XML document: refused before it is read
+            with open(path, "rb") as f:
+                f.seek(size - 4096)
+                if b"</VTKFile>" not in f.read():
+                    raise fail(path, f"file of {size} bytes does not end with </VTKFile> (truncated, or data "
+                                     "after the document)")
         raw = path.read_bytes()
         self.appended: bytes | None = None
         self.app_encoding = "raw"

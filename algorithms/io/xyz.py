@@ -20,8 +20,28 @@ from ._text import INT, scan
 
 # ----------------------------------------------------------------------------- shared text helpers
 
-def read_bytes(path: Path) -> bytes:
-    data = Path(path).read_bytes()
+_SNIFF = 65536
+
+
+def read_bytes(path: Path, text: bool = False) -> bytes:
+    """The file's bytes. ``text``: first look for NUL bytes in its first and last 64 KiB, so that a huge
+    binary or sparse file given as text is refused before it is read whole."""
+    path = Path(path)
+    if text:
+        size = path.stat().st_size
+        with open(path, "rb") as f:
+            head = f.read(_SNIFF)
+            i = head.find(b"\x00")
+            if i >= 0:
+                line = 1 + head.count(b"\n", 0, i)
+                raise DatasetError(f"{path}: line {line} (byte offset {i}): binary data (NUL byte) in a text file")
+            if size > 2 * _SNIFF:
+                f.seek(size - _SNIFF)
+                j = f.read(_SNIFF).find(b"\x00")
+                if j >= 0:
+                    raise DatasetError(f"{path}: byte offset {size - _SNIFF + j}: binary data (NUL byte) in a "
+                                       "text file")
+    data = path.read_bytes()
     if not data:
         raise DatasetError(f"{path}: empty file")
     return data
@@ -262,7 +282,7 @@ def _header_columns(data: bytes) -> list[str] | None:
 def read_xyz(path, **options) -> PointCloud:
     path = Path(path)
     pts = path.suffix.lower() == ".pts"
-    data = read_bytes(path)
+    data = read_bytes(path, text=True)
     t = TextTable(path, data, commas=True)
     lines = t.nonempty()
     if len(lines) == 0:
