@@ -17,8 +17,8 @@ from .datasets import CELL_NPOINTS, CellType, DatasetError
 __all__ = [
     "CUBE_CORNERS", "CUBE_EDGES", "HEX_CORNERS", "HEX_FACES", "HEX_EDGES", "TET_FACES", "TET_EDGES",
     "CELL_EDGES", "CELL_FACES", "CELL_DIM",
-    "paired_rows", "unshared_rows", "boundary_faces", "grid_cell_offsets", "grid_cells", "grid_triangles", "face_edges",
-    "unique_edges", "cell_entity_keys", "cell_components",
+    "paired_rows", "unshared_rows", "boundary_faces", "compact", "grid_cell_offsets", "grid_cells",
+    "grid_triangles", "face_edges", "unique_edges", "cell_entity_keys", "cell_components",
 ]
 
 #: (8, 3) cube corner ``c`` at offset (c & 1, c >> 1 & 1, c >> 2 & 1)
@@ -258,6 +258,26 @@ def grid_triangles(dims) -> tuple[np.ndarray, np.ndarray]:
     tri_cell = np.concatenate([np.arange(nq), np.arange(nq)])
     order = np.argsort(tri_cell, kind="stable")
     return faces[order], tri_cell[order]
+
+
+def compact(connectivity: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Renumber the points that cells use to ``0 .. U-1`` (drop the unused ones).
+
+    Parameters
+    ----------
+    connectivity : int array, any shape
+        Point ids of cells.
+
+    Returns
+    -------
+    used : (U,) int
+        The used point ids, ascending: new point ``u`` is old point ``used[u]`` (an index map).
+    connectivity : int array, the input's shape
+        The same cells over the new point ids.
+    """
+    c = np.asarray(connectivity)
+    used, inv = np.unique(c.reshape(-1), return_inverse=True)
+    return used, inv.reshape(c.shape)
 
 
 def face_edges(faces: np.ndarray) -> np.ndarray:

@@ -13,7 +13,7 @@ from typing import Callable, Mapping, Sequence
 import numpy as np
 
 from ..core.attributes import flat_cell_data, flat_point_data, point_to_cell, time_step
-from ..core.cells import CUBE_EDGES, boundary_faces, grid_triangles
+from ..core.cells import CUBE_EDGES, boundary_faces, compact, grid_triangles
 from ..core.datasets import (
     CellType,
     Dataset,
@@ -354,8 +354,7 @@ def outer_faces(ug: UnstructuredGrid) -> TriangleMesh:
     blocks = {ct: ug.cells_of_type(ct) for ct in (CellType.HEXAHEDRON, CellType.TETRA, CellType.TRIANGLE,
                                                    CellType.QUAD)}
     faces, own = boundary_faces(blocks, ug.n_points)
-    used, inv = np.unique(faces.reshape(-1), return_inverse=True)
-    faces = inv.reshape(-1, 3)
+    used, faces = compact(faces)
     pd = {nm: a[used] for nm, a in ug.point_data.items()}
     cd = {nm: a[own] for nm, a in ug.cell_data.items()}
     cd["source_cell"] = own

@@ -23,7 +23,7 @@ import numpy as np
 from scipy import ndimage
 
 from ..core.attributes import cell_centers, composed_index, flat_cell_data, flat_point_data, time_step, with_attributes
-from ..core.cells import cell_components, grid_cell_offsets, grid_cells
+from ..core.cells import cell_components, compact, grid_cell_offsets, grid_cells
 from ..core.datasets import (
     CellType,
     Dataset,
@@ -362,9 +362,8 @@ def subset_cells(ds: TriangleMesh | UnstructuredGrid, cell_ids: np.ndarray,
     ids = np.asarray(cell_ids, np.int64)
     extra = {"source_cell": composed_index(ds.cell_data, "source_cell", ids), **(extra_cell_data or {})}
     if isinstance(ds, TriangleMesh):
-        faces = ds.faces[ids]
-        used, inv = np.unique(faces.reshape(-1), return_inverse=True)
-        return TriangleMesh(ds.points[used], inv.reshape(-1, 3),
+        used, faces = compact(ds.faces[ids])
+        return TriangleMesh(ds.points[used], faces,
                             normals=None if ds.normals is None else ds.normals[used],
                             colors=None if ds.colors is None else ds.colors[used],
                             point_data={k: v[used] for k, v in ds.point_data.items()},
@@ -375,8 +374,8 @@ def subset_cells(ds: TriangleMesh | UnstructuredGrid, cell_ids: np.ndarray,
         new_off = np.concatenate([[0], np.cumsum(cnt)])
         gather = np.repeat(starts - new_off[:-1], cnt) + np.arange(int(new_off[-1]))
         conn = ds.connectivity[gather]
-        used, inv = np.unique(conn, return_inverse=True)
-        return UnstructuredGrid(ds.points[used], ds.cell_types[ids], inv.astype(np.int32), new_off,
+        used, conn = compact(conn)
+        return UnstructuredGrid(ds.points[used], ds.cell_types[ids], conn.astype(np.int32), new_off,
                                 {k: v[used] for k, v in ds.point_data.items()},
                                 {**{k: v[ids] for k, v in ds.cell_data.items()}, **extra})
     raise DatasetError(f"cannot take cells of a {type(ds).__name__}")
@@ -384,13 +383,13 @@ def subset_cells(ds: TriangleMesh | UnstructuredGrid, cell_ids: np.ndarray,
 
 def _grid_cells_out(grid, ids, time_index, extra_cell_data=None) -> UnstructuredGrid:
     kind, conn = grid_cell_connectivity(grid, ids)
-    used, inv = np.unique(conn.reshape(-1), return_inverse=True)
+    used, conn = compact(conn)
     pts = grid.points[used]
     pd = {k: v[used] for k, v in flat_point_data(grid, time_index).items()}
     cd = {k: v[ids] for k, v in flat_cell_data(grid, time_index).items()}
     cd["source_cell"] = np.asarray(ids, np.int64)
     cd.update(extra_cell_data or {})
-    return UnstructuredGrid.from_cells(pts, {kind: inv.reshape(conn.shape)}, point_data=pd, cell_data=cd)
+    return UnstructuredGrid.from_cells(pts, {kind: conn}, point_data=pd, cell_data=cd)
 
 
 def _blocks(ds):

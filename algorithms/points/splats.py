@@ -16,7 +16,7 @@ from ..core.datasets import DatasetError, PointCloud, TriangleMesh
 from ..core.progress import CancelToken, ProgressFn, report
 from ..core.validate import integer, point_array, positive_number, vector
 
-__all__ = ["knn_radii", "pca_normals", "normals_and_radii", "splat_attributes", "mesh_vertex_radii"]
+__all__ = ["knn_radii", "pca_normals", "normals_and_radii", "splat_attributes", "mesh_vertex_radii", "edge_radii"]
 
 _CHUNK_NEIGHBOURS = 4_000_000   # neighbour rows per KD-tree query chunk: bounds memory and cancel latency
 
@@ -194,10 +194,28 @@ def mesh_vertex_radii(mesh: TriangleMesh, factor: float = 0.65) -> np.ndarray:
     -------
     (N,) float32
     """
-    factor = positive_number("mesh_vertex_radii: factor", factor)
-    f = mesh.faces
-    v = mesh.points.astype(np.float64)
-    e = face_edges(f)
+    return edge_radii(mesh.points, mesh.faces, positive_number("mesh_vertex_radii: factor", factor))
+
+
+def edge_radii(points: np.ndarray, faces: np.ndarray, factor: float = 0.65) -> np.ndarray:
+    """``factor`` × the longest edge incident to each vertex (the array-level half of
+    :func:`mesh_vertex_radii`).
+
+    Parameters
+    ----------
+    points : (N, 3) array
+    faces : (M, 3) int array
+    factor : float
+        Factor > 0.
+
+    Returns
+    -------
+    (N,) float32
+        0 for vertices no face uses.
+    """
+    factor = positive_number("edge_radii: factor", factor)
+    v = np.asarray(points, np.float64)
+    e = face_edges(faces)
     length = np.linalg.norm(v[e[:, 0]] - v[e[:, 1]], axis=1)
     out = np.zeros(len(v))
     np.maximum.at(out, e[:, 0], length)

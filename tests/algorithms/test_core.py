@@ -11,6 +11,7 @@ from splatview.algorithms.extract.cutting import brick_indices
 from splatview.algorithms.extract.probe import locate_on_axes
 from splatview.algorithms.extract.selection import cell_mask, gradient_magnitude, point_mask
 from splatview.algorithms.points.sampling import sample_triangles
+from splatview.algorithms.points.splats import edge_radii
 
 # ----------------------------------------------------------------------------- validation
 
@@ -269,3 +270,15 @@ def test_brick_indices_stride_and_clamp():
     assert pidx[0].tolist() == list(range(10))
     with pytest.raises(DatasetError, match=r"extent i=\(-4, 20\) out of range"):
         brick_indices((10, 5, 1), (-4, 20))
+
+
+def test_compact_renumbers_only_the_used_points():
+    used, conn = cells.compact(np.array([[7, 3, 9], [3, 9, 12]]))
+    assert used.tolist() == [3, 7, 9, 12] and conn.tolist() == [[1, 0, 2], [0, 2, 3]]
+    assert np.array_equal(used[conn], [[7, 3, 9], [3, 9, 12]])
+
+
+def test_edge_radii_are_the_longest_incident_edge():
+    pts = np.array([[0, 0, 0], [3, 0, 0], [0, 4, 0], [9, 9, 9]], float)
+    r = edge_radii(pts, np.array([[0, 1, 2]]), 1.0)
+    assert r.tolist() == [4.0, 5.0, 5.0, 0.0]
