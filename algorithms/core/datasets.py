@@ -54,7 +54,11 @@ __all__ = [
 
 
 class DatasetError(ValueError):
-    """Invalid data: names the array (or file, line, offset) and the fault."""
+    """Invalid data or a bad argument: names the array, argument (or file, line, offset) and the fault.
+
+    The one exception type of the library for bad input: readers, the data model and every algorithm's
+    argument checks (:mod:`~splatview.algorithms.core.validate`) raise it. A ``ValueError`` subclass.
+    """
 
 
 # ----------------------------------------------------------------------------- helpers
