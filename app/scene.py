@@ -168,12 +168,8 @@ class Layer:
     def bounds(self) -> np.ndarray:
         """World bounds; a cloud with radii includes them (sphere centers with radii, or surfels), so the
         default framing is the same in every render mode."""
-        b = self.dataset.bounds.astype(np.float64).copy()
-        if isinstance(self.dataset, PointCloud) and self.dataset.radii is not None and self.dataset.n_points:
-            r = self.dataset.radii.astype(np.float64)
-            p = self.dataset.points.astype(np.float64)
-            b = np.stack([(p - r[:, None]).min(axis=0), (p + r[:, None]).max(axis=0)])
-        return b
+        ds = self.dataset          # both cached on the dataset (computed once)
+        return (ds.bounds_with_radii if isinstance(ds, PointCloud) else ds.bounds).astype(np.float64)
 
 
 def combine_bounds(bounds_list) -> np.ndarray:
