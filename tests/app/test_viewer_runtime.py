@@ -10,7 +10,6 @@ import numpy as np
 import pytest
 
 from splatview.algorithms.core.datasets import ImageData, PointCloud
-from splatview.app.scene import Layer
 from splatview.app.viewer import commands
 from splatview.app.viewer.runtime import ViewRuntime
 from splatview.app.viewer.state import AppState
@@ -21,38 +20,37 @@ def _cloud(n=100, seed=0):
                       point_data={"s": np.arange(n, dtype=float)})
 
 
-def test_bounds_computed_once_and_released(monkeypatch):
-    """The panels and the plane widget ask for bounds every frame: a layer's (O(N)) bounds are computed once,
-    and the cached dataset is dropped when its layer is deleted."""
+def test_scene_bounds_computed_once_per_dataset_and_released(monkeypatch):
+    """The panels, the plane widget and the camera ask for bounds every frame: they come from the dataset's
+    own cache (an O(N) reduction once), and nothing in the viewer keeps a deleted layer's dataset alive."""
     st, view = AppState(), ViewRuntime()
-    ly = commands.add_layer(st, "c", _cloud())
     calls = []
-    orig = Layer.bounds
-    monkeypatch.setattr(Layer, "bounds", lambda self: calls.append(1) or orig(self))
-    b = [view.bounds(st) for _ in range(5)]
-    assert len(calls) == 1 and np.allclose(b[0], orig(ly))
-    assert view.dataset_bounds(ly.dataset) is view.dataset_bounds(ly.dataset)
+    orig = PointCloud._compute_bounds
+    monkeypatch.setattr(PointCloud, "_compute_bounds", lambda self: calls.append(1) or orig(self))
+    ly = commands.add_layer(st, "c", _cloud().replace(radii=None))
+    sphere = commands.add_layer(st, "r", _cloud(seed=1))
+    for _ in range(5):
+        b = st.bounds()
+        view.scene_layers(st)
+    assert len(calls) == 1                                   # the cloud without radii: its bounds, once
+    p, r = sphere.dataset.points, sphere.dataset.radii[:, None]
+    want = np.minimum(ly.dataset.points.min(0), (p - r).min(0)), np.maximum(ly.dataset.points.max(0), (p + r).max(0))
+    assert np.allclose(b, want)
     ref = weakref.ref(ly.dataset)
+    view.kdtree(ly)
     st.delete_layer(0)
     view.forget(st.layers)
     del ly
     gc.collect()
     assert ref() is None
-    assert np.allclose(view.bounds(st), [[-1, -1, -1], [1, 1, 1]])
 
 
-def test_attribute_ranges_cached_and_released():
-    st, view = AppState(), ViewRuntime()
-    ly = commands.add_layer(st, "c", _cloud())
-    arr = ly.dataset.point_data["s"]
-    assert view.attribute_range(ly.dataset, "s") == (0.0, 99.0)
-    assert view._ranges[(id(arr), "s")][1] == (0.0, 99.0)
-    ref = weakref.ref(arr)
-    st.delete_layer(0)
-    view.forget(st.layers)
-    del ly, arr
-    gc.collect()
-    assert ref() is None and view._ranges == {}
+def test_panel_value_range_falls_back_for_non_finite_attributes():
+    pytest.importorskip("imgui_bundle")
+    from splatview.app.viewer.panels._util import value_range
+    ds = _cloud().replace(point_data={"s": np.arange(100.0), "nan": np.full(100, np.nan)})
+    assert value_range(ds, "s") == (0.0, 99.0)
+    assert value_range(ds, "nan") == (0.0, 1.0)
 
 
 def test_kdtree_rebuilt_only_when_the_layer_changes():

@@ -185,7 +185,8 @@ def test_commands_and_model_import_no_gui():
 # ----------------------------------------------------------------------------- the model
 
 def test_app_state_holds_model_and_options_only():
-    """AppState holds no GL handle, frame, dialog or cache: those are the window's ViewRuntime."""
+    """AppState holds no GL handle, frame, dialog or cache: those are the window's ViewRuntime; bounds and
+    value ranges are cached by the datasets, in neither."""
     from dataclasses import fields
 
     from splatview.app.scene import Layer
@@ -193,8 +194,9 @@ def test_app_state_holds_model_and_options_only():
     from splatview.app.viewer.state import AppState
     model = {f.name for f in fields(AppState)}
     runtime = set(vars(ViewRuntime()))
-    for name in ("ctx", "renderer", "frame", "open_dialog", "save_dialog", "frame_ms", "_kd", "_bounds"):
+    for name in ("ctx", "renderer", "frame", "open_dialog", "save_dialog", "frame_ms", "_kd"):
         assert name not in model and name in runtime
+    assert not {n for n in model | runtime if "bounds" in n or "range" in n}    # cached on the datasets
     assert set(vars(AppState())) == model                 # nothing beyond its declared fields
     st = AppState()
     assert st.options.selection.op == "range" and st.options.cutting.function == "plane"

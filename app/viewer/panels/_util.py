@@ -25,3 +25,19 @@ def float3(label: str, values, speed: float):
     """``drag_float3`` over a list of three floats; returns (changed, [x, y, z])."""
     changed, v = imgui.drag_float3(label, list(values), speed, 0.0, 0.0, "%.4g")
     return changed, [float(x) for x in v]
+
+
+def value_range(ds, name: str) -> tuple[float, float]:
+    """The finite (min, max) of attribute ``name`` (a vector's magnitude), cached on the dataset
+    (:meth:`~splatview.algorithms.core.datasets.Dataset.value_range`); (0, 1) when no value is finite.
+
+    Parameters
+    ----------
+    ds : Dataset
+    name : str
+
+    Returns
+    -------
+    (float, float)
+    """
+    return ds.value_range(name) or (0.0, 1.0)

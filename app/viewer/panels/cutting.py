@@ -12,7 +12,7 @@ from splatview.algorithms.core.datasets import Grid, ImageData, PointCloud, Unst
 
 from .. import commands
 from ..options import AXES, FUNCTIONS, PROBE_AT
-from ._util import combo_value, float3
+from ._util import combo_value, float3, value_range
 
 
 def _scalars(ds) -> list[str]:
@@ -23,7 +23,7 @@ def _scalars(ds) -> list[str]:
 def _reset_for(state, view, layer) -> None:
     """Defaults from the selected layer (bounds, extents, middle slices, the iso value mid-range)."""
     o, ds = state.options.cutting, layer.dataset
-    b = view.dataset_bounds(ds)
+    b = ds.bounds
     c = (b[0] + b[1]) / 2
     r = float(np.linalg.norm(b[1] - b[0])) / 4 or 1.0
     o.center, o.radius = [float(x) for x in c], r
@@ -34,7 +34,7 @@ def _reset_for(state, view, layer) -> None:
     scal = _scalars(ds)
     o.iso_scalar = scal[0] if scal else ""
     if o.iso_scalar:
-        lo, hi = view.attribute_range(ds, o.iso_scalar)
+        lo, hi = value_range(ds, o.iso_scalar)
         o.iso_value = 0.5 * (lo + hi)
     o.for_uid = layer.uid
 
@@ -103,7 +103,7 @@ def _draw_iso(state, view, ly) -> None:
     if o.iso_scalar not in scal:
         o.iso_scalar = scal[0]
     _, o.iso_scalar = combo_value("scalar##iso", o.iso_scalar, scal)
-    lo, hi = view.attribute_range(ds, o.iso_scalar)
+    lo, hi = value_range(ds, o.iso_scalar)
     _, o.iso_value = imgui.slider_float("value##iso", o.iso_value, lo, hi, "%.4g")
     if imgui.button("Iso-surface"):
         commands.isosurface(state, ly, o.iso_scalar, o.iso_value)
@@ -177,7 +177,7 @@ def draw_cutting_panel(state, view) -> None:
         return
     if o.for_uid != ly.uid or o.center is None:
         _reset_for(state, view, ly)
-    b = view.dataset_bounds(ly.dataset)
+    b = ly.dataset.bounds
     speed = (float(np.linalg.norm(b[1] - b[0])) or 1.0) / 500
     imgui.text(f"input: {ly.name}")
     _draw_implicit_cut(state, view, ly, b, speed)

@@ -131,7 +131,7 @@ def draw_scene_panel(state, view) -> None:
         imgui.push_id(f"sel{ly.uid}")
         _draw_display_options(state, ly)
         action = _draw_layer_actions(state, view, i)
-        b = view.dataset_bounds(ly.dataset)
+        b = ly.dataset.bounds
         imgui.text_disabled(f"bounds {b[0].round(3).tolist()}\n       {b[1].round(3).tolist()}")
         imgui.pop_id()
     if action == "duplicate":

@@ -11,17 +11,17 @@ from splatview.algorithms.core.datasets import ImageData, PointCloud, Rectilinea
 
 from .. import commands
 from ..options import CONNECTIVITY, CRITERIA, CRITERIA_LABELS, KEEP, PREDICATES
-from ._util import combo_value
+from ._util import combo_value, value_range
 
 
 def _scalar_names(ds) -> list[str]:
     return sorted(set(ds.point_data) | set(ds.cell_data))
 
 
-def _take_attribute(o, view, ds, name: str, *, tolerance: bool) -> None:
+def _take_attribute(o, ds, name: str, *, tolerance: bool) -> None:
     """Select attribute ``name``: the range and the value (and tolerance) start from its value range."""
     o.scalar = name
-    o.lo, o.hi = view.attribute_range(ds, name)
+    o.lo, o.hi = value_range(ds, name)
     o.value = 0.5 * (o.lo + o.hi)
     if tolerance:
         o.tol = 0.01 * (o.hi - o.lo)
@@ -93,12 +93,12 @@ def draw_selection_panel(state, view) -> None:
         imgui.text_disabled("this layer has no attributes to select on")
     else:
         if o.scalar not in names or o.for_uid != ly.uid:
-            _take_attribute(o, view, ds, names[0], tolerance=True)
+            _take_attribute(o, ds, names[0], tolerance=True)
             o.for_uid = ly.uid
         changed, name = combo_value("attribute", o.scalar, names)
         if changed:
-            _take_attribute(o, view, ds, name, tolerance=False)
-        lo, hi = view.attribute_range(ds, o.scalar)
+            _take_attribute(o, ds, name, tolerance=False)
+        lo, hi = value_range(ds, o.scalar)
         speed = max(hi - lo, 1e-9) / 300
         imgui.text_disabled(f"range {lo:.4g} .. {hi:.4g}")
         _draw_points(state, ly, speed)
