@@ -91,18 +91,27 @@ def _scan(u, comment, commas, p10, nan_w, inf_w, infinity_w):
     nslow = 0
     nbad = 0
     i = 0
+    cls = np.zeros(256, np.uint8)       # 0: part of a token, 1: white space, 2: newline, 3: comment
+    for b in (9, 11, 12, 13, 32):
+        cls[b] = 1
+    if commas:
+        cls[44] = 1
+    cls[10] = 2
+    if comment >= 0:
+        cls[comment] = 3
     while i < n:
         c = u[i]
-        if c == 10:
+        t = cls[c]
+        if t == 1:
+            i += 1
+            continue
+        if t == 2:
             line += 1
             i += 1
             continue
-        if c == comment:
+        if t == 3:
             while i < n and u[i] != 10:
                 i += 1
-            continue
-        if c == 32 or (c >= 9 and c <= 13) or (commas and c == 44):
-            i += 1
             continue
         # one token: [+-]digits[.digits][(e|E)[+-]digits]
         s = i
@@ -171,10 +180,7 @@ def _scan(u, comment, commas, p10, nan_w, inf_w, infinity_w):
             else:
                 dexp += e
         # the token must end here
-        while i < n:
-            c = u[i]
-            if c == 32 or c == 10 or (c >= 9 and c <= 13) or c == comment or (commas and c == 44):
-                break
+        while i < n and cls[u[i]] == 0:
             bad = True
             i += 1
         f = INT if is_int else OK

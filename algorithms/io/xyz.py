@@ -260,7 +260,8 @@ _COLUMN_ALIASES = {"red": "r", "green": "g", "blue": "b", "i": "intensity", "rad
 
 def _header_columns(data: bytes) -> list[str] | None:
     """Column names from a leading ``# x y z ...`` comment (as written by :func:`write_xyz`)."""
-    first = data.split(b"\n", 1)[0].strip()
+    end = data.find(b"\n")
+    first = data[:end if end >= 0 else len(data)].strip()
     if not first.startswith(b"#"):
         return None
     try:
