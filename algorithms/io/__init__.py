@@ -7,7 +7,6 @@ every writer writes atomically through :func:`atomic_write`.
 """
 from __future__ import annotations
 
-import os
 import warnings
 from pathlib import Path
 from typing import Callable

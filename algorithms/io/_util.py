@@ -7,7 +7,6 @@ import re
 import warnings
 
 from ..core.datasets import (
-    CELL_NAMES,
     CellType,
     DatasetError,
     Grid,
@@ -76,7 +75,8 @@ def points_or_surface(path, ds, fmt: str, *, faces: bool = True):
     if isinstance(ds, (PointCloud, TriangleMesh)):
         return ds
     if isinstance(ds, Grid):
-        raise DatasetError(f"{path}: {fmt} stores {'point clouds and triangle meshes' if faces else 'points'}; this {type(ds).__name__} "
+        raise DatasetError(f"{path}: {fmt} stores {'point clouds and triangle meshes' if faces else 'points'}; "
+                           f"this {type(ds).__name__} "
                            f"with dims {ds.dims} would lose its grid (write {_grid_formats(ds)})")
     if isinstance(ds, UnstructuredGrid):
         if ds.n_cells == 0:

@@ -19,8 +19,19 @@ import numpy as np
 
 from . import atomic_write, register_reader, register_writer
 from ._util import expand_pattern, warn
-from .raw import (element_count, fail, file_to_grid, grid_to_flat, make_image, parse_ascii_numbers,
-                  pick_array, read_block, split_attr, to_array, writable)
+from .raw import (
+    element_count,
+    fail,
+    file_to_grid,
+    grid_to_flat,
+    make_image,
+    parse_ascii_numbers,
+    pick_array,
+    read_block,
+    split_attr,
+    to_array,
+    writable,
+)
 
 HEADER_MAX = 16 << 20
 _TYPES = {"MET_CHAR": "i1", "MET_UCHAR": "u1", "MET_SHORT": "i2", "MET_USHORT": "u2", "MET_INT": "i4",

@@ -21,8 +21,19 @@ from pathlib import Path
 import numpy as np
 
 from . import atomic_write, register_reader, register_writer
-from .raw import (decompress_bounded, element_count, fail, file_to_grid, grid_to_flat, make_image,
-                  pick_array, read_exact, split_attr, to_array, writable)
+from .raw import (
+    decompress_bounded,
+    element_count,
+    fail,
+    file_to_grid,
+    grid_to_flat,
+    make_image,
+    pick_array,
+    read_exact,
+    split_attr,
+    to_array,
+    writable,
+)
 
 _DTYPES = {2: ("u1", 1), 4: ("i2", 1), 8: ("i4", 1), 16: ("f4", 1), 64: ("f8", 1), 256: ("i1", 1),
            512: ("u2", 1), 768: ("u4", 1), 1024: ("i8", 1), 1280: ("u8", 1), 128: ("u1", 3), 2304: ("u1", 4)}

@@ -14,10 +14,10 @@ from pathlib import Path
 import numpy as np
 
 from ..core.datasets import DatasetError, PointCloud, TriangleMesh, colors_to_float
-from ._util import points_or_surface
 from . import atomic_write, register_reader, register_writer
+from ._util import points_or_surface
 from .ply import fan_triangulate
-from .xyz import finite32, check_text, float_fmt, format_rows, read_bytes, wrap_dataset
+from .xyz import check_text, finite32, float_fmt, format_rows, read_bytes, wrap_dataset
 
 
 def _floats(path, rows, linenos, what, ncols, strict=False):

@@ -10,8 +10,8 @@ from pathlib import Path
 import numpy as np
 
 from ..core.datasets import DatasetError, PointCloud, TriangleMesh
-from ._util import points_or_surface
 from . import atomic_write, register_reader, register_writer
+from ._util import points_or_surface
 from .ply import fan_triangulate
 from .xyz import TextTable, as_int, check_finite, colors_from_values, float_fmt, format_rows, read_bytes, wrap_dataset
 
@@ -34,7 +34,8 @@ def read_off(path, **options):
         key = "?"
     m = _HEAD.fullmatch(key)
     if m is None:
-        raise t.error(h, f"not an OFF file: expected an 'OFF' header (or COFF, NOFF, CNOFF, STOFF), got {t.line_text(h)!r}")
+        raise t.error(h, f"not an OFF file: expected an 'OFF' header (or COFF, NOFF, CNOFF, STOFF), got "
+                         f"{t.line_text(h)!r}")
     st, col, nrm, four, ndim = m.groups()
     if four or ndim:
         raise t.error(h, f"{key}: only 3-D OFF files are supported")

@@ -20,9 +20,9 @@ from pathlib import Path
 import numpy as np
 
 from ..core.datasets import DatasetError, PointCloud, TriangleMesh
-from ._util import points_or_surface
 from . import atomic_write, check_alloc, register_reader, register_writer
-from .xyz import TextTable, finite32, format_rows, float_fmt, read_bytes, wrap_dataset
+from ._util import points_or_surface
+from .xyz import TextTable, finite32, float_fmt, format_rows, read_bytes, wrap_dataset
 
 _TYPES = {
     "char": "i1", "int8": "i1", "uchar": "u1", "uint8": "u1",
@@ -93,11 +93,13 @@ def _parse_header(path, data: bytes):
             fmt = parts[1]
         elif key == "element":
             if len(parts) != 3:
-                raise DatasetError(f"{path}: line {i}: bad element line {raw.strip()!r} (expected 'element NAME COUNT')")
+                raise DatasetError(f"{path}: line {i}: bad element line {raw.strip()!r} (expected 'element NAME "
+                                   f"COUNT')")
             try:
                 count = int(parts[2])
             except ValueError:
-                raise DatasetError(f"{path}: line {i}: element {parts[1]!r}: count {parts[2]!r} is not an integer") from None
+                raise DatasetError(f"{path}: line {i}: element {parts[1]!r}: count {parts[2]!r} is not an "
+                                   f"integer") from None
             if count < 0:
                 raise DatasetError(f"{path}: line {i}: element {parts[1]!r}: negative count {count}")
             if any(e.name == parts[1] for e in elements):
@@ -247,7 +249,8 @@ def _binary_list_element(path, data, pos, e, order, keep):
                 raise DatasetError(f"{path}: byte offset {q}: element {e.name!r} item {i}: file ends inside the item")
             c = data[q + pre] if direct else unpack(data, q + pre)[0]
             if c < 0:
-                raise DatasetError(f"{path}: byte offset {q + pre}: element {e.name!r} item {i}: negative list length {c}")
+                raise DatasetError(f"{path}: byte offset {q + pre}: element {e.name!r} item {i}: negative list "
+                                   f"length {c}")
             item[i] = q
             cl[i] = c
             q += fixed + c * isz
@@ -274,10 +277,12 @@ def _binary_list_element(path, data, pos, e, order, keep):
             for j, (is_list, size, isz, _) in enumerate(specs):
                 if is_list:
                     if q + size > total:
-                        raise DatasetError(f"{path}: byte offset {q}: element {e.name!r} item {i}: file ends inside the item")
+                        raise DatasetError(f"{path}: byte offset {q}: element {e.name!r} item {i}: file ends "
+                                           f"inside the item")
                     c = unpackers[j](data, q)[0]
                     if c < 0:
-                        raise DatasetError(f"{path}: byte offset {q}: element {e.name!r} item {i}: negative list length {c}")
+                        raise DatasetError(f"{path}: byte offset {q}: element {e.name!r} item {i}: negative "
+                                           f"list length {c}")
                     q += size
                     starts[i, j] = q
                     counts[i, j] = c
@@ -286,7 +291,8 @@ def _binary_list_element(path, data, pos, e, order, keep):
                     starts[i, j] = q
                     q += size
             if q > total:
-                raise DatasetError(f"{path}: byte offset {total}: element {e.name!r} item {i}: file ends inside the item "
+                raise DatasetError(f"{path}: byte offset {total}: element {e.name!r} item {i}: file ends inside "
+                                   f"the item "
                                    f"(item needs bytes up to offset {q})")
     if not keep:
         return None, q, None

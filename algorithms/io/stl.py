@@ -13,7 +13,7 @@ import numpy as np
 
 from ..core.datasets import DatasetError, TriangleMesh
 from . import atomic_write, register_reader, register_writer
-from .xyz import finite32, check_text, read_bytes, wrap_dataset
+from .xyz import check_text, finite32, read_bytes, wrap_dataset
 
 _REC = np.dtype([("normal", "<f4", (3,)), ("v", "<f4", (3, 3)), ("attr", "<u2")])
 
@@ -55,7 +55,8 @@ def _read_binary(path, data, n, keep_normals):
     ok = np.isfinite(rec["v"].reshape(n, 9)).all(axis=1)
     if not ok.all():
         i = int(np.flatnonzero(~ok)[0])
-        raise DatasetError(f"{path}: byte offset {84 + 50 * i + 12}: triangle {i}: non-finite vertex coordinate (NaN or inf)")
+        raise DatasetError(f"{path}: byte offset {84 + 50 * i + 12}: triangle {i}: non-finite vertex coordinate "
+                           f"(NaN or inf)")
     verts, faces = merge_vertices(v)
     cell = {}
     if keep_normals:

@@ -23,8 +23,17 @@ from xml.sax.saxutils import quoteattr
 
 import numpy as np
 
-from ..core.datasets import (CELL_NPOINTS, to_unstructured, DatasetError, ImageData, PointCloud, RectilinearGrid, StructuredGrid,
-                        TriangleMesh, UnstructuredGrid)
+from ..core.datasets import (
+    CELL_NPOINTS,
+    DatasetError,
+    ImageData,
+    PointCloud,
+    RectilinearGrid,
+    StructuredGrid,
+    TriangleMesh,
+    UnstructuredGrid,
+    to_unstructured,
+)
 from . import MAX_ALLOC_BYTES, atomic_write, register_reader, register_writer
 from ._util import warn
 from .raw import fail
@@ -198,7 +207,8 @@ class _File:
                     d = lzma.LZMADecompressor()
                     block = d.decompress(chunk, want)
             except (zlib.error, lzma.LZMAError) as exc:
-                raise fail(self.path, f"{where}: corrupt compressed block {i} at byte offset {pos + off} ({exc})") from None
+                raise fail(self.path, f"{where}: corrupt compressed block {i} at byte offset {pos + off} "
+                                      f"({exc})") from None
             if len(block) != want:
                 raise fail(self.path, f"{where}: compressed block {i} gave {len(block)} bytes, expected {want}")
             out += block

@@ -14,9 +14,9 @@ from pathlib import Path
 import numpy as np
 
 from ..core.datasets import DatasetError, PointCloud
-from ._util import points_or_surface
 from . import atomic_write, register_reader, register_writer
 from ._text import INT, scan
+from ._util import points_or_surface
 
 # ----------------------------------------------------------------------------- shared text helpers
 
@@ -320,7 +320,8 @@ def read_xyz(path, **options) -> PointCloud:
     a = t.rows(lines, ncol, "point")
     check_finite(path, "point", a[:, :3], lambda r: t.lineno(lines[r]))
     col = {n: a[:, i] for i, n in enumerate(names)}
-    normals = np.stack([col.pop(k) for k in ("nx", "ny", "nz")], 1) if all(k in col for k in ("nx", "ny", "nz")) else None
+    nxyz = ("nx", "ny", "nz")
+    normals = np.stack([col.pop(k) for k in nxyz], 1) if all(k in col for k in nxyz) else None
     if normals is not None:
         check_finite(path, "normal of point", normals, lambda r: t.lineno(lines[r]))
     colors = None

@@ -50,7 +50,8 @@ CORPUS = [
     ("not_ply.ply", b"hello world\n1 2 3\n", "not a PLY"),
     ("no_end_header.ply", (_PLY_V + _TRI).encode(), "end_header"),
     ("lying_vertex_count_binary.ply", _bin_ply(nv=999999999999), "999999999999"),
-    ("lying_vertex_count_ascii.ply", (_PLY_V.replace("vertex 3", "vertex 999999999999") + "end_header\n" + _TRI).encode(),
+    ("lying_vertex_count_ascii.ply",
+     (_PLY_V.replace("vertex 3", "vertex 999999999999") + "end_header\n" + _TRI).encode(),
      "999999999999"),
     ("lying_face_count_binary.ply",
      _bin_ply(extra_head="element face 4000000000\nproperty list uchar int vertex_indices\n"), "4000000000"),
@@ -77,7 +78,8 @@ CORPUS = [
     ("float32_overflow.ply", (_PLY_V + "end_header\n0 0 0\n1e39 0 0\n0 1 0\n").encode(), "line 9"),
     ("wrong_value_count.ply", (_PLY_V + "end_header\n0 0 0\n1 0\n0 1 0\n").encode(), "line 9"),
     ("non_utf8_ascii_data.ply", (_PLY_V + "end_header\n").encode() + b"0 0 0\n1 \xff\xfe 0\n0 1 0\n", "line 9"),
-    ("non_ascii_header.ply", b"ply\nformat ascii 1.0\ncomment caf\xe9\n" + (_PLY_V[20:] + "end_header\n" + _TRI).encode(),
+    ("non_ascii_header.ply",
+     b"ply\nformat ascii 1.0\ncomment caf\xe9\n" + (_PLY_V[20:] + "end_header\n" + _TRI).encode(),
      "line 3"),
     ("garbage_after_magic.ply", b"ply\n" + _garbage(1000, 1), "PLY"),
     ("float_for_uchar.ply", (_PLY_V + "property uchar red\nend_header\n0 0 0 1.5\n1 0 0 2\n0 1 0 3\n").encode(),
@@ -220,6 +222,7 @@ def test_truncated_and_corrupted_valid_files(tmp_path):
 def test_binary_ply_list_length_past_the_end(tmp_path):
     """A face list claiming 4e9 indices in a 216-byte file: a DatasetError with the byte offset, fast."""
     import time
+
     from splatview.algorithms import io
     from splatview.algorithms.core.datasets import DatasetError
     head = (b"ply\nformat binary_little_endian 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"

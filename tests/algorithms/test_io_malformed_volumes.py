@@ -377,7 +377,8 @@ def vti_empty(t):
 
 @case
 def vti_non_utf8(t):
-    return _write(t, "enc.vti", b'<?xml version="1.0" encoding="utf-8"?>\n<VTKFile type="ImageData">\xff\xfe</VTKFile>'), {}
+    text = b'<?xml version="1.0" encoding="utf-8"?>\n<VTKFile type="ImageData">\xff\xfe</VTKFile>'
+    return _write(t, "enc.vti", text), {}
 
 
 @case

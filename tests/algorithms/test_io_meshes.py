@@ -118,7 +118,8 @@ end_header
 def test_ply_binary_variable_polygons(tmp_path):
     # binary file with mixed polygon sizes built by hand: triangle + quad, big-endian, ushort count
     head = (b"ply\nformat binary_big_endian 1.0\nelement vertex 4\nproperty double x\nproperty double y\n"
-            b"property double z\nelement face 2\nproperty list ushort uint vertex_index\nproperty float w\nend_header\n")
+            b"property double z\nelement face 2\nproperty list ushort uint vertex_index\nproperty float w\n"
+            b"end_header\n")
     v = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]], ">f8").tobytes()
     f = (np.array([3], ">u2").tobytes() + np.array([0, 1, 2], ">u4").tobytes() + np.array([1.5], ">f4").tobytes()
          + np.array([4], ">u2").tobytes() + np.array([0, 1, 2, 3], ">u4").tobytes() + np.array([2.5], ">f4").tobytes())
@@ -131,7 +132,8 @@ def test_ply_binary_variable_polygons(tmp_path):
 
 def test_ply_1m_points_speed(tmp_path):
     n = 1_000_000
-    pc = PointCloud(RNG.random((n, 3)), normals=RNG.random((n, 3)), colors=RNG.integers(0, 256, (n, 3)).astype(np.uint8))
+    pc = PointCloud(RNG.random((n, 3)), normals=RNG.random((n, 3)),
+                    colors=RNG.integers(0, 256, (n, 3)).astype(np.uint8))
     t0 = time.perf_counter()
     p = io.write(tmp_path / "big.ply", pc)
     t1 = time.perf_counter()
@@ -447,6 +449,7 @@ def test_ply_against_plyfile(tmp_path, text, order):
 def test_atomic_write_gives_normal_permissions(tmp_path):
     """Written files get 0666 minus the umask (not mkstemp's 0600); an existing file keeps its mode."""
     import os
+
     from splatview.algorithms import io
     from splatview.algorithms.core.datasets import PointCloud
     pc = PointCloud(np.zeros((3, 3)))

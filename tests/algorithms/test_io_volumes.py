@@ -13,8 +13,15 @@ import numpy as np
 import pytest
 
 from splatview.algorithms import io
-from splatview.algorithms.core.datasets import (DatasetError, ImageData, PointCloud, RectilinearGrid, StructuredGrid,
-                                 TriangleMesh, UnstructuredGrid)
+from splatview.algorithms.core.datasets import (
+    DatasetError,
+    ImageData,
+    PointCloud,
+    RectilinearGrid,
+    StructuredGrid,
+    TriangleMesh,
+    UnstructuredGrid,
+)
 from splatview.algorithms.io import nifti
 
 RNG = np.random.default_rng(42)
