@@ -260,12 +260,16 @@ class GaussianPass(_SurfelPass):
     def __init__(self, renderer):
         super().__init__(renderer)
         self.queue: list[LayerItem] = []
+        self._frame: FrameState | None = None
 
     def draw(self, frame, item):
+        if self._frame is not frame:         # a frame that failed before finish() leaves nothing behind
+            self.queue, self._frame = [], frame
         self.queue.append(item)              # drawn together in finish()
 
     def finish(self, frame):
-        items, self.queue = self.queue, []
+        items = self.queue if self._frame is frame else []
+        self.queue, self._frame = [], None
         if not items:
             return
         ctx, target = self.ctx, frame.target

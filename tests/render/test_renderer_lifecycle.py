@@ -99,3 +99,23 @@ def test_one_bad_layer_is_isolated_only_when_asked(monkeypatch):
     assert (f.rgb().sum(-1) > 0).sum() > 100
     with pytest.raises(ValueError, match="broken on purpose"):
         r.render([good, bad], cam, _RS(), (96, 96))
+
+
+def test_a_failed_frame_leaves_no_gaussian_layer_behind(monkeypatch):
+    """A frame that raises while drawing after queueing a Gaussian layer: the next frame draws only its
+    own layers (here none: the image stays background)."""
+    from splatview.app.api import headless_renderer
+    from splatview.app.gpu.passes import DiscPass
+    r = headless_renderer()
+    cloud = sphere_cloud(3000, seed=7)
+    gauss, disc = Layer("g", cloud, mode="gaussian"), Layer("d", cloud, mode="disc")
+
+    def boom(self, frame, item):
+        raise ValueError("broken on purpose")
+    monkeypatch.setattr(DiscPass, "draw", boom)
+    cam = framed([gauss], size=(64, 64))
+    st = RenderSettings(background=(0, 0, 0), legend=False)
+    with pytest.raises(ValueError, match="broken on purpose"):
+        r.render([gauss, disc], cam, st, (64, 64))
+    gauss.visible = False                   # kept (its GPU data too), but not drawn
+    assert r.render([gauss], cam, st, (64, 64)).rgb().max() == 0
