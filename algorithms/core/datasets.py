@@ -955,8 +955,8 @@ class UnstructuredGrid(Dataset):
 
     def __init__(self, points, cell_types, connectivity, offsets, point_data: Mapping | None = None,
                  cell_data: Mapping | None = None):
-        self.pts = _as_array("UnstructuredGrid.points", points, np.float32, (-1, 3), finite=True)
-        n = len(self.pts)
+        self.points = _as_array("UnstructuredGrid.points", points, np.float32, (-1, 3), finite=True)
+        n = len(self.points)
         ct = np.asarray(cell_types)
         if ct.ndim != 1 or (ct.size and ct.dtype.kind not in "iu"):
             raise DatasetError(f"UnstructuredGrid.cell_types: expected (M,) integers, got {ct.shape} {ct.dtype}")
@@ -1016,14 +1016,9 @@ class UnstructuredGrid(Dataset):
         return cls(points, types, conn, offsets, point_data, cell_data)
 
     @property
-    def points(self) -> np.ndarray:
-        """Point positions, shape (N, 3) float32 (read-only)."""
-        return self.pts
-
-    @property
     def n_points(self) -> int:
         """Number of points N."""
-        return len(self.pts)
+        return len(self.points)
 
     @property
     def n_cells(self) -> int:

@@ -751,7 +751,7 @@ def write_vtu(path, ds, encoding: str = "appended", compress: bool = False, **_i
     body = (f'  <UnstructuredGrid>\n    <Piece NumberOfPoints="{ds.n_points}" NumberOfCells="{ds.n_cells}">\n'
             + w.attrs_block("PointData", ds.point_data, _ident)
             + w.attrs_block("CellData", ds.cell_data, _ident)
-            + "      <Points>\n" + w.array("Points", ds.pts) + "      </Points>\n"
+            + "      <Points>\n" + w.array("Points", ds.points) + "      </Points>\n"
             + "      <Cells>\n"
             + w.array("connectivity", ds.connectivity.astype(np.int64))
             + w.array("offsets", ds.offsets[1:].astype(np.int64))

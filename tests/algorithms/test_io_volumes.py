@@ -324,7 +324,7 @@ def test_vtu_round_trip_all_cell_types(tmp_path, encoding, compress):
     io.write(p, ug, encoding=encoding, compress=compress)
     back = io.read(p)
     assert isinstance(back, UnstructuredGrid)
-    np.testing.assert_array_equal(back.pts, ug.pts)
+    np.testing.assert_array_equal(back.points, ug.points)
     np.testing.assert_array_equal(back.cell_types, ug.cell_types)
     np.testing.assert_array_equal(back.connectivity, ug.connectivity)
     np.testing.assert_array_equal(back.offsets, ug.offsets)
@@ -337,13 +337,13 @@ def test_vtu_readable_by_meshio(tmp_path):
     p = tmp_path / "u.vtu"
     io.write(p, ug)
     m = meshio.read(p)
-    np.testing.assert_allclose(m.points, ug.pts)
+    np.testing.assert_allclose(m.points, ug.points)
     assert sum(len(c.data) for c in m.cells) == 8
     np.testing.assert_allclose(m.point_data["pv"], ug.point_data["pv"])
     # and meshio's files (UInt32 headers, zlib) are readable by us
     q = tmp_path / "m.vtu"
     blocks = [(n, c) for n, _, c in ug.cell_blocks()]
-    meshio.Mesh(ug.pts, blocks, point_data={"p": ug.point_data["p"]}).write(q, compression="zlib")
+    meshio.Mesh(ug.points, blocks, point_data={"p": ug.point_data["p"]}).write(q, compression="zlib")
     back = io.read(q)
     assert back.n_cells == 8
     np.testing.assert_allclose(back.point_data["p"], ug.point_data["p"])
