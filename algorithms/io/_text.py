@@ -53,52 +53,22 @@ def _special(u, t, end, neg, nan_w, inf_w, infinity_w):
 
 
 @njit(cache=True, nogil=True)
-def _count(u, comment, commas):
-    """(lines, tokens) of the text."""
-    n = len(u)
-    nlines = 1
-    ntok = 0
-    prev = True     # the previous byte ended a token
-    i = 0
-    while i < n:
-        c = u[i]
-        if c == 10:
-            nlines += 1
-            prev = True
-        elif c == comment:
-            while i + 1 < n and u[i + 1] != 10:
-                i += 1
-            prev = True
-        elif c == 32 or (c >= 9 and c <= 13) or (commas and c == 44):
-            prev = True
-        else:
-            if prev:
-                ntok += 1
-            prev = False
-        i += 1
-    return nlines, ntok
+def _grow(vals, flags):
+    v = np.empty(2 * len(vals), vals.dtype)
+    f = np.empty(2 * len(flags), flags.dtype)
+    v[:len(vals)] = vals
+    f[:len(flags)] = flags
+    return v, f
 
 
 @njit(cache=True, nogil=True)
-def _scan(u, comment, commas, p10, nan_w, inf_w, infinity_w):
-    nlines, ntok = _count(u, comment, commas)
+def _scan_into(u, i, line, k, cls, line_ntok, vals, flags, p10, nan_w, inf_w, infinity_w):
+    """Tokens from byte ``i`` (on ``line``) into ``vals`` / ``flags`` from slot ``k`` until the text or the
+    slots run out: (i, line, k, slow, bad). The arrays are never reassigned here, which keeps the loop fast."""
     n = len(u)
-    line_ntok = np.zeros(nlines, np.int64)
-    vals = np.empty(ntok, np.float64)
-    flags = np.empty(ntok, np.uint8)
-    line = 0
-    k = 0
+    cap = len(vals)
     nslow = 0
     nbad = 0
-    i = 0
-    cls = np.zeros(256, np.uint8)       # 0: part of a token, 1: white space, 2: newline, 3: comment
-    for b in (9, 11, 12, 13, 32):
-        cls[b] = 1
-    if commas:
-        cls[44] = 1
-    cls[10] = 2
-    if comment >= 0:
-        cls[comment] = 3
     while i < n:
         c = u[i]
         t = cls[c]
@@ -113,6 +83,8 @@ def _scan(u, comment, commas, p10, nan_w, inf_w, infinity_w):
             while i < n and u[i] != 10:
                 i += 1
             continue
+        if k == cap:
+            break
         # one token: [+-]digits[.digits][(e|E)[+-]digits]
         s = i
         neg = c == 45
@@ -207,7 +179,35 @@ def _scan(u, comment, commas, p10, nan_w, inf_w, infinity_w):
                 nbad += 1
         line_ntok[line] += 1
         k += 1
-    return line_ntok, vals, flags, nslow, nbad
+    return i, line, k, nslow, nbad
+
+
+@njit(cache=True, nogil=True)
+def _scan(u, nlines, comment, commas, p10, nan_w, inf_w, infinity_w):
+    n = len(u)
+    cls = np.zeros(256, np.uint8)       # 0: part of a token, 1: white space, 2: newline, 3: comment
+    for b in (9, 11, 12, 13, 32):
+        cls[b] = 1
+    if commas:
+        cls[44] = 1
+    cls[10] = 2
+    if comment >= 0:
+        cls[comment] = 3
+    line_ntok = np.zeros(nlines, np.int64)
+    cap = n // 6 + 16                   # tokens with their separators take 6 bytes or more as a rule; else grown
+    vals = np.empty(cap, np.float64)
+    flags = np.empty(cap, np.uint8)
+    i, line, k, nslow, nbad = 0, 0, 0, 0, 0
+    while True:
+        i, line, k, s, b = _scan_into(u, i, line, k, cls, line_ntok, vals, flags, p10, nan_w, inf_w, infinity_w)
+        nslow += s
+        nbad += b
+        if i >= n:
+            break
+        vals, flags = _grow(vals, flags)
+    if 2 * k < len(vals):               # long tokens: give the memory back
+        return line_ntok, vals[:k].copy(), flags[:k].copy(), nslow, nbad
+    return line_ntok, vals[:k], flags[:k], nslow, nbad
 
 
 @njit(cache=True, nogil=True)
@@ -267,7 +267,7 @@ def scan(data: bytes, comment: bytes | None = None, commas: bool = False):
     """
     u = np.frombuffer(data, np.uint8)
     com = comment[0] if comment else -1
-    line_ntok, vals, flags, nslow, nbad = _scan(u, com, commas, _P10, *_WORDS)
+    line_ntok, vals, flags, nslow, nbad = _scan(u, data.count(b"\n") + 1, com, commas, _P10, *_WORDS)
     nul = data.find(b"\x00")
     if nslow:
         buf, idx = _gather_slow(u, com, commas, flags, nslow, len(u) + nslow)
