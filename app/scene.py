@@ -1,7 +1,9 @@
 """Layers and render settings: the CPU-side description of what is drawn and how.
 
-A :class:`Layer` wraps one dataset (loaded or computed) with its display options. The renderer uploads
-a layer's arrays lazily and re-uploads only when ``layer.version`` (or the chosen scalar) changes.
+A :class:`Layer` wraps one dataset (loaded or computed) with its display options. Its render geometry
+(:mod:`splatview.app.render_geometry`) is built and uploaded lazily, and again only when ``layer.version``,
+the chosen scalar, the time step or what the mode needs (:func:`~splatview.app.render_geometry.geometry_key`)
+changes.
 """
 from __future__ import annotations
 
@@ -10,8 +12,15 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from splatview.algorithms.core.datasets import (Dataset, ImageData, PointCloud, RectilinearGrid, StructuredGrid, TriangleMesh,
-                                 UnstructuredGrid)
+from splatview.algorithms.core.datasets import (
+    Dataset,
+    ImageData,
+    PointCloud,
+    RectilinearGrid,
+    StructuredGrid,
+    TriangleMesh,
+    UnstructuredGrid,
+)
 
 MODES = ("points", "disc", "gaussian", "sphere", "mesh")
 SHADINGS = ("flat", "gouraud", "phong")
