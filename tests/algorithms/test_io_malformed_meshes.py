@@ -146,6 +146,15 @@ CORPUS = [
     ("binary_garbage.xyz", _garbage(3000, 5), "xyz"),
     ("non_utf8.xyz", b"0 0 0\n1 \xff 3\n", "line 2"),
     ("bad_color.xyz", b"0 0 0 0 0 1 300 0 0\n", "color"),
+    # ---- integers written as something else: refused, not rounded
+    ("plus_index.obj", b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 +3\n", "line 4"),
+    ("exponent_index.obj", b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3e0\n", "line 4"),
+    ("underscore_coordinate.obj", b"v 0 0 0\nv 1 0 0\nv 0 1_0 0\nf 1 2 3\n", "line 3"),
+    ("exponent_index.off", b"OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2e0\n", "line 6: vertex index: '2e0' is not"),
+    ("decimal_count.off", b"OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3.0 0 1 2\n", "'3.0' is not an integer"),
+    ("exponent_index_ascii.ply", (_PLY_V + _PLY_F + "end_header\n" + _TRI + "3 0 1 2e0\n").encode(),
+     "line 13: element 'face' property 'vertex_indices': '2e0' is not an integer"),
+    ("plus_count_ascii.ply", (_PLY_V + _PLY_F + "end_header\n" + _TRI + "+3 0 1 2\n").encode(), "'+3'"),
 ]
 
 

@@ -7,6 +7,7 @@ import gzip
 import struct
 import time
 import tracemalloc
+import warnings
 import zlib
 
 import numpy as np
@@ -587,3 +588,108 @@ def test_fuzzed_files_raise_only_dataset_error(tmp_path):
             except UserWarning:
                 pass
             assert time.perf_counter() - t0 < 2.0
+
+
+@pytest.mark.parametrize("encoding", ["foo", "base64", "hex", "rot13", "zlib", "bz2", "uu", "quopri"])
+def test_xml_declaration_with_an_unknown_encoding(tmp_path, encoding):
+    """Codecs that are not text encodings (or no codec at all) are a DatasetError, not a LookupError."""
+    text = _vtu_text().replace('<?xml version="1.0"?>', f'<?xml version="1.0" encoding="{encoding}"?>')
+    if text == _vtu_text():
+        text = f'<?xml version="1.0" encoding="{encoding}"?>\n' + text
+    p = _write(tmp_path, "enc.vtu", text)
+    with pytest.raises(DatasetError, match="enc.vtu.*encoding"):
+        io.read(p)
+
+
+@pytest.mark.parametrize("name,header", [
+    ("wide.nhdr", b"NRRD0004\ntype: uint8\ndimension: 3\nsizes: 2 2 2\nencoding: raw\n"
+                  b"data file: x%.900000000d 1 2 1\n\n"),
+    ("wide.mha", b"ObjectType = Image\nNDims = 3\nDimSize = 2 2 2\nElementType = MET_UCHAR\n"
+                 b"ElementDataFile = v%.900000000d.raw 1 2 1\n"),
+    ("many.mha", b"ObjectType = Image\nNDims = 3\nDimSize = 10 10 10\nElementType = MET_UCHAR\n"
+                 b"ElementDataFile = vol%d.raw 1 1000000 1\n"),
+    ("many.nhdr", b"NRRD0004\ntype: uint8\ndimension: 3\nsizes: 10 10 10\nencoding: raw\n"
+                  b"data file: s%03d.raw 1 1000000 1\n\n"),
+    ("two_conversions.mha", b"ObjectType = Image\nNDims = 3\nDimSize = 2 2 2\nElementType = MET_UCHAR\n"
+                            b"ElementDataFile = v%d%s.raw 1 2 1\n"),
+])
+def test_data_file_patterns_are_bounded_before_expansion(tmp_path, name, header):
+    """A file-name pattern's count is limited by the header's sizes and its names by 255 characters,
+    checked before any name is formatted (these took gigabytes and tens of seconds)."""
+    p = _write(tmp_path, name, header)
+    tracemalloc.start()
+    t0 = time.perf_counter()
+    try:
+        with pytest.raises(DatasetError) as info:
+            io.read(p)
+    finally:
+        _, peak = tracemalloc.get_traced_memory()
+        tracemalloc.stop()
+    assert name in str(info.value)
+    assert time.perf_counter() - t0 < 1.0
+    assert peak < 20 * 2**20
+
+
+def test_data_file_pattern_still_reads_slices(tmp_path):
+    for k in range(3):
+        (tmp_path / f"s{k:02d}.raw").write_bytes(bytes([k]) * 4)
+    p = _write(tmp_path, "slices.nhdr", b"NRRD0004\ntype: uint8\ndimension: 3\nsizes: 2 2 3\nencoding: raw\n"
+                                        b"data file: s%02d.raw 0 2 1 2\n\n")
+    ds = io.read(p)
+    a = next(iter(ds.point_data.values()))
+    assert a.shape[:3] == (2, 2, 3)
+    assert [int(a[0, 0, k]) for k in range(3)] == [0, 1, 2]
+
+
+def test_a_failing_read_emits_no_warning(tmp_path):
+    """Oblique space directions warn, then a zero spacing fails: the caller sees the error alone."""
+    (tmp_path / "d.raw").write_bytes(bytes(8))
+    p = _write(tmp_path, "obl.nhdr", b"NRRD0004\ntype: uint8\ndimension: 3\nsizes: 2 2 2\nspace dimension: 3\n"
+                                     b"space directions: (1e-300,0,0) (1,1,0) (1e39,0,0)\nencoding: raw\n"
+                                     b"data file: d.raw\n\n")
+    with warnings.catch_warnings(record=True) as seen:
+        warnings.simplefilter("always")
+        with pytest.raises(DatasetError, match="obl.nhdr"):
+            io.read(p)
+    assert [str(w.message) for w in seen] == []
+
+
+def test_a_successful_read_still_warns(tmp_path):
+    (tmp_path / "d.raw").write_bytes(bytes(8))
+    p = _write(tmp_path, "obl.nhdr", b"NRRD0004\ntype: uint8\ndimension: 3\nsizes: 2 2 2\nspace dimension: 3\n"
+                                     b"space directions: (1,1,0) (-1,1,0) (0,0,1)\nencoding: raw\n"
+                                     b"data file: d.raw\n\n")
+    with pytest.warns(UserWarning, match="obl.nhdr: space directions are not axis-aligned"):
+        ds = io.read(p)
+    assert ds.dims == (2, 2, 2)
+
+
+def test_overflowing_normal_fails_without_a_numpy_warning(tmp_path):
+    text = _vtp_normals_text("0 0 -1e39 0 0 1 0 0 1")
+    p = _write(tmp_path, "n.vtp", text)
+    with warnings.catch_warnings(record=True) as seen:
+        warnings.simplefilter("always")
+        with pytest.raises(DatasetError, match="n.vtp"):
+            io.read(p)
+    assert [str(w.message) for w in seen] == []
+
+
+def _vtp_normals_text(normals: str) -> str:
+    return f"""<?xml version="1.0"?>
+<VTKFile type="PolyData" version="1.0" byte_order="LittleEndian" header_type="UInt64">
+  <PolyData>
+    <Piece NumberOfPoints="3" NumberOfVerts="0" NumberOfLines="0" NumberOfStrips="0" NumberOfPolys="1">
+      <PointData Normals="Normals">
+        <DataArray type="Float32" Name="Normals" NumberOfComponents="3" format="ascii">{normals}</DataArray>
+      </PointData>
+      <Points>
+        <DataArray type="Float32" Name="Points" NumberOfComponents="3" format="ascii">0 0 0 1 0 0 0 1 0</DataArray>
+      </Points>
+      <Polys>
+        <DataArray type="Int64" Name="connectivity" format="ascii">0 1 2</DataArray>
+        <DataArray type="Int64" Name="offsets" format="ascii">3</DataArray>
+      </Polys>
+    </Piece>
+  </PolyData>
+</VTKFile>
+"""
