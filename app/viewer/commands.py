@@ -25,7 +25,7 @@ from ..api import framing_points
 from ..camera import Camera
 from ..camera_path import Keyframe, orbit_path, read_camera_path, write_camera_path
 from ..jobs import Job
-from ..scene import Layer
+from ..scene import PALETTE, Layer
 from .options import AXES
 
 if TYPE_CHECKING:
@@ -267,6 +267,107 @@ def save_layer(state: AppState, i: int, path) -> Job | None:
         return path
 
     return run_job(state, f"save {path.name}", write, on_result=lambda p: state.info(f"saved {p}"))
+
+
+# ============================================================================ display
+
+def set_render_mode(state: AppState, mode: str | None) -> None:
+    """The global render mode (Render panel); in ``sphere`` mode clouds that have radii are drawn as spheres.
+
+    Parameters
+    ----------
+    state : AppState
+        The viewer's model.
+    mode : str or None
+        One of :data:`splatview.app.scene.MODES`, or None (each layer's own / automatic).
+
+    Returns
+    -------
+    None
+    """
+    state.settings.mode = mode
+    for ly in state.layers:
+        ly.as_spheres = mode == "sphere" and getattr(ly.dataset, "radii", None) is not None
+    state.log(f"mode {'auto' if mode is None else mode}")
+
+
+def set_layer_mode(state: AppState, layer: Layer, mode: str | None) -> None:
+    """A layer's own render mode (Scene panel); a cloud with radii in ``sphere`` mode is drawn as spheres.
+
+    Parameters
+    ----------
+    state : AppState
+        The viewer's model.
+    layer : Layer
+    mode : str or None
+        One of :data:`splatview.app.scene.MODES`, or None (the global mode).
+
+    Returns
+    -------
+    None
+    """
+    layer.mode = mode
+    layer.as_spheres = mode == "sphere" and isinstance(layer.dataset, PointCloud) and layer.dataset.radii is not None
+
+
+def set_uniform_color(state: AppState, layer: Layer, on: bool) -> None:
+    """Draw ``layer`` in one color, starting from the color it is drawn in now (the renderer's default is by
+    list position), or in its own colors again.
+
+    Parameters
+    ----------
+    state : AppState
+        The viewer's model.
+    layer : Layer
+    on : bool
+
+    Returns
+    -------
+    None
+    """
+    layer.color = tuple(PALETTE[state.layers.index(layer) % len(PALETTE)]) if on else None
+
+
+def update_live_clip(state: AppState) -> None:
+    """Called while the Cutting panel is drawn: clip the scene by the plane widget while live clip is on and
+    the function is the plane; otherwise clear the clip (no stale clip once the layer or the plane is gone).
+
+    Parameters
+    ----------
+    state : AppState
+        The viewer's model.
+
+    Returns
+    -------
+    None
+    """
+    o, st = state.options.cutting, state.settings
+    if state.current is None:
+        if o.live_clip:
+            st.clip_planes = ()                 # the plane it came from is gone with the layer
+    elif o.live_clip and o.function == "plane":
+        st.clip_planes = (state.plane_widget.clip_plane(),)
+    elif st.clip_planes:
+        st.clip_planes = ()
+
+
+def show_live_slices(state: AppState, layer: Layer) -> None:
+    """A volume drawn as slices shows the Cutting panel's slice indices and which axes are on.
+
+    Parameters
+    ----------
+    state : AppState
+        The viewer's model.
+    layer : Layer
+        A uniform grid layer.
+
+    Returns
+    -------
+    None
+    """
+    o, dims = state.options.cutting, layer.dataset.dims
+    layer.slice_position = tuple(o.slice_idx[a] / max(dims[a] - 1, 1) for a in range(3))
+    layer.slice_show = tuple(o.slice_on)
 
 
 # ============================================================================ camera
@@ -621,6 +722,39 @@ def swap_keyframes(state: AppState, i: int, j: int) -> None:
         a, b = keys[i], keys[j]
         a.t, b.t = b.t, a.t
         keys[i], keys[j] = b, a
+
+
+def stop_playback(state: AppState) -> None:
+    """Stop playback and rewind to the start.
+
+    Parameters
+    ----------
+    state : AppState
+        The viewer's model.
+
+    Returns
+    -------
+    None
+    """
+    state.path.playing, state.path.t = False, 0.0
+
+
+def remove_keyframe(state: AppState, i: int) -> None:
+    """Delete key ``i`` (the others keep their times).
+
+    Parameters
+    ----------
+    state : AppState
+        The viewer's model.
+    i : int
+        Key index.
+
+    Returns
+    -------
+    None
+    """
+    if 0 <= i < len(state.path.keyframes):
+        state.path.keyframes.pop(i)
 
 
 def clear_path(state: AppState) -> None:

@@ -94,3 +94,15 @@ def test_seek_shows_the_view_at_that_time():
     assert np.allclose(st.camera.position, k1.position) and st.path.t == 1.0
     commands.seek_path(st, 0.0)
     assert np.allclose(st.camera.position, k0.position)
+
+
+def test_stop_rewinds_and_remove_keeps_the_other_times():
+    st = _state()
+    keys = [commands.record_keyframe(st) for _ in range(3)]
+    st.path.toggle_play()
+    commands.advance_playback(st)
+    commands.stop_playback(st)
+    assert not st.path.playing and st.path.t == 0.0
+    commands.remove_keyframe(st, 1)
+    commands.remove_keyframe(st, 7)                          # out of range: nothing
+    assert st.path.keyframes == [keys[0], keys[2]] and [k.t for k in st.path.keyframes] == [0.0, 2.0]

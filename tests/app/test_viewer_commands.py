@@ -273,3 +273,60 @@ def test_normals_of_a_mesh_use_its_vertices(k):
     _deliver(st, commands.estimate_normals(st, mesh, k))
     nrm = st.layers[-1].dataset.normals
     assert st.layers[-1].dataset.n_points == 40 and np.allclose(np.abs(nrm[:, 2]), 1, atol=1e-5)
+
+
+# ----------------------------------------------------------------------------- display
+
+def test_sphere_mode_draws_clouds_with_radii_as_spheres():
+    st = AppState()
+    with_r = commands.add_layer(st, "r", _cloud())
+    without = commands.add_layer(st, "n", _cloud().replace(radii=None))
+    commands.set_render_mode(st, "sphere")
+    assert st.settings.mode == "sphere" and with_r.as_spheres and not without.as_spheres
+    assert st.log_lines[-1] == "mode sphere"
+    commands.set_render_mode(st, None)
+    assert st.settings.mode is None and not with_r.as_spheres and st.log_lines[-1] == "mode auto"
+    commands.set_layer_mode(st, with_r, "sphere")
+    assert with_r.mode == "sphere" and with_r.as_spheres
+    commands.set_layer_mode(st, with_r, "disc")
+    assert not with_r.as_spheres
+
+
+def test_uniform_color_starts_from_the_drawn_color():
+    from splatview.app.scene import PALETTE
+    st = AppState()
+    commands.add_layer(st, "a", _cloud())
+    b = commands.add_layer(st, "b", _cloud(seed=1))
+    commands.set_uniform_color(st, b, True)
+    assert b.color == tuple(PALETTE[1])
+    commands.set_uniform_color(st, b, False)
+    assert b.color is None
+
+
+def test_live_clip_follows_the_plane_and_never_goes_stale():
+    st = AppState()
+    commands.add_layer(st, "c", _cloud())
+    o = st.options.cutting
+    st.plane_widget.set([0, 0, 0.5], [0, 0, 1])
+    commands.update_live_clip(st)
+    assert st.settings.clip_planes == ()                      # live clip off
+    o.live_clip = True
+    commands.update_live_clip(st)
+    assert st.settings.clip_planes == ((0.0, 0.0, 1.0, -0.5),)
+    o.function = "sphere"                                     # another function: the clip goes
+    commands.update_live_clip(st)
+    assert st.settings.clip_planes == ()
+    o.function = "plane"
+    commands.update_live_clip(st)
+    st.delete_layer(0)                                        # the layer it came from is gone
+    commands.update_live_clip(st)
+    assert st.settings.clip_planes == ()
+
+
+def test_live_slices_follow_the_panel_indices():
+    st = AppState()
+    vol = commands.add_layer(st, "vol", _volume(11))
+    o = st.options.cutting
+    o.slice_idx, o.slice_on = [0, 5, 10], [True, False, True]
+    commands.show_live_slices(st, vol)
+    assert vol.slice_position == (0.0, 0.5, 1.0) and vol.slice_show == (True, False, True)

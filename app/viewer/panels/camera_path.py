@@ -15,7 +15,7 @@ def _draw_play_row(state) -> None:
         ps.toggle_play()
     imgui.same_line()
     if imgui.button("Stop"):
-        ps.playing, ps.t = False, 0.0
+        commands.stop_playback(state)
     dur = max(ps.duration, 1e-3)
     changed, t = imgui.slider_float("time", ps.t, 0.0, dur, "%.2f s")
     if changed and has_path:
@@ -98,7 +98,7 @@ def draw_camera_path_panel(state, view) -> None:
         if act is not None and act[0] == "swap":
             commands.swap_keyframes(state, *act[1])
         elif act is not None:
-            ps.keyframes.pop(act[1])
+            commands.remove_keyframe(state, act[1])
     ps.keyframes.sort(key=lambda q: q.t)
     if ps.explicit is not None and not ps.keyframes:
         imgui.text(f"loaded path: {ps.explicit.frame_count} frames at {ps.explicit.fps:g} fps")

@@ -76,7 +76,7 @@ def _draw_function_parameters(o, speed: float) -> None:
 
 
 def _draw_implicit_cut(state, view, ly, bounds, speed: float) -> None:
-    o, w, st = state.options.cutting, state.plane_widget, state.settings
+    o, w = state.options.cutting, state.plane_widget
     imgui.separator_text("Implicit cut  phi = 0")
     _, o.function = combo_value("function", o.function, FUNCTIONS)
     if o.function == "plane":
@@ -84,10 +84,7 @@ def _draw_implicit_cut(state, view, ly, bounds, speed: float) -> None:
     else:
         w.enabled = False
         _draw_function_parameters(o, speed)
-    if o.live_clip and o.function == "plane":
-        st.clip_planes = (w.clip_plane(),)
-    elif st.clip_planes:       # live clip off, or another function chosen: no stale clip
-        st.clip_planes = ()
+    commands.update_live_clip(state)
     if not (commands.can_contour(ly.dataset) or isinstance(ly.dataset, PointCloud)):   # a cloud keeps phi >= 0
         imgui.text_disabled("no cells to contour (needs volume or surface cells, or a 2-D/3-D grid)")
     elif imgui.button("Cut"):
@@ -132,9 +129,7 @@ def _draw_slices(state, ly) -> None:
     if ds.times is not None:
         _, o.slice_time = imgui.slider_int("time step", o.slice_time, 0, ds.n_times - 1)
     if isinstance(ds, ImageData) and ly.effective_mode(state.settings) == "slices":
-        # live: the volume's own slices follow the sliders, drawn color-mapped in place
-        ly.slice_position = tuple(o.slice_idx[a] / max(ds.dims[a] - 1, 1) for a in range(3))
-        ly.slice_show = tuple(o.slice_on)
+        commands.show_live_slices(state, ly)     # the volume's own slices follow the sliders
     on = [a for a in range(3) if o.slice_on[a]]
     if imgui.button("Extract slices") and on:
         commands.slices(state, ly, on, o.slice_idx, o.slice_time if ds.times is not None else None)
@@ -172,8 +167,7 @@ def draw_cutting_panel(state, view) -> None:
     o, ly = state.options.cutting, state.current
     if ly is None:
         imgui.text_disabled("select a layer in the Scene panel")
-        if state.settings.clip_planes and o.live_clip:
-            state.settings.clip_planes = ()          # the plane it came from is gone with the layer
+        commands.update_live_clip(state)
         return
     if o.for_uid != ly.uid or o.center is None:
         _reset_for(state, view, ly)

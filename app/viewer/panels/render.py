@@ -5,6 +5,7 @@ from imgui_bundle import imgui
 
 from ... import colormaps
 from ...scene import MODES, SHADINGS
+from .. import commands
 from ._util import combo_value
 
 SPLAT_PRIMITIVES = ("quads", "points", "auto")
@@ -29,10 +30,7 @@ def _draw_modes(state) -> None:
         if i % 3:
             imgui.same_line()
         if imgui.radio_button(f"{_mode_label(m)}##mode", st.mode == m):
-            st.mode = m
-            for ly in state.layers:   # sphere impostors read the radii of clouds that have them
-                ly.as_spheres = m == "sphere" and getattr(ly.dataset, "radii", None) is not None
-            state.log(f"mode {_mode_label(m)}")
+            commands.set_render_mode(state, m)
 
 
 def _draw_splat_settings(st) -> None:

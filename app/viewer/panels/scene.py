@@ -4,9 +4,7 @@ from __future__ import annotations
 
 from imgui_bundle import imgui
 
-from splatview.algorithms.core.datasets import PointCloud
-
-from ...scene import MODES, PALETTE
+from ...scene import MODES
 from .. import commands
 from ..dialogs import open_file_dialog, save_file_dialog
 from ._util import combo_value
@@ -57,12 +55,10 @@ def _draw_display_options(state, ly) -> None:
         state.rename_layer(ly, name)
     changed, mode = combo_value("layer mode", ly.mode, (None,) + tuple(MODES), ("(global)",) + tuple(MODES))
     if changed:
-        ly.mode = mode
-        ly.as_spheres = mode == "sphere" and isinstance(ly.dataset, PointCloud) and ly.dataset.radii is not None
+        commands.set_layer_mode(state, ly, mode)
     changed, uniform = imgui.checkbox("uniform color", ly.color is not None)
     if changed:
-        # start from the color the layer is drawn in now (the renderer's default is by list position)
-        ly.color = tuple(PALETTE[state.layers.index(ly) % len(PALETTE)]) if uniform else None
+        commands.set_uniform_color(state, ly, uniform)
     if ly.color is not None:
         imgui.same_line()
         changed, col = imgui.color_edit3("##layercolor", list(ly.color), imgui.ColorEditFlags_.no_inputs)
