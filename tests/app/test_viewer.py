@@ -101,14 +101,13 @@ def test_screenshot_contains_object_and_panels(smoke_run):
     assert panels.mean() < 0.002, "object pixels in the panel column"
     ys, xs = np.nonzero(scene)
     assert len(xs) > 1000, "no object in the scene area"
-    # the camera frames the bounding sphere of the unit sphere's box (radius sqrt 3) with a 5% margin in the
-    # vertical 45° field of view: the sphere's silhouette radius in pixels follows from that
-    half = math.radians(45.0) / 2
-    dist = 1.05 / math.sin(half) * math.sqrt(3.0)
-    f = (vh / 2) / math.tan(half)
-    expect_r = f * 1.0 / math.sqrt(dist ** 2 - 1.0)
+    # the default framing fills 80-95% of the scene area's limiting dimension with the sphere's silhouette,
+    # a disc: its area matches the bounding box's inscribed circle
+    fill = max(np.ptp(xs) + 1, np.ptp(ys) + 1) / min(vw, vh)
+    assert 0.80 <= fill <= 0.95, fill
+    half_extent = (np.ptp(xs) + np.ptp(ys) + 2) / 4
     area_r = math.sqrt(len(xs) / math.pi)
-    assert abs(area_r - expect_r) < 0.2 * expect_r, (area_r, expect_r)
+    assert abs(area_r - half_extent) < 0.05 * half_extent, (area_r, half_extent)
     assert abs(xs.mean() - vw / 2) < 0.05 * vw and abs(ys.mean() - vh / 2) < 0.05 * vh
     # the panels: imgui window background over most of the column, with text (bright pixels) on it
     col = img[30:H - 40, 5:vx - 5]
