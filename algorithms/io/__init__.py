@@ -2,8 +2,9 @@
 
 Format modules register themselves in :data:`READERS` / :data:`WRITERS` (keyed by lower-case
 extension including the dot, e.g. ``".ply"``, ``".nii.gz"``). Every reader raises
-:class:`~algorithms.datasets.DatasetError` naming the file, the line or byte offset and the fault;
-every writer writes atomically through :func:`atomic_write`.
+:class:`~splatview.algorithms.core.datasets.DatasetError` naming the file, the line or byte offset and
+the fault (any other exception is a bug); readers warn through :func:`._util.warn`, held back until the
+read succeeds. Every writer writes atomically through :func:`atomic_write`.
 """
 from __future__ import annotations
 
@@ -46,7 +47,27 @@ def _ext(path: Path, table: dict) -> str:
 
 
 def read(path, **options) -> Dataset:
-    """Read a dataset; the format follows the extension (``format=".ply"`` overrides)."""
+    """Read a dataset; the format follows the extension (``format=".ply"`` overrides).
+
+    Parameters
+    ----------
+    path : str or Path
+        The file.
+    **options
+        ``format`` (an extension such as ``".ply"``) and the reader's own options.
+
+    Returns
+    -------
+    Dataset
+        A PointCloud, TriangleMesh, UnstructuredGrid, ImageData, RectilinearGrid or StructuredGrid whose
+        extent lies within the float32 range.
+
+    Raises
+    ------
+    DatasetError
+        For every problem with the file, naming the file (and the line or byte offset where known). The
+        reader's warnings (``"<file>: ... ignored"``) are emitted only when the read succeeds.
+    """
     path = Path(path)
     if path.is_dir():
         raise DatasetError(f"{path}: is a directory, not a file")

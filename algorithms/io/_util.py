@@ -5,6 +5,7 @@ import contextlib
 import contextvars
 import re
 import warnings
+from typing import Iterator
 
 from ..core.datasets import (
     CellType,
@@ -24,9 +25,15 @@ _PENDING: contextvars.ContextVar[list | None] = contextvars.ContextVar("splatvie
 
 
 def warn(message: str) -> None:
-    """A reader's warning (``"<file>: what was ignored"``). Inside :func:`~splatview.algorithms.io.read` it is
-    held back and emitted only when the read succeeds, so a read that ends in an error reports the error
-    alone; outside a read it is emitted at once as a :class:`UserWarning`."""
+    """A reader's warning. Inside :func:`~splatview.algorithms.io.read` it is held back and emitted only when
+    the read succeeds, so a read that ends in an error reports the error alone; outside a read it is emitted
+    at once as a :class:`UserWarning`.
+
+    Parameters
+    ----------
+    message : str
+        ``"<file>: what was ignored"``.
+    """
     pending = _PENDING.get()
     if pending is None:
         warnings.warn(message, UserWarning, stacklevel=3)
@@ -35,9 +42,15 @@ def warn(message: str) -> None:
 
 
 @contextlib.contextmanager
-def held_warnings():
+def held_warnings() -> Iterator[list[str]]:
     """Collect :func:`warn` messages for the duration of one read (per thread / task, via a context
-    variable). Yields the list; the caller emits it on success."""
+    variable).
+
+    Returns
+    -------
+    context manager yielding list of str
+        The messages held back; the caller emits them when the read succeeds.
+    """
     token = _PENDING.set([])
     try:
         yield _PENDING.get()
