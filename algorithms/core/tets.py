@@ -9,10 +9,10 @@ import itertools
 import numpy as np
 
 from .cells import HEX_CORNERS, HEX_FACES, paired_rows
-from .datasets import CellType, UnstructuredGrid
+from .datasets import CELL_NPOINTS, CellType, UnstructuredGrid
 
 __all__ = ["HEX_TETS", "hex_tets", "cells_to_tets", "hex_split_conforms", "conforming_hex_tets", "volume_tets",
-           "extend_to_centres"]
+           "extend_to_centres", "cell_block"]
 
 
 def _hex_to_tets_table() -> np.ndarray:
@@ -213,3 +213,35 @@ def extend_to_centres(a: np.ndarray, face_corners: np.ndarray, cell_corners: np.
     f = a[face_corners].astype(np.float64).mean(axis=1)
     c = a[cell_corners].astype(np.float64).mean(axis=1)
     return np.concatenate([a.astype(np.float64), f, c])
+
+
+def cell_block(ug: UnstructuredGrid, cell_type: int) -> tuple[np.ndarray, np.ndarray]:
+    """:meth:`UnstructuredGrid.cells_of_type`, computed once per grid and cached on it (a read-only view of
+    the connectivity when every cell has that type, no copy).
+
+    Parameters
+    ----------
+    ug : UnstructuredGrid
+    cell_type : int
+        A :class:`~splatview.algorithms.core.datasets.CellType` code.
+
+    Returns
+    -------
+    ids : (k,) int64
+        The cells' ids.
+    connectivity : (k, npts) int array
+        Their point ids (read-only).
+    """
+    def compute():
+        npts = CELL_NPOINTS[cell_type]
+        ct = ug.cell_types
+        if len(ct) and ct[0] == cell_type and ct[-1] == cell_type and bool((ct == cell_type).all()):
+            ids = np.arange(len(ct), dtype=np.int64)
+            ids.setflags(write=False)
+            return ids, ug.connectivity.reshape(-1, npts)
+        ids, conn = ug.cells_of_type(cell_type)
+        ids = ids.astype(np.int64)
+        ids.setflags(write=False)
+        conn.setflags(write=False)
+        return ids, conn
+    return ug._cached(("cell_block", int(cell_type)), compute)

@@ -1,7 +1,7 @@
-"""Contouring: marching cubes (structured grids), marching tetrahedra (unstructured volume cells) and
-marching triangles (surfaces → polylines).
+"""Contouring: marching cubes (structured grids), marching hexahedra and marching tetrahedra (unstructured
+volume cells) and marching triangles (surfaces → polylines).
 
-All three emit one vertex per crossed edge, shared by every cell that uses the edge (vertices are
+All of them emit one vertex per crossed edge, shared by every cell that uses the edge (vertices are
 merged by edge id, so the output is watertight wherever the input is), and return, per output
 vertex, the two source points of its edge and the interpolation weight ``t``; every source point
 attribute is then resampled by linear interpolation along the edge (:func:`interpolate_attrs`).
@@ -24,6 +24,11 @@ Conventions
   edges per x-row; (2) emit one vertex per crossed edge at indices fixed by prefix sums of the
   counts; (3) walk only the cell rows that touch a crossing, within their first/last crossing, and
   emit triangles, with edge ids kept by running counters along the row (flying-edges style).
+* Marching hexahedra use the same table, VTK's hexahedron corners mapped onto the cube's. Because the
+  face rule depends on the face's values only, not on which corner a cell numbers first, neighbours
+  numbered independently (a mesher's output) still agree on every shared face. Unstructured cells run
+  in numba passes too: case per cell and triangle count, triangles as point-pair edge keys, then one
+  hash pass that gives every distinct edge its vertex.
 """
 from __future__ import annotations
 
@@ -44,13 +49,14 @@ from ..core.datasets import (
     UnstructuredGrid,
 )
 from ..core.progress import report
-from ..core.tets import extend_to_centres, volume_tets
+from ..core.tets import cell_block
 from ..core.validate import finite_number, finite_values
 from ..core.validate import time_index as check_time_index
 
 __all__ = [
     "marching_cubes",
     "marching_tetrahedra",
+    "marching_hexahedra",
     "marching_triangles",
     "interpolate_attrs",
     "contour",
@@ -395,6 +401,119 @@ if njit is not None:
             out[q, 1] = origin[1] + fj * spacing[1]
             out[q, 2] = origin[2] + fk * spacing[2]
 
+    # ------------------------------------------------------------------ marching hexahedra / tetrahedra
+
+    @njit(cache=True, nogil=True)
+    def _cell_cases(cells, values, iso, corner_of_bit, ntri, case_out):
+        """Case (bit b set: corner ``corner_of_bit[b]`` above) of every cell; returns the triangle total."""
+        nb = corner_of_bit.shape[0]
+        tot = 0
+        for h in range(cells.shape[0]):
+            c = 0
+            for b in range(nb):
+                if values[cells[h, corner_of_bit[b]]] > iso:
+                    c |= 1 << b
+            case_out[h] = c
+            tot += ntri[c]
+        return tot
+
+    @njit(cache=True, nogil=True)
+    def _cell_triangles(cells, points, case, tri_table, ntri, edge_a, edge_b, hexahedra, lo, hi, src, start):
+        """Triangles of every cell as (lo, hi) point pairs of their three vertices' edges, written from
+        row ``start`` of lo/hi/src. The tables are oriented for positively oriented cells; a cell with a
+        negative Jacobian (at its centre for hexahedra, its volume for tets) gets its triangles reversed."""
+        nt = start
+        for h in range(cells.shape[0]):
+            c = case[h]
+            n = ntri[c]
+            if n == 0:
+                continue
+            if hexahedra:
+                # Jacobian at the centre: differences of opposite face centres (VTK corner order)
+                j = np.zeros((3, 3))
+                for a in range(3):
+                    for cc in range(8):
+                        p = points[cells[h, cc]]
+                        # parametric coordinates of VTK corner cc: x = 1 for 1,2,5,6; y = 1 for 2,3,6,7; z >= 4
+                        if a == 0:
+                            s = 1.0 if (cc == 1 or cc == 2 or cc == 5 or cc == 6) else -1.0
+                        elif a == 1:
+                            s = 1.0 if (cc == 2 or cc == 3 or cc == 6 or cc == 7) else -1.0
+                        else:
+                            s = 1.0 if cc >= 4 else -1.0
+                        j[a, 0] += s * p[0]
+                        j[a, 1] += s * p[1]
+                        j[a, 2] += s * p[2]
+            else:
+                j = np.empty((3, 3))
+                p0 = points[cells[h, 0]]
+                for a in range(3):
+                    p = points[cells[h, a + 1]]
+                    j[a, 0] = p[0] - p0[0]
+                    j[a, 1] = p[1] - p0[1]
+                    j[a, 2] = p[2] - p0[2]
+            det = (j[0, 0] * (j[1, 1] * j[2, 2] - j[1, 2] * j[2, 1])
+                   - j[0, 1] * (j[1, 0] * j[2, 2] - j[1, 2] * j[2, 0])
+                   + j[0, 2] * (j[1, 0] * j[2, 1] - j[1, 1] * j[2, 0]))
+            for u in range(n):
+                for w in range(3):
+                    e = tri_table[c, 3 * u + (w if det >= 0 or w == 0 else 3 - w)]
+                    a = cells[h, edge_a[e]]
+                    b = cells[h, edge_b[e]]
+                    if a < b:
+                        lo[nt, w] = a
+                        hi[nt, w] = b
+                    else:
+                        lo[nt, w] = b
+                        hi[nt, w] = a
+                src[nt] = h
+                nt += 1
+        return nt
+
+    @njit(cache=True, nogil=True)
+    def _weld_edges(lo, hi, n_points, values, iso, faces, p0, p1, t):
+        """One vertex per distinct (lo, hi) edge (open-addressing hash on the pair, vertices in order of
+        first use): ``faces`` gets the vertex of every triangle corner, p0/p1/t the vertices' edges.
+        Returns the vertex count."""
+        r = lo.size
+        size = 1
+        while size < 2 * r + 16:
+            size *= 2
+        mask = np.uint64(size - 1)
+        shift = np.uint64(64 - int(np.log2(size)))
+        table = np.full(size, -1, np.int64)
+        keys = np.empty(size, np.int64)
+        flo = lo.reshape(-1)
+        fhi = hi.reshape(-1)
+        ff = faces.reshape(-1)
+        nv = 0
+        mult = np.uint64(0x9E3779B97F4A7C15)
+        for q in range(r):
+            key = flo[q] * n_points + fhi[q]
+            s = (np.uint64(key) * mult) >> shift
+            while True:
+                v = table[s]
+                if v < 0:
+                    table[s] = nv
+                    keys[s] = key
+                    a = flo[q]
+                    b = fhi[q]
+                    p0[nv] = a
+                    p1[nv] = b
+                    v0 = values[a]
+                    tt = (iso - v0) / (values[b] - v0)
+                    if not (tt >= 0.0 and tt <= 1.0):
+                        tt = 0.5
+                    t[nv] = tt
+                    ff[q] = nv
+                    nv += 1
+                    break
+                if keys[s] == key:
+                    ff[q] = v
+                    break
+                s = (s + np.uint64(1)) & mask
+        return nv
+
 
 @lru_cache(maxsize=8)
 def _byte_masks(nx: int, nw: int):
@@ -692,34 +811,112 @@ def _edge_vertices(ea, eb, values, iso):
     return inv.reshape(ea.shape), p0, p1, t
 
 
-# for 4-bit tet cases: (above corners) → triangles as lists of edges (corner pairs)
-def _tet_case_table():
-    table = {}
+#: cube corner (bit ``b`` of a marching-cubes case) -> VTK hexahedron corner: the cube numbers corners
+#: x + 2y + 4z, VTK runs around the bottom quad then the top one (an involution)
+_CUBE_TO_VTK = np.array([0, 1, 3, 2, 4, 5, 7, 6])
+#: tet edges (local corner pairs) of the marching-tetrahedra table
+_TET_EDGE_PAIRS = np.array([(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)])
+
+
+@lru_cache(maxsize=1)
+def _hex_tables():
+    """The marching-cubes table on VTK hexahedra: (corner of each case bit, tri_table, n_tri, edge end
+    corners a, b), so a hexahedron is contoured exactly as the grid cell it would be."""
+    tri, ntri = mc_tables()
+    ea = _CUBE_TO_VTK[CUBE_EDGES[:, 0]].astype(np.int64)
+    eb = _CUBE_TO_VTK[CUBE_EDGES[:, 1]].astype(np.int64)
+    return _CUBE_TO_VTK.astype(np.int64), tri.astype(np.int64), ntri.astype(np.int64), ea, eb
+
+
+@lru_cache(maxsize=1)
+def _tet_tables():
+    """The 16-case marching-tetrahedra table in the same form as :func:`_hex_tables`, triangles oriented
+    towards the above corners for a positively oriented tet."""
+    ref = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]], float)
+    edge_of = {}
+    for e, (u, w) in enumerate(_TET_EDGE_PAIRS):
+        edge_of[(u, w)] = edge_of[(w, u)] = e
+    tri = -np.ones((16, 6), np.int64)
+    ntri = np.zeros(16, np.int64)
     for case in range(1, 15):
         up = [c for c in range(4) if (case >> c) & 1]
         dn = [c for c in range(4) if not (case >> c) & 1]
         if len(up) == 1 or len(dn) == 1:
             lone, others = (up[0], dn) if len(up) == 1 else (dn[0], up)
-            table[case] = [[(lone, others[0]), (lone, others[1]), (lone, others[2])]]
+            tris = [[(lone, others[0]), (lone, others[1]), (lone, others[2])]]
         else:
             a, b = up
             c, d = dn
-            # quad a-c, a-d, b-d, b-c (a cycle around the quad)
-            table[case] = [[(a, c), (a, d), (b, d)], [(a, c), (b, d), (b, c)]]
-    return table
+            tris = [[(a, c), (a, d), (b, d)], [(a, c), (b, d), (b, c)]]  # the quad a-c, a-d, b-d, b-c
+        direction = ref[up].mean(axis=0) - ref[dn].mean(axis=0)
+        for u, t in enumerate(tris):
+            m = [ref[list(pair)].mean(axis=0) for pair in t]
+            if np.cross(m[1] - m[0], m[2] - m[0]) @ direction < 0:
+                t = [t[0], t[2], t[1]]
+            tri[case, 3 * u:3 * u + 3] = [edge_of[pair] for pair in t]
+        ntri[case] = len(tris)
+    return (np.arange(4, dtype=np.int64), tri, ntri, _TET_EDGE_PAIRS[:, 0].astype(np.int64),
+            _TET_EDGE_PAIRS[:, 1].astype(np.int64))
 
 
-_TET_CASES = _tet_case_table()
+def _march_cells(points, blocks, values, iso):
+    """Contour blocks of cells ``[(kind, cells (k, npts), parent (k,))]`` (kind ``"hex"`` or ``"tet"``)
+    with one vertex per crossed edge, shared by every cell using that edge whatever its type. Returns
+    (faces (M, 3) int32, p0, p1 (V,) int64, t (V,) float64, parent cell (M,) int64)."""
+    values = np.asarray(values)
+    if values.dtype not in (np.float32, np.float64):
+        values = values.astype(np.float64)
+    values = np.ascontiguousarray(values)
+    iso_v = values.dtype.type(iso)
+    pts = np.ascontiguousarray(points)
+    counted = []
+    total = 0
+    for kind, cells, parent in blocks:
+        if len(cells) == 0:
+            continue
+        tables = _hex_tables() if kind == "hex" else _tet_tables()
+        cells = np.asarray(cells)
+        if cells.dtype not in (np.int32, np.int64):
+            cells = cells.astype(np.int64)
+        case = np.empty(len(cells), np.uint8)
+        n = _cell_cases(cells, values, iso_v, tables[0], tables[2], case)
+        counted.append((kind, cells, parent, tables, case, total))
+        total += n
+    lo = np.empty((total, 3), np.int64)
+    hi = np.empty((total, 3), np.int64)
+    src = np.empty(total, np.int64)
+    for kind, cells, parent, tables, case, start in counted:
+        end = _cell_triangles(cells, pts, case, tables[1], tables[2], tables[3], tables[4], kind == "hex",
+                              lo, hi, src, start)
+        src[start:end] = np.asarray(parent, np.int64)[src[start:end]]
+    faces = np.empty((total, 3), np.int64)
+    p0 = np.empty(3 * total, np.int64)
+    p1 = np.empty(3 * total, np.int64)
+    t = np.empty(3 * total, np.float64)
+    nv = _weld_edges(lo, hi, np.int64(len(values)), values, iso_v, faces, p0, p1, t)
+    return faces.astype(np.int32), p0[:nv].copy(), p1[:nv].copy(), t[:nv].copy(), src
+
+
+def _check_cells(who, cells, npts, n_values):
+    cells = np.asarray(cells)
+    if cells.ndim != 2 or cells.shape[1] != npts or (cells.size and cells.dtype.kind not in "iu"):
+        raise DatasetError(f"{who}: expected {'tets' if npts == 4 else 'hexes'} of shape (M, {npts}) integers, "
+                           f"got {cells.shape} {cells.dtype}")
+    if cells.size and (cells.min() < 0 or cells.max() >= n_values):
+        raise DatasetError(f"{who}: {'tet' if npts == 4 else 'hex'} indices must lie in [0, {n_values}), "
+                           f"got {int(cells.min())}..{int(cells.max())}")
+    return cells if cells.dtype in (np.int32, np.int64) else cells.astype(np.int64)
 
 
 def marching_tetrahedra(points: np.ndarray, tets: np.ndarray, values: np.ndarray, iso: float = 0.0
                         ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Contour linear tetrahedra (the array-level half of :func:`contour_cells`).
+    """Contour linear tetrahedra (the array-level half of :func:`contour_cells` for tets), one numba
+    pass over the tets.
 
     Parameters
     ----------
     points : (N, 3) array
-        Point positions (to orient the triangles).
+        Point positions (a tet of negative volume gets its triangles reversed).
     tets : (T, 4) int array
         Tetrahedra.
     values : (N,) array
@@ -732,49 +929,52 @@ def marching_tetrahedra(points: np.ndarray, tets: np.ndarray, values: np.ndarray
     faces : (M, 3) int32
         Triangles over the contour vertices, normals towards increasing value.
     p0, p1 : (V,) int64
-        Vertex ``q`` lies on the edge from point ``p0[q]`` to ``p1[q]`` ...
+        Vertex ``q`` lies on the edge from point ``p0[q]`` to ``p1[q]`` (``p0 < p1``) ...
     t : (V,) float64
         ... at fraction ``t[q]``.
     tet : (M,) int64
         The tet each triangle was cut from (an index map into ``tets``).
     """
-    tets = np.asarray(tets, np.int64)
-    values = np.asarray(values)
-    if tets.ndim != 2 or tets.shape[1] != 4:
-        raise DatasetError(f"marching_tetrahedra: expected tets of shape (M, 4), got {tets.shape}")
-    if tets.size and (tets.min() < 0 or tets.max() >= len(values)):
-        raise DatasetError(f"marching_tetrahedra: tet indices must lie in [0, {len(values)}), "
-                           f"got {int(tets.min())}..{int(tets.max())}")
-    vt = values[tets] > iso
-    case = (vt[:, 0].astype(np.int64) | (vt[:, 1] << 1) | (vt[:, 2] << 2) | (vt[:, 3] << 3))
-    ea, eb, src = [], [], []
-    for c, tris in _TET_CASES.items():
-        sel = np.flatnonzero(case == c)
-        if len(sel) == 0:
-            continue
-        for tri in tris:
-            ea.append(np.stack([tets[sel, u] for u, _ in tri], axis=1))
-            eb.append(np.stack([tets[sel, w] for _, w in tri], axis=1))
-            src.append(sel)
-    if not ea:
-        return (np.zeros((0, 3), np.int32), np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros(0),
-                np.zeros(0, np.int64))
-    ea = np.concatenate(ea)
-    eb = np.concatenate(eb)
-    src = np.concatenate(src)
-    faces, p0, p1, t = _edge_vertices(ea, eb, values, iso)
-    faces = faces.astype(np.int32)
-    # orientation: normal towards the above side of the tet
-    pts = np.asarray(points, np.float64)
-    pos = pts[p0] + (pts[p1] - pts[p0]) * t[:, None]
-    nrm = np.cross(pos[faces[:, 1]] - pos[faces[:, 0]], pos[faces[:, 2]] - pos[faces[:, 0]])
-    tv = pts[tets[src]]  # (M, 4, 3)
-    w = vt[src].astype(np.float64)
-    up = (tv * w[:, :, None]).sum(1) / np.maximum(w.sum(1), 1)[:, None]
-    dn = (tv * (1 - w)[:, :, None]).sum(1) / np.maximum((1 - w).sum(1), 1)[:, None]
-    flip = np.einsum("ij,ij->i", nrm, up - dn) < 0
-    faces[flip] = faces[flip][:, [0, 2, 1]]
-    return faces, p0, p1, t, src
+    values = np.asarray(values).reshape(-1)
+    tets = _check_cells("marching_tetrahedra", tets, 4, len(values))
+    return _march_cells(np.asarray(points), [("tet", tets, np.arange(len(tets)))], values, iso)
+
+
+def marching_hexahedra(points: np.ndarray, hexes: np.ndarray, values: np.ndarray, iso: float = 0.0
+                       ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Contour VTK-ordered hexahedra with the marching-cubes case table (the array-level half of
+    :func:`contour_cells` for hexahedra), one numba pass over the cells.
+
+    Each hexahedron is contoured as the grid cell it maps to (VTK corner order mapped onto the cube's),
+    so a structured grid's hexes give marching cubes' triangles. Ambiguous faces are resolved by a rule
+    of the face's four values alone (the *below* corners are separated), and vertices are shared by
+    edge (point pair), so the surface is closed across neighbours whatever their numbering.
+
+    Parameters
+    ----------
+    points : (N, 3) array
+        Point positions (a hexahedron with a negative Jacobian at its centre gets its triangles reversed).
+    hexes : (H, 8) int array
+        VTK-ordered corner point ids.
+    values : (N,) array
+        The contoured scalar.
+    iso : float
+        The contour value.
+
+    Returns
+    -------
+    faces : (M, 3) int32
+        Triangles over the contour vertices, normals towards increasing value.
+    p0, p1 : (V,) int64
+        Vertex ``q`` lies on the edge from point ``p0[q]`` to ``p1[q]`` (``p0 < p1``) ...
+    t : (V,) float64
+        ... at fraction ``t[q]``.
+    hex : (M,) int64
+        The hexahedron each triangle was cut from (an index map into ``hexes``).
+    """
+    values = np.asarray(values).reshape(-1)
+    hexes = _check_cells("marching_hexahedra", hexes, 8, len(values))
+    return _march_cells(np.asarray(points), [("hex", hexes, np.arange(len(hexes)))], values, iso)
 
 
 def marching_triangles(tris: np.ndarray, values: np.ndarray, iso: float = 0.0
@@ -831,9 +1031,9 @@ def marching_triangles(tris: np.ndarray, values: np.ndarray, iso: float = 0.0
 
 def contour_cells(ug: UnstructuredGrid, values: np.ndarray, iso: float = 0.0, *, progress=None, cancel=None,
                   extra_point_data: dict | None = None) -> TriangleMesh | UnstructuredGrid:
-    """Contour an UnstructuredGrid: its tetra/hexahedron cells by marching tetrahedra (hexahedra split
-    conformingly, :func:`~splatview.algorithms.core.tets.volume_tets`); when it has no volume cells, its
-    triangle/quad cells by marching triangles.
+    """Contour an UnstructuredGrid: hexahedra by marching hexahedra (:func:`marching_hexahedra`, the
+    marching-cubes table per cell), tetrahedra by marching tetrahedra, with vertices shared across both;
+    when it has no volume cells, its triangle/quad cells by marching triangles.
 
     Parameters
     ----------
@@ -858,23 +1058,19 @@ def contour_cells(ug: UnstructuredGrid, values: np.ndarray, iso: float = 0.0, *,
         raise DatasetError(f"contour: expected {ug.n_points} values, got {len(values)}")
     iso = finite_number("contour: iso value", iso)
     finite_values("contour: the contoured values", values)
-    report(progress, cancel, 0.0, "marching tetrahedra")
-    tets, parent, ext = volume_tets(ug)     # conforming even for independently numbered hexes
+    report(progress, cancel, 0.0, "marching hexahedra / tetrahedra")
+    tet_ids, tets = cell_block(ug, CellType.TETRA)
+    hex_ids, hexes = cell_block(ug, CellType.HEXAHEDRON)
     extra = extra_point_data or {}
-    pts, pdata = ug.points, {**ug.point_data, **extra}
-    if ext is not None:
-        pts = extend_to_centres(pts, *ext)
-        values = extend_to_centres(values, *ext)
-        pdata = {k: extend_to_centres(a, *ext) for k, a in pdata.items()}
-    if len(tets):
-        faces, p0, p1, t, src = marching_tetrahedra(pts, tets, values, iso)
+    if len(tet_ids) or len(hex_ids):
+        pts = ug.points
+        faces, p0, p1, t, cells = _march_cells(pts, [("hex", hexes, hex_ids), ("tet", tets, tet_ids)], values, iso)
         faces, p0, p1, t, ok = _merge_endpoint_vertices(faces, p0, p1, t, len(pts))
         if ok is not None:
-            src = src[ok]
+            cells = cells[ok]
         report(progress, cancel, 0.8, "resampling attributes")
-        cells = parent[src]
         verts = lerp(pts, p0, p1, t)
-        pd = interpolate_attrs(pdata, p0, p1, t)
+        pd = interpolate_attrs({**ug.point_data, **extra}, p0, p1, t)
         cd = {k: a[cells] for k, a in ug.cell_data.items()}
         cd["source_cell"] = cells
         report(progress, cancel, 1.0, "contour done")
