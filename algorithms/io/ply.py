@@ -348,12 +348,12 @@ def _ascii_element(t: TextTable, e: _Element, el_lines: np.ndarray):
                 for p in e.props}
     nt = t.ntok[el_lines]
     l0 = int(el_lines[0])
-    vals = t.values(l0, int(el_lines[-1]) + 1)
-
+    l1 = int(el_lines[-1]) + 1
+    vals = t.values(l0, l1)
 
     def cast(name, at, dtype, rows_lines):
         if dtype.kind != "f":
-            t.check_ints(l0, at, f"element {e.name!r} property {name!r}")
+            t.check_ints(l0, at, f"element {e.name!r} property {name!r}", l1)
         return _ascii_cast(t, e, rows_lines, name, vals[at], dtype)
 
     line_off = np.concatenate([[0], np.cumsum(nt)[:-1]])
@@ -363,6 +363,8 @@ def _ascii_element(t: TextTable, e: _Element, el_lines: np.ndarray):
         if len(bad):
             i = bad[0]
             raise t.error(el_lines[i], f"element {e.name!r} item {i}: expected {len(e.props)} values, found {nt[i]}")
+        k = len(e.props)   # a table of n rows and k columns: each property is a strided view
+        return {p.name: cast(p.name, slice(j, None, k), p.dtype, el_lines) for j, p in enumerate(e.props)}
     cur = line_off.copy()
     cols = {}
     for p in e.props:

@@ -175,15 +175,15 @@ class TextTable:
             return np.zeros(0, bool)
         return (self.flags[int(self.tok_off[l0]):int(self.tok_off[l1])] & INT) != 0
 
-    def check_ints(self, l0: int, idx: np.ndarray, what: str) -> None:
+    def check_ints(self, l0: int, idx, what: str, l1: int | None = None) -> None:
         """Refuse tokens ``idx`` (indices into :meth:`values` of lines from ``l0``) not written as integers
-        (``1e2``, ``3.0``, ``+3``), naming the line."""
-        if len(idx) == 0:
-            return
+        (``1e2``, ``3.0``, ``+3``), naming the line. ``idx`` may be a slice of the tokens of lines ``l0 .. l1-1``."""
         base = int(self.tok_off[l0])
-        ok = (self.flags[base + idx] & INT) != 0
-        if not ok.all():
-            k = base + int(idx[int(np.flatnonzero(~ok)[0])])
+        sub = self.flags[base:] if l1 is None else self.flags[base:int(self.tok_off[l1])]
+        ok = (sub[idx] & INT) != 0
+        if ok.size and not ok.all():
+            pos = np.arange(len(sub))[idx] if isinstance(idx, slice) else idx
+            k = base + int(pos[int(np.flatnonzero(~ok)[0])])
             line, _ = self.token_line(k)
             raise self.error(line, f"{what}: {self.token_text(k)!r} is not an integer")
 

@@ -155,6 +155,8 @@ CORPUS = [
     ("exponent_index_ascii.ply", (_PLY_V + _PLY_F + "end_header\n" + _TRI + "3 0 1 2e0\n").encode(),
      "line 13: element 'face' property 'vertex_indices': '2e0' is not an integer"),
     ("plus_count_ascii.ply", (_PLY_V + _PLY_F + "end_header\n" + _TRI + "+3 0 1 2\n").encode(), "'+3'"),
+    ("exponent_color_ascii.ply", (_PLY_V + "property uchar red\nend_header\n0 0 0 7\n1 0 0 2e0\n0 1 0 9\n").encode(),
+     "line 10: element 'vertex' property 'red': '2e0' is not an integer"),
 ]
 
 
