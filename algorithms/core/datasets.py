@@ -915,6 +915,9 @@ CELL_NPOINTS = {CellType.VERTEX: 1, CellType.LINE: 2, CellType.TRIANGLE: 3, Cell
 CELL_NAMES = {CellType.VERTEX: "vertex", CellType.LINE: "line", CellType.TRIANGLE: "triangle",
               CellType.QUAD: "quad", CellType.TETRA: "tetra", CellType.HEXAHEDRON: "hexahedron"}
 _NAME_TO_TYPE = {v: k for k, v in CELL_NAMES.items()}
+#: points per cell indexed by the uint8 type code (0 for unsupported codes, which are refused first)
+_NPOINTS_BY_CODE = np.zeros(256, np.int64)
+_NPOINTS_BY_CODE[list(CELL_NPOINTS)] = list(CELL_NPOINTS.values())
 
 
 class UnstructuredGrid(Dataset):
@@ -972,7 +975,7 @@ class UnstructuredGrid(Dataset):
                 f"UnstructuredGrid.offsets: expected {m + 1} offsets from 0 to {len(self.connectivity)}, got "
                 f"{len(self.offsets)} ending at {self.offsets[-1] if len(self.offsets) else 'nothing'}")
         counts = np.diff(self.offsets)
-        want = np.vectorize(CELL_NPOINTS.get, otypes=[np.int64])(self.cell_types) if m else np.zeros(0, np.int64)
+        want = _NPOINTS_BY_CODE[self.cell_types]
         if m and np.any(counts != want):
             bad = int(np.flatnonzero(counts != want)[0])
             raise DatasetError(f"UnstructuredGrid: cell {bad} of type {CELL_NAMES[int(self.cell_types[bad])]} has "
