@@ -105,10 +105,10 @@ def big_cases(folder: Path, samples: dict) -> list[tuple[str, str, Path]]:
             f.write(b"\0" * (64 * 1024**2))
     out.append(("nii.gz", "gzip bomb, 4 GiB of zeros after the image", p))
     g = gzip.compress(b"\0" * (1024**3), compresslevel=9)
-    nh = b"NRRD0004\ntype: uint8\ndimension: 3\nsizes: 1024 1024 1024\nencoding: gzip\n\n"
-    (folder / "bomb_gz.nrrd").write_bytes(nh + g)
-    out.append(("nrrd-gzip", "gzip bomb, 1 GiB claimed and inflated", folder / "bomb_gz.nrrd"))
-    nh2 = nh.replace(b"sizes: 1024 1024 1024", b"sizes: 4 4 4")
+    nh = b"NRRD0004\ntype: uint8\ndimension: 3\nsizes: 512 512 512\nencoding: gzip\n\n"
+    (folder / "big_gz.nrrd").write_bytes(nh + gzip.compress(b"\0" * (512**3), compresslevel=9))
+    out.append(("nrrd-gzip", "a valid 128 MiB volume in a 130 KB file", folder / "big_gz.nrrd"))
+    nh2 = nh.replace(b"sizes: 512 512 512", b"sizes: 4 4 4")
     (folder / "bomb_small.nrrd").write_bytes(nh2 + g)
     out.append(("nrrd-gzip", "gzip bomb, 64 bytes claimed, 1 GiB inflated", folder / "bomb_small.nrrd"))
     mha = (b"ObjectType = Image\nNDims = 3\nDimSize = 4 4 4\nElementType = MET_UCHAR\nCompressedData = True\n"
@@ -164,6 +164,8 @@ def main(argv=None) -> int:
     print("| format | cases | ok | DatasetError | other-exception | timeout | over-memory | slowest (s) |")
     print("|---|---:|---:|---:|---:|---:|---:|---:|")
     for lab, c in table.items():
+        if not c:
+            continue
         print(f"| {lab} | {sum(c.values())} | " + " | ".join(str(c[o]) for o in OUTCOMES) + f" | {slow[lab]:.2f} |")
     if failures:
         print(f"\n{len(failures)} failing cases (first 30):")
