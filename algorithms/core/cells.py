@@ -9,8 +9,7 @@ from __future__ import annotations
 from typing import Mapping
 
 import numpy as np
-from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import connected_components as _scipy_components
+from numba import njit
 
 from .datasets import CELL_NPOINTS, CellType, DatasetError
 
@@ -18,7 +17,7 @@ __all__ = [
     "CUBE_CORNERS", "CUBE_EDGES", "HEX_CORNERS", "HEX_FACES", "HEX_EDGES", "TET_FACES", "TET_EDGES",
     "CELL_EDGES", "CELL_FACES", "CELL_DIM",
     "paired_rows", "unshared_rows", "boundary_faces", "compact", "grid_cell_offsets", "grid_cells",
-    "grid_triangles", "face_edges", "unique_edges", "cell_entity_keys", "cell_components",
+    "grid_triangles", "select_grid_cells", "face_edges", "unique_edges", "cell_entity_keys", "cell_components",
 ]
 
 #: (8, 3) cube corner ``c`` at offset (c & 1, c >> 1 & 1, c >> 2 & 1)
@@ -260,24 +259,131 @@ def grid_triangles(dims) -> tuple[np.ndarray, np.ndarray]:
     return faces[order], tri_cell[order]
 
 
+@njit(cache=True, nogil=True)
+def _grid_select(mask, nx, ny, nz, cx, cy, cz, offs):
+    """Cells of a structured grid where ``mask`` (flat cell ids, x fastest) is set: their ids, the used
+    points (ascending) and the corners renumbered over them, by index arithmetic in one pass."""
+    nc = offs.shape[0]
+    d = np.empty(nc, np.int64)
+    for q in range(nc):
+        d[q] = offs[q, 0] + nx * (offs[q, 1] + ny * offs[q, 2])
+    npts = nx * ny * nz
+    mark = np.zeros(npts, np.uint8)
+    k_sel = 0
+    for c in range(mask.shape[0]):
+        if mask[c]:
+            k_sel += 1
+    ids = np.empty(k_sel, np.int64)
+    t = 0
+    c = 0
+    for k in range(cz):
+        for j in range(cy):
+            base = nx * (j + ny * k)
+            for i in range(cx):
+                if mask[c]:
+                    ids[t] = c
+                    t += 1
+                    p = base + i
+                    for q in range(nc):
+                        mark[p + d[q]] = 1
+                c += 1
+    new = np.empty(npts, np.int32)
+    u = 0
+    for p in range(npts):
+        if mark[p]:
+            new[p] = u
+            u += 1
+        else:
+            new[p] = -1
+    used = np.empty(u, np.int64)
+    u = 0
+    for p in range(npts):
+        if mark[p]:
+            used[u] = p
+            u += 1
+    conn = np.empty((k_sel, nc), np.int32)
+    for t in range(k_sel):
+        c = ids[t]
+        i = c % cx
+        r = c // cx
+        j = r % cy
+        k = r // cy
+        p = i + nx * (j + ny * k)
+        for q in range(nc):
+            conn[t, q] = new[p + d[q]]
+    return ids, used, conn
+
+
+def select_grid_cells(dims, cell_mask: np.ndarray) -> tuple[str, np.ndarray, np.ndarray, np.ndarray]:
+    """The cells of a structured grid that ``cell_mask`` keeps, as explicit cells over the points they use:
+    what :func:`grid_cells` followed by :func:`compact` gives, by index arithmetic in one pass (no sort,
+    no per-cell Python work).
+
+    Parameters
+    ----------
+    dims : (3,) ints
+        Grid points per axis (nx, ny, nz).
+    cell_mask : (C,) bool
+        Per flat cell id (x fastest), whether to keep the cell; ``C = prod(max(d - 1, 1))``.
+
+    Returns
+    -------
+    kind : str
+        ``"hexahedron"``, ``"quad"`` or ``"line"``.
+    ids : (K,) int64
+        The kept flat cell ids, ascending.
+    used : (U,) int64
+        The flat point ids (x fastest) the kept cells use, ascending: output point ``u`` is grid point
+        ``used[u]``.
+    connectivity : (K, 8 | 4 | 2) int32
+        The kept cells' corners (VTK order) over the output points.
+    """
+    dims = tuple(int(d) for d in dims)
+    kind, offs = grid_cell_offsets(dims)
+    cdims = tuple(max(d - 1, 1) for d in dims)
+    m = np.asarray(cell_mask)
+    if m.shape != (int(np.prod(cdims)),):
+        raise DatasetError(f"select_grid_cells: cell_mask must have shape ({int(np.prod(cdims))},) for dims {dims}, "
+                           f"got {m.shape}")
+    if int(np.prod(dims)) >= 2**31:           # pragma: no cover - beyond the supported grid size
+        raise DatasetError(f"select_grid_cells: dims {dims} exceed the supported grid size")
+    ids, used, conn = _grid_select(m.view(np.uint8) if m.dtype == np.bool_ else m.astype(np.uint8), *dims,
+                                   *cdims, offs.astype(np.int64))
+    return kind, ids, used, conn
+
+
 def compact(connectivity: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Renumber the points that cells use to ``0 .. U-1`` (drop the unused ones).
+
+    A mark-and-count pass over the ids (O(K + max id), no sort) when the ids are dense enough, else
+    ``np.unique``; both give the same answer.
 
     Parameters
     ----------
     connectivity : int array, any shape
-        Point ids of cells.
+        Point ids of cells (non-negative).
 
     Returns
     -------
-    used : (U,) int
+    used : (U,) int64
         The used point ids, ascending: new point ``u`` is old point ``used[u]`` (an index map).
     connectivity : int array, the input's shape
-        The same cells over the new point ids.
+        The same cells over the new point ids (int32 when U fits, else int64).
     """
     c = np.asarray(connectivity)
-    used, inv = np.unique(c.reshape(-1), return_inverse=True)
-    return used, inv.reshape(c.shape)
+    flat = c.reshape(-1)
+    if flat.size == 0:
+        return np.zeros(0, np.int64), np.zeros(c.shape, np.int32)
+    hi = int(flat.max())
+    if int(flat.min()) < 0 or hi >= 4 * flat.size + 1024:
+        used, inv = np.unique(flat, return_inverse=True)
+        return used.astype(np.int64), inv.reshape(c.shape)
+    mark = np.zeros(hi + 1, bool)
+    mark[flat] = True
+    used = np.flatnonzero(mark)
+    new = np.full(hi + 1, -1, np.int32 if len(used) < 2**31 else np.int64)
+    new[used] = np.arange(len(used), dtype=new.dtype)
+    return used, new[c]
 
 
 def face_edges(faces: np.ndarray) -> np.ndarray:
@@ -352,8 +458,151 @@ def cell_entity_keys(blocks, connectivity: str) -> tuple[np.ndarray, np.ndarray]
     return np.concatenate(cells_out), np.concatenate(keys_out)
 
 
+@njit(cache=True, nogil=True)
+def _find(parent, x):
+    while parent[x] != x:
+        parent[x] = parent[parent[x]]          # path halving
+        x = parent[x]
+    return x
+
+
+@njit(cache=True, nogil=True)
+def _union(parent, a, b):
+    ra = _find(parent, a)
+    rb = _find(parent, b)
+    if ra < rb:                                # the root is the component's lowest cell id
+        parent[rb] = ra
+    elif rb < ra:
+        parent[ra] = rb
+
+
+@njit(cache=True, nogil=True)
+def _labels(parent):
+    """Labels 0.. in order of each component's lowest cell id (its root)."""
+    m = parent.shape[0]
+    lab = np.empty(m, np.int64)
+    n = 0
+    for c in range(m):
+        r = _find(parent, c)
+        if r == c:
+            lab[c] = n
+            n += 1
+        else:
+            lab[c] = lab[r]
+    return lab
+
+
+@njit(cache=True, nogil=True)
+def _components_by_vertex(cells, n_points):
+    """Union-find over the cells (rows of ``cells``, corners padded with -1): the first cell seen at a
+    point owns it, every later cell at that point joins the owner's component."""
+    m = cells.shape[0]
+    parent = np.arange(m)
+    owner = np.full(n_points, -1, np.int64)
+    for c in range(m):
+        for q in range(cells.shape[1]):
+            p = cells[c, q]
+            if p < 0:
+                break
+            o = owner[p]
+            if o < 0:
+                owner[p] = c
+            else:
+                _union(parent, o, c)
+    return _labels(parent)
+
+
+@njit(cache=True, nogil=True)
+def _entity_key(cells, c, ent, n, key):
+    """Sorted point ids of local entity ``ent[:n]`` of cell ``c`` into ``key[:n]``."""
+    for t in range(n):
+        v = cells[c, ent[t]]
+        u = t
+        while u > 0 and key[u - 1] > v:        # insertion sort, n <= 4
+            key[u] = key[u - 1]
+            u -= 1
+        key[u] = v
+
+
+@njit(cache=True, nogil=True)
+def _components_by_entity(cells, tcode, ents, ent_len, n_ent, n_points):
+    """Union-find over the cells joined through shared entities (edges or faces): a vertex -> cell
+    incidence (CSR) is built once; for each entity of a cell, the cells at its lowest vertex are the
+    candidates, and a candidate joins when it has the same entity."""
+    m = cells.shape[0]
+    w = cells.shape[1]
+    start = np.zeros(n_points + 1, np.int64)
+    for c in range(m):
+        for q in range(w):
+            p = cells[c, q]
+            if p < 0:
+                break
+            start[p + 1] += 1
+    for p in range(n_points):
+        start[p + 1] += start[p]
+    fill = start[:-1].copy()
+    inc = np.empty(start[n_points], np.int64)
+    for c in range(m):                         # each point's list ascends
+        for q in range(w):
+            p = cells[c, q]
+            if p < 0:
+                break
+            inc[fill[p]] = c
+            fill[p] += 1
+    parent = np.arange(m)
+    key = np.empty(4, np.int64)
+    key2 = np.empty(4, np.int64)
+    for c in range(m):
+        tc = tcode[c]
+        if tc < 0:
+            continue
+        for e in range(n_ent[tc]):
+            n = ent_len[tc, e]
+            _entity_key(cells, c, ents[tc, e], n, key)
+            v = key[0]
+            last = -1
+            for s in range(start[v], start[v + 1]):
+                c2 = inc[s]
+                if c2 <= c or c2 == last:      # pairs are seen from their lower cell
+                    continue
+                last = c2
+                if _find(parent, c2) == _find(parent, c):
+                    continue
+                t2 = tcode[c2]
+                hit = False
+                for e2 in range(n_ent[t2]):
+                    if ent_len[t2, e2] != n:
+                        continue
+                    _entity_key(cells, c2, ents[t2, e2], n, key2)
+                    same = True
+                    for t in range(n):
+                        if key2[t] != key[t]:
+                            same = False
+                            break
+                    if same:
+                        hit = True
+                        break
+                if hit:
+                    _union(parent, c, c2)
+    return _labels(parent)
+
+
+def _entities(ct: int, connectivity: str) -> list[tuple[int, ...]]:
+    d = CELL_DIM[ct]
+    if connectivity == "vertex" or d <= 1:
+        return [(q,) for q in range(CELL_NPOINTS[ct])]
+    if connectivity == "edge" or d == 2:
+        return [tuple(int(v) for v in e) for e in CELL_EDGES[ct]]
+    return [tuple(int(v) for v in f) for f in CELL_FACES[ct]]
+
+
 def cell_components(n_cells: int, blocks, connectivity: str) -> np.ndarray:
     """Connected components of cells that share a vertex, an edge or a face.
+
+    Union-find over the cells in numba, no per-cell Python work: with ``'vertex'`` the first cell seen
+    at a point owns it and every later cell there joins the owner; with ``'edge'`` / ``'face'`` a vertex
+    -> cell incidence is built once and a cell joins the cells at the lowest vertex of each of its
+    entities that have the same entity. Cells in no block are components of their own.
 
     Parameters
     ----------
@@ -369,15 +618,39 @@ def cell_components(n_cells: int, blocks, connectivity: str) -> np.ndarray:
         Component label per cell, ``0 .. n_components - 1`` in order of first appearance of the
         component's lowest cell id.
     """
+    if connectivity not in ("vertex", "edge", "face"):
+        raise DatasetError(f"cell_components: connectivity must be vertex, edge or face, got {connectivity!r}")
     m = int(n_cells)
-    cid, keys = cell_entity_keys(blocks, connectivity)
-    if len(keys):
-        _, kid = np.unique(keys, axis=0, return_inverse=True)
-        kid = kid.reshape(-1)
-        nk = int(kid.max()) + 1
+    blocks = [(int(ct), np.asarray(ids, np.int64), np.asarray(conn)) for ct, ids, conn in blocks]
+    blocks = [b for b in blocks if len(b[1])]
+    if m == 0:
+        return np.zeros(0, np.int64)
+    types = sorted({ct for ct, _, _ in blocks})
+    tindex = {ct: t for t, ct in enumerate(types)}
+    if len(blocks) == 1 and len(blocks[0][1]) == m and np.array_equal(blocks[0][1], np.arange(m)):
+        cells = blocks[0][2]                   # one block in cell order: its connectivity as it is
+        tcode = np.zeros(m, np.int64)
     else:
-        kid, nk = np.zeros(0, np.int64), 0
-    g = coo_matrix((np.ones(len(cid), np.int8), (cid, m + kid)), shape=(m + nk, m + nk)).tocsr()
-    _, lab = _scipy_components(g, directed=False)
-    _, lab = np.unique(lab[:m], return_inverse=True)
-    return lab.reshape(-1).astype(np.int64)
+        width = max((CELL_NPOINTS[ct] for ct in types), default=1)
+        cells = np.full((m, width), -1, np.int64)
+        tcode = np.full(m, -1, np.int64)
+        for ct, ids, conn in blocks:
+            cells[ids, :conn.shape[1]] = conn
+            tcode[ids] = tindex[ct]
+    n_points = int(cells.max()) + 1 if cells.size else 0
+    if cells.size and int(cells.min()) < -1:
+        raise DatasetError("cell_components: negative point ids in the connectivity")
+    if n_points == 0:
+        return np.arange(m, dtype=np.int64)
+    if connectivity == "vertex":
+        return _components_by_vertex(cells, n_points)
+    tables = [_entities(ct, connectivity) for ct in types]
+    n_max = max(len(tb) for tb in tables)
+    ents = np.zeros((len(types), n_max, 4), np.int64)
+    ent_len = np.zeros((len(types), n_max), np.int64)
+    n_ent = np.array([len(tb) for tb in tables], np.int64)
+    for t, tb in enumerate(tables):
+        for e, ent in enumerate(tb):
+            ents[t, e, :len(ent)] = ent
+            ent_len[t, e] = len(ent)
+    return _components_by_entity(cells, tcode, ents, ent_len, n_ent, n_points)

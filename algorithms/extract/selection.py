@@ -20,10 +20,11 @@ its other vertices. Thresholds themselves must be numbers and not NaN (±inf is 
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 from scipy import ndimage
 
-from ..core.attributes import cell_centers, composed_index, flat_cell_data, flat_point_data, time_step, with_attributes
-from ..core.cells import cell_components, compact, grid_cell_offsets, grid_cells
+from ..core.attributes import cell_centers, composed_index, flat_point_data, time_step, with_attributes
+from ..core.cells import cell_components, compact, grid_cells, select_grid_cells
 from ..core.datasets import (
     CellType,
     Dataset,
@@ -268,14 +269,17 @@ def grid_cell_connectivity(grid: Grid, cell_ids: np.ndarray | None = None) -> tu
     return grid_cells(grid.dims, cell_ids)
 
 
-def _corner_views(grid: Grid, a: np.ndarray, offs):
-    """Per cell, the values of its corners: a list of arrays of shape cell_dims."""
-    views = []
-    for o in offs:
-        sl = tuple(slice(o[ax], o[ax] + grid.cell_dims[ax]) if grid.dims[ax] > 1 else slice(0, 1)
-                   for ax in range(3))
-        views.append(a[sl])
-    return views
+def _corner_reduce(a: np.ndarray, op) -> np.ndarray:
+    """Per cell, ``op`` over its corners' values of a point array (nx, ny, nz): separable, one pass per
+    axis of more than one point (``a[:-1] op a[1:]``), so 3 vectorized passes instead of 7 over the
+    cells. Returns the flat cell array, x fastest."""
+    for ax in range(3):
+        if a.shape[ax] > 1:
+            lo = [slice(None)] * 3
+            hi = [slice(None)] * 3
+            lo[ax], hi[ax] = slice(None, -1), slice(1, None)
+            a = op(a[tuple(lo)], a[tuple(hi)])
+    return a.reshape(-1, order="F")
 
 
 def _check_criterion(criterion):
@@ -286,22 +290,10 @@ def _check_criterion(criterion):
 def _cell_mask_grid(grid, kind, a, lo, hi, criterion):
     if kind == "cell":
         return _in_range(grid.flat(a), lo, hi)
-    _, offs = grid_cell_offsets(grid.dims)
     if criterion == "center":
-        mean = None
-        for v in _corner_views(grid, a, offs):
-            v = v.astype(np.float64)
-            mean = v if mean is None else mean + v
-        return _in_range(mean / len(offs), lo, hi).reshape(-1, order="F")
-    inr = _in_range(a, lo, hi)
-    views = _corner_views(grid, inr, offs)
-    m = views[0].copy()
-    for v in views[1:]:
-        if criterion == "any":
-            m |= v
-        else:
-            m &= v
-    return m.reshape(-1, order="F")
+        n = 2 ** sum(d > 1 for d in grid.dims)
+        return _in_range(_corner_reduce(a.astype(np.float64), np.add) / n, lo, hi)
+    return _corner_reduce(_in_range(a, lo, hi), np.logical_and if criterion == "all" else np.logical_or)
 
 
 def cell_mask(point_values: np.ndarray, connectivity: np.ndarray, lo: float | None = None, hi: float | None = None,
@@ -369,33 +361,82 @@ def subset_cells(ds: TriangleMesh | UnstructuredGrid, cell_ids: np.ndarray,
                             point_data={k: v[used] for k, v in ds.point_data.items()},
                             cell_data={**{k: v[ids] for k, v in ds.cell_data.items()}, **extra})
     if isinstance(ds, UnstructuredGrid):
-        starts = ds.offsets[ids]
-        cnt = ds.offsets[ids + 1] - starts
-        new_off = np.concatenate([[0], np.cumsum(cnt)])
-        gather = np.repeat(starts - new_off[:-1], cnt) + np.arange(int(new_off[-1]))
-        conn = ds.connectivity[gather]
+        ct = ds.cell_types
+        if len(ct) and ct[0] == ct.min() == ct.max():         # one cell type: rows of a (M, npts) view
+            npts = len(ds.connectivity) // len(ct)
+            conn = ds.connectivity.reshape(-1, npts)[ids].reshape(-1)
+            new_off = np.arange(0, npts * len(ids) + 1, npts, dtype=np.int64)
+        else:                                                   # one gather of the cells' point runs
+            starts = ds.offsets[ids]
+            cnt = ds.offsets[ids + 1] - starts
+            new_off = np.concatenate([[0], np.cumsum(cnt)])
+            conn = ds.connectivity[np.repeat(starts - new_off[:-1], cnt) + np.arange(int(new_off[-1]))]
         used, conn = compact(conn)
-        return UnstructuredGrid(ds.points[used], ds.cell_types[ids], conn.astype(np.int32), new_off,
+        return UnstructuredGrid(ds.points[used], ct[ids], conn.astype(np.int32, copy=False), new_off,
                                 {k: v[used] for k, v in ds.point_data.items()},
                                 {**{k: v[ids] for k, v in ds.cell_data.items()}, **extra})
     raise DatasetError(f"cannot take cells of a {type(ds).__name__}")
 
 
-def _grid_cells_out(grid, ids, time_index, extra_cell_data=None) -> UnstructuredGrid:
-    kind, conn = grid_cell_connectivity(grid, ids)
-    used, conn = compact(conn)
-    pts = grid.points[used]
-    pd = {k: v[used] for k, v in flat_point_data(grid, time_index).items()}
-    cd = {k: v[ids] for k, v in flat_cell_data(grid, time_index).items()}
-    cd["source_cell"] = np.asarray(ids, np.int64)
-    cd.update(extra_cell_data or {})
-    return UnstructuredGrid.from_cells(pts, {kind: conn}, point_data=pd, cell_data=cd)
+@njit(cache=True, nogil=True)
+def _axis_points(used, x, y, z):
+    nx, ny = x.shape[0], y.shape[0]
+    out = np.empty((used.shape[0], 3), np.float32)
+    for u in range(used.shape[0]):
+        p = used[u]
+        out[u, 0] = x[p % nx]
+        r = p // nx
+        out[u, 1] = y[r % ny]
+        out[u, 2] = z[r // ny]
+    return out
+
+
+def _grid_points(grid: Grid, used: np.ndarray) -> np.ndarray:
+    """Positions (U, 3) float32 of the flat grid points ``used`` (x fastest), without making all points."""
+    if isinstance(grid, (ImageData, RectilinearGrid)):
+        return _axis_points(used, *(np.ascontiguousarray(grid.axis_coords(ax), np.float64) for ax in range(3)))
+    nx, ny, _ = grid.dims
+    return grid.grid_points[used % nx, (used // nx) % ny, used // (nx * ny)].astype(np.float32)
+
+
+def _gather(a: np.ndarray, idx: np.ndarray) -> np.ndarray:
+    """``a`` (nx, ny, nz[, C]) flattened x fastest, at ``idx``: no flattening copy of a C-ordered or strided
+    array."""
+    if a.flags.f_contiguous:
+        return a.reshape((-1,) + a.shape[3:], order="F")[idx]
+    nx, ny, _ = a.shape[:3]
+    return a[idx % nx, (idx // nx) % ny, idx // (nx * ny)]
+
+
+def _grid_cells_out(grid, mask, time_index) -> UnstructuredGrid:
+    """The cells of ``grid`` that ``mask`` (flat, x fastest) keeps as an UnstructuredGrid: connectivity by
+    index arithmetic (:func:`~splatview.algorithms.core.cells.select_grid_cells`), points and attributes by
+    one gather each."""
+    kind, ids, used, conn = select_grid_cells(grid.dims, mask)
+    pts = _grid_points(grid, used)
+    pd = {k: _gather(time_step(grid, v, time_index), used) for k, v in grid.point_data.items()}
+    cd = {k: _gather(time_step(grid, v, time_index), ids) for k, v in grid.cell_data.items()}
+    cd["source_cell"] = ids
+    npts = conn.shape[1]
+    ctype = {"hexahedron": CellType.HEXAHEDRON, "quad": CellType.QUAD, "line": CellType.LINE}[kind]
+    return UnstructuredGrid(pts, np.full(len(ids), ctype, np.uint8), conn.reshape(-1),
+                            np.arange(0, npts * len(ids) + 1, npts, dtype=np.int64), pd, cd)
+
+
+def _type_blocks(ds) -> list[tuple[int, np.ndarray, np.ndarray]]:
+    """(cell type, ids, connectivity) of the cells of a TriangleMesh or UnstructuredGrid; a grid of one cell
+    type is one block whose connectivity is a view of the grid's (no gather)."""
+    if isinstance(ds, TriangleMesh):
+        return [(CellType.TRIANGLE, np.arange(ds.n_faces), ds.faces)]
+    ct = ds.cell_types
+    if len(ct) and ct[0] == ct.min() == ct.max():
+        t = int(ct[0])
+        return [(t, np.arange(len(ct)), ds.connectivity.reshape(len(ct), -1))]
+    return [(int(ds.cell_types[ids[0]]), ids, conn) for _, ids, conn in ds.cell_blocks()]
 
 
 def _blocks(ds):
-    if isinstance(ds, TriangleMesh):
-        return [(np.arange(ds.n_faces), ds.faces)]
-    return [(ids, conn) for _, ids, conn in ds.cell_blocks()]
+    return [(ids, conn) for _, ids, conn in _type_blocks(ds)]
 
 
 def select_cells(dataset: Dataset, scalar: str | None = None, lo: float | None = None, hi: float | None = None,
@@ -446,7 +487,7 @@ def select_cells(dataset: Dataset, scalar: str | None = None, lo: float | None =
     if isinstance(dataset, Grid):
         m = _cell_mask_grid(dataset, kind, a, lo, hi, criterion)
         report(progress, cancel, 0.5, "copying cells")
-        out = _grid_cells_out(dataset, np.flatnonzero(m), time_index)
+        out = _grid_cells_out(dataset, m, time_index)
     else:
         m = _cell_mask_blocks(dataset, kind, a, lo, hi, criterion, _blocks(dataset))
         report(progress, cancel, 0.5, "copying cells")
@@ -456,13 +497,6 @@ def select_cells(dataset: Dataset, scalar: str | None = None, lo: float | None =
 
 
 # ----------------------------------------------------------------------------- connected components
-
-def _cell_blocks(ds):
-    """(cell type, ids, connectivity) of the cells of a TriangleMesh or UnstructuredGrid."""
-    if isinstance(ds, TriangleMesh):
-        return [(CellType.TRIANGLE, np.arange(ds.n_faces), ds.faces)]
-    return [(int(ds.cell_types[ids[0]]), ids, conn) for _, ids, conn in ds.cell_blocks()]
-
 
 def _relabel_by_size(labels: np.ndarray, n: int):
     sizes = np.bincount(labels, minlength=n)
@@ -535,7 +569,7 @@ def connected_components(dataset: Dataset, connectivity="vertex", mode: str = "a
         raise DatasetError(f"connected_components: connectivity must be vertex, edge or face, got {connectivity!r}")
     m = dataset.n_cells
     report(progress, cancel, 0.5, "connected components")
-    lab = cell_components(m, _cell_blocks(dataset), connectivity)
+    lab = cell_components(m, _type_blocks(dataset), connectivity)
     ncomp = int(lab.max()) + 1 if m else 0
     labels, sizes = _relabel_by_size(lab, ncomp) if m else (np.zeros(0, np.int32), np.zeros(0, np.int64))
     if mode == "all":
