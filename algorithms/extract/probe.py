@@ -5,16 +5,17 @@ centers) and returns the target with the new attributes plus ``valid`` (uint8: 1
 location lies inside the source, 0 outside). Outside values are NaN, never silently zero.
 
 Interpolation: trilinear on ImageData / RectilinearGrid; on StructuredGrid and UnstructuredGrid
-volume cells, barycentric (linear) in tetrahedra (hexahedra split into 6 tets), found with a
-uniform bin grid over the tets' bounding boxes. Source cell attributes are sampled as the value of
-the containing cell (piecewise constant).
+volume cells, trilinear in hexahedra (their own parametric coordinates, found by Newton's method) and
+barycentric in tetrahedra, the containing cell found by the source's cell locator
+(:func:`~splatview.algorithms.core.locator.cell_locator`: uniform bins over the cells' bounding
+boxes, built once per source and cached on it, so a probe costs per query point, not per source
+cell). Source cell attributes are sampled as the value of the containing cell (piecewise constant).
 """
 from __future__ import annotations
 
 import numpy as np
 
 from ..core.attributes import cell_centers, time_step, with_attributes
-from ..core.cells import grid_cells
 from ..core.datasets import (
     Dataset,
     DatasetError,
@@ -25,14 +26,9 @@ from ..core.datasets import (
     StructuredGrid,
     UnstructuredGrid,
 )
+from ..core.locator import CellLocator, cell_locator
 from ..core.progress import report
-from ..core.tets import extend_to_centres, hex_tets, volume_tets
 from ..core.validate import time_index as check_time_index
-
-try:
-    from numba import njit
-except ImportError:  # pragma: no cover
-    njit = None
 
 __all__ = ["probe", "cell_centers", "with_attributes", "locate_in_tets", "locate_on_axes"]
 
@@ -144,87 +140,13 @@ def _probe_rect(src, q: np.ndarray, time_index):
     return out, valid
 
 
-# ----------------------------------------------------------------------------- tetrahedral sources
-
-if njit is not None:
-
-    @njit(cache=True, nogil=True)
-    def _bin_tets(bmin, bmax, lo, inv, nb):
-        T = bmin.shape[0]
-        counts = np.zeros(nb[0] * nb[1] * nb[2] + 1, np.int64)
-        rng = np.empty((T, 6), np.int64)
-        for t in range(T):
-            for a in range(3):
-                i0 = int(np.floor((bmin[t, a] - lo[a]) * inv[a]))
-                i1 = int(np.floor((bmax[t, a] - lo[a]) * inv[a]))
-                rng[t, a] = min(max(i0, 0), nb[a] - 1)
-                rng[t, 3 + a] = min(max(i1, 0), nb[a] - 1)
-            for k in range(rng[t, 2], rng[t, 5] + 1):
-                for j in range(rng[t, 1], rng[t, 4] + 1):
-                    for i in range(rng[t, 0], rng[t, 3] + 1):
-                        counts[1 + i + nb[0] * (j + nb[1] * k)] += 1
-        for b in range(1, len(counts)):
-            counts[b] += counts[b - 1]
-        fill = counts[:-1].copy()
-        items = np.empty(counts[-1], np.int64)
-        for t in range(T):
-            for k in range(rng[t, 2], rng[t, 5] + 1):
-                for j in range(rng[t, 1], rng[t, 4] + 1):
-                    for i in range(rng[t, 0], rng[t, 3] + 1):
-                        b = i + nb[0] * (j + nb[1] * k)
-                        items[fill[b]] = t
-                        fill[b] += 1
-        return counts, items
-
-    @njit(cache=True, nogil=True)
-    def _query_tets(q, v0, minv, cmap, counts, items, lo, inv, nb, eps, tet_out, w_out):
-        bi = np.empty(3, np.int64)
-        for p in range(q.shape[0]):
-            tet_out[p] = -1
-            ok = True
-            for a in range(3):
-                c = int(np.floor((q[p, a] - lo[a]) * inv[a]))
-                if c < 0 or c >= nb[a]:
-                    # allow points on the far boundary
-                    if c == nb[a] and (q[p, a] - lo[a]) * inv[a] <= nb[a] + 1e-9:
-                        c = nb[a] - 1
-                    elif c == -1 and (q[p, a] - lo[a]) * inv[a] >= -1e-9:
-                        c = 0
-                    else:
-                        ok = False
-                bi[a] = c
-            if not ok:
-                continue
-            b = bi[0] + nb[0] * (bi[1] + nb[1] * bi[2])
-            best = -1.0e300
-            for s in range(counts[b], counts[b + 1]):
-                t = items[s]
-                c = cmap[t]                # compact index: inverses exist only for candidate tets
-                dx = q[p, 0] - v0[c, 0]
-                dy = q[p, 1] - v0[c, 1]
-                dz = q[p, 2] - v0[c, 2]
-                l1 = minv[c, 0, 0] * dx + minv[c, 0, 1] * dy + minv[c, 0, 2] * dz
-                l2 = minv[c, 1, 0] * dx + minv[c, 1, 1] * dy + minv[c, 1, 2] * dz
-                l3 = minv[c, 2, 0] * dx + minv[c, 2, 1] * dy + minv[c, 2, 2] * dz
-                l0 = 1.0 - l1 - l2 - l3
-                m = min(min(l0, l1), min(l2, l3))
-                if m > best:  # keep the tet the point is "most inside"
-                    best = m
-                    tet_out[p] = t
-                    w_out[p, 0] = l0
-                    w_out[p, 1] = l1
-                    w_out[p, 2] = l2
-                    w_out[p, 3] = l3
-                    if m >= 0.0:
-                        break
-            if best < -eps:
-                tet_out[p] = -1
+# ----------------------------------------------------------------------------- cell sources
 
 
 def locate_in_tets(points: np.ndarray, tets: np.ndarray, q: np.ndarray, eps: float = 1e-7
                    ) -> tuple[np.ndarray, np.ndarray]:
-    """Locate query points in tetrahedra (the array-level half of probing StructuredGrid and
-    UnstructuredGrid sources), with a uniform bin grid over the tets' bounding boxes.
+    """Locate query points in tetrahedra (array level), with a
+    :class:`~splatview.algorithms.core.locator.CellLocator` built over them.
 
     Parameters
     ----------
@@ -244,96 +166,32 @@ def locate_in_tets(points: np.ndarray, tets: np.ndarray, q: np.ndarray, eps: flo
     weights : (n, 4) float64
         Its barycentric weights (interpolate a point array ``a`` as ``(a[tets[tet]] * weights).sum(1)``).
     """
-    pts = np.asarray(points, np.float64)
     tets = np.asarray(tets, np.int64)
-    q = np.ascontiguousarray(q, np.float64)
-    tet_out = np.full(len(q), -1, np.int64)
-    w_out = np.zeros((len(q), 4))
+    q = np.asarray(q, np.float64).reshape(-1, 3)
     if len(tets) == 0 or len(q) == 0:
-        return tet_out, w_out
-    T = len(tets)
-    bmin = np.empty((T, 3))
-    bmax = np.empty((T, 3))
-    for s in range(0, T, 1 << 20):                 # boxes in chunks: no (T, 4, 3) array of corners
-        tv = pts[tets[s:s + (1 << 20)]]
-        bmin[s:s + len(tv)] = tv.min(axis=1)
-        bmax[s:s + len(tv)] = tv.max(axis=1)
-    lo = bmin.min(axis=0)
-    hi = bmax.max(axis=0)
-    ext = np.maximum(hi - lo, 1e-12)
-    nper = max(1, int(round(len(tets) ** (1 / 3) / 1.5)))
-    nb = np.maximum(1, np.minimum(256, np.round(nper * ext / ext.max()))).astype(np.int64)
-    # bin entries = sum over tets of the bins their boxes touch; long slivers can touch thousands, so
-    # coarsen the bin grid until the index stays within a memory budget (int64 entries)
-    budget = 16 * len(tets) + 4_000_000
-    while True:
-        inv = nb / ext
-        i0 = np.clip(np.floor((bmin - lo) * inv), 0, nb - 1)
-        i1 = np.clip(np.floor((bmax - lo) * inv), 0, nb - 1)
-        entries = float(np.prod(i1 - i0 + 1, axis=1).sum())
-        if entries <= budget or nb.max() == 1:
-            break
-        nb = np.maximum(1, nb // 2)
-    counts, items = _bin_tets(bmin, bmax, lo, inv, nb)
-    del bmin, bmax
-    # candidate tets: those listed in the bins the queries fall in (all of them when the queries cover
-    # the source); barycentric inverses only for these
-    qb = np.clip(np.floor((q - lo) * inv), 0, nb - 1).astype(np.int64)
-    bins = np.unique(qb[:, 0] + nb[0] * (qb[:, 1] + nb[1] * qb[:, 2]))
-    starts, ends = counts[bins], counts[bins + 1]
-    lens = ends - starts
-    gather = np.repeat(starts - np.concatenate([[0], np.cumsum(lens)[:-1]]), lens) + np.arange(int(lens.sum()))
-    cand = np.unique(items[gather])
-    cmap = np.full(T, -1, np.int64)
-    cmap[cand] = np.arange(len(cand))
-    tv = pts[tets[cand]]
-    v0 = np.ascontiguousarray(tv[:, 0])
-    M = np.stack([tv[:, 1] - v0, tv[:, 2] - v0, tv[:, 3] - v0], axis=2)  # columns
-    del tv
-    det = np.linalg.det(M)
-    # degenerate (flat) tets, relative to the tet's own size: an absolute threshold would drop every tet
-    # of a grid in nanometre units
-    edge = np.abs(M).max(axis=(1, 2))
-    good = (np.abs(det) > 1e-12 * edge ** 3) & (edge > 0)
-    minv = np.full_like(M, np.nan)
-    minv[good] = np.linalg.inv(M[good])
-    minv = np.ascontiguousarray(minv)
-    _query_tets(q, v0, minv, cmap, counts, items, lo, inv, nb, eps, tet_out, w_out)
-    return tet_out, w_out
+        return np.full(len(q), -1, np.int64), np.zeros((len(q), 4))
+    cells = np.concatenate([tets, np.repeat(tets[:, :1], 4, axis=1)], axis=1)
+    loc = CellLocator(np.asarray(points, np.float64), cells, np.full(len(tets), 4, np.uint8))
+    tet, w = loc.locate(q, eps)
+    return tet, w[:, :4].copy()
 
 
-def _source_tets(src):
-    """(points, tets, parent cell) of a StructuredGrid or UnstructuredGrid source."""
-    if isinstance(src, StructuredGrid):
-        if min(src.dims) < 2:
-            raise DatasetError(f"probe: a StructuredGrid source needs every dim ≥ 2, got {src.dims}")
-        _, hexes = grid_cells(src.dims)
-        tets, parent = hex_tets(hexes)
-        return src.points, tets, parent
-    tets, parent, ext = volume_tets(src)   # conforming: the interpolant stays continuous across faces
-    if len(tets) == 0:
-        raise DatasetError("probe: the UnstructuredGrid source has no tetra or hexahedron cells")
-    if ext is not None:
-        return extend_to_centres(src.points, *ext), tets, parent, ext
-    return src.points, tets, parent
-
-
-def _probe_tets(src, q, time_index):
-    pts, tets, parent, *ext = _source_tets(src)
-    tet, w = locate_in_tets(pts, tets, q)
-    valid = tet >= 0
-    tt = np.where(valid, tet, 0)
-    corners = tets[tt]  # (n, 4)
+def _probe_cells(src, q, time_index):
+    """Values at q of a StructuredGrid / UnstructuredGrid source: trilinear in hexahedra, barycentric
+    in tetrahedra, by the source's cached cell locator."""
+    loc = cell_locator(src)
+    row, w = loc.locate(q)
+    valid = row >= 0
+    rr = np.where(valid, row, 0)
+    corners = loc.cells[rr]                          # (n, 8); a tet's padding has weight 0
     out = {}
     for nm, arr in src.point_data.items():
         a = time_step(src, arr, time_index)
         a = src.flat(a) if isinstance(src, Grid) else a
-        if ext:
-            a = extend_to_centres(a, *ext[0])
-        v = a[corners].astype(np.float64)  # (n, 4[, C])
+        v = a[corners].astype(np.float64)            # (n, 8[, C])
         r = (v * w.reshape(w.shape + (1,) * (v.ndim - 2))).sum(axis=1)
         out[nm] = _nan_fill(r.astype(np.float32) if arr.dtype != np.float64 else r, valid)
-    cell = parent[tt]
+    cell = loc.cell_ids[rr]
     for nm, arr in src.cell_data.items():
         a = time_step(src, arr, time_index)
         a = src.flat(a) if isinstance(src, Grid) else a
@@ -352,7 +210,8 @@ def probe(source: Dataset, target: Dataset, *, at: str = "points", time_index: i
     target attribute of the same name) and ``valid`` (uint8 0/1); outside locations get NaN.
 
     Sources: ImageData, RectilinearGrid (trilinear); StructuredGrid, UnstructuredGrid with tetra /
-    hexahedron cells (barycentric in tets). Targets: any dataset (``at='cells'`` needs cells).
+    hexahedron cells (trilinear in hexahedra, barycentric in tets). Targets: any dataset (``at='cells'``
+    needs cells).
     Time-dependent sources are sampled at ``time_index`` (default 0); a time-dependent grid target
     gets the sampled values repeated over its time steps.
 
@@ -395,7 +254,7 @@ def probe(source: Dataset, target: Dataset, *, at: str = "points", time_index: i
     if isinstance(source, (ImageData, RectilinearGrid)):
         vals, valid = _probe_rect(source, q, time_index)
     elif isinstance(source, (StructuredGrid, UnstructuredGrid)):
-        vals, valid = _probe_tets(source, q, time_index)
+        vals, valid = _probe_cells(source, q, time_index)
     else:
         raise DatasetError(f"probe: cannot interpolate from a {type(source).__name__} source "
                            "(use ImageData, RectilinearGrid, StructuredGrid or an UnstructuredGrid with volume cells)")
