@@ -102,9 +102,8 @@ def _scan_into(u, i, line, k, cls, line_ntok, vals, flags, p10, nan_w, inf_w, in
                 break
             digits += 1
             if nd < 18:
-                if mant != 0 or d != 0:
-                    mant = mant * 10 + d
-                    nd += 1
+                mant = mant * 10 + d
+                nd += mant != 0
             else:
                 dexp += 1
                 if d != 0:
@@ -120,9 +119,8 @@ def _scan_into(u, i, line, k, cls, line_ntok, vals, flags, p10, nan_w, inf_w, in
                     break
                 digits += 1
                 if nd < 18:
-                    if mant != 0 or d != 0:
-                        mant = mant * 10 + d
-                        nd += 1
+                    mant = mant * 10 + d
+                    nd += mant != 0
                     dexp -= 1
                 elif d != 0:
                     lost = True
