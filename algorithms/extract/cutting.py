@@ -80,10 +80,6 @@ def _strides(stride, dims) -> tuple[int, int, int]:
     return tuple(min(v, max(int(n), 1)) for v, n in zip(s, dims))
 
 
-def _take3(a: np.ndarray, idx: Sequence[np.ndarray]) -> np.ndarray:
-    return np.ascontiguousarray(a[np.ix_(*idx)]) if a.ndim == 3 else a[np.ix_(*idx)]
-
-
 def brick_indices(dims, i=None, j=None, k=None, stride=1, *, clamp: bool = False
                   ) -> tuple[list[np.ndarray], list[np.ndarray]]:
     """The point and cell indices per axis of a brick (VOI) of a grid of ``dims`` points; see
@@ -121,7 +117,18 @@ def brick_indices(dims, i=None, j=None, k=None, stride=1, *, clamp: bool = False
     return pidx, cidx
 
 
-def extract_brick(grid: Grid, i=None, j=None, k=None, stride=1, *, clamp: bool = False) -> Grid:
+def _brick_slices(pidx: Sequence[np.ndarray], cidx: Sequence[np.ndarray]) -> tuple[tuple, tuple]:
+    """The point and cell index arrays of :func:`brick_indices` as strided slices (each is an arithmetic
+    progression), so that indexing makes views."""
+    ps, cs = [], []
+    for p, c in zip(pidx, cidx):
+        step = int(p[1] - p[0]) if len(p) > 1 else 1
+        ps.append(slice(int(p[0]), int(p[-1]) + 1, step))
+        cs.append(slice(int(c[0]), int(c[-1]) + 1, step))
+    return tuple(ps), tuple(cs)
+
+
+def extract_brick(grid: Grid, i=None, j=None, k=None, stride=1, *, clamp: bool = False, copy: bool = False) -> Grid:
     """The sub-grid of points ``i0..i1 × j0..j1 × k0..k1`` (inclusive; ``None`` = the whole axis),
     keeping every ``stride``-th point from the low end (``i1`` itself is kept only when
     ``(i1 - i0) % stride == 0``, as in VTK's extract-VOI).
@@ -134,6 +141,10 @@ def extract_brick(grid: Grid, i=None, j=None, k=None, stride=1, *, clamp: bool =
     The time axis (if any) is kept whole. Out-of-range extents raise ``DatasetError`` unless
     ``clamp=True``; inverted extents always raise. The index arrays: :func:`brick_indices`.
 
+    The brick's arrays (attributes, rectilinear coordinates, curvilinear nodes) are strided *views* of the
+    source's read-only arrays: nothing is copied, whatever the extent and stride. A view keeps the whole
+    source array alive; ``copy=True`` gives the brick arrays of its own (same memory order as the source's).
+
     Parameters
     ----------
     grid : Grid
@@ -143,6 +154,8 @@ def extract_brick(grid: Grid, i=None, j=None, k=None, stride=1, *, clamp: bool =
         Keep every ``stride``-th point.
     clamp : bool
         Clamp out-of-range extents to the grid instead of refusing them.
+    copy : bool
+        Copy the brick's arrays instead of viewing the source's.
 
     Returns
     -------
@@ -154,9 +167,16 @@ def extract_brick(grid: Grid, i=None, j=None, k=None, stride=1, *, clamp: bool =
                            f"got {type(grid).__name__}")
     pidx, cidx = brick_indices(grid.dims, i, j, k, stride, clamp=clamp)
     st = _strides(stride, grid.dims)
-    pd = {nm: _take3(a, pidx) for nm, a in grid.point_data.items()}
-    cd = {nm: _take3(a, cidx) for nm, a in grid.cell_data.items()}
-    return _same_grid(grid, pidx, pd, cd, st, grid.times)
+    psl, csl = _brick_slices(pidx, cidx)
+    take = (lambda a: np.array(a, order="K")) if copy else (lambda a: a)
+    pd = {nm: take(a[psl]) for nm, a in grid.point_data.items()}
+    cd = {nm: take(a[csl]) for nm, a in grid.cell_data.items()}
+    if isinstance(grid, ImageData):
+        origin = grid.origin + np.array([p[0] for p in pidx]) * grid.spacing
+        return ImageData(tuple(len(p) for p in pidx), origin, grid.spacing * np.array(st), pd, cd, grid.times)
+    if isinstance(grid, RectilinearGrid):
+        return RectilinearGrid(*(take(grid.coords[a][psl[a]]) for a in range(3)), pd, cd, grid.times)
+    return StructuredGrid(take(grid.grid_points[psl]), pd, cd, grid.times)
 
 
 def _same_grid(grid, pidx, pd, cd, st=(1, 1, 1), times=None):
