@@ -88,6 +88,7 @@ class ViewerApp:
         self._last_t = None
         self._last_error = None
         self._auto_shot_requested = False
+        self._auto_view = None           # (scene size, camera position, target) of the automatic framing
         self._prev_drop = None
         self._start = time.monotonic()
         self.scenario_done = scenario is None
@@ -159,16 +160,28 @@ class ViewerApp:
         st.jobs.poll()
         poll_dialogs(st, view)
         view.forget(st.layers)
-        if st.pending_fit and st.visible_layers():
-            commands.reset_view(st)
-            st.pending_fit = False
-        elif st.camera is None:
-            commands.reset_view(st)
+        self._frame_scene(st)
         self.nav.handle(st, view)
         commands.advance_playback(st)
         draw_legend_overlay(st, view)
         busy = st.jobs.busy or st.path.playing or self.scenario is not None or self.screenshot is not None
         self.rp.fps_idling.enable_idling = not busy
+
+    def _frame_scene(self, st: AppState) -> None:
+        """The default framing once the first layer is visible; done again while the scene area changes
+        size (the dock layout settles over the first frames, a window resize) until the user moves the camera."""
+        auto = self._auto_view
+        if st.pending_fit and st.visible_layers():
+            st.pending_fit = False
+        elif st.camera is None:
+            pass
+        elif auto is None or auto[0] == st.viewport[2:]:
+            return
+        elif not (np.array_equal(auto[1], st.camera.position) and np.array_equal(auto[2], st.camera.target)):
+            self._auto_view = None              # the user moved the camera: keep their view
+            return
+        commands.reset_view(st)
+        self._auto_view = (st.viewport[2:], st.camera.position.copy(), st.camera.target.copy())
 
     def show_menus(self) -> None:
         from imgui_bundle import imgui

@@ -97,3 +97,27 @@ def test_curve_result_renders_with_the_scene():
     cam = make_camera(None, st.layers, (64, 64))
     frame = r.render(view.scene_layers(st), cam, st.settings, (64, 64))
     assert frame.rgb().shape == (64, 64, 3)
+
+
+def test_default_framing_follows_the_scene_area_until_the_camera_moves():
+    """The dock layout settles over the first frames (the scene area starts as the whole window): the
+    automatic framing is redone for the final size, so the scene fits; once the user moves the camera, a
+    resize keeps their view."""
+    pytest.importorskip("imgui_bundle")
+    from splatview.app.viewer.app import ViewerApp
+    st = AppState(viewport=(0, 0, 900, 600))
+    wide_cloud = PointCloud(np.random.default_rng(0).random((2000, 3)) * [4.0, 4.0, 1.0])
+    commands.add_layer(st, "c", wide_cloud)
+    app = ViewerApp(st)
+    app._frame_scene(st)                                     # first frame: the whole window
+    wide = st.camera.copy()
+    st.viewport = (300, 20, 600, 550)                        # the dock's central node
+    app._frame_scene(st)
+    pts = st.layers[0].dataset.points
+    assert (np.abs(st.camera.project(pts, st.aspect)[:, :2]) <= 1).all()
+    assert not (np.abs(wide.project(pts, st.aspect)[:, :2]) <= 1).all()      # the first framing crops
+    st.camera.orbit(20.0, 0.0)
+    moved = st.camera.position.copy()
+    st.viewport = (300, 20, 700, 550)
+    app._frame_scene(st)
+    assert np.array_equal(st.camera.position, moved)
