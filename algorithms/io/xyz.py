@@ -202,7 +202,7 @@ class TextTable:
 
 def check_finite(path, where: str, a: np.ndarray, lineno_of=None) -> None:
     """Raise naming the first row of ``a`` with NaN or inf (``lineno_of(row)`` gives its line)."""
-    if a.size == 0:
+    if a.size == 0 or all_finite32(a):
         return
     ok = finite32(a)
     if not ok.all():
@@ -211,11 +211,22 @@ def check_finite(path, where: str, a: np.ndarray, lineno_of=None) -> None:
         raise DatasetError(f"{path}: {loc}{where} {r}: non-finite value (NaN or inf) or beyond the float32 range")
 
 
+def all_finite32(a: np.ndarray) -> bool:
+    """Whether every value of ``a`` is finite and representable as float32 (two reductions, no temporary:
+    NaN propagates through max and min and fails the comparison)."""
+    if a.size == 0:
+        return True
+    with np.errstate(invalid="ignore"):
+        return bool(a.max() <= F32MAX and a.min() >= -F32MAX)
+
+
 def finite32(a: np.ndarray) -> np.ndarray:
     """Per row: every value finite and representable as float32."""
     a = a.reshape(len(a), -1) if len(a) else a.reshape(0, 1)
+    if all_finite32(a):
+        return np.ones(len(a), bool)
     with np.errstate(invalid="ignore"):
-        return (np.isfinite(a) & (np.abs(a) <= F32MAX)).all(axis=1)
+        return (np.abs(a) <= F32MAX).all(axis=1)      # False for NaN and inf too
 
 
 F32MAX = float(np.finfo(np.float32).max)
