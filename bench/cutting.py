@@ -3,6 +3,13 @@ scikit-image's marching cubes and PyVista (VTK) in the same run, same data.
 
     .venv/bin/python bench/cutting.py [--n 256] [--repeat 3] [--markdown docs/bench-cutting.md]
 
+A second table (skip it with ``--no-unstructured``) times unstructured grids, ours next to PyVista on
+the same generated cells: iso-contour and plane cut of 512,000 curvilinear, jittered, independently
+numbered hexahedra and of 1,053,696 tetrahedra (triangle counts of both), and probing 1,000 points in
+10^6 hexahedra and in those tetrahedra (max value difference relative to the data range), once with
+each library's cell index already built and once with the index built inside the timed run (a fresh
+dataset each run).
+
 Times are the best of ``--repeat`` runs after one warm-up run (so numba compilation / cache loading
 is excluded). Quality columns for the sphere: triangle count, surface area (exact 4πR²), max |
 |v − c| − R | over the vertices.
@@ -48,6 +55,7 @@ def main(argv=None):
     ap.add_argument("--n", type=int, default=256)
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--markdown", help="also write the table (with machine info) to this file")
+    ap.add_argument("--no-unstructured", action="store_true", help="skip the unstructured-grid table")
     args = ap.parse_args(argv)
     n = args.n
     center = np.array([n / 2 - 0.7, n / 2 + 0.1, n / 2 - 1.3])
@@ -131,10 +139,161 @@ def main(argv=None):
     print(machine)
     print()
     print(table)
+    if not args.no_unstructured:
+        ut = unstructured_table(args.repeat)
+        print()
+        print(ut)
+        table = f"{table}\n\nUnstructured grids (same run, best of {args.repeat} after a warm-up):\n\n{ut}"
     if args.markdown:
         Path(args.markdown).write_text(
             f"# Cutting / contouring benchmark\n\n`bench/cutting.py`\n\n{machine}\n\n{table}\n")
     return 0
+
+
+# ----------------------------------------------------------------------------- unstructured grids
+
+#: even permutations of a tet's corners (same tet, same orientation, numbered from another corner)
+_EVEN_TET = np.array([[0, 1, 2, 3], [1, 2, 0, 3], [2, 0, 1, 3], [1, 0, 3, 2], [0, 3, 1, 2], [3, 1, 0, 2],
+                      [2, 3, 0, 1], [3, 0, 2, 1], [0, 2, 3, 1], [3, 2, 1, 0], [1, 3, 2, 0], [2, 1, 3, 0]])
+
+
+def _hex_rotations():
+    """The 24 rotations of the cube as permutations of VTK hexahedron corners."""
+    import itertools
+
+    from splatview.algorithms.core.cells import HEX_CORNERS
+
+    lut = {tuple(c): i for i, c in enumerate(HEX_CORNERS)}
+    out = []
+    for axes in itertools.permutations(range(3)):
+        for signs in itertools.product((1, -1), repeat=3):
+            m = np.zeros((3, 3), int)
+            for r, c in enumerate(axes):
+                m[r, c] = signs[r]
+            if round(np.linalg.det(m)) == 1:
+                out.append([lut[tuple(((m @ (c - 0.5)) + 0.5).round().astype(int))] for c in HEX_CORNERS])
+    return np.array(out)
+
+
+def curvilinear_cells(n: int, kind: str = "hexahedron", seed: int = 0):
+    """n³ cells of a warped, jittered curvilinear grid over [0, 1]³, independently numbered: points and
+    cells shuffled, every hexahedron numbered from a random corner (one of the cube's 24 rotations),
+    every tet from a random corner (even permutations); ``kind="tetra"`` splits each hex into 6 tets.
+    Returns (points (N, 3) float32, cells (C, 8 or 4) int64, f (N,) float32: a wavy distance field)."""
+    from splatview.algorithms.core.cells import grid_cells
+    from splatview.algorithms.core.tets import HEX_TETS
+
+    rng = np.random.default_rng(seed)
+    ax = np.linspace(0.0, 1.0, n + 1)
+    X = np.stack(np.meshgrid(ax, ax, ax, indexing="ij"), -1).reshape(-1, 3, order="F")
+    P = X + 0.04 * np.sin(2 * np.pi * X[:, [1, 2, 0]]) + rng.uniform(-0.2, 0.2, X.shape) / n
+    _, cells = grid_cells((n + 1,) * 3)
+    if kind == "tetra":
+        cells = cells[:, HEX_TETS].reshape(-1, 4)
+    perm = rng.permutation(len(P))
+    inv = np.empty_like(perm)
+    inv[perm] = np.arange(len(P))
+    P, cells = P[perm], inv[cells]
+    sym = _hex_rotations() if kind == "hexahedron" else _EVEN_TET
+    cells = np.take_along_axis(cells, sym[rng.integers(0, len(sym), len(cells))], axis=1)
+    cells = cells[rng.permutation(len(cells))]
+    f = np.linalg.norm(P - 0.5, axis=1) + 0.03 * np.sin(11 * P[:, 0])
+    return P.astype(np.float32), cells, f.astype(np.float32)
+
+
+def best_of_fresh(make, fn, repeat):
+    """Like :func:`best_of`, each run on a fresh object from ``make()`` (built outside the timing), so
+    whatever a library caches on its input (our cell locator) is rebuilt inside each timed run."""
+    fn(make())
+    ts = []
+    out = None
+    for _ in range(repeat):
+        obj = make()
+        t = time.perf_counter()
+        out = fn(obj)
+        ts.append(time.perf_counter() - t)
+    return min(ts), out
+
+
+def unstructured_table(repeat: int = 3, n_contour: int = 80, n_probe: int = 100, n_tet: int = 56,
+                       n_queries: int = 1000) -> str:
+    """Contour, plane cut and probe of curvilinear hexahedra and of tetrahedra, ours next to PyVista
+    (VTK) on the same generated grids in the same run. Returns the markdown table."""
+    from splatview.algorithms.core.datasets import PointCloud, UnstructuredGrid
+    from splatview.algorithms.extract.probe import probe
+
+    try:
+        import pyvista as pv
+    except ImportError as exc:
+        return f"PyVista not installed ({exc}): no unstructured rows"
+    rows = []
+    rng = np.random.default_rng(7)
+    plane = (0.3, 0.5, 0.81)
+    pn = np.array(plane) / np.linalg.norm(plane)
+    origin = np.array([0.5, 0.5, 0.5])
+
+    def grids(P, cells, f, name):
+        ug = UnstructuredGrid.from_cells(P, {name: cells}, {"f": f})
+        ct = pv.CellType.HEXAHEDRON if name == "hexahedron" else pv.CellType.TETRA
+        g = pv.UnstructuredGrid({ct: cells}, P.astype(np.float64))
+        g.point_data["f"] = f
+        return ug, g
+
+    def ntri(s):
+        return s.triangulate().n_cells if s.n_cells else 0
+
+    def surface_rows(label, ug, g, iso):
+        t0, m = best_of(lambda: isosurface(ug, "f", iso), repeat)
+        t1, s = best_of(lambda: g.contour([iso], scalars="f"), repeat)
+        rows.append((f"iso-contour of {label}", t0, t1, f"{m.n_faces:,} / {ntri(s):,} triangles"))
+        phi = Plane(*pn, -float(pn @ origin))
+        t0, m = best_of(lambda: cut(ug, phi), repeat)
+        t1, s = best_of(lambda: g.slice(normal=pn, origin=origin, generate_triangles=True), repeat)
+        rows.append((f"plane cut of {label} (`slice`)", t0, t1, f"{m.n_faces:,} / {ntri(s):,} triangles"))
+
+    def probe_rows(label, P, cells, f, name):
+        ug, g = grids(P, cells, f, name)
+        q = rng.uniform(0.02, 0.98, (n_queries, 3)).astype(np.float32)
+        pc = PointCloud(q)
+        pq = pv.PolyData(q.astype(np.float64))
+        rngf = float(f.max() - f.min())
+        t0, o = best_of(lambda: probe(ug, pc), repeat)
+        t1, s = best_of(lambda: pq.sample(g), repeat)
+        a, va = o.point_data["f"], o.point_data["valid"].astype(bool)
+        b, vb = np.asarray(s.point_data["f"]), np.asarray(s.point_data["vtkValidPointMask"]).astype(bool)
+        both = va & vb
+        diff = float(np.abs(a[both] - b[both]).max()) / rngf if both.any() else float("nan")
+        note = f"{int(va.sum())} / {int(vb.sum())} inside, max diff {diff:.1e} of the range"
+        rows.append((f"probe {n_queries:,} points in {label}, index cached", t0, t1, note))
+        t0, _ = best_of_fresh(lambda: UnstructuredGrid.from_cells(P, {name: cells}, {"f": f}),
+                              lambda u: probe(u, pc), repeat)
+
+        def fresh_pv():
+            ct = pv.CellType.HEXAHEDRON if name == "hexahedron" else pv.CellType.TETRA
+            gg = pv.UnstructuredGrid({ct: cells}, P.astype(np.float64))
+            gg.point_data["f"] = f
+            return gg
+
+        t1, _ = best_of_fresh(fresh_pv, lambda gg: pq.sample(gg), repeat)
+        rows.append((f"probe {n_queries:,} points in {label}, index built in the run", t0, t1, ""))
+
+    P, cells, f = curvilinear_cells(n_contour, "hexahedron", seed=1)
+    ug, g = grids(P, cells, f, "hexahedron")
+    surface_rows(f"{len(cells):,} hexahedra ({n_contour}³ curvilinear, independently numbered)", ug, g, 0.3)
+    del ug, g
+    P, cells, f = curvilinear_cells(n_probe, "hexahedron", seed=2)
+    probe_rows(f"{len(cells):,} hexahedra ({n_probe}³ curvilinear)", P, cells, f, "hexahedron")
+    P, cells, f = curvilinear_cells(n_tet, "tetra", seed=3)
+    label = f"{len(cells):,} tetrahedra ({n_tet}³ hexes × 6, independently numbered)"
+    ug, g = grids(P, cells, f, "tetra")
+    surface_rows(label, ug, g, 0.3)
+    del ug, g
+    probe_rows(label, P, cells, f, "tetra")
+
+    lines = ["| work | splatview (s) | VTK / PyVista (s) | ratio | ours / VTK |", "|---|---:|---:|---:|---|"]
+    for name, t0, t1, note in rows:
+        lines.append(f"| {name} | {t0:.4f} | {t1:.4f} | {t0 / t1:.2f} | {note} |")
+    return "\n".join(lines)
 
 
 if __name__ == "__main__":
