@@ -441,11 +441,9 @@ def run_viewer(files=(), *, layers=(), demo: bool = True, size=(1280, 800), scre
     if files:
         commands.open_files(state, files)
     elif demo and not layers:
-        from splatview.assets.demo import demo_scene
-
-        from ..demo import OPTIONS
-        for name, ds in demo_scene():
-            commands.add_layer(state, name, ds, **OPTIONS.get(name, {}))
+        from ..demo import demo_layers
+        for ly in demo_layers():
+            commands.add_layer(state, ly.name, ly.dataset, mode=ly.mode, colormap=ly.colormap)
         state.selected = 0
     app = ViewerApp(state, size=size, screenshot=screenshot, frames=frames, scenario=scenario,
                     scenario_args=scenario_args, log_path=log_path)

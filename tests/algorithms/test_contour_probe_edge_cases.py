@@ -1,4 +1,4 @@
-"""Review regressions of contouring, probing and grid surfaces: orientation on mirrored curvilinear
+"""Edge cases of contouring, probing and grid surfaces: orientation on mirrored curvilinear
 grids, degenerate contours (iso equal to data values, phi zero at grid points), wide integer data,
 tiny length scales, attribute name clashes, slice winding."""
 import numpy as np
