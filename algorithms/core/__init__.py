@@ -4,7 +4,8 @@
   :class:`DatasetError`, the one exception for bad data and bad arguments (a ``ValueError``);
 * :mod:`.cells` — cell tables and topology (corner/edge/face tables, grid cells, shared-face pairing,
   boundary facets, edges, adjacency);
-* :mod:`.tets` — tetrahedra from volume cells (hexahedron splits, conformity);
+* :mod:`.tets` — tetrahedra from volume cells (hexahedron splits, conformity), cached cell blocks;
+* :mod:`.locator` — the cell locator (bins over cell boxes, parametric inverses), cached per source;
 * :mod:`.attributes` — time steps, interpolation along edges, point → cell, cell centres, index maps;
 * :mod:`.validate` — argument checks, each raising :class:`DatasetError` naming the argument;
 * :mod:`.progress` — progress callbacks and cancellation.

@@ -1,6 +1,8 @@
 """Tetrahedra from volume cells: the 6-tet (Kuhn) split of hexahedra, the check whether it conforms across
 shared faces, the always-conforming 24-tet split, and extending point arrays to the centre points the
-latter adds. Contouring and probing of unstructured grids run on these tets.
+latter adds, and the grids' cell blocks cached per type (:func:`cell_block`). Contouring and probing
+no longer split hexahedra (marching hexahedra, trilinear probing); the splits remain for users who need
+tetrahedra.
 """
 from __future__ import annotations
 

@@ -5,13 +5,13 @@ Each technique has an array-level function (arrays in, arrays and index maps out
 ========================  ==========================================================================
 Dataset wrapper           array level
 ========================  ==========================================================================
-``contour.isosurface``    ``marching_cubes``, ``marching_tetrahedra``, ``marching_triangles``
+``contour.isosurface``    ``marching_cubes``, ``marching_hexahedra``, ``marching_tetrahedra``, ``marching_triangles``
 ``contour.contour``       (the one dispatch from a dataset type to its contouring algorithm)
 ``cutting.cut``           ``phi(points)`` + the marching functions
 ``cutting.extract_brick`` ``cutting.brick_indices``
 ``cutting.grid_surface``  ``core.cells.grid_triangles``
 ``cutting.outer_faces``   ``core.cells.boundary_faces``
-``probe.probe``           ``probe.locate_on_axes``, ``probe.locate_in_tets``
+``probe.probe``           ``probe.locate_on_axes``, ``probe.locate_in_tets``, ``core.locator.CellLocator``
 ``selection.select_*``    ``selection.point_mask``, ``selection.cell_mask``, ``selection.gradient_magnitude``
 ``connected_components``  ``core.cells.cell_components``
 ========================  ==========================================================================

@@ -417,12 +417,12 @@ def cut(dataset: Dataset, phi: Callable, *, value: float = 0.0, time_index: int 
     plus ``source_cell``).
 
     * ImageData / RectilinearGrid / StructuredGrid → TriangleMesh (marching cubes)
-    * UnstructuredGrid with tetra / hexahedra → TriangleMesh (marching tetrahedra; hexes in 6 tets)
+    * UnstructuredGrid with tetra / hexahedra → TriangleMesh (marching hexahedra and tetrahedra)
     * UnstructuredGrid with only triangles / quads, TriangleMesh → UnstructuredGrid of line cells
       (marching triangles)
 
     The array-level halves: ``phi(points)`` and :func:`~.contour.marching_cubes`,
-    :func:`~.contour.marching_tetrahedra`, :func:`~.contour.marching_triangles`.
+    :func:`~.contour.marching_hexahedra`, :func:`~.contour.marching_tetrahedra`, :func:`~.contour.marching_triangles`.
 
     Parameters
     ----------
