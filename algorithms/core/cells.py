@@ -17,7 +17,8 @@ __all__ = [
     "CUBE_CORNERS", "CUBE_EDGES", "HEX_CORNERS", "HEX_FACES", "HEX_EDGES", "TET_FACES", "TET_EDGES",
     "CELL_EDGES", "CELL_FACES", "CELL_DIM",
     "paired_rows", "unshared_rows", "boundary_faces", "compact", "grid_cell_offsets", "grid_cells",
-    "grid_triangles", "select_grid_cells", "face_edges", "unique_edges", "cell_entity_keys", "cell_components",
+    "grid_triangles", "select_grid_cells", "subset_connectivity", "face_edges", "unique_edges", "cell_entity_keys",
+    "cell_components",
 ]
 
 #: (8, 3) cube corner ``c`` at offset (c & 1, c >> 1 & 1, c >> 2 & 1)
@@ -384,6 +385,69 @@ def compact(connectivity: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     new = np.full(hi + 1, -1, np.int32 if len(used) < 2**31 else np.int64)
     new[used] = np.arange(len(used), dtype=new.dtype)
     return used, new[c]
+
+
+@njit(cache=True, nogil=True)
+def _subset(conn, offsets, ids, n_points):
+    k = ids.shape[0]
+    new_off = np.empty(k + 1, np.int64)
+    new_off[0] = 0
+    for t in range(k):
+        c = ids[t]
+        new_off[t + 1] = new_off[t] + offsets[c + 1] - offsets[c]
+    out = np.empty(new_off[k], np.int32)
+    mark = np.zeros(n_points, np.uint8)
+    for t in range(k):
+        c = ids[t]
+        o = new_off[t]
+        for s in range(offsets[c], offsets[c + 1]):
+            p = conn[s]
+            out[o] = p
+            mark[p] = 1
+            o += 1
+    new = np.empty(n_points, np.int32)
+    u = 0
+    for p in range(n_points):
+        new[p] = u
+        u += mark[p]
+    used = np.empty(u, np.int64)
+    for p in range(n_points):
+        if mark[p]:
+            used[new[p]] = p
+    for s in range(out.shape[0]):
+        out[s] = new[out[s]]
+    return out, new_off, used
+
+
+def subset_connectivity(connectivity: np.ndarray, offsets: np.ndarray, cell_ids: np.ndarray,
+                        n_points: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Some cells of a VTK-style cell array (flat connectivity and offsets), over the points they use: one
+    gather of the cells' point runs and a mark-and-count renumbering, in one numba pass each.
+
+    Parameters
+    ----------
+    connectivity : (K,) int array
+        Point ids of every cell, cell after cell, in ``[0, n_points)``.
+    offsets : (M + 1,) int array
+        Cell ``c`` is ``connectivity[offsets[c]:offsets[c + 1]]``.
+    cell_ids : (C,) int array
+        The cells to keep, in output order (ids in ``[0, M)``).
+    n_points : int
+        Number of points the connectivity refers to.
+
+    Returns
+    -------
+    connectivity : (K',) int32
+        The kept cells' point ids over the used points.
+    offsets : (C + 1,) int64
+    used : (U,) int64
+        The used point ids, ascending: new point ``u`` is old point ``used[u]``.
+    """
+    ids = np.asarray(cell_ids, np.int64)
+    off = np.asarray(offsets, np.int64)
+    if len(ids) and (int(ids.min()) < 0 or int(ids.max()) >= len(off) - 1):
+        raise DatasetError(f"subset_connectivity: cell ids must lie in [0, {len(off) - 1})")
+    return _subset(np.asarray(connectivity), off, ids, int(n_points))
 
 
 def face_edges(faces: np.ndarray) -> np.ndarray:

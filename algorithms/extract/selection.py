@@ -24,7 +24,7 @@ from numba import njit
 from scipy import ndimage
 
 from ..core.attributes import cell_centers, composed_index, flat_point_data, time_step, with_attributes
-from ..core.cells import cell_components, compact, grid_cells, select_grid_cells
+from ..core.cells import cell_components, compact, grid_cells, select_grid_cells, subset_connectivity
 from ..core.datasets import (
     CellType,
     Dataset,
@@ -323,13 +323,39 @@ def cell_mask(point_values: np.ndarray, connectivity: np.ndarray, lo: float | No
     return inr.any(axis=1) if criterion == "any" else inr.all(axis=1)
 
 
-def _cell_mask_blocks(ds, kind, a, lo, hi, criterion, blocks):
+@njit(cache=True, nogil=True)
+def _run_test(conn, offsets, inr, want_all, out):
+    """Per cell of a flat cell array: any / all of its points set in ``inr``."""
+    for c in range(offsets.shape[0] - 1):
+        r = want_all
+        for s in range(offsets[c], offsets[c + 1]):
+            if inr[conn[s]] != want_all:
+                r = not want_all
+                break
+        out[c] = r
+
+
+@njit(cache=True, nogil=True)
+def _run_mean(conn, offsets, a, out):
+    """Per cell of a flat cell array: the mean of its point values in float64."""
+    for c in range(offsets.shape[0] - 1):
+        s = 0.0
+        for q in range(offsets[c], offsets[c + 1]):
+            s += np.float64(a[conn[q]])
+        out[c] = s / max(offsets[c + 1] - offsets[c], 1)
+
+
+def _cell_mask_cells(ds, kind, a, lo, hi, criterion):
     if kind == "cell":
         return _in_range(a, lo, hi)
-    m = np.zeros(ds.n_cells, bool)
-    for ids, conn in blocks:
-        m[ids] = cell_mask(a, conn, lo, hi, criterion)
-    return m
+    if isinstance(ds, TriangleMesh):
+        return cell_mask(a, ds.faces, lo, hi, criterion)
+    out = np.empty(ds.n_cells, np.float64 if criterion == "center" else bool)
+    if criterion == "center":
+        _run_mean(ds.connectivity, ds.offsets, a, out)
+        return _in_range(out, lo, hi)
+    _run_test(ds.connectivity, ds.offsets, _in_range(a, lo, hi), criterion == "all", out)
+    return out
 
 
 def subset_cells(ds: TriangleMesh | UnstructuredGrid, cell_ids: np.ndarray,
@@ -361,18 +387,8 @@ def subset_cells(ds: TriangleMesh | UnstructuredGrid, cell_ids: np.ndarray,
                             point_data={k: v[used] for k, v in ds.point_data.items()},
                             cell_data={**{k: v[ids] for k, v in ds.cell_data.items()}, **extra})
     if isinstance(ds, UnstructuredGrid):
-        ct = ds.cell_types
-        if len(ct) and ct[0] == ct.min() == ct.max():         # one cell type: rows of a (M, npts) view
-            npts = len(ds.connectivity) // len(ct)
-            conn = ds.connectivity.reshape(-1, npts)[ids].reshape(-1)
-            new_off = np.arange(0, npts * len(ids) + 1, npts, dtype=np.int64)
-        else:                                                   # one gather of the cells' point runs
-            starts = ds.offsets[ids]
-            cnt = ds.offsets[ids + 1] - starts
-            new_off = np.concatenate([[0], np.cumsum(cnt)])
-            conn = ds.connectivity[np.repeat(starts - new_off[:-1], cnt) + np.arange(int(new_off[-1]))]
-        used, conn = compact(conn)
-        return UnstructuredGrid(ds.points[used], ct[ids], conn.astype(np.int32, copy=False), new_off,
+        conn, new_off, used = subset_connectivity(ds.connectivity, ds.offsets, ids, ds.n_points)
+        return UnstructuredGrid(ds.points[used], ds.cell_types[ids], conn, new_off,
                                 {k: v[used] for k, v in ds.point_data.items()},
                                 {**{k: v[ids] for k, v in ds.cell_data.items()}, **extra})
     raise DatasetError(f"cannot take cells of a {type(ds).__name__}")
@@ -435,10 +451,6 @@ def _type_blocks(ds) -> list[tuple[int, np.ndarray, np.ndarray]]:
     return [(int(ds.cell_types[ids[0]]), ids, conn) for _, ids, conn in ds.cell_blocks()]
 
 
-def _blocks(ds):
-    return [(ids, conn) for _, ids, conn in _type_blocks(ds)]
-
-
 def select_cells(dataset: Dataset, scalar: str | None = None, lo: float | None = None, hi: float | None = None,
                  criterion: str = "any", *, time_index: int | None = None, progress=None,
                  cancel=None) -> TriangleMesh | UnstructuredGrid:
@@ -489,7 +501,7 @@ def select_cells(dataset: Dataset, scalar: str | None = None, lo: float | None =
         report(progress, cancel, 0.5, "copying cells")
         out = _grid_cells_out(dataset, m, time_index)
     else:
-        m = _cell_mask_blocks(dataset, kind, a, lo, hi, criterion, _blocks(dataset))
+        m = _cell_mask_cells(dataset, kind, a, lo, hi, criterion)
         report(progress, cancel, 0.5, "copying cells")
         out = subset_cells(dataset, np.flatnonzero(m))
     report(progress, cancel, 1.0, "selection done")
