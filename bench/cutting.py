@@ -10,6 +10,12 @@ numbered hexahedra and of 1,053,696 tetrahedra (triangle counts of both), and pr
 each library's cell index already built and once with the index built inside the timed run (a fresh
 dataset each run).
 
+A third table (skip it with ``--no-selection``) times selection on a 160³ image of 14 Gaussian blobs, ours
+next to PyVista: threshold with the one-vertex and all-vertex criteria (image input, and the one-vertex
+selection as unstructured input), connected components of the all-vertex selection (vertex connectivity,
+``connectivity``) and a 110³ VOI (``extract_subset``), as a view and copied; the run stops if a cell,
+component or point count differs from VTK's (or the threshold counts from numpy's on the mask).
+
 Times are the best of ``--repeat`` runs after one warm-up run (so numba compilation / cache loading
 is excluded). Quality columns for the sphere: triangle count, surface area (exact 4πR²), max |
 |v − c| − R | over the vertices.
@@ -56,6 +62,7 @@ def main(argv=None):
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--markdown", help="also write the table (with machine info) to this file")
     ap.add_argument("--no-unstructured", action="store_true", help="skip the unstructured-grid table")
+    ap.add_argument("--no-selection", action="store_true", help="skip the threshold / components / VOI table")
     args = ap.parse_args(argv)
     n = args.n
     center = np.array([n / 2 - 0.7, n / 2 + 0.1, n / 2 - 1.3])
@@ -144,6 +151,12 @@ def main(argv=None):
         print()
         print(ut)
         table = f"{table}\n\nUnstructured grids (same run, best of {args.repeat} after a warm-up):\n\n{ut}"
+    if not args.no_selection:
+        st = selection_table(args.repeat)
+        print()
+        print(st)
+        table = f"{table}\n\nSelection and VOI of a 160³ image with blobs (same run, best of {args.repeat} after a " \
+                f"warm-up):\n\n{st}"
     if args.markdown:
         Path(args.markdown).write_text(
             f"# Cutting / contouring benchmark\n\n`bench/cutting.py`\n\n{machine}\n\n{table}\n")
@@ -291,6 +304,92 @@ def unstructured_table(repeat: int = 3, n_contour: int = 80, n_probe: int = 100,
     probe_rows(label, P, cells, f, "tetra")
 
     lines = ["| work | splatview (s) | VTK / PyVista (s) | ratio | ours / VTK |", "|---|---:|---:|---:|---|"]
+    for name, t0, t1, note in rows:
+        lines.append(f"| {name} | {t0:.4f} | {t1:.4f} | {t0 / t1:.2f} | {note} |")
+    return "\n".join(lines)
+
+
+# ----------------------------------------------------------------------------- selection and VOI
+
+
+def blob_image(n: int = 160, seed: int = 5, blobs: int = 14):
+    """An n³ ImageData whose point scalar ``f`` is a sum of ``blobs`` Gaussian blobs (random centres and
+    widths): a threshold at 0.085 keeps about 30 % of the cells of 160³ in 5 pieces."""
+    from splatview.algorithms.core.datasets import ImageData
+
+    rng = np.random.default_rng(seed)
+    x = np.linspace(0, 1, n, dtype=np.float32)
+    f = np.zeros((n, n, n), np.float32, order="F")
+    for _ in range(blobs):
+        c = rng.uniform(0.1, 0.9, 3).astype(np.float32)
+        s = np.float32(rng.uniform(0.07, 0.16))
+        g = [np.exp(-((x - c[a]) / s) ** 2) for a in range(3)]
+        f += g[0][:, None, None] * g[1][None, :, None] * g[2][None, None, :]
+    return ImageData((n, n, n), point_data={"f": f})
+
+
+def selection_table(repeat: int = 3, n: int = 160, lo: float = 0.085, voi: int = 110) -> str:
+    """Threshold (one-vertex and all-vertex criteria, image and unstructured input), connected components
+    of a selection and a VOI of an n³ image with several blobs, ours next to PyVista (VTK) on the same data
+    in the same run; cell and component counts are checked against numpy / VTK. Returns the markdown
+    table."""
+    from splatview.algorithms.extract.cutting import extract_brick
+    from splatview.algorithms.extract.selection import connected_components, select_cells
+
+    try:
+        import pyvista as pv
+    except ImportError as exc:
+        return f"PyVista not installed ({exc}): no selection rows"
+    img = blob_image(n)
+    f = img.point_data["f"]
+    inr = f >= lo
+    corners = [inr[a:a + n - 1, b:b + n - 1, c:c + n - 1] for a in (0, 1) for b in (0, 1) for c in (0, 1)]
+    want = {"any": int(np.logical_or.reduce(corners).sum()), "all": int(np.logical_and.reduce(corners).sum())}
+    g = pv.ImageData(dimensions=(n, n, n))
+    g.point_data["f"] = f.reshape(-1, order="F")
+    rows = []
+
+    def check(what, ours, vtk, numpy_count=None):
+        ok = ours == vtk and (numpy_count is None or ours == numpy_count)
+        if not ok:
+            raise SystemExit(f"{what}: splatview {ours}, VTK {vtk}, numpy {numpy_count}")
+        return f"{ours:,} cells" if "component" not in what else f"{ours} components"
+
+    sel = {}
+    for crit, label in (("any", "one-vertex"), ("all", "all-vertex")):
+        t0, ours = best_of(lambda: select_cells(img, "f", lo=lo, criterion=crit), repeat)
+        t1, vtk = best_of(lambda: g.threshold(lo, scalars="f", method="upper", all_scalars=crit == "all"), repeat)
+        note = check(f"threshold {crit}", ours.n_cells, vtk.n_cells, want[crit])
+        rows.append((f"threshold a {n}³ image, {label} criterion", t0, t1, note))
+        sel[crit] = (ours, vtk)
+    ours_any, vtk_any = sel["any"]
+    t0, ours = best_of(lambda: select_cells(ours_any, "f", lo=lo, criterion="all"), repeat)
+    t1, vtk = best_of(lambda: vtk_any.threshold(lo, scalars="f", method="upper", all_scalars=True), repeat)
+    note = check("threshold unstructured", ours.n_cells, vtk.n_cells, want["all"])
+    rows.append((f"threshold the {ours_any.n_cells:,} hexahedra of the one-vertex selection, all-vertex", t0, t1,
+                 note))
+    ours_all, vtk_all = sel["all"]
+    t0, comp = best_of(lambda: connected_components(ours_all, "vertex"), repeat)
+    t1, reg = best_of(lambda: vtk_all.connectivity("all"), repeat)
+    nc = int(comp.cell_data["component"].max()) + 1
+    sizes_ours = np.sort(np.bincount(comp.cell_data["component"]))
+    sizes_vtk = np.sort(np.bincount(np.asarray(reg.cell_data["RegionId"])))
+    if not np.array_equal(sizes_ours, sizes_vtk):
+        raise SystemExit(f"component sizes differ: splatview {sizes_ours}, VTK {sizes_vtk}")
+    note = check("components", nc, len(sizes_vtk))
+    rows.append(("connected components of the all-vertex selection (vertex connectivity; `connectivity`)",
+                 t0, t1, note))
+    a = (n - voi) // 2
+    ext = (a, a + voi - 1)
+    for copy in (False, True):
+        t0, b = best_of(lambda: extract_brick(img, ext, ext, ext, copy=copy), repeat)
+        t1, s = best_of(lambda: g.extract_subset(ext * 3), repeat)
+        if tuple(b.dims) != tuple(s.dimensions) or not np.array_equal(
+                b.point_data["f"].reshape(-1, order="F"), np.asarray(s.point_data["f"])):
+            raise SystemExit(f"VOI differs: {b.dims} vs {s.dimensions}")
+        how = "copy=True" if copy else "a view"
+        rows.append((f"extract a {voi}³ VOI ({how}; `extract_subset`)", t0, t1, f"{b.n_points:,} points"))
+    lines = ["| work | splatview (s) | VTK / PyVista (s) | ratio | ours = VTK |", "|---|---:|---:|---:|---|"]
     for name, t0, t1, note in rows:
         lines.append(f"| {name} | {t0:.4f} | {t1:.4f} | {t0 / t1:.2f} | {note} |")
     return "\n".join(lines)
