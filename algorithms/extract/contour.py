@@ -423,6 +423,7 @@ if njit is not None:
         row ``start`` of lo/hi/src. The tables are oriented for positively oriented cells; a cell with a
         negative Jacobian (at its centre for hexahedra, its volume for tets) gets its triangles reversed."""
         nt = start
+        j = np.empty((3, 3))
         for h in range(cells.shape[0]):
             c = case[h]
             n = ntri[c]
@@ -430,7 +431,7 @@ if njit is not None:
                 continue
             if hexahedra:
                 # Jacobian at the centre: differences of opposite face centres (VTK corner order)
-                j = np.zeros((3, 3))
+                j[:] = 0.0
                 for a in range(3):
                     for cc in range(8):
                         p = points[cells[h, cc]]
@@ -445,7 +446,6 @@ if njit is not None:
                         j[a, 1] += s * p[1]
                         j[a, 2] += s * p[2]
             else:
-                j = np.empty((3, 3))
                 p0 = points[cells[h, 0]]
                 for a in range(3):
                     p = points[cells[h, a + 1]]
