@@ -7,6 +7,7 @@ from __future__ import annotations
 from typing import Mapping
 
 import numpy as np
+from numba import njit
 
 from .datasets import (
     Dataset,
@@ -204,12 +205,24 @@ def cell_centers(ds: Dataset) -> np.ndarray:
     if isinstance(ds, TriangleMesh):
         return ds.points.astype(np.float64)[ds.faces].mean(axis=1)
     if isinstance(ds, UnstructuredGrid):
-        out = np.zeros((ds.n_cells, 3))
-        pts = ds.points.astype(np.float64)
-        for _, ids, conn in ds.cell_blocks():
-            out[ids] = pts[conn].mean(axis=1)
-        return out
+        return _run_centers(ds.points, ds.connectivity, ds.offsets)
     raise DatasetError(f"{type(ds).__name__} has no cells")
+
+
+@njit(cache=True, nogil=True)
+def _run_centers(points, conn, offsets):
+    """Mean of each cell's points (float64) over a flat cell array, one pass."""
+    m = offsets.shape[0] - 1
+    out = np.zeros((m, 3))
+    for c in range(m):
+        n = offsets[c + 1] - offsets[c]
+        for s in range(offsets[c], offsets[c + 1]):
+            for a in range(3):
+                out[c, a] += np.float64(points[conn[s], a])
+        if n:
+            for a in range(3):
+                out[c, a] /= n
+    return out
 
 
 def composed_index(data: Mapping[str, np.ndarray], key: str, ids: np.ndarray) -> np.ndarray:

@@ -199,3 +199,19 @@ def test_components_of_triangles_sharing_vertices_only():
     mesh = TriangleMesh(pts, faces)
     assert np.bincount(connected_components(mesh, "vertex").cell_data["component"]).tolist() == [6, 1]
     assert connected_components(mesh, "edge").cell_data["component"].max() == 6
+
+
+def test_seeded_component_of_mixed_cells_is_the_one_nearest_the_seed():
+    ug = _mixed_grid(seed=4)
+    keep = np.random.default_rng(5).random(ug.n_cells) < 0.12
+    sub = subset_cells(ug, np.flatnonzero(keep))
+    comp = connected_components(sub, "vertex").cell_data["component"]
+    # centres by hand: the mean of each cell's corner positions
+    centres = np.array([sub.points[sub.connectivity[sub.offsets[c]:sub.offsets[c + 1]]].astype(np.float64).mean(0)
+                        for c in range(sub.n_cells)])
+    seed = centres[7] + 0.01
+    nearest = int(np.argmin(np.linalg.norm(centres - seed, axis=1)))
+    out = connected_components(sub, "vertex", "seed", seed_point=seed)
+    assert out.n_cells == int((comp == comp[nearest]).sum())
+    want = sub.cell_data["source_cell"][comp == comp[nearest]]
+    assert set(out.cell_data["source_cell"].tolist()) == set(want.tolist())
