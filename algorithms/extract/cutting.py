@@ -4,7 +4,8 @@ plus the helpers that turn their results into drawable geometry.
 Every function returns a new dataset; none modifies its input. Long ones take ``progress`` /
 ``cancel`` (see :mod:`algorithms.progress`).
 
-Index conventions: grid arrays are ``a[i, j, k]`` (i along x); index extents are inclusive.
+Index conventions: grid arrays are ``a[i, j, k]`` (i along x); index extents are inclusive. A brick's
+arrays are strided views of the source's read-only arrays (no copy, see :func:`extract_brick`).
 """
 from __future__ import annotations
 

@@ -13,6 +13,13 @@ Every output carries all attributes of what it keeps, plus an index map back to 
 already has one (a selection of a selection, components of a cell selection) maps back to the first
 source, not to the intermediate. Nothing modifies its input.
 
+No per-cell Python work: on structured grids the corner test is separable (one vectorized pass per
+axis) and the kept hexahedra are built by index arithmetic in one numba pass
+(:func:`~splatview.algorithms.core.cells.select_grid_cells`); on unstructured grids the cell test runs
+over the flat connectivity and the kept cells are one gather
+(:func:`~splatview.algorithms.core.cells.subset_connectivity`); components of cells are a union-find
+(:func:`~splatview.algorithms.core.cells.cell_components`).
+
 NaN values never satisfy a criterion (every comparison with NaN is false): a NaN point is not
 selected, a cell with a NaN vertex fails ``'all'`` and ``'center'`` and passes ``'any'`` only through
 its other vertices. Thresholds themselves must be numbers and not NaN (±inf is allowed).
