@@ -215,3 +215,20 @@ def test_seeded_component_of_mixed_cells_is_the_one_nearest_the_seed():
     assert out.n_cells == int((comp == comp[nearest]).sum())
     want = sub.cell_data["source_cell"][comp == comp[nearest]]
     assert set(out.cell_data["source_cell"].tolist()) == set(want.tolist())
+
+
+def test_compact_and_subset_connectivity_renumber_like_unique():
+    rng = np.random.default_rng(8)
+    for hi in (50, 10**7):                          # dense ids (mark and count) and sparse ones (sort)
+        c = rng.integers(0, hi, (40, 4))
+        used, conn = cells.compact(c)
+        want_used, inv = np.unique(c, return_inverse=True)
+        assert np.array_equal(used, want_used) and np.array_equal(conn, inv.reshape(c.shape))
+    ug = _mixed_grid(seed=6)
+    ids = np.sort(rng.choice(ug.n_cells, 30, replace=False))[::-1]           # any order is kept
+    conn, off, used = cells.subset_connectivity(ug.connectivity, ug.offsets, ids, ug.n_points)
+    assert len(off) == 31 and np.array_equal(np.diff(off), np.diff(ug.offsets)[ids])
+    runs = np.concatenate([ug.connectivity[ug.offsets[c]:ug.offsets[c + 1]] for c in ids])
+    assert np.array_equal(used, np.unique(runs)) and np.array_equal(used[conn], runs)
+    with pytest.raises(ValueError, match="cell ids"):
+        cells.subset_connectivity(ug.connectivity, ug.offsets, [ug.n_cells], ug.n_points)
