@@ -60,7 +60,7 @@ class Mode(str, enum.Enum):
 
     @property
     def splats(self) -> bool:
-        """Whether the mode draws splats (points, discs, Gaussians or spheres)."""
+        """bool: whether the mode draws splats (points, discs, Gaussians or spheres)."""
         return self in (Mode.POINTS, Mode.DISC, Mode.GAUSSIAN, Mode.SPHERE)
 
 
@@ -92,14 +92,17 @@ class Splats:
 
     @property
     def count(self) -> int:
+        """int: N, the number of splats."""
         return len(self.points)
 
     @cached_property
     def median_radius(self) -> float:
+        """float: median of :attr:`radii` (0.0 without radii or splats), computed once."""
         return float(np.median(self.radii)) if self.radii is not None and len(self.radii) else 0.0
 
     @cached_property
     def max_radius(self) -> float:
+        """float: largest of :attr:`radii` (0.0 without radii or splats), computed once."""
         return float(np.max(self.radii)) if self.radii is not None and len(self.radii) else 0.0
 
 
@@ -131,6 +134,7 @@ class Triangles:
 
     @property
     def count(self) -> int:
+        """int: F, the number of triangles."""
         return len(self.faces)
 
     @cached_property
@@ -204,6 +208,7 @@ class RenderGeometry:
 
     @property
     def has_scalar(self) -> bool:
+        """bool: the geometry is colored by a scalar attribute (``scalar_name`` is set)."""
         return self.scalar_name is not None
 
 

@@ -71,6 +71,18 @@ class RenderSettings:
         self.validate()
 
     def validate(self) -> "RenderSettings":
+        """Check every option's value (also run on construction).
+
+        Returns
+        -------
+        RenderSettings
+            ``self``.
+
+        Raises
+        ------
+        ValueError
+            Naming the first option out of its range or set of names.
+        """
         if self.mode is not None and self.mode not in MODES:
             raise ValueError(f"render mode must be one of {', '.join(MODES)}, got {self.mode!r}")
         if self.shading not in SHADINGS:
@@ -101,11 +113,34 @@ class RenderSettings:
         return self
 
     def copy(self, **kw) -> "RenderSettings":
+        """A copy with some options replaced (validated like a new instance).
+
+        Parameters
+        ----------
+        **kw
+            Option name -> new value.
+
+        Returns
+        -------
+        RenderSettings
+        """
         return replace(self, **kw)
 
 
 def check_scalar_range(rng, what: str = "scalar range") -> None:
-    """An explicit color-map range: two finite numbers lo < hi (None = automatic)."""
+    """An explicit color-map range: two finite numbers lo < hi (None = automatic).
+
+    Parameters
+    ----------
+    rng : (float, float) or None
+    what : str
+        How the error message names the range.
+
+    Raises
+    ------
+    ValueError
+        When ``rng`` is not two numbers, not finite or not increasing.
+    """
     if rng is None:
         return
     try:
@@ -154,6 +189,20 @@ class Layer:
         self.version += 1
 
     def effective_mode(self, settings: RenderSettings) -> str:
+        """The mode the layer is drawn in: for grids their volume style (``"surface"`` unless a 3-D
+        ImageData), else the layer's mode, the settings' mode or the dataset type's default (clouds
+        ``"disc"`` or ``"sphere"`` with ``as_spheres``, meshes and unstructured grids ``"mesh"``); a cloud
+        asked for ``"mesh"`` is drawn as discs, and ``"points"`` while its splat attributes are pending.
+
+        Parameters
+        ----------
+        settings : RenderSettings
+
+        Returns
+        -------
+        str
+            One of :data:`MODES`, ``"slices"`` or ``"surface"``.
+        """
         ds = self.dataset
         if isinstance(ds, (ImageData, RectilinearGrid, StructuredGrid)):
             style = self.volume_style or settings.volume_style
@@ -176,14 +225,30 @@ class Layer:
 
     def bounds(self) -> np.ndarray:
         """World bounds; a cloud with radii includes them (sphere centers with radii, or surfels), so the
-        default framing is the same in every render mode."""
+        default framing is the same in every render mode.
+
+        Returns
+        -------
+        ndarray, shape (2, 3), float64
+            Min and max corner.
+        """
         ds = self.dataset          # both cached on the dataset (computed once)
         return (ds.bounds_with_radii if isinstance(ds, PointCloud) else ds.bounds).astype(np.float64)
 
 
 def combine_bounds(bounds_list) -> np.ndarray:
     """The box around several (2,3) bounds; (-1..1)³ for none; a box of (almost) zero size — one point,
-    or all points equal — is widened to a unit box around it so a camera can frame it."""
+    or all points equal — is widened to a unit box around it so a camera can frame it.
+
+    Parameters
+    ----------
+    bounds_list : sequence of ndarray, each shape (2, 3)
+        Min and max corners.
+
+    Returns
+    -------
+    ndarray, shape (2, 3), float64
+    """
     if not bounds_list:
         return np.array([[-1.0, -1, -1], [1, 1, 1]])
     b = np.stack(bounds_list)
@@ -196,13 +261,41 @@ def combine_bounds(bounds_list) -> np.ndarray:
 
 
 def scene_bounds(layers, bounds_of=None) -> np.ndarray:
-    """Bounds of the visible, non-empty layers (overlays such as 3D widgets excluded)."""
+    """Bounds of the visible, non-empty layers (overlays such as 3D widgets excluded).
+
+    Parameters
+    ----------
+    layers : iterable of Layer
+    bounds_of : callable, optional
+        ``bounds_of(layer)`` -> (2, 3) bounds; default ``layer.bounds()``.
+
+    Returns
+    -------
+    ndarray, shape (2, 3), float64
+        As :func:`combine_bounds` of those layers' bounds.
+    """
     bounds_of = bounds_of or (lambda ly: ly.bounds())
     return combine_bounds([bounds_of(ly) for ly in layers if ly.visible and not ly.overlay and ly.dataset.n_points])
 
 
 def as_layers(items) -> list[Layer]:
-    """Accept a dataset, a layer, or a list of them (or (name, dataset) pairs)."""
+    """Accept a dataset, a layer, or a list of them (or (name, dataset) pairs).
+
+    Parameters
+    ----------
+    items : Dataset, Layer or iterable of Dataset, Layer or (str, Dataset)
+        A bare dataset becomes ``Layer("layer <i>", dataset)`` (i counted from 1 in the list).
+
+    Returns
+    -------
+    list of Layer
+        Given layers are passed through, not copied.
+
+    Raises
+    ------
+    TypeError
+        For an item of another type.
+    """
     if isinstance(items, (Dataset, Layer)):
         items = [items]
     out = []

@@ -98,7 +98,25 @@ def _osmesa() -> moderngl.Context:
 
 
 def headless_context(backend: str | None = None) -> moderngl.Context:
-    """A shared headless context (created once per process): EGL first, then OSMesa."""
+    """A shared headless context (created once per process): EGL first, then OSMesa.
+
+    Parameters
+    ----------
+    backend : str or None
+        ``"egl"``, ``"osmesa"`` or ``"auto"`` (EGL, then OSMesa); None reads ``SPLATVIEW_GL_BACKEND`` and
+        defaults to ``"auto"``. One context is cached per backend name.
+
+    Returns
+    -------
+    moderngl.Context
+        A standalone OpenGL 3.3 core context.
+
+    Raises
+    ------
+    GLUnavailable
+        When the backend name is unknown or no backend in the order gives a context; the message lists
+        each backend's failure and what to install.
+    """
     backend = (backend or os.environ.get("SPLATVIEW_GL_BACKEND") or "auto").lower()
     if backend in _cached:
         return _cached[backend]
@@ -118,7 +136,18 @@ def headless_context(backend: str | None = None) -> moderngl.Context:
 
 
 def attach_current_context() -> moderngl.Context:
-    """A moderngl context over the GL context current on this thread (a glfw / imgui window)."""
+    """A moderngl context over the GL context current on this thread (a glfw / imgui window).
+
+    Returns
+    -------
+    moderngl.Context
+        Not cached: a new wrapper of the current context on every call.
+
+    Raises
+    ------
+    GLUnavailable
+        When no OpenGL 3.3 context is current on this thread.
+    """
     try:
         return moderngl.create_context(require=REQUIRED_GL)
     except Exception as exc:  # noqa: BLE001
@@ -126,5 +155,16 @@ def attach_current_context() -> moderngl.Context:
 
 
 def gl_info(ctx: moderngl.Context) -> str:
+    """The renderer and version strings of a context, for logs and ``splatview info``.
+
+    Parameters
+    ----------
+    ctx : moderngl.Context
+
+    Returns
+    -------
+    str
+        ``"<GL_RENDERER> | <GL_VERSION>"``, ``?`` for an entry the driver does not report.
+    """
     info = ctx.info
     return f"{info.get('GL_RENDERER', '?')} | {info.get('GL_VERSION', '?')}"

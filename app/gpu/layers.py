@@ -5,6 +5,7 @@ from __future__ import annotations
 
 from typing import Callable
 
+import moderngl
 import numpy as np
 
 from ..render_geometry import RenderGeometry
@@ -33,7 +34,7 @@ class GpuLayer:
         self.vaos: dict[tuple, object] = {}
         self.state: dict[str, object] = {}          # what a pass last wrote into a dynamic buffer
 
-    def buffer(self, name: str, data: np.ndarray | None = None, reserve: int = 0):
+    def buffer(self, name: str, data: np.ndarray | None = None, reserve: int = 0) -> moderngl.Buffer:
         """The buffer ``name``, uploaded from ``data`` (or ``reserve`` bytes) the first time it is asked for.
 
         Parameters
@@ -54,14 +55,26 @@ class GpuLayer:
                                                    reserve=reserve)
         return b
 
-    def texture(self, name: str, make: Callable[[Tracker], object]):
-        """The texture ``name``, created by ``make(tracker)`` the first time it is asked for."""
+    def texture(self, name: str, make: Callable[[Tracker], object]) -> object:
+        """The texture ``name``, created by ``make(tracker)`` the first time it is asked for.
+
+        Parameters
+        ----------
+        name : str
+        make : callable
+            ``make(tracker)`` creates the texture through the tracker (so ``release()`` frees it).
+
+        Returns
+        -------
+        object
+            What ``make`` returned on the first call (a ``moderngl.Texture`` or ``Texture3D``).
+        """
         tex = self.textures.get(name)
         if tex is None:
             tex = self.textures[name] = make(self.t)
         return tex
 
-    def vao(self, program, kind: str, content: Callable[[], list], index: str | None = None):
+    def vao(self, program, kind: str, content: Callable[[], list], index: str | None = None) -> moderngl.VertexArray:
         """The vertex array of ``program`` for ``kind``, built from ``content()`` once.
 
         Parameters
@@ -86,6 +99,7 @@ class GpuLayer:
         return v
 
     def release(self) -> None:
+        """Free every vertex array, buffer and texture of this layer and forget the dynamic-buffer state."""
         for group in (self.vaos, self.buffers, self.textures):
             for o in group.values():
                 self.t.release(o)

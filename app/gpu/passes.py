@@ -67,6 +67,8 @@ class FrameState:
 
     @property
     def camera_uniforms(self) -> dict:
+        """dict of str to value: the camera uniforms of ``common.glsl`` (view, projection, their inverses as
+        (4, 4) float arrays, viewport size in pixels, orthographic flag)."""
         w, h = self.size
         return {"u_view": self.view, "u_proj": self.proj, "u_inv_proj": np.linalg.inv(self.proj),
                 "u_inv_view": np.linalg.inv(self.view), "u_viewport": (float(w), float(h)),
@@ -74,6 +76,7 @@ class FrameState:
 
     @property
     def lighting_uniforms(self) -> dict:
+        """dict of str to value: the uniforms of ``lighting.glsl`` (on/off, unit light direction, material)."""
         st = self.settings
         return {"u_lighting": bool(st.lighting),
                 "u_light_dir": tuple(np.asarray(st.light_dir) / np.linalg.norm(st.light_dir)),
@@ -81,6 +84,8 @@ class FrameState:
 
     @property
     def clip_uniforms(self) -> dict:
+        """dict of str to value: the uniforms of ``clip.glsl`` (plane count, the (6, 4) float32 planes as
+        bytes, unused rows zero)."""
         planes = np.zeros((6, 4), np.float32)
         if self.settings.clip_planes:
             planes[: len(self.settings.clip_planes)] = np.asarray(self.settings.clip_planes, np.float32)
@@ -100,22 +105,65 @@ class Pass:
         self.ctx: moderngl.Context = renderer.ctx
 
     def program(self, key: str = "main", defines: dict | None = None) -> ShaderProgram:
+        """The renderer's compiled variant of one of this pass's programs.
+
+        Parameters
+        ----------
+        key : str
+            Key in :attr:`programs`.
+        defines : dict, optional
+            The variant's defines (one of the spec's ``variants``); None is the plain program.
+
+        Returns
+        -------
+        ShaderProgram
+            Compiled once per renderer and variant.
+        """
         return self.r.program(self.programs[key], defines)
 
     def upload(self, g: GpuLayer) -> None:
-        """Upload what the draws read from ``g.geometry`` (called once per geometry)."""
+        """Upload what the draws read from ``g.geometry`` (called once per geometry).
+
+        Parameters
+        ----------
+        g : GpuLayer
+            The layer's GPU data; its ``geometry`` is what is uploaded.
+        """
 
     def draw(self, frame: FrameState, item: LayerItem) -> None:
-        """Draw one layer."""
+        """Draw one layer.
+
+        Parameters
+        ----------
+        frame : FrameState
+        item : LayerItem
+            A layer in one of this pass's :attr:`modes`, already uploaded.
+        """
 
     def finish(self, frame: FrameState) -> None:
-        """Run after every layer of the frame was drawn."""
+        """Run after every layer of the frame was drawn.
+
+        Parameters
+        ----------
+        frame : FrameState
+        """
 
     def release(self) -> None:
         """Free GL objects the pass owns (not the layers')."""
 
     # shared uniform groups ------------------------------------------------------------------
     def set_scene(self, prog: ShaderProgram, frame: FrameState, lighting: bool = True, clip: bool = True) -> None:
+        """Set the frame's camera uniforms on ``prog`` and, if asked, its lighting and clip-plane uniforms.
+
+        Parameters
+        ----------
+        prog : ShaderProgram
+        frame : FrameState
+        lighting : bool
+            Also set the ``lighting.glsl`` uniforms.
+        clip : bool
+            Also set the ``clip.glsl`` uniforms.
+        """
         prog.update(frame.camera_uniforms)
         if lighting:
             prog.update(frame.lighting_uniforms)
@@ -123,6 +171,17 @@ class Pass:
             prog.update(frame.clip_uniforms)
 
     def set_color(self, prog: ShaderProgram, frame: FrameState, item: LayerItem) -> None:
+        """Set the ``colormap.glsl`` uniforms for the layer's coloring (see
+        :func:`~splatview.app.render_geometry.coloring`); in scalar mode also bind the colormap texture and
+        set the scalar range.
+
+        Parameters
+        ----------
+        prog : ShaderProgram
+        frame : FrameState
+            Its shared ranges and palette index decide the coloring.
+        item : LayerItem
+        """
         c = coloring(item.layer, item.geometry, frame.settings, frame.shared_ranges,
                      frame.palette.get(item.layer.uid, 0))
         prog.set("u_color_mode", int(c.mode))
@@ -164,7 +223,14 @@ class PointsPass(_SplatPass):
     programs = {"main": ProgramSpec("points.vert", "points.frag", CAMERA | LIGHTING | CLIP | COLOR | {
         "u_point_size", "u_attenuate", "u_round", "u_has_normals", "u_radius_scale", "u_px_clamp"})}
 
-    def draw(self, frame, item):
+    def draw(self, frame: FrameState, item: LayerItem) -> None:
+        """Draw the layer's splats as GL points (one vertex each) and count them in ``frame.stats``.
+
+        Parameters
+        ----------
+        frame : FrameState
+        item : LayerItem
+        """
         st, g = frame.settings, item.gpu
         prog = self.program()
         self.set_scene(prog, frame)
@@ -238,7 +304,14 @@ class DiscPass(_SurfelPass):
     programs = {"main": ProgramSpec("splat.vert", "splat.frag", _SURFEL_UNIFORMS,
                                     ({"PASS_DISC": 1}, {"PASS_DISC": 1, "POINT_SPRITE": 1}))}
 
-    def draw(self, frame, item):
+    def draw(self, frame: FrameState, item: LayerItem) -> None:
+        """Draw the layer's discs (point sprites when they fit, else instanced quads) and count them.
+
+        Parameters
+        ----------
+        frame : FrameState
+        item : LayerItem
+        """
         self.draw_surfels(frame, item, "PASS_DISC")
         frame.stats["splats"] += item.geometry.splats.count
 
@@ -262,12 +335,26 @@ class GaussianPass(_SurfelPass):
         self.queue: list[LayerItem] = []
         self._frame: FrameState | None = None
 
-    def draw(self, frame, item):
+    def draw(self, frame: FrameState, item: LayerItem) -> None:
+        """Queue the layer: every Gaussian layer of the frame is drawn together in :meth:`finish`.
+
+        Parameters
+        ----------
+        frame : FrameState
+        item : LayerItem
+        """
         if self._frame is not frame:         # a frame that failed before finish() leaves nothing behind
             self.queue, self._frame = [], frame
         self.queue.append(item)              # drawn together in finish()
 
-    def finish(self, frame):
+    def finish(self, frame: FrameState) -> None:
+        """Draw the queued layers of ``frame`` in the three phases (visibility, accumulation,
+        normalization with deferred shading) and count their splats; a queue left by another frame is dropped.
+
+        Parameters
+        ----------
+        frame : FrameState
+        """
         items = self.queue if self._frame is frame else []
         self.queue, self._frame = [], None
         if not items:
@@ -318,7 +405,21 @@ class SpherePass(_SplatPass):
         self._textures: dict[tuple, moderngl.Texture] = {}
 
     def sphere_texture(self, size: int, settings: RenderSettings) -> moderngl.Texture:
-        """The D×D half-sphere texture: (height, diffuse, specular, inside) per texel."""
+        """The D×D half-sphere texture: (height, diffuse, specular, inside) per texel.
+
+        Parameters
+        ----------
+        size : int
+            D, texels per side.
+        settings : RenderSettings
+            Its ``light_dir`` and ``material`` are baked into the diffuse and specular channels.
+
+        Returns
+        -------
+        moderngl.Texture
+            (D, D) texels of 4 float32 components, linear filtering; cached per size, light and material
+            (the last four kept).
+        """
         key = (size, tuple(settings.light_dir), tuple(settings.material))
         tex = self._textures.get(key)
         if tex is None:
@@ -343,7 +444,15 @@ class SpherePass(_SplatPass):
             self._textures[key] = tex
         return tex
 
-    def draw(self, frame, item):
+    def draw(self, frame: FrameState, item: LayerItem) -> None:
+        """Draw one instanced quad per sphere (analytic, or the half-sphere texture variant when
+        ``settings.sphere_variant == "texture"``) and count them.
+
+        Parameters
+        ----------
+        frame : FrameState
+        item : LayerItem
+        """
         st, g = frame.settings, item.gpu
         tex = st.sphere_variant == "texture"
         prog = self.program("main", {"SPHERE_TEXTURE": 1} if tex else None)
@@ -357,7 +466,8 @@ class SpherePass(_SplatPass):
         g.vao(prog, "instanced", lambda: self.content(g, True)).render(moderngl.TRIANGLE_STRIP, vertices=4, instances=n)
         frame.stats["splats"] += n
 
-    def release(self):
+    def release(self) -> None:
+        """Forget the cached sphere textures (the tracker frees them)."""
         self._textures.clear()                       # the tracker frees them
 
 
@@ -371,7 +481,14 @@ class MeshPass(Pass):
     programs = {"main": ProgramSpec("mesh.vert", "mesh.frag", CAMERA | LIGHTING | CLIP | COLOR,
                                     tuple({"SHADING": int(s), **u} for s in Shading for u in ({}, {"UNLIT": 1})))}
 
-    def upload(self, g):
+    def upload(self, g: GpuLayer) -> None:
+        """Upload the triangles (points, normals, colors or scalars, face indices) and, when the geometry has
+        them, the line and vertex cells.
+
+        Parameters
+        ----------
+        g : GpuLayer
+        """
         tri, lines = g.geometry.triangles, g.geometry.lines
         g.buffer("pos", tri.points)
         g.buffer("nrm", tri.normals)
@@ -390,7 +507,15 @@ class MeshPass(Pass):
         fmts = (("pos", "3f", "a_pos"), ("nrm", "3f", "a_normal"), ("col", "4f1", "a_color"), ("scal", "f", "a_scalar"))
         return [(g.buffers[prefix + n], f, a) for n, f, a in fmts if prefix + n in g.buffers]
 
-    def draw(self, frame, item):
+    def draw(self, frame: FrameState, item: LayerItem) -> None:
+        """Draw the triangles with the settings' shading, then the line and vertex cells unlit; count
+        triangles and vertex cells in ``frame.stats``.
+
+        Parameters
+        ----------
+        frame : FrameState
+        item : LayerItem
+        """
         st, g = frame.settings, item.gpu
         tri, lines = g.geometry.triangles, g.geometry.lines
         shading = int(Shading[st.shading.upper()])
@@ -421,7 +546,14 @@ class VolumeSlicePass(Pass):
     modes = (Mode.SLICES,)
     programs = {"main": ProgramSpec("volume_slice.vert", "volume_slice.frag", CAMERA | CLIP | COLOR | {"t_volume"})}
 
-    def upload(self, g):
+    def upload(self, g: GpuLayer) -> None:
+        """Upload the volume as a 3-D float32 texture (x fastest, linear filtering) and reserve the buffer
+        of the slice quads.
+
+        Parameters
+        ----------
+        g : GpuLayer
+        """
         vol = g.geometry.volume
 
         def make(t):
@@ -432,7 +564,15 @@ class VolumeSlicePass(Pass):
         g.texture("volume", make)
         g.buffer("quad", reserve=18 * 6 * 4)
 
-    def draw(self, frame, item):
+    def draw(self, frame: FrameState, item: LayerItem) -> None:
+        """Draw the shown slices at the layer's slice positions; the quads are rebuilt only when the
+        positions or the shown axes changed.
+
+        Parameters
+        ----------
+        frame : FrameState
+        item : LayerItem
+        """
         ly, g = item.layer, item.gpu
         prog = self.program()
         self.set_scene(prog, frame, lighting=False)
@@ -461,7 +601,13 @@ class OverlayPass(Pass):
         super().__init__(renderer)
         self._box = None
 
-    def finish(self, frame):
+    def finish(self, frame: FrameState) -> None:
+        """Draw the wireframes of the mesh-mode layers and the scene's bounding box, as the settings ask.
+
+        Parameters
+        ----------
+        frame : FrameState
+        """
         st = frame.settings
         if not (st.bbox or st.wireframe):
             return
@@ -489,14 +635,23 @@ class OverlayPass(Pass):
             self._box[1].render(moderngl.LINES, vertices=24)
 
     @staticmethod
-    def draw_edges(prog, g: GpuLayer) -> None:
+    def draw_edges(prog: ShaderProgram, g: GpuLayer) -> None:
+        """Draw the unique edges of a layer's triangles as lines (uploaded on the first wireframe frame).
+
+        Parameters
+        ----------
+        prog : ShaderProgram
+            The line program, its uniforms already set.
+        g : GpuLayer
+        """
         tri = g.geometry.triangles
         g.buffer("edge_pos", tri.edge_points)          # the edges are computed on the first wireframe frame
         g.buffer("edges", tri.edges)
         g.vao(prog, "edges", lambda: [(g.buffers["edge_pos"], "3f", "a_pos")], index="edges").render(
             moderngl.LINES, vertices=tri.edges.size)
 
-    def release(self):
+    def release(self) -> None:
+        """Forget the bounding-box buffer and vertex array (the tracker frees them)."""
         self._box = None                             # the tracker frees it
 
 
@@ -507,7 +662,14 @@ class EDLPass(Pass):
     programs = {"main": ProgramSpec("fullscreen.vert", "edl.frag", CAMERA | {
         "t_color", "t_depth", "u_edl_strength", "u_edl_radius", "u_near", "u_far", "u_ortho_ref"})}
 
-    def finish(self, frame):
+    def finish(self, frame: FrameState) -> None:
+        """Shade the frame's color by its depth (when ``settings.edl``), through the target's post
+        framebuffer, and copy the result back.
+
+        Parameters
+        ----------
+        frame : FrameState
+        """
         st, target, ctx = frame.settings, frame.target, self.ctx
         if not st.edl:
             return

@@ -51,7 +51,7 @@ class ShaderProgram:
 
     @property
     def active(self) -> set[str]:
-        """The uniforms the compiler kept (moderngl members that are uniforms)."""
+        """set of str: the uniforms the compiler kept (moderngl members that are uniforms)."""
         return {k for k in self.gl if isinstance(self.gl[k], moderngl.Uniform)}
 
     def set(self, name: str, value) -> None:
@@ -84,5 +84,12 @@ class ShaderProgram:
             u.value = value
 
     def update(self, values: dict) -> None:
+        """Set several uniforms, each as :meth:`set` does (and as strictly).
+
+        Parameters
+        ----------
+        values : dict of str to value
+            Uniform name -> value (number, bool, tuple, (4, 4) array or bytes).
+        """
         for k, v in values.items():
             self.set(k, v)

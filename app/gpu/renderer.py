@@ -79,11 +79,13 @@ class Frame:
         self.serial = serial
 
     @property
-    def size(self):
+    def size(self) -> tuple[int, int]:
+        """(int, int): width and height of the frame in pixels."""
         return self.target.size
 
     @property
     def stale(self) -> bool:
+        """bool: a later render overwrote this frame's pixels (reading them raises)."""
         return self.serial != self.renderer.render_serial
 
     def _check(self) -> None:
@@ -92,23 +94,72 @@ class Frame:
                                "before rendering again, or use render_image(), which returns an array")
 
     def rgba(self) -> np.ndarray:
+        """The color buffer with its coverage alpha (0 where nothing was drawn), top row first.
+
+        Returns
+        -------
+        ndarray, shape (H, W, 4), uint8
+            A copy.
+
+        Raises
+        ------
+        RuntimeError
+            When the frame is stale.
+        """
         self._check()
         w, h = self.target.size
         data = self.target.fbo.read(components=4, alignment=1)
         return np.frombuffer(data, np.uint8).reshape(h, w, 4)[::-1].copy()
 
     def rgb(self) -> np.ndarray:
+        """The color buffer without alpha, top row first.
+
+        Returns
+        -------
+        ndarray, shape (H, W, 3), uint8
+            A copy.
+
+        Raises
+        ------
+        RuntimeError
+            When the frame is stale.
+        """
         return self.rgba()[:, :, :3].copy()
 
     def depth(self) -> np.ndarray:
-        """Window depth in [0, 1] (1 = background), (H, W) float32, top row first."""
+        """Window depth in [0, 1] (1 = background), (H, W) float32, top row first.
+
+        Returns
+        -------
+        ndarray, shape (H, W), float32
+            A copy.
+
+        Raises
+        ------
+        RuntimeError
+            When the frame is stale.
+        """
         self._check()
         w, h = self.target.size
         data = self.target.depth.read(alignment=1)
         return np.frombuffer(data, np.float32).reshape(h, w)[::-1].copy()
 
     def unproject(self, x: float, y: float, depth: float) -> np.ndarray:
-        """World position of pixel (x, y) (top-left origin) at window depth ``depth``."""
+        """World position of pixel (x, y) (top-left origin) at window depth ``depth``.
+
+        Uses the frame's own view and projection, so it works on a stale frame too.
+
+        Parameters
+        ----------
+        x, y : float
+            Pixel column and row; the pixel's center is taken.
+        depth : float
+            Window depth in [0, 1], as :meth:`depth` returns it.
+
+        Returns
+        -------
+        ndarray, shape (3,), float64
+        """
         w, h = self.target.size
         ndc = np.array([(x + 0.5) / w * 2 - 1, 1 - (y + 0.5) / h * 2, depth * 2 - 1, 1.0])
         p = np.linalg.inv(self.proj @ self.view) @ ndc
@@ -137,7 +188,17 @@ class Renderer:
         self.max_point_size = float(ctx.info.get("GL_POINT_SIZE_RANGE", (1.0, 1.0))[1])
 
     def layer_bounds(self, layer: Layer) -> np.ndarray:
-        """``layer.bounds()``, cached per layer version and dataset (not recomputed every frame)."""
+        """``layer.bounds()``, cached per layer version and dataset (not recomputed every frame).
+
+        Parameters
+        ----------
+        layer : Layer
+
+        Returns
+        -------
+        ndarray, shape (2, 3), float64
+            Rows min and max corner; the cached array itself (do not modify).
+        """
         hit = self._bounds.get(layer.uid)
         if hit is not None and hit[0] == layer.version and hit[1] is layer.dataset:
             return hit[2]
@@ -146,7 +207,17 @@ class Renderer:
         return b
 
     def scene_bounds(self, layers) -> np.ndarray:
-        """:func:`app.scene.scene_bounds` from the cached per-layer bounds."""
+        """:func:`~splatview.app.scene.scene_bounds` from the cached per-layer bounds.
+
+        Parameters
+        ----------
+        layers : iterable of Layer
+
+        Returns
+        -------
+        ndarray, shape (2, 3), float64
+            Min and max corner of the visible, non-empty, non-overlay layers.
+        """
         return scene_bounds(layers, self.layer_bounds)
 
     # ------------------------------------------------------------------ resources
@@ -170,7 +241,18 @@ class Renderer:
         return p
 
     def colormap_texture(self, name: str) -> moderngl.Texture:
-        """The 256x1 RGB float texture of colormap ``name`` (created once)."""
+        """The 256x1 RGB float texture of colormap ``name`` (created once).
+
+        Parameters
+        ----------
+        name : str
+            A colormap name of :mod:`splatview.app.colormaps`.
+
+        Returns
+        -------
+        moderngl.Texture
+            One row of the colormap's table, 3 float32 components, linear filtering, clamped.
+        """
         tex = self._colormaps.get(name)
         if tex is None:
             tab = np.ascontiguousarray(colormaps.table(name), np.float32)
@@ -181,7 +263,13 @@ class Renderer:
         return tex
 
     def fullscreen(self, prog: ShaderProgram) -> None:
-        """Draw one triangle covering the viewport with ``prog``."""
+        """Draw one triangle covering the viewport with ``prog``.
+
+        Parameters
+        ----------
+        prog : ShaderProgram
+            A program over ``fullscreen.vert`` (no vertex attributes), its uniforms already set.
+        """
         vao = self._fs_vaos.get(id(prog.gl))
         if vao is None:
             vao = self._fs_vaos[id(prog.gl)] = self.t.add(self.ctx.vertex_array(prog.gl, []))
@@ -208,7 +296,13 @@ class Renderer:
         return LayerItem(layer, mode, g.geometry, g, draws)
 
     def forget(self, keep_uids) -> None:
-        """Release GPU data of layers not in ``keep_uids``."""
+        """Release GPU data of layers not in ``keep_uids``.
+
+        Parameters
+        ----------
+        keep_uids : iterable of int
+            ``Layer.uid`` of the layers whose GPU data and cached bounds are kept.
+        """
         keep = set(keep_uids)
         for slot in [s for s in self._layers if s[0] not in keep]:
             self._layers.pop(slot).release()
@@ -224,7 +318,10 @@ class Renderer:
         return self._target
 
     def release(self) -> None:
+        """Free every GL object created through the renderer's tracker (layer data, targets, programs,
+        colormap textures, the instanced quad) and what the passes cached."""
         for g in self._layers.values():
+
             g.release()
         self._layers.clear()
         self._bounds.clear()
