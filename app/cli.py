@@ -38,6 +38,15 @@ class _Parser(argparse.ArgumentParser):
 
 
 def build_parser() -> argparse.ArgumentParser:
+    """The ``splatview`` parser with one subcommand per module of
+    :data:`splatview.app.commands.MODULES` (each module's ``register`` adds it; a module not present is
+    left out).
+
+    Returns
+    -------
+    argparse.ArgumentParser
+        Argument errors print one line and exit with code 2; values may start with a minus sign.
+    """
     from .commands import MODULES
 
     p = _Parser(prog="splatview", description="GPU splat viewer and scientific-visualization toolkit")
@@ -55,6 +64,22 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Run the command line: parse ``argv``, run the subcommand (``view`` when there are no arguments
+    besides ``--debug``) and turn errors into one line on stderr.
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        The arguments without the program name; None reads ``sys.argv[1:]``.
+
+    Returns
+    -------
+    int
+        The exit status: the subcommand's (0 when it returns None), argparse's (2 for argument errors, 0
+        for ``--help``), 2 for no command, 1 for a data, value, file or runtime error, 130 when interrupted
+        or cancelled, 3 for any other exception. With ``--debug`` errors other than those of argparse,
+        interruption and cancellation propagate with their traceback.
+    """
     argv = list(sys.argv[1:] if argv is None else argv)
     debug = "--debug" in argv
     if not debug:       # library and numpy warnings as one line each, without the source line

@@ -1,8 +1,9 @@
 """Background jobs: the only module of the project that makes threads.
 
 A :class:`Job` runs ``fn(progress, cancel)`` on a worker thread. The function reports progress through
-``progress(fraction, message)`` (see :func:`algorithms.progress.report`) and stops with
-:class:`~algorithms.progress.Cancelled` when its :class:`~algorithms.progress.CancelToken` is set. The job's
+``progress(fraction, message)`` (see :func:`splatview.algorithms.core.progress.report`) and stops with
+:class:`~splatview.algorithms.core.progress.Cancelled` when its
+:class:`~splatview.algorithms.core.progress.CancelToken` is set. The job's
 ``state`` is one of ``"queued" | "running" | "done" | "cancelled" | "error"``; an exception never escapes
 the worker: it becomes ``job.error`` (a one-line message) and ``job.traceback``.
 
@@ -81,6 +82,18 @@ class Job:
             self._done.set()
 
     def start(self) -> "Job":
+        """Run the job on a new daemon thread.
+
+        Returns
+        -------
+        Job
+            ``self``.
+
+        Raises
+        ------
+        RuntimeError
+            When the job was started before.
+        """
         if self._thread is not None:
             raise RuntimeError(f"job {self.name!r} already started")
         self._thread = threading.Thread(target=self._run, name=f"job-{self.id}-{self.name}", daemon=True)
@@ -89,22 +102,38 @@ class Job:
 
     # ------------------------------------------------------------------ any thread
     def cancel(self) -> None:
+        """Ask the job to stop: its cancel token is set, and the function raises ``Cancelled`` at its next
+        check (the job ends ``"cancelled"``, also when the function returns without checking)."""
         self.cancel_token.cancel()
 
     @property
     def finished_flag(self) -> bool:
+        """bool: the worker has ended (done, cancelled or error)."""
         return self._done.is_set()
 
     @property
     def active(self) -> bool:
+        """bool: queued or running (not yet ended)."""
         return not self._done.is_set()
 
     def wait(self, timeout: float | None = None) -> bool:
-        """Block until the job ends (tests and the CLI only; the viewer polls)."""
+        """Block until the job ends (tests and the CLI only; the viewer polls).
+
+        Parameters
+        ----------
+        timeout : float, optional
+            Seconds to wait at most; None waits without limit.
+
+        Returns
+        -------
+        bool
+            Whether the job ended within ``timeout``.
+        """
         return self._done.wait(timeout)
 
     @property
     def elapsed(self) -> float:
+        """float: seconds since the worker started, up to its end (0.0 before it started)."""
         if self.started is None:
             return 0.0
         return (self.finished or time.monotonic()) - self.started
@@ -122,6 +151,22 @@ class JobRunner:
         self.max_history = max_history
 
     def submit(self, name: str, fn, on_done=None) -> Job:
+        """Create a :class:`Job` and start it.
+
+        Parameters
+        ----------
+        name : str
+            Shown in the viewer's job list and the thread name.
+        fn : callable
+            ``fn(progress, cancel) -> result``, run on the worker thread.
+        on_done : callable, optional
+            ``on_done(job)``, called by :meth:`poll` on the polling thread once the job ended.
+
+        Returns
+        -------
+        Job
+            Started, and listed in :attr:`jobs` until a poll collects it.
+        """
         job = Job(name, fn, on_done)
         self.jobs.append(job)
         job.start()
@@ -129,19 +174,29 @@ class JobRunner:
 
     @property
     def running(self) -> list[Job]:
+        """list of Job: the not yet ended jobs, in start order."""
         return [j for j in self.jobs if j.active]
 
     @property
     def busy(self) -> bool:
+        """bool: some job has not ended yet."""
         return any(j.active for j in self.jobs)
 
     def cancel_all(self) -> None:
+        """Cancel every job not yet collected by :meth:`poll`."""
         for j in self.jobs:
             j.cancel()
 
     def poll(self) -> list[Job]:
         """Collect finished jobs; call each one's ``on_done(job)`` here (the caller's thread). An exception
-        in ``on_done`` turns the job into an error instead of propagating."""
+        in ``on_done`` turns the job into an error instead of propagating.
+
+        Returns
+        -------
+        list of Job
+            The jobs that ended since the last poll, in start order; they move from :attr:`jobs` to
+            :attr:`history` (the last ``max_history`` kept).
+        """
         done = [j for j in self.jobs if j.finished_flag]
         if not done:
             return []
@@ -159,7 +214,13 @@ class JobRunner:
         return done
 
     def shutdown(self, timeout: float = 2.0) -> None:
-        """Cancel everything and wait a little for the workers to stop."""
+        """Cancel everything and wait a little for the workers to stop.
+
+        Parameters
+        ----------
+        timeout : float
+            Seconds to wait for all workers together.
+        """
         self.cancel_all()
         end = time.monotonic() + timeout
         for j in self.jobs:

@@ -3,11 +3,29 @@ from __future__ import annotations
 
 import argparse
 import sys
+from typing import Callable
 
-from splatview.algorithms.core.datasets import DatasetError
+from splatview.algorithms.core.datasets import Dataset, DatasetError
 
 
 def parse_size(text: str) -> tuple[int, int]:
+    """An image size option, ``WIDTHxHEIGHT``.
+
+    Parameters
+    ----------
+    text : str
+        Such as ``"640x480"`` (``X`` also accepted).
+
+    Returns
+    -------
+    (int, int)
+        Width and height, each in [1, ``MAX_SIZE``] of :mod:`splatview.app.api`.
+
+    Raises
+    ------
+    argparse.ArgumentTypeError
+        For another form or a size out of range.
+    """
     try:
         w, h = (int(x) for x in text.lower().split("x"))
     except ValueError:
@@ -18,7 +36,21 @@ def parse_size(text: str) -> tuple[int, int]:
     return w, h
 
 
-def parse_floats(n: int, what: str):
+def parse_floats(n: int, what: str) -> Callable[[str], tuple[float, ...]]:
+    """An argparse ``type`` reading ``n`` comma-separated numbers.
+
+    Parameters
+    ----------
+    n : int
+        How many numbers the option takes.
+    what : str
+        How error messages name the option.
+
+    Returns
+    -------
+    callable
+        ``parse(text) -> tuple of n float``, raising ``argparse.ArgumentTypeError`` for anything else.
+    """
     def parse(text: str) -> tuple[float, ...]:
         try:
             vals = tuple(float(x) for x in text.split(","))
@@ -31,6 +63,22 @@ def parse_floats(n: int, what: str):
 
 
 def parse_color(text: str) -> tuple[float, float, float]:
+    """A color option, ``R,G,B`` in [0, 1], or in [0, 255] when any component exceeds 1.
+
+    Parameters
+    ----------
+    text : str
+
+    Returns
+    -------
+    (float, float, float)
+        Components in [0, 1].
+
+    Raises
+    ------
+    argparse.ArgumentTypeError
+        For anything but three numbers, or components out of range.
+    """
     vals = parse_floats(3, "color")(text)
     if any(v > 1.0 for v in vals):          # 0..255 given
         vals = tuple(v / 255.0 for v in vals)
@@ -40,6 +88,21 @@ def parse_color(text: str) -> tuple[float, float, float]:
 
 
 def on_off(text: str) -> bool:
+    """A switch option: ``on/1/true/yes`` or ``off/0/false/no`` (any case).
+
+    Parameters
+    ----------
+    text : str
+
+    Returns
+    -------
+    bool
+
+    Raises
+    ------
+    argparse.ArgumentTypeError
+        For any other word.
+    """
     t = text.lower()
     if t in ("on", "1", "true", "yes"):
         return True
@@ -70,15 +133,34 @@ class TerminalProgress:
         self._last = pct
 
     def done(self) -> None:
+        """End the progress line (a newline on a terminal; nothing otherwise)."""
         if self.tty:
             self.stream.write("\n")
 
 
-def read_dataset(path):
+def read_dataset(path) -> Dataset:
+    """Read a data file with :func:`splatview.algorithms.io.read` (imported on first use).
+
+    Parameters
+    ----------
+    path : str or path-like
+
+    Returns
+    -------
+    Dataset
+    """
     from splatview.algorithms import io
     return io.read(path)
 
 
 def require(cond: bool, msg: str) -> None:
+    """Raise ``DatasetError(msg)`` unless ``cond``.
+
+    Parameters
+    ----------
+    cond : bool
+    msg : str
+        The error message, naming what is wrong.
+    """
     if not cond:
         raise DatasetError(msg)

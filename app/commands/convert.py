@@ -7,6 +7,13 @@ from ._common import read_dataset
 
 
 def register(sub) -> None:
+    """Add the ``convert`` subcommand.
+
+    Parameters
+    ----------
+    sub : argparse subparsers action
+        What ``ArgumentParser.add_subparsers()`` returned.
+    """
     p = sub.add_parser("convert", help="convert between file formats")
     p.add_argument("input")
     p.add_argument("output")
@@ -14,7 +21,20 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
+    """Read ``args.input``, write it to ``args.output`` (format by extension) and print what was written.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        ``input`` and ``output`` paths.
+
+    Returns
+    -------
+    int
+        0.
+    """
     ds = read_dataset(args.input)
+
     io.write(args.output, ds)
     print(f"wrote {args.output} ({type(ds).__name__}, {ds.n_points} points)")
     return 0

@@ -60,6 +60,13 @@ def _parse_slice(text: str):
 
 
 def register(sub) -> None:
+    """Add the ``cut`` subcommand (exactly one of the cut options is required).
+
+    Parameters
+    ----------
+    sub : argparse subparsers action
+        What ``ArgumentParser.add_subparsers()`` returned.
+    """
     p = sub.add_parser("cut", help="brick, slice, implicit-function cut, iso-contour or probe of a dataset")
     p.add_argument("input", metavar="VOLUME")
     p.add_argument("-o", "--output", required=True, metavar="OUT")
@@ -77,7 +84,8 @@ def register(sub) -> None:
     g.add_argument("--iso", type=float, metavar="VALUE", help="iso-contour of --scalar at VALUE")
     g.add_argument("--probe", metavar="TARGET_FILE", help="resample VOLUME's attributes on TARGET_FILE")
     p.add_argument("--scalar", help="scalar for --iso (default: the only scalar)")
-    p.add_argument("--at", choices=("points", "cells"), default="points", help="--probe at target points or cell centers")
+    p.add_argument("--at", choices=("points", "cells"), default="points",
+                   help="--probe at target points or cell centers")
     p.add_argument("--time", type=int, default=None, metavar="T", help="time step for time-dependent data")
     p.add_argument("--clamp", action="store_true", help="clamp --brick extents into the grid instead of failing")
     p.set_defaults(func=run)
@@ -105,6 +113,27 @@ def _empty_note(ds, out, args, fn) -> str | None:
 
 
 def run(args) -> int:
+    """Run the chosen cut on ``args.input`` and write the result to ``args.output``; an empty result is
+    written too, with a note on stderr saying why it is empty.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        ``input``, ``output``, one of ``brick``, ``slice``, ``plane``, ``sphere``, ``cylinder``,
+        ``quadric``, ``box``, ``iso``, ``probe``, and ``scalar``, ``at``, ``time``, ``clamp``.
+
+    Returns
+    -------
+    int
+        0.
+
+    Raises
+    ------
+    DatasetError
+        For ``--scalar`` without ``--iso``, ``--brick`` / ``--slice`` on a dataset that is not a structured
+        grid, an output format that cannot hold the result (checked before the work), and the
+        algorithms' own input errors.
+    """
     from splatview.algorithms.extract import cutting, implicit
     from splatview.algorithms.extract.contour import isosurface
     from splatview.algorithms.extract.probe import probe

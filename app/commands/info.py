@@ -9,6 +9,13 @@ from ._common import read_dataset
 
 
 def register(sub) -> None:
+    """Add the ``info`` subcommand.
+
+    Parameters
+    ----------
+    sub : argparse subparsers action
+        What ``ArgumentParser.add_subparsers()`` returned.
+    """
     p = sub.add_parser("info", help="describe a dataset file")
     p.add_argument("file")
     p.add_argument("--json", action="store_true", help="print one JSON object")
@@ -16,7 +23,21 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
+    """Print :func:`~splatview.algorithms.core.datasets.describe` of ``args.file``: one JSON object with
+    ``args.json``, else readable lines (type, counts, bounds, dims, spacing, attributes with ranges).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        ``file`` and the ``json`` flag.
+
+    Returns
+    -------
+    int
+        0.
+    """
     ds = read_dataset(args.file)
+
     d = describe(ds)
     if args.json:
         print(json.dumps(d))

@@ -13,6 +13,14 @@ from ._common import parse_size as _size
 
 
 def register(subparsers) -> None:
+    """Add the ``path`` subcommand with its ``orbit`` and ``convert`` actions (``path`` alone prints its
+    help and returns 2).
+
+    Parameters
+    ----------
+    subparsers : argparse subparsers action
+        What ``ArgumentParser.add_subparsers()`` returned.
+    """
     p = subparsers.add_parser("path", help="make camera paths (nerfstudio camera_path.json)",
                               description="Make or convert camera paths.")
     sub = p.add_subparsers(dest="path_command", metavar="ACTION")
@@ -40,9 +48,26 @@ def register(subparsers) -> None:
 
 
 def run_orbit(args) -> int:
+    """Write a turntable camera path around the bounds of ``args.file`` to ``args.output``.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        ``file``, ``output``, ``frames``, ``elevation`` (degrees), ``distance`` (bounding-sphere radii),
+        ``fps``, ``fov`` (degrees), ``size`` (width, height) and ``up`` (axis name).
+
+    Returns
+    -------
+    int
+        0.
+
+    Raises
+    ------
+    CLIError
+        When ``fps`` is not a finite positive number or the dataset is empty.
+    """
     from splatview.algorithms import io
     from splatview.app.camera_path import orbit_path, write_camera_path
-
     from splatview.app.cli import CLIError
 
     if not (math.isfinite(args.fps) and args.fps > 0):  # orbit_path divides by fps before checking it
@@ -58,6 +83,19 @@ def run_orbit(args) -> int:
 
 
 def run_convert(args) -> int:
+    """Read a keyframe or nerfstudio camera path and write it in nerfstudio form, with the frame rate and
+    render size replaced where given.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        ``input``, ``output``, ``fps`` (None keeps the file's) and ``size`` (None keeps the file's).
+
+    Returns
+    -------
+    int
+        0.
+    """
     import dataclasses
 
     from splatview.app.camera_path import read_camera_path, write_camera_path

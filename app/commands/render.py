@@ -21,6 +21,13 @@ from ._common import TerminalProgress, on_off, parse_color, parse_floats, parse_
 
 
 def add_render_options(p) -> None:
+    """Add the options that map onto :class:`~splatview.app.scene.RenderSettings` and the camera
+    (shared by ``render`` and ``view``).
+
+    Parameters
+    ----------
+    p : argparse.ArgumentParser
+    """
     p.add_argument("--mode", choices=MODES, help="render mode (default: by dataset type)")
     p.add_argument("--size", type=parse_size, help="image size WxH (default 800x600, or the camera path's)")
     p.add_argument("--camera", type=parse_floats(3, "camera"), metavar="AZ,EL,DIST",
@@ -56,6 +63,25 @@ def add_render_options(p) -> None:
 
 
 def settings_from_args(args) -> RenderSettings:
+    """The render settings the options of :func:`add_render_options` ask for.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        Parsed with :func:`add_render_options`'s options.
+
+    Returns
+    -------
+    RenderSettings
+        Validated.
+
+    Raises
+    ------
+    CLIError
+        When ``--splat-k`` is outside [1, 256].
+    ValueError
+        When a setting is out of its range (from :meth:`RenderSettings.validate`).
+    """
     kw = dict(mode=args.mode, radius_scale=args.radius_scale, splat_k=args.splat_k, gauss_cutoff=args.cutoff,
               gauss_eps=args.eps, color=args.color, lighting=args.lighting, two_sided=args.two_sided,
               background=args.background, scalar=args.scalar, colormap=args.colormap, scalar_range=args.range,
@@ -70,6 +96,29 @@ def settings_from_args(args) -> RenderSettings:
 
 
 def load_layers(files, settings: RenderSettings, time_index: int = 0) -> list[Layer]:
+    """Read each file into a layer named after the file; in sphere mode a cloud with radii is drawn as
+    spheres.
+
+    Parameters
+    ----------
+    files : iterable of str or path-like
+    settings : RenderSettings
+        Its ``mode``, ``scalar`` and ``colormap`` are checked against the data.
+    time_index : int
+        Time step drawn for grids with a time axis.
+
+    Returns
+    -------
+    list of Layer
+        In the order of ``files``.
+
+    Raises
+    ------
+    CLIError
+        When ``settings.scalar`` is set and no input has a point or cell attribute of that name.
+    ValueError
+        For an unknown colormap name.
+    """
     from .. import colormaps
     layers = []
     for f in files:
@@ -85,6 +134,13 @@ def load_layers(files, settings: RenderSettings, time_index: int = 0) -> list[La
 
 
 def register(sub) -> None:
+    """Add the ``render`` subcommand.
+
+    Parameters
+    ----------
+    sub : argparse subparsers action
+        What ``ArgumentParser.add_subparsers()`` returned.
+    """
     p = sub.add_parser("render", help="render headless to PNG, frames, video or thumbnails")
     p.add_argument("files", nargs="+")
     p.add_argument("-o", "--output", help="OUT.png, DIR/ (camera path frames), OUT.mp4 or OUT.gif")
@@ -95,6 +151,25 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
+    """Render the inputs: one PNG, a camera path's frames (a folder of PNGs, MP4 or GIF), or one thumbnail
+    per input file.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        ``files``, ``output``, ``camera_path``, ``thumbnails`` and the render options.
+
+    Returns
+    -------
+    int
+        0; with ``--thumbnails`` 1 when some file failed (each failure printed, the rest rendered).
+
+    Raises
+    ------
+    CLIError
+        Without ``-o`` (and no ``--thumbnails``), for a ``--time`` a layer does not have, an output that is
+        not a ``.png`` (a folder, ``.mp4`` or ``.gif`` with a camera path), or an empty camera path.
+    """
     from ..api import draw_legend, headless_renderer, make_camera
 
     settings = settings_from_args(args)

@@ -1,5 +1,5 @@
 """``splatview sample MESH -n N [--seed S] [--noise F] [--outliers F] -o CLOUD.ply``: area-uniform surface
-sampling of a triangle mesh (see :func:`algorithms.sampling.sample_surface`)."""
+sampling of a triangle mesh (see :func:`splatview.algorithms.points.sampling.sample_surface`)."""
 from __future__ import annotations
 
 from splatview.algorithms import io
@@ -8,6 +8,13 @@ from splatview.algorithms.points.sampling import sample_surface
 
 
 def register(subparsers) -> None:
+    """Add the ``sample`` subcommand.
+
+    Parameters
+    ----------
+    subparsers : argparse subparsers action
+        What ``ArgumentParser.add_subparsers()`` returned.
+    """
     p = subparsers.add_parser("sample", help="sample points on a triangle mesh's surface",
                               description="Area-uniform random points on a mesh, with exact face normals.")
     p.add_argument("mesh", metavar="MESH", help="input triangle mesh (any readable format)")
@@ -22,6 +29,23 @@ def register(subparsers) -> None:
 
 
 def run(args) -> int:
+    """Sample ``args.n`` points on the mesh ``args.mesh`` and write the cloud to ``args.output``.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        ``mesh``, ``n``, ``seed``, ``noise``, ``outliers`` and ``output``.
+
+    Returns
+    -------
+    int
+        0.
+
+    Raises
+    ------
+    CLIError
+        When the input is not a triangle mesh.
+    """
     from splatview.app.cli import CLIError
 
     ds = io.read(args.mesh)

@@ -75,6 +75,13 @@ def _point_components(ds, pts, args):
 
 
 def register(sub) -> None:
+    """Add the ``select`` subcommand (exactly one criterion option is required).
+
+    Parameters
+    ----------
+    sub : argparse subparsers action
+        What ``ArgumentParser.add_subparsers()`` returned.
+    """
     p = sub.add_parser("select", help="select points or cells by a scalar criterion (threshold), components")
     p.add_argument("input", metavar="FILE")
     p.add_argument("-o", "--output", required=True, metavar="OUT")
@@ -98,7 +105,36 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
-    from splatview.algorithms.extract.selection import connected_components, select_by_gradient, select_cells, select_points
+    """Select cells or points of ``args.input`` by the criterion, optionally keep connected components,
+    and write the result to ``args.output``; an empty selection is written too, with a note on stderr
+    naming the scalar's range and the criterion.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        ``input``, ``output``, ``scalar``, one of ``min``, ``max``, ``range``, ``approx``, ``gradient``,
+        and ``tol``, ``criterion``, ``points``, ``components``, ``connectivity``, ``time``. ``points`` and
+        ``criterion`` are updated in place (``--approx`` / ``--gradient`` imply ``--points``; the
+        criterion defaults to ``"any"``).
+
+    Returns
+    -------
+    int
+        0.
+
+    Raises
+    ------
+    DatasetError
+        For ``--approx`` without ``--tol`` or ``--tol`` without ``--approx``, point components on a dataset
+        that is not an ImageData, an output format that cannot hold the result (checked before the work),
+        and the algorithms' own input errors.
+    """
+    from splatview.algorithms.extract.selection import (
+        connected_components,
+        select_by_gradient,
+        select_cells,
+        select_points,
+    )
 
     ds = read_dataset(args.input)
     lo, hi = (args.min, None) if args.min is not None else (None, args.max) if args.max is not None \

@@ -18,6 +18,13 @@ DEFAULT_FALLBACK = "splatview-demo.png"
 
 
 def register(sub) -> None:
+    """Add the ``view`` subcommand.
+
+    Parameters
+    ----------
+    sub : argparse subparsers action
+        What ``ArgumentParser.add_subparsers()`` returned.
+    """
     p = sub.add_parser("view", help="open the interactive viewer (no files: the demo scene)")
     p.add_argument("files", nargs="*", help="datasets to open (any readable format)")
     p.add_argument("--size", type=parse_size, default=(1280, 800), help="window size WxH (default 1280x800)")
@@ -33,6 +40,14 @@ def register(sub) -> None:
 
 
 def display_available() -> tuple[bool, str]:
+    """Whether a window can be opened: on Linux ``$DISPLAY`` or ``$WAYLAND_DISPLAY`` must be set, and GLFW
+    must initialise.
+
+    Returns
+    -------
+    (bool, str)
+        The answer and, when it is False, why (empty when True).
+    """
     if sys.platform.startswith("linux") and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
         return False, "no $DISPLAY"
     try:
@@ -46,10 +61,23 @@ def display_available() -> tuple[bool, str]:
 
 
 def headless_fallback(args) -> int:
+    """Render the files (or the demo scene without files) headless to a PNG and print its absolute path.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        ``files``, ``size``, ``up`` and ``screenshot`` (the PNG path; default ``splatview-demo.png`` in
+        the current folder).
+
+    Returns
+    -------
+    int
+        0.
+    """
     from ..api import render_image
     from ..scene import Layer
-    from .render import _save_png
     from ._common import read_dataset
+    from .render import _save_png
     if args.files:
         layers = [Layer(Path(f).name, read_dataset(f)) for f in args.files]
     else:
@@ -63,6 +91,24 @@ def headless_fallback(args) -> int:
 
 
 def run(args) -> int:
+    """Open the interactive viewer on the files (the demo scene without files), or render headless when no
+    display is available (:func:`headless_fallback`).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        ``files``, ``size``, ``screenshot``, ``frames``, ``up`` and the hidden test options.
+
+    Returns
+    -------
+    int
+        The viewer's exit status, or the fallback's 0.
+
+    Raises
+    ------
+    CLIError
+        For ``--frames`` below 1, a ``--screenshot`` that is not a ``.png``, or a file that does not exist.
+    """
     if args.frames < 1:
         raise CLIError(f"--frames must be >= 1, got {args.frames}")
     if args.screenshot and Path(args.screenshot).suffix.lower() != ".png":
