@@ -1,4 +1,4 @@
-"""A 3D Shepp–Logan head phantom as :class:`~algorithms.datasets.ImageData`.
+"""A 3D Shepp–Logan head phantom as :class:`~splatview.algorithms.core.datasets.ImageData`.
 
 Geometry: the ten ellipsoids of the standard 3D Shepp–Logan phantom (Kak & Slaney; the table used by
 ``phantom3d``), in normalized coordinates [-1, 1]^3: centre (x0, y0, z0), semi-axes (a, b, c), z-x-z Euler
@@ -42,7 +42,18 @@ MM_PER_UNIT = 100.0 / 0.92
 
 
 def euler_zxz(phi_deg: float, theta_deg: float, psi_deg: float) -> np.ndarray:
-    """The z-x-z Euler rotation matrix of ``phantom3d`` (q = A p maps world to ellipsoid axes)."""
+    """The z-x-z Euler rotation matrix of ``phantom3d`` (q = A p maps world to ellipsoid axes).
+
+    Parameters
+    ----------
+    phi_deg, theta_deg, psi_deg : float
+        The three angles in degrees.
+
+    Returns
+    -------
+    ndarray, shape (3, 3), float64
+        A rotation (orthonormal, determinant 1).
+    """
     phi, theta, psi = np.radians([phi_deg, theta_deg, psi_deg])
     cph, sph, cth, sth, cps, sps = np.cos(phi), np.sin(phi), np.cos(theta), np.sin(theta), np.cos(psi), np.sin(psi)
     return np.array([
@@ -53,7 +64,18 @@ def euler_zxz(phi_deg: float, theta_deg: float, psi_deg: float) -> np.ndarray:
 
 
 def phantom_value(points_normalized) -> np.ndarray:
-    """The phantom's intensity at points (k,3) in normalized coordinates (the reference evaluation)."""
+    """The phantom's intensity at points (k,3) in normalized coordinates (the reference evaluation).
+
+    Parameters
+    ----------
+    points_normalized : array_like, shape (k, 3) or (3,)
+        Points in the phantom's [-1, 1]^3 coordinates; one point is taken as k = 1.
+
+    Returns
+    -------
+    ndarray, shape (k,), float64
+        Sum of :data:`INTENSITIES` of the ellipsoids containing each point (0 outside the head).
+    """
     p = np.atleast_2d(np.asarray(points_normalized, dtype=np.float64))
     out = np.zeros(len(p))
     for row, val in zip(SHEPP_LOGAN_3D, INTENSITIES):
@@ -65,7 +87,24 @@ def phantom_value(points_normalized) -> np.ndarray:
 
 def head_phantom(n: int = 128) -> ImageData:
     """An ``n x n x n`` Shepp–Logan head (float32 point scalar ``"density"``), centred on the origin, ~200 mm
-    long. Vectorized per ellipsoid over its bounding sub-box only (n = 128 takes well under a second)."""
+    long. Vectorized per ellipsoid over its bounding sub-box only (n = 128 takes well under a second).
+
+    Parameters
+    ----------
+    n : int
+        Grid points per axis, in [2, 1024].
+
+    Returns
+    -------
+    ImageData
+        dims (n, n, n), origin ``-MM_PER_UNIT`` on each axis, spacing ``2 * MM_PER_UNIT / (n - 1)`` mm;
+        point data ``"density"`` of shape (n, n, n), float32.
+
+    Raises
+    ------
+    DatasetError
+        When ``n`` is not an integer in [2, 1024].
+    """
     if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or not 2 <= n <= 1024:
         raise DatasetError(f"head_phantom: n must be an integer in [2, 1024], got {n!r}")
     n = int(n)

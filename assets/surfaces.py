@@ -10,7 +10,7 @@ normal, then optionally
 * ``outliers``: that fraction of the points replaced by uniform points in the bounding box enlarged by 10 %
   of its diagonal, with random normals (marked in ``point_data["outlier"]``).
 
-Noise and outliers are the same as :func:`algorithms.sampling.sample_surface`. Clouds carry the
+Noise and outliers are the same as :func:`splatview.algorithms.points.sampling.sample_surface`. Clouds carry the
 surface parameters as point attributes (e.g. ``"u"``, ``"v"``) for colouring.
 
 Meshes: :func:`sphere_mesh` (icosphere), :func:`torus_mesh`, :func:`box_mesh` (24 vertices, sharp edges),
@@ -75,7 +75,35 @@ def _prep(n, seed, noise, outliers, nonuniform, center):
 def sphere_cloud(n: int, radius: float = 1.0, center=0.0, seed=0, noise: float = 0.0, outliers: float = 0.0,
                  nonuniform: float = 0.0) -> PointCloud:
     """Points on the sphere ``|p - center| = radius`` (normalized Gaussian vectors: exactly uniform),
-    normals pointing outward. Attributes ``"u"`` (longitude, radians in [-pi, pi]), ``"v"`` (latitude)."""
+    normals pointing outward. Attributes ``"u"`` (longitude, radians in [-pi, pi]), ``"v"`` (latitude).
+    Parameters
+    ----------
+    n : int
+        Number of points, in [1, ``MAX_COUNT``] of :mod:`splatview.algorithms.core.validate`.
+    radius : float
+        Sphere radius (> 0).
+    center : float or array_like, shape (3,)
+        Added to every point (a number: the same on each axis).
+    seed : int, None or numpy.random.Generator
+        Seed of the generator, or the generator itself.
+    noise : float
+        Std of the Gaussian offset along the normal, as a fraction of the bounding-box diagonal (>= 0).
+    outliers : float
+        Fraction of points replaced by uniform outliers, in [0, 1).
+    nonuniform : float
+        Density factor ``a >= 0`` (see the module docstring); 0 is uniform.
+
+    Returns
+    -------
+    PointCloud
+        n points (float32) with unit normals (N, 3) float32; point attributes ``"u"``, ``"v"`` (N,) float32, plus
+        ``"outlier"`` (N,) uint8 when ``outliers > 0``.
+
+    Raises
+    ------
+    DatasetError
+        For an argument out of its range.
+    """
     n, noise, outliers, a, rng, c = _prep(n, seed, noise, outliers, nonuniform, center)
     r = positive_number("radius", radius)
 
@@ -107,7 +135,37 @@ def torus_cloud(n: int, major_radius: float = 1.0, minor_radius: float = 0.35, c
     """Points on the torus around the z axis,
     ``p(u, v) = ((R + r cos v) cos u, (R + r cos v) sin u, r sin v)``, area-uniform: ``u`` uniform and ``v``
     accepted with probability ``(R + r cos v) / (R + r)`` (the area element is ``r (R + r cos v) du dv``).
-    Normal ``(cos v cos u, cos v sin u, sin v)``. Attributes ``"u"``, ``"v"`` (radians in [0, 2 pi))."""
+    Normal ``(cos v cos u, cos v sin u, sin v)``. Attributes ``"u"``, ``"v"`` (radians in [0, 2 pi)).
+    Parameters
+    ----------
+    n : int
+        Number of points, in [1, ``MAX_COUNT``] of :mod:`splatview.algorithms.core.validate`.
+    major_radius : float
+        R, distance of the tube's center line from the z axis (> 0).
+    minor_radius : float
+        r, tube radius (0 < r < R).
+    center : float or array_like, shape (3,)
+        Added to every point (a number: the same on each axis).
+    seed : int, None or numpy.random.Generator
+        Seed of the generator, or the generator itself.
+    noise : float
+        Std of the Gaussian offset along the normal, as a fraction of the bounding-box diagonal (>= 0).
+    outliers : float
+        Fraction of points replaced by uniform outliers, in [0, 1).
+    nonuniform : float
+        Density factor ``a >= 0`` (see the module docstring); 0 is uniform.
+
+    Returns
+    -------
+    PointCloud
+        n points (float32) with unit normals (N, 3) float32; point attributes ``"u"``, ``"v"`` (N,) float32, plus
+        ``"outlier"`` (N,) uint8 when ``outliers > 0``.
+
+    Raises
+    ------
+    DatasetError
+        For an argument out of its range.
+    """
     n, noise, outliers, a, rng, c = _prep(n, seed, noise, outliers, nonuniform, center)
     R, r = _check_torus(major_radius, minor_radius)
 
@@ -129,7 +187,19 @@ def torus_cloud(n: int, major_radius: float = 1.0, minor_radius: float = 0.35, c
 
 def trefoil(t: np.ndarray, scale: float = 1.0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The trefoil curve ``c(t) = (sin t + 2 sin 2t, cos t - 2 cos 2t, -sin 3t) * scale`` and its first two
-    derivatives, each (len(t), 3) float64."""
+    derivatives, each (len(t), 3) float64.
+
+    Parameters
+    ----------
+    t : array_like, shape (M,)
+        Curve parameters (period 2 pi).
+    scale : float
+
+    Returns
+    -------
+    c, dc, d2c : ndarray, each shape (M, 3), float64
+        Points, first and second derivatives with respect to ``t``.
+    """
     t = np.asarray(t, dtype=np.float64)
     c = np.stack([np.sin(t) + 2 * np.sin(2 * t), np.cos(t) - 2 * np.cos(2 * t), -np.sin(3 * t)], axis=-1)
     d1 = np.stack([np.cos(t) + 4 * np.cos(2 * t), -np.sin(t) + 4 * np.sin(2 * t), -3 * np.cos(3 * t)], axis=-1)
@@ -137,8 +207,20 @@ def trefoil(t: np.ndarray, scale: float = 1.0) -> tuple[np.ndarray, np.ndarray, 
     return c * scale, d1 * scale, d2 * scale
 
 
-def trefoil_frame(t: np.ndarray, scale: float = 1.0):
-    """Frenet frame (T, N, B) of the trefoil (its curvature never vanishes: kappa >= 0.2 / scale)."""
+def trefoil_frame(t: np.ndarray, scale: float = 1.0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Frenet frame (T, N, B) of the trefoil (its curvature never vanishes: kappa >= 0.2 / scale).
+
+    Parameters
+    ----------
+    t : array_like, shape (M,)
+        Curve parameters.
+    scale : float
+
+    Returns
+    -------
+    T, N, B : ndarray, each shape (M, 3), float64
+        Unit tangent, principal normal and binormal ``T x N``.
+    """
     _, d1, d2 = trefoil(t, scale)
     T = d1 / np.linalg.norm(d1, axis=-1, keepdims=True)
     Np = d2 - (d2 * T).sum(axis=-1, keepdims=True) * T
@@ -156,7 +238,37 @@ def knot_cloud(n: int, scale: float = 1.0, tube_radius: float = 0.35, center=0.0
     unit curve, extent about +-3 scale in x, y and +-scale in z). The surface is
     ``p(t, th) = c(t) + rho (cos th N(t) + sin th B(t))`` with the Frenet frame (T, N, B); the exact normal is
     ``cos th N + sin th B``. Area-uniform by rejection on the area element
-    ``rho |c'| (1 - rho kappa cos th)``. Attributes ``"t"`` (curve parameter) and ``"theta"``."""
+    ``rho |c'| (1 - rho kappa cos th)``. Attributes ``"t"`` (curve parameter) and ``"theta"``.
+    Parameters
+    ----------
+    n : int
+        Number of points, in [1, ``MAX_COUNT``] of :mod:`splatview.algorithms.core.validate`.
+    scale : float
+        Size of the curve (> 0).
+    tube_radius : float
+        rho, in (0, 0.5 * scale] (larger tubes would intersect themselves).
+    center : float or array_like, shape (3,)
+        Added to every point (a number: the same on each axis).
+    seed : int, None or numpy.random.Generator
+        Seed of the generator, or the generator itself.
+    noise : float
+        Std of the Gaussian offset along the normal, as a fraction of the bounding-box diagonal (>= 0).
+    outliers : float
+        Fraction of points replaced by uniform outliers, in [0, 1).
+    nonuniform : float
+        Density factor ``a >= 0`` (see the module docstring); 0 is uniform.
+
+    Returns
+    -------
+    PointCloud
+        n points (float32) with unit normals (N, 3) float32; point attributes ``"t"``, ``"theta"`` (N,) float32, plus
+        ``"outlier"`` (N,) uint8 when ``outliers > 0``.
+
+    Raises
+    ------
+    DatasetError
+        For an argument out of its range.
+    """
     n, noise, outliers, a, rng, c0 = _prep(n, seed, noise, outliers, nonuniform, center)
     s = positive_number("scale", scale)
     rho = positive_number("tube_radius", tube_radius)
@@ -210,7 +322,35 @@ def box_cloud(n: int, size=(2.0, 2.0, 2.0), center=0.0, seed=0, noise: float = 0
               nonuniform: float = 0.0) -> PointCloud:
     """Points on the surface of an axis-aligned box with edge lengths ``size`` (sharp edges): a face is
     chosen by area, the point is uniform on it, the normal is the face's outward axis direction.
-    Attribute ``"face"``: 0..5 for -x, +x, -y, +y, -z, +z."""
+    Attribute ``"face"``: 0..5 for -x, +x, -y, +y, -z, +z.
+    Parameters
+    ----------
+    n : int
+        Number of points, in [1, ``MAX_COUNT``] of :mod:`splatview.algorithms.core.validate`.
+    size : float or array_like, shape (3,)
+        Edge lengths (> 0; a number: a cube).
+    center : float or array_like, shape (3,)
+        Added to every point (a number: the same on each axis).
+    seed : int, None or numpy.random.Generator
+        Seed of the generator, or the generator itself.
+    noise : float
+        Std of the Gaussian offset along the normal, as a fraction of the bounding-box diagonal (>= 0).
+    outliers : float
+        Fraction of points replaced by uniform outliers, in [0, 1).
+    nonuniform : float
+        Density factor ``a >= 0`` (see the module docstring); 0 is uniform.
+
+    Returns
+    -------
+    PointCloud
+        n points (float32) with unit normals (N, 3) float32; point attributes ``"face"`` (N,) int32, plus
+        ``"outlier"`` (N,) uint8 when ``outliers > 0``.
+
+    Raises
+    ------
+    DatasetError
+        For an argument out of its range.
+    """
     n, noise, outliers, a, rng, c = _prep(n, seed, noise, outliers, nonuniform, center)
     h = _size3(size) / 2.0
     area = np.array([h[1] * h[2], h[1] * h[2], h[0] * h[2], h[0] * h[2], h[0] * h[1], h[0] * h[1]])
@@ -235,7 +375,27 @@ def box_cloud(n: int, size=(2.0, 2.0, 2.0), center=0.0, seed=0, noise: float = 0
 
 def sphere_mesh(subdiv: int = 3, radius: float = 1.0, center=0.0) -> TriangleMesh:
     """Icosphere: an icosahedron subdivided ``subdiv`` times (20 * 4**subdiv faces), vertices projected onto
-    the sphere; vertex normals are the exact radial directions."""
+    the sphere; vertex normals are the exact radial directions.
+
+    Parameters
+    ----------
+    subdiv : int
+        Subdivisions, in [0, 8].
+    radius : float
+        > 0.
+    center : float or array_like, shape (3,)
+        Added to every vertex (a number: the same on each axis).
+
+    Returns
+    -------
+    TriangleMesh
+        ``20 * 4**subdiv`` faces, ``10 * 4**subdiv + 2`` vertices, with unit vertex normals.
+
+    Raises
+    ------
+    DatasetError
+        For ``subdiv`` not an integer in [0, 8], a radius <= 0 or a bad ``center``.
+    """
     if isinstance(subdiv, bool) or not isinstance(subdiv, (int, np.integer)) or not 0 <= subdiv <= 8:
         raise DatasetError(f"subdiv: expected an integer in [0, 8], got {subdiv!r}")
     r = positive_number("radius", radius)
@@ -266,7 +426,29 @@ def sphere_mesh(subdiv: int = 3, radius: float = 1.0, center=0.0) -> TriangleMes
 def torus_mesh(major_radius: float = 1.0, minor_radius: float = 0.35, nu: int = 64, nv: int = 32,
                center=0.0) -> TriangleMesh:
     """Torus around the z axis on an ``nu x nv`` grid of (u, v) (see :func:`torus_cloud`), exact vertex
-    normals, outward winding."""
+    normals, outward winding.
+
+    Parameters
+    ----------
+    major_radius : float
+        R, distance of the tube's center line from the z axis (> 0).
+    minor_radius : float
+        r, tube radius (0 < r < R).
+    nu, nv : int
+        Grid steps around the z axis and around the tube (each >= 3).
+    center : float or array_like, shape (3,)
+        Added to every vertex (a number: the same on each axis).
+
+    Returns
+    -------
+    TriangleMesh
+        ``nu * nv`` vertices with unit normals, ``2 * nu * nv`` faces.
+
+    Raises
+    ------
+    DatasetError
+        For radii out of range, ``nu`` or ``nv`` not an integer >= 3, or a bad ``center``.
+    """
     R, r = _check_torus(major_radius, minor_radius)
     for nm, k in (("nu", nu), ("nv", nv)):
         if isinstance(k, bool) or not isinstance(k, (int, np.integer)) or k < 3:
@@ -290,9 +472,28 @@ def torus_mesh(major_radius: float = 1.0, minor_radius: float = 0.35, nu: int = 
 def box_mesh(size=(2.0, 2.0, 2.0), center=0.0) -> TriangleMesh:
     """Axis-aligned box with sharp edges: 24 vertices (4 per face, each with its face's outward normal),
     12 triangles wound counter-clockwise seen from outside. ``cell_data["face"]``: 0..5 for -x, +x, -y, +y,
-    -z, +z."""
+    -z, +z.
+
+    Parameters
+    ----------
+    size : float or array_like, shape (3,)
+        Edge lengths (> 0; a number: a cube).
+    center : float or array_like, shape (3,)
+        The box's center (a number: the same on each axis).
+
+    Returns
+    -------
+    TriangleMesh
+        24 vertices with unit normals, 12 faces, cell attribute ``"face"`` (12,) int32.
+
+    Raises
+    ------
+    DatasetError
+        For a non-positive edge length or a bad ``center``.
+    """
     h = _size3(size) / 2.0
     c = _center(center)
+
     verts, norms, faces, fid = [], [], [], []
     for axis in range(3):
         for sgn in (-1.0, 1.0):

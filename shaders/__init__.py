@@ -59,7 +59,23 @@ class ShaderNotFound(FileNotFoundError):
 
 @functools.lru_cache(maxsize=None)
 def source(name: str) -> str:
-    """The raw text of a shader file (``"splat.vert"``, ``"include/common.glsl"``)."""
+    """The raw text of a shader file (``"splat.vert"``, ``"include/common.glsl"``).
+
+    Parameters
+    ----------
+    name : str
+        Path relative to this package, ``/``-separated.
+
+    Returns
+    -------
+    str
+        The file's text (cached), includes not expanded.
+
+    Raises
+    ------
+    ShaderNotFound
+        When the package has no such file.
+    """
     node = resources.files(__package__)
     for part in name.split("/"):
         node = node / part
@@ -88,7 +104,26 @@ def _load(name: str, defines: tuple[tuple[str, str], ...]) -> str:
 
 
 def load(name: str, defines: dict | None = None) -> str:
-    """Full GLSL text of ``name`` with includes expanded and ``defines`` (name -> value) applied."""
+    """Full GLSL text of ``name`` with includes expanded and ``defines`` (name -> value) applied.
+
+    Parameters
+    ----------
+    name : str
+        Shader file, as for :func:`source`.
+    defines : dict, optional
+        ``#define`` name -> value; written sorted by name after the enum defines.
+
+    Returns
+    -------
+    str
+        ``#version``, the enum and given defines, ``#line 1``, then the source with each included file
+        inlined once (cached per name and defines).
+
+    Raises
+    ------
+    ShaderNotFound
+        When the file or one it includes does not exist.
+    """
     items = tuple(sorted((str(k), str(v)) for k, v in (defines or {}).items()))
     return _load(name, items)
 
