@@ -291,19 +291,25 @@ def test_checks_flag_library_imports_of_the_app_and_top_level_names(tmp_path):
 
 # ----------------------------------------------------------------------------- public functions are documented
 
-#: modules whose public functions carry numpydoc Parameters / Returns sections and return annotations
-DOCUMENTED = ("algorithms/core", "algorithms/extract", "algorithms/points")
+#: folders and files whose public functions carry numpydoc Parameters / Returns sections and return annotations
+DOCUMENTED = ("algorithms/core", "algorithms/extract", "algorithms/points",
+              "app/gpu", "app/render_geometry.py", "app/scene.py", "app/jobs.py", "app/cli.py", "app/commands",
+              "shaders/__init__.py", "assets")
 UNDOCUMENTED_FILES = ("algorithms/core/datasets.py",)     # the data model documents its classes itself
+PROPERTIES = ("property", "cached_property")
 
 
 def check_docs(repo: Path) -> list[str]:
     """Public functions and methods (no leading underscore, in ``__all__`` when the module has one) of
-    :data:`DOCUMENTED` without a ``Parameters`` or ``Returns`` section or a return annotation."""
+    :data:`DOCUMENTED` without a ``Parameters`` or ``Returns`` section or a return annotation; a property
+    needs a docstring (its type and shape) and a return annotation. Private modules (``_name.py``) are
+    skipped, package ``__init__.py`` files are not."""
     out = []
-    for folder in DOCUMENTED:
-        for f in sorted((repo / folder).rglob("*.py")):
-            rel = str(f.relative_to(repo))
-            if rel in UNDOCUMENTED_FILES or f.name.startswith("_"):
+    for entry in DOCUMENTED:
+        path = repo / entry
+        for f in [path] if path.is_file() else sorted(path.rglob("*.py")):
+            rel = f.relative_to(repo).as_posix()
+            if rel in UNDOCUMENTED_FILES or (f.name.startswith("_") and f.name != "__init__.py"):
                 continue
             tree = ast.parse(f.read_text(encoding="utf-8"))
             public = None
@@ -315,6 +321,16 @@ def check_docs(repo: Path) -> list[str]:
                 if public is not None and (owner or node.name) not in public:
                     continue
                 doc = ast.get_docstring(node) or ""
+                decorators = {getattr(d, "id", None) or getattr(d, "attr", None) for d in node.decorator_list}
+                if decorators & {"setter", "deleter"}:
+                    continue                                                 # the getter documents it
+                if decorators & set(PROPERTIES):
+                    missing = [] if doc.strip() else ["a docstring"]
+                    if node.returns is None:
+                        missing.append("return annotation")
+                    if missing:
+                        out.append(f"{rel}:{node.lineno}: [docs] property {name} lacks {', '.join(missing)}")
+                    continue
                 missing = [s for s in ("Parameters", "Returns") if f"{s}\n---" not in doc]
                 args = node.args.args + node.args.kwonlyargs + node.args.posonlyargs
                 if not [a for a in args if a.arg not in ("self", "cls")] and not node.args.vararg:
@@ -341,3 +357,35 @@ def _public_defs(tree: ast.Module):
 def test_public_functions_have_numpydoc_sections_and_return_annotations():
     msgs = check_docs(REPO)
     assert not msgs, _report(msgs)
+
+
+_DOCUMENTED_F = '''def f(x) -> int:
+    """One.
+
+    Parameters
+    ----------
+    x : int
+
+    Returns
+    -------
+    int
+    """
+'''
+
+
+def test_docs_check_flags_missing_sections_annotations_and_property_docstrings(tmp_path):
+    files = {"app/scene.py": _DOCUMENTED_F + "def g(x):\n    \"\"\"No sections.\"\"\"\n",
+             "app/gpu/p.py": ("class C:\n    @property\n    def size(self) -> int:\n        return 1\n\n"
+                              "    @property\n    def n(self) -> int:\n        \"\"\"int: count.\"\"\"\n\n"
+                              "    @n.setter\n    def n(self, v):\n        pass\n\n"
+                              "    def release(self) -> None:\n        \"\"\"Free it.\"\"\"\n"),
+             "shaders/__init__.py": "def load(name: str):\n    \"\"\"Text.\"\"\"\n",
+             "app/commands/_common.py": "def helper(x):\n    pass\n",
+             "app/viewer/panel.py": "def draw(x):\n    pass\n"}
+    for rel, text in files.items():
+        (tmp_path / rel).parent.mkdir(parents=True, exist_ok=True)
+        (tmp_path / rel).write_text(text)
+    msgs = check_docs(tmp_path)
+    assert msgs == ["app/gpu/p.py:3: [docs] property C.size lacks a docstring",
+                    "app/scene.py:12: [docs] g lacks Parameters, Returns, return annotation",
+                    "shaders/__init__.py:1: [docs] load lacks Parameters, Returns, return annotation"], msgs
