@@ -12,6 +12,7 @@ import re
 import shutil
 import signal
 import time
+import tracemalloc
 from pathlib import Path
 
 import numpy as np
@@ -315,17 +316,24 @@ def test_mutated_files_read_or_raise_dataset_error(samples, tmp_path, label):
     assert time.perf_counter() - t0 < 60
 
 
-def test_gzip_bomb_is_refused(tmp_path):
-    """A .nii.gz that inflates far beyond what its header claims stops at the claimed size."""
+def test_nifti_gzip_bomb_inflates_only_what_the_header_claims(tmp_path):
+    """A .nii.gz whose stream goes on for 128 MiB of zeros past the image: the image is read, the rest is
+    never inflated into memory."""
     p = tmp_path / "samples"
     files = make_samples(p)
     raw = gzip.decompress(files["nii.gz"][0].read_bytes())
     bomb = tmp_path / "bomb.nii.gz"
     with gzip.open(bomb, "wb", compresslevel=9) as f:
         f.write(raw)
-        f.write(b"\0" * (256 * 1024**2))
-    assert bomb.stat().st_size < 2 * 1024**2
+        f.write(b"\0" * (128 * 1024**2))
+    assert bomb.stat().st_size < 1024**2
+    tracemalloc.start()
     t0 = time.perf_counter()
-    assert read_case(bomb) in ("ok", "DatasetError")
-    assert time.perf_counter() - t0 < 10
+    try:
+        assert read_case(bomb) == "ok"
+    finally:
+        _, peak = tracemalloc.get_traced_memory()
+        tracemalloc.stop()
+    assert time.perf_counter() - t0 < 5
+    assert peak < 16 * 1024**2, peak
     shutil.rmtree(p)
