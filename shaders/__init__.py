@@ -54,7 +54,7 @@ def enum_defines() -> str:
 
 
 class ShaderNotFound(FileNotFoundError):
-    pass
+    """A shader file (or a file it includes) that the package does not have."""
 
 
 @functools.lru_cache(maxsize=None)

@@ -210,6 +210,19 @@ class _SplatPass(Pass):
                 g.buffer(name, a)
 
     def content(self, g: GpuLayer, instanced: bool) -> list:
+        """The vertex-array content of the layer's uploaded splat attributes.
+
+        Parameters
+        ----------
+        g : GpuLayer
+        instanced : bool
+            One instance per splat over the renderer's quad corners (``a_corner``), else one vertex each.
+
+        Returns
+        -------
+        list of tuple
+            ``(buffer, format, attribute)`` entries as moderngl takes them.
+        """
         step = "/i" if instanced else ""
         out = [(self.r.quad, "2f", "a_corner")] if instanced else []
         return out + [(g.buffers[name], fmt + step, attr) for name, _, fmt, attr in _SPLAT_ATTRS if name in g.buffers]
@@ -254,7 +267,19 @@ class _SurfelPass(_SplatPass):
     def sprites_fit(self, frame: FrameState, item: LayerItem) -> bool:
         """Whether every splat of the layer fits a GL point sprite this frame: its largest possible size
         in pixels (largest radius, at the layer's nearest distance, clamped, off-axis margin) within the
-        driver's point-size range. Small splats — the usual overview — then cost one vertex each."""
+        driver's point-size range. Small splats — the usual overview — then cost one vertex each.
+
+        ``settings.splat_primitive`` ``"quads"`` answers False and ``"points"`` True without measuring.
+
+        Parameters
+        ----------
+        frame : FrameState
+        item : LayerItem
+
+        Returns
+        -------
+        bool
+        """
         st = frame.settings
         if st.splat_primitive == "quads":
             return False
@@ -277,6 +302,16 @@ class _SurfelPass(_SplatPass):
         return 2.0 * px * (1.0 + corner) + 2.0 <= self.r.max_point_size
 
     def draw_surfels(self, frame: FrameState, item: LayerItem, pass_define: str) -> None:
+        """Draw the layer's surfels with the program variant of ``pass_define``, as point sprites when
+        :meth:`sprites_fit`, else as instanced quads, and note which in ``renderer.last_primitive``.
+
+        Parameters
+        ----------
+        frame : FrameState
+        item : LayerItem
+        pass_define : str
+            ``"PASS_DISC"``, ``"PASS_VIS"`` or ``"PASS_ACCUM"``.
+        """
         st, g = frame.settings, item.gpu
         s = g.geometry.splats
         sprites = self.sprites_fit(frame, item)
