@@ -175,6 +175,9 @@ def mutate(data: bytes, rng: np.random.Generator) -> tuple[str, bytes]:
             return f"number {m.group()!r} -> {v!r}", data[:m.start()] + v + data[m.end():]
     if kind == 7:                                         # odd encodings
         enc = _ODD_ENCODINGS[int(rng.integers(0, len(_ODD_ENCODINGS)))]
+        if data.startswith(b"<?xml") and rng.random() < 0.5:
+            return f"xml declaration encoding {enc!r}", data.replace(
+                b"<?xml version=\"1.0\"?>", b"<?xml version=\"1.0\" encoding=\"" + enc + b"\"?>", 1)
         for pat in (rb'encoding="[^"]*"', rb"encoding: *\S+", rb"format=\"[^\"]*\"", rb"format [a-z_]+ 1\.0",
                     rb"ElementType = \S+", rb"CompressedData = \S+"):
             ms = list(re.finditer(pat, data[:_header_len(data) + 4096]))
