@@ -404,6 +404,8 @@ def _ascii_cast(t, e, rows_lines, name, v, dtype):
         with np.errstate(over="ignore"):
             return v.astype(dtype)
     info = np.iinfo(dtype)
+    if v.size and info.min <= v.min() and v.max() <= info.max and np.isfinite(v.max() - v.min()):
+        return v.astype(dtype)   # written as integers (checked by the caller) and within range
     bad = ~np.isfinite(v) | (v != np.round(v)) | (v < info.min) | (v > info.max)
     if bad.any():
         i = int(np.flatnonzero(bad)[0])
