@@ -404,7 +404,7 @@ def _ascii_cast(t, e, rows_lines, name, v, dtype):
         with np.errstate(over="ignore"):
             return v.astype(dtype)
     info = np.iinfo(dtype)
-    if v.size and info.min <= v.min() and v.max() <= info.max and np.isfinite(v.max() - v.min()):
+    if v.size and info.min <= v.min() and v.max() <= info.max:   # NaN fails both comparisons
         return v.astype(dtype)   # written as integers (checked by the caller) and within range
     bad = ~np.isfinite(v) | (v != np.round(v)) | (v < info.min) | (v > info.max)
     if bad.any():
