@@ -41,7 +41,20 @@ def _floats(path, rows, linenos, what, ncols, strict=False):
 
 
 @register_reader(".obj")
-def read_obj(path, **options):
+def read_obj(path, **options) -> PointCloud | TriangleMesh:
+    """Read a Wavefront OBJ file (see the module docstring for what is kept).
+
+    Parameters
+    ----------
+    path : str or Path
+        The ``.obj`` file.
+
+    Returns
+    -------
+    TriangleMesh or PointCloud
+        Points (N, 3) float32 with optional normals (N, 3) and colors (N, 3); faces (M, 3) when the file
+        has ``f`` lines. Malformed numbers and indices raise DatasetError naming the line.
+    """
     path = Path(path)
     data = read_bytes(path, text=True)
     check_text(path, data)

@@ -19,7 +19,20 @@ _HEAD = re.compile(r"(ST)?(C)?(N)?(4)?(n)?OFF")
 
 
 @register_reader(".off")
-def read_off(path, **options):
+def read_off(path, **options) -> PointCloud | TriangleMesh:
+    """Read a Geomview OFF file (``[ST][C][N]OFF`` variants).
+
+    Parameters
+    ----------
+    path : str or Path
+        The ``.off`` file.
+
+    Returns
+    -------
+    TriangleMesh or PointCloud
+        Vertices (N, 3) float32 with optional normals (N, 3) and colors (N, 3|4); faces (M, 3), polygons
+        fan-triangulated. Counts and indices must be written as integers; errors name the line.
+    """
     path = Path(path)
     data = read_bytes(path, text=True)
     t = TextTable(path, data, comment=b"#")

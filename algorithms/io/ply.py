@@ -455,7 +455,21 @@ def _colors(cols: dict):
 
 
 @register_reader(".ply")
-def read_ply(path, **options):
+def read_ply(path, **options) -> PointCloud | TriangleMesh:
+    """Read a PLY file, ascii or binary (see the module docstring for which properties are kept).
+
+    Parameters
+    ----------
+    path : str or Path
+        The ``.ply`` file.
+
+    Returns
+    -------
+    TriangleMesh or PointCloud
+        Points (N, 3) float32, optional normals (N, 3), colors (N, 3|4), radii (N,), other vertex
+        properties as point attributes; faces (M, 3) when the file has a ``face`` element. Errors name
+        the line (ascii) or byte offset (binary).
+    """
     path = Path(path)
     with open(path, "rb") as f:
         head = f.read(4096)

@@ -24,8 +24,21 @@ _SNIFF = 65536
 
 
 def read_bytes(path: Path, text: bool = False) -> bytes:
-    """The file's bytes. ``text``: first look for NUL bytes in its first and last 64 KiB, so that a huge
-    binary or sparse file given as text is refused before it is read whole."""
+    """The file's bytes.
+
+    Parameters
+    ----------
+    path : Path
+        The file.
+    text : bool
+        First look for NUL bytes in its first and last 64 KiB, so that a huge binary or sparse file given
+        as text is refused before it is read whole.
+
+    Returns
+    -------
+    bytes
+        The whole file (never empty: an empty file raises DatasetError).
+    """
     path = Path(path)
     if text:
         size = path.stat().st_size
@@ -212,8 +225,18 @@ def check_finite(path, where: str, a: np.ndarray, lineno_of=None) -> None:
 
 
 def all_finite32(a: np.ndarray) -> bool:
-    """Whether every value of ``a`` is finite and representable as float32 (two reductions, no temporary:
-    NaN propagates through max and min and fails the comparison)."""
+    """Whether every value of ``a`` is finite and representable as float32.
+
+    Parameters
+    ----------
+    a : ndarray, any shape
+        Numbers.
+
+    Returns
+    -------
+    bool
+        Two reductions and no temporary array: NaN propagates through max and min and fails the comparison.
+    """
     if a.size == 0:
         return True
     with np.errstate(invalid="ignore"):
@@ -221,7 +244,17 @@ def all_finite32(a: np.ndarray) -> bool:
 
 
 def finite32(a: np.ndarray) -> np.ndarray:
-    """Per row: every value finite and representable as float32."""
+    """Per row: every value finite and representable as float32.
+
+    Parameters
+    ----------
+    a : ndarray, (N, ...)
+        Rows of numbers.
+
+    Returns
+    -------
+    ndarray, (N,) bool
+    """
     a = a.reshape(len(a), -1) if len(a) else a.reshape(0, 1)
     if all_finite32(a):
         return np.ones(len(a), bool)
@@ -292,6 +325,19 @@ def _header_columns(data: bytes) -> list[str] | None:
 
 @register_reader(".xyz", ".pts")
 def read_xyz(path, **options) -> PointCloud:
+    """Read an XYZ or PTS text point cloud (column layouts in the module docstring).
+
+    Parameters
+    ----------
+    path : str or Path
+        The ``.xyz`` or ``.pts`` file.
+
+    Returns
+    -------
+    PointCloud
+        Points (N, 3) float32 with optional normals (N, 3), colors (N, 3), radii (N,) and scalar
+        attributes (N,). Malformed rows raise DatasetError naming the line.
+    """
     path = Path(path)
     pts = path.suffix.lower() == ".pts"
     data = read_bytes(path, text=True)
