@@ -357,6 +357,20 @@ def _extent(f: _File, el, key="WholeExtent"):
     return e, dims
 
 
+def _check_cover(f: _File, tag: str, pieces, whole, dims) -> None:
+    """Before anything of the whole extent's size is allocated: the pieces lie inside it and hold at
+    least as many points as it has (an extent no piece backs would be invented, zero-filled data)."""
+    total = int(np.prod(dims, dtype=np.int64))
+    have = 0
+    for p in pieces:
+        e, pd = _extent(f, p, "Extent")
+        if any(e[2 * i] < whole[2 * i] or e[2 * i + 1] > whole[2 * i + 1] for i in range(3)):
+            raise fail(f.path, f"Piece Extent {e} lies outside WholeExtent {whole}")
+        have += int(np.prod(pd, dtype=np.int64))
+    if have < total:
+        raise fail(f.path, f"<{tag}> WholeExtent {whole} has {total} points but its pieces cover only {have}")
+
+
 def _dataset_el(f: _File, tag: str):
     if f.type != tag:
         raise fail(f.path, f"VTKFile type {f.type!r}, expected {tag!r}")
@@ -411,6 +425,7 @@ def read_vti(path, **_ignored) -> ImageData:
     f = _File(path)
     el, pieces = _dataset_el(f, "ImageData")
     whole, dims = _extent(f, el)
+    _check_cover(f, "ImageData", pieces, whole, dims)
     origin = np.array(_floats_attr(f, el, "Origin", 3, [0, 0, 0]), float)
     spacing = np.array(_floats_attr(f, el, "Spacing", 3, [1, 1, 1]), float)
     direction = _floats_attr(f, el, "Direction", 9, None)
@@ -429,6 +444,7 @@ def read_vtr(path, **_ignored) -> RectilinearGrid:
     f = _File(path)
     el, pieces = _dataset_el(f, "RectilinearGrid")
     whole, dims = _extent(f, el)
+    _check_cover(f, "RectilinearGrid", pieces, whole, dims)
     coords = [np.zeros(d) for d in dims]
     for p in pieces:
         e, pd = _extent(f, p, "Extent")
@@ -462,6 +478,7 @@ def read_vts(path, **_ignored) -> StructuredGrid:
     f = _File(path)
     el, pieces = _dataset_el(f, "StructuredGrid")
     whole, dims = _extent(f, el)
+    _check_cover(f, "StructuredGrid", pieces, whole, dims)
     gp = np.zeros(tuple(dims) + (3,))
     for p in pieces:
         e, pd = _extent(f, p, "Extent")

@@ -14,7 +14,13 @@ import numpy as np
 import pytest
 
 from splatview.algorithms import io
-from splatview.algorithms.core.datasets import DatasetError, ImageData, UnstructuredGrid
+from splatview.algorithms.core.datasets import (
+    DatasetError,
+    ImageData,
+    RectilinearGrid,
+    StructuredGrid,
+    UnstructuredGrid,
+)
 
 
 def _nrrd(tmp, name, header: str, data: bytes = b"", ext=".nrrd"):
@@ -693,3 +699,22 @@ def _vtp_normals_text(normals: str) -> str:
   </PolyData>
 </VTKFile>
 """
+
+
+@pytest.mark.parametrize("ext", ["vti", "vtr", "vts"])
+def test_whole_extent_beyond_its_pieces(tmp_path, ext):
+    """A WholeExtent of 2**31 x 2 x 3 points around one 3 x 2 x 3 piece: refused before the whole extent is
+    allocated (a rectilinear grid spent minutes on its 2**31 zero coordinates)."""
+    x, y, z = np.array([0.0, 1.0, 3.0]), np.array([0.0, 2.0]), np.array([0.0, 0.5, 1.0])
+    s = {"s": np.arange(18, dtype=np.float32).reshape(3, 2, 3)}
+    ds = {"vti": ImageData((3, 2, 3), point_data=s), "vtr": RectilinearGrid(x, y, z, point_data=s),
+          "vts": StructuredGrid(np.stack(np.meshgrid(x, y, z, indexing="ij"), axis=-1), point_data=s)}[ext]
+    p = tmp_path / f"wide.{ext}"
+    io.write(p, ds)
+    text = p.read_bytes()
+    assert b'WholeExtent="0 2 0 1 0 2"' in text
+    p.write_bytes(text.replace(b'WholeExtent="0 2 0 1 0 2"', b'WholeExtent="0 2147483648 0 1 0 2"'))
+    t0 = time.perf_counter()
+    with pytest.raises(DatasetError, match="wide.*WholeExtent.*pieces cover only 18"):
+        io.read(p)
+    assert time.perf_counter() - t0 < 1.0
