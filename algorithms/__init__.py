@@ -9,7 +9,7 @@ core < io < points < extract (< triangulate < reconstruct < mesh < skeleton), ne
 arrays and index maps out) and a Dataset wrapper. Everything a viewer panel can do, a script can do
 with ``splatview.algorithms`` alone.
 """
-from .core import (  # noqa: F401
+from .core import (  # noqa: F401 - re-exported data model
     Cancelled,
     CancelToken,
     CellType,

@@ -111,7 +111,7 @@ def main(argv: list[str] | None = None) -> int:
         msg = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
         print(f"splatview: error: {msg}", file=sys.stderr)
         return 1
-    except Exception as exc:  # noqa: BLE001 - last resort, still one line
+    except Exception as exc:
         if debug:
             raise
         print(f"splatview: internal error: {type(exc).__name__}: {exc} (run with --debug for details)", file=sys.stderr)

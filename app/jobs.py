@@ -205,7 +205,7 @@ class JobRunner:
             if j.on_done is not None:
                 try:
                     j.on_done(j)
-                except Exception as exc:  # noqa: BLE001
+                except Exception as exc:  # noqa: BLE001 - a result callback's failure is the job's error, never the viewer's
                     j.state = "error"
                     j.error = f"{type(exc).__name__}: {str(exc).strip().splitlines()[0] if str(exc).strip() else ''}"
                     j.traceback = traceback.format_exc()

@@ -462,7 +462,7 @@ def torus_mesh(major_radius: float = 1.0, minor_radius: float = 0.35, nu: int = 
     nrm = np.stack([cv * cu, cv * su, sv], -1).reshape(-1, 3)
     i, j = np.meshgrid(np.arange(nu), np.arange(nv), indexing="ij")
     i1, j1 = (i + 1) % nu, (j + 1) % nv
-    idx = lambda a, b: (a * nv + b).reshape(-1)  # noqa: E731
+    idx = lambda a, b: (a * nv + b).reshape(-1)
     # d/du x d/dv points outward for this parametrization, so (u,v) -> (u+1,v) -> (u+1,v+1) is CCW from outside
     f = np.concatenate([np.stack([idx(i, j), idx(i1, j), idx(i1, j1)], 1),
                         np.stack([idx(i, j), idx(i1, j1), idx(i, j1)], 1)])

@@ -19,10 +19,10 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from splatview.algorithms.core.datasets import PointCloud  # noqa: E402
-from splatview.app.api import headless_renderer, make_camera  # noqa: E402
-from splatview.app.gpu.context import gl_info  # noqa: E402
-from splatview.app.scene import Layer, RenderSettings  # noqa: E402
+from splatview.algorithms.core.datasets import PointCloud
+from splatview.app.api import headless_renderer, make_camera
+from splatview.app.gpu.context import gl_info
+from splatview.app.scene import Layer, RenderSettings
 
 MODES = ["points", "disc", "gaussian", "sphere"]
 

@@ -10,7 +10,7 @@
 * :mod:`.validate` — argument checks, each raising :class:`DatasetError` naming the argument;
 * :mod:`.progress` — progress callbacks and cancellation.
 """
-from .datasets import (  # noqa: F401
+from .datasets import (  # noqa: F401 - re-exported data model
     CellType,
     Dataset,
     DatasetError,
@@ -22,4 +22,4 @@ from .datasets import (  # noqa: F401
     TriangleMesh,
     UnstructuredGrid,
 )
-from .progress import Cancelled, CancelToken  # noqa: F401
+from .progress import Cancelled, CancelToken  # noqa: F401 - re-exported progress API

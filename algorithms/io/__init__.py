@@ -15,8 +15,8 @@ from typing import Callable
 import numpy as np
 
 from ..core.datasets import Dataset, DatasetError, ImageData, PointCloud, RectilinearGrid, StructuredGrid, TriangleMesh
-from ._atomic import atomic_write  # noqa: F401
-from ._util import MAX_ALLOC_BYTES, check_alloc, held_warnings  # noqa: F401
+from ._atomic import atomic_write  # noqa: F401 - re-exported for format modules
+from ._util import MAX_ALLOC_BYTES, check_alloc, held_warnings  # noqa: F401 - re-exported for format modules
 
 READERS: dict[str, Callable[..., Dataset]] = {}
 WRITERS: dict[str, Callable[..., None]] = {}
@@ -173,4 +173,4 @@ def writable_extensions() -> list[str]:
 
 
 # Format modules register on import.
-from . import formats  # noqa: E402,F401
+from . import formats  # noqa: E402,F401 - imported last: format modules register themselves with this module

@@ -74,7 +74,7 @@ def read_nifti(path, **_ignored):
         raise fail(path, f"byte offset 344: bad magic {magic!r} (expected b'n+1\\x00')")
     if magic == b"ni1\x00":
         raise fail(path, "byte offset 344: magic 'ni1' means a .hdr/.img pair; only single-file .nii is supported")
-    u = lambda fmt, off: struct.unpack_from(bo + fmt, head, off)  # noqa: E731
+    u = lambda fmt, off: struct.unpack_from(bo + fmt, head, off)
     dim = u("8h", 40)
     ndim = dim[0]
     if not 1 <= ndim <= 7:
@@ -215,7 +215,7 @@ def header_info(path) -> dict:
     bo = next((c for c in "<>" if struct.unpack(c + "i", head[:4])[0] == 348), None)
     if bo is None:
         raise fail(path, "byte offset 0: sizeof_hdr is not 348 in either byte order: not NIfTI-1")
-    u = lambda fmt, off: struct.unpack_from(bo + fmt, head, off)  # noqa: E731
+    u = lambda fmt, off: struct.unpack_from(bo + fmt, head, off)
     return {"byte_order": bo, "dim": u("8h", 40), "datatype": u("h", 70)[0], "bitpix": u("h", 72)[0],
             "pixdim": u("8f", 76), "vox_offset": u("f", 108)[0], "scl_slope": u("f", 112)[0],
             "scl_inter": u("f", 116)[0], "qform_code": u("h", 252)[0], "sform_code": u("h", 254)[0],

@@ -55,7 +55,7 @@ def display_available() -> tuple[bool, str]:
         if not glfw.init():
             return False, "glfw cannot initialise"
         glfw.terminate()
-    except Exception as exc:  # noqa: BLE001
+    except Exception as exc:  # noqa: BLE001 - any glfw failure means no display: render headless
         return False, f"glfw unavailable ({exc})"
     return True, ""
 

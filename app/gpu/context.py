@@ -150,7 +150,7 @@ def attach_current_context() -> moderngl.Context:
     """
     try:
         return moderngl.create_context(require=REQUIRED_GL)
-    except Exception as exc:  # noqa: BLE001
+    except Exception as exc:  # noqa: BLE001 - moderngl raises plain Exception when no context is current
         raise GLUnavailable(f"cannot use the window's OpenGL context: {exc}") from None
 
 

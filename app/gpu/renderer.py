@@ -340,7 +340,7 @@ class Renderer:
         """``fn(*args)``; with ``isolate`` an exception skips the layer (its message kept in layer_errors)."""
         try:
             return fn(*args)
-        except Exception as exc:  # noqa: BLE001 - only when isolating: one bad layer must not blank the frame
+        except Exception as exc:
             if not isolate:
                 raise
             text = str(exc).strip()

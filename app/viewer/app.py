@@ -129,7 +129,7 @@ class ViewerApp:
         if callable(self._prev_drop):
             try:
                 self._prev_drop(window, paths)
-            except Exception:  # noqa: BLE001
+            except Exception:  # noqa: BLE001 - another drop handler's failure must not lose our drop
                 pass
 
     def _scene_rect(self):
@@ -143,7 +143,7 @@ class ViewerApp:
                 node = imgui.internal.dock_builder_get_central_node(dock_id)
                 if node is not None and node.size.x > 4 and node.size.y > 4:
                     rect = (float(node.pos.x), float(node.pos.y), float(node.size.x), float(node.size.y))
-        except Exception:  # noqa: BLE001
+        except Exception:  # noqa: BLE001 - no dock layout yet: the whole window is the scene
             pass
         return rect
 
@@ -280,7 +280,7 @@ class ViewerApp:
         try:
             data = self._screen.read(viewport=(0, 0, fbw, fbh), components=3, alignment=1)
             img = np.frombuffer(data, np.uint8).reshape(fbh, fbw, 3)[::-1].copy()
-        except Exception as exc:  # noqa: BLE001
+        except Exception as exc:  # noqa: BLE001 - a failed screenshot is reported, the viewer goes on
             st.error(f"screenshot failed: {exc}")
             st.screenshot_requests.clear()
             return
@@ -290,7 +290,7 @@ class ViewerApp:
                 st.screenshots_saved.append(str(out))
                 st.info(f"screenshot saved: {out}")
                 st.log(f"screenshot {out}")
-            except Exception as exc:  # noqa: BLE001
+            except Exception as exc:  # noqa: BLE001 - a failed screenshot is reported, the viewer goes on
                 st.error(f"screenshot {p}: {exc}")
         st.screenshot_requests.clear()
 
@@ -314,7 +314,7 @@ class ViewerApp:
         if self.view.renderer is not None:
             try:
                 self.view.renderer.release()
-            except Exception:  # noqa: BLE001
+            except Exception:  # noqa: BLE001 - best-effort GL release while closing
                 pass
 
     def write_log(self) -> None:

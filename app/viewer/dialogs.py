@@ -50,7 +50,7 @@ def save_file_dialog(state, view, index: int) -> None:
         default = str(Path.cwd() / (Path(ly.name).stem + (".ply" if ".ply" in io.writable_extensions() else "")))
         view.save_dialog = pfd.save_file("Save layer", default, ["Datasets", pats], pfd.opt.none)
         view.save_layer_uid = ly.uid
-    except Exception as exc:  # noqa: BLE001
+    except Exception as exc:  # noqa: BLE001 - no dialog backend (zenity/kdialog): typed paths still work
         state.error(f"file dialog unavailable ({exc}): {_NO_BACKEND}")
 
 
@@ -71,7 +71,7 @@ def poll_dialogs(state, view) -> None:
                 view.open_dialog = None
                 if files:
                     commands.open_files(state, files)
-        except Exception as exc:  # noqa: BLE001
+        except Exception as exc:  # noqa: BLE001 - a broken dialog backend is reported, the viewer goes on
             view.open_dialog = None
             state.error(f"open dialog failed: {exc}")
     if view.save_dialog is not None:
@@ -85,6 +85,6 @@ def poll_dialogs(state, view) -> None:
                         state.error("save: the layer was deleted while the dialog was open")
                     else:
                         commands.save_layer(state, idx, path)
-        except Exception as exc:  # noqa: BLE001
+        except Exception as exc:  # noqa: BLE001 - a broken dialog backend is reported, the viewer goes on
             view.save_dialog = None
             state.error(f"save dialog failed: {exc}")

@@ -104,7 +104,7 @@ def point_info(layer, index: int) -> dict:
         else:   # grid attributes (dims[, c]) in flat order
             try:
                 v = ds.flat(arr)[index]
-            except Exception:  # noqa: BLE001
+            except Exception:  # noqa: BLE001 - an attribute that cannot be shown is skipped in the pick readout
                 continue
         v = np.asarray(v)
         attrs[name] = float(v) if v.ndim == 0 else [float(x) for x in v.reshape(-1)[:8]]

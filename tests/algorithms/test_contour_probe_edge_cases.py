@@ -89,7 +89,7 @@ def _hex_ball(renumber: bool, n=9):
     from splatview.algorithms.core.datasets import UnstructuredGrid
     ax = np.linspace(-1, 1, n)
     P = np.stack(np.meshgrid(ax, ax, ax, indexing="ij"), -1).reshape(-1, 3, order="F")
-    I = lambda i, j, k: i + n * (j + n * k)                                     # noqa: E731
+    I = lambda i, j, k: i + n * (j + n * k)
     hexes = []
     rng = np.random.default_rng(3)
     for k in range(n - 1):

@@ -86,7 +86,7 @@ def test_paired_rows_puts_equal_rows_next_to_each_other():
 
 def _two_hexes():
     pts = np.array([[x, y, z] for z in (0, 1) for y in (0, 1) for x in (0, 1, 2)], float)
-    idx = lambda x, y, z: x + 3 * y + 6 * z   # noqa: E731
+    idx = lambda x, y, z: x + 3 * y + 6 * z
     hexes = np.array([[idx(x, 0, 0), idx(x + 1, 0, 0), idx(x + 1, 1, 0), idx(x, 1, 0),
                        idx(x, 0, 1), idx(x + 1, 0, 1), idx(x + 1, 1, 1), idx(x, 1, 1)] for x in (0, 1)])
     return pts, hexes

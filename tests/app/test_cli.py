@@ -3,7 +3,6 @@ and one-line errors with a non-zero exit code."""
 import json
 import subprocess
 import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -71,7 +70,8 @@ def test_errors_are_one_line(tmp_path, args, words):
     from splatview.algorithms import io
     from splatview.assets.surfaces import sphere_cloud
     io.write(tmp_path / "S.ply", sphere_cloud(300))
-    r = subprocess.run([sys.executable, "-m", "splatview", *args], capture_output=True, text=True, cwd=tmp_path, timeout=120)
+    r = subprocess.run([sys.executable, "-m", "splatview", *args], capture_output=True, text=True, cwd=tmp_path,
+                       timeout=120)
     assert r.returncode != 0
     lines = [ln for ln in r.stderr.strip().splitlines() if ln.strip()]
     assert "Traceback" not in r.stderr

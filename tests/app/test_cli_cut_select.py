@@ -31,7 +31,8 @@ def test_cut_brick_and_slice(tmp_path, capsys):
     out = tmp_path / "b.vti"
     assert main(["cut", str(src), "-o", str(out), "--brick", "1:9,0:3,1:2,2"]) == 0
     d = _info(out, capsys)
-    assert d["dims"] == [5, 2, 1] and np.allclose(d["spacing"], [1.0, 2.0, 4.0]) and np.allclose(d["origin"], [1.5, 2, 5])
+    assert d["dims"] == [5, 2, 1]
+    assert np.allclose(d["spacing"], [1.0, 2.0, 4.0]) and np.allclose(d["origin"], [1.5, 2, 5])
     (a,) = [x for x in d["attributes"] if x["association"] == "point"]
     assert a["range"] == [1.0, 9.0]
     out2 = tmp_path / "s.vti"

@@ -180,7 +180,8 @@ def test_fifo_is_refused_not_read(tmp_path):
     import sys
     fifo = tmp_path / "pipe.ply"
     os.mkfifo(fifo)
-    r = subprocess.run([sys.executable, "-m", "splatview", "info", str(fifo)], capture_output=True, text=True, timeout=60)
+    r = subprocess.run([sys.executable, "-m", "splatview", "info", str(fifo)], capture_output=True, text=True,
+                       timeout=60)
     assert r.returncode == 1 and "not a regular file" in r.stderr, r.stderr
 
 
@@ -250,6 +251,7 @@ def test_obj_huge_index_names_the_line(tmp_path, capsys):
 
 def test_nifti_scale_overflow_is_an_error(tmp_path, capsys):
     import struct
+
     from splatview.algorithms.core.datasets import ImageData
     p = tmp_path / "v.nii"
     io.write(p, ImageData((4, 4, 4), point_data={"f": np.full((4, 4, 4), 200, np.uint8)}))

@@ -1,6 +1,5 @@
 """`splatview select` with --approx/--tol, --gradient, and components of point selections, checked
 against independent numpy / scipy computations on a two-blob volume."""
-import json
 import subprocess
 import sys
 
@@ -12,7 +11,8 @@ from splatview.algorithms.core.datasets import ImageData
 
 
 def sv(*args):
-    return subprocess.run([sys.executable, "-m", "splatview", *map(str, args)], capture_output=True, text=True, timeout=120)
+    return subprocess.run([sys.executable, "-m", "splatview", *map(str, args)], capture_output=True, text=True,
+                          timeout=120)
 
 
 def blobs(tmp_path):

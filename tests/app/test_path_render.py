@@ -15,13 +15,15 @@ from splatview.assets.surfaces import sphere_mesh
 
 def _two_spheres() -> TriangleMesh:
     a, b = sphere_mesh(3, 0.3, center=(1.0, 0.0, 0.0)), sphere_mesh(3, 0.3, center=(-1.0, 0.0, 0.0))
-    col = np.concatenate([np.tile([255, 0, 0], (a.n_points, 1)), np.tile([0, 0, 255], (b.n_points, 1))]).astype(np.uint8)
+    col = np.concatenate([np.tile([255, 0, 0], (a.n_points, 1)),
+                          np.tile([0, 0, 255], (b.n_points, 1))]).astype(np.uint8)
     return TriangleMesh(np.concatenate([a.points, b.points]), np.concatenate([a.faces, b.faces + a.n_points]),
                         colors=col)
 
 
 def sv(*args):
-    return subprocess.run([sys.executable, "-m", "splatview", *map(str, args)], capture_output=True, text=True, timeout=300)
+    return subprocess.run([sys.executable, "-m", "splatview", *map(str, args)], capture_output=True, text=True,
+                          timeout=300)
 
 
 def test_turntable_frames_follow_the_projection(tmp_path):

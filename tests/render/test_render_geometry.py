@@ -103,11 +103,11 @@ def test_stored_normals_and_radii_are_kept(calls):
 def test_geometry_key_follows_what_the_mode_needs():
     """The key changes when a mode needs another estimate, not for a lighting toggle that needs none."""
     ly = Layer("c", _bare_cloud(100))
-    key = lambda **kw: rg.geometry_key(ly, RenderSettings(**kw), rg.draw_mode(ly, RenderSettings(**kw)))  # noqa: E731
+    key = lambda **kw: rg.geometry_key(ly, RenderSettings(**kw), rg.draw_mode(ly, RenderSettings(**kw)))
     assert key(mode="points", lighting=False) != key(mode="points", lighting=True)
     assert key(mode="disc") == key(mode="gaussian")
     stored = Layer("s", sphere_cloud(100))
-    skey = lambda **kw: rg.geometry_key(stored, RenderSettings(**kw), rg.Mode(kw["mode"]))  # noqa: E731
+    skey = lambda **kw: rg.geometry_key(stored, RenderSettings(**kw), rg.Mode(kw["mode"]))
     assert skey(mode="points", lighting=False) == skey(mode="points", lighting=True)
 
 
