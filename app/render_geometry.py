@@ -16,7 +16,6 @@ a redraw or a mode switch never recomputes them.
 from __future__ import annotations
 
 import enum
-import weakref
 from dataclasses import dataclass
 from functools import cached_property
 
@@ -300,14 +299,9 @@ def geometry_key(layer: Layer, settings: RenderSettings, mode: Mode) -> tuple:
 
 
 # ----------------------------------------------------------------------------- cached estimates
-_estimates: "weakref.WeakKeyDictionary[Dataset, dict]" = weakref.WeakKeyDictionary()
-
-
 def _cache(ds: Dataset) -> dict:
-    hit = _estimates.get(ds)
-    if hit is None:
-        hit = _estimates[ds] = {}
-    return hit
+    """The render estimates kept with the dataset (its derived-data cache: freed with it)."""
+    return ds.cached("render_estimates", dict)
 
 
 def estimated_normals(ds: Dataset, points: np.ndarray | None = None) -> np.ndarray:

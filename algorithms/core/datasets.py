@@ -30,7 +30,7 @@ copy it (``a.copy()``) and build a new dataset (``replace()``), which starts wit
 """
 from __future__ import annotations
 
-from typing import Iterable, Mapping
+from typing import Callable, Iterable, Mapping
 
 import numpy as np
 
@@ -201,7 +201,22 @@ class Dataset:
         """Number of cells M (faces of a mesh, cells of a grid; 0 for a point cloud)."""
         return 0
 
-    def _cached(self, key, compute):
+    def cached(self, key, compute: Callable[[], object]) -> object:
+        """Derived data computed once and kept with the dataset (datasets are immutable, so it never
+        goes stale): bounds, value ranges, a cell locator, k-NN splat estimates.
+
+        Parameters
+        ----------
+        key : hashable
+            Names what is cached; use a tuple with the parameters it depends on (``("radii", k)``).
+        compute : callable
+            Called with no arguments the first time ``key`` is asked for.
+
+        Returns
+        -------
+        object
+            The cached value.
+        """
         cache = self.__dict__.setdefault("_derived", {})
         if key not in cache:
             cache[key] = compute()
@@ -214,7 +229,7 @@ class Dataset:
     def bounds(self) -> np.ndarray:
         """Axis-aligned bounds, shape (2, 3) float64: ``[min xyz, max xyz]`` of the points (zeros when there
         are none). Computed once and cached; the returned array is read-only."""
-        return self._cached("bounds", lambda: _frozen(np.asarray(self._compute_bounds(), np.float64)))
+        return self.cached("bounds", lambda: _frozen(np.asarray(self._compute_bounds(), np.float64)))
 
     def attribute(self, name: str) -> tuple[str, np.ndarray]:
         """Find an attribute by name (point attributes first).
@@ -405,7 +420,7 @@ class PointCloud(Dataset):
             r = self.radii.astype(np.float64)[:, None]
             p = self.points.astype(np.float64)
             return _frozen(np.stack([(p - r).min(axis=0), (p + r).max(axis=0)]))
-        return self._cached("bounds_with_radii", compute)
+        return self.cached("bounds_with_radii", compute)
 
     def subset(self, idx) -> "PointCloud":
         """A new cloud of some of the points, every attribute kept (fresh caches).

@@ -364,4 +364,4 @@ def cell_locator(ds: StructuredGrid | UnstructuredGrid) -> CellLocator:
     """
     if not isinstance(ds, (StructuredGrid, UnstructuredGrid)):
         raise DatasetError(f"cell_locator: expected a StructuredGrid or UnstructuredGrid, got {type(ds).__name__}")
-    return ds._cached("cell_locator", lambda: _build(ds))
+    return ds.cached("cell_locator", lambda: _build(ds))

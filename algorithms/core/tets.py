@@ -246,4 +246,4 @@ def cell_block(ug: UnstructuredGrid, cell_type: int) -> tuple[np.ndarray, np.nda
         ids.setflags(write=False)
         conn.setflags(write=False)
         return ids, conn
-    return ug._cached(("cell_block", int(cell_type)), compute)
+    return ug.cached(("cell_block", int(cell_type)), compute)

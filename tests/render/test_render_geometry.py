@@ -4,6 +4,7 @@ edges, time steps, slice quads and coloring. This module imports no GL."""
 import gc
 import subprocess
 import sys
+import weakref
 
 import numpy as np
 import pytest
@@ -81,14 +82,16 @@ def test_splat_estimate_runs_once_for_redraws_and_mode_switches(calls):
     assert calls == {"pca_normals": 0, "knn_radii": 1, "normals_and_radii": 1}
 
 
-def test_estimates_are_freed_with_the_dataset():
+def test_estimates_live_with_the_dataset_and_are_freed_with_it():
     ds = _bare_cloud(500, seed=3)
-    rg.render_geometry(Layer("c", ds), RenderSettings(mode="disc"))
-    before = len(rg._estimates)
-    assert ds in rg._estimates
-    del ds
+    ly = Layer("c", ds)
+    rg.render_geometry(ly, RenderSettings(mode="disc"))
+    est = ds.cached("render_estimates", dict)
+    assert "normals" in est and any(isinstance(k, tuple) and k[0] == "radii" for k in est)
+    probe = weakref.ref(est["normals"])
+    del ds, ly, est
     gc.collect()
-    assert len(rg._estimates) == before - 1
+    assert probe() is None
 
 
 def test_stored_normals_and_radii_are_kept(calls):
