@@ -22,7 +22,19 @@ READERS: dict[str, Callable[..., Dataset]] = {}
 WRITERS: dict[str, Callable[..., None]] = {}
 
 
-def register_reader(*exts: str):
+def register_reader(*exts: str) -> Callable[[Callable[..., Dataset]], Callable[..., Dataset]]:
+    """Decorator registering a reader function in :data:`READERS` for each extension.
+
+    Parameters
+    ----------
+    *exts : str
+        Extensions including the dot (``".ply"``, ``".nii.gz"``); stored lower-case.
+
+    Returns
+    -------
+    callable
+        The decorator; it returns the reader unchanged.
+    """
     def deco(fn):
         for e in exts:
             READERS[e.lower()] = fn
@@ -30,7 +42,19 @@ def register_reader(*exts: str):
     return deco
 
 
-def register_writer(*exts: str):
+def register_writer(*exts: str) -> Callable[[Callable[..., None]], Callable[..., None]]:
+    """Decorator registering a writer function in :data:`WRITERS` for each extension.
+
+    Parameters
+    ----------
+    *exts : str
+        Extensions including the dot (``".ply"``, ``".nii.gz"``); stored lower-case.
+
+    Returns
+    -------
+    callable
+        The decorator; it returns the writer unchanged.
+    """
     def deco(fn):
         for e in exts:
             WRITERS[e.lower()] = fn
@@ -111,7 +135,27 @@ def _check_extent(path, ds) -> None:
 
 
 def write(path, dataset: Dataset, **options) -> Path:
-    """Write ``dataset``; the format follows the extension. Atomic: temp file + rename."""
+    """Write ``dataset``; the format follows the extension. Atomic: temp file + rename.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file to write.
+    dataset : Dataset
+        The dataset; the format must be able to hold its kind.
+    **options
+        ``format`` (an extension such as ``".ply"``, overriding the file's) and the writer's own options.
+
+    Returns
+    -------
+    Path
+        ``path`` as a :class:`~pathlib.Path`.
+
+    Raises
+    ------
+    DatasetError
+        For an unknown or missing extension, a directory as ``path``, or something that is not a dataset.
+    """
     path = Path(path)
     ext = options.pop("format", None) or _ext(path, WRITERS)
     if not ext.startswith("."):
@@ -143,7 +187,19 @@ _KIND_NAMES = {"points": "a point cloud", "surface": "a triangle mesh", "cells":
 
 
 def kind_of(ds) -> str:
-    """The ``check_output`` kind of a dataset."""
+    """The ``check_output`` kind of a dataset.
+
+    Parameters
+    ----------
+    ds : Dataset
+        Any dataset.
+
+    Returns
+    -------
+    str
+        ``"points"``, ``"surface"``, ``"image"``, ``"rectilinear"``, ``"structured"``, or ``"cells"`` for
+        anything else (an unstructured grid).
+    """
     for cls, k in ((PointCloud, "points"), (TriangleMesh, "surface"), (ImageData, "image"),
                    (RectilinearGrid, "rectilinear"), (StructuredGrid, "structured")):
         if isinstance(ds, cls):
@@ -153,7 +209,16 @@ def kind_of(ds) -> str:
 
 def check_output(path, kind: str) -> None:
     """Before a long computation: raise DatasetError when ``path``'s format cannot hold a result of
-    ``kind`` (see ``_HOLDS``), naming the formats that can. Unknown extensions are left to :func:`write`."""
+    ``kind`` (see ``_HOLDS``), naming the formats that can. Unknown extensions are left to :func:`write`.
+
+    Parameters
+    ----------
+    path : str or Path
+        The output file the result will be written to.
+    kind : str
+        The result's kind as :func:`kind_of` names it (``"points"``, ``"surface"``, ``"cells"``, ``"image"``,
+        ``"rectilinear"``, ``"structured"``).
+    """
     path = Path(path)
     ext = _ext(path, WRITERS)
     holds = _HOLDS.get(ext)
@@ -165,10 +230,24 @@ def check_output(path, kind: str) -> None:
 
 
 def readable_extensions() -> list[str]:
+    """The extensions :func:`read` dispatches on.
+
+    Returns
+    -------
+    list of str
+        Lower-case extensions with the dot, sorted.
+    """
     return sorted(READERS)
 
 
 def writable_extensions() -> list[str]:
+    """The extensions :func:`write` dispatches on.
+
+    Returns
+    -------
+    list of str
+        Lower-case extensions with the dot, sorted.
+    """
     return sorted(WRITERS)
 
 

@@ -17,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..core.datasets import ImageData
 from . import atomic_write, register_reader, register_writer
 from ._util import expand_pattern, warn
 from .raw import (
@@ -127,7 +128,23 @@ def _bool(path, fields, key, default=False):
 
 
 @register_reader(".mhd", ".mha")
-def read_metaimage(path, **_ignored):
+def read_metaimage(path, **_ignored) -> ImageData:
+    """Read a MetaImage volume (fields and data-file forms as in the module docstring).
+
+    Parameters
+    ----------
+    path : str or Path
+        The ``.mhd`` or ``.mha`` header file; a detached data file is resolved next to it.
+    **_ignored
+        Options of other readers; ignored.
+
+    Returns
+    -------
+    ImageData
+        One point array named after ``Name`` (else ``"scalars"``), ``(nx, ny, nz[, nt][, channels])``
+        (missing dimensions padded with 1) of the ElementType in native byte order; a 4th dimension
+        becomes ``times``.
+    """
     path = Path(path)
     fields, list_files, data_start = _parse_header(path)
     v, ln = _get(path, fields, "ObjectType")
@@ -232,7 +249,19 @@ def _g(x) -> str:
 @register_writer(".mhd", ".mha")
 def write_metaimage(path, ds, scalar: str | None = None, compress: bool = False, **_ignored) -> None:
     """Write one point array. ``.mhd`` also writes ``<stem>.raw`` (``.zraw`` when ``compress``) next to
-    it; ``.mha`` keeps the data in the same file. Little-endian."""
+    it; ``.mha`` keeps the data in the same file. Little-endian.
+
+    Parameters
+    ----------
+    path : str or Path
+        The ``.mhd`` or ``.mha`` file.
+    ds : ImageData
+        The volume; a time axis becomes the 4th dimension.
+    scalar : str, optional
+        The point array; may be omitted when ``ds`` has exactly one.
+    compress : bool
+        zlib-compress the data (``CompressedData = True``).
+    """
     path = Path(path)
     name, a = pick_array(path, ds, scalar)
     a = writable(path, np.asarray(a))

@@ -20,6 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..core.datasets import ImageData
 from . import atomic_write, register_reader, register_writer
 from .raw import (
     decompress_bounded,
@@ -59,7 +60,23 @@ def _open_header(path: Path) -> tuple[bytes, bool, int]:
 
 
 @register_reader(".nii", ".nii.gz")
-def read_nifti(path, **_ignored):
+def read_nifti(path, **_ignored) -> ImageData:
+    """Read a NIfTI-1 volume (datatypes, scaling and origin as in the module docstring).
+
+    Parameters
+    ----------
+    path : str or Path
+        The ``.nii`` or ``.nii.gz`` file.
+    **_ignored
+        Options of other readers; ignored.
+
+    Returns
+    -------
+    ImageData
+        One point array named after ``intent_name`` (else ``"scalars"``), ``(nx, ny, nz[, nt][, ncomp])``
+        of the file's datatype in native byte order (float32 or float64 after a slope/intercept
+        scaling); dim[4] > 1 becomes ``times``.
+    """
     path = Path(path)
     head, gz, fsize = _open_header(path)
     bo = None
@@ -159,6 +176,19 @@ def read_nifti(path, **_ignored):
 
 @register_writer(".nii", ".nii.gz")
 def write_nifti(path, ds, scalar: str | None = None, byte_order: str = "<", **_ignored) -> None:
+    """Write one point array as a single-file NIfTI-1 volume (gzip-compressed for ``.nii.gz``).
+
+    Parameters
+    ----------
+    path : str or Path
+        The ``.nii`` or ``.nii.gz`` file.
+    ds : ImageData
+        The volume; a time axis becomes dim[4], components dim[5]. No dimension may exceed 32767.
+    scalar : str, optional
+        The point array; may be omitted when ``ds`` has exactly one.
+    byte_order : str
+        ``"<"`` (little-endian) or ``">"`` (big-endian).
+    """
     path = Path(path)
     if byte_order not in ("<", ">"):
         raise fail(path, f"byte_order must be '<' or '>', got {byte_order!r}")
@@ -209,7 +239,18 @@ def write_nifti(path, ds, scalar: str | None = None, byte_order: str = "<", **_i
 def header_info(path) -> dict:
     """The main header fields of a NIfTI-1 file, decoded: ``byte_order`` ("<" or ">"), ``dim``,
     ``datatype``, ``bitpix``, ``pixdim``, ``vox_offset``, ``scl_slope``, ``scl_inter``,
-    ``qform_code``, ``sform_code``, ``gzipped``."""
+    ``qform_code``, ``sform_code``, ``gzipped``.
+
+    Parameters
+    ----------
+    path : str or Path
+        A ``.nii`` or ``.nii.gz`` file.
+
+    Returns
+    -------
+    dict
+        The fields above; ``dim`` (8 ints) and ``pixdim`` (8 floats) are tuples, ``gzipped`` a bool.
+    """
     path = Path(path)
     head, gz, _ = _open_header(path)
     bo = next((c for c in "<>" if struct.unpack(c + "i", head[:4])[0] == 348), None)

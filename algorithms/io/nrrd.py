@@ -21,6 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..core.datasets import ImageData
 from . import atomic_write, register_reader, register_writer
 from ._util import expand_pattern, warn
 from .raw import (
@@ -192,7 +193,25 @@ def _vectors(path, text, lineno, what):
 
 
 @register_reader(".nrrd", ".nhdr")
-def read_nrrd(path, oblique: str = "norms", **_ignored):
+def read_nrrd(path, oblique: str = "norms", **_ignored) -> ImageData:
+    """Read a NRRD volume (the header forms, encodings and axis rules of the module docstring).
+
+    Parameters
+    ----------
+    path : str or Path
+        The ``.nrrd`` or ``.nhdr`` file; detached data files are resolved next to it.
+    oblique : str
+        ``"error"``: oblique space directions raise; any other value (``"norms"``) keeps their lengths as
+        spacing and ignores the rotation, with a warning.
+    **_ignored
+        Options of other readers; ignored.
+
+    Returns
+    -------
+    ImageData
+        One point array named after ``content:`` (else ``"scalars"``), ``(nx, ny, nz[, nt][, ncomp])`` of
+        the file's type in native byte order; a time axis becomes ``times``.
+    """
     path = Path(path)
     h = _parse_header(path)
 
@@ -525,7 +544,19 @@ def _g(x: float) -> str:
 def write_nrrd(path, ds, scalar: str | None = None, encoding: str = "raw", **_ignored) -> None:
     """Write one point array of an ImageData (``scalar`` or the only one) with an attached header.
     ``encoding``: "raw", "gzip" or "ascii". Components become a leading vector axis, a time axis a
-    trailing time axis; the array name goes into ``content:``."""
+    trailing time axis; the array name goes into ``content:``.
+
+    Parameters
+    ----------
+    path : str or Path
+        The ``.nrrd`` file.
+    ds : ImageData
+        The volume.
+    scalar : str, optional
+        The point array; may be omitted when ``ds`` has exactly one.
+    encoding : str
+        ``"raw"``, ``"gzip"`` or ``"ascii"``.
+    """
     import gzip
 
     path = Path(path)

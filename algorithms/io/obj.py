@@ -183,7 +183,17 @@ def _resolve(path, idx, n_at, f_lines, corner_face, what, n_total):
 @register_writer(".obj")
 def write_obj(path, ds, **options) -> None:
     """``v`` (with float colors when present), ``vn`` when normals, ``f`` (``a//a`` with normals).
-    Point clouds and triangle meshes only (see :func:`~algorithms.io._util.points_or_surface`)."""
+    Point clouds and triangle meshes only (see :func:`~algorithms.io._util.points_or_surface`).
+
+    Parameters
+    ----------
+    path : str or Path
+        The file.
+    ds : PointCloud or TriangleMesh
+        Also an UnstructuredGrid of triangles only (written as a mesh) or without cells (as points).
+    **options
+        Options of other writers; ignored.
+    """
     path = Path(path)
     ds = points_or_surface(path, ds, "OBJ")
     if ds.n_points == 0:

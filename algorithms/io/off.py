@@ -147,7 +147,17 @@ def _counts(path, t, line, toks):
 @register_writer(".off")
 def write_off(path, ds, **options) -> None:
     """``[C][N]OFF`` with per-vertex normals and colors (uint8 colors as 0-255 integers).
-    Point clouds and triangle meshes only (see :func:`~algorithms.io._util.points_or_surface`)."""
+    Point clouds and triangle meshes only (see :func:`~algorithms.io._util.points_or_surface`).
+
+    Parameters
+    ----------
+    path : str or Path
+        The file.
+    ds : PointCloud or TriangleMesh
+        Also an UnstructuredGrid of triangles only (written as a mesh) or without cells (as points).
+    **options
+        Options of other writers; ignored.
+    """
     path = Path(path)
     ds = points_or_surface(path, ds, "OFF")
     pts = ds.points

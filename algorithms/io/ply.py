@@ -552,8 +552,26 @@ def _finite(path, a, loc, what):
                            f"{a[i].tolist()}")
 
 
-def fan_triangulate(idx: np.ndarray, cnt: np.ndarray):
-    """Flat polygon indices ``idx`` with ``cnt`` corners each -> (triangles (T,3), owner polygon (T,))."""
+def fan_triangulate(idx: np.ndarray, cnt: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Flat polygon indices ``idx`` with ``cnt`` corners each -> (triangles (T,3), owner polygon (T,)).
+
+    Polygon ``p`` with corners ``c0 .. ck`` becomes the fan ``(c0, ci, ci+1)``; polygons with fewer than
+    3 corners give no triangle.
+
+    Parameters
+    ----------
+    idx : numpy.ndarray
+        ``(cnt.sum(),)`` integer vertex indices, the polygons' corners one polygon after the other.
+    cnt : numpy.ndarray
+        ``(P,)`` integer corner count per polygon.
+
+    Returns
+    -------
+    triangles : numpy.ndarray
+        ``(T, 3)``, ``idx``'s dtype; ``T = sum(max(cnt - 2, 0))``.
+    owner : numpy.ndarray
+        ``(T,)`` int64 index of the polygon each triangle came from.
+    """
     cnt = np.asarray(cnt, np.int64)
     if len(cnt) and np.all(cnt == 3):
         return idx.reshape(-1, 3), np.arange(len(cnt))
@@ -603,7 +621,22 @@ def _attr_columns(path, what, attrs: dict, taken: set) -> list[tuple[str, np.nda
 def write_ply(path, ds, ascii: bool = False, byte_order: str = "<", **options) -> None:
     """Write a PointCloud or TriangleMesh (an UnstructuredGrid of triangles as a mesh, one without
     cells as points; other datasets raise). Binary little-endian by default; ``ascii=True`` for text,
-    ``byte_order=">"`` for big-endian."""
+    ``byte_order=">"`` for big-endian.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file.
+    ds : PointCloud or TriangleMesh
+        Also an UnstructuredGrid of triangles only or without cells. Normals, colors, radii and the
+        point/cell attributes become vertex/face properties.
+    ascii : bool
+        Write ``format ascii``.
+    byte_order : str
+        Binary byte order: ``"<"``/``"little"``, ``">"``/``"big"`` or ``"="`` (the machine's).
+    **options
+        Options of other writers; ignored.
+    """
     path = Path(path)
     ds = points_or_surface(path, ds, "PLY")
     if byte_order not in ("<", ">", "=", "little", "big"):

@@ -32,10 +32,43 @@ _CHUNK = 1 << 20
 
 
 def fail(path, msg: str) -> DatasetError:
+    """The error a reader or writer raises: ``"<path>: <msg>"``.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file being read or written; it prefixes the error message.
+    msg : str
+        What is wrong, with the line or byte offset where known.
+
+    Returns
+    -------
+    DatasetError
+        The exception, for the caller to ``raise``.
+    """
     return DatasetError(f"{path}: {msg}")
 
 
 def parse_dtype(path, spec) -> np.dtype:
+    """A numeric dtype from a user or header spec.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file being read or written; it prefixes the error message.
+    spec : str or numpy.dtype or type
+        Anything :class:`numpy.dtype` accepts, e.g. ``"<u2"``.
+
+    Returns
+    -------
+    numpy.dtype
+        A bool, integer or float dtype of at most 8 bytes, byte order as given.
+
+    Raises
+    ------
+    DatasetError
+        For an unknown spec or a non-numeric or wider dtype.
+    """
     try:
         dt = np.dtype(spec)
     except TypeError:
@@ -61,7 +94,27 @@ def _ints(path, what, seq, n=None, minimum=1) -> tuple[int, ...]:
 
 
 def element_count(path, what, shape) -> int:
-    """Product of ``shape`` with an early refusal once it exceeds anything allocatable."""
+    """Product of ``shape`` with an early refusal once it exceeds anything allocatable.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file being read or written; it prefixes the error message.
+    what : str
+        What the shape belongs to, for the error message.
+    shape : sequence of int
+        The claimed extent per axis.
+
+    Returns
+    -------
+    int
+        The number of elements.
+
+    Raises
+    ------
+    DatasetError
+        When a partial product exceeds ``MAX_ALLOC_BYTES``.
+    """
     n = 1
     for s in shape:
         n *= int(s)
@@ -74,7 +127,29 @@ def element_count(path, what, shape) -> int:
 
 
 def read_exact(path, f, nbytes: int, where: int) -> bytes:
-    """Read exactly ``nbytes`` from ``f`` (already positioned at byte ``where``)."""
+    """Read exactly ``nbytes`` from ``f`` (already positioned at byte ``where``).
+
+    Parameters
+    ----------
+    path : str or Path
+        The file being read or written; it prefixes the error message.
+    f : binary file object
+        Positioned at ``where``.
+    nbytes : int
+        How many bytes to read.
+    where : int
+        The byte offset of the read, for the error message.
+
+    Returns
+    -------
+    bytes
+        Exactly ``nbytes`` bytes.
+
+    Raises
+    ------
+    DatasetError
+        When the file ends sooner.
+    """
     data = f.read(nbytes)
     if len(data) != nbytes:
         raise fail(path, f"truncated data at byte offset {where}: expected {nbytes} bytes, found {len(data)}")
@@ -87,6 +162,32 @@ def decompress_bounded(path, f, need: int, method: str, where: int,
 
     ``method``: "gzip" (also accepts zlib streams), "zlib", "bzip2" or "lzma". Memory grows only with
     data actually produced, so a lying header costs nothing and a bomb stops at ``need`` bytes.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file being read or written; it prefixes the error message.
+    f : binary file object
+        Positioned at the start of the compressed stream.
+    need : int
+        Decompressed bytes wanted.
+    method : str
+        ``"gzip"``, ``"zlib"``, ``"bzip2"`` or ``"lzma"``.
+    where : int
+        Byte offset of the stream in the file, for error messages.
+    available : int, optional
+        Compressed bytes left in the file; with gzip/zlib a ``need`` beyond what deflate can expand them
+        to is refused before anything is decompressed.
+
+    Returns
+    -------
+    bytearray
+        Exactly ``need`` bytes (concatenated streams are followed; output beyond ``need`` is dropped).
+
+    Raises
+    ------
+    DatasetError
+        For corrupt or truncated data, an impossible ratio, or an unsupported method.
     """
     if available is not None and method in ("gzip", "zlib") and need > available * MAX_DEFLATE_RATIO + 4096:
         raise fail(path, f"compressed data at byte offset {where}: header claims {need} bytes from "
@@ -149,7 +250,38 @@ def read_block(path, fname, start: int, need: int, encoding: str = "raw", *, ski
                line_skip: int = 0, exact: bool = False) -> bytes | bytearray:
     """Read ``need`` data bytes of ``fname``: from byte ``start``, skip ``line_skip`` lines, then
     ``skip`` bytes (of the file for raw, of the decompressed stream otherwise; ``-1`` with raw: the
-    data sit at the end of the file). ``exact``: no trailing bytes allowed (raw)."""
+    data sit at the end of the file). ``exact``: no trailing bytes allowed (raw).
+
+    Parameters
+    ----------
+    path : str or Path
+        The file being read or written; it prefixes the error message.
+    fname : str or Path
+        The file holding the data (``path`` itself or a detached data file).
+    start : int
+        Byte offset where the data section begins.
+    need : int
+        Data bytes wanted.
+    encoding : str
+        ``"raw"`` or a compression method of :func:`decompress_bounded`.
+    skip : int
+        Bytes to skip after the lines; ``-1`` (raw only): take the last ``need`` bytes of the file.
+    line_skip : int
+        Lines to skip after ``start``.
+    exact : bool
+        Raw only: refuse trailing bytes after the data.
+
+    Returns
+    -------
+    bytes or bytearray
+        Exactly ``need`` bytes.
+
+    Raises
+    ------
+    DatasetError
+        For a missing or non-regular data file, an offset beyond its end, or too few (or, with ``exact``,
+        too many) bytes.
+    """
     fname = Path(fname)
     if not fname.exists():
         raise fail(path, f"data file {fname} does not exist")
@@ -196,6 +328,31 @@ def read_block(path, fname, start: int, need: int, encoding: str = "raw", *, ski
 
 
 def to_array(path, buf, dtype: np.dtype, count: int, where: str = "data") -> np.ndarray:
+    """The first ``count`` values of ``buf`` as a 1-D array in native byte order.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file being read or written; it prefixes the error message.
+    buf : bytes or bytearray
+        The raw data.
+    dtype : numpy.dtype
+        The values' dtype in the file (any byte order).
+    count : int
+        How many values.
+    where : str
+        What the data are, for the error message.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(count,)`` of ``dtype`` in native byte order (a view of ``buf`` when already native).
+
+    Raises
+    ------
+    DatasetError
+        When ``buf`` holds fewer than ``count`` values.
+    """
     if len(buf) < count * dtype.itemsize:
         raise fail(path, f"{where}: expected {count * dtype.itemsize} bytes, got {len(buf)}")
     a = np.frombuffer(buf, dtype=dtype, count=count)
@@ -205,7 +362,31 @@ def to_array(path, buf, dtype: np.dtype, count: int, where: str = "data") -> np.
 
 
 def parse_ascii_numbers(path, text: bytes, dtype: np.dtype, count: int, where: int = 0) -> np.ndarray:
-    """Whitespace-separated numbers; exactly ``count`` must be present (extra ones are ignored)."""
+    """Whitespace-separated numbers; exactly ``count`` must be present (extra ones are ignored).
+
+    Parameters
+    ----------
+    path : str or Path
+        The file being read or written; it prefixes the error message.
+    text : bytes
+        The ASCII data section.
+    dtype : numpy.dtype
+        Target dtype; integers are parsed exactly and range-checked.
+    count : int
+        How many values.
+    where : int
+        Byte offset of ``text`` in the file, for error messages.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(count,)`` of ``dtype`` in native byte order.
+
+    Raises
+    ------
+    DatasetError
+        For too few values, a token that is not a number, or an integer outside the dtype's range.
+    """
     if count and len(text) < 2 * count - 1:
         raise fail(path, f"ascii data at byte offset {where}: {len(text)} bytes cannot hold {count} values")
     toks = text.split(None, count)[:count] if count else []
@@ -231,7 +412,26 @@ def parse_ascii_numbers(path, text: bytes, dtype: np.dtype, count: int, where: i
 def file_to_grid(flat: np.ndarray, dims, ncomp: int = 1, ntimes: int | None = None,
                  comp_first: bool = True) -> np.ndarray:
     """File order (components fastest when ``comp_first`` else slowest, then x, y, z, t) to the grid
-    layout ``dims [+ (nt,)] [+ (c,)]``."""
+    layout ``dims [+ (nt,)] [+ (c,)]``.
+
+    Parameters
+    ----------
+    flat : numpy.ndarray
+        ``(prod(dims) * ntimes * ncomp,)``, any dtype, in file order.
+    dims : sequence of int
+        ``(nx, ny, nz)``.
+    ncomp : int
+        Components per value.
+    ntimes : int, optional
+        Time steps (an axis after z), or None for none.
+    comp_first : bool
+        Components vary fastest in the file (True) or slowest (False).
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(nx, ny, nz[, nt][, ncomp])``, ``flat``'s dtype; a view where possible.
+    """
     tshape = () if ntimes is None else (ntimes,)
     if ncomp == 1:
         return flat.reshape(tuple(dims) + tshape, order="F")
@@ -242,21 +442,69 @@ def file_to_grid(flat: np.ndarray, dims, ncomp: int = 1, ntimes: int | None = No
 
 
 def grid_to_flat(a: np.ndarray, ncomp: int, comp_first: bool = True) -> np.ndarray:
-    """Inverse of :func:`file_to_grid`: a 1-D array in file order."""
+    """Inverse of :func:`file_to_grid`: a 1-D array in file order.
+
+    Parameters
+    ----------
+    a : numpy.ndarray
+        ``(nx, ny, nz[, nt][, ncomp])``, any dtype.
+    ncomp : int
+        Components per value (the last axis when > 1).
+    comp_first : bool
+        Components fastest in the file (True) or slowest (False).
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(a.size,)``, ``a``'s dtype, x fastest.
+    """
     if ncomp > 1 and comp_first:
         a = np.moveaxis(a, -1, 0)
     return a.reshape(-1, order="F")
 
 
 def split_attr(ds: ImageData, a: np.ndarray) -> tuple[int, int | None]:
-    """(components, time steps or None) of a point attribute of ``ds``."""
+    """(components, time steps or None) of a point attribute of ``ds``.
+
+    Parameters
+    ----------
+    ds : ImageData
+        The volume the array belongs to.
+    a : numpy.ndarray
+        ``(nx, ny, nz[, nt][, ncomp])``, a point array of ``ds``.
+
+    Returns
+    -------
+    tuple of (int, int or None)
+        Components (1 for scalars) and the number of time steps, None when ``ds`` has no time axis.
+    """
     nt = ds.n_times if ds.times is not None else None
     extra = a.ndim - 3 - (1 if nt is not None else 0)
     return (1 if extra == 0 else a.shape[-1]), nt
 
 
-def pick_array(path, ds, scalar: str | None):
-    """The point array to write into a single-array volume format: ``scalar`` or the only one."""
+def pick_array(path, ds, scalar: str | None) -> tuple[str, np.ndarray]:
+    """The point array to write into a single-array volume format: ``scalar`` or the only one.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file being read or written; it prefixes the error message.
+    ds : Dataset
+        Must be an ImageData.
+    scalar : str or None
+        Name of the point array; None when ``ds`` has exactly one.
+
+    Returns
+    -------
+    tuple of (str, numpy.ndarray)
+        The name and the array, ``(nx, ny, nz[, nt][, ncomp])``.
+
+    Raises
+    ------
+    DatasetError
+        For a dataset that is not ImageData, an unknown name, or no name with zero or several arrays.
+    """
     if not isinstance(ds, ImageData):
         raise fail(path, f"this format stores ImageData volumes, got {type(ds).__name__}")
     if scalar is not None:
@@ -270,6 +518,25 @@ def pick_array(path, ds, scalar: str | None):
 
 
 def writable(path, a: np.ndarray) -> np.ndarray:
+    """``a`` in a dtype the volume formats store: bool becomes uint8, float16 becomes float32.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file being read or written; it prefixes the error message.
+    a : numpy.ndarray
+        Any shape.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``a`` (same shape) unchanged, or converted as above.
+
+    Raises
+    ------
+    DatasetError
+        For a non-numeric dtype or one wider than 8 bytes.
+    """
     if a.dtype == np.bool_:
         return a.astype(np.uint8)
     if a.dtype.kind not in "iuf" or a.dtype.itemsize > 8 or a.dtype == np.float16:
@@ -280,6 +547,28 @@ def writable(path, a: np.ndarray) -> np.ndarray:
 
 
 def make_image(path, dims, origin, spacing, point_data=None, times=None, cell_data=None) -> ImageData:
+    """An :class:`ImageData`, its validation errors prefixed with ``path``.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file being read or written; it prefixes the error message.
+    dims : sequence of int
+        ``(nx, ny, nz)`` points.
+    origin, spacing : sequence of float
+        3 values each.
+    point_data : dict of str to numpy.ndarray, optional
+        ``(nx, ny, nz[, nt][, ncomp])`` arrays.
+    times : numpy.ndarray, optional
+        ``(nt,)`` float time values.
+    cell_data : dict of str to numpy.ndarray, optional
+        Per-cell arrays.
+
+    Returns
+    -------
+    ImageData
+        The volume.
+    """
     try:
         return ImageData(dims, origin, spacing, point_data=point_data, cell_data=cell_data, times=times)
     except DatasetError as exc:
@@ -292,6 +581,31 @@ def make_image(path, dims, origin, spacing, point_data=None, times=None, cell_da
 @register_reader(".raw")
 def read_raw(path, dims=None, dtype=None, spacing=(1.0, 1.0, 1.0), origin=(0.0, 0.0, 0.0), offset: int = 0,
              components: int = 1, name: str = "scalars", **_ignored) -> ImageData:
+    """Read a headerless raw volume; the layout comes from the arguments (see the module docstring).
+
+    Parameters
+    ----------
+    path : str or Path
+        The file.
+    dims : sequence of 3 int
+        ``(nx, ny, nz)``; required.
+    dtype : str or numpy.dtype
+        The values' dtype in the file, e.g. ``"<u2"``; required.
+    spacing, origin : sequence of 3 float
+        Grid geometry.
+    offset : int
+        Header bytes to skip; 0: the file size must match the data exactly; -1: data at the end.
+    components : int
+        Components per point, stored fastest.
+    name : str
+        Name of the point array.
+
+    Returns
+    -------
+    ImageData
+        One point array ``name``, ``(nx, ny, nz)`` (``(nx, ny, nz, components)`` when components > 1),
+        of ``dtype`` in native byte order.
+    """
     path = Path(path)
     if dims is None or dtype is None:
         raise fail(path, "a headerless .raw volume needs dims=(nx, ny, nz) and dtype=... (e.g. '<u2')")
@@ -315,7 +629,19 @@ def read_raw(path, dims=None, dtype=None, spacing=(1.0, 1.0, 1.0), origin=(0.0, 
 @register_writer(".raw")
 def write_raw(path, ds, scalar: str | None = None, dtype=None, **_ignored) -> None:
     """Write one point array as headerless raw (x fastest; components fastest). ``dtype`` converts,
-    e.g. ``"<u2"``; default: the array's dtype in little-endian order."""
+    e.g. ``"<u2"``; default: the array's dtype in little-endian order.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file.
+    ds : ImageData
+        Without a time axis.
+    scalar : str, optional
+        The point array; may be omitted when ``ds`` has exactly one.
+    dtype : str or numpy.dtype, optional
+        The dtype to write.
+    """
     path = Path(path)
     _, a = pick_array(path, ds, scalar)
     if ds.times is not None:

@@ -18,8 +18,23 @@ from .xyz import check_text, finite32, read_bytes, wrap_dataset
 _REC = np.dtype([("normal", "<f4", (3,)), ("v", "<f4", (3, 3)), ("attr", "<u2")])
 
 
-def merge_vertices(corners: np.ndarray):
-    """(T*3, 3) corner positions -> (unique vertices in order of first use, faces (T, 3))."""
+def merge_vertices(corners: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(T*3, 3) corner positions -> (unique vertices in order of first use, faces (T, 3)).
+
+    Vertices are merged when their float32 coordinates are bit-identical (``-0.0`` counts as ``0.0``).
+
+    Parameters
+    ----------
+    corners : numpy.ndarray
+        ``(T*3, 3)`` float, the triangles' corners three by three.
+
+    Returns
+    -------
+    vertices : numpy.ndarray
+        ``(V, 3)`` float32, in order of first use.
+    faces : numpy.ndarray
+        ``(T, 3)`` integer indices into ``vertices`` (int64; int32 when there are no corners).
+    """
     c = np.ascontiguousarray(corners, dtype=np.float32) + np.float32(0.0)  # -0.0 -> 0.0
     if len(c) == 0:
         return np.zeros((0, 3), np.float32), np.zeros((0, 3), np.int32)
@@ -32,7 +47,24 @@ def merge_vertices(corners: np.ndarray):
 
 
 @register_reader(".stl")
-def read_stl(path, face_normals: bool = False, **options):
+def read_stl(path, face_normals: bool = False, **options) -> TriangleMesh:
+    """Read a binary or ascii STL file (told apart as in the module docstring).
+
+    Parameters
+    ----------
+    path : str or Path
+        The file.
+    face_normals : bool
+        Keep the stored facet normals as cell attribute ``"normal"``, ``(T, 3)`` float32 (non-finite
+        components become 0).
+    **options
+        Options of other readers; ignored.
+
+    Returns
+    -------
+    TriangleMesh
+        ``(V, 3)`` float32 vertices merged by :func:`merge_vertices`, ``(T, 3)`` faces.
+    """
     path = Path(path)
     data = read_bytes(path)
     size = len(data)
@@ -136,7 +168,19 @@ def _read_ascii(path, data, keep_normals):
 
 @register_writer(".stl")
 def write_stl(path, ds, ascii: bool = False, **options) -> None:
-    """Binary STL (``ascii=True`` for text); facet normals computed from the triangles."""
+    """Binary STL (``ascii=True`` for text); facet normals computed from the triangles.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file.
+    ds : TriangleMesh
+        Anything else raises DatasetError.
+    ascii : bool
+        Write ascii STL.
+    **options
+        Options of other writers; ignored.
+    """
     path = Path(path)
     if not isinstance(ds, TriangleMesh):
         raise DatasetError(f"{path}: STL stores triangles; cannot write a {type(ds).__name__}")

@@ -421,6 +421,20 @@ def _grid_fill(f: _File, pieces, whole, dims, times_none=True):
 
 @register_reader(".vti")
 def read_vti(path, **_ignored) -> ImageData:
+    """Read a VTK XML ImageData file (encodings and compressors as in the module docstring).
+
+    Parameters
+    ----------
+    path : str or Path
+        The file.
+    **_ignored
+        Options of other readers; ignored.
+
+    Returns
+    -------
+    ImageData
+        The grid with its point and cell arrays, pieces assembled into the WholeExtent.
+    """
     path = Path(path)
     f = _File(path)
     el, pieces = _dataset_el(f, "ImageData")
@@ -440,6 +454,21 @@ def read_vti(path, **_ignored) -> ImageData:
 
 @register_reader(".vtr")
 def read_vtr(path, **_ignored) -> RectilinearGrid:
+    """Read a VTK XML RectilinearGrid file (encodings and compressors as in the module docstring).
+
+    Parameters
+    ----------
+    path : str or Path
+        The file.
+    **_ignored
+        Options of other readers; ignored.
+
+    Returns
+    -------
+    RectilinearGrid
+        The grid with its ``(nx,)``, ``(ny,)``, ``(nz,)`` coordinates and its point and cell
+        arrays, pieces assembled into the WholeExtent.
+    """
     path = Path(path)
     f = _File(path)
     el, pieces = _dataset_el(f, "RectilinearGrid")
@@ -474,6 +503,21 @@ def _points(f: _File, piece, n: int) -> np.ndarray:
 
 @register_reader(".vts")
 def read_vts(path, **_ignored) -> StructuredGrid:
+    """Read a VTK XML StructuredGrid file (encodings and compressors as in the module docstring).
+
+    Parameters
+    ----------
+    path : str or Path
+        The file.
+    **_ignored
+        Options of other readers; ignored.
+
+    Returns
+    -------
+    StructuredGrid
+        The grid with its ``(nx, ny, nz, 3)`` points and its point and cell arrays, pieces assembled
+        into the WholeExtent.
+    """
     path = Path(path)
     f = _File(path)
     el, pieces = _dataset_el(f, "StructuredGrid")
@@ -524,6 +568,20 @@ def _cells(f: _File, piece, tag: str, ncells: int | None, npts: int, with_types:
 
 @register_reader(".vtu")
 def read_vtu(path, **_ignored) -> UnstructuredGrid:
+    """Read a VTK XML UnstructuredGrid file (encodings and compressors as in the module docstring).
+
+    Parameters
+    ----------
+    path : str or Path
+        The file.
+    **_ignored
+        Options of other readers; ignored.
+
+    Returns
+    -------
+    UnstructuredGrid
+        Points, cells and their arrays, the pieces concatenated.
+    """
     path = Path(path)
     f = _File(path)
     _, pieces = _dataset_el(f, "UnstructuredGrid")
@@ -556,8 +614,22 @@ _RADII = ("radii", "radius", "Radius", "Radii")
 
 
 @register_reader(".vtp")
-def read_vtp(path, **_ignored):
-    """PolyData -> TriangleMesh (polygons and strips triangulated) or PointCloud (no polygons)."""
+def read_vtp(path, **_ignored) -> TriangleMesh | PointCloud:
+    """PolyData -> TriangleMesh (polygons and strips triangulated) or PointCloud (no polygons).
+
+    Parameters
+    ----------
+    path : str or Path
+        The file; one Piece only.
+    **_ignored
+        Options of other readers; ignored.
+
+    Returns
+    -------
+    TriangleMesh or PointCloud
+        Point arrays named like normals / colors (and, for a cloud, radii) become those attributes, the
+        others stay point arrays; a mesh carries the cell arrays repeated per triangle of each cell.
+    """
     path = Path(path)
     f = _File(path)
     _, pieces = _dataset_el(f, "PolyData")
@@ -711,6 +783,21 @@ def _extent_str(dims) -> str:
 
 @register_writer(".vti")
 def write_vti(path, ds, encoding: str = "appended", compress: bool = False, **_ignored) -> None:
+    """Write a ImageData as VTK XML.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file.
+    ds : ImageData
+        Without a time axis; its point and cell arrays are written too.
+    encoding : str
+        ``"appended"`` (raw appended data), ``"base64"`` (also ``"binary"``) or ``"ascii"``.
+    compress : bool
+        zlib-compress the binary blocks (ignored with ascii).
+    **_ignored
+        Options of other writers; ignored.
+    """
     path = Path(path)
     if not isinstance(ds, ImageData):
         raise fail(path, f".vti stores ImageData, got {type(ds).__name__}")
@@ -725,6 +812,21 @@ def write_vti(path, ds, encoding: str = "appended", compress: bool = False, **_i
 
 @register_writer(".vtr")
 def write_vtr(path, ds, encoding: str = "appended", compress: bool = False, **_ignored) -> None:
+    """Write a RectilinearGrid as VTK XML.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file.
+    ds : RectilinearGrid
+        Without a time axis; its point and cell arrays are written too.
+    encoding : str
+        ``"appended"`` (raw appended data), ``"base64"`` (also ``"binary"``) or ``"ascii"``.
+    compress : bool
+        zlib-compress the binary blocks (ignored with ascii).
+    **_ignored
+        Options of other writers; ignored.
+    """
     path = Path(path)
     if not isinstance(ds, RectilinearGrid):
         raise fail(path, f".vtr stores RectilinearGrid, got {type(ds).__name__}")
@@ -740,6 +842,21 @@ def write_vtr(path, ds, encoding: str = "appended", compress: bool = False, **_i
 
 @register_writer(".vts")
 def write_vts(path, ds, encoding: str = "appended", compress: bool = False, **_ignored) -> None:
+    """Write a StructuredGrid as VTK XML.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file.
+    ds : StructuredGrid
+        Without a time axis; its point and cell arrays are written too.
+    encoding : str
+        ``"appended"`` (raw appended data), ``"base64"`` (also ``"binary"``) or ``"ascii"``.
+    compress : bool
+        zlib-compress the binary blocks (ignored with ascii).
+    **_ignored
+        Options of other writers; ignored.
+    """
     path = Path(path)
     if not isinstance(ds, StructuredGrid):
         raise fail(path, f".vts stores StructuredGrid, got {type(ds).__name__}")
@@ -759,6 +876,22 @@ def _ident(a):
 
 @register_writer(".vtu")
 def write_vtu(path, ds, encoding: str = "appended", compress: bool = False, **_ignored) -> None:
+    """Write an UnstructuredGrid as VTK XML; a TriangleMesh or PointCloud is written as one with triangle
+    or vertex cells.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file.
+    ds : UnstructuredGrid, TriangleMesh or PointCloud
+        Its point and cell arrays are written too.
+    encoding : str
+        ``"appended"`` (raw appended data), ``"base64"`` (also ``"binary"``) or ``"ascii"``.
+    compress : bool
+        zlib-compress the binary blocks (ignored with ascii).
+    **_ignored
+        Options of other writers; ignored.
+    """
     path = Path(path)
     if isinstance(ds, (TriangleMesh, PointCloud)):
         ds = to_unstructured(ds)           # triangles / vertex cells, so meshes and clouds open in ParaView
@@ -782,7 +915,21 @@ def write_vtu(path, ds, encoding: str = "appended", compress: bool = False, **_i
 @register_writer(".vtp")
 def write_vtp(path, ds, encoding: str = "appended", compress: bool = False, **_ignored) -> None:
     """TriangleMesh -> Polys; PointCloud -> one vertex cell per point. Normals, colors and radii become
-    point arrays "Normals", "colors" and "radii"."""
+    point arrays "Normals", "colors" and "radii".
+
+    Parameters
+    ----------
+    path : str or Path
+        The file.
+    ds : TriangleMesh or PointCloud
+        Its point and cell arrays are written too.
+    encoding : str
+        ``"appended"`` (raw appended data), ``"base64"`` (also ``"binary"``) or ``"ascii"``.
+    compress : bool
+        zlib-compress the binary blocks (ignored with ascii).
+    **_ignored
+        Options of other writers; ignored.
+    """
     path = Path(path)
     if not isinstance(ds, (TriangleMesh, PointCloud)):
         raise fail(path, f".vtp stores TriangleMesh or PointCloud, got {type(ds).__name__}")

@@ -9,11 +9,12 @@ above 1) are read as uint8, otherwise as floats in [0, 1].
 """
 from __future__ import annotations
 
+from collections.abc import Callable, Iterator
 from pathlib import Path
 
 import numpy as np
 
-from ..core.datasets import DatasetError, PointCloud
+from ..core.datasets import Dataset, DatasetError, PointCloud
 from . import atomic_write, register_reader, register_writer
 from ._text import INT, scan
 from ._util import points_or_surface
@@ -61,15 +62,48 @@ def read_bytes(path: Path, text: bool = False) -> bytes:
 
 
 def check_text(path, data: bytes, first_line: int = 1) -> None:
-    """Refuse NUL bytes (binary data) in a text file."""
+    """Refuse NUL bytes (binary data) in a text file.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file; it prefixes the error message.
+    data : bytes
+        The text.
+    first_line : int
+        The file line number of ``data``'s first line, for the error message.
+
+    Raises
+    ------
+    DatasetError
+        Naming the line and byte offset of the first NUL byte.
+    """
     i = data.find(b"\x00")
     if i >= 0:
         line = first_line + data.count(b"\n", 0, i)
         raise DatasetError(f"{path}: line {line} (byte offset {i}): binary data (NUL byte) in a text file")
 
 
-def format_rows(columns: list[np.ndarray], fmts: list[str], prefix: str = "", chunk: int = 200_000):
-    """Yield text chunks, one line per row: ``prefix`` then the columns formatted with ``fmts``."""
+def format_rows(columns: list[np.ndarray], fmts: list[str], prefix: str = "",
+                chunk: int = 200_000) -> Iterator[str]:
+    """Yield text chunks, one line per row: ``prefix`` then the columns formatted with ``fmts``.
+
+    Parameters
+    ----------
+    columns : list of numpy.ndarray
+        Each ``(N,)``, any numeric dtype; all of the same length.
+    fmts : list of str
+        One printf format per column (see :func:`float_fmt`).
+    prefix : str
+        Text starting every line (e.g. ``"v "``).
+    chunk : int
+        Rows per yielded chunk.
+
+    Returns
+    -------
+    iterator of str
+        Chunks of at most ``chunk`` newline-terminated lines.
+    """
     n = len(columns[0]) if columns else 0
     k = len(columns)
     row = (prefix + " ".join(fmts)).strip(" ") + "\n" if k else prefix.rstrip() + "\n"
@@ -82,7 +116,18 @@ def format_rows(columns: list[np.ndarray], fmts: list[str], prefix: str = "", ch
 
 
 def float_fmt(a: np.ndarray) -> str:
-    """A printf format that round-trips ``a``'s dtype exactly."""
+    """A printf format that round-trips ``a``'s dtype exactly.
+
+    Parameters
+    ----------
+    a : numpy.ndarray
+        Any shape.
+
+    Returns
+    -------
+    str
+        ``"%.17g"`` for float64, ``"%.9g"`` for float32 and narrower, ``"%d"`` otherwise.
+    """
     if a.dtype.kind == "f":
         return "%.17g" if a.dtype.itemsize > 4 else "%.9g"
     if a.dtype.kind == "b":
@@ -117,9 +162,28 @@ class TextTable:
         self._starts = None
 
     def lineno(self, i) -> int:
+        """The file line number of block line ``i``.
+
+        Parameters
+        ----------
+        i : int
+            0-based line within the block.
+
+        Returns
+        -------
+        int
+            ``first_line + i``.
+        """
         return self.first_line + int(i)
 
     def nonempty(self) -> np.ndarray:
+        """The lines holding at least one token.
+
+        Returns
+        -------
+        numpy.ndarray
+            ``(L,)`` int64 block line indices, ascending.
+        """
         return np.flatnonzero(self.ntok > 0)
 
     def _line_bytes(self, i) -> bytes:
@@ -138,7 +202,18 @@ class TextTable:
         return self.data[self._starts[i]:self._starts[i + 1] - 1]
 
     def line_tokens(self, i) -> list[bytes]:
-        """The tokens of line ``i`` as bytes (comment removed, commas as separators when so configured)."""
+        """The tokens of line ``i`` as bytes (comment removed, commas as separators when so configured).
+
+        Parameters
+        ----------
+        i : int
+            0-based line within the block.
+
+        Returns
+        -------
+        list of bytes
+            The tokens.
+        """
         s = self._line_bytes(i)
         if self.comment:
             s = s.split(self.comment, 1)[0]
@@ -147,17 +222,66 @@ class TextTable:
         return s.split()
 
     def line_text(self, i) -> str:
+        """Line ``i`` for an error message.
+
+        Parameters
+        ----------
+        i : int
+            0-based line within the block.
+
+        Returns
+        -------
+        str
+            Its first 60 characters after stripping, decoded as latin-1.
+        """
         return self._line_bytes(i).decode("latin-1").strip()[:60]
 
     def error(self, i, msg) -> DatasetError:
+        """The error naming the file and line ``i``.
+
+        Parameters
+        ----------
+        i : int
+            0-based line within the block.
+        msg : str
+            What is wrong.
+
+        Returns
+        -------
+        DatasetError
+            ``"<path>: line <n>: <msg>"``, for the caller to raise.
+        """
         return DatasetError(f"{self.path}: line {self.lineno(i)}: {msg}")
 
     def token_line(self, k: int) -> tuple[int, int]:
-        """(line, position on that line) of token ``k`` (counted over the whole block)."""
+        """(line, position on that line) of token ``k`` (counted over the whole block).
+
+        Parameters
+        ----------
+        k : int
+            Token index over the whole block.
+
+        Returns
+        -------
+        tuple of (int, int)
+            0-based block line and 0-based token position on it.
+        """
         line = int(np.searchsorted(self.tok_off, k, side="right")) - 1
         return line, int(k - self.tok_off[line])
 
     def token_text(self, k: int) -> str:
+        """Token ``k`` as text for an error message.
+
+        Parameters
+        ----------
+        k : int
+            Token index over the whole block.
+
+        Returns
+        -------
+        str
+            Its first 40 characters (latin-1), ``"?"`` when it cannot be found on its line.
+        """
         line, j = self.token_line(k)
         toks = self.line_tokens(line)
         return toks[j].decode("latin-1")[:40] if j < len(toks) else "?"
@@ -172,7 +296,23 @@ class TextTable:
         return self.error(line, f"not a number: {tok.decode('latin-1')[:40]!r}")
 
     def values(self, l0: int, l1: int) -> np.ndarray:
-        """All tokens of lines ``l0 .. l1-1`` as float64 (errors name the offending line)."""
+        """All tokens of lines ``l0 .. l1-1`` as float64 (errors name the offending line).
+
+        Parameters
+        ----------
+        l0, l1 : int
+            Block line range, ``l1`` exclusive.
+
+        Returns
+        -------
+        numpy.ndarray
+            ``(K,)`` float64, ``K`` the number of tokens on those lines (a view into the scanned values).
+
+        Raises
+        ------
+        DatasetError
+            For the first token that is not a number.
+        """
         if l1 <= l0:
             return np.zeros(0)
         a, b = int(self.tok_off[l0]), int(self.tok_off[l1])
@@ -183,14 +323,42 @@ class TextTable:
         return self.vals[a:b]
 
     def int_syntax(self, l0: int, l1: int) -> np.ndarray:
-        """For the tokens of lines ``l0 .. l1-1`` (as :meth:`values` gives them): written as an integer."""
+        """For the tokens of lines ``l0 .. l1-1`` (as :meth:`values` gives them): written as an integer.
+
+        Parameters
+        ----------
+        l0, l1 : int
+            Block line range, ``l1`` exclusive.
+
+        Returns
+        -------
+        numpy.ndarray
+            ``(K,)`` bool, aligned with :meth:`values`.
+        """
         if l1 <= l0:
             return np.zeros(0, bool)
         return (self.flags[int(self.tok_off[l0]):int(self.tok_off[l1])] & INT) != 0
 
     def check_ints(self, l0: int, idx, what: str, l1: int | None = None) -> None:
         """Refuse tokens ``idx`` (indices into :meth:`values` of lines from ``l0``) not written as integers
-        (``1e2``, ``3.0``, ``+3``), naming the line. ``idx`` may be a slice of the tokens of lines ``l0 .. l1-1``."""
+        (``1e2``, ``3.0``, ``+3``), naming the line. ``idx`` may be a slice of the tokens of lines ``l0 .. l1-1``.
+
+        Parameters
+        ----------
+        l0 : int
+            First block line; token indices count from its first token.
+        idx : numpy.ndarray or slice
+            ``(M,)`` integer token indices, or a slice.
+        what : str
+            What the tokens are, for the error message.
+        l1 : int, optional
+            End of the line range (exclusive); None: to the end of the block.
+
+        Raises
+        ------
+        DatasetError
+            Naming the line and the first token not written as an integer.
+        """
         base = int(self.tok_off[l0])
         sub = self.flags[base:] if l1 is None else self.flags[base:int(self.tok_off[l1])]
         ok = (sub[idx] & INT) != 0
@@ -202,7 +370,27 @@ class TextTable:
 
     def rows(self, lines: np.ndarray, ncols: int, what: str) -> np.ndarray:
         """The tokens of consecutive non-empty ``lines`` as an (n, ncols) array; every line must hold
-        exactly ``ncols`` numbers."""
+        exactly ``ncols`` numbers.
+
+        Parameters
+        ----------
+        lines : numpy.ndarray
+            ``(n,)`` integer block line indices, consecutive apart from empty lines between them.
+        ncols : int
+            Numbers per line.
+        what : str
+            What the rows are, for the error message.
+
+        Returns
+        -------
+        numpy.ndarray
+            ``(n, ncols)`` float64.
+
+        Raises
+        ------
+        DatasetError
+            Naming the first line with another number of values, or a token that is not a number.
+        """
         if len(lines) == 0:
             return np.zeros((0, ncols))
         nt = self.ntok[lines]
@@ -214,7 +402,26 @@ class TextTable:
 
 
 def check_finite(path, where: str, a: np.ndarray, lineno_of=None) -> None:
-    """Raise naming the first row of ``a`` with NaN or inf (``lineno_of(row)`` gives its line)."""
+    """Raise naming the first row of ``a`` with NaN or inf (``lineno_of(row)`` gives its line).
+
+    Values beyond the float32 range count as non-finite too.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file; it prefixes the error message.
+    where : str
+        What a row is (``"vertex"``), for the message.
+    a : numpy.ndarray
+        ``(N, ...)`` numbers.
+    lineno_of : callable, optional
+        Row index -> file line number.
+
+    Raises
+    ------
+    DatasetError
+        Naming the row (and its line).
+    """
     if a.size == 0 or all_finite32(a):
         return
     ok = finite32(a)
@@ -266,7 +473,29 @@ F32MAX = float(np.finfo(np.float32).max)
 
 
 def as_int(path, what: str, vals: np.ndarray, where=None) -> np.ndarray:
-    """float64 tokens that must be integers -> int64 (``where(i)`` names the i-th value's location)."""
+    """float64 tokens that must be integers -> int64 (``where(i)`` names the i-th value's location).
+
+    Parameters
+    ----------
+    path : str or Path
+        The file; it prefixes the error message.
+    what : str
+        What the values are, for the message.
+    vals : numpy.ndarray
+        Any shape, float64.
+    where : callable, optional
+        Value index -> location text (``"line 7"``); default ``"value <i>"``.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``vals.shape`` int64.
+
+    Raises
+    ------
+    DatasetError
+        For a non-finite or fractional value, or one beyond 2**62.
+    """
     if vals.size:
         bad = ~np.isfinite(vals) | (vals != np.round(vals)) | (np.abs(vals) > 2**62)
         if bad.any():
@@ -277,7 +506,23 @@ def as_int(path, what: str, vals: np.ndarray, where=None) -> np.ndarray:
 
 
 def colors_from_values(c: np.ndarray) -> np.ndarray:
-    """Integer-valued colors with a value above 1 -> uint8 (clipped check by the dataset), else float."""
+    """Integer-valued colors with a value above 1 -> uint8 (clipped check by the dataset), else float.
+
+    Parameters
+    ----------
+    c : numpy.ndarray
+        ``(N, 3)`` or ``(N, 4)`` color values as read.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``c.shape``: uint8 when every value is an integer and one exceeds 1, else float32.
+
+    Raises
+    ------
+    DatasetError
+        For integer colors outside [0, 255].
+    """
     if c.size and np.all(c == np.round(c)) and c.max() > 1:
         if c.min() < 0 or c.max() > 255:
             raise DatasetError("colors: integer colors must lie in [0, 255]")
@@ -285,8 +530,23 @@ def colors_from_values(c: np.ndarray) -> np.ndarray:
     return c.astype(np.float32)
 
 
-def wrap_dataset(path, fn, *args, **kw):
-    """Construct a dataset; its validation errors are prefixed with the file name."""
+def wrap_dataset(path, fn: Callable[..., Dataset], *args, **kw) -> Dataset:
+    """Construct a dataset; its validation errors are prefixed with the file name.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file; it prefixes the error message.
+    fn : callable
+        A dataset class or constructor.
+    *args, **kw
+        Its arguments.
+
+    Returns
+    -------
+    Dataset
+        ``fn(*args, **kw)``.
+    """
     try:
         return fn(*args, **kw)
     except DatasetError as exc:
@@ -402,7 +662,17 @@ def read_xyz(path, **options) -> PointCloud:
 def write_xyz(path, ds, **options) -> None:
     """A ``# x y z [nx ny nz] [r g b] [radius] [scalars...]`` header comment naming the columns, then one
     line per point (the vertices of a mesh). Multi-component attributes are not stored; grids and
-    UnstructuredGrids with cells are refused (see :func:`~algorithms.io._util.points_or_surface`)."""
+    UnstructuredGrids with cells are refused (see :func:`~algorithms.io._util.points_or_surface`).
+
+    Parameters
+    ----------
+    path : str or Path
+        The file.
+    ds : PointCloud or TriangleMesh
+        Or an UnstructuredGrid without cells; at least one point.
+    **options
+        Options of other writers; ignored.
+    """
     path = Path(path)
     ds = points_or_surface(path, ds, "XYZ", faces=False)
     if ds.n_points == 0:
