@@ -367,9 +367,10 @@ class CameraPath:
     def frames(self) -> Iterator[Camera]:
         """Every frame's camera in order.
 
-        Yields
-        ------
-        Camera
+        Returns
+        -------
+        iterator of Camera
+            A generator of :attr:`frame_count` cameras, ``camera_at(0)``, ``camera_at(1)``, ...
         """
         for i in range(self.frame_count):
             yield self.camera_at(i)

@@ -16,6 +16,7 @@ is imported on the first render.
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from .algorithms import (
     Cancelled,
@@ -32,6 +33,11 @@ from .algorithms import (
 )
 from .algorithms.io import read, write
 
+if TYPE_CHECKING:                       # the renderer loads on the first render, not on import
+    import numpy as np
+
+    from .app.gpu.renderer import Frame
+
 __version__ = "0.1.0"
 
 __all__ = [
@@ -41,14 +47,43 @@ __all__ = [
 ]
 
 
-def render_image(data, **kw):
-    """Render datasets headless to an (H, W, 3) uint8 image: :func:`splatview.app.api.render_image`."""
+def render_image(data, **kw) -> np.ndarray:
+    """Render datasets headless to an (H, W, 3) uint8 image: :func:`splatview.app.api.render_image`.
+
+    Parameters
+    ----------
+    data : Dataset, Layer, or a list of them (or of ``(name, dataset)`` pairs)
+        What to draw.
+    **kw
+        The keyword arguments of :func:`splatview.app.api.render_image` (``mode``, ``camera``, ``size``,
+        ``alpha``, ``legend``, render-settings fields, ...).
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(H, W, 3)`` uint8, ``(H, W, 4)`` with ``alpha=True``.
+    """
     from .app.api import render_image as _render_image
     return _render_image(data, **kw)
 
 
-def render_frame(data, **kw):
-    """Render datasets headless and return the Frame: :func:`splatview.app.api.render_frame`."""
+def render_frame(data, **kw) -> Frame:
+    """Render datasets headless and return the Frame: :func:`splatview.app.api.render_frame`.
+
+    Parameters
+    ----------
+    data : Dataset, Layer, or a list of them (or of ``(name, dataset)`` pairs)
+        What to draw.
+    **kw
+        The keyword arguments of :func:`splatview.app.api.render_frame` (``mode``, ``camera``, ``size``,
+        render-settings fields, ...).
+
+    Returns
+    -------
+    Frame
+        ``.rgb()`` ``(H, W, 3)`` uint8, ``.rgba()`` ``(H, W, 4)`` uint8, ``.depth()`` ``(H, W)`` float32,
+        ``.legend`` the colorbar or None.
+    """
     from .app.api import render_frame as _render_frame
     return _render_frame(data, **kw)
 

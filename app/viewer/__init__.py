@@ -13,7 +13,21 @@ from __future__ import annotations
 __all__ = ["run_viewer", "AppState"]
 
 
-def run_viewer(*args, **kw):
+def run_viewer(*args, **kw) -> int:
+    """Open the viewer window and return when it closes: :func:`splatview.app.viewer.app.run_viewer`
+    (imported on the call, so importing this package loads no imgui).
+
+    Parameters
+    ----------
+    *args, **kw
+        Those of :func:`splatview.app.viewer.app.run_viewer` (``files``, ``layers``, ``demo``, ``size``,
+        ``screenshot``, ``up``, ``settings``, ...).
+
+    Returns
+    -------
+    int
+        The exit code.
+    """
     from .app import run_viewer as _run
     return _run(*args, **kw)
 

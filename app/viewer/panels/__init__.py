@@ -22,6 +22,14 @@ TOP, BOTTOM = "LeftTop", "LeftBottom"
 
 
 def panel_specs() -> list[tuple[str, object, str]]:
+    """The dockable panel windows, in the order they are docked.
+
+    Returns
+    -------
+    list of (str, callable, str)
+        Window label, its ``draw_x_panel(state, view)`` function, and the dock space (``"LeftTop"`` or
+        ``"LeftBottom"``).
+    """
     return [("Scene", draw_scene_panel, TOP), ("Camera path", draw_camera_path_panel, TOP),
             ("Help", draw_help_panel, TOP),
             ("Render", draw_render_panel, BOTTOM), ("Processing", draw_processing_panel, BOTTOM),
