@@ -294,7 +294,8 @@ def test_checks_flag_library_imports_of_the_app_and_top_level_names(tmp_path):
 #: folders and files whose public functions carry numpydoc Parameters / Returns sections and return annotations
 DOCUMENTED = ("algorithms/core", "algorithms/extract", "algorithms/points",
               "app/gpu", "app/render_geometry.py", "app/scene.py", "app/jobs.py", "app/cli.py", "app/commands",
-              "shaders/__init__.py", "assets")
+              "shaders/__init__.py", "assets", "algorithms/io", "app/viewer", "app/api.py", "app/camera.py",
+              "app/camera_path.py", "app/imagecompare.py", "app/colormaps.py", "app/demo.py", "facade")
 UNDOCUMENTED_FILES = ("algorithms/core/datasets.py",)     # the data model documents its classes itself
 PROPERTIES = ("property", "cached_property")
 
@@ -381,7 +382,7 @@ def test_docs_check_flags_missing_sections_annotations_and_property_docstrings(t
                               "    def release(self) -> None:\n        \"\"\"Free it.\"\"\"\n"),
              "shaders/__init__.py": "def load(name: str):\n    \"\"\"Text.\"\"\"\n",
              "app/commands/_common.py": "def helper(x):\n    pass\n",
-             "app/viewer/panel.py": "def draw(x):\n    pass\n"}
+             "scripts/tool.py": "def run(x):\n    pass\n"}
     for rel, text in files.items():
         (tmp_path / rel).parent.mkdir(parents=True, exist_ok=True)
         (tmp_path / rel).write_text(text)
