@@ -292,10 +292,7 @@ def test_checks_flag_library_imports_of_the_app_and_top_level_names(tmp_path):
 # ----------------------------------------------------------------------------- public functions are documented
 
 #: folders and files whose public functions carry numpydoc Parameters / Returns sections and return annotations
-DOCUMENTED = ("algorithms/core", "algorithms/extract", "algorithms/points",
-              "app/gpu", "app/render_geometry.py", "app/scene.py", "app/jobs.py", "app/cli.py", "app/commands",
-              "shaders/__init__.py", "assets", "algorithms/io", "app/viewer", "app/api.py", "app/camera.py",
-              "app/camera_path.py", "app/imagecompare.py", "app/colormaps.py", "app/demo.py", "facade")
+DOCUMENTED = ("algorithms", "app", "assets", "shaders/__init__.py", "facade")   # a new family is covered
 UNDOCUMENTED_FILES = ("algorithms/core/datasets.py",)     # the data model documents its classes itself
 PROPERTIES = ("property", "cached_property")
 
