@@ -77,8 +77,7 @@ def framing_points(layers: Sequence[Layer], settings: RenderSettings | None = No
         if not ly.visible or ly.overlay or not ds.n_points:
             continue
         if isinstance(ds, (ImageData, RectilinearGrid)):
-            parts.append((box_corners(ds.bounds), 0.0))
-            total += 8
+            parts.append((box_corners(ds.bounds), 0.0, False))     # never subsampled: all 8 corners count
             continue
         rad = ds.radii if isinstance(ds, PointCloud) and ds.radii is not None else 0.0
         mode = ly.effective_mode(settings) if settings is not None else None
@@ -90,14 +89,14 @@ def framing_points(layers: Sequence[Layer], settings: RenderSettings | None = No
             elif ly.splat_attrs is not None and np.isscalar(rad) and len(ly.splat_attrs[0]) == ds.n_points:
                 rad = ly.splat_attrs[2]
             rad = rad * settings.radius_scale
-        parts.append((ds.points, rad))
+        parts.append((ds.points, rad, True))
         total += ds.n_points
     if not parts:
         return np.zeros((0, 3)), np.zeros(0)
-    step = max(1, -(-total // max(int(max_points), 8)))
-    pts = [np.asarray(p[::step], dtype=np.float64) for p, _ in parts]
+    step = max(1, -(-total // max(int(max_points) - 8 * len(parts), 8)))
+    pts = [np.asarray(p[::step] if sub else p, dtype=np.float64) for p, _, sub in parts]
     rad = [np.broadcast_to(np.asarray(r if np.isscalar(r) else r[::step], dtype=np.float64), (len(q),))
-           for q, (_, r) in zip(pts, parts)]
+           for q, (_, r, _) in zip(pts, parts)]
     return np.concatenate(pts), np.concatenate(rad)
 
 

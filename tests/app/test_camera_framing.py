@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from splatview.algorithms.core.datasets import TriangleMesh
+from splatview.algorithms.core.datasets import PointCloud, TriangleMesh
 from splatview.assets.surfaces import sphere_cloud
 
 SIZES = {"wide": (176, 96), "tall": (96, 160)}
@@ -96,3 +96,27 @@ def test_framing_is_tighter_than_the_bounding_sphere():
     cam = make_camera(None, [Layer("s", ds)], (128, 128))
     _, r = bounding_sphere(ds.bounds)
     assert cam.distance < 0.75 * Camera.fit_distance_radii(45.0, 1.0) * r
+
+
+def test_framing_keeps_a_grid_box_whole_beside_big_clouds():
+    """The demo scene: two clouds of 260,000 points (subsampled for the fit) beside a volume whose box
+    corners must all be fitted — every cloud point and every corner of the volume's box lies inside the
+    image, and the limiting extent is still about 90%."""
+    from splatview.app.api import framing_points, make_camera
+    from splatview.app.camera import box_corners
+    from splatview.app.demo import demo_layers
+
+    layers = demo_layers()
+    cam = make_camera(None, layers, (1280, 800))
+    vp = cam.view_projection(1280 / 800)
+    lo, hi = np.full(2, np.inf), np.full(2, -np.inf)
+    for ly in layers:
+        ds = ly.dataset
+        p = ds.points if isinstance(ds, PointCloud) else box_corners(ds.bounds)
+        h = np.c_[p, np.ones(len(p))] @ vp.T
+        ndc = h[:, :2] / h[:, 3:]
+        assert np.abs(ndc).max() <= 1.0, (ly.name, ndc)
+        lo, hi = np.minimum(lo, ndc.min(axis=0)), np.maximum(hi, ndc.max(axis=0))
+    pts, _ = framing_points(layers, max_points=50_000)
+    assert len(pts) <= 50_000
+    assert (hi - lo).max() / 2 >= 0.85          # the fit still fills the limiting dimension
