@@ -583,6 +583,34 @@ def _header_columns(data: bytes) -> list[str] | None:
     return names
 
 
+def _columns(a: np.ndarray, names: list[str], col: dict, keys) -> np.ndarray:
+    """Columns ``keys`` of the row table ``a`` as one (N, len(keys)) array, removed from ``col``: a slice
+    (no copy) when they are adjacent and in order, as in every layout of the module docstring.
+
+    Parameters
+    ----------
+    a : (N, C) float64 array
+        The rows.
+    names : list of str
+        The C column names.
+    col : dict
+        Column name -> (N,) view of ``a``; the keys taken are removed.
+    keys : iterable of str
+        The columns wanted, in order.
+
+    Returns
+    -------
+    (N, len(keys)) float64 array
+    """
+    keys = list(keys)
+    idx = [names.index(k) for k in keys]
+    for k in keys:
+        col.pop(k)
+    if idx == list(range(idx[0], idx[0] + len(idx))):
+        return a[:, idx[0]:idx[0] + len(idx)]
+    return a[:, idx]
+
+
 @register_reader(".xyz", ".pts")
 def read_xyz(path, **options) -> PointCloud:
     """Read an XYZ or PTS text point cloud (column layouts in the module docstring).
@@ -638,12 +666,12 @@ def read_xyz(path, **options) -> PointCloud:
     check_finite(path, "point", a[:, :3], lambda r: t.lineno(lines[r]))
     col = {n: a[:, i] for i, n in enumerate(names)}
     nxyz = ("nx", "ny", "nz")
-    normals = np.stack([col.pop(k) for k in nxyz], 1) if all(k in col for k in nxyz) else None
+    normals = _columns(a, names, col, nxyz) if all(k in col for k in nxyz) else None
     if normals is not None:
         check_finite(path, "normal of point", normals, lambda r: t.lineno(lines[r]))
     colors = None
     if all(k in col for k in "rgb"):
-        c = np.stack([col.pop(k) for k in "rgb"], 1)
+        c = _columns(a, names, col, "rgb")
         try:
             colors = colors_from_values(c)
         except DatasetError as exc:
