@@ -242,19 +242,14 @@ class AppState:
         """
         return [ly for ly in self.layers if ly.visible and ly.dataset.n_points]
 
-    def bounds(self, bounds_of=None) -> np.ndarray:
-        """Bounds of the visible layers (radii included).
-
-        Parameters
-        ----------
-        bounds_of : callable, optional
-            ``bounds_of(layer) -> (2, 3)``: cached bounds (:meth:`ViewRuntime.layer_bounds`).
+    def bounds(self) -> np.ndarray:
+        """Bounds of the visible layers (radii included; cached on each dataset).
 
         Returns
         -------
         ndarray, shape (2, 3)
         """
-        return scene_bounds(self.layers, bounds_of)
+        return scene_bounds(self.layers)
 
     @property
     def aspect(self) -> float:
