@@ -121,6 +121,9 @@ class Triangles:
         The points the wireframe's edges index (the mesh's own, also when the triangles are un-indexed).
     edge_faces : (F, 3) int32
         The faces the edges come from (see :attr:`edges`).
+    side_edges : (E, 2) int32 or None
+        The wireframe's edges when they are not all the faces' edges (polygon cells: their sides, without
+        the diagonals of their fan triangulation).
     """
 
     points: np.ndarray
@@ -130,6 +133,7 @@ class Triangles:
     faces: np.ndarray
     edge_points: np.ndarray
     edge_faces: np.ndarray
+    side_edges: np.ndarray | None = None
 
     @property
     def count(self) -> int:
@@ -139,7 +143,7 @@ class Triangles:
     @cached_property
     def edges(self) -> np.ndarray:
         """(E, 2) int32 unique edges into :attr:`edge_points`, computed on first use (wireframe only)."""
-        return mesh_edges(self.edge_faces)
+        return mesh_edges(self.edge_faces) if self.side_edges is None else self.side_edges
 
 
 @dataclass(eq=False)
@@ -618,6 +622,23 @@ def _build_splats(layer: Layer, ds: Dataset, scalar: str | None, settings: Rende
     geo.splats = Splats(f32(pos), f32(nrm), f32(rad), col, sc, np.asarray(idx))
 
 
+def _polygon_sides(ds: Dataset, mesh: TriangleMesh) -> np.ndarray | None:
+    """The wireframe edges of a boundary mesh with fan-triangulated polygon cells: every edge of the faces
+    except the fans' diagonals (fan triangle j of a k-gon is (p0, p(j+1), p(j+2)), its owner's faces are
+    consecutive); None when ``ds`` has no polygons."""
+    if not isinstance(ds, UnstructuredGrid) or not (ds.cell_types == CellType.POLYGON).any() or not mesh.n_faces:
+        return None
+    f = np.asarray(mesh.faces, np.int64)
+    own = np.asarray(mesh.cell_data["source_cell"], np.int64)
+    poly = ds.cell_types[own] == CellType.POLYGON
+    start = np.flatnonzero(np.concatenate([[True], own[1:] != own[:-1]]))
+    run = np.repeat(np.arange(len(start)), np.diff(np.concatenate([start, [len(own)]])))
+    pos = np.arange(len(own)) - start[run]
+    last = pos == np.diff(np.concatenate([start, [len(own)]]))[run] - 1
+    e = np.concatenate([f[~poly | (pos == 0)][:, [0, 1]], f[:, [1, 2]], f[~poly | last][:, [2, 0]]])
+    return np.unique(np.sort(e, axis=1), axis=0).astype(np.int32)
+
+
 def _build_mesh(ds: Dataset, scalar: str | None, geo: RenderGeometry) -> None:
     lines = np.zeros((0, 2), np.int64)
     verts = np.zeros(0, np.int64)
@@ -657,7 +678,7 @@ def _build_mesh(ds: Dataset, scalar: str | None, geo: RenderGeometry) -> None:
             sc = np.zeros(len(v), np.float32)
     geo.triangles = Triangles(np.ascontiguousarray(v, np.float32), np.ascontiguousarray(nrm, np.float32), col,
                               sc, np.ascontiguousarray(f, np.int32), np.ascontiguousarray(mesh.points, np.float32),
-                              mesh.faces)
+                              mesh.faces, _polygon_sides(ds, mesh))
     extra = np.concatenate([lines.reshape(-1), verts]).astype(np.int64)
     if len(extra):
         esc = None

@@ -11,14 +11,14 @@ from typing import Mapping
 import numpy as np
 from numba import njit
 
-from .datasets import CELL_NPOINTS, CellType, DatasetError
+from .datasets import CELL_NPOINTS, CellType, DatasetError, UnstructuredGrid
 
 __all__ = [
     "CUBE_CORNERS", "CUBE_EDGES", "HEX_CORNERS", "HEX_FACES", "HEX_EDGES", "TET_FACES", "TET_EDGES",
     "CELL_EDGES", "CELL_FACES", "CELL_DIM",
     "paired_rows", "unshared_rows", "boundary_faces", "compact", "grid_cell_offsets", "grid_cells",
     "grid_triangles", "select_grid_cells", "subset_connectivity", "face_edges", "unique_edges", "cell_entity_keys",
-    "cell_components",
+    "cell_components", "polygon_fans", "polygon_edges", "triangulate_polygons",
 ]
 
 #: (8, 3) cube corner ``c`` at offset (c & 1, c >> 1 & 1, c >> 2 & 1)
@@ -50,8 +50,117 @@ CELL_EDGES = {
 #: faces (local corners) of the volume cell types
 CELL_FACES = {CellType.TETRA: TET_FACES, CellType.HEXAHEDRON: HEX_FACES}
 #: topological dimension of each cell type
-CELL_DIM = {CellType.VERTEX: 0, CellType.LINE: 1, CellType.TRIANGLE: 2, CellType.QUAD: 2,
+CELL_DIM = {CellType.VERTEX: 0, CellType.LINE: 1, CellType.TRIANGLE: 2, CellType.POLYGON: 2, CellType.QUAD: 2,
             CellType.TETRA: 3, CellType.HEXAHEDRON: 3}
+
+
+def _ring_edges(k: int) -> np.ndarray:
+    """(k, 2) local corner pairs around a k-gon: (0, 1), (1, 2), ..., (k - 1, 0)."""
+    a = np.arange(k)
+    return np.stack([a, (a + 1) % k], axis=1)
+
+
+def polygon_fans(offsets: np.ndarray, connectivity: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Fan triangulation of polygons from their first corner: polygon ``(p0, ..., p(k-1))`` becomes the
+    ``k - 2`` triangles ``(p0, p(i), p(i+1))``, in the polygon's orientation. Exact for convex polygons
+    (Voronoi cells) and for polygons star-shaped from their first corner; other concave polygons get
+    overlapping triangles.
+
+    Parameters
+    ----------
+    offsets : (P + 1,) int array
+        Polygon ``i`` is ``connectivity[offsets[i]:offsets[i + 1]]`` (each of at least 3 corners).
+    connectivity : (K,) int array
+        The corners of every polygon, polygon after polygon.
+
+    Returns
+    -------
+    triangles : (T, 3) int64
+        ``T = K - 2 P`` triangles, polygon after polygon.
+    owner : (T,) int64
+        The polygon (row of ``offsets``) each triangle comes from.
+    """
+    off = np.asarray(offsets, np.int64).reshape(-1)
+    conn = np.asarray(connectivity).reshape(-1)
+    counts = np.diff(off)
+    if len(counts) and int(counts.min()) < 3:
+        raise DatasetError(f"polygon_fans: polygon {int(np.argmin(counts))} has fewer than 3 corners")
+    ntri = np.maximum(counts - 2, 0)
+    owner = np.repeat(np.arange(len(counts), dtype=np.int64), ntri)
+    start = np.concatenate([[0], np.cumsum(ntri)])
+    local = np.arange(int(start[-1]), dtype=np.int64) - start[:-1][owner]   # triangle i of its polygon
+    first = off[:-1][owner]
+    tris = np.stack([conn[first], conn[first + local + 1], conn[first + local + 2]], axis=1).astype(np.int64)
+    return tris.reshape(-1, 3), owner
+
+
+def polygon_edges(offsets: np.ndarray, connectivity: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The sides of polygons (each polygon's closed ring of corners).
+
+    Parameters
+    ----------
+    offsets : (P + 1,) int array
+    connectivity : (K,) int array
+        As :func:`polygon_fans`.
+
+    Returns
+    -------
+    edges : (K, 2) int64
+        ``(p(i), p(i+1 mod k))`` of every polygon, polygon after polygon (shared sides appear twice).
+    owner : (K,) int64
+        The polygon each side belongs to.
+    """
+    off = np.asarray(offsets, np.int64).reshape(-1)
+    conn = np.asarray(connectivity, np.int64).reshape(-1)
+    counts = np.diff(off)
+    owner = np.repeat(np.arange(len(counts), dtype=np.int64), counts)
+    nxt = np.arange(len(conn), dtype=np.int64) + 1
+    if len(counts):
+        nxt[off[1:] - 1] = off[:-1]                    # the last corner closes the ring
+    return np.stack([conn, conn[nxt]], axis=1), owner
+
+
+def triangulate_polygons(ug: UnstructuredGrid) -> UnstructuredGrid:
+    """The grid with every polygon cell replaced by its fan triangles (:func:`polygon_fans`); other cells
+    are kept as they are, in order.
+
+    Parameters
+    ----------
+    ug : UnstructuredGrid
+
+    Returns
+    -------
+    UnstructuredGrid
+        Same points and point data; cell data gathered from the source cells, plus ``source_cell``
+        (M',) int64, the input cell of each output cell. ``ug`` itself when it has no polygons.
+    """
+    poly = ug.cell_types == CellType.POLYGON
+    if not poly.any():
+        return ug
+    pids, poff, pconn = ug.polygons()
+    tris, owner = polygon_fans(poff, pconn)
+    tri_src = pids[owner]
+    keep = np.flatnonzero(~poly)
+    counts = np.diff(ug.offsets)
+    # source cell of every output cell, in input order: kept cells once, polygons once per fan triangle
+    src = np.concatenate([keep, tri_src])
+    order = np.argsort(src, kind="stable")
+    src = src[order]
+    kept_conn = ug.connectivity[np.repeat(ug.offsets[keep], counts[keep])
+                                + np.arange(int(counts[keep].sum())) - np.repeat(
+                                    np.concatenate([[0], np.cumsum(counts[keep])[:-1]]), counts[keep])]
+    kept_off = np.concatenate([[0], np.cumsum(counts[keep])])
+    pieces_n = np.concatenate([counts[keep], np.full(len(tris), 3)])[order]
+    # gather the connectivity of every output cell from the two pools (kept cells, fan triangles)
+    pool = np.concatenate([kept_conn.astype(np.int64), tris.reshape(-1)])
+    pool_start = np.concatenate([kept_off[:-1], len(kept_conn) + 3 * np.arange(len(tris))])[order]
+    out_off = np.concatenate([[0], np.cumsum(pieces_n)]).astype(np.int64)
+    idx = np.repeat(pool_start - out_off[:-1], pieces_n) + np.arange(int(out_off[-1]))
+    types = np.where(ug.cell_types[src] == CellType.POLYGON, CellType.TRIANGLE, ug.cell_types[src]).astype(np.uint8)
+    cd = {k: v[src] for k, v in ug.cell_data.items() if k != "source_cell"}
+    cd["source_cell"] = np.asarray(ug.cell_data["source_cell"], np.int64)[src] if "source_cell" in ug.cell_data \
+        else src.astype(np.int64)
+    return UnstructuredGrid(ug.points, types, pool[idx], out_off, ug.point_data, cd)
 
 
 def paired_rows(keys: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
@@ -490,7 +599,7 @@ def cell_entity_keys(blocks, connectivity: str) -> tuple[np.ndarray, np.ndarray]
     Parameters
     ----------
     blocks : iterable of (cell type, ids (M,), connectivity (M, npts))
-        Homogeneous cell blocks.
+        Homogeneous cell blocks (a polygon block: polygons of one corner count).
     connectivity : {'vertex', 'edge', 'face'}
         What two cells must share to be adjacent; for 2-D cells a face is an edge, for lines and vertices
         a vertex.
@@ -505,14 +614,7 @@ def cell_entity_keys(blocks, connectivity: str) -> tuple[np.ndarray, np.ndarray]
     cells_out, keys_out = [], []
     for ct, ids, conn in blocks:
         conn = np.asarray(conn, np.int64)
-        d = CELL_DIM[ct]
-        if connectivity == "vertex" or d <= 1:
-            ents = [(q,) for q in range(CELL_NPOINTS[ct])]
-        elif connectivity == "edge" or d == 2:
-            ents = [tuple(e) for e in CELL_EDGES[ct]]
-        else:
-            ents = [tuple(f) for f in CELL_FACES[ct]]
-        for e in ents:
+        for e in _entities(ct, conn.shape[1], connectivity):
             k = np.full((len(ids), 4), -1, np.int64)
             k[:, :len(e)] = np.sort(conn[:, list(e)], axis=1)
             keys_out.append(k)
@@ -651,12 +753,14 @@ def _components_by_entity(cells, tcode, ents, ent_len, n_ent, n_points):
     return _labels(parent)
 
 
-def _entities(ct: int, connectivity: str) -> list[tuple[int, ...]]:
+def _entities(ct: int, width: int, connectivity: str) -> list[tuple[int, ...]]:
+    """Local entities of a cell type; ``width`` is the number of corners (that of a polygon block)."""
     d = CELL_DIM[ct]
     if connectivity == "vertex" or d <= 1:
-        return [(q,) for q in range(CELL_NPOINTS[ct])]
+        return [(q,) for q in range(CELL_NPOINTS.get(ct, width))]
     if connectivity == "edge" or d == 2:
-        return [tuple(int(v) for v in e) for e in CELL_EDGES[ct]]
+        edges = _ring_edges(width) if ct == CellType.POLYGON else CELL_EDGES[ct]
+        return [tuple(int(v) for v in e) for e in edges]
     return [tuple(int(v) for v in f) for f in CELL_FACES[ct]]
 
 
@@ -689,18 +793,18 @@ def cell_components(n_cells: int, blocks, connectivity: str) -> np.ndarray:
     blocks = [b for b in blocks if len(b[1])]
     if m == 0:
         return np.zeros(0, np.int64)
-    types = sorted({ct for ct, _, _ in blocks})
-    tindex = {ct: t for t, ct in enumerate(types)}
+    types = sorted({(ct, conn.shape[1]) for ct, _, conn in blocks})   # a polygon block per corner count
+    tindex = {key: t for t, key in enumerate(types)}
     if len(blocks) == 1 and len(blocks[0][1]) == m and np.array_equal(blocks[0][1], np.arange(m)):
         cells = blocks[0][2]                   # one block in cell order: its connectivity as it is
         tcode = np.zeros(m, np.int64)
     else:
-        width = max((CELL_NPOINTS[ct] for ct in types), default=1)
+        width = max((w for _, w in types), default=1)
         cells = np.full((m, width), -1, np.int64)
         tcode = np.full(m, -1, np.int64)
         for ct, ids, conn in blocks:
             cells[ids, :conn.shape[1]] = conn
-            tcode[ids] = tindex[ct]
+            tcode[ids] = tindex[(ct, conn.shape[1])]
     n_points = int(cells.max()) + 1 if cells.size else 0
     if cells.size and int(cells.min()) < -1:
         raise DatasetError("cell_components: negative point ids in the connectivity")
@@ -708,7 +812,7 @@ def cell_components(n_cells: int, blocks, connectivity: str) -> np.ndarray:
         return np.arange(m, dtype=np.int64)
     if connectivity == "vertex":
         return _components_by_vertex(cells, n_points)
-    tables = [_entities(ct, connectivity) for ct in types]
+    tables = [_entities(ct, w, connectivity) for ct, w in types]
     n_max = max(len(tb) for tb in tables)
     ents = np.zeros((len(types), n_max, 4), np.int64)
     ent_len = np.zeros((len(types), n_max), np.int64)

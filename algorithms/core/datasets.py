@@ -11,7 +11,8 @@ Types
 ``ImageData``        uniform grid: dims (nx,ny,nz), origin, spacing; optional time axis
 ``RectilinearGrid``  axis-aligned grid with per-axis coordinate arrays
 ``StructuredGrid``   curvilinear grid: points (nx,ny,nz,3)
-``UnstructuredGrid`` points (N,3) and cells of VTK types (vertex, line, triangle, quad, tetra, hexahedron)
+``UnstructuredGrid`` points (N,3) and cells of VTK types (vertex, line, triangle, polygon, quad, tetra,
+                     hexahedron; a polygon has any number >= 3 of corners)
 
 Grid arrays are indexed ``a[i, j, k]`` with i along x (x varies fastest in files, i.e. the arrays
 are Fortran-ordered views of the file data). A point attribute of a grid has shape
@@ -47,6 +48,7 @@ __all__ = [
     "CellType",
     "CELL_NPOINTS",
     "CELL_NAMES",
+    "CELL_MIN_POINTS",
     "describe",
     "to_unstructured",
     "colors_to_float",
@@ -911,28 +913,51 @@ class CellType:
 
     Attributes
     ----------
-    VERTEX, LINE, TRIANGLE, QUAD, TETRA, HEXAHEDRON : int
-        1, 3, 5, 9, 10, 12.
+    VERTEX, LINE, TRIANGLE, POLYGON, QUAD, TETRA, HEXAHEDRON : int
+        1, 3, 5, 7, 9, 10, 12. A polygon is a planar cell of any number >= 3 of corners in order around it
+        (VTK_POLYGON); the other types have a fixed number of points (:data:`CELL_NPOINTS`).
     """
 
     VERTEX = 1
     LINE = 3
     TRIANGLE = 5
+    POLYGON = 7
     QUAD = 9
     TETRA = 10
     HEXAHEDRON = 12
 
 
-#: points per cell of each :class:`CellType` code
+#: points per cell of each fixed-size :class:`CellType` code (not the polygon: see :data:`CELL_MIN_POINTS`)
 CELL_NPOINTS = {CellType.VERTEX: 1, CellType.LINE: 2, CellType.TRIANGLE: 3, CellType.QUAD: 4,
                 CellType.TETRA: 4, CellType.HEXAHEDRON: 8}
-#: the name of each :class:`CellType` code (the keys :meth:`UnstructuredGrid.from_cells` takes)
+#: the fewest points of each variable-size :class:`CellType` code
+CELL_MIN_POINTS = {CellType.POLYGON: 3}
+#: the name of each supported :class:`CellType` code (the keys :meth:`UnstructuredGrid.from_cells` takes)
 CELL_NAMES = {CellType.VERTEX: "vertex", CellType.LINE: "line", CellType.TRIANGLE: "triangle",
-              CellType.QUAD: "quad", CellType.TETRA: "tetra", CellType.HEXAHEDRON: "hexahedron"}
+              CellType.POLYGON: "polygon", CellType.QUAD: "quad", CellType.TETRA: "tetra",
+              CellType.HEXAHEDRON: "hexahedron"}
 _NAME_TO_TYPE = {v: k for k, v in CELL_NAMES.items()}
-#: points per cell indexed by the uint8 type code (0 for unsupported codes, which are refused first)
+#: points per cell indexed by the uint8 type code (0 for unsupported and variable-size codes)
 _NPOINTS_BY_CODE = np.zeros(256, np.int64)
 _NPOINTS_BY_CODE[list(CELL_NPOINTS)] = list(CELL_NPOINTS.values())
+
+
+def _polygon_block(name: str, arr) -> tuple[np.ndarray, np.ndarray]:
+    """Connectivity (K,) int32 and counts (M,) int64 of polygons given as an (M, k) array or a sequence of
+    index sequences of varying lengths (each >= 3)."""
+    if isinstance(arr, np.ndarray) and arr.dtype != object:
+        if arr.ndim != 2:
+            raise DatasetError(f"{name}: expected shape (M, k) or a list of index lists, got {arr.shape}")
+        a = _index_array(name, arr, arr.shape[1])
+        counts, conn = np.full(len(a), a.shape[1], np.int64), a.reshape(-1)
+    else:
+        rows = [_index_array(f"{name}[{i}]", np.asarray(r).reshape(-1), None) for i, r in enumerate(arr)]
+        counts = np.array([len(r) for r in rows], np.int64)
+        conn = np.concatenate(rows) if rows else np.zeros(0, np.int32)
+    if np.any(counts < CELL_MIN_POINTS[CellType.POLYGON]):
+        bad = int(np.flatnonzero(counts < CELL_MIN_POINTS[CellType.POLYGON])[0])
+        raise DatasetError(f"{name}: polygon {bad} has {counts[bad]} points, expected at least 3")
+    return conn, counts
 
 
 class UnstructuredGrid(Dataset):
@@ -978,7 +1003,7 @@ class UnstructuredGrid(Dataset):
         ct = np.asarray(cell_types)
         if ct.ndim != 1 or (ct.size and ct.dtype.kind not in "iu"):
             raise DatasetError(f"UnstructuredGrid.cell_types: expected (M,) integers, got {ct.shape} {ct.dtype}")
-        unknown = set(np.unique(ct).tolist()) - set(CELL_NPOINTS)
+        unknown = set(np.unique(ct).tolist()) - set(CELL_NAMES)
         if unknown:
             raise DatasetError(f"UnstructuredGrid.cell_types: unsupported VTK cell types {sorted(unknown)}")
         self.cell_types = ct.astype(np.uint8)
@@ -991,10 +1016,13 @@ class UnstructuredGrid(Dataset):
                 f"{len(self.offsets)} ending at {self.offsets[-1] if len(self.offsets) else 'nothing'}")
         counts = np.diff(self.offsets)
         want = _NPOINTS_BY_CODE[self.cell_types]
-        if m and np.any(counts != want):
-            bad = int(np.flatnonzero(counts != want)[0])
+        poly = self.cell_types == CellType.POLYGON
+        wrong = (counts != want) & ~poly | (counts < CELL_MIN_POINTS[CellType.POLYGON]) & poly
+        if m and np.any(wrong):
+            bad = int(np.flatnonzero(wrong)[0])
+            expect = "at least 3" if poly[bad] else str(want[bad])
             raise DatasetError(f"UnstructuredGrid: cell {bad} of type {CELL_NAMES[int(self.cell_types[bad])]} has "
-                               f"{counts[bad]} points, expected {want[bad]}")
+                               f"{counts[bad]} points, expected {expect}")
         _check_indices("UnstructuredGrid.connectivity", self.connectivity, n)
         self.point_data = _check_attrs("UnstructuredGrid", "point_data", point_data, n)
         self.cell_data = _check_attrs("UnstructuredGrid", "cell_data", cell_data, m)
@@ -1010,6 +1038,7 @@ class UnstructuredGrid(Dataset):
         points : array_like, shape (N, 3)
         cells : mapping or iterable of (str, array_like)
             ``{"tetra": (M1, 4), "hexahedron": (M2, 8), ...}``; names are those of :data:`CELL_NAMES`.
+            Polygons: an (M, k) array (k >= 3) or a sequence of index sequences of varying lengths >= 3.
         point_data, cell_data : mapping of str to array_like, optional
             As the constructor (cell attributes of length M1 + M2 + ...).
 
@@ -1023,6 +1052,12 @@ class UnstructuredGrid(Dataset):
             if name not in _NAME_TO_TYPE:
                 raise DatasetError(f"UnstructuredGrid: unknown cell type {name!r} (known: {', '.join(_NAME_TO_TYPE)})")
             t = _NAME_TO_TYPE[name]
+            if t == CellType.POLYGON:
+                c, cnt = _polygon_block(f"UnstructuredGrid.cells[{name!r}]", arr)
+                types.append(np.full(len(cnt), t, np.uint8))
+                conn.append(c)
+                counts.append(cnt)
+                continue
             a = _index_array(f"UnstructuredGrid.cells[{name!r}]", arr, CELL_NPOINTS[t])
             types.append(np.full(len(a), t, np.uint8))
             conn.append(a.reshape(-1))
@@ -1049,7 +1084,7 @@ class UnstructuredGrid(Dataset):
         Parameters
         ----------
         cell_type : int
-            A :class:`CellType` code.
+            A fixed-size :class:`CellType` code (polygons: :meth:`polygons`).
 
         Returns
         -------
@@ -1057,7 +1092,15 @@ class UnstructuredGrid(Dataset):
             Their cell ids.
         connectivity : ndarray, shape (k, npts) int32
             Their point indices (npts from :data:`CELL_NPOINTS`).
+
+        Raises
+        ------
+        DatasetError
+            For :attr:`CellType.POLYGON`, whose cells have varying sizes.
         """
+        if cell_type not in CELL_NPOINTS:
+            raise DatasetError(f"UnstructuredGrid.cells_of_type: {CELL_NAMES.get(cell_type, cell_type)} cells have "
+                               f"no fixed size; use polygons()")
         ids = np.flatnonzero(self.cell_types == cell_type)
         npts = CELL_NPOINTS[cell_type]
         if len(ids) == 0:
@@ -1065,22 +1108,49 @@ class UnstructuredGrid(Dataset):
         idx = self.offsets[ids][:, None] + np.arange(npts)[None, :]
         return ids, self.connectivity[idx]
 
+    def polygons(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The polygon cells.
+
+        Returns
+        -------
+        ids : ndarray, shape (k,) int64
+            Their cell ids, ascending.
+        offsets : ndarray, shape (k + 1,) int64
+            Polygon ``i`` is ``connectivity[offsets[i]:offsets[i + 1]]``.
+        connectivity : ndarray, shape (K,) int32
+            Their corners in order around each polygon.
+        """
+        ids = np.flatnonzero(self.cell_types == CellType.POLYGON)
+        counts = self.offsets[ids + 1] - self.offsets[ids]
+        offs = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
+        idx = np.repeat(self.offsets[ids] - offs[:-1], counts) + np.arange(offs[-1])
+        return ids, offs, self.connectivity[idx]
+
     def cell_blocks(self) -> list[tuple[str, np.ndarray, np.ndarray]]:
-        """The cells grouped by type, in type-code order.
+        """The cells grouped by type, in type-code order; polygons grouped by their number of corners
+        (ascending), one block per size.
 
         Returns
         -------
         list of (str, ndarray, ndarray)
-            ``(type name, cell ids (k,), connectivity (k, npts))`` for each type present.
+            ``(type name, cell ids (k,), connectivity (k, npts))`` for each type (polygon size) present.
         """
         out = []
         for t in sorted(set(np.unique(self.cell_types).tolist())):
+            if t == CellType.POLYGON:
+                ids = np.flatnonzero(self.cell_types == t)
+                counts = self.offsets[ids + 1] - self.offsets[ids]
+                for k in np.unique(counts).tolist():
+                    sel = ids[counts == k]
+                    out.append((CELL_NAMES[t], sel, self.connectivity[self.offsets[sel][:, None] + np.arange(k)]))
+                continue
             ids, c = self.cells_of_type(t)
             out.append((CELL_NAMES[t], ids, c))
         return out
 
     def __repr__(self) -> str:
-        kinds = ", ".join(f"{len(ids)} {nm}" for nm, ids, _ in self.cell_blocks())
+        types, counts = np.unique(self.cell_types, return_counts=True)
+        kinds = ", ".join(f"{n} {CELL_NAMES[int(t)]}" for t, n in zip(types, counts))
         return f"UnstructuredGrid(points={self.n_points}, cells={self.n_cells}: {kinds or 'none'})"
 
 

@@ -37,7 +37,7 @@ from functools import lru_cache
 import numpy as np
 
 from ..core.attributes import FlatView, flat_cell_data, flat_point_data, interpolate_attrs, lerp, time_step
-from ..core.cells import CUBE_CORNERS, CUBE_EDGES, grid_triangles
+from ..core.cells import CUBE_CORNERS, CUBE_EDGES, grid_triangles, polygon_fans
 from ..core.datasets import (
     CellType,
     Dataset,
@@ -1083,10 +1083,15 @@ def contour_cells(ug: UnstructuredGrid, values: np.ndarray, iso: float = 0.0, *,
     if len(ids):
         tris.append(conn[:, [[0, 1, 2], [0, 2, 3]]].reshape(-1, 3))
         tparent.append(np.repeat(ids, 2))
+    pids, poff, pconn = ug.polygons()
+    if len(pids):                              # polygons as fans from their first corner
+        ptris, powner = polygon_fans(poff, pconn)
+        tris.append(ptris)
+        tparent.append(pids[powner])
     tris = np.concatenate(tris)
     tparent = np.concatenate(tparent).astype(np.int64)
     if len(tris) == 0:
-        raise DatasetError("contour: the UnstructuredGrid has no tetra, hexahedron, triangle or quad cells")
+        raise DatasetError("contour: the UnstructuredGrid has no tetra, hexahedron, triangle, polygon or quad cells")
     return _lines_from_triangles(ug.points, tris, tparent, values, iso, ug.point_data, ug.cell_data, extra)
 
 
@@ -1125,7 +1130,8 @@ def contour_kind(ds) -> str | None:
     if isinstance(ds, UnstructuredGrid):
         if np.isin(ds.cell_types, (CellType.TETRA, CellType.HEXAHEDRON)).any():
             return "surface"
-        return "lines" if np.isin(ds.cell_types, (CellType.TRIANGLE, CellType.QUAD)).any() else None
+        return "lines" if np.isin(ds.cell_types, (CellType.TRIANGLE, CellType.QUAD, CellType.POLYGON)).any() \
+            else None
     return None
 
 

@@ -452,7 +452,7 @@ def _type_blocks(ds) -> list[tuple[int, np.ndarray, np.ndarray]]:
     if isinstance(ds, TriangleMesh):
         return [(CellType.TRIANGLE, np.arange(ds.n_faces), ds.faces)]
     ct = ds.cell_types
-    if len(ct) and ct[0] == ct.min() == ct.max():
+    if len(ct) and ct[0] == ct.min() == ct.max() and ct[0] != CellType.POLYGON:  # polygons vary in size
         t = int(ct[0])
         return [(t, np.arange(len(ct)), ds.connectivity.reshape(len(ct), -1))]
     return [(int(ds.cell_types[ids[0]]), ids, conn) for _, ids, conn in ds.cell_blocks()]

@@ -97,7 +97,7 @@ def points_or_surface(path, ds, fmt: str, *, faces: bool = True):
         if faces and bool((ds.cell_types == CellType.TRIANGLE).all()):
             _, conn = ds.cells_of_type(CellType.TRIANGLE)
             return TriangleMesh(ds.points, conn, point_data=ds.point_data, cell_data=ds.cell_data)
-        kinds = ", ".join(f"{len(ids)} {nm}" for nm, ids, _ in ds.cell_blocks())
+        kinds = repr(ds).split(": ", 1)[-1].rstrip(")")
         raise DatasetError(f"{path}: {fmt} cannot store the cells of this UnstructuredGrid ({kinds}); "
                            f"write .vtu to keep them")
     raise DatasetError(f"{path}: {fmt} cannot store a {type(ds).__name__}")

@@ -24,7 +24,7 @@ from xml.sax.saxutils import quoteattr
 import numpy as np
 
 from ..core.datasets import (
-    CELL_NPOINTS,
+    CELL_NAMES,
     DatasetError,
     ImageData,
     PointCloud,
@@ -559,10 +559,10 @@ def _cells(f: _File, piece, tag: str, ncells: int | None, npts: int, with_types:
         types = f.array(arrays["types"], ncells, f"{tag}/types", 1)
         if types.dtype.kind not in "iu":
             raise fail(f.path, f"<{tag}> types must be integers")
-        unknown = sorted(set(np.unique(types).tolist()) - set(CELL_NPOINTS))
+        unknown = sorted(set(np.unique(types).tolist()) - set(CELL_NAMES))
         if unknown:
             raise fail(f.path, f"<{tag}> unsupported VTK cell types {unknown} (supported: vertex 1, line 3, "
-                               f"triangle 5, quad 9, tetra 10, hexahedron 12)")
+                               f"triangle 5, polygon 7, quad 9, tetra 10, hexahedron 12)")
     return conn, offs, types
 
 
