@@ -1,0 +1,700 @@
+"""Voronoi diagrams as the dual of the Delaunay triangulation, in 2-D (polygons clipped to a box) and 3-D
+(the bounded cells as polyhedra), nearest-site lookup, and the duality exposed.
+
+Duality: the Voronoi vertices are the circumcentres of the Delaunay simplices (:func:`circumcenters`), and
+every Delaunay edge (i, j) is dual to the Voronoi edge (2-D) or face (3-D) of points equidistant from
+sites i and j, perpendicular to it (:func:`voronoi_edges`).
+
+2-D cells (:func:`voronoi_2d_arrays`): the cell of an interior site is the ring of circumcentres of the
+triangles around it (counter-clockwise), clipped to the box; the cell of a hull site is unbounded and is
+built as the box clipped by the bisectors of its Delaunay neighbours. Both clips are Sutherland–Hodgman
+against half-planes (one numba kernel). Vertices are shared between cells: every output vertex is named by
+the lines meeting there (two bisectors: the Delaunay triangle; a bisector and a box side; two box sides).
+
+3-D cells (:func:`voronoi_3d_arrays`): only bounded cells are built — those of the sites not on the convex
+hull (a hull site's cell is unbounded); no clipping to a box.
+
+Exact duplicates are merged into their first occurrence and reported; 1 or 2 sites and collinear sites get
+strips (the box clipped by the bisectors of the sites' neighbours along their line).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
+from scipy.spatial import Delaunay, QhullError, cKDTree
+
+from splatview.algorithms.core.datasets import CellType, Dataset, DatasetError, UnstructuredGrid
+from splatview.algorithms.triangulate.sites import Triangulation, merge_duplicates, prepare_sites
+
+__all__ = ["Voronoi2D", "VoronoiEdges", "voronoi_2d_arrays", "voronoi_2d",
+           "nearest_site", "circumcenters", "voronoi_edges", "default_bounds"]
+
+_POLYGON = getattr(CellType, "POLYGON", None)
+
+
+# ----------------------------------------------------------------------------- Delaunay adapters
+def _scipy_triangulation(points: np.ndarray) -> Triangulation:
+    """Delaunay triangulation of distinct points through Qhull (the engine until ours lands): the one place
+    scipy's Delaunay is called. Points Qhull leaves out (within its tolerance of another) map to their
+    nearest kept vertex in ``inverse``."""
+    d = points.shape[1]
+    try:
+        tri = Delaunay(points)
+    except QhullError:
+        raise DatasetError(f"Delaunay: the sites are degenerate (all {'collinear' if d == 2 else 'coplanar'})") \
+            from None
+    s = tri.simplices.astype(np.int64)
+    nb = tri.neighbors.astype(np.int64)
+    p = points
+    if d == 2:
+        o = (p[s[:, 1], 0] - p[s[:, 0], 0]) * (p[s[:, 2], 1] - p[s[:, 0], 1]) \
+            - (p[s[:, 1], 1] - p[s[:, 0], 1]) * (p[s[:, 2], 0] - p[s[:, 0], 0])
+    else:
+        a = p[s[:, 0]]
+        o = np.einsum("ij,ij->i", np.cross(p[s[:, 1]] - a, p[s[:, 2]] - a), p[s[:, 3]] - a)
+    neg = o < 0
+    if neg.any():                 # swap vertices 0 and 1 (and their opposite neighbours) to orient positively
+        s[neg, 0], s[neg, 1] = s[neg, 1].copy(), s[neg, 0].copy()
+        nb[neg, 0], nb[neg, 1] = nb[neg, 1].copy(), nb[neg, 0].copy()
+    used = np.zeros(len(p), bool)
+    used[s.ravel()] = True
+    kept = np.flatnonzero(used)
+    new = np.full(len(p), -1, np.int64)
+    new[kept] = np.arange(len(kept))
+    inverse = new.copy()
+    if len(kept) < len(p):
+        _, near = cKDTree(p[kept]).query(p[~used])
+        inverse[~used] = near
+    return Triangulation(points=p[kept], simplices=new[s].astype(np.int32), neighbors=nb.astype(np.int32),
+                         point_index=kept.astype(np.int64), inverse=inverse, n_duplicates=int(len(p) - len(kept)))
+
+
+def _delaunay_2d(points: np.ndarray) -> Triangulation:
+    """The 2-D Delaunay triangulation used here (one adapter: the engine can be switched in one place)."""
+    return _scipy_triangulation(points)
+
+
+def _delaunay_3d(points: np.ndarray) -> Triangulation:
+    """The 3-D Delaunay triangulation used here (one adapter: the engine can be switched in one place)."""
+    return _scipy_triangulation(points)
+
+
+# ----------------------------------------------------------------------------- duality
+def circumcenters(points, simplices) -> np.ndarray:
+    """Circumcentres of triangles (2-D) or tetrahedra (3-D): the Voronoi vertices of a Delaunay grid.
+
+    Parameters
+    ----------
+    points : array_like, shape (N, 2) or (N, 3)
+        Vertex coordinates.
+    simplices : array_like, shape (M, 3) or (M, 4) int
+        Vertex indices (d + 1 per simplex).
+
+    Returns
+    -------
+    ndarray, shape (M, d) float64
+        The point equidistant from the simplex's vertices (inf/NaN for a degenerate simplex).
+    """
+    p = np.asarray(points, dtype=np.float64)
+    s = np.asarray(simplices, dtype=np.int64)
+    d = p.shape[1] if p.ndim == 2 else 0
+    if d not in (2, 3) or s.ndim != 2 or s.shape[1] != d + 1:
+        raise DatasetError(f"circumcenters: expected (N, 2) points with (M, 3) triangles or (N, 3) points with "
+                           f"(M, 4) tetrahedra, got {p.shape} and {s.shape}")
+    a = p[s[:, 0]]
+    e = p[s[:, 1:]] - a[:, None, :]                      # (M, d, d) edge vectors from vertex 0
+    rhs = 0.5 * (e * e).sum(axis=2)                       # e_k . c = |e_k|^2 / 2
+    with np.errstate(divide="ignore", invalid="ignore"):
+        if d == 2:
+            det = e[:, 0, 0] * e[:, 1, 1] - e[:, 0, 1] * e[:, 1, 0]
+            cx = (rhs[:, 0] * e[:, 1, 1] - rhs[:, 1] * e[:, 0, 1]) / det
+            cy = (e[:, 0, 0] * rhs[:, 1] - e[:, 1, 0] * rhs[:, 0]) / det
+            c = np.column_stack([cx, cy])
+        else:
+            u, v, w = e[:, 0], e[:, 1], e[:, 2]
+            vw, wu, uv = np.cross(v, w), np.cross(w, u), np.cross(u, v)
+            det = (u * vw).sum(axis=1)
+            c = (rhs[:, 0, None] * vw + rhs[:, 1, None] * wu + rhs[:, 2, None] * uv) / det[:, None]
+    return a + c
+
+
+@dataclass(frozen=True)
+class VoronoiEdges:
+    """The Voronoi edge dual to each Delaunay edge of a 2-D triangulation.
+
+    Attributes
+    ----------
+    edges : ndarray, shape (E, 2) int64
+        Delaunay edges (i < j) as vertex indices of the triangulation.
+    start : ndarray, shape (E, 2) float64
+        Circumcentre of a triangle on the edge (the hull triangle for a hull edge).
+    end : ndarray, shape (E, 2) float64
+        Circumcentre of the other triangle; NaN for a hull edge.
+    ray : ndarray, shape (E, 2) float64
+        For a hull edge the unit direction of the Voronoi ray from ``start`` (the edge's outward normal);
+        zero for an interior edge.
+    hull : ndarray, shape (E,) bool
+        The edge lies on the convex hull.
+    """
+
+    edges: np.ndarray
+    start: np.ndarray
+    end: np.ndarray
+    ray: np.ndarray
+    hull: np.ndarray
+
+
+def _edge_table(simplices: np.ndarray, neighbors: np.ndarray):
+    """Every Delaunay edge once: (E, 2) vertex pairs i < j, the triangle on one side, the one on the other
+    (-1 on the hull) and, for hull edges, the triangle's third vertex."""
+    m = len(simplices)
+    t = np.repeat(np.arange(m), 3)
+    k = np.tile(np.arange(3), m)
+    a = simplices[t, (k + 1) % 3].astype(np.int64)        # the edge opposite corner k
+    b = simplices[t, (k + 2) % 3].astype(np.int64)
+    other = neighbors[t, k].astype(np.int64)
+    keep = (other < 0) | (t < other)                       # each interior edge from its lower triangle
+    a, b, t, k, other = a[keep], b[keep], t[keep], k[keep], other[keep]
+    third = simplices[t, k].astype(np.int64)
+    return np.column_stack([np.minimum(a, b), np.maximum(a, b)]), t, other, third
+
+
+def voronoi_edges(tri) -> VoronoiEdges:
+    """The Voronoi edges of a 2-D Delaunay triangulation: each Delaunay edge's two circumcentres, or a ray
+    for a hull edge. Each is perpendicular to its Delaunay edge and its points are equidistant from the
+    edge's two sites.
+
+    Parameters
+    ----------
+    tri : Triangulation
+        A 2-D triangulation (anything with ``points`` (K, 2), ``simplices`` (M, 3) counter-clockwise and
+        ``neighbors`` (M, 3), -1 on the hull).
+
+    Returns
+    -------
+    VoronoiEdges
+    """
+    p = np.asarray(tri.points, dtype=np.float64)
+    s = np.asarray(tri.simplices, dtype=np.int64)
+    nb = np.asarray(tri.neighbors, dtype=np.int64)
+    if p.ndim != 2 or p.shape[1] != 2 or s.ndim != 2 or s.shape[1] != 3:
+        raise DatasetError(f"voronoi_edges: expected a 2-D triangulation, got points {p.shape}, simplices {s.shape}")
+    cc = circumcenters(p, s)
+    edges, t, other, third = _edge_table(s, nb)
+    hull = other < 0
+    start = cc[t]
+    end = np.full_like(start, np.nan)
+    end[~hull] = cc[other[~hull]]
+    ray = np.zeros_like(start)
+    if hull.any():
+        a, b = p[edges[hull, 0]], p[edges[hull, 1]]
+        d = b - a
+        n = np.column_stack([d[:, 1], -d[:, 0]])
+        n /= np.linalg.norm(n, axis=1)[:, None]
+        inward = ((p[third[hull]] - a) * n).sum(axis=1) > 0
+        n[inward] *= -1
+        ray[hull] = n
+    return VoronoiEdges(edges, start, end, ray, hull)
+
+
+# ----------------------------------------------------------------------------- nearest site
+def nearest_site(sites, queries) -> tuple[np.ndarray, np.ndarray]:
+    """The nearest site of each query point (Euclidean), through a KD-tree.
+
+    Ties — query points whose distances (float64) to two or more sites are equal — go to the lower site
+    index: candidates are compared by (distance, index), and a query whose candidates are all tied is
+    resolved by a ball query.
+
+    Parameters
+    ----------
+    sites : array_like, shape (N, d)
+        N >= 1 finite sites.
+    queries : array_like, shape (Q, d)
+        Finite query points.
+
+    Returns
+    -------
+    index : ndarray, shape (Q,) int64
+        Index into ``sites`` of the nearest site.
+    distance : ndarray, shape (Q,) float64
+        The distance to it.
+    """
+    s = np.asarray(sites, dtype=np.float64)
+    q = np.asarray(queries, dtype=np.float64)
+    if s.ndim != 2 or len(s) == 0 or q.ndim != 2 or q.shape[1] != s.shape[1]:
+        raise DatasetError(f"nearest_site: expected (N >= 1, d) sites and (Q, d) queries, got {s.shape}, {q.shape}")
+    if not (np.isfinite(s).all() and np.isfinite(q).all()):
+        raise DatasetError("nearest_site: non-finite coordinate (NaN or inf)")
+    return _nearest(cKDTree(s), s, q, 2.0)
+
+
+def _exact_dist(s: np.ndarray, q: np.ndarray, idx: np.ndarray, p: float) -> np.ndarray:
+    diff = np.abs(q[:, None, :] - s[idx])
+    return np.sqrt((diff * diff).sum(axis=2)) if p == 2.0 else diff.sum(axis=2)
+
+
+def _nearest(tree: cKDTree, s: np.ndarray, q: np.ndarray, p: float) -> tuple[np.ndarray, np.ndarray]:
+    """Nearest site under the Minkowski p-norm (1 or 2), ties to the lower index (see nearest_site)."""
+    n = len(s)
+    k = min(8, n)
+    if len(q) == 0:
+        return np.zeros(0, np.int64), np.zeros(0)
+    _, idx = tree.query(q, k=k, p=p)
+    idx = idx.reshape(len(q), k).astype(np.int64)
+    dist = _exact_dist(s, q, idx, p)                      # recomputed by one formula: ties compare exactly
+    dmin = dist.min(axis=1)
+    tie = dist == dmin[:, None]
+    best = np.where(tie, idx, np.iinfo(np.int64).max).min(axis=1)
+    # when even the k-th candidate is (nearly) as close, a tied site may be missing: ask the ball
+    unsure = np.flatnonzero(dist.max(axis=1) <= dmin * (1 + 1e-12) + 1e-300) if k < n else np.zeros(0, int)
+    for i in unsure:
+        cand = np.asarray(tree.query_ball_point(q[i], dmin[i] * (1 + 1e-9) + 1e-300, p=p), np.int64)
+        d = _exact_dist(s, q[i:i + 1], cand[None, :], p)[0]
+        best[i] = cand[d == d.min()].min()
+        dmin[i] = d.min()
+    return best, dmin
+
+
+# ----------------------------------------------------------------------------- 2-D cells
+@dataclass(frozen=True)
+class Voronoi2D:
+    """Voronoi cells of 2-D sites clipped to a box, as polygons over one shared vertex array.
+
+    Attributes
+    ----------
+    sites : ndarray, shape (K, 2) float64
+        The distinct sites (duplicates merged into their first occurrence).
+    vertices : ndarray, shape (V, 2) float64
+        Cell vertices: Voronoi vertices (circumcentres) inside the box, where Voronoi edges cross the box,
+        and box corners; each shared by the cells meeting there.
+    offsets : ndarray, shape (K + 1,) int64
+        Cell k is ``vertices[indices[offsets[k]:offsets[k + 1]]]``, counter-clockwise; an empty cell (a
+        site outside the box) has no vertices.
+    indices : ndarray, shape (offsets[-1],) int64
+    unbounded : ndarray, shape (K,) bool
+        The unclipped cell is unbounded (a convex-hull site; every site when they are collinear or fewer
+        than 3).
+    area : ndarray, shape (K,) float64
+        Area of the clipped cell.
+    bounds : ndarray, shape (4,) float64
+        The box (x0, y0, x1, y1).
+    point_index : ndarray, shape (K,) int64
+        Input index of each site.
+    inverse : ndarray, shape (N,) int64
+        The site (cell) of each input point.
+    n_duplicates : int
+        Input points merged into another (exact duplicates, and points Qhull found coincident).
+    """
+
+    sites: np.ndarray
+    vertices: np.ndarray
+    offsets: np.ndarray
+    indices: np.ndarray
+    unbounded: np.ndarray
+    area: np.ndarray
+    bounds: np.ndarray
+    point_index: np.ndarray
+    inverse: np.ndarray
+    n_duplicates: int
+
+    def cell(self, k: int) -> np.ndarray:
+        """The polygon of cell ``k``.
+
+        Parameters
+        ----------
+        k : int
+            Site index (into :attr:`sites`).
+
+        Returns
+        -------
+        ndarray, shape (m, 2) float64
+            Its vertices, counter-clockwise (m = 0 for an empty cell).
+        """
+        return self.vertices[self.indices[self.offsets[k]:self.offsets[k + 1]]]
+
+
+def default_bounds(sites, pad: float = 0.1) -> np.ndarray:
+    """The sites' bounding box padded by ``pad`` of its size on every side (a flat side is padded by ``pad``
+    of the other side's size, or by ``pad`` when every site is the same point).
+
+    Parameters
+    ----------
+    sites : array_like, shape (N, 2)
+        N >= 1 sites.
+    pad : float
+        Fraction of the box size added on each side.
+
+    Returns
+    -------
+    ndarray, shape (4,) float64
+        (x0, y0, x1, y1).
+    """
+    s = np.asarray(sites, dtype=np.float64)[:, :2]
+    lo, hi = s.min(axis=0), s.max(axis=0)
+    size = hi - lo
+    big = float(size.max())
+    size = np.where(size > 0, size, big if big > 0 else 1.0)
+    return np.concatenate([lo - pad * size, hi + pad * size])
+
+
+def _check_bounds(bounds, who: str) -> np.ndarray:
+    try:
+        b = np.asarray(bounds, dtype=np.float64).reshape(-1)
+    except (TypeError, ValueError):
+        raise DatasetError(f"{who}: bounds must be four numbers x0, y0, x1, y1, got {bounds!r}") from None
+    if b.shape != (4,) or not np.isfinite(b).all():
+        raise DatasetError(f"{who}: bounds must be four finite numbers x0, y0, x1, y1, got {bounds!r}")
+    if not (b[0] < b[2] and b[1] < b[3]):
+        raise DatasetError(f"{who}: bounds need x0 < x1 and y0 < y1, got {tuple(float(x) for x in b)}")
+    return b
+
+
+@njit(cache=True)
+def _plane(h, i, sites, box):
+    """Half-plane n . x <= c of clip label h for cell i: h >= 0 the bisector with site h (n unit), -1-s box
+    side s (0 bottom, 1 right, 2 top, 3 left)."""
+    if h >= 0:
+        nx = sites[h, 0] - sites[i, 0]
+        ny = sites[h, 1] - sites[i, 1]
+        ln = np.sqrt(nx * nx + ny * ny)
+        nx /= ln
+        ny /= ln
+        return nx, ny, nx * 0.5 * (sites[h, 0] + sites[i, 0]) + ny * 0.5 * (sites[h, 1] + sites[i, 1])
+    s = -1 - h
+    if s == 0:
+        return 0.0, -1.0, -box[1]
+    if s == 1:
+        return 1.0, 0.0, box[2]
+    if s == 2:
+        return 0.0, 1.0, box[3]
+    return -1.0, 0.0, -box[0]
+
+
+@njit(cache=True)
+def _push(px, py, pl, n, x, y, lab, tol):
+    """Append a vertex with its outgoing-edge label; a vertex on the previous one only relabels it."""
+    if n > 0 and abs(px[n - 1] - x) <= tol and abs(py[n - 1] - y) <= tol:
+        pl[n - 1] = lab
+        return n
+    px[n] = x
+    py[n] = y
+    pl[n] = lab
+    return n + 1
+
+
+@njit(cache=True)
+def _clip_cells(sites, box, ring_off, ring_xy, ring_lab, clip_off, clip_lab, out_off, tol):
+    """Sutherland–Hodgman per cell: the initial polygon (its ring, or the box when the ring is empty)
+    clipped by each of the cell's half-planes. Every vertex carries the label of the line its outgoing
+    edge lies on. Returns the output vertices and labels (cells at out_off)."""
+    k = len(sites)
+    cap = out_off[k]
+    ox = np.empty(cap)
+    oy = np.empty(cap)
+    ol = np.empty(cap, np.int64)
+    used = np.zeros(k, np.int64)
+    width = 4
+    for i in range(k):
+        width = max(width, out_off[i + 1] - out_off[i])
+    ax = np.empty(width + 2)
+    ay = np.empty(width + 2)
+    al = np.empty(width + 2, np.int64)
+    bx = np.empty(width + 2)
+    by = np.empty(width + 2)
+    bl = np.empty(width + 2, np.int64)
+    for i in range(k):
+        n = 0
+        r0, r1 = ring_off[i], ring_off[i + 1]
+        if r1 > r0:
+            for r in range(r0, r1):
+                ax[n] = ring_xy[r, 0]
+                ay[n] = ring_xy[r, 1]
+                al[n] = ring_lab[r]
+                n += 1
+        else:
+            ax[0], ay[0], al[0] = box[0], box[1], -1
+            ax[1], ay[1], al[1] = box[2], box[1], -2
+            ax[2], ay[2], al[2] = box[2], box[3], -3
+            ax[3], ay[3], al[3] = box[0], box[3], -4
+            n = 4
+        for c in range(clip_off[i], clip_off[i + 1]):
+            if n < 3:
+                break
+            h = clip_lab[c]
+            nx, ny, cc = _plane(h, i, sites, box)
+            m = 0
+            for v in range(n):
+                w = v + 1 if v + 1 < n else 0
+                dp = nx * ax[v] + ny * ay[v] - cc
+                dq = nx * ax[w] + ny * ay[w] - cc
+                if dp <= 0.0:
+                    m = _push(bx, by, bl, m, ax[v], ay[v], al[v], tol)
+                    if dq > 0.0:
+                        t = dp / (dp - dq)
+                        m = _push(bx, by, bl, m, ax[v] + t * (ax[w] - ax[v]), ay[v] + t * (ay[w] - ay[v]), h, tol)
+                elif dq <= 0.0:
+                    t = dp / (dp - dq)
+                    m = _push(bx, by, bl, m, ax[v] + t * (ax[w] - ax[v]), ay[v] + t * (ay[w] - ay[v]), al[v], tol)
+            while m > 1 and abs(bx[m - 1] - bx[0]) <= tol and abs(by[m - 1] - by[0]) <= tol:
+                m -= 1
+            for v in range(m):
+                ax[v], ay[v], al[v] = bx[v], by[v], bl[v]
+            n = m
+        if n < 3:
+            n = 0
+        base = out_off[i]
+        for v in range(n):
+            ox[base + v] = ax[v]
+            oy[base + v] = ay[v]
+            ol[base + v] = al[v]
+        used[i] = n
+    return ox, oy, ol, used
+
+
+def _ragged(counts: np.ndarray) -> np.ndarray:
+    off = np.zeros(len(counts) + 1, np.int64)
+    np.cumsum(counts, out=off[1:])
+    return off
+
+
+def _within(counts: np.ndarray) -> np.ndarray:
+    """0, 1, ..., c - 1 for each count c, concatenated."""
+    counts = np.asarray(counts, np.int64)
+    start = np.repeat(np.cumsum(counts) - counts, counts)
+    return np.arange(int(counts.sum()), dtype=np.int64) - start
+
+
+def _share_vertices(cell_of: np.ndarray, lab_in: np.ndarray, lab_out: np.ndarray, xy: np.ndarray):
+    """One vertex per distinct pair of lines meeting there: two bisectors name their Delaunay triangle
+    (three sites), a bisector and a box side name the edge and the side, two box sides the corner."""
+    i = cell_of.astype(np.int64)
+    a, b = np.minimum(lab_in, lab_out), np.maximum(lab_in, lab_out)
+    key = np.zeros((len(i), 4), np.int64)
+    tri = a >= 0                                     # both bisectors: sites (i, a, b) sorted
+    trip = np.sort(np.column_stack([i[tri], a[tri], b[tri]]), axis=1)
+    key[tri, 1:] = trip
+    side = (a < 0) & (b >= 0)                        # a box side (a) and a bisector (b)
+    key[side, 0] = 1
+    key[side, 1] = np.minimum(i[side], b[side])
+    key[side, 2] = np.maximum(i[side], b[side])
+    key[side, 3] = a[side]
+    corner = b < 0
+    key[corner, 0] = 2
+    key[corner, 1] = a[corner]
+    key[corner, 2] = b[corner]
+    if len(key) == 0:
+        return np.zeros((0, 2)), np.zeros(0, np.int64)
+    if int(key.max()) + 4 < 2**20:                  # pack the four fields into one int64
+        packed = ((key[:, 0] * 2**20 + key[:, 1] + 4) * 2**20 + key[:, 2] + 4) * 2**20 + key[:, 3] + 4
+        _, first, inv = np.unique(packed, return_index=True, return_inverse=True)
+    else:
+        _, first, inv = np.unique(key, axis=0, return_index=True, return_inverse=True)
+    return xy[first], inv.reshape(-1).astype(np.int64)
+
+
+def _merge_close(vertices, indices, cell_of, k, tol):
+    """Merge vertices within ``tol`` of each other (cocircular sites, Voronoi vertices on the box) and drop
+    the repeats this leaves in a cell; cells left with fewer than 3 vertices become empty."""
+    pairs = cKDTree(vertices).query_pairs(tol, output_type="ndarray") if len(vertices) else np.zeros((0, 2), int)
+    if len(pairs):
+        g = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(len(vertices),) * 2)
+        _, comp = connected_components(g, directed=False)
+        _, rep = np.unique(comp, return_index=True)
+        vertices, indices = vertices[rep], comp[indices]
+    if len(indices):
+        counts = np.bincount(cell_of, minlength=k)
+        offs = _ragged(counts)
+        nxt = np.arange(1, len(indices) + 1)
+        nxt[offs[1:][counts > 0] - 1] = offs[:-1][counts > 0]
+        keep = indices != indices[nxt]
+        indices, cell_of = indices[keep], cell_of[keep]
+    counts = np.bincount(cell_of, minlength=k)
+    if (counts < 3).any() and (counts > 0).any():
+        ok = counts[cell_of] >= 3
+        indices, cell_of = indices[ok], cell_of[ok]
+        counts = np.bincount(cell_of, minlength=k)
+    used = np.unique(indices)
+    remap = np.full(len(vertices), -1, np.int64)
+    remap[used] = np.arange(len(used))
+    return vertices[used], remap[indices], cell_of, _ragged(counts)
+
+
+def _collinear(p: np.ndarray) -> tuple[bool, np.ndarray]:
+    """Whether the (distinct) sites lie on one line (relative tolerance 1e-10), and a unit direction of it."""
+    d = p - p[0]
+    far = int(np.argmax((d * d).sum(axis=1)))
+    u = d[far] / np.linalg.norm(d[far]) if far else np.array([1.0, 0.0])
+    cross = np.abs(d[:, 0] * u[1] - d[:, 1] * u[0])
+    scale = float(np.sqrt((d * d).sum(axis=1).max())) if len(p) > 1 else 1.0
+    return bool(cross.max() <= 1e-10 * scale), u
+
+
+def _neighbour_lists(pairs: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
+    """CSR lists of each vertex's neighbours from unique undirected pairs."""
+    both = np.concatenate([pairs, pairs[:, ::-1]])
+    order = np.argsort(both[:, 0], kind="stable")
+    both = both[order]
+    return _ragged(np.bincount(both[:, 0], minlength=k)), both[:, 1].astype(np.int64)
+
+
+def voronoi_2d_arrays(sites, bounds=None) -> Voronoi2D:
+    """Voronoi cells of 2-D sites, clipped to a box, from their Delaunay triangulation.
+
+    Parameters
+    ----------
+    sites : array_like, shape (N, 2)
+        N >= 1 finite sites; exact duplicates are merged (``n_duplicates`` reports how many).
+    bounds : sequence of 4 float, optional
+        The clip box (x0, y0, x1, y1), x0 < x1, y0 < y1; default :func:`default_bounds` (the sites' box
+        padded by 10%).
+
+    Returns
+    -------
+    Voronoi2D
+        Counter-clockwise cells, one per distinct site, their areas and the unbounded mask.
+
+    Raises
+    ------
+    DatasetError
+        No sites, a NaN/inf coordinate, bad bounds.
+    """
+    pts, _ = prepare_sites(sites, dims=2, name="voronoi_2d: sites")
+    if len(pts) == 0:
+        raise DatasetError("voronoi_2d: needs at least 1 site, got 0")
+    box = default_bounds(pts) if bounds is None else _check_bounds(bounds, "voronoi_2d")
+    uniq, point_index, inverse = merge_duplicates(pts)
+    k = len(uniq)
+    diag = float(np.hypot(box[2] - box[0], box[3] - box[1]))
+    tol = 1e-12 * diag
+    collinear, u = _collinear(uniq) if k >= 2 else (True, np.array([1.0, 0.0]))
+    if k <= 2 or collinear:
+        # strips: the box clipped by the bisectors with the previous and next site along the line
+        order = np.argsort(uniq @ u, kind="stable")
+        pairs = np.column_stack([order[:-1], order[1:]])
+        clip_off, clip_lab = _neighbour_lists(pairs, k)
+        ring_off, ring_xy, ring_lab = np.zeros(k + 1, np.int64), np.zeros((0, 2)), np.zeros(0, np.int64)
+        unbounded = np.ones(k, bool)
+    else:
+        tri = _delaunay_2d(uniq)
+        if tri.n_duplicates:                       # points Qhull merged: they join their nearest site
+            point_index = point_index[tri.point_index]
+            inverse = tri.inverse[inverse]
+            uniq = tri.points
+            k = len(uniq)
+        s = tri.simplices.astype(np.int64)
+        nb = tri.neighbors.astype(np.int64)
+        edges, _, other, _ = _edge_table(s, nb)
+        unbounded = np.zeros(k, bool)
+        unbounded[edges[other < 0].ravel()] = True
+        cc = circumcenters(uniq, s)
+        # interior sites: the ring of circumcentres of their triangles, in angular (counter-clockwise) order
+        m = len(s)
+        t = np.repeat(np.arange(m), 3)
+        c = np.tile(np.arange(3), m)
+        v = s[t, c]
+        keep = ~unbounded[v]
+        t, c, v = t[keep], c[keep], v[keep]
+        cen = uniq[s[t]].mean(axis=1) - uniq[v]
+        order = np.lexsort((np.arctan2(cen[:, 1], cen[:, 0]), v))
+        t, c, v = t[order], c[order], v[order]
+        ring_off = _ragged(np.bincount(v, minlength=k))
+        ring_xy = np.ascontiguousarray(cc[t])
+        ring_lab = s[t, (c + 2) % 3]
+        # clips: box sides for interior cells, the bisectors of the Delaunay neighbours for hull cells
+        nb_off, nb_list = _neighbour_lists(edges, k)
+        n_clip = np.where(unbounded, np.diff(nb_off), 4)
+        clip_off = _ragged(n_clip)
+        clip_lab = np.empty(clip_off[-1], np.int64)
+        inner = np.flatnonzero(~unbounded)
+        clip_lab[(clip_off[inner][:, None] + np.arange(4)).ravel()] = np.tile(-1 - np.arange(4), len(inner))
+        hull = np.flatnonzero(unbounded)
+        cnt = np.diff(nb_off)[hull]
+        src = np.repeat(nb_off[hull], cnt) + _within(cnt)
+        dst = np.repeat(clip_off[hull], cnt) + _within(cnt)
+        clip_lab[dst] = nb_list[src]
+    cap = np.where(np.diff(ring_off) > 0, np.diff(ring_off), 4) + np.diff(clip_off)
+    out_off = _ragged(cap)
+    ox, oy, ol, used = _clip_cells(uniq, box, ring_off, ring_xy, ring_lab, clip_off, clip_lab, out_off, tol)
+    sel = np.repeat(out_off[:-1], used) + _within(used)
+    offsets = _ragged(used)
+    cell_of = np.repeat(np.arange(k), used)
+    xy = np.column_stack([ox[sel], oy[sel]])
+    lab_out = ol[sel]
+    prev = np.arange(len(sel)) - 1
+    first = offsets[:-1][used > 0]
+    last = offsets[1:][used > 0] - 1
+    prev[first] = last
+    vertices, indices = _share_vertices(cell_of, ol[sel][prev], lab_out, xy)
+    vertices, indices, cell_of, offsets = _merge_close(vertices, indices, cell_of, k, 1e-10 * diag)
+    used = np.diff(offsets)
+    first, last = offsets[:-1][used > 0], offsets[1:][used > 0] - 1
+    x, y = vertices[indices, 0], vertices[indices, 1]
+    nxt = np.arange(len(indices)) + 1
+    nxt[last] = first
+    cross = x * y[nxt] - x[nxt] * y
+    area = np.zeros(k)
+    np.add.at(area, cell_of, 0.5 * cross)
+    return Voronoi2D(uniq, vertices, offsets, indices, unbounded, area, box, point_index, inverse,
+                     int(len(pts) - k))
+
+
+def _site_points(ds, who: str, dims):
+    if not isinstance(ds, Dataset):
+        raise DatasetError(f"{who}: expected a dataset, got {type(ds).__name__}")
+    return prepare_sites(np.asarray(ds.points, np.float64), dims, name=f"{who}: points")
+
+
+def _carry(ds, index: np.ndarray, reserved) -> dict:
+    """The sites' point attributes as cell attributes of their cells (those not named in ``reserved``)."""
+    out = {}
+    for name, a in ds.point_data.items():
+        a = np.asarray(a)
+        if name not in reserved and a.ndim in (1, 2) and len(a) == ds.n_points:
+            out[name] = a[index]
+    return out
+
+
+def voronoi_2d(ds, bounds=None, dims=None) -> UnstructuredGrid:
+    """Voronoi cells of a dataset's points as polygon cells clipped to a box.
+
+    Parameters
+    ----------
+    ds : Dataset
+        The sites (its points): (N, 3) with constant z, or any z with ``dims=2``.
+    bounds : sequence of 4 float, optional
+        (x0, y0, x1, y1); default the sites' box padded by 10%.
+    dims : {None, 2}
+        2 drops z; None needs a constant z (see ``prepare_sites``).
+
+    Returns
+    -------
+    UnstructuredGrid
+        One polygon cell per distinct site whose clipped cell is not empty (points at the sites' z, or 0),
+        with cell data ``site`` (int64 input index), ``unbounded`` (uint8) and ``area`` (float64), and the
+        sites' point attributes carried to their cells.
+
+    Raises
+    ------
+    DatasetError
+        Sites that are not 2-D (a varying z without ``dims=2``), NaN/inf, bad bounds.
+    """
+    if _POLYGON is None:
+        raise DatasetError("voronoi_2d: this version of the data model has no polygon cells")
+    pts, z0 = _site_points(ds, "voronoi_2d", dims)
+    if pts.shape[1] != 2:
+        raise DatasetError("voronoi_2d: the sites' z varies; pass dims=2 to drop it")
+    v = voronoi_2d_arrays(pts, bounds)
+    counts = np.diff(v.offsets)
+    keep = counts > 0
+    z = 0.0 if z0 is None else z0
+    points = np.column_stack([v.vertices, np.full(len(v.vertices), z)])
+    site = v.point_index[keep]
+    cell_data = _carry(ds, site, ("site", "unbounded", "area"))
+    cell_data.update(site=site, unbounded=v.unbounded[keep].astype(np.uint8), area=v.area[keep])
+    offsets = _ragged(counts[keep])
+    return UnstructuredGrid(points, np.full(int(keep.sum()), _POLYGON, np.uint8), v.indices, offsets,
+                            cell_data=cell_data)
