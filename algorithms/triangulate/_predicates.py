@@ -22,7 +22,8 @@ Expansions are arrays of doubles, least significant first, non-overlapping, zero
 
 Conventions: ``orient2d(a, b, c) > 0`` when a, b, c are counter-clockwise; ``incircle(a, b, c, d) > 0``
 when d lies inside the circle through counter-clockwise a, b, c. Both return a float whose sign is exact
-(the magnitude is an approximation of the determinant).
+(the magnitude is an approximation of the determinant). ``orient2d`` and ``incircle`` are inlined into
+numba callers (only their floating-point filter; the exact stages stay calls).
 """
 from __future__ import annotations
 
@@ -292,7 +293,7 @@ def orient2d_exact(ax, ay, bx, by, cx, cy):
     return sg * abs(expansion_estimate(s12, n12)) if sg != 0.0 else 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def orient2d(ax, ay, bx, by, cx, cy):
     """Twice the signed area of triangle (a, b, c): > 0 counter-clockwise, < 0 clockwise, 0 collinear.
 
@@ -413,7 +414,7 @@ def incircle_exact(ax, ay, bx, by, cx, cy, dx, dy):
     return sg * abs(expansion_estimate(r, nr)) if sg != 0.0 else 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def incircle(ax, ay, bx, by, cx, cy, dx, dy):
     """> 0 when d lies inside the circle through counter-clockwise a, b, c; < 0 outside; 0 on it.
 

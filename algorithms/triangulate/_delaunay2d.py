@@ -1,0 +1,364 @@
+"""The 2-D Delaunay engine: incremental Bowyer-Watson insertion in numba.
+
+* Spatial order: BRIO (biased randomized insertion order: each point draws a round, half of them the
+  last one, a quarter the one before, ...) with the points of each round sorted along a Hilbert curve,
+  the curve's direction alternating between rounds so each round starts near where the last one ended.
+* Topology: triangles ``tri (T, 3)`` counter-clockwise and ``nbr (T, 3)`` (neighbour ``j`` across the
+  edge opposite vertex ``j``), over the points plus one *ghost vertex* ``g = n``: every hull edge
+  ``u -> v`` (interior on its left) carries the ghost triangle ``(v, u, g)``, so the triangulation is a
+  closed sphere of ``2 (n + 1) - 4`` triangles and the hull needs no special case (no super-triangle).
+* Point location: a visibility walk from the last created triangle with exact ``orient2d``; a walk that
+  crosses the hull ends in the ghost triangle of the crossed edge.
+* Insertion: the cavity of triangles in conflict with the new point (exact ``incircle > 0``; a ghost
+  triangle ``(u, v, g)`` is in conflict when the point lies strictly outside edge ``u v``, or on its
+  line strictly between u and v) is found by a breadth-first search from the located triangle and
+  replaced by the fan of its boundary edges to the point. Triangle slots of the cavity are reused.
+* A point equal to a vertex of the located triangle is a duplicate: it is not inserted and ``dup``
+  records its twin.
+
+All predicates are the adaptive exact ones of :mod:`._predicates`, so the result is the exact Delaunay
+triangulation of the given doubles (one of them where four or more points are cocircular).
+"""
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from ._predicates import incircle, orient2d
+
+#: status codes of _insert_range
+OK = 0
+ERR_WALK = 1        # the walk did not terminate (never expected: Delaunay walks are acyclic)
+ERR_CAVITY = 2      # cavity boundary inconsistent (never expected)
+
+
+@njit(cache=True)
+def hilbert_keys(xy, bits):
+    """Hilbert-curve index of each point on a 2^bits x 2^bits grid over the bounding box; int64 (N,)."""
+    n = xy.shape[0]
+    keys = np.empty(n, np.int64)
+    if n == 0:
+        return keys
+    x0 = xy[0, 0]
+    x1 = x0
+    y0 = xy[0, 1]
+    y1 = y0
+    for i in range(n):
+        x = xy[i, 0]
+        y = xy[i, 1]
+        if x < x0:
+            x0 = x
+        if x > x1:
+            x1 = x
+        if y < y0:
+            y0 = y
+        if y > y1:
+            y1 = y
+    side = max(x1 - x0, y1 - y0)
+    m = (1 << bits) - 1
+    scale = m / side if side > 0 else 0.0
+    for i in range(n):
+        ix = int((xy[i, 0] - x0) * scale)
+        iy = int((xy[i, 1] - y0) * scale)
+        if ix > m:
+            ix = m
+        if iy > m:
+            iy = m
+        d = 0
+        s = 1 << (bits - 1)
+        while s > 0:
+            rx = 1 if (ix & s) > 0 else 0
+            ry = 1 if (iy & s) > 0 else 0
+            d += s * s * ((3 * rx) ^ ry)
+            if ry == 0:
+                if rx == 1:
+                    ix = m - ix
+                    iy = m - iy
+                t = ix
+                ix = iy
+                iy = t
+            s >>= 1
+        keys[i] = d
+    return keys
+
+
+def insertion_order(xy: np.ndarray, seed: int = 0) -> np.ndarray:
+    """BRIO rounds, each sorted along a Hilbert curve (alternating direction); int64 permutation (N,)."""
+    n = len(xy)
+    bits = 16
+    h = hilbert_keys(xy, bits)
+    nround = max(1, int(np.ceil(np.log2(max(n, 2) / 256.0))))
+    if nround == 1:
+        return np.argsort(h, kind="stable").astype(np.int64)
+    rng = np.random.default_rng(seed)
+    r = np.floor(-np.log2(1.0 - rng.random(n))).astype(np.int64)      # 0 with probability 1/2, ...
+    np.minimum(r, nround - 1, out=r)
+    first = nround - 1 - r                                               # round 0 is inserted first
+    hmax = (1 << (2 * bits)) - 1
+    key = (first << (2 * bits)) | np.where(first % 2 == 1, hmax - h, h)
+    return np.argsort(key).astype(np.int64)
+
+
+@njit(cache=True)
+def find_initial(P):
+    """Positions (j, k) such that P[0], P[j], P[k] are not collinear; (-1, -1) when all points coincide,
+    (j, -1) when all are collinear."""
+    n = P.shape[0]
+    j = -1
+    for i in range(1, n):
+        if P[i, 0] != P[0, 0] or P[i, 1] != P[0, 1]:
+            j = i
+            break
+    if j < 0:
+        return -1, -1
+    ax = P[0, 0]
+    ay = P[0, 1]
+    bx = P[j, 0]
+    by = P[j, 1]
+    for i in range(j + 1, n):
+        if orient2d(ax, ay, bx, by, P[i, 0], P[i, 1]) != 0.0:
+            return j, i
+    return j, -1
+
+
+@njit(cache=True)
+def init_mesh(P, tri, nbr, state):
+    """The first triangle (P[0], P[1], P[2], made counter-clockwise) and its three ghost triangles."""
+    g = P.shape[0]
+    a, b, c = 0, 1, 2
+    if orient2d(P[0, 0], P[0, 1], P[1, 0], P[1, 1], P[2, 0], P[2, 1]) < 0.0:
+        a, b = 1, 0
+    # 0: (a, b, c); 1: ghost of edge a->b = (b, a, g); 2: of b->c = (c, b, g); 3: of c->a = (a, c, g)
+    tri[0, 0] = a
+    tri[0, 1] = b
+    tri[0, 2] = c
+    tri[1, 0] = b
+    tri[1, 1] = a
+    tri[1, 2] = g
+    tri[2, 0] = c
+    tri[2, 1] = b
+    tri[2, 2] = g
+    tri[3, 0] = a
+    tri[3, 1] = c
+    tri[3, 2] = g
+    # real: opposite a is edge b-c (ghost 2), opposite b is c-a (ghost 3), opposite c is a-b (ghost 1)
+    nbr[0, 0] = 2
+    nbr[0, 1] = 3
+    nbr[0, 2] = 1
+    # ghost 1 (b, a, g): opposite b = edge (a, g) -> ghost 3; opposite a = (g, b) -> ghost 2; opposite g -> 0
+    nbr[1, 0] = 3
+    nbr[1, 1] = 2
+    nbr[1, 2] = 0
+    # ghost 2 (c, b, g): opposite c = (b, g) -> ghost 1; opposite b = (g, c) -> ghost 3
+    nbr[2, 0] = 1
+    nbr[2, 1] = 3
+    nbr[2, 2] = 0
+    # ghost 3 (a, c, g): opposite a = (c, g) -> ghost 2; opposite c = (g, a) -> ghost 1
+    nbr[3, 0] = 2
+    nbr[3, 1] = 1
+    nbr[3, 2] = 0
+    state[0] = 4      # triangles in use
+    state[1] = 0      # last created real triangle
+
+
+@njit(cache=True, inline="always")
+def _in_conflict(P, tri, t, g, px, py):
+    a = tri[t, 0]
+    b = tri[t, 1]
+    c = tri[t, 2]
+    if a == g:
+        u = b
+        v = c
+    elif b == g:
+        u = c
+        v = a
+    elif c == g:
+        u = a
+        v = b
+    else:
+        return incircle(P[a, 0], P[a, 1], P[b, 0], P[b, 1], P[c, 0], P[c, 1], px, py) > 0.0
+    ux = P[u, 0]
+    uy = P[u, 1]
+    vx = P[v, 0]
+    vy = P[v, 1]
+    o = orient2d(ux, uy, vx, vy, px, py)
+    if o > 0.0:
+        return True
+    if o < 0.0:
+        return False
+    if ux != vx:
+        return (ux < px < vx) or (vx < px < ux)
+    return (uy < py < vy) or (vy < py < uy)
+
+
+@njit(cache=True)
+def _grow(a, n):
+    b = np.empty(2 * a.shape[0], a.dtype)
+    b[:n] = a[:n]
+    return b
+
+
+@njit(cache=True)
+def insert_range(P, tri, nbr, inmark, outmark, vstart, dup, state, lo, hi):
+    """Insert points lo..hi-1 of P (in this order); returns a status code (OK when fine).
+
+    ``state`` = [triangles in use, last created real triangle]; ``dup[i]`` is set to the twin of a
+    duplicate point, left as it is (-1) otherwise.
+    """
+    g = P.shape[0]
+    ntri = state[0]
+    last = state[1]
+    cav = np.empty(64, np.int32)
+    bu = np.empty(64, np.int32)
+    bv = np.empty(64, np.int32)
+    bo = np.empty(64, np.int32)
+    maxsteps = 4 * ntri + 1000
+    for i in range(lo, hi):
+        px = P[i, 0]
+        py = P[i, 1]
+        # ---- locate: visibility walk over real triangles
+        t = last
+        prev = -1
+        steps = 0
+        while True:
+            a = tri[t, 0]
+            b = tri[t, 1]
+            c = tri[t, 2]
+            if a == g or b == g or c == g:
+                break
+            ax = P[a, 0]
+            ay = P[a, 1]
+            bx = P[b, 0]
+            by = P[b, 1]
+            cx = P[c, 0]
+            cy = P[c, 1]
+            n0 = nbr[t, 0]
+            n1 = nbr[t, 1]
+            n2 = nbr[t, 2]
+            # start with a rotating edge so ties between two exits do not always go the same way
+            k = steps % 3
+            nxt = -1
+            for q in range(3):
+                e = (k + q) % 3
+                if e == 0:
+                    if n0 != prev and orient2d(bx, by, cx, cy, px, py) < 0.0:
+                        nxt = n0
+                        break
+                elif e == 1:
+                    if n1 != prev and orient2d(cx, cy, ax, ay, px, py) < 0.0:
+                        nxt = n1
+                        break
+                else:
+                    if n2 != prev and orient2d(ax, ay, bx, by, px, py) < 0.0:
+                        nxt = n2
+                        break
+            if nxt < 0:
+                break
+            prev = t
+            t = nxt
+            steps += 1
+            if steps > maxsteps:
+                state[0] = ntri
+                state[1] = last
+                return ERR_WALK
+        a = tri[t, 0]
+        b = tri[t, 1]
+        c = tri[t, 2]
+        if a != g and b != g and c != g:
+            if px == P[a, 0] and py == P[a, 1]:
+                dup[i] = a
+                continue
+            if px == P[b, 0] and py == P[b, 1]:
+                dup[i] = b
+                continue
+            if px == P[c, 0] and py == P[c, 1]:
+                dup[i] = c
+                continue
+        # ---- cavity: breadth-first over triangles in conflict
+        inmark[t] = i
+        cav[0] = t
+        ncav = 1
+        nb = 0
+        k = 0
+        while k < ncav:
+            t = cav[k]
+            k += 1
+            for j in range(3):
+                o = nbr[t, j]
+                if inmark[o] == i:
+                    continue
+                if outmark[o] != i:
+                    if _in_conflict(P, tri, o, g, px, py):
+                        inmark[o] = i
+                        if ncav == cav.shape[0]:
+                            cav = _grow(cav, ncav)
+                        cav[ncav] = o
+                        ncav += 1
+                        continue
+                    outmark[o] = i
+                if nb == bu.shape[0]:
+                    bu = _grow(bu, nb)
+                    bv = _grow(bv, nb)
+                    bo = _grow(bo, nb)
+                bu[nb] = tri[t, (j + 1) % 3]
+                bv[nb] = tri[t, (j + 2) % 3]
+                bo[nb] = o
+                nb += 1
+        if nb != ncav + 2:
+            state[0] = ntri
+            state[1] = last
+            return ERR_CAVITY
+        # ---- fan of the cavity boundary to the new point, reusing the cavity's slots
+        for k in range(nb):
+            if k < ncav:
+                tn = cav[k]
+            else:
+                tn = ntri + (k - ncav)
+            u = bu[k]
+            v = bv[k]
+            o = bo[k]
+            tri[tn, 0] = u
+            tri[tn, 1] = v
+            tri[tn, 2] = i
+            nbr[tn, 2] = o
+            # the slot of o across edge (v, u) is the one of its vertex that is neither u nor v
+            if tri[o, 0] != u and tri[o, 0] != v:
+                nbr[o, 0] = tn
+            elif tri[o, 1] != u and tri[o, 1] != v:
+                nbr[o, 1] = tn
+            else:
+                nbr[o, 2] = tn
+            vstart[u] = tn
+            if u != g and v != g:
+                last = tn
+            bo[k] = tn
+        for k in range(nb):
+            tn = bo[k]
+            tm = vstart[tri[tn, 1]]
+            nbr[tn, 0] = tm       # across edge (v, p)
+            nbr[tm, 1] = tn       # tm = (v, w, p): across edge (p, v)
+        ntri += 2
+    state[0] = ntri
+    state[1] = last
+    return OK
+
+
+@njit(cache=True)
+def extract(tri, nbr, ntri, g, vid):
+    """The real triangles (vertex ids mapped through ``vid``) and their neighbours (-1 across the hull)."""
+    newid = np.full(ntri, -1, np.int32)
+    m = 0
+    for t in range(ntri):
+        if tri[t, 0] != g and tri[t, 1] != g and tri[t, 2] != g:
+            newid[t] = m
+            m += 1
+    simp = np.empty((m, 3), np.int32)
+    nb = np.empty((m, 3), np.int32)
+    for t in range(ntri):
+        s = newid[t]
+        if s < 0:
+            continue
+        for j in range(3):
+            simp[s, j] = vid[tri[t, j]]
+            nb[s, j] = newid[nbr[t, j]]
+    return simp, nb
