@@ -29,13 +29,14 @@ import numpy as np
 import scipy.linalg
 import scipy.sparse
 import scipy.sparse.linalg
-from scipy.spatial import Delaunay as _QhullDelaunay
-from scipy.spatial import QhullError, cKDTree
+from scipy.spatial import cKDTree
 from scipy.spatial.distance import cdist
 
 from splatview.algorithms.core.datasets import Dataset, DatasetError, ImageData, TriangleMesh
-from splatview.algorithms.core.progress import CancelToken, ProgressFn, report
+from splatview.algorithms.core.progress import CancelToken, ProgressFn, Stepper, report
 from splatview.algorithms.triangulate import _natural
+from splatview.algorithms.triangulate.delaunay2d import delaunay_2d_arrays
+from splatview.algorithms.triangulate.delaunay3d import delaunay_3d_arrays
 from splatview.algorithms.triangulate.sites import Triangulation, merge_duplicates
 
 __all__ = ["METHODS", "KERNELS", "MAX_DENSE_SITES", "interpolate", "natural_coordinates", "interpolate_to_image",
@@ -119,42 +120,22 @@ def _positive_or_none(name: str, value) -> float | None:
 # ---------------------------------------------------------------------------------------- triangulation
 
 
-def _delaunay(sites: np.ndarray) -> Triangulation:
-    """The Delaunay triangulation of the sites (the one place that names the engine)."""
+def _delaunay(sites: np.ndarray, progress=None, cancel=None) -> Triangulation:
+    """The Delaunay triangulation of the sites (the one place that names the engines)."""
     d = sites.shape[1]
-    unique, point_index, inverse = merge_duplicates(sites)
+    unique, _, _ = merge_duplicates(sites)
     if len(unique) < d + 1:
         raise DatasetError(f"interpolate: {d}-D triangulation needs at least {d + 1} distinct sites, "
                            f"got {len(unique)}")
-    span = unique.max(axis=0) - unique.min(axis=0)
-    centred = unique - unique.mean(axis=0)
-    sv = np.linalg.svd(centred[: min(len(centred), 200_000)] / max(span.max(), 1e-300), compute_uv=False)
+    span = float((unique.max(axis=0) - unique.min(axis=0)).max())
+    centred = (unique - unique.mean(axis=0))[:200_000] / max(span, 1e-300)
+    sv = np.linalg.svd(centred, compute_uv=False)
     if sv[-1] <= 1e-12 * sv[0]:
-        shape = "collinear" if d == 2 else "coplanar"
-        raise DatasetError(f"interpolate: the sites are {shape}; {d}-D interpolation needs them to span the plane"
-                           if d == 2 else f"interpolate: the sites are {shape}; use their 2-D coordinates")
-    try:
-        tri = _QhullDelaunay(unique)
-    except QhullError as exc:
-        first = str(exc).strip().splitlines()[0] if str(exc).strip() else "QhullError"
-        raise DatasetError(f"interpolate: Delaunay triangulation of the sites failed ({first})") from None
-    simp = tri.simplices.astype(np.int32)
-    nbr = tri.neighbors.astype(np.int32)
-    p = unique
+        raise DatasetError("interpolate: the sites are collinear; 2-D interpolation needs them to span the plane"
+                           if d == 2 else "interpolate: the sites are coplanar; use their 2-D coordinates")
     if d == 2:
-        a, b, c = p[simp[:, 0]], p[simp[:, 1]], p[simp[:, 2]]
-        o = (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0])
-        flip = o < 0
-        simp[flip] = simp[flip][:, [0, 2, 1]]
-        nbr[flip] = nbr[flip][:, [0, 2, 1]]
-    else:
-        a, b, c, e = (p[simp[:, k]] for k in range(4))
-        o = np.einsum("ij,ij->i", np.cross(b - a, c - a), e - a)
-        flip = o < 0
-        simp[flip] = simp[flip][:, [0, 1, 3, 2]]
-        nbr[flip] = nbr[flip][:, [0, 1, 3, 2]]
-    return Triangulation(points=unique, simplices=np.ascontiguousarray(simp), neighbors=np.ascontiguousarray(nbr),
-                         point_index=point_index, inverse=inverse, n_duplicates=len(sites) - len(unique))
+        return delaunay_2d_arrays(sites, progress=progress, cancel=cancel)
+    return delaunay_3d_arrays(sites, progress=progress, cancel=cancel)
 
 
 def _merged_values(values: np.ndarray, tri: Triangulation) -> np.ndarray:
@@ -190,8 +171,7 @@ def _locate(tri: Triangulation, queries: np.ndarray, progress, cancel, lo=0.0, h
 
 
 def _linear(sites, values, queries, progress, cancel) -> np.ndarray:
-    tri = _delaunay(sites)
-    report(progress, cancel, 0.3, "triangulated")
+    tri = _delaunay(sites, Stepper(progress, cancel, 0.0, 0.3))
     vals = _merged_values(values, tri)
     simplex, bary = _locate(tri, queries, progress, cancel, 0.3, 0.95)
     out = np.full((len(queries), values.shape[1]), np.nan)
@@ -230,8 +210,7 @@ def _natural_setup(sites, queries, progress, cancel):
     if sites.shape[1] != 2:
         raise DatasetError("interpolate: natural-neighbour interpolation is 2-D only; use 'linear' or 'rbf' for "
                            "3-D sites")
-    tri = _delaunay(sites)
-    report(progress, cancel, 0.2, "triangulated")
+    tri = _delaunay(sites, Stepper(progress, cancel, 0.0, 0.2))
     simplex, bary = _locate(tri, queries, progress, cancel, 0.2, 0.4)
     return tri, simplex, bary
 
