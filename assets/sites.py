@@ -6,7 +6,8 @@
   ``u`` uniform in [0, 1) and ``R = sqrt(2) / 2`` (the half-diagonal, so the corners are reached), points
   outside the square rejected and redrawn. The areal density falls off as ``r**-1.5`` from the centre;
 * :func:`polygon_with_holes` — a planar straight-line graph: a concave outline with two holes and an
-  interior constraint segment, as the arrays of a PSLG (vertices, segments, holes);
+  interior constraint segment, as the arrays of a PSLG (vertices, segments, holes), or as a
+  :class:`~splatview.algorithms.triangulate.pslg.PSLG` (:func:`polygon_with_holes_pslg`);
 * :func:`franke` — Franke's test function for scattered-data interpolation, and :func:`sites_cloud`, which
   makes a PointCloud (z = 0) of sites carrying ``franke`` and a positive ``weight`` attribute.
 
@@ -18,8 +19,10 @@ import numpy as np
 
 from splatview.algorithms.core.datasets import DatasetError, PointCloud
 from splatview.algorithms.core.validate import count
+from splatview.algorithms.triangulate.pslg import PSLG
 
-__all__ = ["uniform_sites", "centre_dense_sites", "polygon_with_holes", "franke", "sites_cloud"]
+__all__ = ["uniform_sites", "centre_dense_sites", "polygon_with_holes", "polygon_with_holes_pslg", "franke",
+           "sites_cloud"]
 
 
 def _bounds(bounds) -> tuple[float, float, float, float]:
@@ -111,6 +114,17 @@ def polygon_with_holes() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     segs.append((start, start + 1))
     holes = np.array([(0.25, 0.3), (0.75, 0.28)], np.float64)
     return vertices, np.array(segs, np.int64), holes
+
+
+def polygon_with_holes_pslg() -> PSLG:
+    """:func:`polygon_with_holes` as a :class:`~splatview.algorithms.triangulate.pslg.PSLG` (no regions).
+
+    Returns
+    -------
+    PSLG
+    """
+    v, s, h = polygon_with_holes()
+    return PSLG(v, s, h)
 
 
 def franke(xy) -> np.ndarray:

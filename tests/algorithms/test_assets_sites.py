@@ -7,7 +7,14 @@ import pytest
 from scipy import stats
 
 from splatview.algorithms.core.datasets import DatasetError, PointCloud
-from splatview.assets.sites import centre_dense_sites, franke, polygon_with_holes, sites_cloud, uniform_sites
+from splatview.assets.sites import (
+    centre_dense_sites,
+    franke,
+    polygon_with_holes,
+    polygon_with_holes_pslg,
+    sites_cloud,
+    uniform_sites,
+)
 
 P_MIN = 1e-4
 
@@ -106,6 +113,13 @@ def test_polygon_with_holes_is_a_valid_planar_straight_line_graph():
                 continue
             assert not (d1 * d2 <= 0 and d3 * d4 <= 0), (i, j)
     assert sorted(np.bincount(s.ravel()).tolist()) == [1, 1] + [2] * 14   # rings, plus the open segment
+
+
+def test_polygon_with_holes_pslg_holds_the_same_arrays():
+    v, s, h = polygon_with_holes()
+    g = polygon_with_holes_pslg()
+    assert np.array_equal(g.vertices, v) and np.array_equal(g.segments, s) and np.array_equal(g.holes, h)
+    assert g.regions.shape == (0, 4)
 
 
 def test_franke_has_its_known_value_near_its_peak():
