@@ -30,8 +30,8 @@ from scipy.spatial import Delaunay, QhullError, cKDTree
 from splatview.algorithms.core.datasets import CellType, Dataset, DatasetError, UnstructuredGrid
 from splatview.algorithms.triangulate.sites import Triangulation, merge_duplicates, prepare_sites
 
-__all__ = ["Voronoi2D", "VoronoiEdges", "voronoi_2d_arrays", "voronoi_2d",
-           "nearest_site", "circumcenters", "voronoi_edges", "default_bounds"]
+__all__ = ["Voronoi2D", "Voronoi3D", "VoronoiEdges", "voronoi_2d_arrays", "voronoi_2d", "voronoi_3d_arrays",
+           "voronoi_3d", "nearest_site", "circumcenters", "voronoi_edges", "default_bounds"]
 
 _POLYGON = getattr(CellType, "POLYGON", None)
 
@@ -698,3 +698,273 @@ def voronoi_2d(ds, bounds=None, dims=None) -> UnstructuredGrid:
     offsets = _ragged(counts[keep])
     return UnstructuredGrid(points, np.full(int(keep.sum()), _POLYGON, np.uint8), v.indices, offsets,
                             cell_data=cell_data)
+
+
+# ----------------------------------------------------------------------------- 3-D cells
+_TET_EDGES = np.array([[0, 1], [0, 2], [0, 3], [1, 2], [1, 3], [2, 3]])
+
+
+@dataclass(frozen=True)
+class Voronoi3D:
+    """The bounded Voronoi cells of 3-D sites (those of the sites inside the convex hull) as convex
+    polyhedra over one shared vertex array.
+
+    Attributes
+    ----------
+    sites : ndarray, shape (K, 3) float64
+        The distinct sites (duplicates merged).
+    vertices : ndarray, shape (V, 3) float64
+        Voronoi vertices (circumcentres of Delaunay tetrahedra; those within 1e-10 of the box size merged).
+    cells : ndarray, shape (C,) int64
+        The site (index into :attr:`sites`) of each bounded cell.
+    face_offsets : ndarray, shape (F + 1,) int64
+        Face f is ``vertices[face_indices[face_offsets[f]:face_offsets[f + 1]]]``, counter-clockwise seen
+        from outside its cell (the normal points away from the cell's site).
+    face_indices : ndarray, shape (face_offsets[-1],) int64
+    face_cell : ndarray, shape (F,) int64
+        The cell (index into :attr:`cells`) of each face; faces are grouped by cell.
+    face_site : ndarray, shape (F,) int64
+        The neighbouring site across each face (its Delaunay edge's other end).
+    cell_faces : ndarray, shape (C + 1,) int64
+        Cell c owns faces ``cell_faces[c]:cell_faces[c + 1]``.
+    volume : ndarray, shape (C,) float64
+    point_index : ndarray, shape (K,) int64
+        Input index of each site.
+    inverse : ndarray, shape (N,) int64
+        The site of each input point.
+    n_duplicates : int
+    """
+
+    sites: np.ndarray
+    vertices: np.ndarray
+    cells: np.ndarray
+    face_offsets: np.ndarray
+    face_indices: np.ndarray
+    face_cell: np.ndarray
+    face_site: np.ndarray
+    cell_faces: np.ndarray
+    volume: np.ndarray
+    point_index: np.ndarray
+    inverse: np.ndarray
+    n_duplicates: int
+
+    def fan_triangles(self) -> tuple[np.ndarray, np.ndarray]:
+        """Every face as a fan of triangles from its first vertex.
+
+        Returns
+        -------
+        triangles : ndarray, shape (T, 3) int64
+            Vertex indices, counter-clockwise seen from outside the cell.
+        face : ndarray, shape (T,) int64
+            The face of each triangle.
+        """
+        n = np.diff(self.face_offsets)
+        face = np.repeat(np.arange(len(n)), n - 2)
+        k = _within(n - 2)
+        base = self.face_offsets[face]
+        tris = np.column_stack([self.face_indices[base], self.face_indices[base + k + 1],
+                                self.face_indices[base + k + 2]])
+        return tris, face
+
+
+def _face_rings(p: np.ndarray, s: np.ndarray, wanted: np.ndarray):
+    """For each Delaunay edge (i < j) with ``wanted[i] or wanted[j]``: its tetrahedra in counter-clockwise
+    order around the axis i -> j. Returns (edges (E, 2), ring offsets (E + 1), tets in ring order)."""
+    m = len(s)
+    tet = np.repeat(np.arange(m), 6)
+    a = s[:, _TET_EDGES[:, 0]].ravel().astype(np.int64)
+    b = s[:, _TET_EDGES[:, 1]].ravel().astype(np.int64)
+    lo, hi = np.minimum(a, b), np.maximum(a, b)
+    keep = wanted[lo] | wanted[hi]
+    tet, lo, hi = tet[keep], lo[keep], hi[keep]
+    key = lo * len(p) + hi
+    uniq, edge_of = np.unique(key, return_inverse=True)
+    edges = np.column_stack([uniq // len(p), uniq % len(p)])
+    u = p[edges[:, 1]] - p[edges[:, 0]]
+    u /= np.linalg.norm(u, axis=1)[:, None]
+    helper = np.where((np.abs(u[:, 0]) < 0.9)[:, None], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0])
+    e1 = np.cross(u, helper)
+    e1 /= np.linalg.norm(e1, axis=1)[:, None]
+    e2 = np.cross(u, e1)
+    c = p[s[tet]].mean(axis=1) - p[edges[edge_of, 0]]
+    ang = np.arctan2((c * e2[edge_of]).sum(axis=1), (c * e1[edge_of]).sum(axis=1))
+    order = np.lexsort((ang, edge_of))
+    return edges, _ragged(np.bincount(edge_of, minlength=len(edges))), tet[order]
+
+
+def voronoi_3d_arrays(sites, bounds=None) -> Voronoi3D:
+    """The bounded Voronoi cells of 3-D sites: the cells of the sites not on the convex hull (a hull site's
+    cell is unbounded and is left out), as polyhedra built from the Delaunay tetrahedralization — a face
+    per Delaunay edge, its vertices the circumcentres of the tetrahedra around that edge. Cells are not
+    clipped.
+
+    Parameters
+    ----------
+    sites : array_like, shape (N, 3)
+        Finite sites, at least 4 not coplanar; exact duplicates are merged.
+    bounds : array_like, shape (2, 3), optional
+        Keep only the cells whose vertices all lie inside this box (min corner, max corner).
+
+    Returns
+    -------
+    Voronoi3D
+        Faces of degenerate (zero) area — cospherical sites — are dropped and coincident vertices merged.
+
+    Raises
+    ------
+    DatasetError
+        Fewer than 4 distinct sites, all coplanar, NaN/inf, a bad box.
+    """
+    pts, _ = prepare_sites(sites, dims=3, name="voronoi_3d: sites")
+    uniq, point_index, inverse = merge_duplicates(pts)
+    if len(uniq) < 4:
+        raise DatasetError(f"voronoi_3d: needs at least 4 distinct sites, got {len(uniq)}")
+    box = None
+    if bounds is not None:
+        try:
+            box = np.asarray(bounds, dtype=np.float64)
+        except (TypeError, ValueError):
+            box = np.zeros(0)
+        if box.shape != (2, 3) or not np.isfinite(box).all() or not (box[0] < box[1]).all():
+            raise DatasetError(f"voronoi_3d: bounds must be a (2, 3) box with min < max, got {bounds!r}")
+    tri = _delaunay_3d(uniq)
+    if tri.n_duplicates:
+        point_index = point_index[tri.point_index]
+        inverse = tri.inverse[inverse]
+        uniq = tri.points
+    k = len(uniq)
+    s = tri.simplices.astype(np.int64)
+    nb = tri.neighbors
+    hull = np.zeros(k, bool)
+    ht, hk = np.nonzero(nb < 0)
+    for j in range(1, 4):
+        hull[s[ht, (hk + j) % 4]] = True
+    inner = ~hull
+    cc = circumcenters(uniq, s)
+    diag = float(np.linalg.norm(uniq.max(axis=0) - uniq.min(axis=0)))
+    a0 = uniq[s[:, 0]]
+    vol6 = np.einsum("ij,ij->i", np.cross(uniq[s[:, 1]] - a0, uniq[s[:, 2]] - a0), uniq[s[:, 3]] - a0)
+    flat = ~np.isfinite(cc).all(axis=1) | (np.abs(vol6) <= 1e-12 * diag ** 3)
+    for _ in range(len(s)):       # a flat tetrahedron of cospherical sites: its neighbours' sphere centre
+        if not flat.any():
+            break
+        nbt = nb[flat]
+        good = (nbt >= 0) & ~flat[np.maximum(nbt, 0)]
+        has = good.any(axis=1)
+        if not has.any():
+            raise DatasetError("voronoi_3d: the sites are degenerate (all coplanar or cospherical)")
+        fi = np.flatnonzero(flat)[has]
+        cc[fi] = cc[nbt[has, np.argmax(good[has], axis=1)]]
+        flat[fi] = False
+    edges, ring_off, ring_tet = _face_rings(uniq, s, inner)
+    # merge coincident circumcentres (cospherical sites), then drop the repeats in each ring
+    vert_of_tet = np.arange(len(s))
+    pairs = cKDTree(cc).query_pairs(1e-10 * diag, output_type="ndarray")
+    if len(pairs):
+        g = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(len(s),) * 2)
+        _, comp = connected_components(g, directed=False)
+        _, rep = np.unique(comp, return_index=True)
+        vert_of_tet = rep[comp]
+    ring = vert_of_tet[ring_tet]
+    e_of = np.repeat(np.arange(len(edges)), np.diff(ring_off))
+    nxt = np.arange(1, len(ring) + 1)
+    nxt[ring_off[1:] - 1] = ring_off[:-1]
+    keep = ring != ring[nxt]
+    ring, e_of = ring[keep], e_of[keep]
+    cnt = np.bincount(e_of, minlength=len(edges))
+    ok = cnt[e_of] >= 3
+    ring, e_of = ring[ok], e_of[ok]
+    cnt = np.bincount(e_of, minlength=len(edges))
+    ring_off = _ragged(cnt)
+    # faces per cell: the ring as it is for the edge's first site, reversed for its second
+    face_e = np.concatenate([np.flatnonzero(inner[edges[:, 0]] & (cnt >= 3)),
+                             np.flatnonzero(inner[edges[:, 1]] & (cnt >= 3))])
+    side = np.concatenate([np.zeros(int((inner[edges[:, 0]] & (cnt >= 3)).sum()), np.int64),
+                           np.ones(int((inner[edges[:, 1]] & (cnt >= 3)).sum()), np.int64)])
+    owner = edges[face_e, side]
+    other = edges[face_e, 1 - side]
+    order = np.argsort(owner, kind="stable")
+    face_e, side, owner, other = face_e[order], side[order], owner[order], other[order]
+    n_f = cnt[face_e]
+    face_offsets = _ragged(n_f)
+    w = _within(n_f)
+    start = np.repeat(ring_off[face_e], n_f)
+    rev = np.repeat(side, n_f) == 1
+    w = np.where(rev, np.repeat(n_f, n_f) - 1 - w, w)
+    face_indices = ring[start + w]
+    cells = np.unique(owner)
+    face_cell = np.searchsorted(cells, owner)
+    cell_faces = _ragged(np.bincount(face_cell, minlength=len(cells)))
+    # volume: fans of tetrahedra from the site
+    used = np.unique(face_indices)
+    remap = np.full(len(s), -1, np.int64)
+    remap[used] = np.arange(len(used))
+    vertices = cc[used]
+    face_indices = remap[face_indices]
+    vor = Voronoi3D(uniq, vertices, cells, face_offsets, face_indices, face_cell, other, cell_faces,
+                    np.zeros(len(cells)), point_index, inverse, int(len(pts) - k))
+    tris, tface = vor.fan_triangles()
+    apex = uniq[cells[face_cell[tface]]]
+    a, b, c = vertices[tris[:, 0]] - apex, vertices[tris[:, 1]] - apex, vertices[tris[:, 2]] - apex
+    vol = np.einsum("ij,ij->i", np.cross(a, b), c) / 6.0
+    volume = np.bincount(face_cell[tface], weights=vol, minlength=len(cells))
+    vor = Voronoi3D(**{**vor.__dict__, "volume": volume})
+    if box is not None:
+        inside = ((vertices >= box[0]) & (vertices <= box[1])).all(axis=1)
+        bad = np.zeros(len(cells), bool)
+        np.logical_or.at(bad, np.repeat(face_cell, n_f), ~inside[face_indices])
+        vor = _keep_cells(vor, ~bad)
+    return vor
+
+
+def _keep_cells(v: Voronoi3D, keep: np.ndarray) -> Voronoi3D:
+    fkeep = keep[v.face_cell]
+    n_f = np.diff(v.face_offsets)
+    new_cell = np.cumsum(keep) - 1
+    idx = v.face_indices[np.repeat(fkeep, n_f)]
+    face_cell = new_cell[v.face_cell[fkeep]]
+    return Voronoi3D(v.sites, v.vertices, v.cells[keep], _ragged(n_f[fkeep]), idx, face_cell, v.face_site[fkeep],
+                     _ragged(np.bincount(face_cell, minlength=int(keep.sum()))), v.volume[keep], v.point_index,
+                     v.inverse, v.n_duplicates)
+
+
+def voronoi_3d(ds, bounds=None) -> UnstructuredGrid:
+    """The bounded Voronoi cells of a dataset's points as tetrahedra: each cell a fan of tetrahedra from its
+    site to its triangulated faces.
+
+    Parameters
+    ----------
+    ds : Dataset
+        The sites (its points, 3-D).
+    bounds : array_like, shape (2, 3), optional
+        Keep only the cells inside this box (see :func:`voronoi_3d_arrays`).
+
+    Returns
+    -------
+    UnstructuredGrid
+        Points: the cells' sites, then the Voronoi vertices; positively oriented tetra cells (flat ones of
+        degenerate faces left out) with cell data ``site`` (int64 input index of the cell's site) and
+        ``volume`` (float64, the whole cell's volume), and the sites' point attributes carried to their
+        cells' tetrahedra.
+
+    Raises
+    ------
+    DatasetError
+        As :func:`voronoi_3d_arrays`.
+    """
+    pts, _ = _site_points(ds, "voronoi_3d", 3)
+    v = voronoi_3d_arrays(pts, bounds)
+    tris, tface = v.fan_triangles()
+    cell = v.face_cell[tface]
+    nc = len(v.cells)
+    points = np.concatenate([v.sites[v.cells], v.vertices])
+    tets = np.column_stack([cell, tris + nc])
+    a, b, c = (points[tets[:, j]] - points[tets[:, 0]] for j in (1, 2, 3))
+    vol = np.einsum("ij,ij->i", np.cross(a, b), c) / 6.0
+    scale = float(np.abs(v.volume).max()) if nc else 1.0
+    keep = vol > 1e-12 * scale
+    tets, cell = tets[keep], cell[keep]
+    site = v.point_index[v.cells[cell]]
+    cell_data = _carry(ds, site, ("site", "volume"))
+    cell_data.update(site=site, volume=v.volume[cell])
+    return UnstructuredGrid.from_cells(points, {"tetra": tets}, cell_data=cell_data)

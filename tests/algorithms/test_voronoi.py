@@ -217,3 +217,106 @@ def test_voronoi_2d_dataset_has_polygon_cells_with_site_area_and_unbounded():
         {i for i, s in enumerate(g.cell_data["site"]) if s in hull}
     with pytest.raises(DatasetError, match="dims=2"):
         voronoi_2d(PointCloud(np.random.default_rng(0).random((10, 3))))
+
+
+# ----------------------------------------------------------------------------- 3-D
+def _jittered_lattice(n=6, jitter=0.15, seed=13):
+    g = np.stack(np.meshgrid(*[np.arange(float(n))] * 3, indexing="ij"), -1).reshape(-1, 3)
+    return g + np.random.default_rng(seed).uniform(-jitter, jitter, g.shape)
+
+
+def test_3d_cells_are_those_of_interior_sites_with_vertices_equidistant_from_four_sites():
+    from splatview.algorithms.triangulate.voronoi import voronoi_3d_arrays
+    p = _jittered_lattice()
+    v = voronoi_3d_arrays(p)
+    hull = set(Delaunay(p).convex_hull.ravel().tolist())
+    assert set(v.point_index[v.cells].tolist()) == set(range(len(p))) - hull
+    d = np.sort(np.sqrt(((v.vertices[:, None] - p[None]) ** 2).sum(2)), axis=1)
+    assert np.all(d[:, 3] - d[:, 0] < 1e-9)                 # a circumcentre: 4 sites at the same, least distance
+    # each face lies on the bisector of its cell's site and the neighbour across it, normal pointing there
+    for f in range(0, len(v.face_cell), 7):
+        poly = v.vertices[v.face_indices[v.face_offsets[f]:v.face_offsets[f + 1]]]
+        si, sj = p[v.point_index[v.cells[v.face_cell[f]]]], p[v.point_index[v.face_site[f]]]
+        assert np.allclose(np.linalg.norm(poly - si, axis=1), np.linalg.norm(poly - sj, axis=1))
+        n = np.cross(poly[1] - poly[0], poly[2] - poly[0])
+        assert np.dot(n, sj - si) > 0
+
+
+def _cube_in_sphere(n=150, m=300, seed=14):
+    """Random sites in the unit cube inside a shell of sites on a sphere (the hull): bounded, compact cells."""
+    k = np.arange(m) + 0.5
+    phi, theta = np.arccos(1 - 2 * k / m), np.pi * (1 + 5 ** 0.5) * k
+    shell = 0.5 + 1.2 * np.column_stack([np.cos(theta) * np.sin(phi), np.sin(theta) * np.sin(phi), np.cos(phi)])
+    return np.concatenate([np.random.default_rng(seed).random((n, 3)), shell])
+
+
+def test_3d_interior_cell_volumes_sum_to_the_volume_of_their_union():
+    from splatview.algorithms.triangulate.voronoi import voronoi_3d_arrays
+    p = _cube_in_sphere()
+    v = voronoi_3d_arrays(p)
+    assert set(v.point_index[v.cells].tolist()) == set(range(150))
+    assert np.all(v.volume > 0)
+    # the union of the bounded cells is where the nearest site is one of theirs: Monte Carlo over the box
+    lo, hi = v.vertices.min(axis=0), v.vertices.max(axis=0)
+    q = np.random.default_rng(14).uniform(lo, hi, (300000, 3))
+    idx, _ = nearest_site(p, q)
+    inner = np.zeros(len(p), bool)
+    inner[v.point_index[v.cells]] = True
+    frac = inner[idx].mean()
+    union = frac * np.prod(hi - lo)
+    sigma = np.sqrt(frac * (1 - frac) / len(q)) * np.prod(hi - lo)
+    assert abs(v.volume.sum() - union) < 4 * sigma
+    # per cell too, for a few cells
+    for c in range(0, len(v.cells), 9):
+        share = (idx == v.point_index[v.cells[c]]).mean() * np.prod(hi - lo)
+        assert abs(share - v.volume[c]) < 5 * np.sqrt(v.volume[c] / np.prod(hi - lo) / len(q)) * np.prod(hi - lo)
+
+
+def test_3d_lattice_gives_unit_cube_cells():
+    from splatview.algorithms.triangulate.voronoi import voronoi_3d_arrays
+    g = np.stack(np.meshgrid(*[np.arange(5.0)] * 3, indexing="ij"), -1).reshape(-1, 3)
+    v = voronoi_3d_arrays(g)
+    assert len(v.cells) == 27 and np.allclose(v.volume, 1.0)
+    assert np.all(np.diff(v.cell_faces) == 6) and np.all(np.diff(v.face_offsets) == 4)
+    for c in range(27):
+        f0, f1 = v.cell_faces[c], v.cell_faces[c + 1]
+        corners = v.vertices[np.unique(v.face_indices[v.face_offsets[f0]:v.face_offsets[f1]])]
+        assert len(corners) == 8
+        assert np.allclose(np.abs(corners - g[v.cells[c]]), 0.5)
+
+
+def test_voronoi_3d_grid_tetrahedra_fill_each_cell_with_its_volume():
+    from splatview.algorithms.core.datasets import CellType, PointCloud
+    from splatview.algorithms.triangulate.voronoi import voronoi_3d, voronoi_3d_arrays
+    p = _jittered_lattice(5, seed=15)
+    ds = PointCloud(p, point_data={"id": np.arange(len(p), dtype=np.float64)})
+    ug = voronoi_3d(ds)
+    assert np.all(ug.cell_types == CellType.TETRA)
+    t = ug.connectivity.reshape(-1, 4)
+    x = ug.points.astype(np.float64)
+    a, b, c = (x[t[:, j]] - x[t[:, 0]] for j in (1, 2, 3))
+    vol = np.einsum("ij,ij->i", np.cross(a, b), c) / 6
+    assert np.all(vol > 0)                                         # positively oriented
+    site = ug.cell_data["site"]
+    assert np.allclose(ug.cell_data["id"], site)
+    assert np.allclose(x[t[:, 0]], p[site], atol=1e-5)            # the fan's apex is the cell's site
+    sums = np.bincount(site, weights=vol, minlength=len(p))
+    ref = voronoi_3d_arrays(ds.points)          # the dataset keeps float32 sites
+    assert np.allclose(sums[ref.point_index[ref.cells]], ref.volume, rtol=1e-4)
+    per = np.zeros(len(p))
+    per[site] = ug.cell_data["volume"]
+    assert np.allclose(per[ref.point_index[ref.cells]], ref.volume, rtol=1e-5)     # stored as float32
+
+
+def test_3d_bad_input():
+    from splatview.algorithms.triangulate.voronoi import voronoi_3d_arrays
+    with pytest.raises(DatasetError, match="at least 4"):
+        voronoi_3d_arrays(np.eye(3))
+    with pytest.raises(DatasetError, match="coplanar"):
+        voronoi_3d_arrays(np.column_stack([np.random.default_rng(0).random((20, 2)), np.zeros(20)]))
+    with pytest.raises(DatasetError, match="non-finite"):
+        voronoi_3d_arrays([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, np.nan]])
+    with pytest.raises(DatasetError, match="bounds"):
+        voronoi_3d_arrays(_jittered_lattice(3), bounds=[[0, 0, 0], [1, 1]])
+    v = voronoi_3d_arrays(_jittered_lattice(), bounds=[[0.5] * 3, [4.5] * 3])
+    assert len(v.cells) > 0 and np.all((v.vertices[v.face_indices] >= 0.5) & (v.vertices[v.face_indices] <= 4.5))
