@@ -25,9 +25,11 @@ import numpy as np
 from numba import njit
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
-from scipy.spatial import Delaunay, QhullError, cKDTree
+from scipy.spatial import cKDTree
 
 from splatview.algorithms.core.datasets import CellType, Dataset, DatasetError, UnstructuredGrid
+from splatview.algorithms.triangulate.delaunay2d import delaunay_2d_arrays
+from splatview.algorithms.triangulate.delaunay3d import delaunay_3d_arrays
 from splatview.algorithms.triangulate.sites import Triangulation, merge_duplicates, prepare_sites
 
 __all__ = ["Voronoi2D", "Voronoi3D", "VoronoiEdges", "voronoi_2d_arrays", "voronoi_2d", "voronoi_3d_arrays",
@@ -37,50 +39,14 @@ _POLYGON = getattr(CellType, "POLYGON", None)
 
 
 # ----------------------------------------------------------------------------- Delaunay adapters
-def _scipy_triangulation(points: np.ndarray) -> Triangulation:
-    """Delaunay triangulation of distinct points through Qhull (the engine until ours lands): the one place
-    scipy's Delaunay is called. Points Qhull leaves out (within its tolerance of another) map to their
-    nearest kept vertex in ``inverse``."""
-    d = points.shape[1]
-    try:
-        tri = Delaunay(points)
-    except QhullError:
-        raise DatasetError(f"Delaunay: the sites are degenerate (all {'collinear' if d == 2 else 'coplanar'})") \
-            from None
-    s = tri.simplices.astype(np.int64)
-    nb = tri.neighbors.astype(np.int64)
-    p = points
-    if d == 2:
-        o = (p[s[:, 1], 0] - p[s[:, 0], 0]) * (p[s[:, 2], 1] - p[s[:, 0], 1]) \
-            - (p[s[:, 1], 1] - p[s[:, 0], 1]) * (p[s[:, 2], 0] - p[s[:, 0], 0])
-    else:
-        a = p[s[:, 0]]
-        o = np.einsum("ij,ij->i", np.cross(p[s[:, 1]] - a, p[s[:, 2]] - a), p[s[:, 3]] - a)
-    neg = o < 0
-    if neg.any():                 # swap vertices 0 and 1 (and their opposite neighbours) to orient positively
-        s[neg, 0], s[neg, 1] = s[neg, 1].copy(), s[neg, 0].copy()
-        nb[neg, 0], nb[neg, 1] = nb[neg, 1].copy(), nb[neg, 0].copy()
-    used = np.zeros(len(p), bool)
-    used[s.ravel()] = True
-    kept = np.flatnonzero(used)
-    new = np.full(len(p), -1, np.int64)
-    new[kept] = np.arange(len(kept))
-    inverse = new.copy()
-    if len(kept) < len(p):
-        _, near = cKDTree(p[kept]).query(p[~used])
-        inverse[~used] = near
-    return Triangulation(points=p[kept], simplices=new[s].astype(np.int32), neighbors=nb.astype(np.int32),
-                         point_index=kept.astype(np.int64), inverse=inverse, n_duplicates=int(len(p) - len(kept)))
-
-
 def _delaunay_2d(points: np.ndarray) -> Triangulation:
     """The 2-D Delaunay triangulation used here (one adapter: the engine can be switched in one place)."""
-    return _scipy_triangulation(points)
+    return delaunay_2d_arrays(points)
 
 
 def _delaunay_3d(points: np.ndarray) -> Triangulation:
     """The 3-D Delaunay triangulation used here (one adapter: the engine can be switched in one place)."""
-    return _scipy_triangulation(points)
+    return delaunay_3d_arrays(points)
 
 
 # ----------------------------------------------------------------------------- duality
