@@ -9,7 +9,8 @@ cannot run on its input reports why in the Log (``state.error``) and returns Non
 
 Groups: layers and jobs (add, duplicate, open, save), camera (fit, reset, views, ortho, pivot, screenshot),
 camera path (record, orbit, playback, save, load), cutting (cut, iso-surface, brick, slices, curve, probe),
-selection (points, cells, gradient, connected components) and processing (normals, radii, surface samples).
+selection (points, cells, gradient, connected components), processing (normals, radii, surface samples) and
+triangulate (generated sites, Delaunay 2D / 3D, Voronoi cells, quality meshing, metric diagrams, interpolation).
 """
 from __future__ import annotations
 
@@ -19,7 +20,7 @@ from typing import TYPE_CHECKING, Callable
 
 import numpy as np
 
-from splatview.algorithms.core.datasets import Dataset, PointCloud, TriangleMesh
+from splatview.algorithms.core.datasets import Dataset, DatasetError, PointCloud, TriangleMesh, UnstructuredGrid
 
 from ..api import framing_points
 from ..camera import Camera
@@ -1349,3 +1350,235 @@ def sample_surface(state: AppState, layer: Layer, n: int, noise: float = 0.0) ->
     def job(progress, cancel):
         return sample(mesh, n, seed=0, noise=noise, progress=progress, cancel=cancel)
     return run_job(state, f"sample {n}", job, layer_name=f"{layer.name} samples {n}")
+
+
+# ============================================================================ triangulate
+
+def generate_sites(state: AppState, source: str, n: int = 600, seed: int = 0) -> Layer | None:
+    """A layer of generated sites (:mod:`splatview.assets.sites`) in the plane z = 0, selected; the layer
+    made by an earlier call with the same arguments is reused while it exists.
+
+    Parameters
+    ----------
+    state : AppState
+        The viewer's model.
+    source : {"uniform", "centre_dense", "polygon"}
+        Uniform in the unit square, denser toward its centre (the text's Fig. 8.3), or the polygon outline
+        with two holes and a constraint segment (its segments as line cells).
+    n, seed : int
+        Number of sites and random seed (the polygon takes neither).
+
+    Returns
+    -------
+    Layer or None
+        None for an unknown source or a bad count (reported in the Log).
+    """
+    from splatview.assets import sites
+    name = "polygon with holes" if source == "polygon" else f"{source} sites {n} seed {seed}"
+    for i, ly in enumerate(state.layers):
+        if ly.name == name:
+            state.selected = i
+            return ly
+    try:
+        if source == "polygon":
+            v, s, _ = sites.polygon_with_holes()
+            ds = UnstructuredGrid.from_cells(np.c_[v, np.zeros(len(v))], {"line": s})
+        else:
+            make = {"uniform": sites.uniform_sites, "centre_dense": sites.centre_dense_sites}[source]
+            ds = sites.sites_cloud(make(n, seed=seed), seed=seed)
+    except (KeyError, DatasetError) as exc:
+        state.error(f"sites: {exc if isinstance(exc, DatasetError) else f'unknown source {source!r}'}")
+        return None
+    return add_layer(state, name, ds)
+
+
+def _angle_report(points, triangles) -> str:
+    from splatview.algorithms.triangulate.sites import triangle_angles
+    if len(triangles) == 0:
+        return "no triangles"
+    a = triangle_angles(np.asarray(points, np.float64), np.asarray(triangles))
+    return f"angles {a.min():.2f}°..{a.max():.2f}°"
+
+
+def _delaunay_2d_job(ds, lift: bool, progress, cancel):
+    """Delaunay 2D of the sites' x, y; with ``lift`` and a varying z the vertices keep their z (2.5-D)."""
+    from splatview.algorithms.triangulate.delaunay2d import delaunay_2d, delaunay_2d_arrays
+    from splatview.algorithms.triangulate.sites import prepare_sites
+    pts = np.asarray(ds.points, np.float64)
+    flat = prepare_sites(pts, None)[0].shape[1] == 2
+    if flat or not lift:
+        mesh = delaunay_2d(ds, dims=None if flat else 2, progress=progress, cancel=cancel)
+    else:
+        tr = delaunay_2d_arrays(pts[:, :2], progress=progress, cancel=cancel)
+        mesh = TriangleMesh(pts[tr.point_index], tr.simplices,
+                            point_data={k: np.asarray(v)[tr.point_index] for k, v in ds.point_data.items()})
+    return [("delaunay 2D", mesh, {})], (f"{mesh.n_faces:,} triangles | Steiner points 0 | "
+                                         f"{_angle_report(mesh.points, mesh.faces)} | "
+                                         f"duplicates {ds.n_points - mesh.n_points}")
+
+
+def _delaunay_3d_job(ds, progress, cancel):
+    from splatview.algorithms.core.cells import TET_FACES
+    from splatview.algorithms.core.datasets import CellType
+    from splatview.algorithms.triangulate.delaunay3d import delaunay_3d
+    ug = delaunay_3d(ds, progress=progress, cancel=cancel)
+    tets = ug.cells_of_type(CellType.TETRA)[1]
+    return [("delaunay 3D", ug, {})], (f"{ug.n_cells:,} tetrahedra | Steiner points 0 | face "
+                                       f"{_angle_report(ug.points, tets[:, TET_FACES].reshape(-1, 3))} | "
+                                       f"duplicates {ds.n_points - ug.n_points}")
+
+
+def _voronoi_job(ds, progress, cancel):
+    from splatview.algorithms.triangulate.sites import prepare_sites
+    from splatview.algorithms.triangulate.voronoi import voronoi_2d, voronoi_3d
+    progress(0.0, "voronoi")
+    if prepare_sites(np.asarray(ds.points, np.float64), None)[0].shape[1] == 2:
+        ug = voronoi_2d(ds)
+        n_sites = len(np.unique(ug.cell_data["site"]))
+        return [("voronoi 2D", ug, {"scalar": "area"})], (
+            f"{ug.n_cells:,} cells, {int(np.count_nonzero(ug.cell_data['unbounded']))} unbounded (clipped) | "
+            f"duplicates {ds.n_points - n_sites}")
+    ug = voronoi_3d(ds)
+    return [("voronoi 3D", ug, {"scalar": "volume"})], (
+        f"{len(np.unique(ug.cell_data['site'])):,} bounded cells as {ug.n_cells:,} tetrahedra")
+
+
+def _quality_job(ds, o, progress, cancel):
+    from splatview.algorithms.triangulate.quality import quality_triangulate
+    from splatview.algorithms.triangulate.sites import prepare_sites
+    from splatview.assets.sites import polygon_with_holes_pslg
+    if o.source == "polygon":
+        src, dims, n_in = polygon_with_holes_pslg(), None, None
+    else:
+        flat = prepare_sites(np.asarray(ds.points, np.float64), None)[0].shape[1] == 2
+        src, dims, n_in = ds, None if flat else 2, ds.n_points
+    mesh, res = quality_triangulate(src, min_angle=o.min_angle, max_area=o.max_area if o.max_area > 0 else None,
+                                    dims=dims, progress=progress, cancel=cancel)
+    kept = int(np.count_nonzero(np.asarray(res.point_index) >= 0))
+    dup = f" | duplicates {n_in - kept}" if n_in is not None else ""
+    return [(f"quality {o.min_angle:g}°", mesh, {})], (
+        f"{mesh.n_faces:,} triangles | Steiner points {res.n_steiner:,} | angles {res.min_angle:.2f}°.."
+        f"{res.max_angle:.2f}°{dup}")
+
+
+def _diagram_job(ds, o, progress, cancel):
+    from splatview.algorithms.triangulate.metric import metric_diagram
+    image, lines = metric_diagram(ds, metric=o.metric, weight=o.weight or None, dims=tuple(o.dims),
+                                  progress=progress, cancel=cancel)
+    n = len(np.unique(np.asarray(image.point_data["site"])))
+    return [(f"{o.metric} labels", image, {"scalar": "site", "visible": False}),
+            (f"{o.metric} boundaries", lines, {})], (
+        f"{o.metric} diagram {image.dims[0]}x{image.dims[1]} | {n} of {ds.n_points} sites own grid points")
+
+
+def _interpolate_job(ds, o, progress, cancel):
+    from splatview.algorithms.triangulate.interpolate import height_field, interpolate_to_image
+    image = interpolate_to_image(ds, o.scalar, method=o.interpolation, kernel=o.kernel, dims=tuple(o.dims),
+                                 progress=progress, cancel=cancel)
+    valid = np.asarray(image.point_data["valid"]).astype(bool)
+    vals = np.asarray(image.point_data[o.scalar])[valid]
+    b = image.bounds
+    span = float(np.ptp(vals)) if vals.size else 0.0
+    scale = 0.25 * float(max(b[1, 0] - b[0, 0], b[1, 1] - b[0, 1])) / span if span > 0 else 1.0
+    mesh = height_field(image, o.scalar, scale=scale)
+    label = o.interpolation if o.interpolation != "rbf" else f"rbf {o.kernel}"
+    return [(f"{o.scalar} {label}", image, {"visible": False}),
+            (f"{o.scalar} {label} height", mesh, {"scalar": o.scalar})], (
+        f"{int(valid.sum()):,} of {valid.size:,} grid points defined | height scale {scale:.3g}")
+
+
+def _triangulate_checks(state: AppState, ly: Layer, o) -> str | None:
+    """Why the Triangulate panel's run cannot start on ``ly`` (None when it can)."""
+    from splatview.algorithms.core.datasets import ImageData
+    ds = ly.dataset
+    if o.method not in ("delaunay_2d", "delaunay_3d", "voronoi", "quality", "diagram", "interpolate"):
+        return f"unknown method {o.method!r}"
+    if isinstance(ds, ImageData) or ds.n_points == 0:
+        return f"{ly.name} has no scattered points"
+    if o.method == "diagram" and o.metric in ("additive", "multiplicative") and not o.weight:
+        return f"the {o.metric} metric needs a weight attribute"
+    for name in ((o.weight,) if o.method == "diagram" and o.weight else ()) + \
+            ((o.scalar,) if o.method == "interpolate" else ()):
+        if name not in ds.point_data and name not in ("x", "y", "z"):
+            return f"{ly.name} has no point attribute {name!r}"
+    return None
+
+
+def _show_diagram(state: AppState, ly: Layer, o) -> None:
+    """Draw the sites layer as the metric diagram (the GPU ``"diagram"`` mode: regions under the metric)."""
+    set_layer_mode(state, ly, "diagram")
+    ly.diagram_metric = o.metric
+    ly.diagram_weight = o.weight or None
+
+
+def clip_layer(state: AppState, layer: Layer) -> None:
+    """Clip the view through the middle of ``layer`` by the Cutting panel's plane (live clip on; the plane
+    keeps the panel's normal): the inside of a tetrahedral grid shows.
+
+    Parameters
+    ----------
+    state : AppState
+        The viewer's model.
+    layer : Layer
+
+    Returns
+    -------
+    None
+    """
+    o, w = state.options.cutting, state.plane_widget
+    o.function, o.offset, o.live_clip = "plane", 0.5, True
+    w.set(*plane_from_offset(layer.dataset.bounds, o.normal, 0.5))
+    state.settings.clip_planes = (w.clip_plane(),)
+
+
+def triangulate(state: AppState, layer: Layer | None = None) -> Job | None:
+    """The Triangulate panel's run (``state.options.triangulate``): on ``layer`` (default the selected one),
+    or on a new layer of generated sites when the source is a generator. The results arrive as new layers
+    drawn over the sites (a metric diagram also draws the sites layer in the ``"diagram"`` mode, 3-D results
+    get the live clip plane); the report (Steiner points, angle range, duplicates) goes to
+    ``options.triangulate.report`` and the Log.
+
+    Parameters
+    ----------
+    state : AppState
+        The viewer's model.
+    layer : Layer, optional
+        The sites (ignored for generated sites).
+
+    Returns
+    -------
+    Job or None
+        The started, cancellable job; None when it cannot start (the reason is in the Log).
+    """
+    o = state.options.triangulate
+    ly = generate_sites(state, o.source, o.n, o.seed) if o.source != "layer" else (layer or state.current)
+    if ly is None:
+        if o.source == "layer":
+            state.error("triangulate: select a layer of sites, or pick a generator")
+        return None
+    why = _triangulate_checks(state, ly, o)
+    if why:
+        state.error(f"triangulate: {why}")
+        return None
+    ds = ly.dataset
+    opts = type(o)(**{**o.__dict__, "dims": list(o.dims)})     # the values at the click, not later edits
+    work = {"delaunay_2d": lambda p, c: _delaunay_2d_job(ds, opts.lift, p, c),
+            "delaunay_3d": lambda p, c: _delaunay_3d_job(ds, p, c),
+            "voronoi": lambda p, c: _voronoi_job(ds, p, c),
+            "quality": lambda p, c: _quality_job(ds, opts, p, c),
+            "diagram": lambda p, c: _diagram_job(ds, opts, p, c),
+            "interpolate": lambda p, c: _interpolate_job(ds, opts, p, c)}[opts.method]
+
+    def on_result(result):
+        layers, report = result
+        added = [add_layer(state, f"{ly.name} {nm}", res, **kw) for nm, res, kw in layers]
+        o.report = report
+        state.info(f"triangulate: {report}")
+        if opts.method == "diagram":
+            _show_diagram(state, ly, opts)
+        if opts.clip and added and isinstance(added[-1].dataset, UnstructuredGrid) and \
+                opts.method in ("delaunay_3d", "voronoi") and float(np.ptp(added[-1].dataset.points[:, 2])) > 0:
+            clip_layer(state, added[-1])
+
+    o.report = ""
+    return run_job(state, f"triangulate {opts.method}", work, on_result=on_result)

@@ -7,7 +7,9 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 __all__ = ["AXES", "FUNCTIONS", "CRITERIA", "CRITERIA_LABELS", "PREDICATES", "CONNECTIVITY", "KEEP", "PROBE_AT",
-           "CuttingOptions", "SelectionOptions", "ProcessingOptions", "PanelOptions"]
+           "CuttingOptions", "SelectionOptions", "ProcessingOptions", "PanelOptions", "SITE_SOURCES",
+           "TRIANGULATE_METHODS", "TRIANGULATE_LABELS", "DIAGRAM_METRICS", "INTERPOLATION_METHODS", "RBF_KERNELS",
+           "TriangulateOptions"]
 
 AXES = ("x", "y", "z")
 FUNCTIONS = ("plane", "sphere", "cylinder", "quadric", "box")
@@ -78,8 +80,39 @@ class ProcessingOptions:
     sample_noise: float = 0.0
 
 
+SITE_SOURCES = ("layer", "uniform", "centre_dense", "polygon")
+TRIANGULATE_METHODS = ("delaunay_2d", "delaunay_3d", "voronoi", "quality", "diagram", "interpolate")
+TRIANGULATE_LABELS = ("Delaunay 2D", "Delaunay 3D", "Voronoi cells", "quality (Steiner points)",
+                      "metric diagram", "interpolation")
+DIAGRAM_METRICS = ("euclidean", "manhattan", "additive", "multiplicative")
+INTERPOLATION_METHODS = ("linear", "nearest", "natural", "rbf")
+RBF_KERNELS = ("thin_plate", "gaussian", "wendland")
+
+
+@dataclass
+class TriangulateOptions:
+    """Triangulate panel: where the sites come from, the method and its parameters, the last report."""
+
+    source: str = "layer"                   # one of SITE_SOURCES: the selected layer or a generator
+    n: int = 600                            # generated sites
+    seed: int = 0
+    method: str = "delaunay_2d"             # one of TRIANGULATE_METHODS
+    lift: bool = True                       # Delaunay 2D of sites with varying z: vertices keep their z
+    min_angle: float = 20.0                 # quality: degrees, at most 33
+    max_area: float = 0.0                   # quality: <= 0 for no area bound
+    metric: str = "euclidean"               # diagram: one of DIAGRAM_METRICS
+    weight: str = ""                        # diagram: the weights' point attribute ("" for none)
+    scalar: str = ""                        # interpolation: the interpolated point attribute
+    interpolation: str = "linear"           # one of INTERPOLATION_METHODS
+    kernel: str = "thin_plate"              # rbf: one of RBF_KERNELS
+    dims: list[int] = field(default_factory=lambda: [128, 128])   # diagram / interpolation raster
+    clip: bool = True                       # 3-D results: clip the view by the Cutting panel's plane
+    report: str = ""                        # the last run's report (Steiner points, angle range, ...)
+
+
 @dataclass
 class PanelOptions:
     cutting: CuttingOptions = field(default_factory=CuttingOptions)
     selection: SelectionOptions = field(default_factory=SelectionOptions)
     processing: ProcessingOptions = field(default_factory=ProcessingOptions)
+    triangulate: TriangulateOptions = field(default_factory=TriangulateOptions)

@@ -13,10 +13,11 @@ from .render import draw_legend_overlay, draw_render_panel
 from .scene import draw_scene_panel
 from .selection import draw_selection_panel
 from .status import draw_status_bar
+from .triangulate import draw_triangulate_panel
 
 __all__ = ["panel_specs", "draw_scene_panel", "draw_render_panel", "draw_camera_path_panel",
            "draw_processing_panel", "draw_cutting_panel", "draw_selection_panel", "draw_help_panel",
-           "draw_log_panel", "draw_status_bar", "draw_legend_overlay"]
+           "draw_log_panel", "draw_status_bar", "draw_legend_overlay", "draw_triangulate_panel"]
 
 TOP, BOTTOM = "LeftTop", "LeftBottom"
 
@@ -34,4 +35,4 @@ def panel_specs() -> list[tuple[str, object, str]]:
             ("Help", draw_help_panel, TOP),
             ("Render", draw_render_panel, BOTTOM), ("Processing", draw_processing_panel, BOTTOM),
             ("Cutting", draw_cutting_panel, BOTTOM), ("Selection", draw_selection_panel, BOTTOM),
-            ("Log", draw_log_panel, BOTTOM)]
+            ("Triangulate", draw_triangulate_panel, BOTTOM), ("Log", draw_log_panel, BOTTOM)]
