@@ -2,11 +2,12 @@
 
 :func:`render_geometry` turns a layer (dataset + display options) and the render settings into drawable
 primitives — :class:`Splats` (points, normals, radii, colors, scalars), :class:`Triangles` (with the
-wireframe's edges), :class:`LineCells` (unlit line and vertex cells) or :class:`VolumeSlices` (a scalar
-volume and its axis-slice quads) — doing every CPU step on the way: the time step of a grid, a grid's
-boundary surface, an unstructured grid's outer faces, cell scalars averaged onto points, splat normals and
-radii, colors and scalar ranges. ``app/gpu`` only uploads these arrays and draws them, so data flows
-file -> dataset -> render geometry -> GPU buffers -> pass.
+wireframe's edges), :class:`LineCells` (unlit line and vertex cells), :class:`VolumeSlices` (a scalar volume
+and its axis-slice quads) or :class:`DiagramSites` (a point layer's sites for the diagram pass) — doing
+every CPU step on the way: the time step of a grid, a grid's boundary surface, an unstructured grid's outer
+faces, cell scalars averaged onto points, splat normals and radii, colors and scalar ranges. ``app/gpu``
+only uploads these arrays and draws them, so data flows file -> dataset -> render geometry -> GPU buffers ->
+pass.
 
 Only what the chosen mode needs is computed: points mode estimates normals only when it is lit and radii
 only when the point size follows them, so a big cloud without normals draws at once. The k-NN estimates
@@ -34,11 +35,13 @@ from splatview.algorithms.core.datasets import (
 )
 from splatview.algorithms.extract.cutting import grid_surface, outer_faces, slice_axes, slice_axis
 from splatview.algorithms.points.splats import knn_radii, mesh_vertex_radii, normals_and_radii, pca_normals
+from splatview.algorithms.triangulate.voronoi import default_bounds
 from splatview.shaders import ColorMode
 
 from .scene import PALETTE, Layer, RenderSettings
 
-__all__ = ["Mode", "Splats", "Triangles", "LineCells", "VolumeSlices", "RenderGeometry", "render_geometry",
+__all__ = ["Mode", "Splats", "Triangles", "LineCells", "VolumeSlices", "DiagramSites", "RenderGeometry",
+           "render_geometry", "diagram_sites", "MAX_DIAGRAM_SITES",
            "draw_mode", "splat_estimates", "geometry_key", "estimated_normals", "estimated_radii",
            "grid_boundary_surface", "cell_to_point", "mesh_edges", "slice_quads", "finite_range", "Coloring",
            "coloring", "shared_scalar_ranges", "color_range", "legend"]
@@ -56,6 +59,7 @@ class Mode(str, enum.Enum):
     MESH = "mesh"
     SLICES = "slices"
     SURFACE = "surface"
+    DIAGRAM = "diagram"
 
     @property
     def splats(self) -> bool:
@@ -183,6 +187,60 @@ class VolumeSlices:
     dims: tuple[int, int, int]
 
 
+#: most sites the diagram pass draws (it loops over every site at every pixel)
+MAX_DIAGRAM_SITES = 4096
+
+
+@dataclass(eq=False)
+class DiagramSites:
+    """The sites of a layer drawn in diagram mode: the pass colors each pixel of the box by its winning site.
+
+    Attributes
+    ----------
+    sites : (N, 2) float32
+        Site xy relative to ``origin`` (precision for data far from 0).
+    weights : (N,) float32 or None
+        The layer's ``diagram_weight`` attribute; None without one (additive 0, multiplicative 1).
+    origin : (2,) float64
+        World xy of the box's lower-left corner.
+    size : (2,) float64
+        Box width and height: the sites' box padded by 10%.
+    z : float
+        The plane drawn in (the sites' mean z).
+    metric : str
+        One of :data:`~splatview.app.scene.DIAGRAM_METRICS`.
+    """
+
+    sites: np.ndarray
+    weights: np.ndarray | None
+    origin: np.ndarray
+    size: np.ndarray
+    z: float
+    metric: str
+
+    @property
+    def count(self) -> int:
+        """int: N, the number of sites."""
+        return len(self.sites)
+
+    def texels(self) -> np.ndarray:
+        """The sites as the pass's texture rows: 1024 texels a row, each (x, y, additive w, multiplicative w).
+
+        Returns
+        -------
+        ndarray, shape (rows, min(N, 1024), 4) float32
+            Unused texels of the last row are zero.
+        """
+        n = self.count
+        width = max(1, min(n, 1024))
+        rows = max(1, -(-n // width))
+        t = np.zeros((rows * width, 4), np.float32)
+        t[:n, :2] = self.sites
+        t[:n, 2] = 0.0 if self.weights is None else self.weights
+        t[:n, 3] = 1.0 if self.weights is None else self.weights
+        return t.reshape(rows, width, 4)
+
+
 @dataclass(eq=False)
 class RenderGeometry:
     """Everything one layer draws in one mode, and how it is colored.
@@ -205,6 +263,7 @@ class RenderGeometry:
     triangles: Triangles | None = None
     lines: LineCells | None = None
     volume: VolumeSlices | None = None
+    diagram: DiagramSites | None = None
     scalar_name: str | None = None
     scalar_range: tuple[float, float] = (0.0, 1.0)
     has_colors: bool = False
@@ -299,7 +358,8 @@ def geometry_key(layer: Layer, settings: RenderSettings, mode: Mode) -> tuple:
     kind = "spheres" if _sphere_centers(layer, mode) else ("splats" if mode.splats else mode.value)
     return (layer.uid, layer.version, kind, layer.scalar or settings.scalar, settings.splat_k, layer.as_spheres,
             layer.splats_pending, layer.splat_attrs is not None, layer.time_index,
-            splat_estimates(layer, settings, mode))
+            splat_estimates(layer, settings, mode),
+            (layer.diagram_metric, layer.diagram_weight) if mode is Mode.DIAGRAM else None)
 
 
 # ----------------------------------------------------------------------------- cached estimates
@@ -714,6 +774,51 @@ def _build_slices(ds: Dataset, scalar: str | None, geo: RenderGeometry) -> None:
                               tuple(int(d) for d in ds.dims))
 
 
+def diagram_sites(layer: Layer) -> DiagramSites:
+    """The sites, weights and box of a point layer drawn in diagram mode.
+
+    Parameters
+    ----------
+    layer : Layer
+        A point cloud with its ``diagram_metric`` and ``diagram_weight``.
+
+    Returns
+    -------
+    DiagramSites
+
+    Raises
+    ------
+    DatasetError
+        Not a point cloud, more than :data:`MAX_DIAGRAM_SITES` sites, a missing or non-scalar weight
+        attribute, no weights for a weighted metric, a weight <= 0 for the multiplicative one.
+    """
+    ds, metric = layer.dataset, layer.diagram_metric
+    if not isinstance(ds, PointCloud):
+        raise DatasetError(f"diagram mode draws point clouds (sites), not {type(ds).__name__}")
+    n = ds.n_points
+    if not 1 <= n <= MAX_DIAGRAM_SITES:
+        raise DatasetError(f"diagram mode draws 1 to {MAX_DIAGRAM_SITES:,} sites (one loop over them per pixel); "
+                           f"this layer has {n:,}: use splatview voronoi / metric_diagram for more")
+    w = None
+    if layer.diagram_weight is not None:
+        if layer.diagram_weight not in ds.point_data:
+            raise DatasetError(f"diagram weight: no point attribute {layer.diagram_weight!r}")
+        w = np.asarray(ds.point_data[layer.diagram_weight], np.float64)
+        if w.ndim != 1 or not np.isfinite(w).all():
+            raise DatasetError(f"diagram weight {layer.diagram_weight!r} must be a finite scalar attribute")
+    elif metric in ("additive", "multiplicative"):
+        raise DatasetError(f"the {metric} diagram needs a weight attribute (layer.diagram_weight)")
+    if metric == "multiplicative" and w is not None and (w <= 0).any():
+        raise DatasetError(f"multiplicative diagram weights must be > 0 (attribute {layer.diagram_weight!r})")
+    if metric not in ("additive", "multiplicative"):
+        w = None
+    p = np.asarray(ds.points, np.float64)
+    box = default_bounds(p[:, :2])
+    origin, size = box[:2], box[2:] - box[:2]
+    return DiagramSites((p[:, :2] - origin).astype(np.float32), None if w is None else w.astype(np.float32),
+                        origin, size, float(p[:, 2].mean()), metric)
+
+
 def render_geometry(layer: Layer, settings: RenderSettings, mode: Mode | None = None) -> RenderGeometry:
     """The drawable primitives of ``layer`` in ``mode`` (default :func:`draw_mode`), computed on the CPU.
 
@@ -748,6 +853,8 @@ def render_geometry(layer: Layer, settings: RenderSettings, mode: Mode | None = 
         _build_mesh(ds, scalar, geo)
     elif mode is Mode.SLICES:
         _build_slices(ds, scalar, geo)
+    elif mode is Mode.DIAGRAM:
+        geo.diagram = diagram_sites(layer)
     else:                                                  # SURFACE: a grid's colored boundary
         mesh = grid_boundary_surface(ds) if isinstance(ds, Grid) else ds
         if scalar is None and (mesh.point_data or mesh.cell_data):

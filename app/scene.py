@@ -22,8 +22,9 @@ from splatview.algorithms.core.datasets import (
     UnstructuredGrid,
 )
 
-MODES = ("points", "disc", "gaussian", "sphere", "mesh")
+MODES = ("points", "disc", "gaussian", "sphere", "mesh", "diagram")   # diagram: a 2-D cloud's sites' regions
 SHADINGS = ("flat", "gouraud", "phong")
+DIAGRAM_METRICS = ("euclidean", "manhattan", "additive", "multiplicative")   # as triangulate.metric.METRICS
 _uid = itertools.count(1)
 
 PALETTE = [(0.85, 0.55, 0.30), (0.35, 0.60, 0.85), (0.55, 0.80, 0.45), (0.85, 0.45, 0.60), (0.70, 0.65, 0.90)]
@@ -174,6 +175,8 @@ class Layer:
     splats_pending: bool = False          # splat attributes being estimated in the background
     overlay: bool = False                 # a 3D widget: drawn, but not part of the scene's bounds
     time_index: int = 0                   # time step drawn for grids with a time axis
+    diagram_metric: str = "euclidean"     # diagram mode: euclidean | manhattan | additive | multiplicative
+    diagram_weight: str | None = None     # diagram mode: the point attribute holding the site weights
     uid: int = field(default_factory=lambda: next(_uid))
     version: int = 0
 
@@ -183,6 +186,9 @@ class Layer:
         if self.mode is not None and self.mode not in MODES:
             raise ValueError(f"render mode must be one of {', '.join(MODES)}, got {self.mode!r}")
         check_scalar_range(self.scalar_range, f"layer {self.name!r}: scalar range")
+        if self.diagram_metric not in DIAGRAM_METRICS:
+            raise ValueError(f"diagram metric must be one of {', '.join(DIAGRAM_METRICS)}, got "
+                             f"{self.diagram_metric!r}")
 
     def touch(self) -> None:
         """Mark the dataset or its display arrays as changed (GPU buffers are rebuilt)."""
@@ -192,7 +198,8 @@ class Layer:
         """The mode the layer is drawn in: for grids their volume style (``"surface"`` unless a 3-D
         ImageData), else the layer's mode, the settings' mode or the dataset type's default (clouds
         ``"disc"`` or ``"sphere"`` with ``as_spheres``, meshes and unstructured grids ``"mesh"``); a cloud
-        asked for ``"mesh"`` is drawn as discs, and ``"points"`` while its splat attributes are pending.
+        asked for ``"mesh"`` is drawn as discs, anything but a cloud asked for ``"diagram"`` as a mesh or
+        points, and ``"points"`` while its splat attributes are pending.
 
         Parameters
         ----------
@@ -217,6 +224,8 @@ class Layer:
                 mode = "mesh"
             else:
                 mode = "points"
+        if mode == "diagram" and not isinstance(ds, PointCloud):
+            mode = "mesh" if isinstance(ds, (TriangleMesh, UnstructuredGrid)) else "points"   # diagrams: sites only
         if mode == "mesh" and isinstance(ds, PointCloud):
             mode = "disc"                 # a cloud has no faces: show it as splats
         if self.splats_pending and mode in ("disc", "gaussian"):

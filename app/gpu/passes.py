@@ -19,7 +19,7 @@ import numpy as np
 from splatview.shaders import ColorMode, Shading
 
 from ..render_geometry import Mode, RenderGeometry, coloring, slice_quads
-from ..scene import Layer, RenderSettings
+from ..scene import DIAGRAM_METRICS, Layer, RenderSettings
 from .layers import GpuLayer
 from .programs import ProgramSpec, ShaderProgram
 
@@ -32,6 +32,7 @@ NAN_COLOR = (0.5, 0.5, 0.5, 1.0)
 
 # texture units: one per sampler kind, so passes never rebind each other's
 UNIT_COLORMAP, UNIT_VOLUME, UNIT_SPHERE, UNIT_ACCUM_COLOR, UNIT_ACCUM_NORMAL, UNIT_COLOR, UNIT_DEPTH = range(7)
+UNIT_SITES = 7
 
 
 @dataclass(eq=False)
@@ -624,6 +625,85 @@ class VolumeSlicePass(Pass):
                 moderngl.TRIANGLES, vertices=g.state["count"])
 
 
+# ----------------------------------------------------------------------------- diagrams
+_DIAGRAM_UNIFORMS = frozenset({"u_origin", "u_size", "u_z", "t_sites", "u_n_sites", "u_metric", "u_dims",
+                               "u_edge_px", "u_site_px"})
+
+
+def sites_texture(t, diagram) -> moderngl.Texture:
+    """The diagram's sites as a float texture (nearest filtering), 1024 texels a row.
+
+    Parameters
+    ----------
+    t : Tracker
+        Creates (and later frees) the texture.
+    diagram : DiagramSites
+
+    Returns
+    -------
+    moderngl.Texture
+        RGBA float32, texel k at (k % 1024, k // 1024): (x, y, additive weight, multiplicative weight).
+    """
+    data = diagram.texels()
+    tex = t.texture((data.shape[1], data.shape[0]), 4, np.ascontiguousarray(data).tobytes(), dtype="f4")
+    tex.filter = (moderngl.NEAREST, moderngl.NEAREST)
+    return tex
+
+
+class DiagramPass(Pass):
+    """Diagram mode: a quad over a point layer's (padded) box whose fragments find their winning site under
+    the layer's metric (``diagram.frag``), colored per site with darkened boundaries and dots at the sites.
+    The ``labels`` program writes the winning indices into an integer target (``render_diagram_labels``)."""
+
+    name = "diagram"
+    modes = (Mode.DIAGRAM,)
+    programs = {"main": ProgramSpec("diagram.vert", "diagram.frag", CAMERA | CLIP | _DIAGRAM_UNIFORMS),
+                "labels": ProgramSpec("diagram.vert", "diagram.frag", CAMERA | CLIP | _DIAGRAM_UNIFORMS,
+                                      ({"LABELS": 1},))}
+
+    def upload(self, g: GpuLayer) -> None:
+        """Upload the sites texture.
+
+        Parameters
+        ----------
+        g : GpuLayer
+        """
+        g.texture("sites", lambda t: sites_texture(t, g.geometry.diagram))
+
+    @staticmethod
+    def uniforms(diagram) -> dict:
+        """The uniforms of both programs that describe the sites and the box.
+
+        Parameters
+        ----------
+        diagram : DiagramSites
+
+        Returns
+        -------
+        dict of str to value
+        """
+        return {"u_origin": tuple(float(x) for x in diagram.origin), "u_size": tuple(float(x) for x in diagram.size),
+                "u_z": float(diagram.z), "t_sites": UNIT_SITES, "u_n_sites": int(diagram.count),
+                "u_metric": DIAGRAM_METRICS.index(diagram.metric)}
+
+    def draw(self, frame: FrameState, item: LayerItem) -> None:
+        """Draw the layer's diagram quad (its sites as dots in it) and count the sites in ``frame.stats``.
+
+        Parameters
+        ----------
+        frame : FrameState
+        item : LayerItem
+        """
+        g, d = item.gpu, item.geometry.diagram
+        prog = self.program()
+        self.set_scene(prog, frame, lighting=False)
+        g.textures["sites"].use(location=UNIT_SITES)
+        prog.update(self.uniforms(d))
+        prog.update({"u_dims": (2.0, 2.0), "u_edge_px": 1.5, "u_site_px": max(1.5, float(frame.settings.point_size))})
+        g.vao(prog, "diagram", lambda: [(self.r.quad, "2f", "a_corner")]).render(moderngl.TRIANGLE_STRIP, vertices=4)
+        frame.stats["splats"] += d.count
+
+
 # ----------------------------------------------------------------------------- overlays, post
 class OverlayPass(Pass):
     """Bounding box of the scene and wireframes of the layers drawn as meshes, as lines over the surface."""
@@ -727,5 +807,5 @@ class EDLPass(Pass):
 
 
 # the order passes finish in: opaque layer passes (drawn in layer order), Gaussian splatting, overlays, EDL
-PASSES: tuple[type[Pass], ...] = (PointsPass, DiscPass, SpherePass, MeshPass, VolumeSlicePass, GaussianPass,
-                                  OverlayPass, EDLPass)
+PASSES: tuple[type[Pass], ...] = (PointsPass, DiscPass, SpherePass, MeshPass, VolumeSlicePass, DiagramPass,
+                                  GaussianPass, OverlayPass, EDLPass)
