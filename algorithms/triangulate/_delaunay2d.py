@@ -46,24 +46,16 @@ def hilbert_keys(xy, bits):
     for i in range(n):
         x = xy[i, 0]
         y = xy[i, 1]
-        if x < x0:
-            x0 = x
-        if x > x1:
-            x1 = x
-        if y < y0:
-            y0 = y
-        if y > y1:
-            y1 = y
+        x0 = min(x0, x)
+        x1 = max(x1, x)
+        y0 = min(y0, y)
+        y1 = max(y1, y)
     side = max(x1 - x0, y1 - y0)
     m = (1 << bits) - 1
     scale = m / side if side > 0 else 0.0
     for i in range(n):
-        ix = int((xy[i, 0] - x0) * scale)
-        iy = int((xy[i, 1] - y0) * scale)
-        if ix > m:
-            ix = m
-        if iy > m:
-            iy = m
+        ix = min(int((xy[i, 0] - x0) * scale), m)
+        iy = min(int((xy[i, 1] - y0) * scale), m)
         d = 0
         s = 1 << (bits - 1)
         while s > 0:
@@ -82,21 +74,66 @@ def hilbert_keys(xy, bits):
     return keys
 
 
-def insertion_order(xy: np.ndarray, seed: int = 0) -> np.ndarray:
-    """BRIO rounds, each sorted along a Hilbert curve (alternating direction); int64 permutation (N,)."""
-    n = len(xy)
-    bits = 16
+@njit(cache=True)
+def radix_argsort(keys, nbits):
+    """Stable argsort of non-negative int64 keys below 2^nbits (LSD radix sort, 11-bit digits)."""
+    n = keys.shape[0]
+    idx = np.arange(n).astype(np.int64)
+    tmp = np.empty(n, np.int64)
+    k = keys.copy()
+    ktmp = np.empty(n, np.int64)
+    shift = 0
+    cnt = np.empty(2049, np.int64)
+    while shift < nbits:
+        cnt[:] = 0
+        for i in range(n):
+            cnt[((k[i] >> shift) & 2047) + 1] += 1
+        for d in range(2048):
+            cnt[d + 1] += cnt[d]
+        for i in range(n):
+            d = (k[i] >> shift) & 2047
+            pos = cnt[d]
+            cnt[d] = pos + 1
+            tmp[pos] = idx[i]
+            ktmp[pos] = k[i]
+        idx, tmp = tmp, idx
+        k, ktmp = ktmp, k
+        shift += 11
+    return idx
+
+
+@njit(cache=True)
+def insertion_order(xy, seed):
+    """BRIO rounds, each sorted along a Hilbert curve (alternating direction); int64 permutation (N,).
+
+    Each point draws its round: the last with probability 1/2, the one before 1/4, ...; rounds of
+    fewer than ~256 expected points are merged into the first.
+    """
+    n = xy.shape[0]
+    bits = 4
+    while bits < 16 and (1 << (2 * bits)) < 16 * n:
+        bits += 1
     h = hilbert_keys(xy, bits)
-    nround = max(1, int(np.ceil(np.log2(max(n, 2) / 256.0))))
-    if nround == 1:
-        return np.argsort(h, kind="stable").astype(np.int64)
-    rng = np.random.default_rng(seed)
-    r = np.floor(-np.log2(1.0 - rng.random(n))).astype(np.int64)      # 0 with probability 1/2, ...
-    np.minimum(r, nround - 1, out=r)
-    first = nround - 1 - r                                               # round 0 is inserted first
+    nround = 1
+    while nround < 30 and (n >> nround) > 256:
+        nround += 1
     hmax = (1 << (2 * bits)) - 1
-    key = (first << (2 * bits)) | np.where(first % 2 == 1, hmax - h, h)
-    return np.argsort(key).astype(np.int64)
+    np.random.seed(seed)
+    for i in range(n):
+        r = 0
+        u = np.random.random()
+        while u < 0.5 and r < nround - 1:
+            u *= 2.0
+            r += 1
+        first = nround - 1 - r          # round 0 goes first
+        if first % 2 == 1:
+            h[i] = (first << (2 * bits)) | (hmax - h[i])
+        else:
+            h[i] = (first << (2 * bits)) | h[i]
+    rb = 0
+    while (1 << rb) < nround:
+        rb += 1
+    return radix_argsort(h, 2 * bits + rb)
 
 
 @njit(cache=True)

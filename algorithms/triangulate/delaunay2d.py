@@ -27,7 +27,7 @@ def _triangulate(xy: np.ndarray, progress, cancel, who: str) -> Triangulation:
     if n < 3:
         raise DatasetError(f"{who}: needs at least 3 distinct points, got {n} point{'s' * (n != 1)}")
     report(progress, cancel, 0.0, "sorting sites")
-    seq = _d.insertion_order(xy)
+    seq = _d.insertion_order(xy, 0)
     P = xy[seq]
     j, k = _d.find_initial(P)
     if j < 0:
@@ -63,20 +63,24 @@ def _triangulate(xy: np.ndarray, progress, cancel, who: str) -> Triangulation:
     # kept vertices numbered in input order; each represented by the first occurrence of its coordinates
     isdup = dup >= 0
     n_dup = int(isdup.sum())
-    rep = seq.copy()                                    # input index representing each P slot
-    if n_dup:
-        np.minimum.at(rep, dup[isdup], seq[isdup])
-    kept = np.flatnonzero(~isdup)
-    point_index = np.sort(rep[kept])
-    rank = np.empty(n, np.int64)
-    rank[point_index] = np.arange(len(point_index))
     vid = np.empty(n + 1, np.int64)
-    vid[kept] = rank[rep[kept]]
-    if n_dup:
-        vid[:n][isdup] = vid[dup[isdup]]
     vid[n] = -1
-    inverse = np.empty(n, np.int64)
-    inverse[seq] = vid[:n]
+    if n_dup == 0:
+        point_index = np.arange(n, dtype=np.int64)
+        vid[:n] = seq
+        inverse = point_index.copy()
+    else:
+        rep = seq.copy()                                # input index representing each P slot
+        np.minimum.at(rep, dup[isdup], seq[isdup])
+        kept = np.flatnonzero(~isdup)
+        keep_in = np.zeros(n, bool)
+        keep_in[rep[kept]] = True
+        point_index = np.flatnonzero(keep_in).astype(np.int64)
+        rank = np.cumsum(keep_in) - 1
+        vid[kept] = rank[rep[kept]]
+        vid[:n][isdup] = vid[dup[isdup]]
+        inverse = np.empty(n, np.int64)
+        inverse[seq] = vid[:n]
     simplices, neighbors = _d.extract(tri, nbr, int(state[0]), n, vid.astype(np.int32))
     report(progress, cancel, 1.0, f"{len(simplices):,} triangles")
     return Triangulation(points=xy[point_index], simplices=simplices, neighbors=neighbors,
