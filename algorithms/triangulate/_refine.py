@@ -80,7 +80,7 @@ def locate_brute(P, T, nt, p):
 
 @njit(cache=True)
 def insert(P, T, N, C, TA, TR, SA, SO, ST, VT, cnt,
-           mark, cav, bu, bv, bn, bnb, bc, vm1, vs1, vm2, vs2, newt, stk, wcnt,
+           mark, cav, bu, bv, bn, bnb, bc, bt, breg, barea, vm1, vs1, vm2, vs2, newt, stk, wcnt,
            es, ein, ecnt, p, seed, split_s, check_enc):
     """Insert point p (already in P) by Bowyer-Watson from triangle ``seed`` (which contains it). With
     ``split_s >= 0`` p splits that subsegment (``seed`` is a triangle on it). Returns the number of new
@@ -133,12 +133,11 @@ def insert(P, T, N, C, TA, TR, SA, SO, ST, VT, cnt,
                 continue
             u = T[t, (j + 1) % 3]
             v = T[t, (j + 2) % 3]
-            if _orient(P, u, v, p) <= 0:
-                return -3
             bu[nb] = u
             bv[nb] = v
             bn[nb] = o
             bc[nb] = C[t, j]
+            bt[nb] = t
             bnb[nb] = -1
             if o >= 0:
                 for jj in range(3):
@@ -161,6 +160,9 @@ def insert(P, T, N, C, TA, TR, SA, SO, ST, VT, cnt,
                     ein[s] = 2
         if enc:
             return -2
+    for i in range(nb):
+        if _orient(P, bu[i], bv[i], p) <= 0:
+            return -3
     nt = cnt[1]
     if nt + nb - k > capT:
         return -4
@@ -173,8 +175,9 @@ def insert(P, T, N, C, TA, TR, SA, SO, ST, VT, cnt,
         vm1[bu[i]] = i
         vs2[bv[i]] = stamp
         vm2[bv[i]] = i
-    reg = TR[seed]
-    area = TA[seed]
+    for i in range(nb):
+        breg[i] = TR[bt[i]]
+        barea[i] = TA[bt[i]]
     for i in range(nb):
         ti = newt[i]
         u = bu[i]
@@ -192,8 +195,8 @@ def insert(P, T, N, C, TA, TR, SA, SO, ST, VT, cnt,
         N[ti, 1] = newt[vm2[u]] if vs2[u] == stamp else -1
         C[ti, 0] = 0
         C[ti, 1] = 0
-        TR[ti] = reg
-        TA[ti] = area
+        TR[ti] = breg[i]
+        TA[ti] = barea[i]
         VT[u] = ti
         VT[v] = ti
         VT[p] = ti
@@ -485,13 +488,16 @@ def scratch(capP, capT):
     bn = np.empty(capT + 2, np.int32)
     bnb = np.empty(capT + 2, np.int32)
     bc = np.empty(capT + 2, np.int32)
+    bt = np.empty(capT + 2, np.int32)
+    breg = np.empty(capT + 2)
+    barea = np.empty(capT + 2)
     vm1 = np.empty(capP, np.int32)
     vs1 = np.zeros(capP, np.int64)
     vm2 = np.empty(capP, np.int32)
     vs2 = np.zeros(capP, np.int64)
     newt = np.empty(capT + 2, np.int32)
     stk = np.empty(capT, np.int32)
-    return mark, cav, bu, bv, bn, bnb, bc, vm1, vs1, vm2, vs2, newt, stk
+    return mark, cav, bu, bv, bn, bnb, bc, bt, breg, barea, vm1, vs1, vm2, vs2, newt, stk
 
 
 @njit(cache=True)
@@ -524,7 +530,7 @@ def recover(P, T, N, C, TA, TR, SA, SO, ST, VT, PT, PS, cnt, pa, pb, po, npend, 
     is an input vertex where segments meet). Returns (status, count still pending)."""
     capP = P.shape[0]
     capS = SA.shape[0]
-    mark, cav, bu, bv, bn, bnb, bc, vm1, vs1, vm2, vs2, newt, stk = scratch(capP, T.shape[0])
+    mark, cav, bu, bv, bn, bnb, bc, bt, breg, barea, vm1, vs1, vm2, vs2, newt, stk = scratch(capP, T.shape[0])
     wcnt = np.zeros(1, np.int64)
     es = np.empty(1, np.int32)
     ein = np.zeros(capS, np.int8)
@@ -579,8 +585,8 @@ def recover(P, T, N, C, TA, TR, SA, SO, ST, VT, PT, PS, cnt, pa, pb, po, npend, 
             t = locate_brute(P, T, cnt[1], p)
             if t < 0:
                 return FAILED, npend + 1
-        r = insert(P, T, N, C, TA, TR, SA, SO, ST, VT, cnt, mark, cav, bu, bv, bn, bnb, bc, vm1, vs1, vm2, vs2,
-                   newt, stk, wcnt, es, ein, ecnt, p, t, -1, False)
+        r = insert(P, T, N, C, TA, TR, SA, SO, ST, VT, cnt, mark, cav, bu, bv, bn, bnb, bc, bt, breg, barea,
+                   vm1, vs1, vm2, vs2, newt, stk, wcnt, es, ein, ecnt, p, t, -1, False)
         if r == -4:
             return NEED_SPACE, npend + 1
         if r < 0:
@@ -652,7 +658,7 @@ def refine(P, T, N, C, TA, TR, SA, SO, ST, VT, PT, PS, cnt, ISA, hk, ht, hv, hcn
     capP = P.shape[0]
     capS = SA.shape[0]
     hcap = hk.shape[0]
-    mark, cav, bu, bv, bn, bnb, bc, vm1, vs1, vm2, vs2, newt, stk = scratch(capP, T.shape[0])
+    mark, cav, bu, bv, bn, bnb, bc, bt, breg, barea, vm1, vs1, vm2, vs2, newt, stk = scratch(capP, T.shape[0])
     wcnt = np.zeros(1, np.int64)
     if rebuild:
         hcnt[0] = 0
@@ -699,8 +705,8 @@ def refine(P, T, N, C, TA, TR, SA, SO, ST, VT, PT, PS, cnt, ISA, hk, ht, hv, hcn
             b = SA[s, 1]
             if (x == P[a, 0] and y == P[a, 1]) or (x == P[b, 0] and y == P[b, 1]):
                 continue          # too short to split in floating point
-            r = insert(P, T, N, C, TA, TR, SA, SO, ST, VT, cnt, mark, cav, bu, bv, bn, bnb, bc, vm1, vs1, vm2,
-                       vs2, newt, stk, wcnt, es, ein, ecnt, p, ST[s], s, False)
+            r = insert(P, T, N, C, TA, TR, SA, SO, ST, VT, cnt, mark, cav, bu, bv, bn, bnb, bc, bt, breg, barea,
+                       vm1, vs1, vm2, vs2, newt, stk, wcnt, es, ein, ecnt, p, ST[s], s, False)
             if r == -4:
                 ein[s] = 1
                 es[ecnt[0]] = s
@@ -751,8 +757,8 @@ def refine(P, T, N, C, TA, TR, SA, SO, ST, VT, PT, PS, cnt, ISA, hk, ht, hv, hcn
                     dup = True
             if dup:
                 continue
-            r = insert(P, T, N, C, TA, TR, SA, SO, ST, VT, cnt, mark, cav, bu, bv, bn, bnb, bc, vm1, vs1, vm2,
-                       vs2, newt, stk, wcnt, es, ein, ecnt, p, lt, -1, True)
+            r = insert(P, T, N, C, TA, TR, SA, SO, ST, VT, cnt, mark, cav, bu, bv, bn, bnb, bc, bt, breg, barea,
+                       vm1, vs1, vm2, vs2, newt, stk, wcnt, es, ein, ecnt, p, lt, -1, True)
             if r == -2:
                 _heap_push(hk, ht, hv, hcnt, key, t, a, b, c)
                 continue
@@ -860,7 +866,7 @@ def check_segments(P, S):
 def insert_points(P, T, N, C, TA, TR, SA, SO, ST, VT, cnt, which):
     """Insert existing points ``which`` (left out of the initial triangulation) by Bowyer-Watson.
     Returns the number that could not be placed."""
-    mark, cav, bu, bv, bn, bnb, bc, vm1, vs1, vm2, vs2, newt, stk = scratch(P.shape[0], T.shape[0])
+    mark, cav, bu, bv, bn, bnb, bc, bt, breg, barea, vm1, vs1, vm2, vs2, newt, stk = scratch(P.shape[0], T.shape[0])
     wcnt = np.zeros(1, np.int64)
     es = np.empty(1, np.int32)
     ein = np.zeros(1, np.int8)
@@ -880,8 +886,8 @@ def insert_points(P, T, N, C, TA, TR, SA, SO, ST, VT, cnt, which):
         if dup:
             bad += 1
             continue
-        r = insert(P, T, N, C, TA, TR, SA, SO, ST, VT, cnt, mark, cav, bu, bv, bn, bnb, bc, vm1, vs1, vm2, vs2,
-                   newt, stk, wcnt, es, ein, ecnt, p, t, -1, False)
+        r = insert(P, T, N, C, TA, TR, SA, SO, ST, VT, cnt, mark, cav, bu, bv, bn, bnb, bc, bt, breg, barea,
+                   vm1, vs1, vm2, vs2, newt, stk, wcnt, es, ein, ecnt, p, t, -1, False)
         if r < 0:
             bad += 1
     return bad
