@@ -25,6 +25,8 @@ duplicates with different values unless ``smoothing > 0`` (the interpolation sys
 """
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 import scipy.linalg
 import scipy.sparse
@@ -184,25 +186,35 @@ def _linear(sites, values, queries, progress, cancel) -> np.ndarray:
 def _nearest(sites, values, queries, progress, cancel) -> np.ndarray:
     n = len(sites)
     tree = cKDTree(sites)
-    k = min(8, n)
     out_idx = np.empty(len(queries), np.int64)
     for s in range(0, len(queries), _CHUNK):
         report(progress, cancel, s / max(len(queries), 1), "nearest sites")
         q = queries[s:s + _CHUNK]
-        _, cand = tree.query(q, k=k)
-        cand = np.asarray(cand, dtype=np.int64).reshape(len(q), k)
+        pick = out_idx[s:s + len(q)]
+        if n == 1:
+            pick[:] = 0
+            continue
+        _, cand = tree.query(q, k=2)
         d2 = ((q[:, None, :] - sites[cand]) ** 2).sum(axis=2)
+        pick[:] = cand[:, 0]
+        # a second site within rounding of the first may tie exactly: re-rank those queries exactly
+        close = np.flatnonzero(d2[:, 1] <= d2[:, 0] * (1 + 1e-9))
+        if len(close) == 0:
+            continue
+        k = min(8, n)
+        qc = q[close]
+        _, cand = tree.query(qc, k=k)
+        d2 = ((qc[:, None, :] - sites[cand]) ** 2).sum(axis=2)
         best = d2.min(axis=1)
         tie = d2 == best[:, None]
-        pick = np.where(tie, cand, n).min(axis=1)
-        out_idx[s:s + len(q)] = pick
+        pick[close] = np.where(tie, cand, n).min(axis=1)
         if k < n:
             # every candidate ties: more sites may tie than were fetched
             for i in np.flatnonzero(tie.all(axis=1)):
                 r = np.sqrt(best[i])
-                near = np.asarray(tree.query_ball_point(q[i], r * (1 + 1e-9) + 1e-300), dtype=np.int64)
-                dd = ((q[i] - sites[near]) ** 2).sum(axis=1)
-                out_idx[s + i] = near[dd == dd.min()].min()
+                near = np.asarray(tree.query_ball_point(qc[i], r * (1 + 1e-9) + 1e-300), dtype=np.int64)
+                dd = ((qc[i] - sites[near]) ** 2).sum(axis=1)
+                pick[close[i]] = near[dd == dd.min()].min()
     return values[out_idx]
 
 
@@ -321,7 +333,7 @@ def _rbf(sites, values, queries, kernel, epsilon, support, smoothing, progress, 
         if support is None:
             k = min(n, 11)
             dk, _ = tree.query(sites, k=k)
-            support = 2.0 * float(np.median(np.asarray(dk).reshape(n, k)[:, -1]))
+            support = 3.0 * float(np.median(np.asarray(dk).reshape(n, k)[:, -1]))
             if support <= 0:
                 raise DatasetError("interpolate: cannot derive a Wendland support from the site spacing; give "
                                    "support")
@@ -336,7 +348,7 @@ def _rbf(sites, values, queries, kernel, epsilon, support, smoothing, progress, 
             if h <= 0:
                 raise DatasetError("interpolate: cannot derive a Gaussian epsilon from the site spacing; give "
                                    "epsilon")
-            epsilon = 0.5 / h
+            epsilon = 0.25 / h
         scale = epsilon
     report(progress, cancel, 0.05, f"rbf: dense {kernel} system of {n} sites")
     m = d + 1
@@ -348,11 +360,16 @@ def _rbf(sites, values, queries, kernel, epsilon, support, smoothing, progress, 
     rhs = np.zeros((n + m, values.shape[1]))
     rhs[:n] = values
     try:
-        coef = scipy.linalg.solve(A, rhs, assume_a="sym", check_finite=False)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", scipy.linalg.LinAlgWarning)
+            coef = scipy.linalg.solve(A, rhs, assume_a="sym", check_finite=False)
     except (np.linalg.LinAlgError, ValueError) as exc:
         raise DatasetError(f"interpolate: the {kernel} rbf system is singular ({exc}); try smoothing > 0") from None
-    if not np.isfinite(coef).all():
-        raise DatasetError(f"interpolate: the {kernel} rbf system is singular; try smoothing > 0")
+    residual = np.abs(A @ coef - rhs).max() if np.isfinite(coef).all() else np.inf
+    if not residual <= 1e-6 * max(float(np.ptp(values)), float(np.abs(values).max()), 1e-300):
+        hint = "a larger epsilon or " if kernel == "gaussian" else ""
+        raise DatasetError(f"interpolate: the {kernel} rbf system is too ill-conditioned to solve (residual "
+                           f"{residual:.2g}); try {hint}smoothing > 0")
     report(progress, cancel, 0.5, "rbf: evaluating")
     out = np.empty((len(queries), values.shape[1]))
     step = max(1, _EVAL_ELEMENTS // n)
@@ -376,7 +393,9 @@ def _rbf_sparse(sites, values, queries, tree, rho, lam, P, centre, size, progres
         A = A + lam * scipy.sparse.identity(n, format="csc")
     report(progress, cancel, 0.2, "rbf: factorising")
     try:
-        lu = scipy.sparse.linalg.splu(A.tocsc(), permc_spec="MMD_AT_PLUS_A")
+        # symmetric positive definite: a symmetric ordering and no pivoting keep the fill low
+        lu = scipy.sparse.linalg.splu(A.tocsc(), permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
+                                      options=dict(SymmetricMode=True))
     except RuntimeError as exc:
         raise DatasetError(f"interpolate: the Wendland rbf system is singular ({exc}); try smoothing > 0") from None
     # saddle point [[A, P], [P^T, 0]] by the Schur complement of A
@@ -425,9 +444,15 @@ def interpolate(sites, values, queries, *, method: str = "linear", kernel: str =
     kernel : {"thin_plate", "gaussian", "wendland"}
         RBF kernel (``method="rbf"`` only).
     epsilon : float, optional
-        Gaussian shape parameter ε of exp(-(εr)²); default 0.5 / (mean nearest-neighbour distance).
+        Gaussian shape parameter ε of exp(-(εr)²); default 0.25 / (mean nearest-neighbour distance).
+        Smaller values are flatter and more accurate until the system becomes too ill-conditioned, which
+        is refused (the solution misses the values at the sites by more than 1e-6 of their range).
     support : float, optional
-        Wendland support radius ρ; default twice the median distance of a site to its 10th nearest neighbour.
+        Wendland support radius ρ; default three times the median distance of a site to its 10th nearest
+        neighbour (about 90 sites per support in 2-D). The error saturates at a level set by ρ over the
+        site spacing (no convergence under refinement at a fixed ratio): on uniform sites, RMS about 1e-2 of
+        a smooth function's range at twice that distance, 1.5e-3 at three times, 4e-4 at four; the cost of
+        the sparse factorisation grows about with the cube of the ratio.
     smoothing : float
         λ >= 0 added to the diagonal of the RBF kernel matrix (0 interpolates).
     progress, cancel : optional

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from scipy.spatial import ConvexHull, cKDTree
+from scipy.spatial import ConvexHull, Voronoi, cKDTree
 
 from splatview.algorithms.core.datasets import DatasetError, ImageData, PointCloud
 from splatview.algorithms.core.progress import Cancelled, CancelToken
@@ -404,3 +404,57 @@ def test_range_scan_heights_from_half_the_points(shared_data):
         assert ok.mean() > 0.95
         err = np.median(np.abs(got[ok] - p[b, 2][ok]))
         assert err < 0.005 * zr, (method, err, zr)
+
+
+def _clip(poly, a, b):
+    """Part of convex polygon ``poly`` (K, 2) with a . x <= b (Sutherland-Hodgman, one half-plane)."""
+    out = []
+    for k in range(len(poly)):
+        p, q = poly[k], poly[(k + 1) % len(poly)]
+        fp, fq = a @ p - b, a @ q - b
+        if fp <= 0:
+            out.append(p)
+        if fp * fq < 0:
+            out.append(p + fp / (fp - fq) * (q - p))
+    return np.array(out).reshape(-1, 2)
+
+
+def _area(poly):
+    x, y = poly[:, 0], poly[:, 1]
+    return 0.5 * abs(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1)))
+
+
+def test_natural_coordinates_equal_stolen_voronoi_areas_by_polygon_clipping():
+    # independent truth: the query's Voronoi cell among sites + query (scipy / Qhull), split among the old
+    # cells by clipping it with the bisector half-planes of every pair of sites
+    rng = np.random.default_rng(10)
+    sites = rng.random((80, 2))
+    q = rng.uniform(0.3, 0.7, (15, 2))
+    offsets, idx, w = natural_coordinates(sites, q)
+    for i, x in enumerate(q):
+        vor = Voronoi(np.vstack([sites, x]))
+        region = vor.regions[vor.point_region[-1]]
+        assert -1 not in region
+        cell = vor.vertices[region]
+        cell = cell[np.argsort(np.arctan2(*(cell - cell.mean(0)).T[::-1]))]
+        truth = np.zeros(len(sites))
+        for s in range(len(sites)):
+            part = cell
+            for t in range(len(sites)):
+                if t != s and len(part):
+                    # |p - s|^2 <= |p - t|^2  <=>  2 (t - s) . p <= |t|^2 - |s|^2
+                    part = _clip(part, 2 * (sites[t] - sites[s]), sites[t] @ sites[t] - sites[s] @ sites[s])
+            truth[s] = _area(part) if len(part) >= 3 else 0.0
+        truth /= _area(cell)
+        got = np.zeros(len(sites))
+        got[idx[offsets[i]:offsets[i + 1]]] = w[offsets[i]:offsets[i + 1]]
+        np.testing.assert_allclose(got, truth, atol=1e-9)
+
+
+def test_gaussian_too_flat_is_refused():
+    rng = np.random.default_rng(11)
+    s = rng.random((200, 2))
+    with pytest.raises(DatasetError, match="ill-conditioned"):
+        interpolate(s, _smooth(s), s[:3], method="rbf", kernel="gaussian", epsilon=0.01)
+    assert np.isfinite(interpolate(s, _smooth(s), s[:3], method="rbf", kernel="gaussian", epsilon=0.01,
+                                   smoothing=1e-6)).all()
