@@ -34,11 +34,11 @@ import warnings
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.spatial import Delaunay, QhullError
 
 from splatview.algorithms.core.datasets import Dataset, DatasetError, TriangleMesh
 from splatview.algorithms.core.progress import report
 from splatview.algorithms.triangulate import _refine as K
+from splatview.algorithms.triangulate.delaunay2d import delaunay_2d_arrays
 from splatview.algorithms.triangulate.pslg import PSLG, pslg_from_dataset
 from splatview.algorithms.triangulate.sites import merge_duplicates, prepare_sites, triangle_angles
 
@@ -102,20 +102,14 @@ class QualityResult:
 
 
 def _delaunay_initial(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Delaunay triangles (CCW) and neighbours of distinct points; the one place an engine is chosen."""
+    """Delaunay triangles (counter-clockwise) and neighbours of distinct points."""
     try:
-        d = Delaunay(points)
-    except QhullError:
-        raise DatasetError("vertices: all collinear (no triangle can be made)") from None
-    t = d.simplices.astype(np.int32)
-    nb = d.neighbors.astype(np.int32)
-    p = points
-    o = (p[t[:, 1], 0] - p[t[:, 0], 0]) * (p[t[:, 2], 1] - p[t[:, 0], 1]) - \
-        (p[t[:, 1], 1] - p[t[:, 0], 1]) * (p[t[:, 2], 0] - p[t[:, 0], 0])
-    cw = o < 0
-    t[cw, 1], t[cw, 2] = t[cw, 2].copy(), t[cw, 1].copy()
-    nb[cw, 1], nb[cw, 2] = nb[cw, 2].copy(), nb[cw, 1].copy()
-    return t, nb
+        tri = delaunay_2d_arrays(points)
+    except DatasetError as exc:
+        raise DatasetError(f"vertices: {str(exc).removeprefix('delaunay_2d: ')}") from None
+    if tri.n_duplicates or len(tri.points) != len(points):
+        raise DatasetError("vertices: the Delaunay engine merged vertices that were distinct")
+    return tri.simplices.astype(np.int32), tri.neighbors.astype(np.int32)
 
 
 def _int_pairs(name: str, a, n: int) -> np.ndarray:
