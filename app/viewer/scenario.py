@@ -4,6 +4,10 @@
 iso-surface, brick, slices, the plane widget moved by a right drag) and the Selection panel (cells,
 points, connected components), logging each result layer's type and counts.
 
+``triangulate``: clicks Run in the Triangulate panel for Delaunay 2D, a metric diagram and quality meshing of
+generated sites and for Delaunay 3D of a cube cloud (clipped by the plane), logging the layers and reports;
+then starts a slow natural-neighbour interpolation and clicks the panel's Cancel.
+
 ``smoke``: opens the ``--test-file`` through the drop callback (the path the file dialog and drag-and-drop
 take), clicks every render mode in the Render panel, runs "Estimate normals" from the Processing panel as a
 job and waits for its layer, starts a slow normals job (k = 256, 300k points) and clicks the status bar's Cancel, then
@@ -18,7 +22,7 @@ import numpy as np
 
 from . import commands
 
-SCENARIOS = ("smoke", "algorithms")
+SCENARIOS = ("smoke", "algorithms", "triangulate")
 
 
 def _wait(ctx, cond, timeout_s: float = 60.0) -> bool:
@@ -72,7 +76,8 @@ def register(app, name: str) -> None:
 
     def run(ctx):
         try:
-            {"smoke": _smoke, "algorithms": _algorithms}[name](ctx, app, state, view, result, say)
+            {"smoke": _smoke, "algorithms": _algorithms,
+             "triangulate": _triangulate}[name](ctx, app, state, view, result, say)
         except Exception as exc:  # noqa: BLE001 - report, then let the app exit normally
             import traceback
             result["exception"] = f"{type(exc).__name__}: {exc}"
@@ -336,4 +341,50 @@ def _algorithms(ctx, app, state, view, result, say):
     out["saved"] = saved if _os.path.exists(saved) else None
     result["algorithms"] = out
     say(f"algorithms {out}")
+    _finish(ctx, app, state, result)
+
+
+def _triangulate_run(ctx, state, view, result, **opts) -> dict:
+    """Set the Triangulate panel's options like a user, click Run, wait; what came out."""
+    o = state.options.triangulate
+    for k, v in opts.items():
+        setattr(o, k, v)
+    ctx.yield_(2)
+    added = _click_and_wait(ctx, state, "//Triangulate/Run", result, 120)
+    ctx.yield_(3)
+    return {"added": added, "report": o.report, "triangles_drawn": int(view.renderer.last_stats.get("triangles", 0))}
+
+
+def _triangulate(ctx, app, state, view, result, say):
+    from splatview.algorithms.core.datasets import PointCloud
+    app.focus("Triangulate")
+    ctx.yield_(3)
+    out = {"delaunay_2d": _triangulate_run(ctx, state, view, result, source="uniform", n=300, seed=1,
+                                           method="delaunay_2d")}
+    out["diagram"] = _triangulate_run(ctx, state, view, result, method="diagram", metric="manhattan", weight="")
+    out["diagram_mode"] = state.layers[0].mode
+    out["quality"] = _triangulate_run(ctx, state, view, result, source="centre_dense", n=200, method="quality",
+                                      min_angle=25.0)
+    commands.add_layer(state, "cube", PointCloud(np.random.default_rng(0).random((400, 3)).astype(np.float32)))
+    out["delaunay_3d"] = _triangulate_run(ctx, state, view, result, source="layer", method="delaunay_3d", clip=True)
+    out["clip_planes"] = len(state.settings.clip_planes)
+    # a slow run (natural neighbours on a 2048^2 raster: seconds), cancelled from the panel
+    o = state.options.triangulate
+    o.source, o.n, o.method, o.scalar, o.interpolation, o.dims = "uniform", 2000, "interpolate", "franke", \
+        "natural", [2048, 2048]
+    ctx.yield_(2)
+    n = len(state.layers)
+    h = len(state.jobs.history)
+    _click(ctx, "//Triangulate/Run", result)
+    started = _wait(ctx, lambda: any(j.name.startswith("triangulate") for j in state.jobs.running), 20)
+    ctx.yield_(2)
+    job = next((j for j in state.jobs.running if j.name.startswith("triangulate")), None)
+    running = job is not None and job.active
+    _click(ctx, "//Triangulate/Cancel##triangulate", result)
+    _wait(ctx, lambda: len(state.jobs.history) > h and not any(j.name.startswith("triangulate")
+                                                                  for j in state.jobs.running), 60)
+    out["cancel"] = {"started": started, "running_at_click": running, "state": job.state if job else None,
+                     "new_layers": [ly.name for ly in state.layers[n:]]}
+    result["triangulate"] = out
+    say(f"triangulate {out}")
     _finish(ctx, app, state, result)
