@@ -6,7 +6,8 @@ Scattered-data interpolation of a point attribute over the points' x, y, resampl
 grid point (i, j) lies at (X0 + i·(X1−X0)/(NX−1), Y0 + j·(Y1−Y0)/(NY−1)). ``linear`` (barycentric on the
 Delaunay triangulation) and ``natural`` (Sibson) are NaN outside the points' convex hull (``valid`` = 0
 there); ``nearest`` and ``rbf`` cover the whole grid. ``--height-field`` also writes the surface
-z = value (a triangle mesh, colored by the scalar).
+z = value (a triangle mesh carrying the scalar; an interpolated coordinate x, y or z is named ``z_value``
+there, so that it does not clash with the point columns of mesh formats).
 """
 from __future__ import annotations
 
@@ -89,6 +90,10 @@ def run(args) -> int:
           f"{int(valid.sum())} of {valid.size} grid points defined{rng})")
     if args.height_field:
         mesh = height_field(image, args.scalar)
+        if args.scalar in ("x", "y", "z"):         # a coordinate's name would clash with the point columns
+            pd = dict(mesh.point_data)
+            mesh = mesh.replace(point_data={**{k: v for k, v in pd.items() if k != args.scalar},
+                                            f"{args.scalar}_value": pd[args.scalar]})
         io.write(args.height_field, mesh)
         print(f"wrote {args.height_field} (TriangleMesh, {mesh.n_points} points, {mesh.n_faces} triangles)")
     return 0

@@ -4,7 +4,8 @@
 2-D input is a point file whose z is constant (``.xyz``, PLY, ...) or any points with ``--dims 2`` (z
 dropped); other points are 3-D (``--dims 3`` insists). Results:
 
-* ``delaunay``: 2-D → a triangle mesh (``.ply``, ``.vtp``, ``.vtu``, ...); 3-D → tetrahedra (``.vtu``);
+* ``delaunay``: 2-D → a triangle mesh (``.ply``, ``.vtp``, ``.vtu``, ...; with ``--dims 2 --keep-z`` the
+  vertices keep their z: the 2.5-D surface of a range scan); 3-D → tetrahedra (``.vtu``);
 * ``voronoi``: 2-D → the cells as polygons clipped to the sites' box padded by 10% (``.vtu``); 3-D → each
   bounded cell as a fan of tetrahedra from its site (``.vtu``);
 * ``quality``: 2-D Delaunay refinement with Steiner points, every angle >= ``--min-angle`` (default 20°,
@@ -60,6 +61,8 @@ def register(sub) -> None:
     p.add_argument("--max-area", type=_positive("--max-area"), default=None, metavar="S",
                    help="quality: largest triangle area")
     p.add_argument("--boundary", metavar="PSLG_FILE", help="quality: the domain as a .poly or a PLY with edges")
+    p.add_argument("--keep-z", action="store_true",
+                   help="delaunay with --dims 2: the vertices keep their z (a 2.5-D surface of a range scan)")
     p.set_defaults(func=run)
 
 
@@ -94,6 +97,8 @@ def _check_options(args) -> None:
             raise DatasetError(f"{', '.join(given)}: only with --method quality")
     elif args.dims == 3:
         raise DatasetError("--method quality meshes 2-D domains; leave out --dims 3")
+    if args.keep_z and not (args.method == "delaunay" and args.dims == 2):
+        raise DatasetError("--keep-z only applies to --method delaunay with --dims 2")
     if args.min_angle is not None and not (0 <= args.min_angle <= 33):
         raise DatasetError(f"--min-angle must lie in [0, 33] degrees, got {args.min_angle:g}")
 
@@ -129,8 +134,14 @@ def _delaunay_or_voronoi(args, bar):
     io.check_output(args.output, kind)         # before the work, not after it
     info = {"steiner": 0, "angles": None, "duplicates": None}
     if args.method == "delaunay" and two:
-        from splatview.algorithms.triangulate.delaunay2d import delaunay_2d
-        out = delaunay_2d(ds, dims=args.dims, progress=bar)
+        from splatview.algorithms.triangulate.delaunay2d import delaunay_2d, delaunay_2d_arrays
+        if args.keep_z:
+            pts = np.asarray(ds.points, np.float64)
+            tr = delaunay_2d_arrays(pts[:, :2], progress=bar)
+            out = TriangleMesh(pts[tr.point_index], tr.simplices,
+                               point_data={k: np.asarray(v)[tr.point_index] for k, v in ds.point_data.items()})
+        else:
+            out = delaunay_2d(ds, dims=args.dims, progress=bar)
         info["angles"] = _angle_range(out.points, out.faces)
         info["duplicates"] = ds.n_points - out.n_points
     elif args.method == "delaunay":
@@ -170,7 +181,7 @@ def run(args) -> int:
     Parameters
     ----------
     args : argparse.Namespace
-        ``input``, ``output``, ``method``, ``dims``, ``min_angle``, ``max_area``, ``boundary``.
+        ``input``, ``output``, ``method``, ``dims``, ``min_angle``, ``max_area``, ``boundary``, ``keep_z``.
 
     Returns
     -------

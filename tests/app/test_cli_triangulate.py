@@ -289,3 +289,34 @@ def test_interpolate_option_errors(tmp_path, capsys):
     _one_line_error(capsys, "nope")
     assert main(["interpolate", str(src), "-o", str(tmp_path / "g.ply"), "--dims", "8,8", "--scalar", "franke"]) == 1
     _one_line_error(capsys, ".ply")
+
+
+# ----------------------------------------------------------------------------- real data
+
+
+def test_range_scan_as_a_2_5d_surface_and_a_height_map(tmp_path, capsys, shared_data):
+    scan = shared_data / "bun045.ply"
+    src = io.read(scan)
+    p = src.points.astype(np.float64)
+    out = tmp_path / "scan.ply"
+    assert main(["triangulate", str(scan), "-o", str(out), "--dims", "2", "--keep-z"]) == 0
+    m = io.read(out)
+    n = len(np.unique(p[:, :2], axis=0))
+    assert m.n_points == n and m.n_faces == 2 * n - 2 - len(ConvexHull(np.unique(p[:, :2], axis=0)).vertices)
+    key = {tuple(r[:2]): r[2] for r in p}
+    q = m.points.astype(np.float64)
+    assert all(key[tuple(r[:2])] == r[2] for r in q[:500])     # vertices keep their scan depth
+    grid, hf = tmp_path / "z.vti", tmp_path / "z.ply"
+    assert main(["interpolate", str(scan), "--scalar", "z", "--method", "linear", "-o", str(grid), "--dims", "60,60",
+                 "--height-field", str(hf)]) == 0
+    img = io.read(grid)
+    v = img.flat(np.asarray(img.point_data["z"]))
+    ok = np.isfinite(v)
+    assert ok.mean() > 0.5 and v[ok].min() >= p[:, 2].min() - 1e-6 and v[ok].max() <= p[:, 2].max() + 1e-6
+    assert "z_value" in io.read(hf).point_data
+
+
+def test_keep_z_needs_delaunay_with_dims_2(tmp_path, capsys):
+    src = _sites_file(tmp_path)
+    assert main(["triangulate", str(src), "-o", str(tmp_path / "x.ply"), "--keep-z"]) == 1
+    _one_line_error(capsys, "--keep-z")
