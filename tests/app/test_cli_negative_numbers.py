@@ -57,6 +57,17 @@ CASES = [
     (["sample", "m.obj", "-o", "c.ply", "-n", "5"], "--seed", "-1", -1),
     (["sample", "m.obj", "-o", "c.ply", "-n", "5"], "--noise", "-0.1", -0.1),
     (["sample", "m.obj", "-o", "c.ply", "-n", "5"], "--outliers", "-0.2", -0.2),
+    (["triangulate", "p.ply", "-o", "t.ply"], "--dims", "-2", None),
+    (["triangulate", "p.ply", "-o", "t.ply"], "--min-angle", "-5", -5.0),
+    (["triangulate", "p.ply", "-o", "t.ply"], "--max-area", "-1", None),
+    (["voronoi", "p.ply", "-o", "l.vti", "--dims", "4,4"], "--bounds", "-1,-2,1,-0.5", (-1.0, -2.0, 1.0, -0.5)),
+    (["voronoi", "p.ply", "-o", "l.vti", "--bounds", "0,0,1,1"], "--dims", "-4,4", None),
+    (["interpolate", "p.ply", "-o", "g.vti", "--scalar", "f", "--dims", "4,4"], "--bounds", "-3,-2,-1,0",
+     (-3.0, -2.0, -1.0, 0.0)),
+    (["interpolate", "p.ply", "-o", "g.vti", "--scalar", "f", "--bounds", "0,0,1,1"], "--dims", "-4,4", None),
+    (["interpolate", "p.ply", "-o", "g.vti", "--scalar", "f", "--dims", "4,4"], "--epsilon", "-2", -2.0),
+    (["interpolate", "p.ply", "-o", "g.vti", "--scalar", "f", "--dims", "4,4"], "--support", "-0.5", -0.5),
+    (["interpolate", "p.ply", "-o", "g.vti", "--scalar", "f", "--dims", "4,4"], "--smoothing", "-1e-3", -0.001),
 ]
 
 
@@ -68,14 +79,15 @@ def _dest(option: str) -> str:
 def received(monkeypatch):
     """Replace every command's function with one that records the arguments it was given."""
     from splatview.app.commands import cut as cut_cmd
-    from splatview.app.commands import path, render, sample, select, view
+    from splatview.app.commands import interpolate, path, render, sample, select, triangulate, view, voronoi
     got = []
 
     def record(args):
         got.append(args)
         return 0
     for mod, names in ((render, ["run"]), (view, ["run"]), (cut_cmd, ["run"]), (select, ["run"]),
-                       (sample, ["run"]), (path, ["run_orbit", "run_convert"])):
+                       (sample, ["run"]), (path, ["run_orbit", "run_convert"]), (triangulate, ["run"]),
+                       (voronoi, ["run"]), (interpolate, ["run"])):
         for name in names:
             monkeypatch.setattr(mod, name, record)
     return got
@@ -119,8 +131,9 @@ def _numeric_options(parser: argparse.ArgumentParser, words=()):
 
 
 def test_every_numeric_option_is_covered():
-    have = {(tuple(w for w in c[0] if w in ("render", "view", "path", "orbit", "convert", "cut", "select", "sample")),
-             c[1]) for c in CASES}
+    words = ("render", "view", "path", "orbit", "convert", "cut", "select", "sample", "triangulate", "voronoi",
+             "interpolate")
+    have = {(tuple(w for w in c[0] if w in words), c[1]) for c in CASES}
     found = set(_numeric_options(cli.build_parser()))
     assert found, "no numeric options found"
     assert found <= have, f"numeric options without a negative-value case: {sorted(found - have)}"
