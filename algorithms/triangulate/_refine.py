@@ -81,7 +81,7 @@ def locate_brute(P, T, nt, p):
 @njit(cache=True)
 def insert(P, T, N, C, TA, TR, SA, SO, ST, VT, cnt,
            mark, cav, bu, bv, bn, bnb, bc, bt, breg, barea, vm1, vs1, vm2, vs2, newt, stk, wcnt,
-           es, ein, ecnt, p, seed, split_s, check_enc):
+           es, ein, ecnt, p, seed, split_s, check_enc, lens2):
     """Insert point p (already in P) by Bowyer-Watson from triangle ``seed`` (which contains it). With
     ``split_s >= 0`` p splits that subsegment (``seed`` is a triangle on it). Returns the number of new
     triangles (listed in ``newt``), -2 when ``check_enc`` and p encroaches a subsegment on the cavity
@@ -149,10 +149,7 @@ def insert(P, T, N, C, TA, TR, SA, SO, ST, VT, cnt,
         for i in range(nb):
             if bc[i] > 0:
                 s = bc[i] - 1
-                a = SA[s, 0]
-                b = SA[s, 1]
-                d = (P[a, 0] - P[p, 0]) * (P[b, 0] - P[p, 0]) + (P[a, 1] - P[p, 1]) * (P[b, 1] - P[p, 1])
-                if d < 0:
+                if _encroaches(P, SA[s, 0], SA[s, 1], p, lens2):
                     enc = True
                     if ein[s] == 0:
                         es[ecnt[0]] = s
@@ -226,6 +223,20 @@ def insert(P, T, N, C, TA, TR, SA, SO, ST, VT, cnt,
     return nb
 
 
+@njit(cache=True, inline="always")
+def _encroaches(P, a, b, v, lens2):
+    """v inside the diametral circle of a-b (lens2 = 0), or inside its diametral lens: the apex angle at v
+    at least 180° - 2 * min_angle, where lens2 = (2 cos^2(min_angle) - 1)^2 (Triangle's default test)."""
+    ux = P[a, 0] - P[v, 0]
+    uy = P[a, 1] - P[v, 1]
+    wx = P[b, 0] - P[v, 0]
+    wy = P[b, 1] - P[v, 1]
+    d = ux * wx + uy * wy
+    if d >= 0:
+        return False
+    return d * d >= lens2 * (ux * ux + uy * uy) * (wx * wx + wy * wy)
+
+
 @njit(cache=True)
 def _edge_index(C, t, s):
     for j in range(3):
@@ -235,8 +246,8 @@ def _edge_index(C, t, s):
 
 
 @njit(cache=True)
-def encroached(P, T, N, C, SA, ST, s):
-    """True when the apex of a triangle on subsegment s lies strictly inside its diametral circle."""
+def encroached(P, T, N, C, SA, ST, s, lens2):
+    """True when the apex of a triangle on subsegment s encroaches it (see ``_encroaches``)."""
     t = ST[s]
     if t < 0:
         return False
@@ -258,9 +269,7 @@ def encroached(P, T, N, C, SA, ST, s):
                 break
             t = o
             j = jo
-        v = T[t, j]
-        d = (P[a, 0] - P[v, 0]) * (P[b, 0] - P[v, 0]) + (P[a, 1] - P[v, 1]) * (P[b, 1] - P[v, 1])
-        if d < 0:
+        if _encroaches(P, a, b, T[t, j], lens2):
             return True
     return False
 
@@ -586,7 +595,7 @@ def recover(P, T, N, C, TA, TR, SA, SO, ST, VT, PT, PS, cnt, pa, pb, po, npend, 
             if t < 0:
                 return FAILED, npend + 1
         r = insert(P, T, N, C, TA, TR, SA, SO, ST, VT, cnt, mark, cav, bu, bv, bn, bnb, bc, bt, breg, barea,
-                   vm1, vs1, vm2, vs2, newt, stk, wcnt, es, ein, ecnt, p, t, -1, False)
+                   vm1, vs1, vm2, vs2, newt, stk, wcnt, es, ein, ecnt, p, t, -1, False, 0.0)
         if r == -4:
             return NEED_SPACE, npend + 1
         if r < 0:
@@ -650,7 +659,7 @@ def locate_many(P, T, N, C, nt, q):
 
 @njit(cache=True)
 def refine(P, T, N, C, TA, TR, SA, SO, ST, VT, PT, PS, cnt, ISA, hk, ht, hv, hcnt, es, ein, ecnt,
-           cos2, offc, max_points, budget, rebuild, forced):
+           cos2, offc, lens2, max_points, budget, rebuild, forced):
     """Delaunay refinement until no subsegment is encroached and no triangle is bad, or ``budget``
     insertions were made (BUDGET), or a capacity is exhausted (NEED_SPACE; call again with rebuild), or
     ``max_points`` points exist (CAP_REACHED). ``forced`` lists triangles to split whatever their shape.
@@ -665,7 +674,7 @@ def refine(P, T, N, C, TA, TR, SA, SO, ST, VT, PT, PS, cnt, ISA, hk, ht, hv, hcn
         ecnt[0] = 0
         ein[:] = 0
         for s in range(cnt[2]):
-            if encroached(P, T, N, C, SA, ST, s):
+            if encroached(P, T, N, C, SA, ST, s, lens2):
                 es[ecnt[0]] = s
                 ecnt[0] += 1
                 ein[s] = 1
@@ -691,7 +700,7 @@ def refine(P, T, N, C, TA, TR, SA, SO, ST, VT, PT, PS, cnt, ISA, hk, ht, hv, hcn
             ein[s] = 0
             if ST[s] < 0:
                 continue
-            if not (forced_split or encroached(P, T, N, C, SA, ST, s)):
+            if not (forced_split or encroached(P, T, N, C, SA, ST, s, lens2)):
                 continue
             if cnt[0] >= max_points:
                 return CAP_REACHED, done
@@ -706,7 +715,7 @@ def refine(P, T, N, C, TA, TR, SA, SO, ST, VT, PT, PS, cnt, ISA, hk, ht, hv, hcn
             if (x == P[a, 0] and y == P[a, 1]) or (x == P[b, 0] and y == P[b, 1]):
                 continue          # too short to split in floating point
             r = insert(P, T, N, C, TA, TR, SA, SO, ST, VT, cnt, mark, cav, bu, bv, bn, bnb, bc, bt, breg, barea,
-                       vm1, vs1, vm2, vs2, newt, stk, wcnt, es, ein, ecnt, p, ST[s], s, False)
+                       vm1, vs1, vm2, vs2, newt, stk, wcnt, es, ein, ecnt, p, ST[s], s, False, lens2)
             if r == -4:
                 ein[s] = 1
                 es[ecnt[0]] = s
@@ -758,7 +767,7 @@ def refine(P, T, N, C, TA, TR, SA, SO, ST, VT, PT, PS, cnt, ISA, hk, ht, hv, hcn
             if dup:
                 continue
             r = insert(P, T, N, C, TA, TR, SA, SO, ST, VT, cnt, mark, cav, bu, bv, bn, bnb, bc, bt, breg, barea,
-                       vm1, vs1, vm2, vs2, newt, stk, wcnt, es, ein, ecnt, p, lt, -1, True)
+                       vm1, vs1, vm2, vs2, newt, stk, wcnt, es, ein, ecnt, p, lt, -1, True, lens2)
             if r == -2:
                 _heap_push(hk, ht, hv, hcnt, key, t, a, b, c)
                 continue
@@ -784,7 +793,7 @@ def refine(P, T, N, C, TA, TR, SA, SO, ST, VT, PT, PS, cnt, ISA, hk, ht, hv, hcn
             for j in range(3):
                 if C[ti, j] > 0:
                     s = C[ti, j] - 1
-                    if ein[s] == 0 and encroached(P, T, N, C, SA, ST, s):
+                    if ein[s] == 0 and encroached(P, T, N, C, SA, ST, s, lens2):
                         ein[s] = 1
                         es[ecnt[0]] = s
                         ecnt[0] += 1
@@ -887,7 +896,7 @@ def insert_points(P, T, N, C, TA, TR, SA, SO, ST, VT, cnt, which):
             bad += 1
             continue
         r = insert(P, T, N, C, TA, TR, SA, SO, ST, VT, cnt, mark, cav, bu, bv, bn, bnb, bc, bt, breg, barea,
-                   vm1, vs1, vm2, vs2, newt, stk, wcnt, es, ein, ecnt, p, t, -1, False)
+                   vm1, vs1, vm2, vs2, newt, stk, wcnt, es, ein, ecnt, p, t, -1, False, 0.0)
         if r < 0:
             bad += 1
     return bad

@@ -8,12 +8,13 @@ Pipeline of :func:`quality_triangulate_arrays`:
    naming what is wrong);
 2. Delaunay triangulation of the vertices; every segment missing from it is split at its midpoint (at a
    power-of-two distance from an input vertex where segments meet: Ruppert's concentric shells) until its
-   pieces are edges — a missing segment has a vertex in its diametral circle, so Ruppert's algorithm
+   pieces are edges — a missing segment has a vertex in its diametral circle, so Ruppert's original algorithm
    would split it anyway;
 3. the triangles outside the outline (reached from the convex hull without crossing a segment) and in the
    holes (reached from a hole point) are removed; regions are flood-filled with their attribute and area
    bound. A point set without segments is meshed inside its convex hull, whose edges act as segments;
-4. refinement: an encroached subsegment (a vertex strictly inside its diametral circle) is split at its
+4. refinement: an encroached subsegment (a vertex in its diametral lens — apex angle at least
+   180° - 2 ``min_angle``, Triangle's default test; the diametral circle when ``min_angle`` is 0) is split at its
    midpoint, or at a concentric shell when exactly one end meets another segment; a bad triangle (smallest
    angle below ``min_angle``, or area above its bound) gets its circumcentre, or Üngör's off-centre when
    that lies nearer its shortest edge (the same off-centre constant as Triangle); a point that would
@@ -423,6 +424,7 @@ def quality_triangulate_arrays(vertices, segments=None, holes=None, regions=None
     cos_b = math.cos(math.radians(min_angle))
     cos2 = cos_b * cos_b if min_angle > 0 else 1.0
     offc = 0.475 * math.sqrt((1.0 + cos_b) / (1.0 - cos_b)) if min_angle > 0 else 0.0
+    lens2 = (2.0 * cos2 - 1.0) ** 2 if min_angle > 0 else 0.0
     isa = segs.astype(np.int32) if len(segs) else np.zeros((1, 2), np.int32)
     max_points = n_in + int(max_steiner)
     complete = True
@@ -435,7 +437,7 @@ def quality_triangulate_arrays(vertices, segments=None, holes=None, regions=None
         rebuild = True
         while True:
             status, _done = K.refine(*mesh.state(), mesh.PT, mesh.PS, mesh.cnt, isa, hk, ht, hv, hcnt, es, ein,
-                                     ecnt, cos2, offc, max_points, 200_000, rebuild, forced)
+                                     ecnt, cos2, offc, lens2, max_points, 200_000, rebuild, forced)
             rebuild = False
             if status == K.DONE:
                 break
