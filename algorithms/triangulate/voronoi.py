@@ -5,11 +5,13 @@ Duality: the Voronoi vertices are the circumcentres of the Delaunay simplices (:
 every Delaunay edge (i, j) is dual to the Voronoi edge (2-D) or face (3-D) of points equidistant from
 sites i and j, perpendicular to it (:func:`voronoi_edges`).
 
-2-D cells (:func:`voronoi_2d_arrays`): the cell of an interior site is the ring of circumcentres of the
-triangles around it (counter-clockwise), clipped to the box; the cell of a hull site is unbounded and is
-built as the box clipped by the bisectors of its Delaunay neighbours. Both clips are Sutherland–Hodgman
-against half-planes (one numba kernel). Vertices are shared between cells: every output vertex is named by
-the lines meeting there (two bisectors: the Delaunay triangle; a bisector and a box side; two box sides).
+2-D cells (:func:`voronoi_2d_arrays`): the cell of a site is the ring of circumcentres of the triangles
+around it (counter-clockwise, walked through the neighbours); the open fan of a hull site is closed by three
+far points along and between its two rays (perpendicular to its hull edges), far enough that the box clip
+removes them. Each ring is clipped to the box by Sutherland–Hodgman in one numba kernel; a crossing is the
+intersection of the Voronoi edge's bisector with the box side (exact to rounding, however far the
+circumcentres). Vertices are shared between cells: circumcentres by triangle (cocircular neighbours merged
+into one), crossings by the bisector and side meeting there, corners by their two sides.
 
 3-D cells (:func:`voronoi_3d_arrays`): only bounded cells are built — those of the sites not on the convex
 hull (a hull site's cell is unbounded); no clipping to a box.
@@ -319,10 +321,13 @@ def _check_bounds(bounds, who: str) -> np.ndarray:
     return b
 
 
+_FAKE = -100          # label of the edges between the far points of an unbounded cell (always clipped away)
+
+
 @njit(cache=True)
 def _plane(h, i, sites, box):
-    """Half-plane n . x <= c of clip label h for cell i: h >= 0 the bisector with site h (n unit), -1-s box
-    side s (0 bottom, 1 right, 2 top, 3 left)."""
+    """Line n . x = c of label h for cell i, the cell on the side n . x <= c: h >= 0 the bisector with site h
+    (n unit), -1-s box side s (0 bottom, 1 right, 2 top, 3 left)."""
     if h >= 0:
         nx = sites[h, 0] - sites[i, 0]
         ny = sites[h, 1] - sites[i, 1]
@@ -341,27 +346,44 @@ def _plane(h, i, sites, box):
 
 
 @njit(cache=True)
-def _push(px, py, pl, n, x, y, lab, tol):
-    """Append a vertex with its outgoing-edge label; a vertex on the previous one only relabels it."""
+def _cross_point(ax, ay, bx, by, dp, dq, e, h, i, sites, box):
+    """Where the edge a -> b (on the line of label e) crosses the line of label h: the two lines intersected
+    (exact to rounding whatever the length of the edge), or interpolated when e is no line or parallel."""
+    if e != _FAKE:
+        n1x, n1y, c1 = _plane(e, i, sites, box)
+        n2x, n2y, c2 = _plane(h, i, sites, box)
+        det = n1x * n2y - n1y * n2x
+        if abs(det) > 1e-12:
+            return (c1 * n2y - c2 * n1y) / det, (n1x * c2 - n2x * c1) / det
+    t = dp / (dp - dq)
+    return ax + t * (bx - ax), ay + t * (by - ay)
+
+
+@njit(cache=True)
+def _push(px, py, pl, pid, n, x, y, lab, vid, tol):
+    """Append a vertex with its outgoing-edge label and id (a triangle, or -1 when made by a clip); a vertex
+    on the previous one merges into it (keeping the triangle's id and position) and relabels it."""
     if n > 0 and abs(px[n - 1] - x) <= tol and abs(py[n - 1] - y) <= tol:
         pl[n - 1] = lab
+        if vid >= 0 and pid[n - 1] < 0:
+            px[n - 1], py[n - 1], pid[n - 1] = x, y, vid
         return n
-    px[n] = x
-    py[n] = y
-    pl[n] = lab
+    px[n], py[n], pl[n], pid[n] = x, y, lab, vid
     return n + 1
 
 
 @njit(cache=True)
-def _clip_cells(sites, box, ring_off, ring_xy, ring_lab, clip_off, clip_lab, out_off, tol):
+def _clip_cells(sites, box, ring_off, ring_xy, ring_lab, ring_id, clip_off, clip_lab, out_off, tol):
     """Sutherland–Hodgman per cell: the initial polygon (its ring, or the box when the ring is empty)
     clipped by each of the cell's half-planes. Every vertex carries the label of the line its outgoing
-    edge lies on. Returns the output vertices and labels (cells at out_off)."""
+    edge lies on and its id (ring ids; -1 for a vertex a clip made). Returns the output vertices, labels and
+    ids (cell i at out_off[i], used[i] of them)."""
     k = len(sites)
     cap = out_off[k]
     ox = np.empty(cap)
     oy = np.empty(cap)
     ol = np.empty(cap, np.int64)
+    oid = np.empty(cap, np.int64)
     used = np.zeros(k, np.int64)
     width = 4
     for i in range(k):
@@ -369,25 +391,30 @@ def _clip_cells(sites, box, ring_off, ring_xy, ring_lab, clip_off, clip_lab, out
     ax = np.empty(width + 2)
     ay = np.empty(width + 2)
     al = np.empty(width + 2, np.int64)
+    ai = np.empty(width + 2, np.int64)
     bx = np.empty(width + 2)
     by = np.empty(width + 2)
     bl = np.empty(width + 2, np.int64)
+    bi = np.empty(width + 2, np.int64)
     for i in range(k):
         n = 0
         r0, r1 = ring_off[i], ring_off[i + 1]
         if r1 > r0:
             for r in range(r0, r1):
-                ax[n] = ring_xy[r, 0]
-                ay[n] = ring_xy[r, 1]
-                al[n] = ring_lab[r]
+                ax[n], ay[n], al[n], ai[n] = ring_xy[r, 0], ring_xy[r, 1], ring_lab[r], ring_id[r]
                 n += 1
         else:
-            ax[0], ay[0], al[0] = box[0], box[1], -1
-            ax[1], ay[1], al[1] = box[2], box[1], -2
-            ax[2], ay[2], al[2] = box[2], box[3], -3
-            ax[3], ay[3], al[3] = box[0], box[3], -4
+            ax[0], ay[0], al[0], ai[0] = box[0], box[1], -1, -1
+            ax[1], ay[1], al[1], ai[1] = box[2], box[1], -2, -1
+            ax[2], ay[2], al[2], ai[2] = box[2], box[3], -3, -1
+            ax[3], ay[3], al[3], ai[3] = box[0], box[3], -4, -1
             n = 4
-        for c in range(clip_off[i], clip_off[i + 1]):
+        inside = r1 > r0 and clip_off[i + 1] - clip_off[i] == 4 and clip_lab[clip_off[i]] == -1
+        for v in range(n if inside else 0):        # a ring inside the box (most cells): nothing to clip
+            if not (box[0] <= ax[v] <= box[2] and box[1] <= ay[v] <= box[3]):
+                inside = False
+                break
+        for c in range(clip_off[i], clip_off[i + 1] if not inside else clip_off[i]):
             if n < 3:
                 break
             h = clip_lab[c]
@@ -398,27 +425,84 @@ def _clip_cells(sites, box, ring_off, ring_xy, ring_lab, clip_off, clip_lab, out
                 dp = nx * ax[v] + ny * ay[v] - cc
                 dq = nx * ax[w] + ny * ay[w] - cc
                 if dp <= 0.0:
-                    m = _push(bx, by, bl, m, ax[v], ay[v], al[v], tol)
+                    m = _push(bx, by, bl, bi, m, ax[v], ay[v], al[v], ai[v], tol)
                     if dq > 0.0:
-                        t = dp / (dp - dq)
-                        m = _push(bx, by, bl, m, ax[v] + t * (ax[w] - ax[v]), ay[v] + t * (ay[w] - ay[v]), h, tol)
+                        x, y = _cross_point(ax[v], ay[v], ax[w], ay[w], dp, dq, al[v], h, i, sites, box)
+                        m = _push(bx, by, bl, bi, m, x, y, h, -1, tol)
                 elif dq <= 0.0:
-                    t = dp / (dp - dq)
-                    m = _push(bx, by, bl, m, ax[v] + t * (ax[w] - ax[v]), ay[v] + t * (ay[w] - ay[v]), al[v], tol)
+                    x, y = _cross_point(ax[v], ay[v], ax[w], ay[w], dp, dq, al[v], h, i, sites, box)
+                    m = _push(bx, by, bl, bi, m, x, y, al[v], -1, tol)
             while m > 1 and abs(bx[m - 1] - bx[0]) <= tol and abs(by[m - 1] - by[0]) <= tol:
+                if bi[m - 1] >= 0 and bi[0] < 0:
+                    bx[0], by[0], bi[0] = bx[m - 1], by[m - 1], bi[m - 1]
                 m -= 1
             for v in range(m):
-                ax[v], ay[v], al[v] = bx[v], by[v], bl[v]
+                ax[v], ay[v], al[v], ai[v] = bx[v], by[v], bl[v], bi[v]
             n = m
         if n < 3:
             n = 0
         base = out_off[i]
         for v in range(n):
-            ox[base + v] = ax[v]
-            oy[base + v] = ay[v]
-            ol[base + v] = al[v]
+            ox[base + v], oy[base + v], ol[base + v], oid[base + v] = ax[v], ay[v], al[v], ai[v]
         used[i] = n
-    return ox, oy, ol, used
+    return ox, oy, ol, oid, used
+
+
+@njit(cache=True)
+def _rings(p, s, nb, cc, hull, ring_off, far):
+    """The initial polygon of every cell, counter-clockwise: the circumcentres of the site's triangles walked
+    through the neighbours (ids: the triangles; labels: the vertex across the edge to the next triangle,
+    whose bisector the Voronoi edge lies on). A hull site's fan is open: it is closed by three far points —
+    along the ray of its last hull edge, further out between the two rays, along the ray of its first hull
+    edge — ``far`` away from the box, so the box clip removes them (ids -2)."""
+    k = len(ring_off) - 1
+    first_t = np.full(k, -1, np.int64)
+    first_c = np.zeros(k, np.int64)
+    for t in range(len(s)):
+        for c in range(3):
+            v = s[t, c]
+            if first_t[v] < 0 or (hull[v] and nb[t, (c + 2) % 3] < 0):
+                first_t[v] = t
+                first_c[v] = c
+    ring_xy = np.empty((ring_off[k], 2))
+    ring_t = np.empty(ring_off[k], np.int64)
+    ring_lab = np.empty(ring_off[k], np.int64)
+    for v in range(k):
+        t, c = first_t[v], first_c[v]
+        b = s[t, (c + 1) % 3]                   # the first hull edge is (v, b) when v is on the hull
+        fx, fy = p[b, 1] - p[v, 1], -(p[b, 0] - p[v, 0])
+        end = ring_off[v + 1] - (3 if hull[v] else 0)
+        for pos in range(ring_off[v], end):
+            ring_t[pos] = t
+            ring_xy[pos, 0], ring_xy[pos, 1] = cc[t, 0], cc[t, 1]
+            w = s[t, (c + 2) % 3]
+            ring_lab[pos] = w
+            tn = nb[t, (c + 1) % 3]             # across the edge (v, w): the next triangle counter-clockwise
+            if tn < 0:
+                break
+            t = tn
+            for j in range(3):
+                if s[t, j] == v:
+                    c = j
+        if hull[v]:
+            w = ring_lab[end - 1]               # the last hull edge is (v, w)
+            lx, ly = p[v, 1] - p[w, 1], -(p[v, 0] - p[w, 0])
+            ln = np.sqrt(lx * lx + ly * ly)
+            fn = np.sqrt(fx * fx + fy * fy)
+            lx, ly, fx, fy = lx / ln, ly / ln, fx / fn, fy / fn
+            mx, my = lx + fx, ly + fy
+            mn = np.sqrt(mx * mx + my * my)
+            if mn < 1e-3:                        # rays almost opposite: a quarter turn from the last one
+                mx, my = -ly, lx
+            else:
+                mx, my = mx / mn, my / mn
+            r0, r1 = ring_off[v], end - 1
+            ring_xy[end, 0], ring_xy[end, 1] = ring_xy[r1, 0] + far * lx, ring_xy[r1, 1] + far * ly
+            ring_xy[end + 1, 0], ring_xy[end + 1, 1] = p[v, 0] + 2.0 * far * mx, p[v, 1] + 2.0 * far * my
+            ring_xy[end + 2, 0], ring_xy[end + 2, 1] = ring_xy[r0, 0] + far * fx, ring_xy[r0, 1] + far * fy
+            ring_lab[end], ring_lab[end + 1], ring_lab[end + 2] = _FAKE, _FAKE, b
+            ring_t[end] = ring_t[end + 1] = ring_t[end + 2] = -2
+    return ring_xy, ring_lab, ring_t
 
 
 def _ragged(counts: np.ndarray) -> np.ndarray:
@@ -462,15 +546,18 @@ def _share_vertices(cell_of: np.ndarray, lab_in: np.ndarray, lab_out: np.ndarray
     return xy[first], inv.reshape(-1).astype(np.int64)
 
 
-def _merge_close(vertices, indices, cell_of, k, tol):
-    """Merge vertices within ``tol`` of each other (cocircular sites, Voronoi vertices on the box) and drop
-    the repeats this leaves in a cell; cells left with fewer than 3 vertices become empty."""
-    pairs = cKDTree(vertices).query_pairs(tol, output_type="ndarray") if len(vertices) else np.zeros((0, 2), int)
+def _merge_close(vertices, indices, cell_of, k, tol, among=None):
+    """Merge vertices within ``tol`` of each other (cocircular sites, Voronoi vertices on the box) — only
+    those in ``among`` (indices; default all) — and drop the repeats this leaves in a cell; cells left with
+    fewer than 3 vertices become empty."""
+    among = np.arange(len(vertices)) if among is None else among
+    pairs = cKDTree(vertices[among]).query_pairs(tol, output_type="ndarray") if len(among) \
+        else np.zeros((0, 2), np.int64)
+    pairs = among[pairs]
     if len(pairs):
         g = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(len(vertices),) * 2)
         _, comp = connected_components(g, directed=False)
-        _, rep = np.unique(comp, return_index=True)
-        vertices, indices = vertices[rep], comp[indices]
+        vertices, indices = vertices[_first_of(comp)], comp[indices]
     if len(indices):
         counts = np.bincount(cell_of, minlength=k)
         offs = _ragged(counts)
@@ -483,10 +570,33 @@ def _merge_close(vertices, indices, cell_of, k, tol):
         ok = counts[cell_of] >= 3
         indices, cell_of = indices[ok], cell_of[ok]
         counts = np.bincount(cell_of, minlength=k)
-    used = np.unique(indices)
-    remap = np.full(len(vertices), -1, np.int64)
-    remap[used] = np.arange(len(used))
-    return vertices[used], remap[indices], cell_of, _ragged(counts)
+    mark = np.zeros(len(vertices), bool)
+    mark[indices] = True
+    return vertices[mark], (np.cumsum(mark) - 1)[indices], cell_of, _ragged(counts)
+
+
+def _first_of(labels: np.ndarray) -> np.ndarray:
+    """The lowest index carrying each label 0, 1, ..., max (component labels)."""
+    order = np.argsort(labels, kind="stable")
+    start = np.ones(len(order), bool)
+    start[1:] = labels[order][1:] != labels[order][:-1]
+    return order[start]
+
+
+def _cocircular_alias(cc: np.ndarray, nb: np.ndarray, tol: float) -> np.ndarray:
+    """The representative triangle of each triangle's circumcentre: neighbours whose circumcentres coincide
+    within ``tol`` (cocircular sites) share one vertex."""
+    t = np.repeat(np.arange(len(nb)), 3)
+    o = nb.ravel()
+    ok = o > t
+    t, o = t[ok], o[ok]
+    same = np.abs(cc[t] - cc[o]).max(axis=1) <= tol
+    alias = np.arange(len(nb))
+    if same.any():
+        g = coo_matrix((np.ones(int(same.sum())), (t[same], o[same])), shape=(len(nb),) * 2)
+        _, comp = connected_components(g, directed=False)
+        alias = _first_of(comp)[comp]
+    return alias
 
 
 def _collinear(p: np.ndarray) -> tuple[bool, np.ndarray]:
@@ -542,68 +652,71 @@ def voronoi_2d_arrays(sites, bounds=None) -> Voronoi2D:
         order = np.argsort(uniq @ u, kind="stable")
         pairs = np.column_stack([order[:-1], order[1:]])
         clip_off, clip_lab = _neighbour_lists(pairs, k)
-        ring_off, ring_xy, ring_lab = np.zeros(k + 1, np.int64), np.zeros((0, 2)), np.zeros(0, np.int64)
+        ring_off, ring_xy = np.zeros(k + 1, np.int64), np.zeros((0, 2))
+        ring_lab, ring_id = np.zeros(0, np.int64), np.zeros(0, np.int64)
         unbounded = np.ones(k, bool)
+        cc = np.zeros((0, 2))
+        alias = np.zeros(0, np.int64)
     else:
         tri = _delaunay_2d(uniq)
-        if tri.n_duplicates:                       # points Qhull merged: they join their nearest site
+        if tri.n_duplicates:                       # points the engine merged: they join their twin
             point_index = point_index[tri.point_index]
             inverse = tri.inverse[inverse]
             uniq = tri.points
             k = len(uniq)
         s = tri.simplices.astype(np.int64)
         nb = tri.neighbors.astype(np.int64)
-        edges, _, other, _ = _edge_table(s, nb)
+        ht, hc = np.nonzero(nb < 0)
         unbounded = np.zeros(k, bool)
-        unbounded[edges[other < 0].ravel()] = True
+        unbounded[s[ht, (hc + 1) % 3]] = True
+        unbounded[s[ht, (hc + 2) % 3]] = True
         cc = circumcenters(uniq, s)
-        # interior sites: the ring of circumcentres of their triangles, in angular (counter-clockwise) order
-        m = len(s)
-        t = np.repeat(np.arange(m), 3)
-        c = np.tile(np.arange(3), m)
-        v = s[t, c]
-        keep = ~unbounded[v]
-        t, c, v = t[keep], c[keep], v[keep]
-        cen = uniq[s[t]].mean(axis=1) - uniq[v]
-        order = np.lexsort((np.arctan2(cen[:, 1], cen[:, 0]), v))
-        t, c, v = t[order], c[order], v[order]
-        ring_off = _ragged(np.bincount(v, minlength=k))
-        ring_xy = np.ascontiguousarray(cc[t])
-        ring_lab = s[t, (c + 2) % 3]
-        # clips: box sides for interior cells, the bisectors of the Delaunay neighbours for hull cells
-        nb_off, nb_list = _neighbour_lists(edges, k)
-        n_clip = np.where(unbounded, np.diff(nb_off), 4)
-        clip_off = _ragged(n_clip)
-        clip_lab = np.empty(clip_off[-1], np.int64)
-        inner = np.flatnonzero(~unbounded)
-        clip_lab[(clip_off[inner][:, None] + np.arange(4)).ravel()] = np.tile(-1 - np.arange(4), len(inner))
-        hull = np.flatnonzero(unbounded)
-        cnt = np.diff(nb_off)[hull]
-        src = np.repeat(nb_off[hull], cnt) + _within(cnt)
-        dst = np.repeat(clip_off[hull], cnt) + _within(cnt)
-        clip_lab[dst] = nb_list[src]
+        alias = _cocircular_alias(cc, nb, 1e-10 * diag)
+        centre = 0.5 * (box[:2] + box[2:])
+        far = 4.0 * (float(np.abs(cc - centre).max()) + diag)
+        counts = np.bincount(s.ravel(), minlength=k) + np.where(unbounded, 3, 0)
+        ring_off = _ragged(counts)
+        ring_xy, ring_lab, ring_t = _rings(uniq, s, nb, cc, unbounded, ring_off, far)
+        ring_id = np.where(ring_t >= 0, alias[np.maximum(ring_t, 0)], ring_t)
+        ring_xy[ring_t >= 0] = cc[ring_id[ring_t >= 0]]
+        clip_off = _ragged(np.full(k, 4))
+        clip_lab = np.tile(-1 - np.arange(4, dtype=np.int64), k)
     cap = np.where(np.diff(ring_off) > 0, np.diff(ring_off), 4) + np.diff(clip_off)
     out_off = _ragged(cap)
-    ox, oy, ol, used = _clip_cells(uniq, box, ring_off, ring_xy, ring_lab, clip_off, clip_lab, out_off, tol)
+    ox, oy, ol, oid, used = _clip_cells(uniq, box, ring_off, ring_xy, ring_lab, ring_id, clip_off, clip_lab,
+                                        out_off, tol)
     sel = np.repeat(out_off[:-1], used) + _within(used)
     offsets = _ragged(used)
     cell_of = np.repeat(np.arange(k), used)
-    xy = np.column_stack([ox[sel], oy[sel]])
-    lab_out = ol[sel]
+    ids, lab_out = oid[sel], ol[sel]
+    if (ids == -2).any() or (lab_out == _FAKE).any():
+        raise DatasetError("voronoi_2d: internal error: an unbounded cell was not closed outside the box")
     prev = np.arange(len(sel)) - 1
-    first = offsets[:-1][used > 0]
-    last = offsets[1:][used > 0] - 1
-    prev[first] = last
-    vertices, indices = _share_vertices(cell_of, ol[sel][prev], lab_out, xy)
-    vertices, indices, cell_of, offsets = _merge_close(vertices, indices, cell_of, k, 1e-10 * diag)
-    used = np.diff(offsets)
     first, last = offsets[:-1][used > 0], offsets[1:][used > 0] - 1
-    x, y = vertices[indices, 0], vertices[indices, 1]
+    prev[first] = last
+    # vertices: the circumcentres kept, then those the box clip made (shared by the lines meeting there)
+    made = ids < 0
+    mxy, mind = _share_vertices(cell_of[made], lab_out[prev][made], lab_out[made],
+                                np.column_stack([ox[sel][made], oy[sel][made]]))
+    mark = np.zeros(len(cc), bool)
+    mark[ids[~made]] = True
+    kept = np.flatnonzero(mark)
+    remap = np.cumsum(mark) - 1
+    indices = np.empty(len(sel), np.int64)
+    indices[~made] = remap[ids[~made]]
+    indices[made] = len(kept) + mind
+    vertices = np.concatenate([cc[kept].reshape(-1, 2), mxy])
+    if made.any() and len(kept):       # a clip vertex on a circumcentre (a Voronoi vertex on the box)
+        near = np.minimum(np.abs(vertices - box[:2]), np.abs(vertices - box[2:])).min(axis=1) <= 2e-10 * diag
+        vertices, indices, cell_of, offsets = _merge_close(vertices, indices, cell_of, k, 1e-10 * diag,
+                                                           np.flatnonzero(near))
+        used = np.diff(offsets)
+        first, last = offsets[:-1][used > 0], offsets[1:][used > 0] - 1
+    centre = 0.5 * (box[:2] + box[2:])                 # shoelace about the box centre: no cancellation
+    x, y = vertices[indices, 0] - centre[0], vertices[indices, 1] - centre[1]
     nxt = np.arange(len(indices)) + 1
     nxt[last] = first
-    cross = x * y[nxt] - x[nxt] * y
-    area = np.zeros(k)
-    np.add.at(area, cell_of, 0.5 * cross)
+    area = np.bincount(cell_of, weights=0.5 * (x * y[nxt] - x[nxt] * y), minlength=k)
     return Voronoi2D(uniq, vertices, offsets, indices, unbounded, area, box, point_index, inverse,
                      int(len(pts) - k))
 

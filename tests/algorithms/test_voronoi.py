@@ -320,3 +320,21 @@ def test_3d_bad_input():
         voronoi_3d_arrays(_jittered_lattice(3), bounds=[[0, 0, 0], [1, 1]])
     v = voronoi_3d_arrays(_jittered_lattice(), bounds=[[0.5] * 3, [4.5] * 3])
     assert len(v.cells) > 0 and np.all((v.vertices[v.face_indices] >= 0.5) & (v.vertices[v.face_indices] <= 4.5))
+
+
+def test_hull_cells_close_outside_large_boxes_for_sharp_and_flat_hull_corners():
+    # a sliver (hull corners of ~0.1 degree: rays almost opposite), points on a circle (rays almost
+    # parallel), each in a box far larger than the sites: cells tile the box and hold their nearest points
+    rng = np.random.default_rng(16)
+    sliver = np.column_stack([rng.random(40), rng.uniform(-1, 1, 40) * 1e-3])
+    sliver[:, 1] *= sliver[:, 0]
+    t = np.linspace(0, 2 * np.pi, 64, endpoint=False)
+    circle = np.column_stack([np.cos(t), np.sin(t)])
+    for p, box in ((sliver, (-50, -40, 60, 45)), (circle, (-300, -200, 250, 310))):
+        v = voronoi_2d_arrays(p, box)
+        assert np.isclose(v.area.sum(), _box_area(v.bounds), rtol=1e-9)
+        q = np.column_stack([rng.uniform(box[0], box[2], 4000), rng.uniform(box[1], box[3], 4000)])
+        truth = np.argmin(_brute_dists(p, q), axis=1)
+        for k in range(len(v.sites)):
+            inside = _inside_convex(v.cell(k), q)
+            assert np.all(truth[inside] == v.point_index[k])
