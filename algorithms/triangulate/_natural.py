@@ -295,3 +295,29 @@ def sibson(points, simplices, neighbors, queries, tri, bary, values, hull_tol, s
                 coords_idx[o + i] = idx[i]
                 coords_w[o + i] = wts[i] / s
     return 0
+
+
+@njit(cache=True)
+def rbf_eval(sites, coef, queries, kind, scale, out):
+    """out[q, c] += sum_i phi(|queries[q] - sites[i]|) * coef[i, c] for the global kernels: kind 0 thin-plate
+    r^2 log r, kind 1 Gaussian exp(-(scale r)^2). Fused distance, kernel and product (no Q x N matrix)."""
+    n, d = sites.shape
+    nc = coef.shape[1]
+    s2 = scale * scale
+    acc = np.empty(nc)
+    for qi in range(queries.shape[0]):
+        for c in range(nc):
+            acc[c] = 0.0
+        for i in range(n):
+            r2 = 0.0
+            for a in range(d):
+                t = queries[qi, a] - sites[i, a]
+                r2 += t * t
+            if kind == 0:
+                phi = 0.5 * r2 * np.log(r2) if r2 > 0.0 else 0.0
+            else:
+                phi = np.exp(-s2 * r2)
+            for c in range(nc):
+                acc[c] += phi * coef[i, c]
+        for c in range(nc):
+            out[qi, c] += acc[c]

@@ -152,13 +152,36 @@ def _merged_values(values: np.ndarray, tri: Triangulation) -> np.ndarray:
     return out / np.bincount(tri.inverse, minlength=k)[:, None]
 
 
+def _bucket_sites(points: np.ndarray, queries: np.ndarray) -> np.ndarray:
+    """A site near each query, from a uniform grid of buckets (about two sites per bucket) over the sites'
+    box: the last site in the query's bucket, or for an empty bucket the site nearest its centre."""
+    k, d = points.shape
+    lo, hi = points.min(axis=0), points.max(axis=0)
+    ext = np.maximum(hi - lo, 1e-300)
+    side = float(np.prod(ext) / max(k / 2, 1)) ** (1.0 / d)
+    side = max(side, float(ext.max()) / 4096)
+    shape = np.minimum(np.ceil(ext / side).astype(np.int64), 4096)
+    shape = np.maximum(shape, 1)
+
+    def cell(x):
+        ijk = np.clip(((x - lo) / ext * shape).astype(np.int64), 0, shape - 1)
+        return np.ravel_multi_index(tuple(ijk.T), tuple(shape))
+
+    bucket = np.full(int(np.prod(shape)), -1, np.int64)
+    bucket[cell(points)] = np.arange(k)
+    empty = np.flatnonzero(bucket < 0)
+    if len(empty):
+        centres = lo + (np.column_stack(np.unravel_index(empty, tuple(shape))) + 0.5) / shape * ext
+        bucket[empty] = cKDTree(points).query(centres, k=1)[1]
+    return bucket[cell(queries)]
+
+
 def _locate(tri: Triangulation, queries: np.ndarray, progress, cancel, lo=0.0, hi=1.0):
     """Containing simplex (-1 outside the hull) and barycentric coordinates of each query."""
     m, nv = tri.simplices.shape
     vert_tri = np.full(len(tri.points), -1, np.int64)
     vert_tri[tri.simplices.ravel()] = np.repeat(np.arange(m, dtype=np.int64), nv)
-    _, nearest = cKDTree(tri.points).query(queries, k=1)
-    start = vert_tri[np.asarray(nearest, dtype=np.int64)]
+    start = vert_tri[_bucket_sites(tri.points, queries)]
     out_s = np.empty(len(queries), np.int64)
     out_b = np.empty((len(queries), nv))
     for s in range(0, len(queries), _CHUNK):
@@ -362,7 +385,7 @@ def _rbf(sites, values, queries, kernel, epsilon, support, smoothing, progress, 
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", scipy.linalg.LinAlgWarning)
-            coef = scipy.linalg.solve(A, rhs, assume_a="sym", check_finite=False)
+            coef = scipy.linalg.lu_solve(scipy.linalg.lu_factor(A, check_finite=False), rhs, check_finite=False)
     except (np.linalg.LinAlgError, ValueError) as exc:
         raise DatasetError(f"interpolate: the {kernel} rbf system is singular ({exc}); try smoothing > 0") from None
     residual = np.abs(A @ coef - rhs).max() if np.isfinite(coef).all() else np.inf
@@ -371,12 +394,13 @@ def _rbf(sites, values, queries, kernel, epsilon, support, smoothing, progress, 
         raise DatasetError(f"interpolate: the {kernel} rbf system is too ill-conditioned to solve (residual "
                            f"{residual:.2g}); try {hint}smoothing > 0")
     report(progress, cancel, 0.5, "rbf: evaluating")
-    out = np.empty((len(queries), values.shape[1]))
+    out = _poly(queries, centre, size) @ coef[n:]
+    weights = np.ascontiguousarray(coef[:n])
     step = max(1, _EVAL_ELEMENTS // n)
     for s in range(0, len(queries), step):
         report(progress, cancel, 0.5 + 0.5 * s / max(len(queries), 1), "rbf: evaluating")
-        q = queries[s:s + step]
-        out[s:s + len(q)] = _phi(kernel, cdist(q, sites), scale) @ coef[:n] + _poly(q, centre, size) @ coef[n:]
+        _natural.rbf_eval(sites, weights, queries[s:s + step], 0 if kernel == "thin_plate" else 1, scale,
+                          out[s:s + step])
     return out
 
 
