@@ -1,5 +1,6 @@
 """Polygon cells (VTK type 7, any number >= 3 of corners): construction, fan triangulation, the .vtu round
-trip, and the grid algorithms (contour, cut, outer faces, selection, components) and render geometry on them.
+trip, and the grid algorithms (contour, cut, outer faces, selection, components) on them (drawing them:
+tests/render/test_polygon_cells_drawn.py).
 
 Truth: shoelace areas and hand-counted sides of small hand-made polygon grids, brute-force geometry.
 """
@@ -178,21 +179,3 @@ def test_polygon_only_grid_with_one_polygon_size_per_cell_has_components():
     g = UnstructuredGrid.from_cells(pts, {"polygon": [[0, 1, 2, 3], [1, 4, 5, 2], [6, 7, 8]]})
     lab = connected_components(g, "edge").cell_data["component"]
     assert lab[0] == lab[1] != lab[2]
-
-
-def test_render_geometry_draws_polygons_as_fans_with_their_sides_as_wireframe():
-    from splatview.app import render_geometry as rg
-    from splatview.app.scene import Layer, RenderSettings
-
-    g = _hexagon_grid()
-    geo = rg.render_geometry(Layer("p", g), RenderSettings(mode="mesh"))
-    tri = geo.triangles
-    assert tri.count == 4 + 2 + 3 + 1
-    e = tri.edges
-    pts = tri.edge_points.astype(np.float64)
-    got = {tuple(sorted((tuple(np.round(pts[a], 5)), tuple(np.round(pts[b], 5))))) for a, b in e}
-    rings = [[0, 1, 2, 3, 4, 5], [5, 6, 7, 0], [8, 9, 10, 11, 12], [13, 14, 15]]
-    p = g.points.astype(np.float64)
-    want = {tuple(sorted((tuple(np.round(p[r[i]], 5)), tuple(np.round(p[r[(i + 1) % len(r)]], 5)))))
-            for r in rings for i in range(len(r))}
-    assert len(e) == len(got) == 17 and got == want      # 6 + 4 - 1 shared + 5 + 3 sides, no fan diagonals
