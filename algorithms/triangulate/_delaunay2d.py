@@ -3,8 +3,9 @@
 * Spatial order: BRIO (biased randomized insertion order: each point draws a round, half of them the
   last one, a quarter the one before, ...) with the points of each round sorted along a Hilbert curve,
   the curve's direction alternating between rounds so each round starts near where the last one ended.
-* Topology: triangles ``tri (T, 3)`` counter-clockwise and ``nbr (T, 3)`` (neighbour ``j`` across the
-  edge opposite vertex ``j``), over the points plus one *ghost vertex* ``g = n``: every hull edge
+* Topology: one int32 array ``mesh (T, 6)``: the vertices of triangle t counter-clockwise in columns
+  0..2, its neighbour across the edge opposite vertex j in column 3 + j (one cache line per triangle),
+  over the points plus one *ghost vertex* ``g = n``: every hull edge
   ``u -> v`` (interior on its left) carries the ghost triangle ``(v, u, g)``, so the triangulation is a
   closed sphere of ``2 (n + 1) - 4`` triangles and the hull needs no special case (no super-triangle).
 * Point location: a visibility walk from the last created triangle with exact ``orient2d``; a walk that
@@ -159,47 +160,30 @@ def find_initial(P):
 
 
 @njit(cache=True)
-def init_mesh(P, tri, nbr, state):
-    """The first triangle (P[0], P[1], P[2], made counter-clockwise) and its three ghost triangles."""
+def init_mesh(P, mesh, state):
+    """The first triangle (P[0], P[1], P[2], made counter-clockwise) and its three ghost triangles.
+
+    ``mesh[t, 0:3]`` are the vertices of triangle t, ``mesh[t, 3 + j]`` its neighbour opposite vertex j.
+    """
     g = P.shape[0]
     a, b, c = 0, 1, 2
     if orient2d(P[0, 0], P[0, 1], P[1, 0], P[1, 1], P[2, 0], P[2, 1]) < 0.0:
         a, b = 1, 0
     # 0: (a, b, c); 1: ghost of edge a->b = (b, a, g); 2: of b->c = (c, b, g); 3: of c->a = (a, c, g)
-    tri[0, 0] = a
-    tri[0, 1] = b
-    tri[0, 2] = c
-    tri[1, 0] = b
-    tri[1, 1] = a
-    tri[1, 2] = g
-    tri[2, 0] = c
-    tri[2, 1] = b
-    tri[2, 2] = g
-    tri[3, 0] = a
-    tri[3, 1] = c
-    tri[3, 2] = g
-    # real: opposite a is edge b-c (ghost 2), opposite b is c-a (ghost 3), opposite c is a-b (ghost 1)
-    nbr[0, 0] = 2
-    nbr[0, 1] = 3
-    nbr[0, 2] = 1
-    # ghost 1 (b, a, g): opposite b = edge (a, g) -> ghost 3; opposite a = (g, b) -> ghost 2; opposite g -> 0
-    nbr[1, 0] = 3
-    nbr[1, 1] = 2
-    nbr[1, 2] = 0
-    # ghost 2 (c, b, g): opposite c = (b, g) -> ghost 1; opposite b = (g, c) -> ghost 3
-    nbr[2, 0] = 1
-    nbr[2, 1] = 3
-    nbr[2, 2] = 0
-    # ghost 3 (a, c, g): opposite a = (c, g) -> ghost 2; opposite c = (g, a) -> ghost 1
-    nbr[3, 0] = 2
-    nbr[3, 1] = 1
-    nbr[3, 2] = 0
+    rows = ((a, b, c, 2, 3, 1),     # opposite a: edge b-c (ghost 2); opposite b: c-a (3); opposite c: a-b (1)
+            (b, a, g, 3, 2, 0),     # opposite b: edge (a, g) -> 3; opposite a: (g, b) -> 2; opposite g -> 0
+            (c, b, g, 1, 3, 0),     # opposite c: (b, g) -> 1; opposite b: (g, c) -> 3
+            (a, c, g, 2, 1, 0))     # opposite a: (c, g) -> 2; opposite c: (g, a) -> 1
+    for t in range(4):
+        for j in range(6):
+            mesh[t, j] = rows[t][j]
     state[0] = 4      # triangles in use
     state[1] = 0      # last created real triangle
 
 
 @njit(cache=True, inline="always")
 def _in_conflict(P, tri, t, g, px, py):
+    # tri: the mesh array (vertices in columns 0..2)
     a = tri[t, 0]
     b = tri[t, 1]
     c = tri[t, 2]
@@ -236,11 +220,12 @@ def _grow(a, n):
 
 
 @njit(cache=True)
-def insert_range(P, tri, nbr, inmark, outmark, vstart, dup, state, lo, hi):
+def insert_range(P, mesh, mark, vstart, dup, state, lo, hi):
     """Insert points lo..hi-1 of P (in this order); returns a status code (OK when fine).
 
-    ``state`` = [triangles in use, last created real triangle]; ``dup[i]`` is set to the twin of a
-    duplicate point, left as it is (-1) otherwise.
+    ``mesh`` as in :func:`init_mesh`; ``mark[t]`` is 2 i while triangle t is in the cavity of point i,
+    2 i + 1 once it was found not in conflict with it. ``state`` = [triangles in use, last created real
+    triangle]; ``dup[i]`` is set to the twin of a duplicate point, left as it is (-1) otherwise.
     """
     g = P.shape[0]
     ntri = state[0]
@@ -253,14 +238,14 @@ def insert_range(P, tri, nbr, inmark, outmark, vstart, dup, state, lo, hi):
     for i in range(lo, hi):
         px = P[i, 0]
         py = P[i, 1]
-        # ---- locate: visibility walk over real triangles
+        # ---- locate: visibility walk over real triangles (exits into a ghost triangle outside the hull)
         t = last
         prev = -1
         steps = 0
         while True:
-            a = tri[t, 0]
-            b = tri[t, 1]
-            c = tri[t, 2]
+            a = mesh[t, 0]
+            b = mesh[t, 1]
+            c = mesh[t, 2]
             if a == g or b == g or c == g:
                 break
             ax = P[a, 0]
@@ -269,27 +254,16 @@ def insert_range(P, tri, nbr, inmark, outmark, vstart, dup, state, lo, hi):
             by = P[b, 1]
             cx = P[c, 0]
             cy = P[c, 1]
-            n0 = nbr[t, 0]
-            n1 = nbr[t, 1]
-            n2 = nbr[t, 2]
-            # start with a rotating edge so ties between two exits do not always go the same way
-            k = steps % 3
-            nxt = -1
-            for q in range(3):
-                e = (k + q) % 3
-                if e == 0:
-                    if n0 != prev and orient2d(bx, by, cx, cy, px, py) < 0.0:
-                        nxt = n0
-                        break
-                elif e == 1:
-                    if n1 != prev and orient2d(cx, cy, ax, ay, px, py) < 0.0:
-                        nxt = n1
-                        break
-                else:
-                    if n2 != prev and orient2d(ax, ay, bx, by, px, py) < 0.0:
-                        nxt = n2
-                        break
-            if nxt < 0:
+            n0 = mesh[t, 3]
+            n1 = mesh[t, 4]
+            n2 = mesh[t, 5]
+            if n0 != prev and orient2d(bx, by, cx, cy, px, py) < 0.0:
+                nxt = n0
+            elif n1 != prev and orient2d(cx, cy, ax, ay, px, py) < 0.0:
+                nxt = n1
+            elif n2 != prev and orient2d(ax, ay, bx, by, px, py) < 0.0:
+                nxt = n2
+            else:
                 break
             prev = t
             t = nxt
@@ -298,9 +272,9 @@ def insert_range(P, tri, nbr, inmark, outmark, vstart, dup, state, lo, hi):
                 state[0] = ntri
                 state[1] = last
                 return ERR_WALK
-        a = tri[t, 0]
-        b = tri[t, 1]
-        c = tri[t, 2]
+        a = mesh[t, 0]
+        b = mesh[t, 1]
+        c = mesh[t, 2]
         if a != g and b != g and c != g:
             if px == P[a, 0] and py == P[a, 1]:
                 dup[i] = a
@@ -312,7 +286,9 @@ def insert_range(P, tri, nbr, inmark, outmark, vstart, dup, state, lo, hi):
                 dup[i] = c
                 continue
         # ---- cavity: breadth-first over triangles in conflict
-        inmark[t] = i
+        inm = 2 * i
+        outm = inm + 1
+        mark[t] = inm
         cav[0] = t
         ncav = 1
         nb = 0
@@ -321,24 +297,25 @@ def insert_range(P, tri, nbr, inmark, outmark, vstart, dup, state, lo, hi):
             t = cav[k]
             k += 1
             for j in range(3):
-                o = nbr[t, j]
-                if inmark[o] == i:
+                o = mesh[t, 3 + j]
+                mo = mark[o]
+                if mo == inm:
                     continue
-                if outmark[o] != i:
-                    if _in_conflict(P, tri, o, g, px, py):
-                        inmark[o] = i
+                if mo != outm:
+                    if _in_conflict(P, mesh, o, g, px, py):
+                        mark[o] = inm
                         if ncav == cav.shape[0]:
                             cav = _grow(cav, ncav)
                         cav[ncav] = o
                         ncav += 1
                         continue
-                    outmark[o] = i
+                    mark[o] = outm
                 if nb == bu.shape[0]:
                     bu = _grow(bu, nb)
                     bv = _grow(bv, nb)
                     bo = _grow(bo, nb)
-                bu[nb] = tri[t, (j + 1) % 3]
-                bv[nb] = tri[t, (j + 2) % 3]
+                bu[nb] = mesh[t, 1 if j == 0 else (2 if j == 1 else 0)]
+                bv[nb] = mesh[t, 2 if j == 0 else (0 if j == 1 else 1)]
                 bo[nb] = o
                 nb += 1
         if nb != ncav + 2:
@@ -354,26 +331,26 @@ def insert_range(P, tri, nbr, inmark, outmark, vstart, dup, state, lo, hi):
             u = bu[k]
             v = bv[k]
             o = bo[k]
-            tri[tn, 0] = u
-            tri[tn, 1] = v
-            tri[tn, 2] = i
-            nbr[tn, 2] = o
+            mesh[tn, 0] = u
+            mesh[tn, 1] = v
+            mesh[tn, 2] = i
+            mesh[tn, 5] = o
             # the slot of o across edge (v, u) is the one of its vertex that is neither u nor v
-            if tri[o, 0] != u and tri[o, 0] != v:
-                nbr[o, 0] = tn
-            elif tri[o, 1] != u and tri[o, 1] != v:
-                nbr[o, 1] = tn
+            if mesh[o, 0] != u and mesh[o, 0] != v:
+                mesh[o, 3] = tn
+            elif mesh[o, 1] != u and mesh[o, 1] != v:
+                mesh[o, 4] = tn
             else:
-                nbr[o, 2] = tn
+                mesh[o, 5] = tn
             vstart[u] = tn
             if u != g and v != g:
                 last = tn
             bo[k] = tn
         for k in range(nb):
             tn = bo[k]
-            tm = vstart[tri[tn, 1]]
-            nbr[tn, 0] = tm       # across edge (v, p)
-            nbr[tm, 1] = tn       # tm = (v, w, p): across edge (p, v)
+            tm = vstart[mesh[tn, 1]]
+            mesh[tn, 3] = tm      # across edge (v, p)
+            mesh[tm, 4] = tn      # tm = (v, w, p): across edge (p, v)
         ntri += 2
     state[0] = ntri
     state[1] = last
@@ -381,12 +358,12 @@ def insert_range(P, tri, nbr, inmark, outmark, vstart, dup, state, lo, hi):
 
 
 @njit(cache=True)
-def extract(tri, nbr, ntri, g, vid):
+def extract(mesh, ntri, g, vid):
     """The real triangles (vertex ids mapped through ``vid``) and their neighbours (-1 across the hull)."""
     newid = np.full(ntri, -1, np.int32)
     m = 0
     for t in range(ntri):
-        if tri[t, 0] != g and tri[t, 1] != g and tri[t, 2] != g:
+        if mesh[t, 0] != g and mesh[t, 1] != g and mesh[t, 2] != g:
             newid[t] = m
             m += 1
     simp = np.empty((m, 3), np.int32)
@@ -396,6 +373,6 @@ def extract(tri, nbr, ntri, g, vid):
         if s < 0:
             continue
         for j in range(3):
-            simp[s, j] = vid[tri[t, j]]
-            nb[s, j] = newid[nbr[t, j]]
+            simp[s, j] = vid[mesh[t, j]]
+            nb[s, j] = newid[mesh[t, 3 + j]]
     return simp, nb

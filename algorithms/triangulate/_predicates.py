@@ -279,11 +279,12 @@ def orient2d_exact(ax, ay, bx, by, cx, cy):
                 return abs(est) if v > 0.0 else -abs(est)
         return 0.0
     # untranslated: det = ab + bc + ca with pq = px * qy - qx * py
-    t1 = np.empty(4)
-    t2 = np.empty(4)
-    t3 = np.empty(4)
-    s8 = np.empty(8)
-    s12 = np.empty(12)
+    buf = np.empty(32)                 # one allocation, cut into views
+    t1 = buf[0:4]
+    t2 = buf[4:8]
+    t3 = buf[8:12]
+    s8 = buf[12:20]
+    s12 = buf[20:32]
     product_diff(ax, by, bx, ay, t1)
     product_diff(bx, cy, cx, by, t2)
     product_diff(cx, ay, ax, cy, t3)
@@ -323,7 +324,8 @@ def orient2d(ax, ay, bx, by, cx, cy):
 
 @njit(cache=True)
 def _lift_term(o, olen, px, py, sgn, out, w1, w2, w3):
-    """out = sgn * (px^2 + py^2) * o; returns its length (buffers w1, w2 of 2*len(o)/4*len(o))."""
+    """out = sgn * (px^2 + py^2) * o; returns its length (scratch w1 of 2 olen, w2 and w3 of 4 olen,
+    out of 8 olen components)."""
     n1 = scale_expansion(o, olen, px, w1)
     nx = scale_expansion(w1, n1, px, w2)
     n1 = scale_expansion(o, olen, py, w1)
@@ -350,17 +352,18 @@ def incircle_exact(ax, ay, bx, by, cx, cy, dx, dy):
     ady, adyt = two_diff(ay, dy)
     bdy, bdyt = two_diff(by, dy)
     cdy, cdyt = two_diff(cy, dy)
-    w1 = np.empty(48)
-    w2 = np.empty(96)
-    w3 = np.empty(96)
     if adxt == 0.0 and bdxt == 0.0 and cdxt == 0.0 and adyt == 0.0 and bdyt == 0.0 and cdyt == 0.0:
         # exact differences: det = alift * (bc) + blift * (ca) + clift * (ab), pq = pdx * qdy - qdx * pdy
-        o = np.empty(4)
-        ta = np.empty(32)
-        tb = np.empty(32)
-        tc = np.empty(32)
-        s = np.empty(64)
-        r = np.empty(96)
+        buf = np.empty(300)            # one allocation, cut into views
+        o = buf[0:4]
+        w1 = buf[4:12]
+        w2 = buf[12:28]
+        w3 = buf[28:44]
+        ta = buf[44:76]
+        tb = buf[76:108]
+        tc = buf[108:140]
+        s = buf[140:204]
+        r = buf[204:300]
         product_diff(bdx, cdy, cdx, bdy, o)
         na = _lift_term(o, 4, adx, ady, 1.0, ta, w1, w2, w3)
         product_diff(cdx, ady, adx, cdy, o)
@@ -373,25 +376,29 @@ def incircle_exact(ax, ay, bx, by, cx, cy, dx, dy):
         return sg * abs(expansion_estimate(r, nr)) if sg != 0.0 else 0.0
     # untranslated 4x4 lifted determinant, expanded along the lift column:
     # incircle = la*O(bcd) - lb*O(acd) + lc*O(abd) - ld*O(abc) with O(pqr) = pq + qr + rp
-    ab = np.empty(4)
-    bc = np.empty(4)
-    cd = np.empty(4)
-    da = np.empty(4)
-    ac = np.empty(4)
-    bd = np.empty(4)
+    buf = np.empty(1308)               # one allocation, cut into views
+    ab = buf[0:4]
+    bc = buf[4:8]
+    cd = buf[8:12]
+    da = buf[12:16]
+    ac = buf[16:20]
+    bd = buf[20:24]
     product_diff(ax, by, bx, ay, ab)
     product_diff(bx, cy, cx, by, bc)
     product_diff(cx, dy, dx, cy, cd)
     product_diff(dx, ay, ax, dy, da)
     product_diff(ax, cy, cx, ay, ac)
     product_diff(bx, dy, dx, by, bd)
-    o = np.empty(12)
-    w = np.empty(8)
-    t1 = np.empty(96)
-    t2 = np.empty(96)
-    s1 = np.empty(192)
-    s2 = np.empty(192)
-    r = np.empty(384)
+    o = buf[24:36]
+    w = buf[36:44]
+    w1 = buf[44:68]
+    w2 = buf[68:116]
+    w3 = buf[116:164]
+    t1 = buf[164:260]
+    t2 = buf[260:356]
+    s1 = buf[356:548]
+    s2 = buf[548:740]
+    r = buf[740:1124]
     # O(bcd) = bc + cd + db = bc + cd - bd
     negate_expansion(bd, 4)
     no = _orient_terms(bc, cd, bd, o, w)

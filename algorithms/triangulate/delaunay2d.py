@@ -36,26 +36,24 @@ def _triangulate(xy: np.ndarray, progress, cancel, who: str) -> Triangulation:
         if len(np.unique(P, axis=0)) < 3:
             raise DatasetError(f"{who}: needs at least 3 distinct points, got 2 distinct points ({n} given)")
         raise DatasetError(f"{who}: all {n} points are collinear")
-    # the first non-degenerate triangle goes first
-    front = np.array([0, j, k])
-    rest = np.ones(n, bool)
-    rest[front] = False
-    perm = np.concatenate([front, np.flatnonzero(rest)])
-    seq = seq[perm]
-    P = np.ascontiguousarray(P[perm])
+    if (j, k) != (1, 2):                                # the first non-degenerate triangle goes first
+        front = np.array([0, j, k])
+        rest = np.ones(n, bool)
+        rest[front] = False
+        perm = np.concatenate([front, np.flatnonzero(rest)])
+        seq = seq[perm]
+        P = P[perm]
     cap = 2 * n + 2
-    tri = np.empty((cap, 3), np.int32)
-    nbr = np.empty((cap, 3), np.int32)
-    inmark = np.full(cap, -1, np.int32)
-    outmark = np.full(cap, -1, np.int32)
+    mesh = np.empty((cap, 6), np.int32)
+    mark = np.full(cap, -1, np.int32)
     vstart = np.zeros(n + 1, np.int32)
     dup = np.full(n, -1, np.int32)
     state = np.zeros(2, np.int64)
-    _d.init_mesh(P, tri, nbr, state)
+    _d.init_mesh(P, mesh, state)
     lo = 3
     while lo < n:
         hi = min(n, lo + CHUNK)
-        status = _d.insert_range(P, tri, nbr, inmark, outmark, vstart, dup, state, lo, hi)
+        status = _d.insert_range(P, mesh, mark, vstart, dup, state, lo, hi)
         if status != _d.OK:
             raise RuntimeError(f"{who}: internal error {status} while inserting point {lo}..{hi}")
         lo = hi
@@ -81,7 +79,7 @@ def _triangulate(xy: np.ndarray, progress, cancel, who: str) -> Triangulation:
         vid[:n][isdup] = vid[dup[isdup]]
         inverse = np.empty(n, np.int64)
         inverse[seq] = vid[:n]
-    simplices, neighbors = _d.extract(tri, nbr, int(state[0]), n, vid.astype(np.int32))
+    simplices, neighbors = _d.extract(mesh, int(state[0]), n, vid.astype(np.int32))
     report(progress, cancel, 1.0, f"{len(simplices):,} triangles")
     return Triangulation(points=xy[point_index], simplices=simplices, neighbors=neighbors,
                          point_index=point_index, inverse=inverse, n_duplicates=n_dup)
