@@ -30,6 +30,7 @@ from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
 from splatview.algorithms.core.datasets import CellType, Dataset, DatasetError, UnstructuredGrid
+from splatview.algorithms.core.progress import Stepper, report
 from splatview.algorithms.triangulate.delaunay2d import delaunay_2d_arrays
 from splatview.algorithms.triangulate.delaunay3d import delaunay_3d_arrays
 from splatview.algorithms.triangulate.sites import Triangulation, merge_duplicates, prepare_sites
@@ -41,14 +42,14 @@ _POLYGON = getattr(CellType, "POLYGON", None)
 
 
 # ----------------------------------------------------------------------------- Delaunay adapters
-def _delaunay_2d(points: np.ndarray) -> Triangulation:
+def _delaunay_2d(points: np.ndarray, progress=None, cancel=None) -> Triangulation:
     """The 2-D Delaunay triangulation used here (one adapter: the engine can be switched in one place)."""
-    return delaunay_2d_arrays(points)
+    return delaunay_2d_arrays(points, progress=progress, cancel=cancel)
 
 
-def _delaunay_3d(points: np.ndarray) -> Triangulation:
+def _delaunay_3d(points: np.ndarray, progress=None, cancel=None) -> Triangulation:
     """The 3-D Delaunay triangulation used here (one adapter: the engine can be switched in one place)."""
-    return delaunay_3d_arrays(points)
+    return delaunay_3d_arrays(points, progress=progress, cancel=cancel)
 
 
 # ----------------------------------------------------------------------------- duality
@@ -617,7 +618,7 @@ def _neighbour_lists(pairs: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]
     return _ragged(np.bincount(both[:, 0], minlength=k)), both[:, 1].astype(np.int64)
 
 
-def voronoi_2d_arrays(sites, bounds=None) -> Voronoi2D:
+def voronoi_2d_arrays(sites, bounds=None, *, progress=None, cancel=None) -> Voronoi2D:
     """Voronoi cells of 2-D sites, clipped to a box, from their Delaunay triangulation.
 
     Parameters
@@ -627,6 +628,8 @@ def voronoi_2d_arrays(sites, bounds=None) -> Voronoi2D:
     bounds : sequence of 4 float, optional
         The clip box (x0, y0, x1, y1), x0 < x1, y0 < y1; default :func:`default_bounds` (the sites' box
         padded by 10%).
+    progress, cancel : optional
+        Progress callback and cancel token (``splatview.algorithms.core.progress``).
 
     Returns
     -------
@@ -658,7 +661,8 @@ def voronoi_2d_arrays(sites, bounds=None) -> Voronoi2D:
         cc = np.zeros((0, 2))
         alias = np.zeros(0, np.int64)
     else:
-        tri = _delaunay_2d(uniq)
+        step = Stepper(progress, cancel)
+        tri = _delaunay_2d(uniq, step.sub(0.0, 0.6), cancel)
         if tri.n_duplicates:                       # points the engine merged: they join their twin
             point_index = point_index[tri.point_index]
             inverse = tri.inverse[inverse]
@@ -681,6 +685,7 @@ def voronoi_2d_arrays(sites, bounds=None) -> Voronoi2D:
         ring_xy[ring_t >= 0] = cc[ring_id[ring_t >= 0]]
         clip_off = _ragged(np.full(k, 4))
         clip_lab = np.tile(-1 - np.arange(4, dtype=np.int64), k)
+        report(progress, cancel, 0.75, "Voronoi cells")
     cap = np.where(np.diff(ring_off) > 0, np.diff(ring_off), 4) + np.diff(clip_off)
     out_off = _ragged(cap)
     ox, oy, ol, oid, used = _clip_cells(uniq, box, ring_off, ring_xy, ring_lab, ring_id, clip_off, clip_lab,
@@ -717,6 +722,7 @@ def voronoi_2d_arrays(sites, bounds=None) -> Voronoi2D:
     nxt = np.arange(len(indices)) + 1
     nxt[last] = first
     area = np.bincount(cell_of, weights=0.5 * (x * y[nxt] - x[nxt] * y), minlength=k)
+    report(progress, cancel, 1.0, "Voronoi cells")
     return Voronoi2D(uniq, vertices, offsets, indices, unbounded, area, box, point_index, inverse,
                      int(len(pts) - k))
 
@@ -737,7 +743,7 @@ def _carry(ds, index: np.ndarray, reserved) -> dict:
     return out
 
 
-def voronoi_2d(ds, bounds=None, dims=None) -> UnstructuredGrid:
+def voronoi_2d(ds, bounds=None, dims=None, *, progress=None, cancel=None) -> UnstructuredGrid:
     """Voronoi cells of a dataset's points as polygon cells clipped to a box.
 
     Parameters
@@ -748,6 +754,8 @@ def voronoi_2d(ds, bounds=None, dims=None) -> UnstructuredGrid:
         (x0, y0, x1, y1); default the sites' box padded by 10%.
     dims : {None, 2}
         2 drops z; None needs a constant z (see ``prepare_sites``).
+    progress, cancel : optional
+        Progress callback and cancel token.
 
     Returns
     -------
@@ -766,7 +774,7 @@ def voronoi_2d(ds, bounds=None, dims=None) -> UnstructuredGrid:
     pts, z0 = _site_points(ds, "voronoi_2d", dims)
     if pts.shape[1] != 2:
         raise DatasetError("voronoi_2d: the sites' z varies; pass dims=2 to drop it")
-    v = voronoi_2d_arrays(pts, bounds)
+    v = voronoi_2d_arrays(pts, bounds, progress=progress, cancel=cancel)
     counts = np.diff(v.offsets)
     keep = counts > 0
     z = 0.0 if z0 is None else z0
@@ -871,7 +879,7 @@ def _face_rings(p: np.ndarray, s: np.ndarray, wanted: np.ndarray):
     return edges, _ragged(np.bincount(edge_of, minlength=len(edges))), tet[order]
 
 
-def voronoi_3d_arrays(sites, bounds=None) -> Voronoi3D:
+def voronoi_3d_arrays(sites, bounds=None, *, progress=None, cancel=None) -> Voronoi3D:
     """The bounded Voronoi cells of 3-D sites: the cells of the sites not on the convex hull (a hull site's
     cell is unbounded and is left out), as polyhedra built from the Delaunay tetrahedralization — a face
     per Delaunay edge, its vertices the circumcentres of the tetrahedra around that edge. Cells are not
@@ -883,6 +891,8 @@ def voronoi_3d_arrays(sites, bounds=None) -> Voronoi3D:
         Finite sites, at least 4 not coplanar; exact duplicates are merged.
     bounds : array_like, shape (2, 3), optional
         Keep only the cells whose vertices all lie inside this box (min corner, max corner).
+    progress, cancel : optional
+        Progress callback and cancel token.
 
     Returns
     -------
@@ -906,7 +916,7 @@ def voronoi_3d_arrays(sites, bounds=None) -> Voronoi3D:
             box = np.zeros(0)
         if box.shape != (2, 3) or not np.isfinite(box).all() or not (box[0] < box[1]).all():
             raise DatasetError(f"voronoi_3d: bounds must be a (2, 3) box with min < max, got {bounds!r}")
-    tri = _delaunay_3d(uniq)
+    tri = _delaunay_3d(uniq, Stepper(progress, cancel).sub(0.0, 0.7), cancel)
     if tri.n_duplicates:
         point_index = point_index[tri.point_index]
         inverse = tri.inverse[inverse]
@@ -935,6 +945,7 @@ def voronoi_3d_arrays(sites, bounds=None) -> Voronoi3D:
         fi = np.flatnonzero(flat)[has]
         cc[fi] = cc[nbt[has, np.argmax(good[has], axis=1)]]
         flat[fi] = False
+    report(progress, cancel, 0.75, "Voronoi faces")
     edges, ring_off, ring_tet = _face_rings(uniq, s, inner)
     # merge coincident circumcentres (cospherical sites), then drop the repeats in each ring
     vert_of_tet = np.arange(len(s))
@@ -988,6 +999,7 @@ def voronoi_3d_arrays(sites, bounds=None) -> Voronoi3D:
     vol = np.einsum("ij,ij->i", np.cross(a, b), c) / 6.0
     volume = np.bincount(face_cell[tface], weights=vol, minlength=len(cells))
     vor = Voronoi3D(**{**vor.__dict__, "volume": volume})
+    report(progress, cancel, 1.0, "Voronoi faces")
     if box is not None:
         inside = ((vertices >= box[0]) & (vertices <= box[1])).all(axis=1)
         bad = np.zeros(len(cells), bool)
@@ -1007,7 +1019,7 @@ def _keep_cells(v: Voronoi3D, keep: np.ndarray) -> Voronoi3D:
                      v.inverse, v.n_duplicates)
 
 
-def voronoi_3d(ds, bounds=None) -> UnstructuredGrid:
+def voronoi_3d(ds, bounds=None, *, progress=None, cancel=None) -> UnstructuredGrid:
     """The bounded Voronoi cells of a dataset's points as tetrahedra: each cell a fan of tetrahedra from its
     site to its triangulated faces.
 
@@ -1017,6 +1029,8 @@ def voronoi_3d(ds, bounds=None) -> UnstructuredGrid:
         The sites (its points, 3-D).
     bounds : array_like, shape (2, 3), optional
         Keep only the cells inside this box (see :func:`voronoi_3d_arrays`).
+    progress, cancel : optional
+        Progress callback and cancel token.
 
     Returns
     -------
@@ -1032,7 +1046,7 @@ def voronoi_3d(ds, bounds=None) -> UnstructuredGrid:
         As :func:`voronoi_3d_arrays`.
     """
     pts, _ = _site_points(ds, "voronoi_3d", 3)
-    v = voronoi_3d_arrays(pts, bounds)
+    v = voronoi_3d_arrays(pts, bounds, progress=progress, cancel=cancel)
     tris, tface = v.fan_triangles()
     cell = v.face_cell[tface]
     nc = len(v.cells)

@@ -338,3 +338,17 @@ def test_hull_cells_close_outside_large_boxes_for_sharp_and_flat_hull_corners():
         for k in range(len(v.sites)):
             inside = _inside_convex(v.cell(k), q)
             assert np.all(truth[inside] == v.point_index[k])
+
+
+def test_progress_reaches_one_and_cancel_stops_the_work():
+    from splatview.algorithms.core.progress import Cancelled, CancelToken
+    from splatview.algorithms.triangulate.voronoi import voronoi_3d_arrays
+    for fn, p in ((voronoi_2d_arrays, _sites(300, seed=17)), (voronoi_3d_arrays, _cube_in_sphere())):
+        seen = []
+        fn(p, progress=lambda f, msg: seen.append(f))
+        assert seen and seen[-1] == 1.0
+        assert all(b >= a for a, b in zip(seen, seen[1:]))
+        token = CancelToken()
+        token.cancel()
+        with pytest.raises(Cancelled):
+            fn(p, cancel=token)
