@@ -1355,8 +1355,9 @@ def sample_surface(state: AppState, layer: Layer, n: int, noise: float = 0.0) ->
 # ============================================================================ triangulate
 
 def generate_sites(state: AppState, source: str, n: int = 600, seed: int = 0) -> Layer | None:
-    """A layer of generated sites (:mod:`splatview.assets.sites`) in the plane z = 0, selected; the layer
-    made by an earlier call with the same arguments is reused while it exists.
+    """A layer of generated sites (:mod:`splatview.assets.sites`) in the plane z = 0, selected, drawn as
+    points (fixed pixel size: the results drawn with them stay visible); the layer made by an earlier call
+    with the same arguments is reused while it exists.
 
     Parameters
     ----------
@@ -1389,7 +1390,7 @@ def generate_sites(state: AppState, source: str, n: int = 600, seed: int = 0) ->
     except (KeyError, DatasetError) as exc:
         state.error(f"sites: {exc if isinstance(exc, DatasetError) else f'unknown source {source!r}'}")
         return None
-    return add_layer(state, name, ds)
+    return add_layer(state, name, ds, mode="points" if isinstance(ds, PointCloud) else None)
 
 
 def _angle_report(points, triangles) -> str:
