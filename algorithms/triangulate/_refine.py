@@ -900,3 +900,31 @@ def insert_points(P, T, N, C, TA, TR, SA, SO, ST, VT, cnt, which):
         if r < 0:
             bad += 1
     return bad
+
+
+@njit(cache=True)
+def measures(P, T, nt, bound):
+    """(smallest angle, largest angle (degrees), largest area, triangles with an angle below ``bound``)."""
+    amin = 180.0
+    amax = 0.0
+    area_max = 0.0
+    below = 0
+    for t in range(nt):
+        lo = 180.0
+        for k in range(3):
+            o = T[t, k]
+            u = T[t, (k + 1) % 3]
+            v = T[t, (k + 2) % 3]
+            e1x = P[u, 0] - P[o, 0]
+            e1y = P[u, 1] - P[o, 1]
+            e2x = P[v, 0] - P[o, 0]
+            e2y = P[v, 1] - P[o, 1]
+            a = np.degrees(np.arctan2(abs(e1x * e2y - e1y * e2x), e1x * e2x + e1y * e2y))
+            lo = min(lo, a)
+            amax = max(amax, a)
+            if k == 0:
+                area_max = max(area_max, 0.5 * (e1x * e2y - e1y * e2x))
+        amin = min(amin, lo)
+        if lo < bound:
+            below += 1
+    return amin, amax, area_max, below

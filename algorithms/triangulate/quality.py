@@ -41,7 +41,7 @@ from splatview.algorithms.core.progress import report
 from splatview.algorithms.triangulate import _refine as K
 from splatview.algorithms.triangulate.delaunay2d import delaunay_2d_arrays
 from splatview.algorithms.triangulate.pslg import PSLG, pslg_from_dataset
-from splatview.algorithms.triangulate.sites import merge_duplicates, prepare_sites, triangle_angles
+from splatview.algorithms.triangulate.sites import merge_duplicates, prepare_sites
 
 __all__ = ["QualityResult", "quality_triangulate_arrays", "quality_triangulate"]
 
@@ -339,7 +339,7 @@ def quality_triangulate_arrays(vertices, segments=None, holes=None, regions=None
 
     # 2. Delaunay triangulation and segment recovery
     tris, nbrs = _delaunay_initial(pts)
-    mesh = _Mesh(pts, 2 * n_in + 4 * len(segs) + 64, max(4 * len(segs) + 64, 256))
+    mesh = _Mesh(pts, 4 * n_in + 8 * len(segs) + 256, max(8 * len(segs) + 64, 256))
     m0 = len(tris)
     if 2 * m0 + 16 > len(mesh.T):
         mesh.grow(True, False)
@@ -490,17 +490,14 @@ def quality_triangulate_arrays(vertices, segments=None, holes=None, regions=None
     origin = np.where(so >= 0, seg_index[np.maximum(so, 0)] if len(seg_index) else -1, -1).astype(np.int64)
     pidx = np.full(npts, -1, np.int64)
     pidx[:n_in] = point_index
-    ang = triangle_angles(P, T)
-    amin = ang.min(axis=1)
-    area = 0.5 * ((P[T[:, 1], 0] - P[T[:, 0], 0]) * (P[T[:, 2], 1] - P[T[:, 0], 1])
-                  - (P[T[:, 1], 1] - P[T[:, 0], 1]) * (P[T[:, 2], 0] - P[T[:, 0], 0]))
-    n_unimproved = int((amin < min_angle - 1e-7).sum()) if complete else 0
+    amin, amax, area_max, below = K.measures(P, T, nt, min_angle - 1e-7)
+    n_unimproved = int(below) if complete else 0
     if n_unimproved:
         warnings.warn(f"{n_unimproved} triangles keep an angle below {min_angle:g}° next to small angles between "
                       f"input segments (these cannot be improved)", stacklevel=2)
     return QualityResult(points=P, triangles=T, segments=E, segment_origin=origin, region=mesh.TR[:nt].copy(),
-                         point_index=pidx, n_steiner=npts - n_in, min_angle=float(amin.min()),
-                         max_angle=float(ang.max()), max_area=float(area.max()), n_duplicates=len(v0) - n_in,
+                         point_index=pidx, n_steiner=npts - n_in, min_angle=float(amin),
+                         max_angle=float(amax), max_area=float(area_max), n_duplicates=len(v0) - n_in,
                          n_unimproved=n_unimproved, complete=complete)
 
 
