@@ -76,6 +76,12 @@ def _tets() -> UnstructuredGrid:
                             point_data={"p": np.arange(5, dtype=np.float32)}, cell_data={"c": np.array([1, 2])})
 
 
+def _polygons() -> UnstructuredGrid:
+    pts = np.array([[0, 0, 0], [1, 0, 0], [1.5, 1, 0], [0.5, 1.5, 0], [-0.5, 1, 0], [2, 0, 0]], np.float32)
+    return UnstructuredGrid.from_cells(pts, [("polygon", [[0, 1, 2, 3, 4], [1, 5, 2]]), ("triangle", [[0, 1, 3]])],
+                                       cell_data={"c": np.array([1.0, 2.0, 3.0])})
+
+
 def make_samples(folder: Path) -> dict[str, list[Path]]:
     """{format label: [main file, companion files ...]} of small valid files written by our writers."""
     folder.mkdir(parents=True, exist_ok=True)
@@ -119,6 +125,7 @@ def make_samples(folder: Path) -> dict[str, list[Path]]:
     w("vts", "s.vts", struct, encoding="ascii")
     w("vtu", "u.vtu", tets)
     w("vtu-ascii", "u_ascii.vtu", tets, encoding="ascii")
+    w("vtu-polygons", "p_ascii.vtu", _polygons(), encoding="ascii")
     w("vtp", "m.vtp", mesh)
     w("vtp-ascii", "m_ascii.vtp", mesh, encoding="ascii")
     return out
@@ -296,7 +303,7 @@ def samples(tmp_path_factory):
 
 FORMATS = ["ply-ascii", "ply-le", "ply-be", "obj", "off", "stl-ascii", "stl-binary", "xyz", "pts", "nrrd",
            "nrrd-gzip", "nhdr+raw", "mha", "mhd+raw", "nii", "nii.gz", "vti", "vti-base64-zlib", "vtr", "vts",
-           "vtu", "vtu-ascii", "vtp", "vtp-ascii"]
+           "vtu", "vtu-ascii", "vtu-polygons", "vtp", "vtp-ascii"]
 
 
 def test_samples_read_back(samples):
