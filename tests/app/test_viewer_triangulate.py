@@ -230,3 +230,26 @@ def test_triangulate_panel_through_the_imgui_test_engine(tmp_path):
     assert c["started"] and c["running_at_click"] and c["state"] == "cancelled"
     assert c["new_layers"] == ["uniform sites 2000 seed 1"]          # the sites, no result
     assert shot.exists()
+
+
+def test_panel_runs_on_the_range_scan_and_the_bunny(shared_data):
+    from splatview.algorithms import io
+    st = AppState()
+    scan = commands.add_layer(st, "bun045", io.read(shared_data / "bun045.ply"))
+    assert _deliver(st, _run(st, source="layer", method="delaunay_2d", lift=True)) == "done"
+    m = st.layers[-1].dataset
+    z = {tuple(r[:2]): r[2] for r in scan.dataset.points.tolist()}
+    assert m.n_faces > m.n_points and all(z[tuple(r[:2])] == r[2] for r in m.points.tolist()[:300])
+    st.selected = 0
+    assert _deliver(st, _run(st, source="layer", method="interpolate", scalar="z", interpolation="natural",
+                             dims=[40, 40])) == "done"
+    img = st.layers[-2].dataset
+    v = img.flat(np.asarray(img.point_data["z"]))
+    zs = scan.dataset.points[:, 2]
+    assert np.isfinite(v).mean() > 0.5 and np.nanmin(v) >= zs.min() - 1e-6 and np.nanmax(v) <= zs.max() + 1e-6
+    bunny = commands.add_layer(st, "bunny", io.read(shared_data / "stanford-bunny.obj"))
+    assert _deliver(st, _run(st, source="layer", method="delaunay_3d", clip=True)) == "done"
+    ug = st.layers[-1].dataset
+    assert set(ug.cell_types.tolist()) == {CellType.TETRA} and ug.n_points == len(np.unique(bunny.dataset.points,
+                                                                                         axis=0))
+    assert len(st.settings.clip_planes) == 1
