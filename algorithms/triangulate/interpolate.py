@@ -16,8 +16,10 @@ Methods
     Radial basis functions plus a linear polynomial: ``thin_plate`` (r² log r), ``gaussian``
     (exp(-(εr)²)) — a dense solve, at most :data:`MAX_DENSE_SITES` sites — and ``wendland``, the C2
     compactly supported (1 - r/ρ)⁴₊ (4r/ρ + 1), whose sparse system is solved by a sparse LU
-    factorisation. Every kernel reproduces affine data; ``smoothing`` λ > 0 adds λ·I to the kernel matrix
-    (a smoothing spline instead of an interpolant).
+    factorisation (multilevel by default, see :func:`interpolate`; at most :data:`MAX_SPARSE_NNZ` matrix
+    entries, about 10^5 sites at the default supports). Every kernel reproduces affine data; ``smoothing``
+    λ > 0 adds λ·I to the kernel matrix (a smoothing spline instead of an interpolant; for the multilevel
+    Wendland, at every level).
 
 Duplicate sites (bit-equal coordinates): ``linear`` and ``natural`` merge them and use the mean of their
 values; ``nearest`` uses the one of lowest index; ``rbf`` merges duplicates whose values agree and refuses
@@ -51,7 +53,7 @@ KERNELS = ("thin_plate", "gaussian", "wendland")
 #: most sites of the dense (global-kernel) RBF solve; ``wendland`` is sparse and has no such limit
 MAX_DENSE_SITES = 8000
 #: most non-zeros of the sparse Wendland matrix
-MAX_SPARSE_NNZ = 40_000_000
+MAX_SPARSE_NNZ = 12_000_000
 
 _CHUNK = 1 << 16          # queries per kernel call between progress reports
 _EVAL_ELEMENTS = 1 << 22  # query x site distances per dense RBF evaluation chunk
@@ -354,12 +356,7 @@ def _rbf(sites, values, queries, kernel, epsilon, support, smoothing, progress, 
     tree = cKDTree(sites)
     if kernel == "wendland":
         if support is None:
-            k = min(n, 11)
-            dk, _ = tree.query(sites, k=k)
-            support = 3.0 * float(np.median(np.asarray(dk).reshape(n, k)[:, -1]))
-            if support <= 0:
-                raise DatasetError("interpolate: cannot derive a Wendland support from the site spacing; give "
-                                   "support")
+            return _rbf_multilevel(sites, values, queries, lam, P, centre, size, progress, cancel)
         return _rbf_sparse(sites, values, queries, tree, support, lam, P, centre, size, progress, cancel)
     if n > MAX_DENSE_SITES:
         raise DatasetError(f"interpolate: {kernel} rbf solves a dense system, at most {MAX_DENSE_SITES} sites, "
@@ -404,30 +401,50 @@ def _rbf(sites, values, queries, kernel, epsilon, support, smoothing, progress, 
     return out
 
 
-def _rbf_sparse(sites, values, queries, tree, rho, lam, P, centre, size, progress, cancel) -> np.ndarray:
-    n = len(sites)
-    pairs = tree.count_neighbors(tree, rho)
+def _wendland_factor(tree, rho: float, lam: float, n: int):
+    """Sparse LU factors of the Wendland matrix (+ lam I) of the sites in ``tree`` for support ``rho``."""
+    sd = tree.sparse_distance_matrix(tree, rho, output_type="ndarray")
+    A = scipy.sparse.csc_matrix((_phi("wendland", sd["v"], rho), (sd["i"], sd["j"])), shape=(n, n))
+    del sd
+    if lam:
+        A = A + lam * scipy.sparse.identity(n, format="csc")
+    try:
+        # symmetric positive definite: a symmetric ordering and no pivoting keep the fill low
+        return scipy.sparse.linalg.splu(A.tocsc(), permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
+                                        options=dict(SymmetricMode=True))
+    except RuntimeError as exc:
+        raise DatasetError(f"interpolate: the Wendland rbf system is singular ({exc}); try smoothing > 0") from None
+
+
+def _wendland_add(tree, coef: np.ndarray, rho: float, x: np.ndarray, out: np.ndarray, per_row: float) -> None:
+    """out += sum_i phi(|x - site_i|) coef_i, in chunks of bounded memory."""
+    step = int(max(1024, _EVAL_ELEMENTS / max(per_row, 1.0)))
+    for s in range(0, len(x), step):
+        q = x[s:s + step]
+        sd = tree.sparse_distance_matrix(cKDTree(q), rho, output_type="ndarray")
+        phi = _phi("wendland", sd["v"], rho)
+        for ch in range(coef.shape[1]):
+            out[s:s + len(q), ch] += np.bincount(sd["j"], weights=phi * coef[sd["i"], ch], minlength=len(q))
+
+
+def _check_pairs(pairs: int, rho: float) -> None:
     if pairs > MAX_SPARSE_NNZ:
         raise DatasetError(f"interpolate: a Wendland support of {rho:g} gives {pairs} matrix entries (at most "
                            f"{MAX_SPARSE_NNZ}); give a smaller support")
+
+
+def _rbf_sparse(sites, values, queries, tree, rho, lam, P, centre, size, progress, cancel) -> np.ndarray:
+    """One Wendland level with the support given, the linear term through the Schur complement."""
+    n = len(sites)
+    pairs = int(tree.count_neighbors(tree, rho))
+    _check_pairs(pairs, rho)
     report(progress, cancel, 0.05, f"rbf: sparse Wendland system, {pairs} entries")
-    sd = tree.sparse_distance_matrix(tree, rho, output_type="ndarray")
-    A = scipy.sparse.csc_matrix((_phi("wendland", sd["v"], rho), (sd["i"], sd["j"])), shape=(n, n))
-    if lam:
-        A = A + lam * scipy.sparse.identity(n, format="csc")
-    report(progress, cancel, 0.2, "rbf: factorising")
-    try:
-        # symmetric positive definite: a symmetric ordering and no pivoting keep the fill low
-        lu = scipy.sparse.linalg.splu(A.tocsc(), permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
-                                      options=dict(SymmetricMode=True))
-    except RuntimeError as exc:
-        raise DatasetError(f"interpolate: the Wendland rbf system is singular ({exc}); try smoothing > 0") from None
+    lu = _wendland_factor(tree, rho, lam, n)
     # saddle point [[A, P], [P^T, 0]] by the Schur complement of A
     Ainv_f = lu.solve(values)
     Ainv_P = lu.solve(P)
-    S = P.T @ Ainv_P
     try:
-        b = np.linalg.solve(S, P.T @ Ainv_f)
+        b = np.linalg.solve(P.T @ Ainv_P, P.T @ Ainv_f)
     except np.linalg.LinAlgError:
         raise DatasetError("interpolate: the Wendland rbf system is singular; try smoothing > 0") from None
     c = Ainv_f - Ainv_P @ b
@@ -435,15 +452,48 @@ def _rbf_sparse(sites, values, queries, tree, rho, lam, P, centre, size, progres
         raise DatasetError("interpolate: the Wendland rbf system is singular; try smoothing > 0")
     report(progress, cancel, 0.5, "rbf: evaluating")
     out = _poly(queries, centre, size) @ b
-    per_query = max(1.0, pairs / n)
-    step = int(max(1024, _EVAL_ELEMENTS / per_query))
-    for s in range(0, len(queries), step):
-        report(progress, cancel, 0.5 + 0.5 * s / max(len(queries), 1), "rbf: evaluating")
-        q = queries[s:s + step]
-        sd = tree.sparse_distance_matrix(cKDTree(q), rho, output_type="ndarray")
-        phi = _phi("wendland", sd["v"], rho)
-        for ch in range(values.shape[1]):
-            out[s:s + len(q), ch] += np.bincount(sd["j"], weights=phi * c[sd["i"], ch], minlength=len(q))
+    _wendland_add(tree, c, rho, queries, out, pairs / n)
+    return out
+
+
+def _rbf_multilevel(sites, values, queries, lam, P, centre, size, progress, cancel) -> np.ndarray:
+    """Multilevel Wendland interpolation (Floater & Iske): a least-squares linear term, then the residual
+    interpolated on nested random subsets of 1/4^k of the sites, coarse to fine, each level with a support of
+    twice its median distance to the 10th neighbour; the finest level holds every site, so the sum
+    interpolates the data."""
+    n = len(sites)
+    b = np.linalg.lstsq(P, values, rcond=None)[0]
+    residual = values - P @ b
+    out = _poly(queries, centre, size) @ b
+    order = np.random.default_rng(0).permutation(n)
+    sizes = [n]
+    while sizes[-1] // 4 >= 256:
+        sizes.append(sizes[-1] // 4)
+    sizes = sizes[::-1]
+    levels, total = [], 0
+    for m in sizes:
+        sub = sites[order[:m]]
+        tree = cKDTree(sub)
+        k = min(m, 11)
+        rho = 2.0 * float(np.median(np.asarray(tree.query(sub, k=k)[0]).reshape(m, k)[:, -1]))
+        if rho <= 0:
+            raise DatasetError("interpolate: cannot derive a Wendland support from the site spacing; give support")
+        pairs = int(tree.count_neighbors(tree, rho))
+        total += pairs
+        levels.append((m, tree, rho, pairs))
+    _check_pairs(total, levels[-1][2])
+    for li, (m, tree, rho, pairs) in enumerate(levels):
+        report(progress, cancel, 0.05 + 0.9 * li / len(levels), f"rbf: Wendland level {li + 1} of {len(levels)}, "
+               f"{m} sites")
+        lu = _wendland_factor(tree, rho, lam, m)
+        c = lu.solve(np.ascontiguousarray(residual[order[:m]]))
+        if not np.isfinite(c).all():
+            raise DatasetError("interpolate: the Wendland rbf system is singular; try smoothing > 0")
+        if m < n:
+            corr = np.zeros_like(residual)
+            _wendland_add(tree, c, rho, sites, corr, pairs / m)
+            residual -= corr
+        _wendland_add(tree, c, rho, queries, out, pairs / m)
     return out
 
 
@@ -472,11 +522,14 @@ def interpolate(sites, values, queries, *, method: str = "linear", kernel: str =
         Smaller values are flatter and more accurate until the system becomes too ill-conditioned, which
         is refused (the solution misses the values at the sites by more than 1e-6 of their range).
     support : float, optional
-        Wendland support radius ρ; default three times the median distance of a site to its 10th nearest
-        neighbour (about 90 sites per support in 2-D). The error saturates at a level set by ρ over the
-        site spacing (no convergence under refinement at a fixed ratio): on uniform sites, RMS about 1e-2 of
-        a smooth function's range at twice that distance, 1.5e-3 at three times, 4e-4 at four; the cost of
-        the sparse factorisation grows about with the cube of the ratio.
+        Wendland support radius ρ of a single-level interpolant (one sparse system, linear term exact).
+        Its error saturates at a level set by ρ over the site spacing (no convergence under refinement at
+        a fixed ratio; on uniform sites about 1e-2 of a smooth function's range at twice the distance to
+        the 10th neighbour, 1.5e-3 at three times) and the cost of the factorisation grows about with the
+        cube of that ratio. None (default): multilevel interpolation — the residual of a least-squares
+        linear term fitted on nested subsets of 1/4^k of the sites, coarse to fine, each level with ρ twice
+        its median 10th-neighbour distance — which converges under refinement at the cost of about one
+        level of that ratio.
     smoothing : float
         λ >= 0 added to the diagonal of the RBF kernel matrix (0 interpolates).
     progress, cancel : optional

@@ -139,8 +139,9 @@ def test_nearest_converges_at_first_order():
     assert 0.8 < slope < 1.5, (slope, errs)
 
 
-def test_thin_plate_converges():
-    slope, errs = _rms_slope("rbf", "thin_plate", ns=(9, 17, 33))
+@pytest.mark.parametrize("kernel", ["thin_plate", "wendland"])
+def test_thin_plate_and_multilevel_wendland_converge(kernel):
+    slope, errs = _rms_slope("rbf", kernel, ns=(9, 17, 33) if kernel == "thin_plate" else (9, 17, 33, 65))
     assert np.all(np.diff(errs) < 0)
     assert slope > 1.6, (slope, errs)
 
@@ -458,3 +459,37 @@ def test_gaussian_too_flat_is_refused():
         interpolate(s, _smooth(s), s[:3], method="rbf", kernel="gaussian", epsilon=0.01)
     assert np.isfinite(interpolate(s, _smooth(s), s[:3], method="rbf", kernel="gaussian", epsilon=0.01,
                                    smoothing=1e-6)).all()
+
+
+@pytest.mark.parametrize("method", ["linear", "natural"])
+def test_queries_on_the_hull_edges_vertices_and_lattice_edges_are_inside(method):
+    rng = np.random.default_rng(12)
+    # a lattice: every cell is cocircular, queries on its edges, diagonals, vertices and the hull
+    g = np.stack(np.meshgrid(np.arange(7.0), np.arange(5.0), indexing="ij"), -1).reshape(-1, 2)
+    t = rng.random(400)
+    q = np.concatenate([
+        np.column_stack([6 * t, np.zeros(400)]), np.column_stack([6 * t, np.full(400, 4.0)]),      # hull edges
+        np.column_stack([np.zeros(400), 4 * t]), np.column_stack([np.full(400, 6.0), 4 * t]),
+        np.column_stack([np.floor(6 * t) + t, np.floor(4 * t)]),                                  # lattice edges
+        np.column_stack([np.floor(5 * t) + t, np.floor(3 * t) + t]),                              # diagonals
+        g,                                                                                        # vertices
+    ])
+    f = 0.5 + 1.5 * g[:, 0] - 0.25 * g[:, 1]
+    got = interpolate(g, f, q, method=method)
+    assert np.isfinite(got).all()
+    np.testing.assert_allclose(got, 0.5 + 1.5 * q[:, 0] - 0.25 * q[:, 1], atol=1e-10)
+    # a query a hair outside the hull is outside
+    assert np.isnan(interpolate(g, f, [[3.0, -1e-6], [6 + 1e-6, 2.0]], method=method)).all()
+
+
+def test_height_field_of_an_interpolated_scan_is_drawable(cloud):
+    sites, _ = cloud
+    pc = PointCloud(np.column_stack([sites, _smooth(sites)]))
+    img = interpolate_to_image(pc, "z", method="natural", dims=(30, 20))
+    mesh = height_field(img, "z", scale=0.5)
+    valid = img.point_data["valid"][..., 0].astype(bool)
+    full_quads = (valid[:-1, :-1] & valid[1:, :-1] & valid[:-1, 1:] & valid[1:, 1:]).sum()
+    assert mesh.n_points == valid.sum() and mesh.n_cells == 2 * full_quads > 0
+    p = mesh.points.astype(float)
+    np.testing.assert_allclose(p[:, 2], 0.5 * mesh.point_data["z"], atol=1e-6)
+    np.testing.assert_allclose(mesh.point_data["z"], _smooth(p), atol=0.05)
