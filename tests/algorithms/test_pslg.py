@@ -208,3 +208,34 @@ def test_pslg_arrays_are_read_only():
     with pytest.raises(ValueError):
         g.vertices[0, 0] = 5.0
     assert g.regions.shape == (0, 4)
+
+
+def test_mutated_poly_files_parse_or_raise_dataset_error(tmp_path):
+    """Random byte edits of a valid .poly either read or raise DatasetError (never another exception)."""
+    rng = np.random.default_rng(7)
+    base = SQUARE_1BASED.encode()
+    f = tmp_path / "m.poly"
+    alphabet = np.frombuffer(b"0123456789 .-#\nxe+", np.uint8)
+    outcomes = {"ok": 0, "error": 0}
+    for _ in range(300):
+        b = bytearray(base)
+        for _ in range(int(rng.integers(1, 4))):
+            i = int(rng.integers(0, len(b)))
+            op = rng.integers(0, 3)
+            if op == 0:
+                b[i] = int(rng.choice(alphabet))
+            elif op == 1:
+                del b[i]
+            else:
+                b.insert(i, int(rng.choice(alphabet)))
+        f.write_bytes(bytes(b))
+        try:
+            g = read_pslg(f)
+        except DatasetError as exc:
+            assert str(f) in str(exc)
+            outcomes["error"] += 1
+        else:
+            assert g.vertices.ndim == 2 and g.segments.ndim == 2
+            assert ((g.segments >= 0) & (g.segments < len(g.vertices))).all()
+            outcomes["ok"] += 1
+    assert outcomes["ok"] > 0 and outcomes["error"] > 0

@@ -434,3 +434,32 @@ def test_range_scan_points_at_25_degrees(shared_data):
     assert signed_areas(r.points, r.triangles).sum() == pytest.approx(ConvexHull(uniq).volume, rel=1e-9)
     assert r.n_duplicates == len(xy) - len(uniq)
     assert set(range(len(uniq))) <= set(np.unique(r.triangles))
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_random_star_domains_with_a_hole(seed):
+    """Random star-shaped outlines with a random star-shaped hole: every invariant at once."""
+    rng = np.random.default_rng(seed)
+
+    def star(n, r0, jitter, c=(0.0, 0.0)):
+        t = (np.arange(n) + 0.8 * rng.random(n)) / n * 2 * np.pi     # gaps < 180 degrees: the centre is inside
+        rad = r0 * (1 + jitter * (rng.random(n) - 0.5))
+        return np.c_[c[0] + rad * np.cos(t), c[1] + rad * np.sin(t)]
+
+    outer = star(int(rng.integers(8, 40)), 1.0, 0.5)
+    inner = star(int(rng.integers(4, 12)), 0.2, 0.4, c=(0.05, -0.02))
+    V = np.r_[outer, inner]
+    no, ni = len(outer), len(inner)
+    S = np.r_[np.c_[np.arange(no), (np.arange(no) + 1) % no], no + np.c_[np.arange(ni), (np.arange(ni) + 1) % ni]]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        r = quality_triangulate_arrays(V, S, holes=[[0.05, -0.02]], min_angle=28.0, max_area=0.01)
+    P, T = r.points, r.triangles
+    a = signed_areas(P, T)
+    assert (a > 0).all() and a.max() <= 0.01
+    assert a.sum() == pytest.approx(shoelace(outer) - shoelace(inner), rel=1e-10)
+    cen = P[T].mean(axis=1)
+    assert not inside_polygon(cen, inner).any() and inside_polygon(cen, outer).all()
+    assert_segments_are_edges(P, T, V, S)
+    assert_constrained_delaunay(P, T, r.segments)
+    assert (angles_deg(P, T).min(axis=1) < 28.0 - 1e-6).sum() == r.n_unimproved
