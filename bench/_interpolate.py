@@ -92,7 +92,7 @@ def rows(quick: bool = False) -> list[dict]:
     vw = franke(sw)
     row(f"rbf Wendland, {n_wend:,} sites, {nq}", q, lambda: interpolate(sw, vw, q, method="rbf", kernel="wendland"),
         lambda: RBFInterpolator(sw, vw, kernel="thin_plate_spline", neighbors=30)(q),
-        "ours: sparse LU, default support (3x the median 10-NN distance); scipy: local thin-plate, 30 neighbours")
+        "ours: multilevel sparse LU (default support); scipy: local thin-plate, 30 neighbours")
     sr = uniform_sites(n_rbf, seed=2)
     vr = franke(sr)
     row(f"rbf thin-plate, {n_rbf:,} sites, {nq}", q,
