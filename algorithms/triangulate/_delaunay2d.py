@@ -33,9 +33,36 @@ ERR_WALK = 1        # the walk did not terminate (never expected: Delaunay walks
 ERR_CAVITY = 2      # cavity boundary inconsistent (never expected)
 
 
+def _hilbert_tables() -> np.ndarray:
+    """Hilbert order as a state machine over 2 levels (4 bits) at a time: ``table[state, q]`` for
+    ``q = (x1 x0 y1 y0)`` packs the 4-bit digit (low bits) and the next state (bits 4-5). The state is
+    (swap, complement) of the coordinates below, as in the classic xy2d loop."""
+    table = np.empty((4, 16), np.int64)
+    for st in range(4):
+        for q in range(16):
+            sw, fl = st >> 1, st & 1
+            digit = 0
+            for lvl in (1, 0):
+                bx, by = (q >> (2 + lvl)) & 1, (q >> lvl) & 1
+                tx, ty = (by, bx) if sw else (bx, by)
+                if fl:
+                    tx, ty = tx ^ 1, ty ^ 1
+                digit = (digit << 2) | ((3 * tx) ^ ty)
+                if ty == 0:
+                    if tx == 1:
+                        fl ^= 1
+                    sw ^= 1
+            table[st, q] = digit | (((sw << 1) | fl) << 4)
+    return table
+
+
+HILBERT_TABLE = _hilbert_tables()
+
+
 @njit(cache=True)
 def hilbert_keys(xy, bits):
-    """Hilbert-curve index of each point on a 2^bits x 2^bits grid over the bounding box; int64 (N,)."""
+    """Hilbert-curve index of each point on a 2^bits x 2^bits grid over the bounding box (bits even);
+    int64 (N,)."""
     n = xy.shape[0]
     keys = np.empty(n, np.int64)
     if n == 0:
@@ -54,52 +81,47 @@ def hilbert_keys(xy, bits):
     side = max(x1 - x0, y1 - y0)
     m = (1 << bits) - 1
     scale = m / side if side > 0 else 0.0
+    table = HILBERT_TABLE
     for i in range(n):
         ix = min(int((xy[i, 0] - x0) * scale), m)
         iy = min(int((xy[i, 1] - y0) * scale), m)
         d = 0
-        s = 1 << (bits - 1)
-        while s > 0:
-            rx = 1 if (ix & s) > 0 else 0
-            ry = 1 if (iy & s) > 0 else 0
-            d += s * s * ((3 * rx) ^ ry)
-            if ry == 0:
-                if rx == 1:
-                    ix = m - ix
-                    iy = m - iy
-                t = ix
-                ix = iy
-                iy = t
-            s >>= 1
+        st = 0
+        for sh in range(bits - 2, -1, -2):
+            e = table[st, (((ix >> sh) & 3) << 2) | ((iy >> sh) & 3)]
+            d = (d << 4) | (e & 15)
+            st = e >> 4
         keys[i] = d
     return keys
 
 
 @njit(cache=True)
 def radix_argsort(keys, nbits):
-    """Stable argsort of non-negative int64 keys below 2^nbits (LSD radix sort, 11-bit digits)."""
+    """Stable argsort of non-negative int64 keys below 2^nbits (LSD radix sort, digits of <= 14 bits)."""
     n = keys.shape[0]
+    npass = max(1, (nbits + 13) // 14)
+    w = (nbits + npass - 1) // npass
+    mask = (1 << w) - 1
     idx = np.arange(n).astype(np.int64)
     tmp = np.empty(n, np.int64)
     k = keys.copy()
     ktmp = np.empty(n, np.int64)
-    shift = 0
-    cnt = np.empty(2049, np.int64)
-    while shift < nbits:
+    cnt = np.empty(mask + 2, np.int64)
+    for p in range(npass):
+        shift = p * w
         cnt[:] = 0
         for i in range(n):
-            cnt[((k[i] >> shift) & 2047) + 1] += 1
-        for d in range(2048):
+            cnt[((k[i] >> shift) & mask) + 1] += 1
+        for d in range(mask + 1):
             cnt[d + 1] += cnt[d]
         for i in range(n):
-            d = (k[i] >> shift) & 2047
+            d = (k[i] >> shift) & mask
             pos = cnt[d]
             cnt[d] = pos + 1
             tmp[pos] = idx[i]
             ktmp[pos] = k[i]
         idx, tmp = tmp, idx
         k, ktmp = ktmp, k
-        shift += 11
     return idx
 
 
@@ -113,7 +135,7 @@ def insertion_order(xy, seed):
     n = xy.shape[0]
     bits = 4
     while bits < 16 and (1 << (2 * bits)) < 16 * n:
-        bits += 1
+        bits += 2
     h = hilbert_keys(xy, bits)
     nround = 1
     while nround < 30 and (n >> nround) > 256:
@@ -135,6 +157,16 @@ def insertion_order(xy, seed):
     while (1 << rb) < nround:
         rb += 1
     return radix_argsort(h, 2 * bits + rb)
+
+
+@njit(cache=True)
+def gather_rows(xy, seq):
+    """xy[seq] for a (N, 2) array, C-contiguous."""
+    out = np.empty((seq.shape[0], 2))
+    for i in range(seq.shape[0]):
+        out[i, 0] = xy[seq[i], 0]
+        out[i, 1] = xy[seq[i], 1]
+    return out
 
 
 @njit(cache=True)

@@ -28,7 +28,7 @@ def _triangulate(xy: np.ndarray, progress, cancel, who: str) -> Triangulation:
         raise DatasetError(f"{who}: needs at least 3 distinct points, got {n} point{'s' * (n != 1)}")
     report(progress, cancel, 0.0, "sorting sites")
     seq = _d.insertion_order(xy, 0)
-    P = xy[seq]
+    P = _d.gather_rows(xy, seq)
     j, k = _d.find_initial(P)
     if j < 0:
         raise DatasetError(f"{who}: needs at least 3 distinct points, got 1 distinct point ({n} given)")
@@ -42,7 +42,7 @@ def _triangulate(xy: np.ndarray, progress, cancel, who: str) -> Triangulation:
         rest[front] = False
         perm = np.concatenate([front, np.flatnonzero(rest)])
         seq = seq[perm]
-        P = P[perm]
+        P = np.ascontiguousarray(P[perm])
     cap = 2 * n + 2
     mesh = np.empty((cap, 6), np.int32)
     mark = np.full(cap, -1, np.int32)
@@ -81,7 +81,7 @@ def _triangulate(xy: np.ndarray, progress, cancel, who: str) -> Triangulation:
         inverse[seq] = vid[:n]
     simplices, neighbors = _d.extract(mesh, int(state[0]), n, vid.astype(np.int32))
     report(progress, cancel, 1.0, f"{len(simplices):,} triangles")
-    return Triangulation(points=xy[point_index], simplices=simplices, neighbors=neighbors,
+    return Triangulation(points=xy if n_dup == 0 else xy[point_index], simplices=simplices, neighbors=neighbors,
                          point_index=point_index, inverse=inverse, n_duplicates=n_dup)
 
 
