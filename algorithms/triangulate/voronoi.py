@@ -585,9 +585,9 @@ def _first_of(labels: np.ndarray) -> np.ndarray:
 
 
 def _cocircular_alias(cc: np.ndarray, nb: np.ndarray, tol: float) -> np.ndarray:
-    """The representative triangle of each triangle's circumcentre: neighbours whose circumcentres coincide
-    within ``tol`` (cocircular sites) share one vertex."""
-    t = np.repeat(np.arange(len(nb)), 3)
+    """The representative simplex of each simplex's circumcentre: neighbours whose circumcentres coincide
+    within ``tol`` (cocircular or cospherical sites) share one vertex."""
+    t = np.repeat(np.arange(len(nb)), nb.shape[1])
     o = nb.ravel()
     ok = o > t
     t, o = t[ok], o[ok]
@@ -854,29 +854,62 @@ class Voronoi3D:
         return tris, face
 
 
-def _face_rings(p: np.ndarray, s: np.ndarray, wanted: np.ndarray):
-    """For each Delaunay edge (i < j) with ``wanted[i] or wanted[j]``: its tetrahedra in counter-clockwise
-    order around the axis i -> j. Returns (edges (E, 2), ring offsets (E + 1), tets in ring order)."""
+_LOCAL_EDGE = np.array([[-1, 0, 1, 2], [0, -1, 3, 4], [1, 3, -1, 5], [2, 4, 5, -1]], np.int64)
+_EVEN = np.zeros((4, 4, 4, 4), np.bool_)          # whether (i, j, k, l) is an even permutation of (0, 1, 2, 3)
+for _perm in ((0, 1, 2, 3), (0, 2, 3, 1), (0, 3, 1, 2), (1, 0, 3, 2), (1, 2, 0, 3), (1, 3, 2, 0),
+              (2, 0, 1, 3), (2, 1, 3, 0), (2, 3, 0, 1), (3, 0, 2, 1), (3, 1, 0, 2), (3, 2, 1, 0)):
+    _EVEN[_perm] = True
+
+
+@njit(cache=True)
+def _edge_rings(s, nb, wanted, tet_edges, local_edge, even):
+    """Every Delaunay edge (lo < hi) with a wanted end and its tetrahedra counter-clockwise around lo -> hi,
+    walked through the neighbours (the tetrahedra are positively oriented, so the sense of each step
+    follows from the parity of the vertex order). Returns edges (E, 2), ring offsets (E + 1), ring tets."""
     m = len(s)
-    tet = np.repeat(np.arange(m), 6)
-    a = s[:, _TET_EDGES[:, 0]].ravel().astype(np.int64)
-    b = s[:, _TET_EDGES[:, 1]].ravel().astype(np.int64)
-    lo, hi = np.minimum(a, b), np.maximum(a, b)
-    keep = wanted[lo] | wanted[hi]
-    tet, lo, hi = tet[keep], lo[keep], hi[keep]
-    key = lo * len(p) + hi
-    uniq, edge_of = np.unique(key, return_inverse=True)
-    edges = np.column_stack([uniq // len(p), uniq % len(p)])
-    u = p[edges[:, 1]] - p[edges[:, 0]]
-    u /= np.linalg.norm(u, axis=1)[:, None]
-    helper = np.where((np.abs(u[:, 0]) < 0.9)[:, None], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0])
-    e1 = np.cross(u, helper)
-    e1 /= np.linalg.norm(e1, axis=1)[:, None]
-    e2 = np.cross(u, e1)
-    c = p[s[tet]].mean(axis=1) - p[edges[edge_of, 0]]
-    ang = np.arctan2((c * e2[edge_of]).sum(axis=1), (c * e1[edge_of]).sum(axis=1))
-    order = np.lexsort((ang, edge_of))
-    return edges, _ragged(np.bincount(edge_of, minlength=len(edges))), tet[order]
+    seen = np.zeros((m, 6), np.bool_)
+    ring = np.empty(6 * m, np.int64)
+    edges = np.empty((6 * m, 2), np.int64)
+    off = np.zeros(6 * m + 1, np.int64)
+    ne = 0
+    nr = 0
+    for t0 in range(m):
+        for e in range(6):
+            if seen[t0, e]:
+                continue
+            i, j = tet_edges[e, 0], tet_edges[e, 1]
+            a, b = s[t0, i], s[t0, j]
+            if not (wanted[a] or wanted[b]):
+                continue
+            k = 0
+            while k == i or k == j:
+                k += 1
+            ll = 6 - i - j - k
+            ccw = even[i, j, k, ll] != (a > b)      # turning from s[k] to s[l] is counter-clockwise about lo->hi
+            x = s[t0, k] if ccw else s[t0, ll]
+            t = t0
+            for _ in range(m):
+                ia = ib = ix = -1
+                for q in range(4):
+                    v = s[t, q]
+                    if v == a:
+                        ia = q
+                    elif v == b:
+                        ib = q
+                    elif v == x:
+                        ix = q
+                seen[t, local_edge[ia, ib]] = True
+                ring[nr] = t
+                nr += 1
+                y = s[t, 6 - ia - ib - ix]
+                t = nb[t, ix]                        # across the face (a, b, y), away from x
+                x = y
+                if t == t0 or t < 0:
+                    break
+            edges[ne, 0], edges[ne, 1] = min(a, b), max(a, b)
+            ne += 1
+            off[ne] = nr
+    return edges[:ne], off[:ne + 1], ring[:nr]
 
 
 def voronoi_3d_arrays(sites, bounds=None, *, progress=None, cancel=None) -> Voronoi3D:
@@ -946,16 +979,9 @@ def voronoi_3d_arrays(sites, bounds=None, *, progress=None, cancel=None) -> Voro
         cc[fi] = cc[nbt[has, np.argmax(good[has], axis=1)]]
         flat[fi] = False
     report(progress, cancel, 0.75, "Voronoi faces")
-    edges, ring_off, ring_tet = _face_rings(uniq, s, inner)
+    edges, ring_off, ring_tet = _edge_rings(s, nb.astype(np.int64), inner, _TET_EDGES, _LOCAL_EDGE, _EVEN)
     # merge coincident circumcentres (cospherical sites), then drop the repeats in each ring
-    vert_of_tet = np.arange(len(s))
-    pairs = cKDTree(cc).query_pairs(1e-10 * diag, output_type="ndarray")
-    if len(pairs):
-        g = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(len(s),) * 2)
-        _, comp = connected_components(g, directed=False)
-        _, rep = np.unique(comp, return_index=True)
-        vert_of_tet = rep[comp]
-    ring = vert_of_tet[ring_tet]
+    ring = _cocircular_alias(cc, nb, 1e-10 * diag)[ring_tet]
     e_of = np.repeat(np.arange(len(edges)), np.diff(ring_off))
     nxt = np.arange(1, len(ring) + 1)
     nxt[ring_off[1:] - 1] = ring_off[:-1]
@@ -982,15 +1008,15 @@ def voronoi_3d_arrays(sites, bounds=None, *, progress=None, cancel=None) -> Voro
     rev = np.repeat(side, n_f) == 1
     w = np.where(rev, np.repeat(n_f, n_f) - 1 - w, w)
     face_indices = ring[start + w]
-    cells = np.unique(owner)
-    face_cell = np.searchsorted(cells, owner)
+    is_cell = np.zeros(k, bool)
+    is_cell[owner] = True
+    cells = np.flatnonzero(is_cell)
+    face_cell = (np.cumsum(is_cell) - 1)[owner]
     cell_faces = _ragged(np.bincount(face_cell, minlength=len(cells)))
-    # volume: fans of tetrahedra from the site
-    used = np.unique(face_indices)
-    remap = np.full(len(s), -1, np.int64)
-    remap[used] = np.arange(len(used))
+    used = np.zeros(len(s), bool)
+    used[face_indices] = True
     vertices = cc[used]
-    face_indices = remap[face_indices]
+    face_indices = (np.cumsum(used) - 1)[face_indices]
     vor = Voronoi3D(uniq, vertices, cells, face_offsets, face_indices, face_cell, other, cell_faces,
                     np.zeros(len(cells)), point_index, inverse, int(len(pts) - k))
     tris, tface = vor.fan_triangles()
