@@ -127,7 +127,7 @@ class Triangles:
         The faces the edges come from (see :attr:`edges`).
     side_edges : (E, 2) int32 or None
         The wireframe's edges when they are not all the faces' edges (polygon cells: their sides, without
-        the diagonals of their fan triangulation).
+        the inner diagonals of their triangulation).
     """
 
     points: np.ndarray
@@ -683,20 +683,20 @@ def _build_splats(layer: Layer, ds: Dataset, scalar: str | None, settings: Rende
 
 
 def _polygon_sides(ds: Dataset, mesh: TriangleMesh) -> np.ndarray | None:
-    """The wireframe edges of a boundary mesh with fan-triangulated polygon cells: every edge of the faces
-    except the fans' diagonals (fan triangle j of a k-gon is (p0, p(j+1), p(j+2)), its owner's faces are
-    consecutive); None when ``ds`` has no polygons."""
+    """The wireframe edges of a boundary mesh with triangulated polygon cells: every edge of the faces
+    except the polygons' inner diagonals (an edge two triangles of the same polygon share); None when ``ds``
+    has no polygons."""
     if not isinstance(ds, UnstructuredGrid) or not (ds.cell_types == CellType.POLYGON).any() or not mesh.n_faces:
         return None
     f = np.asarray(mesh.faces, np.int64)
     own = np.asarray(mesh.cell_data["source_cell"], np.int64)
     poly = ds.cell_types[own] == CellType.POLYGON
-    start = np.flatnonzero(np.concatenate([[True], own[1:] != own[:-1]]))
-    run = np.repeat(np.arange(len(start)), np.diff(np.concatenate([start, [len(own)]])))
-    pos = np.arange(len(own)) - start[run]
-    last = pos == np.diff(np.concatenate([start, [len(own)]]))[run] - 1
-    e = np.concatenate([f[~poly | (pos == 0)][:, [0, 1]], f[:, [1, 2]], f[~poly | last][:, [2, 0]]])
-    return np.unique(np.sort(e, axis=1), axis=0).astype(np.int32)
+    e = np.sort(np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]]), axis=1)
+    eo = np.tile(np.where(poly, own, -1), 3)          # polygon edges keyed by their polygon
+    key = np.c_[eo, e]
+    _, inv, cnt = np.unique(key, axis=0, return_inverse=True, return_counts=True)
+    keep = (eo < 0) | (cnt[inv.reshape(-1)] == 1)
+    return np.unique(e[keep], axis=0).astype(np.int32)
 
 
 def _build_mesh(ds: Dataset, scalar: str | None, geo: RenderGeometry) -> None:

@@ -18,7 +18,7 @@ __all__ = [
     "CELL_EDGES", "CELL_FACES", "CELL_DIM",
     "paired_rows", "unshared_rows", "boundary_faces", "compact", "grid_cell_offsets", "grid_cells",
     "grid_triangles", "select_grid_cells", "subset_connectivity", "face_edges", "unique_edges", "cell_entity_keys",
-    "cell_components", "polygon_fans", "polygon_edges", "triangulate_polygons",
+    "cell_components", "polygon_fans", "polygon_triangles", "polygon_edges", "triangulate_polygons",
 ]
 
 #: (8, 3) cube corner ``c`` at offset (c & 1, c >> 1 & 1, c >> 2 & 1)
@@ -94,6 +94,115 @@ def polygon_fans(offsets: np.ndarray, connectivity: np.ndarray) -> tuple[np.ndar
     return tris.reshape(-1, 3), owner
 
 
+@njit(cache=True, nogil=True)
+def _cross2(ax, ay, bx, by, cx, cy):
+    return (bx - ax) * (cy - ay) - (by - ay) * (cx - ax)
+
+
+@njit(cache=True, nogil=True)
+def _ear_clip(points, offsets, conn, out):
+    """Triangles of every polygon into ``out`` (K - 2P, 3): a fan when the polygon, projected onto the plane
+    of its Newell normal, is convex; else ear clipping (an ear: a convex corner whose triangle holds no
+    other remaining corner); a fan of what is left when no ear is found (self-intersecting input)."""
+    t = 0
+    for c in range(offsets.shape[0] - 1):
+        s, e = offsets[c], offsets[c + 1]
+        k = e - s
+        nx = ny = nz = 0.0
+        for i in range(k):                     # Newell normal
+            p, q = conn[s + i], conn[s + (i + 1) % k]
+            nx += (points[p, 1] - points[q, 1]) * (points[p, 2] + points[q, 2])
+            ny += (points[p, 2] - points[q, 2]) * (points[p, 0] + points[q, 0])
+            nz += (points[p, 0] - points[q, 0]) * (points[p, 1] + points[q, 1])
+        ax = 0 if abs(nx) >= abs(ny) and abs(nx) >= abs(nz) else (1 if abs(ny) >= abs(nz) else 2)
+        u, v = (ax + 1) % 3, (ax + 2) % 3      # (u, v, ax) right-handed: counter-clockwise seen along +n
+        sgn = 1.0 if (nx, ny, nz)[ax] >= 0 else -1.0
+        x = np.empty(k)
+        y = np.empty(k)
+        for i in range(k):
+            x[i] = points[conn[s + i], u]
+            y[i] = sgn * points[conn[s + i], v]
+        ext = max(x.max() - x.min(), y.max() - y.min())
+        tiny = 1e-12 * ext * ext               # corners turning less than this are straight (no flat ears)
+        convex = True
+        for i in range(k):
+            if _cross2(x[i - 1], y[i - 1], x[i], y[i], x[(i + 1) % k], y[(i + 1) % k]) < 0:
+                convex = False
+                break
+        if convex:
+            for i in range(1, k - 1):
+                out[t, 0], out[t, 1], out[t, 2] = conn[s], conn[s + i], conn[s + i + 1]
+                t += 1
+            continue
+        nxt = np.empty(k, np.int64)
+        prv = np.empty(k, np.int64)
+        for i in range(k):
+            nxt[i], prv[i] = (i + 1) % k, (i - 1) % k
+        left, i, misses = k, 0, 0
+        while left > 3:
+            a, b = prv[i], nxt[i]
+            ear = _cross2(x[a], y[a], x[i], y[i], x[b], y[b]) > tiny
+            if ear:
+                j = nxt[b]
+                while j != a:                  # no remaining corner inside (or on) the triangle a, i, b
+                    if (_cross2(x[a], y[a], x[i], y[i], x[j], y[j]) >= 0
+                            and _cross2(x[i], y[i], x[b], y[b], x[j], y[j]) >= 0
+                            and _cross2(x[b], y[b], x[a], y[a], x[j], y[j]) >= 0):
+                        ear = False
+                        break
+                    j = nxt[j]
+            if ear or misses > left:           # misses > left: no ear left (degenerate input), clip anyway
+                out[t, 0], out[t, 1], out[t, 2] = conn[s + a], conn[s + i], conn[s + b]
+                t += 1
+                nxt[a], prv[b] = b, a
+                left -= 1
+                misses = 0
+                i = b
+            else:
+                misses += 1
+                i = nxt[i]
+        a, b = prv[i], nxt[i]
+        out[t, 0], out[t, 1], out[t, 2] = conn[s + a], conn[s + i], conn[s + b]
+        t += 1
+    return t
+
+
+def polygon_triangles(points: np.ndarray, offsets: np.ndarray, connectivity: np.ndarray) -> tuple[np.ndarray,
+                                                                                                  np.ndarray]:
+    """Triangulation of planar polygons, convex or not: each polygon is projected onto the plane of its
+    Newell normal; a convex one becomes the fan from its first corner (:func:`polygon_fans`), a concave one
+    is ear-clipped. Triangles keep the polygon's orientation. Every edge of a polygon's triangles that only
+    one of them has is a side of the polygon (the others are inner diagonals, shared by two).
+
+    Parameters
+    ----------
+    points : (N, 3) float array
+        The points the connectivity indexes.
+    offsets : (P + 1,) int array
+        Polygon ``i`` is ``connectivity[offsets[i]:offsets[i + 1]]`` (each of at least 3 corners, in order
+        around it, without self-intersections; self-intersecting polygons get triangles that cover them
+        only roughly).
+    connectivity : (K,) int array
+
+    Returns
+    -------
+    triangles : (K - 2 P, 3) int64
+        Polygon after polygon.
+    owner : (K - 2 P,) int64
+        The polygon (row of ``offsets``) each triangle comes from.
+    """
+    off = np.asarray(offsets, np.int64).reshape(-1)
+    conn = np.ascontiguousarray(np.asarray(connectivity, np.int64).reshape(-1))
+    counts = np.diff(off)
+    if len(counts) and int(counts.min()) < 3:
+        raise DatasetError(f"polygon_triangles: polygon {int(np.argmin(counts))} has fewer than 3 corners")
+    ntri = np.maximum(counts - 2, 0)
+    out = np.empty((int(ntri.sum()), 3), np.int64)
+    if len(out):
+        _ear_clip(np.ascontiguousarray(points, np.float64), off, conn, out)
+    return out, np.repeat(np.arange(len(counts), dtype=np.int64), ntri)
+
+
 def polygon_edges(offsets: np.ndarray, connectivity: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The sides of polygons (each polygon's closed ring of corners).
 
@@ -121,8 +230,8 @@ def polygon_edges(offsets: np.ndarray, connectivity: np.ndarray) -> tuple[np.nda
 
 
 def triangulate_polygons(ug: UnstructuredGrid) -> UnstructuredGrid:
-    """The grid with every polygon cell replaced by its fan triangles (:func:`polygon_fans`); other cells
-    are kept as they are, in order.
+    """The grid with every polygon cell replaced by its triangles (:func:`polygon_triangles`: fans of convex
+    polygons, ear clipping of concave ones); other cells are kept as they are, in order.
 
     Parameters
     ----------
@@ -138,7 +247,7 @@ def triangulate_polygons(ug: UnstructuredGrid) -> UnstructuredGrid:
     if not poly.any():
         return ug
     pids, poff, pconn = ug.polygons()
-    tris, owner = polygon_fans(poff, pconn)
+    tris, owner = polygon_triangles(ug.points, poff, pconn)
     tri_src = pids[owner]
     keep = np.flatnonzero(~poly)
     counts = np.diff(ug.offsets)

@@ -37,7 +37,7 @@ from functools import lru_cache
 import numpy as np
 
 from ..core.attributes import FlatView, flat_cell_data, flat_point_data, interpolate_attrs, lerp, time_step
-from ..core.cells import CUBE_CORNERS, CUBE_EDGES, grid_triangles, polygon_fans
+from ..core.cells import CUBE_CORNERS, CUBE_EDGES, grid_triangles, polygon_triangles
 from ..core.datasets import (
     CellType,
     Dataset,
@@ -1084,8 +1084,8 @@ def contour_cells(ug: UnstructuredGrid, values: np.ndarray, iso: float = 0.0, *,
         tris.append(conn[:, [[0, 1, 2], [0, 2, 3]]].reshape(-1, 3))
         tparent.append(np.repeat(ids, 2))
     pids, poff, pconn = ug.polygons()
-    if len(pids):                              # polygons as fans from their first corner
-        ptris, powner = polygon_fans(poff, pconn)
+    if len(pids):                              # polygons: fans if convex, else ear-clipped
+        ptris, powner = polygon_triangles(ug.points, poff, pconn)
         tris.append(ptris)
         tparent.append(pids[powner])
     tris = np.concatenate(tris)

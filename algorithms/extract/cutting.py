@@ -14,7 +14,7 @@ from typing import Callable, Mapping, Sequence
 import numpy as np
 
 from ..core.attributes import flat_cell_data, flat_point_data, point_to_cell, time_step
-from ..core.cells import CUBE_EDGES, boundary_faces, compact, grid_triangles, polygon_fans
+from ..core.cells import CUBE_EDGES, boundary_faces, compact, grid_triangles, polygon_triangles
 from ..core.datasets import (
     CellType,
     Dataset,
@@ -357,7 +357,7 @@ def brick_outline(grid: Grid, i=None, j=None, k=None) -> UnstructuredGrid:
 def outer_faces(ug: UnstructuredGrid) -> TriangleMesh:
     """The boundary of the volume cells of ``ug``: faces of hexahedra / tetrahedra used by exactly one
     cell, as a TriangleMesh (quads split in two), outward oriented for positively oriented cells;
-    triangle, quad and polygon cells (fan-triangulated) are boundary by themselves. Point attributes are
+    triangle, quad and polygon cells (triangulated) are boundary by themselves. Point attributes are
     copied (points are compacted), each face carries its cell's attributes and ``source_cell``. The array-level half:
     :func:`~splatview.algorithms.core.cells.boundary_faces`.
 
@@ -375,8 +375,8 @@ def outer_faces(ug: UnstructuredGrid) -> TriangleMesh:
     blocks = {ct: ug.cells_of_type(ct) for ct in (CellType.HEXAHEDRON, CellType.TETRA, CellType.TRIANGLE,
                                                    CellType.QUAD)}
     pids, poff, pconn = ug.polygons()
-    if len(pids):                              # polygons are boundary by themselves, as fans
-        ptris, powner = polygon_fans(poff, pconn)
+    if len(pids):                              # polygons are boundary by themselves, triangulated
+        ptris, powner = polygon_triangles(ug.points, poff, pconn)
         tid, tconn = blocks[CellType.TRIANGLE]
         blocks[CellType.TRIANGLE] = (np.concatenate([tid, pids[powner]]), np.concatenate([tconn, ptris]))
     faces, own = boundary_faces(blocks, ug.n_points)

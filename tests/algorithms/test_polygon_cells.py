@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from splatview.algorithms import io
-from splatview.algorithms.core.cells import polygon_edges, polygon_fans, triangulate_polygons
+from splatview.algorithms.core.cells import polygon_edges, polygon_fans, polygon_triangles, triangulate_polygons
 from splatview.algorithms.core.datasets import CellType, DatasetError, UnstructuredGrid
 from splatview.algorithms.extract import implicit
 from splatview.algorithms.extract.contour import contour
@@ -78,6 +78,68 @@ def test_polygon_fans_cover_each_convex_polygon_with_its_area_and_orientation():
     for i in range(len(ids)):
         ring = p[conn[off[i]:off[i + 1]]]
         assert np.isclose(signed[owner == i].sum(), _shoelace(ring))
+
+
+#: a U shape whose first corner (5, 1) sees outside the polygon: its fan would cover the notch
+U_SHAPE = np.array([[5, 1], [5, 5], [4, 5], [4, 2], [1, 2], [1, 5], [0, 5], [0, 0], [5, 0]], float)
+
+
+def _inside(poly, q):
+    """Even-odd point in polygon."""
+    x, y = q
+    c = False
+    for i in range(len(poly)):
+        (x0, y0), (x1, y1) = poly[i], poly[(i + 1) % len(poly)]
+        if (y0 > y) != (y1 > y) and x < x0 + (y - y0) * (x1 - x0) / (y1 - y0):
+            c = not c
+    return c
+
+
+def _comb(teeth=5):
+    """A comb: the bottom side, then ``teeth`` trapezoid teeth from right to left (counter-clockwise)."""
+    top = [(float(teeth), 1.0)]
+    for i in reversed(range(teeth)):
+        top += [(i + 0.75, 3.0), (i + 0.25, 3.0), (float(i), 1.0)]
+    return np.array([(0.0, 0.0), (float(teeth), 0.0)] + top, float)
+
+
+def _check_triangulation(ring2d, points3d=None):
+    k = len(ring2d)
+    pts = np.c_[ring2d, np.zeros(k)] if points3d is None else points3d
+    tris, owner = polygon_triangles(pts, [0, k], np.arange(k))
+    assert tris.shape == (k - 2, 3) and np.all(owner == 0)
+    a, b, c = (ring2d[tris[:, i]] for i in range(3))
+    signed = 0.5 * ((b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0]))
+    area = _shoelace(ring2d)
+    assert np.all(np.sign(signed) == np.sign(area))           # the polygon's orientation, no flat triangles
+    assert np.isclose(signed.sum(), area)
+    cen = (a + b + c) / 3
+    assert all(_inside(ring2d, q) for q in cen)               # no triangle outside the polygon
+    return tris
+
+
+@pytest.mark.parametrize("ring", [U_SHAPE, U_SHAPE[::-1], _comb()[1:], _comb(9)[::-1]],
+                         ids=["U", "U-cw", "comb", "comb9-cw"])
+def test_concave_polygons_are_ear_clipped_inside_themselves(ring):
+    fan_area_outside = any(not _inside(ring, (ring[0] + ring[i] + ring[i + 1]) / 3) for i in range(1, len(ring) - 1))
+    assert fan_area_outside                                   # the fan would be wrong on these
+    _check_triangulation(ring)
+
+
+def test_concave_polygon_in_a_tilted_plane():
+    rot = np.linalg.qr(np.random.default_rng(0).normal(size=(3, 3)))[0]
+    pts = np.c_[U_SHAPE, np.zeros(len(U_SHAPE))] @ rot.T + [3.0, -1.0, 2.0]
+    tris = _check_triangulation(U_SHAPE, pts)
+    area = 0.5 * np.linalg.norm(np.cross(pts[tris[:, 1]] - pts[tris[:, 0]], pts[tris[:, 2]] - pts[tris[:, 0]]), axis=1)
+    assert np.isclose(area.sum(), abs(_shoelace(U_SHAPE)))
+
+
+def test_convex_polygons_get_the_fan():
+    g = _hexagon_grid()
+    ids, off, conn = g.polygons()
+    t1, o1 = polygon_triangles(g.points, off, conn)
+    t2, o2 = polygon_fans(off, conn)
+    assert np.array_equal(t1, t2) and np.array_equal(o1, o2)
 
 
 def test_polygon_edges_close_each_ring():

@@ -65,3 +65,18 @@ def test_render_geometry_draws_polygons_as_fans_with_their_sides_as_wireframe():
     want = {tuple(sorted((tuple(np.round(p[r[i]], 5)), tuple(np.round(p[r[(i + 1) % len(r)]], 5)))))
             for r in rings for i in range(len(r))}
     assert len(e) == len(got) == 17 and got == want      # 6 + 4 - 1 shared + 5 + 3 sides, no fan diagonals
+
+
+def test_concave_polygon_is_filled_over_its_area_only_with_its_sides_as_wireframe(renderer):
+    # a U whose first corner (0.9, -0.7) sees outside it: a fan from there would also fill the notch
+    u = np.array([[5, 1], [5, 5], [4, 5], [4, 2], [1, 2], [1, 5], [0, 5], [0, 0], [5, 0]], float) * 0.4 - 1.0
+    g = UnstructuredGrid.from_cells(np.c_[u, np.zeros(9)], {"polygon": [list(range(9))]})
+    img = render(renderer, g, _front(), (S, S), lighting=False, background=(0, 0, 0),
+                 color=(1.0, 1.0, 1.0)).rgb().astype(int)
+    covered = (img.sum(-1) > 300).sum()
+    area = 16 * 0.4 ** 2
+    assert abs(covered / (S / 2.4) ** 2 - area) < 0.03 * area
+    c = S // 2                                   # the notch's centre (0, 0.3) stays background
+    assert img[int(round(c - 0.3 * S / 2.4)), c].sum() == 0
+    tri = rg.render_geometry(Layer("u", g), RenderSettings(mode="mesh")).triangles
+    assert tri.count == 7 and len(tri.edges) == 9
