@@ -321,3 +321,20 @@ def rbf_eval(sites, coef, queries, kind, scale, out):
                 acc[c] += phi * coef[i, c]
         for c in range(nc):
             out[qi, c] += acc[c]
+
+
+@njit(cache=True)
+def barycentric_values(simplices, simplex, bary, values, out):
+    """out[q] = sum_j bary[q, j] * values[simplices[simplex[q], j]]; NaN where simplex[q] < 0."""
+    nv = simplices.shape[1]
+    nc = values.shape[1]
+    for qi in range(simplex.shape[0]):
+        t = simplex[qi]
+        for c in range(nc):
+            if t < 0:
+                out[qi, c] = np.nan
+                continue
+            acc = 0.0
+            for j in range(nv):
+                acc += bary[qi, j] * values[simplices[t, j], c]
+            out[qi, c] = acc

@@ -201,10 +201,8 @@ def _linear(sites, values, queries, progress, cancel) -> np.ndarray:
     tri = _delaunay(sites, Stepper(progress, cancel, 0.0, 0.3))
     vals = _merged_values(values, tri)
     simplex, bary = _locate(tri, queries, progress, cancel, 0.3, 0.95)
-    out = np.full((len(queries), values.shape[1]), np.nan)
-    inside = simplex >= 0
-    verts = tri.simplices[simplex[inside]]
-    out[inside] = np.einsum("qj,qjc->qc", bary[inside], vals[verts])
+    out = np.empty((len(queries), values.shape[1]))
+    _natural.barycentric_values(tri.simplices, simplex, bary, vals, out)
     return out
 
 
@@ -219,11 +217,10 @@ def _nearest(sites, values, queries, progress, cancel) -> np.ndarray:
         if n == 1:
             pick[:] = 0
             continue
-        _, cand = tree.query(q, k=2)
-        d2 = ((q[:, None, :] - sites[cand]) ** 2).sum(axis=2)
+        dist, cand = tree.query(q, k=2)
         pick[:] = cand[:, 0]
         # a second site within rounding of the first may tie exactly: re-rank those queries exactly
-        close = np.flatnonzero(d2[:, 1] <= d2[:, 0] * (1 + 1e-9))
+        close = np.flatnonzero(dist[:, 1] <= dist[:, 0] * (1 + 1e-9) + 1e-300)
         if len(close) == 0:
             continue
         k = min(8, n)
