@@ -15,7 +15,7 @@ from .datasets import CELL_NPOINTS, CellType, DatasetError, UnstructuredGrid
 
 __all__ = [
     "CUBE_CORNERS", "CUBE_EDGES", "HEX_CORNERS", "HEX_FACES", "HEX_EDGES", "TET_FACES", "TET_EDGES",
-    "CELL_EDGES", "CELL_FACES", "CELL_DIM",
+    "CELL_EDGES", "CELL_FACES", "CELL_DIM", "EAR_CLIP_MAX_CORNERS",
     "paired_rows", "unshared_rows", "boundary_faces", "compact", "grid_cell_offsets", "grid_cells",
     "grid_triangles", "select_grid_cells", "subset_connectivity", "face_edges", "unique_edges", "cell_entity_keys",
     "cell_components", "polygon_fans", "polygon_triangles", "polygon_edges", "triangulate_polygons",
@@ -94,6 +94,11 @@ def polygon_fans(offsets: np.ndarray, connectivity: np.ndarray) -> tuple[np.ndar
     return tris.reshape(-1, 3), owner
 
 
+#: concave polygons with more corners than this are fanned, not ear-clipped (ear clipping is quadratic to
+#: cubic in the corner count; no real cell is that large, a malformed file should not hang)
+EAR_CLIP_MAX_CORNERS = 512
+
+
 @njit(cache=True, nogil=True)
 def _cross2(ax, ay, bx, by, cx, cy):
     return (bx - ax) * (cy - ay) - (by - ay) * (cx - ax)
@@ -129,7 +134,7 @@ def _ear_clip(points, offsets, conn, out):
             if _cross2(x[i - 1], y[i - 1], x[i], y[i], x[(i + 1) % k], y[(i + 1) % k]) < 0:
                 convex = False
                 break
-        if convex:
+        if convex or k > EAR_CLIP_MAX_CORNERS:
             for i in range(1, k - 1):
                 out[t, 0], out[t, 1], out[t, 2] = conn[s], conn[s + i], conn[s + i + 1]
                 t += 1
@@ -171,7 +176,8 @@ def polygon_triangles(points: np.ndarray, offsets: np.ndarray, connectivity: np.
                                                                                                   np.ndarray]:
     """Triangulation of planar polygons, convex or not: each polygon is projected onto the plane of its
     Newell normal; a convex one becomes the fan from its first corner (:func:`polygon_fans`), a concave one
-    is ear-clipped. Triangles keep the polygon's orientation. Every edge of a polygon's triangles that only
+    is ear-clipped (fanned beyond :data:`EAR_CLIP_MAX_CORNERS` corners, where ear clipping would take too
+    long). Triangles keep the polygon's orientation. Every edge of a polygon's triangles that only
     one of them has is a side of the polygon (the others are inner diagonals, shared by two).
 
     Parameters
