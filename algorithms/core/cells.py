@@ -96,7 +96,7 @@ def polygon_fans(offsets: np.ndarray, connectivity: np.ndarray) -> tuple[np.ndar
 
 #: concave polygons with more corners than this are fanned, not ear-clipped (ear clipping is quadratic to
 #: cubic in the corner count; no real cell is that large, a malformed file should not hang)
-EAR_CLIP_MAX_CORNERS = 512
+EAR_CLIP_MAX_CORNERS = 2048
 
 
 @njit(cache=True, nogil=True)
