@@ -5,9 +5,10 @@ Strategy, for every predicate: a floating-point evaluation with Shewchuk's a-pri
 (stage A); when the result is smaller than the bound, the coordinate differences are recomputed with
 their rounding errors (``two_diff``) and, when all those errors are zero (integer or otherwise exactly
 representable differences: lattices, small offsets), the determinant is evaluated *exactly* from the
-differences with floating-point expansions; otherwise the untranslated determinant is evaluated exactly
-with expansions. The sign returned is therefore always the sign of the exact determinant of the given
-doubles (assuming no overflow or underflow: |coordinates| below ~1e75 for incircle).
+differences — in plain floating point when they are integers of magnitude <= 4096 (every intermediate
+then stays an integer below 2^53), with floating-point expansions otherwise; otherwise the untranslated
+determinant is evaluated exactly with expansions. The sign returned is therefore always the sign of the
+exact determinant of the given doubles (assuming no overflow or underflow: |coordinates| below ~1e75 for incircle).
 
 Expansions are arrays of doubles, least significant first, non-overlapping, zero components eliminated
 (length >= 1). The primitives are public for the 3-D predicates:
@@ -261,6 +262,15 @@ def expansion_sign(e, elen):
 # ----------------------------------------------------------------------------- orient2d
 
 
+@njit(cache=True, inline="always")
+def _small_integers(a, b, c, d, e, f):
+    """All six values are integers of magnitude <= 4096 (lattice data: the determinants of such
+    differences are exact in double precision)."""
+    m = max(max(abs(a), abs(b)), max(max(abs(c), abs(d)), max(abs(e), abs(f))))
+    return (m <= 4096.0 and a == np.floor(a) and b == np.floor(b) and c == np.floor(c) and d == np.floor(d)
+            and e == np.floor(e) and f == np.floor(f))
+
+
 @njit(cache=True)
 def orient2d_exact(ax, ay, bx, by, cx, cy):
     """The exact orient2d determinant as ``sign * |estimate|`` (the sign exact)."""
@@ -269,6 +279,8 @@ def orient2d_exact(ax, ay, bx, by, cx, cy):
     acy, acyt = two_diff(ay, cy)
     bcy, bcyt = two_diff(by, cy)
     if acxt == 0.0 and bcxt == 0.0 and acyt == 0.0 and bcyt == 0.0:
+        if _small_integers(acx, acy, bcx, bcy, 0.0, 0.0):
+            return acx * bcy - acy * bcx            # integers below 2^12: exact
         # the differences are exact: det = acx * bcy - acy * bcx, exactly
         p1, p0 = two_product(acx, bcy)
         q1, q0 = two_product(acy, bcx)
@@ -353,6 +365,11 @@ def incircle_exact(ax, ay, bx, by, cx, cy, dx, dy):
     bdy, bdyt = two_diff(by, dy)
     cdy, cdyt = two_diff(cy, dy)
     if adxt == 0.0 and bdxt == 0.0 and cdxt == 0.0 and adyt == 0.0 and bdyt == 0.0 and cdyt == 0.0:
+        if _small_integers(adx, ady, bdx, bdy, cdx, cdy):
+            # integers below 2^12: every product and sum below is exact in double precision (< 2^53)
+            return ((adx * adx + ady * ady) * (bdx * cdy - cdx * bdy)
+                    + (bdx * bdx + bdy * bdy) * (cdx * ady - adx * cdy)
+                    + (cdx * cdx + cdy * cdy) * (adx * bdy - bdx * ady))
         # exact differences: det = alift * (bc) + blift * (ca) + clift * (ab), pq = pdx * qdy - qdx * pdy
         buf = np.empty(300)            # one allocation, cut into views
         o = buf[0:4]
