@@ -17,9 +17,9 @@ Methods
     (exp(-(εr)²)) — a dense solve, at most :data:`MAX_DENSE_SITES` sites — and ``wendland``, the C2
     compactly supported (1 - r/ρ)⁴₊ (4r/ρ + 1), whose sparse system is solved by a sparse LU
     factorisation (multilevel by default, see :func:`interpolate`; at most :data:`MAX_SPARSE_NNZ` matrix
-    entries, about 10^5 sites at the default supports). Every kernel reproduces affine data; ``smoothing``
-    λ > 0 adds λ·I to the kernel matrix (a smoothing spline instead of an interpolant; for the multilevel
-    Wendland, at every level).
+    entries, about 10^5 sites at the default supports, in 3-D :data:`MAX_SPARSE_NNZ_3D`, about 3·10^4).
+    Every kernel reproduces affine data; ``smoothing`` λ > 0 adds λ·I to the kernel matrix (a smoothing
+    spline instead of an interpolant; for the multilevel Wendland, at every level).
 
 Duplicate sites (bit-equal coordinates): ``linear`` and ``natural`` merge them and use the mean of their
 values; ``nearest`` uses the one of lowest index; ``rbf`` merges duplicates whose values agree and refuses
@@ -52,8 +52,10 @@ METHODS = ("linear", "nearest", "natural", "rbf")
 KERNELS = ("thin_plate", "gaussian", "wendland")
 #: most sites of the dense (global-kernel) RBF solve; ``wendland`` is sparse and has no such limit
 MAX_DENSE_SITES = 8000
-#: most non-zeros of the sparse Wendland matrix
+#: most non-zeros of the sparse Wendland matrices (all levels) for 2-D sites; the LU fill is about ten times this
 MAX_SPARSE_NNZ = 12_000_000
+#: the same for 3-D sites, whose factorisation fills in far more (2·10^4 sites: about 40 s and 0.7 GB)
+MAX_SPARSE_NNZ_3D = 2_500_000
 
 _CHUNK = 1 << 16          # queries per kernel call between progress reports
 _EVAL_ELEMENTS = 1 << 22  # query x site distances per dense RBF evaluation chunk
@@ -424,17 +426,19 @@ def _wendland_add(tree, coef: np.ndarray, rho: float, x: np.ndarray, out: np.nda
             out[s:s + len(q), ch] += np.bincount(sd["j"], weights=phi * coef[sd["i"], ch], minlength=len(q))
 
 
-def _check_pairs(pairs: int, rho: float) -> None:
-    if pairs > MAX_SPARSE_NNZ:
+def _check_pairs(pairs: int, rho: float, d: int, given: bool) -> None:
+    cap = MAX_SPARSE_NNZ if d == 2 else MAX_SPARSE_NNZ_3D
+    if pairs > cap:
+        hint = "give a smaller support" if given else "use fewer sites, or method='linear' / 'natural'"
         raise DatasetError(f"interpolate: a Wendland support of {rho:g} gives {pairs} matrix entries (at most "
-                           f"{MAX_SPARSE_NNZ}); give a smaller support")
+                           f"{cap} for {d}-D sites); {hint}")
 
 
 def _rbf_sparse(sites, values, queries, tree, rho, lam, P, centre, size, progress, cancel) -> np.ndarray:
     """One Wendland level with the support given, the linear term through the Schur complement."""
     n = len(sites)
     pairs = int(tree.count_neighbors(tree, rho))
-    _check_pairs(pairs, rho)
+    _check_pairs(pairs, rho, sites.shape[1], True)
     report(progress, cancel, 0.05, f"rbf: sparse Wendland system, {pairs} entries")
     lu = _wendland_factor(tree, rho, lam, n)
     # saddle point [[A, P], [P^T, 0]] by the Schur complement of A
@@ -478,7 +482,7 @@ def _rbf_multilevel(sites, values, queries, lam, P, centre, size, progress, canc
         pairs = int(tree.count_neighbors(tree, rho))
         total += pairs
         levels.append((m, tree, rho, pairs))
-    _check_pairs(total, levels[-1][2])
+    _check_pairs(total, levels[-1][2], sites.shape[1], False)
     for li, (m, tree, rho, pairs) in enumerate(levels):
         report(progress, cancel, 0.05 + 0.9 * li / len(levels), f"rbf: Wendland level {li + 1} of {len(levels)}, "
                f"{m} sites")

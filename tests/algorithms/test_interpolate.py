@@ -300,6 +300,14 @@ def test_bad_input():
         interpolate(np.column_stack([s, np.zeros(20)]), v, np.zeros((1, 3)))
 
 
+def test_multilevel_wendland_refuses_systems_beyond_the_entry_cap(monkeypatch):
+    rng = np.random.default_rng(13)
+    s = rng.random((2000, 2))
+    monkeypatch.setattr(interp, "MAX_SPARSE_NNZ", 2000 * 20)
+    with pytest.raises(DatasetError, match=r"matrix entries \(at most 40000 for 2-D sites\); use fewer sites"):
+        interpolate(s, s[:, 0], s[:2], method="rbf", kernel="wendland")
+
+
 def test_dense_rbf_refuses_too_many_sites(monkeypatch):
     monkeypatch.setattr(interp, "MAX_DENSE_SITES", 50)
     rng = np.random.default_rng(8)
@@ -405,6 +413,15 @@ def test_range_scan_heights_from_half_the_points(shared_data):
         assert ok.mean() > 0.95
         err = np.median(np.abs(got[ok] - p[b, 2][ok]))
         assert err < 0.005 * zr, (method, err, zr)
+    # the whole scan resampled as a height field: defined inside the scan's hull only
+    img = interpolate_to_image(scan, "z", method="natural", dims=(64, 48))
+    valid = img.point_data["valid"][..., 0].astype(bool)
+    assert 0.3 < valid.mean() < 1.0
+    z = img.point_data["z"][..., 0]
+    assert np.nanmin(z) >= p[:, 2].min() - 1e-9 and np.nanmax(z) <= p[:, 2].max() + 1e-9   # a convex combination
+    mesh = height_field(img, "z")
+    full_quads = (valid[:-1, :-1] & valid[1:, :-1] & valid[:-1, 1:] & valid[1:, 1:]).sum()
+    assert mesh.n_cells == 2 * full_quads
 
 
 def _clip(poly, a, b):
