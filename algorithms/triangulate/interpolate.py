@@ -162,10 +162,11 @@ def _bucket_sites(points: np.ndarray, queries: np.ndarray) -> np.ndarray:
     k, d = points.shape
     lo, hi = points.min(axis=0), points.max(axis=0)
     ext = np.maximum(hi - lo, 1e-300)
-    side = float(np.prod(ext) / max(k / 2, 1)) ** (1.0 / d)
-    side = max(side, float(ext.max()) / 4096)
-    shape = np.minimum(np.ceil(ext / side).astype(np.int64), 4096)
-    shape = np.maximum(shape, 1)
+    side = max(float(np.prod(ext) / max(k / 2, 1)) ** (1.0 / d), float(ext.max()) / 4096)
+    shape = np.maximum(np.ceil(ext / side).astype(np.int64), 1)
+    while np.prod(shape) > k + 64:          # flat boxes: thin axes get one bucket, the others grow
+        side *= 1.25
+        shape = np.maximum(np.ceil(ext / side).astype(np.int64), 1)
 
     def cell(x):
         ijk = np.clip(((x - lo) / ext * shape).astype(np.int64), 0, shape - 1)
