@@ -317,15 +317,16 @@ def test_dense_rbf_refuses_too_many_sites(monkeypatch):
     assert np.isfinite(interpolate(s, s[:, 0], s[:2], method="rbf", kernel="wendland")).all()
 
 
-def test_cancel_and_progress(cloud):
+@pytest.mark.parametrize("method,kernel", ALL)
+def test_cancel_and_progress(cloud, method, kernel):
     sites, _ = cloud
     seen = []
-    interpolate(sites, sites[:, 0], sites, method="natural", progress=lambda f, m: seen.append(f))
-    assert seen[0] == 0.0 and seen[-1] == 1.0 and seen == sorted(seen)
+    _run(sites, sites[:, 0], sites, method, kernel, progress=lambda f, m: seen.append(f))
+    assert seen[0] == 0.0 and seen[-1] == 1.0 and seen == sorted(seen) and len(seen) >= 3
     tok = CancelToken()
     tok.cancel()
     with pytest.raises(Cancelled):
-        interpolate(sites, sites[:, 0], sites, method="linear", cancel=tok)
+        _run(sites, sites[:, 0], sites, method, kernel, cancel=tok)
 
 
 def test_interpolate_to_image_grid_and_valid_mask(cloud):
