@@ -20,7 +20,14 @@ from typing import TYPE_CHECKING, Callable
 
 import numpy as np
 
-from splatview.algorithms.core.datasets import Dataset, DatasetError, PointCloud, TriangleMesh, UnstructuredGrid
+from splatview.algorithms.core.datasets import (
+    Dataset,
+    DatasetError,
+    ImageData,
+    PointCloud,
+    TriangleMesh,
+    UnstructuredGrid,
+)
 
 from ..api import framing_points
 from ..camera import Camera
@@ -1490,7 +1497,6 @@ def _interpolate_job(ds, o, progress, cancel):
 
 def _triangulate_checks(state: AppState, ly: Layer, o) -> str | None:
     """Why the Triangulate panel's run cannot start on ``ly`` (None when it can)."""
-    from splatview.algorithms.core.datasets import ImageData
     ds = ly.dataset
     if o.method not in ("delaunay_2d", "delaunay_3d", "voronoi", "quality", "diagram", "interpolate"):
         return f"unknown method {o.method!r}"
@@ -1505,11 +1511,18 @@ def _triangulate_checks(state: AppState, ly: Layer, o) -> str | None:
     return None
 
 
-def _show_diagram(state: AppState, ly: Layer, o) -> None:
-    """Draw the sites layer as the metric diagram (the GPU ``"diagram"`` mode: regions under the metric)."""
-    set_layer_mode(state, ly, "diagram")
-    ly.diagram_metric = o.metric
-    ly.diagram_weight = o.weight or None
+def _show_diagram(state: AppState, ly: Layer, o, labels: Layer | None) -> None:
+    """Draw the sites layer as the metric diagram (the GPU ``"diagram"`` mode: regions under the metric); a
+    layer that mode cannot draw (not a cloud, too many sites) shows the CPU labels layer instead."""
+    from ..render_geometry import MAX_DIAGRAM_SITES
+    if isinstance(ly.dataset, PointCloud) and ly.dataset.n_points <= MAX_DIAGRAM_SITES:
+        set_layer_mode(state, ly, "diagram")
+        ly.diagram_metric = o.metric
+        ly.diagram_weight = o.weight or None
+    elif labels is not None:
+        labels.visible = True
+        state.info(f"triangulate: {ly.name} is drawn by its raster labels (the diagram mode draws clouds of at "
+                   f"most {MAX_DIAGRAM_SITES:,} sites)")
 
 
 def clip_layer(state: AppState, layer: Layer) -> None:
@@ -1576,7 +1589,7 @@ def triangulate(state: AppState, layer: Layer | None = None) -> Job | None:
         o.report = report
         state.info(f"triangulate: {report}")
         if opts.method == "diagram":
-            _show_diagram(state, ly, opts)
+            _show_diagram(state, ly, opts, next((a for a in added if isinstance(a.dataset, ImageData)), None))
         if opts.clip and added and isinstance(added[-1].dataset, UnstructuredGrid) and \
                 opts.method in ("delaunay_3d", "voronoi") and float(np.ptp(added[-1].dataset.points[:, 2])) > 0:
             clip_layer(state, added[-1])

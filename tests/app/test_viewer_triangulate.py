@@ -253,3 +253,14 @@ def test_panel_runs_on_the_range_scan_and_the_bunny(shared_data):
     assert set(ug.cell_types.tolist()) == {CellType.TETRA} and ug.n_points == len(np.unique(bunny.dataset.points,
                                                                                          axis=0))
     assert len(st.settings.clip_planes) == 1
+
+
+def test_diagram_of_more_sites_than_the_gpu_pass_draws_shows_the_raster_labels():
+    from splatview.app.render_geometry import MAX_DIAGRAM_SITES
+    st = AppState()
+    job = _run(st, source="uniform", n=MAX_DIAGRAM_SITES + 1, seed=0, method="diagram", metric="euclidean",
+               weight="", dims=[16, 16])
+    assert _deliver(st, job) == "done"
+    assert st.layers[0].mode == "points"
+    labels = next(ly for ly in st.layers if isinstance(ly.dataset, ImageData))
+    assert labels.visible and "raster labels" in st.messages[-1][2]
