@@ -1,8 +1,8 @@
 // diagram.frag — the region of every site under a metric (diagram pass): per fragment the site of least
 // distance, looping over the sites in index order (strict <, so ties go to the lower index), colored by a
-// hash of its index, darkened where the second-best distance is within u_edge_px pixels of the best, with a
-// dot of u_site_px pixels at each site. With LABELS it writes the winning index into an integer target
-// instead (render_diagram_labels: fragment (i, j) is grid point (i, j) of the box).
+// hash of its index, darkened within u_edge_px pixels of where the best and second-best distances are
+// equal, with a dot of u_site_px pixels at each site. With LABELS it writes the winning index into an
+// integer target instead (render_diagram_labels: fragment (i, j) is grid point (i, j) of the box).
 #include "common.glsl"
 #include "clip.glsl"
 // metric codes: the order of splatview.algorithms.triangulate.metric.METRICS
@@ -73,7 +73,8 @@ void main() {
     int label = winner(v_rel, best, second, nearest);
     vec3 c = label_color(label);
     float px = max(fwidth(v_rel.x), fwidth(v_rel.y));          // world units per pixel
-    if (second - best < u_edge_px * fwidth(best)) c *= 0.35;
+    float gap = second - best;                                   // grows away from the boundary
+    if (gap < u_edge_px * fwidth(gap)) c *= 0.35;               // so this is a line u_edge_px wide
     if (nearest < u_site_px * px) c = vec3(0.05);
     if (u_n_clip > 0 && is_clipped(v_world)) discard;           // after the derivatives
     f_color = vec4(c, 1.0);

@@ -652,7 +652,8 @@ def sites_texture(t, diagram) -> moderngl.Texture:
 
 class DiagramPass(Pass):
     """Diagram mode: a quad over a point layer's (padded) box whose fragments find their winning site under
-    the layer's metric (``diagram.frag``), colored per site with darkened boundaries and dots at the sites.
+    the layer's metric (``diagram.frag``), colored per site with darkened boundaries (about 2 px wide) and
+    dots at the sites.
     The ``labels`` program writes the winning indices into an integer target (``render_diagram_labels``)."""
 
     name = "diagram"
@@ -699,7 +700,7 @@ class DiagramPass(Pass):
         self.set_scene(prog, frame, lighting=False)
         g.textures["sites"].use(location=UNIT_SITES)
         prog.update(self.uniforms(d))
-        prog.update({"u_dims": (2.0, 2.0), "u_edge_px": 1.5, "u_site_px": max(1.5, float(frame.settings.point_size))})
+        prog.update({"u_dims": (2.0, 2.0), "u_edge_px": 1.0, "u_site_px": max(1.5, float(frame.settings.point_size))})
         g.vao(prog, "diagram", lambda: [(self.r.quad, "2f", "a_corner")]).render(moderngl.TRIANGLE_STRIP, vertices=4)
         frame.stats["splats"] += d.count
 
