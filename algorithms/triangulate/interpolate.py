@@ -36,7 +36,7 @@ import scipy.sparse.linalg
 from scipy.spatial import cKDTree
 from scipy.spatial.distance import cdist
 
-from splatview.algorithms.core.datasets import Dataset, DatasetError, ImageData, TriangleMesh
+from splatview.algorithms.core.datasets import Dataset, DatasetError, Grid, ImageData, TriangleMesh
 from splatview.algorithms.core.progress import CancelToken, ProgressFn, Stepper, report
 from splatview.algorithms.triangulate import _natural
 from splatview.algorithms.triangulate.delaunay2d import delaunay_2d_arrays
@@ -602,7 +602,10 @@ def _bounds_dims(bounds, dims, sites: np.ndarray) -> tuple[np.ndarray, tuple[int
 
 def _scalar_of(ds: Dataset, scalar: str) -> np.ndarray:
     if scalar in ds.point_data:
-        return np.asarray(ds.point_data[scalar])
+        a = np.asarray(ds.point_data[scalar])
+        if isinstance(ds, Grid):
+            a = ds.flat(a[:, :, :, 0] if ds.n_times else a)          # (nx, ny, nz[, nt][, C]) -> (N[, C])
+        return a
     if scalar in ("x", "y", "z"):
         return np.asarray(ds.points[:, "xyz".index(scalar)])
     names = ", ".join(sorted(ds.point_data)) or "none"
@@ -611,25 +614,31 @@ def _scalar_of(ds: Dataset, scalar: str) -> np.ndarray:
 
 
 def interpolate_to_image(ds: Dataset, scalar: str, *, method: str = "linear", bounds=None, dims=(256, 256),
-                         kernel: str = "thin_plate", epsilon=None, support=None, smoothing=0.0,
-                         progress: ProgressFn | None = None, cancel: CancelToken | None = None) -> ImageData:
-    """Resample a point attribute, interpolated over the points' x, y, onto a 2-D grid.
+                         dims_in: int | None = None, z=None, kernel: str = "thin_plate", epsilon=None,
+                         support=None, smoothing=0.0, progress: ProgressFn | None = None,
+                         cancel: CancelToken | None = None) -> ImageData:
+    """Resample a point attribute, interpolated over the points, onto a 2-D grid in a plane z = const.
 
-    Grid point (i, j) lies at (x0 + i·(x1 − x0)/(nx − 1), y0 + j·(y1 − y0)/(ny − 1)), z = 0.
+    Grid point (i, j) lies at (x0 + i·(x1 − x0)/(nx − 1), y0 + j·(y1 − y0)/(ny − 1), z).
 
     Parameters
     ----------
     ds : Dataset
-        Any dataset with points (its x, y are the sites; z is ignored unless it is the scalar).
+        Any dataset with points.
     scalar : str
-        A point attribute of ``ds`` (shape (N,) or (N, C)), or ``"x"``, ``"y"``, ``"z"`` for a coordinate
-        when no attribute has that name.
+        A point attribute of ``ds`` (shape (N,) or (N, C); of a grid, its first time step), or ``"x"``,
+        ``"y"``, ``"z"`` for a coordinate when no attribute has that name.
     method, kernel, epsilon, support, smoothing : optional
         As :func:`interpolate`.
     bounds : sequence of 4 float, optional
         (x0, y0, x1, y1); default the bounding box of the points' x, y.
     dims : sequence of 2 int
         Grid points (nx, ny), each >= 2.
+    dims_in : {None, 2, 3}
+        The sites' dimension: None or 2 interpolates over the points' x, y (z ignored: 2.5-D data such as
+        a range scan or terrain); 3 interpolates over x, y, z and samples the plane z = ``z``.
+    z : float, optional
+        The grid's plane (its origin z). Default: 0 for 2-D sites, the middle of the points' z range for 3-D.
     progress, cancel : optional
         Progress callback ``(fraction, message)`` and cancel token.
 
@@ -639,19 +648,35 @@ def interpolate_to_image(ds: Dataset, scalar: str, *, method: str = "linear", bo
         dims (nx, ny, 1); point data ``scalar`` (float64, NaN where undefined, e.g. outside the hull) and
         ``valid`` (uint8: 1 where the value is finite).
     """
-    sites = np.asarray(ds.points, dtype=np.float64)[:, :2]
+    if dims_in not in (None, 2, 3):
+        raise DatasetError(f"interpolate_to_image: dims_in must be None, 2 or 3, got {dims_in!r}")
+    d = 3 if dims_in == 3 else 2
+    pts = np.asarray(ds.points, dtype=np.float64)
+    sites = pts[:, :d]
     values = _scalar_of(ds, scalar)
-    b, (nx, ny) = _bounds_dims(bounds, dims, sites)
+    b, (nx, ny) = _bounds_dims(bounds, dims, sites[:, :2])
+    if z is None:
+        z0 = 0.5 * (float(pts[:, 2].min()) + float(pts[:, 2].max())) if d == 3 and len(pts) else 0.0
+    else:
+        try:
+            z0 = float(z)
+        except (TypeError, ValueError):
+            raise DatasetError(f"interpolate_to_image: z must be a finite number, got {z!r}") from None
+        if not np.isfinite(z0):
+            raise DatasetError(f"interpolate_to_image: z must be a finite number, got {z!r}")
     xs = b[0] + np.arange(nx) * ((b[2] - b[0]) / (nx - 1))
     ys = b[1] + np.arange(ny) * ((b[3] - b[1]) / (ny - 1))
     gx, gy = np.meshgrid(xs, ys, indexing="ij")
-    queries = np.column_stack([gx.ravel(order="F"), gy.ravel(order="F")])       # x fastest
+    cols = [gx.ravel(order="F"), gy.ravel(order="F")]                 # x fastest
+    if d == 3:
+        cols.append(np.full(nx * ny, z0))
+    queries = np.column_stack(cols)
     out = interpolate(sites, values, queries, method=method, kernel=kernel, epsilon=epsilon, support=support,
                       smoothing=smoothing, progress=progress, cancel=cancel)
     valid = np.isfinite(out.reshape(len(queries), -1)).all(axis=1).astype(np.uint8)
     grid = out.reshape((nx, ny, 1) + out.shape[1:], order="F") if out.ndim == 1 else \
         out.reshape(ny, nx, 1, -1).transpose(1, 0, 2, 3)
-    return ImageData((nx, ny, 1), origin=(b[0], b[1], 0.0),
+    return ImageData((nx, ny, 1), origin=(b[0], b[1], z0),
                      spacing=((b[2] - b[0]) / (nx - 1), (b[3] - b[1]) / (ny - 1), 1.0),
                      point_data={scalar: grid, "valid": valid.reshape((nx, ny, 1), order="F")})
 

@@ -511,3 +511,24 @@ def test_height_field_of_an_interpolated_scan_is_drawable(cloud):
     p = mesh.points.astype(float)
     np.testing.assert_allclose(p[:, 2], 0.5 * mesh.point_data["z"], atol=1e-6)
     np.testing.assert_allclose(mesh.point_data["z"], _smooth(p), atol=0.05)
+
+
+def test_interpolate_to_image_of_3d_sites_samples_a_plane():
+    rng = np.random.default_rng(14)
+    p = rng.random((800, 3))
+    f = 1 + p[:, 0] + 2 * p[:, 1] + 3 * p[:, 2]
+    pc = PointCloud(p, point_data={"f": f})
+    img = interpolate_to_image(pc, "f", method="linear", dims_in=3, z=0.4, bounds=(0.3, 0.3, 0.7, 0.7), dims=(5, 5))
+    np.testing.assert_allclose(img.origin, [0.3, 0.3, 0.4])
+    pts = img.points.astype(float)
+    np.testing.assert_allclose(img.flat(img.point_data["f"]), 1 + pts @ [1, 2, 3], atol=1e-5)
+    # default plane: the middle of the z range; 2-D interpolation of the same cloud ignores z
+    img2 = interpolate_to_image(pc, "f", method="rbf", dims_in=3, bounds=(0.3, 0.3, 0.7, 0.7), dims=(3, 3))
+    assert img2.origin[2] == pytest.approx(0.5 * (p[:, 2].min() + p[:, 2].max()))
+    assert interpolate_to_image(pc, "f", method="nearest", dims=(3, 3)).origin[2] == 0.0
+    # a grid's attribute as the scalar
+    grid = ImageData((4, 3, 2), origin=(0, 0, 0), spacing=(1, 1, 1), point_data={"g": np.arange(24.0)})
+    img3 = interpolate_to_image(grid, "g", method="linear", dims_in=3, z=0.5, bounds=(0, 0, 3, 2), dims=(4, 3))
+    np.testing.assert_allclose(img3.point_data["g"][..., 0], grid.point_data["g"].mean(axis=2), atol=1e-12)
+    with pytest.raises(DatasetError, match="dims_in must be None, 2 or 3"):
+        interpolate_to_image(pc, "f", dims_in=4, dims=(3, 3))
