@@ -328,7 +328,8 @@ def split_point(P, T, N, C, SA, ST, s, shells):
 
 @njit(cache=True)
 def tri_key(P, T, C, PT, PS, ISA, TA, t, cos2):
-    """Badness of triangle t: -1 when good, else its priority (the reciprocal squared shortest edge)."""
+    """Badness of triangle t: -1 when good, else its priority bucket: shorter shortest edges first, buckets a
+    factor sqrt(2) of squared length apart (Triangle's queue order)."""
     i0 = T[t, 0]
     i1 = T[t, 1]
     i2 = T[t, 2]
@@ -357,8 +358,7 @@ def tri_key(P, T, C, PT, PS, ISA, TA, t, cos2):
         d = -(e0x * e1x + e0y * e1y)
         la = l0
         lb = l1
-    # Triangle's order: bad triangles with the shortest shortest edge first
-    key = 1.0 / min(l0, min(l1, l2))
+    key = max(0.0, np.floor(-2.0 * np.log2(min(l0, min(l1, l2)))) + 4096.0)
     if area > TA[t]:
         return key
     if not (d > 0 and d * d > cos2 * la * lb):
@@ -420,6 +420,13 @@ def _steiner_location(P, T, t, offc):
             ux = fx
             uy = fy
     return ox + ux, oy + uy
+
+
+@njit(cache=True)
+def _heap_add(hk, ht, hv, hcnt, bucket, t, a, b, c):
+    """Queue triangle t with priority ``bucket`` (larger first), first in first out within a bucket."""
+    hcnt[1] += 1
+    _heap_push(hk, ht, hv, hcnt, bucket * 8589934592.0 - (hcnt[1] % 4294967296), t, a, b, c)
 
 
 @njit(cache=True)
@@ -683,12 +690,12 @@ def refine(P, T, N, C, TA, TR, SA, SO, ST, VT, PT, PS, cnt, ISA, hk, ht, hv, hcn
             if key >= 0:
                 if hcnt[0] >= hcap:
                     return NEED_SPACE, 0
-                _heap_push(hk, ht, hv, hcnt, key, t, T[t, 0], T[t, 1], T[t, 2])
+                _heap_add(hk, ht, hv, hcnt, key, t, T[t, 0], T[t, 1], T[t, 2])
         for q in range(len(forced)):
             t = forced[q]
             if hcnt[0] >= hcap:
                 return NEED_SPACE, 0
-            _heap_push(hk, ht, hv, hcnt, 1e308, t, T[t, 0], T[t, 1], T[t, 2])
+            _heap_add(hk, ht, hv, hcnt, 500000.0, t, T[t, 0], T[t, 1], T[t, 2])
     done = 0
     while True:
         if done >= budget:
@@ -789,7 +796,7 @@ def refine(P, T, N, C, TA, TR, SA, SO, ST, VT, PT, PS, cnt, ISA, hk, ht, hv, hcn
                     _heap_compact(hk, ht, hv, hcnt, T)
                     if hcnt[0] >= hcap - 8:
                         return NEED_SPACE, done
-                _heap_push(hk, ht, hv, hcnt, key, ti, T[ti, 0], T[ti, 1], T[ti, 2])
+                _heap_add(hk, ht, hv, hcnt, key, ti, T[ti, 0], T[ti, 1], T[ti, 2])
             for j in range(3):
                 if C[ti, j] > 0:
                     s = C[ti, j] - 1

@@ -432,7 +432,7 @@ def quality_triangulate_arrays(vertices, segments=None, holes=None, regions=None
     for _round in range(64):
         hcap = 4 * len(mesh.T)
         hk, ht, hv = np.zeros(hcap), np.zeros(hcap, np.int32), np.zeros((hcap, 3), np.int32)
-        hcnt, ecnt = np.zeros(1, np.int64), np.zeros(1, np.int64)
+        hcnt, ecnt = np.zeros(2, np.int64), np.zeros(1, np.int64)
         es, ein = np.zeros(len(mesh.SA), np.int32), np.zeros(len(mesh.SA), np.int8)
         rebuild = True
         while True:
