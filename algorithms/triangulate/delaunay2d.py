@@ -29,6 +29,11 @@ def _triangulate(xy: np.ndarray, progress, cancel, who: str) -> Triangulation:
     report(progress, cancel, 0.0, "sorting sites")
     seq = _d.insertion_order(xy, 0)
     P = _d.gather_rows(xy, seq)
+    # the predicates are exact while their products neither overflow nor underflow: bring far-out or
+    # tiny coordinates near 1 by a power of two (exact, so the triangulation is that of the input)
+    big = float(np.abs(P).max())
+    if big > 2.0 ** 100 or 0 < big < 2.0 ** -100:
+        P *= 2.0 ** -np.frexp(big)[1]
     j, k = _d.find_initial(P)
     if j < 0:
         raise DatasetError(f"{who}: needs at least 3 distinct points, got 1 distinct point ({n} given)")
@@ -137,7 +142,7 @@ def delaunay_2d(ds: Dataset, *, dims: int | None = None, progress: ProgressFn | 
     -------
     TriangleMesh
         The distinct points (duplicates merged into their first occurrence), counter-clockwise faces
-        seen from +z, the point attributes of the kept points and ``cell_data["neighbors"]`` (M, 3)
+        seen from +z, the point attributes and colors of the kept points and ``cell_data["neighbors"]`` (M, 3)
         int32 (-1 on the hull).
 
     Raises
@@ -155,5 +160,7 @@ def delaunay_2d(ds: Dataset, *, dims: int | None = None, progress: ProgressFn | 
     tr = _triangulate(xy, progress, cancel, "delaunay_2d")
     z = np.full((len(tr.points), 1), 0.0 if z0 is None else z0)
     point_data = {k: np.asarray(v)[tr.point_index] for k, v in ds.point_data.items()}
+    colors = getattr(ds, "colors", None)
     return TriangleMesh(np.hstack([tr.points, z]), tr.simplices, point_data=point_data,
+                        colors=None if colors is None else np.asarray(colors)[tr.point_index],
                         cell_data={"neighbors": tr.neighbors})

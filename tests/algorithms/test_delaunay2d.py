@@ -52,6 +52,7 @@ def empty_circle_violations(points: np.ndarray, tris: np.ndarray, candidates: np
     """Number of (triangle, point) pairs with the point strictly inside the triangle's circumcircle,
     over ``candidates`` (default: all points), found with a KD-tree and decided exactly."""
     p = np.asarray(points, np.float64)
+    p = p * 2.0 ** -np.frexp(np.abs(p).max())[1]      # power-of-two scaling keeps every sign
     cand = p if candidates is None else p[candidates]
     a, b, c = p[tris[:, 0]], p[tris[:, 1]], p[tris[:, 2]]
     # circumcentres (float); the KD-tree only proposes candidates, exact arithmetic decides
@@ -71,7 +72,7 @@ def empty_circle_violations(points: np.ndarray, tris: np.ndarray, candidates: np
     ti, q = ti[~own], q[~own]
     det, err = _incircle_float(a[ti], b[ti], c[ti], q)
     bad = int((det > err).sum())
-    for k in np.flatnonzero(np.abs(det) <= err):
+    for k in np.flatnonzero(~(np.abs(det) > err)):      # undecided (NaN included): exactly
         bad += _incircle_fraction(a[ti[k]], b[ti[k]], c[ti[k]], q[k]) > 0
     return bad
 
@@ -82,6 +83,8 @@ def local_violations(points: np.ndarray, tris: np.ndarray, nbrs: np.ndarray) -> 
     global empty-circle property, the Delaunay lemma). Small-integer coordinates are decided in int64,
     others by floating point where it is certain and by Fraction where it is not."""
     p = np.asarray(points, np.float64)
+    if not ((p == np.round(p)).all() and np.abs(p).max() < 2000):
+        p = p * 2.0 ** -np.frexp(np.abs(p).max())[1]  # power-of-two scaling keeps every sign
     t, j = np.nonzero(nbrs >= 0)
     s = nbrs[t, j]
     in_t = (tris[s][:, :, None] == tris[t][:, None, :]).any(2)   # vertices of s shared with t
@@ -98,7 +101,7 @@ def local_violations(points: np.ndarray, tris: np.ndarray, nbrs: np.ndarray) -> 
     a, b, c, q = p[tris[t, 0]], p[tris[t, 1]], p[tris[t, 2]], p[d]
     det, err = _incircle_float(a, b, c, q)
     bad = int((det > err).sum())
-    for k in np.flatnonzero(np.abs(det) <= err):
+    for k in np.flatnonzero(~(np.abs(det) > err)):      # undecided (NaN included): exactly
         bad += _incircle_fraction(a[k], b[k], c[k], q[k]) > 0
     return bad
 
@@ -118,6 +121,7 @@ def check_mesh(tr, *, hull_vertices: int | None = None) -> None:
     """Structural invariants: CCW triangles, every vertex used, neighbours consistent and sharing the
     edge opposite the vertex, Euler characteristic of a disc, 2K - 2 - h triangles, hull area."""
     p, t, nb = tr.points, tr.simplices, tr.neighbors
+    p = p * 2.0 ** -np.frexp(np.abs(p).max())[1]      # exact: areas neither overflow nor underflow
     k, m = len(p), len(t)
     assert t.dtype == np.int32 and nb.dtype == np.int32 and t.shape == nb.shape == (m, 3)
     area2 = assert_ccw(p, t)
@@ -247,6 +251,23 @@ def test_uniform_points_with_collinear_runs_on_the_hull_and_inside():
     assert empty_circle_violations(tr.points, tr.simplices) == 0
 
 
+def test_extreme_coordinate_scales_give_the_same_triangulation():
+    """Coordinates near the overflow and underflow limits of the predicates' products: a power-of-two
+    scaling changes no orientation or incircle sign, so the triangles must be the same."""
+    rng = np.random.default_rng(12)
+    p = rng.random((2000, 2))
+    ref = {tuple(sorted(x)) for x in delaunay_2d_arrays(p).simplices.tolist()}
+    for e in (-1000, -600, 600, 1000):
+        tr = delaunay_2d_arrays(np.ldexp(p, e))
+        assert {tuple(sorted(x)) for x in tr.simplices.tolist()} == ref
+        assert np.array_equal(tr.points, np.ldexp(p, e))
+    g = np.mgrid[0:20, 0:20].reshape(2, -1).T.astype(np.float64)
+    for e in (-900, 900):
+        tr = delaunay_2d_arrays(np.ldexp(g, e))
+        check_mesh(tr, hull_vertices=4 * 19)
+        assert local_violations(tr.points, tr.simplices, tr.neighbors) == 0
+
+
 # ----------------------------------------------------------------------------- duplicates and errors
 
 
@@ -306,8 +327,10 @@ def test_dataset_wrapper_carries_attributes_and_restores_z():
     xy = rng.random((400, 2)).astype(np.float32)
     xy = np.concatenate([xy, xy[:7]])                           # 7 duplicates
     height = np.arange(len(xy), dtype=np.float64) * 0.5
-    cloud = PointCloud(np.column_stack([xy, np.full(len(xy), 2.5)]), point_data={"height": height})
+    colors = rng.integers(0, 256, (len(xy), 3)).astype(np.uint8)
+    cloud = PointCloud(np.column_stack([xy, np.full(len(xy), 2.5)]), colors=colors, point_data={"height": height})
     mesh = delaunay_2d(cloud)
+    assert np.array_equal(mesh.colors, cloud.colors[:400])
     assert mesh.n_points == 400 and np.all(mesh.points[:, 2] == 2.5)
     assert np.array_equal(mesh.point_data["height"], height[:400])     # first occurrences kept
     assert np.array_equal(mesh.points[:, :2], xy[:400])
