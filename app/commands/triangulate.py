@@ -1,13 +1,13 @@
 """``splatview triangulate POINTS -o OUT --method delaunay|voronoi|quality [--dims 2|3] [--min-angle A]
-[--max-area S] [--boundary PSLG_FILE]``.
+[--max-area S] [--boundary PSLG_FILE] [--bounds X0,Y0,X1,Y1] [--keep-z]``.
 
 2-D input is a point file whose z is constant (``.xyz``, PLY, ...) or any points with ``--dims 2`` (z
 dropped); other points are 3-D (``--dims 3`` insists). Results:
 
 * ``delaunay``: 2-D → a triangle mesh (``.ply``, ``.vtp``, ``.vtu``, ...; with ``--dims 2 --keep-z`` the
   vertices keep their z: the 2.5-D surface of a range scan); 3-D → tetrahedra (``.vtu``);
-* ``voronoi``: 2-D → the cells as polygons clipped to the sites' box padded by 10% (``.vtu``); 3-D → each
-  bounded cell as a fan of tetrahedra from its site (``.vtu``);
+* ``voronoi``: 2-D → the cells as polygons clipped to ``--bounds`` (default the sites' box padded by 10%,
+  ``.vtu``); 3-D → each bounded cell as a fan of tetrahedra from its site (``.vtu``);
 * ``quality``: 2-D Delaunay refinement with Steiner points, every angle >= ``--min-angle`` (default 20°,
   at most 33°) and every triangle <= ``--max-area``, optionally inside the planar straight-line graph of
   ``--boundary`` (Triangle's ``.poly`` or a PLY with an edge element); POINTS may itself be a ``.poly``.
@@ -25,6 +25,7 @@ from splatview.algorithms import io
 from splatview.algorithms.core.datasets import DatasetError, TriangleMesh, UnstructuredGrid
 
 from ._common import TerminalProgress, read_dataset
+from .voronoi import parse_bounds2
 
 METHODS = ("delaunay", "voronoi", "quality")
 
@@ -61,6 +62,8 @@ def register(sub) -> None:
     p.add_argument("--max-area", type=_positive("--max-area"), default=None, metavar="S",
                    help="quality: largest triangle area")
     p.add_argument("--boundary", metavar="PSLG_FILE", help="quality: the domain as a .poly or a PLY with edges")
+    p.add_argument("--bounds", type=parse_bounds2, default=None, metavar="X0,Y0,X1,Y1",
+                   help="voronoi (2-D): the box the cells are clipped to (default: the sites' box padded by 10%%)")
     p.add_argument("--keep-z", action="store_true",
                    help="delaunay with --dims 2: the vertices keep their z (a 2.5-D surface of a range scan)")
     p.set_defaults(func=run)
@@ -97,6 +100,8 @@ def _check_options(args) -> None:
             raise DatasetError(f"{', '.join(given)}: only with --method quality")
     elif args.dims == 3:
         raise DatasetError("--method quality meshes 2-D domains; leave out --dims 3")
+    if args.bounds is not None and args.method != "voronoi":
+        raise DatasetError("--bounds only applies to --method voronoi")
     if args.keep_z and not (args.method == "delaunay" and args.dims == 2):
         raise DatasetError("--keep-z only applies to --method delaunay with --dims 2")
     if args.min_angle is not None and not (0 <= args.min_angle <= 33):
@@ -151,11 +156,13 @@ def _delaunay_or_voronoi(args, bar):
         info["duplicates"] = ds.n_points - out.n_points
     elif two:
         from splatview.algorithms.triangulate.voronoi import voronoi_2d
-        out = voronoi_2d(ds, dims=args.dims)
+        out = voronoi_2d(ds, bounds=args.bounds, dims=args.dims)
         info["duplicates"] = ds.n_points - len(np.unique(out.cell_data["site"]))
         info["unbounded"] = int(np.count_nonzero(out.cell_data["unbounded"]))
     else:
         from splatview.algorithms.triangulate.voronoi import voronoi_3d
+        if args.bounds is not None:
+            raise DatasetError("--bounds clips 2-D Voronoi cells; 3-D cells are the bounded ones")
         out = voronoi_3d(ds)
         info["bounded"] = len(np.unique(out.cell_data["site"]))
     return out, info
@@ -181,7 +188,8 @@ def run(args) -> int:
     Parameters
     ----------
     args : argparse.Namespace
-        ``input``, ``output``, ``method``, ``dims``, ``min_angle``, ``max_area``, ``boundary``, ``keep_z``.
+        ``input``, ``output``, ``method``, ``dims``, ``min_angle``, ``max_area``, ``boundary``, ``bounds``,
+        ``keep_z``.
 
     Returns
     -------

@@ -60,6 +60,7 @@ CASES = [
     (["triangulate", "p.ply", "-o", "t.ply"], "--dims", "-2", None),
     (["triangulate", "p.ply", "-o", "t.ply"], "--min-angle", "-5", -5.0),
     (["triangulate", "p.ply", "-o", "t.ply"], "--max-area", "-1", None),
+    (["triangulate", "p.ply", "-o", "t.vtu"], "--bounds", "-2,-1,0,1", (-2.0, -1.0, 0.0, 1.0)),
     (["voronoi", "p.ply", "-o", "l.vti", "--dims", "4,4"], "--bounds", "-1,-2,1,-0.5", (-1.0, -2.0, 1.0, -0.5)),
     (["voronoi", "p.ply", "-o", "l.vti", "--bounds", "0,0,1,1"], "--dims", "-4,4", None),
     (["interpolate", "p.ply", "-o", "g.vti", "--scalar", "f", "--dims", "4,4"], "--bounds", "-3,-2,-1,0",

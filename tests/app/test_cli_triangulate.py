@@ -100,6 +100,23 @@ def test_voronoi_3d_cells_are_tet_fans_nearest_their_site(tmp_path, capsys):
     assert np.array_equal(np.argmin(d, axis=1), site)
 
 
+def test_voronoi_2d_cells_fill_the_given_box(tmp_path, capsys):
+    pts = uniform_sites(50, seed=9)
+    src = _cloud(tmp_path, np.c_[pts, np.zeros(50)])
+    out = tmp_path / "v.vtu"
+    assert main(["triangulate", str(src), "-o", str(out), "--method", "voronoi", "--bounds", "-1,-0.5,2,1.5"]) == 0
+    ug = io.read(out)
+    p = ug.points.astype(np.float64)
+    assert np.allclose(p[:, :2].min(axis=0), [-1, -0.5], atol=1e-6) and np.allclose(p[:, :2].max(axis=0), [2, 1.5])
+    area = 0.0
+    for c in range(ug.n_cells):
+        r = p[ug.connectivity[ug.offsets[c]:ug.offsets[c + 1]], :2]
+        area += 0.5 * abs(np.dot(r[:, 0], np.roll(r[:, 1], -1)) - np.dot(r[:, 1], np.roll(r[:, 0], -1)))
+    assert np.isclose(area, 3 * 2, rtol=1e-5)                 # the cells tile the box
+    assert main(["triangulate", str(src), "-o", str(out), "--bounds", "0,0,1,1"]) == 1
+    _one_line_error(capsys, "--bounds")
+
+
 def test_voronoi_cells_are_refused_by_a_mesh_format_before_the_work(tmp_path, capsys):
     src = _cloud(tmp_path, np.random.default_rng(1).random((50, 3)))
     assert main(["triangulate", str(src), "-o", str(tmp_path / "v.ply"), "--method", "voronoi"]) == 1
