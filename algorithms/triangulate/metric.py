@@ -6,11 +6,13 @@ Grid point (i, j) lies at (x0 + i (x1 - x0) / (nx - 1), y0 + j (y1 - y0) / (ny -
 index of the site at the smallest distance, ties to the lower index. Distances are evaluated in float64
 exactly as written above (Euclidean as sqrt(dx^2 + dy^2), Manhattan as |dx| + |dy|). Euclidean and
 Manhattan labels come from a KD-tree (candidates re-ranked with these formulas); the weighted metrics
-are brute force in chunks whose (points x sites) distance block stays under ~64 MB.
+compare every site, in a compiled loop or in vectorized chunks whose (points x sites) distance block stays
+under ~64 MB.
 """
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 from scipy.spatial import cKDTree
 
 from splatview.algorithms.core.datasets import Dataset, DatasetError, ImageData, UnstructuredGrid
@@ -117,6 +119,42 @@ def _brute(s, xs, ys, metric, w, progress, cancel):
     return out
 
 
+@njit(cache=True)
+def _loop_rows(xs, ys, sx, sy, w, code, out, i0, i1):
+    """Labels of grid rows i0..i1 by a loop over every site (strict <: the first minimum), distances as in
+    _distance (code 0..3 in METRICS order)."""
+    for i in range(i0, i1):
+        for j in range(len(ys)):
+            best = np.inf
+            lab = 0
+            for k in range(len(sx)):
+                dx = xs[i] - sx[k]
+                dy = ys[j] - sy[k]
+                if code == 1:
+                    d = abs(dx) + abs(dy)
+                else:
+                    d = np.sqrt(dx * dx + dy * dy)
+                    if code == 2:
+                        d = d - w[k]
+                    elif code == 3:
+                        d = d / w[k]
+                if d < best:
+                    best = d
+                    lab = k
+            out[i, j] = lab
+
+
+def _loop(s, xs, ys, metric, w, progress, cancel):
+    out = np.empty((len(xs), len(ys)), np.int32)
+    wk = np.zeros(len(s)) if w is None else np.ascontiguousarray(w, np.float64)
+    rows = max(1, 2**24 // max(1, len(ys) * len(s)))
+    sx, sy = np.ascontiguousarray(s[:, 0]), np.ascontiguousarray(s[:, 1])
+    for i0 in range(0, len(xs), rows):
+        report(progress, cancel, i0 / len(xs), "metric labels")
+        _loop_rows(xs, ys, sx, sy, wk, METRICS.index(metric), out, i0, min(len(xs), i0 + rows))
+    return out
+
+
 def _tree(s, xs, ys, metric, progress, cancel):
     p = 1.0 if metric == "manhattan" else 2.0
     tree = cKDTree(s)
@@ -159,9 +197,10 @@ def metric_labels(sites, bounds, dims, metric: str = "euclidean", weights=None, 
         Additive d = |x - s| - w, multiplicative d = |x - s| / w (w > 0).
     weights : array_like, shape (N,), optional
         Site weights (the weighted metrics need them; the others ignore them).
-    method : {"auto", "brute", "tree"}
+    method : {"auto", "brute", "loop", "tree"}
         "tree" (Euclidean and Manhattan only) ranks KD-tree candidates, "brute" compares every site in
-        chunks; "auto" takes the tree for those two metrics when N > 32.
+        vectorized chunks, "loop" compares every site in a compiled loop (no temporaries); "auto" takes the
+        tree for those two metrics when N > 32, else the loop.
     progress, cancel : optional
         Progress callback and cancel token (see ``splatview.algorithms.core.progress``).
 
@@ -177,14 +216,18 @@ def metric_labels(sites, bounds, dims, metric: str = "euclidean", weights=None, 
         multiplicative metric, bad bounds or dims.
     """
     s, b, (nx, ny), w = _check(sites, bounds, dims, metric, weights, "metric_labels")
-    if method not in ("auto", "brute", "tree"):
-        raise DatasetError(f"metric_labels: method must be auto, brute or tree, got {method!r}")
+    if method not in ("auto", "brute", "loop", "tree"):
+        raise DatasetError(f"metric_labels: method must be auto, brute, loop or tree, got {method!r}")
     xs, ys = grid_points(b, (nx, ny))
     unweighted = metric in ("euclidean", "manhattan")
     if method == "tree" and not unweighted:
         raise DatasetError(f"metric_labels: method 'tree' serves the euclidean and manhattan metrics, not {metric}")
-    use_tree = method == "tree" or (method == "auto" and unweighted and len(s) > 32)
-    out = _tree(s, xs, ys, metric, progress, cancel) if use_tree else _brute(s, xs, ys, metric, w, progress, cancel)
+    if method == "tree" or (method == "auto" and unweighted and len(s) > 32):
+        out = _tree(s, xs, ys, metric, progress, cancel)
+    elif method == "brute":
+        out = _brute(s, xs, ys, metric, w, progress, cancel)
+    else:
+        out = _loop(s, xs, ys, metric, w, progress, cancel)
     report(progress, cancel, 1.0, "metric labels")
     return out
 

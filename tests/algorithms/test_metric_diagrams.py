@@ -41,7 +41,7 @@ def test_labels_equal_brute_force(metric):
         sites = rng.random((n, 2))
         w = rng.uniform(0.02, 0.3, n) if metric != "additive" else rng.uniform(-0.1, 0.2, n)
         truth = _brute(sites, w, BOUNDS, (83, 61), metric)
-        methods = ("auto", "brute", "tree") if metric in ("euclidean", "manhattan") else ("auto", "brute")
+        methods = ("auto", "brute", "loop") + (("tree",) if metric in ("euclidean", "manhattan") else ())
         for method in methods:
             got = metric_labels(sites, BOUNDS, (83, 61), metric, w, method=method)
             assert got.shape == (83, 61) and got.dtype == np.int32
@@ -54,7 +54,7 @@ def test_ties_go_to_the_lower_index(metric):
     # is tied and takes the lower index, whichever side that site is on
     sites = np.array([[0.5, 1.0], [1.5, 1.0], [0.5, 0.25], [1.5, 0.25]])
     w = np.full(4, 0.25)
-    methods = ("brute", "tree") if metric in ("euclidean", "manhattan") else ("brute",)
+    methods = ("brute", "loop", "tree") if metric in ("euclidean", "manhattan") else ("brute", "loop")
     for order in ([0, 1, 2, 3], [1, 0, 3, 2]):
         for method in methods:
             lab = metric_labels(sites[order], (0, 0, 2, 2), (5, 9), metric, w, method=method)
@@ -68,7 +68,7 @@ def test_ties_go_to_the_lower_index(metric):
     far = np.random.default_rng(1).uniform(3, 6, (40, 2))
     allsites = np.concatenate([far, ring])[np.random.default_rng(2).permutation(52)]
     is_ring = np.abs(allsites).sum(axis=1) == 1
-    for method in ("tree", "brute"):
+    for method in ("tree", "brute", "loop"):
         lab = metric_labels(allsites, (-1, -1, 1, 1), (3, 3), "manhattan", method=method)
         assert lab[1, 1] == np.flatnonzero(is_ring).min()
     # Manhattan: sites on a diagonal tie on whole regions (|dx| + |dy| equal), which go to site 0
