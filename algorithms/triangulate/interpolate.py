@@ -697,7 +697,8 @@ def height_field(image: ImageData, scalar: str, scale: float = 1.0) -> TriangleM
     -------
     TriangleMesh
         Vertices at the grid points whose value is finite, (x, y, scale · value); quads with a non-finite
-        corner are skipped; point data ``scalar`` (float32) for colour mapping.
+        corner are skipped; point data ``scalar`` (float32) for colour mapping, named ``<scalar>_value``
+        when ``scalar`` is ``x``, ``y`` or ``z`` (names that mesh formats such as PLY keep for coordinates).
     """
     if not isinstance(image, ImageData):
         raise DatasetError(f"height_field: expected an ImageData, got {type(image).__name__}")
@@ -730,4 +731,5 @@ def height_field(image: ImageData, scalar: str, scale: float = 1.0) -> TriangleM
     y = image.origin[1] + np.arange(ny) * image.spacing[1]
     gx, gy = np.meshgrid(x, y, indexing="ij")
     pts = np.column_stack([gx.ravel(order="F"), gy.ravel(order="F"), s * np.where(ok, v, 0.0)])[ok]
-    return TriangleMesh(pts, new[faces].reshape(-1, 3), point_data={scalar: v[ok].astype(np.float32)})
+    key = f"{scalar}_value" if scalar in ("x", "y", "z") else scalar
+    return TriangleMesh(pts, new[faces].reshape(-1, 3), point_data={key: v[ok].astype(np.float32)})

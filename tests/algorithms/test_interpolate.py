@@ -9,7 +9,7 @@ from scipy.spatial import ConvexHull, Voronoi, cKDTree
 
 from splatview.algorithms.core.datasets import DatasetError, ImageData, PointCloud
 from splatview.algorithms.core.progress import Cancelled, CancelToken
-from splatview.algorithms.io import read
+from splatview.algorithms.io import read, write
 from splatview.algorithms.triangulate import interpolate as interp
 from splatview.algorithms.triangulate.interpolate import (
     height_field,
@@ -500,7 +500,7 @@ def test_queries_on_the_hull_edges_vertices_and_lattice_edges_are_inside(method)
     assert np.isnan(interpolate(g, f, [[3.0, -1e-6], [6 + 1e-6, 2.0]], method=method)).all()
 
 
-def test_height_field_of_an_interpolated_scan_is_drawable(cloud):
+def test_height_field_of_an_interpolated_scan_is_drawable(cloud, tmp_path):
     sites, _ = cloud
     pc = PointCloud(np.column_stack([sites, _smooth(sites)]))
     img = interpolate_to_image(pc, "z", method="natural", dims=(30, 20))
@@ -509,8 +509,10 @@ def test_height_field_of_an_interpolated_scan_is_drawable(cloud):
     full_quads = (valid[:-1, :-1] & valid[1:, :-1] & valid[:-1, 1:] & valid[1:, 1:]).sum()
     assert mesh.n_points == valid.sum() and mesh.n_cells == 2 * full_quads > 0
     p = mesh.points.astype(float)
-    np.testing.assert_allclose(p[:, 2], 0.5 * mesh.point_data["z"], atol=1e-6)
-    np.testing.assert_allclose(mesh.point_data["z"], _smooth(p), atol=0.05)
+    np.testing.assert_allclose(p[:, 2], 0.5 * mesh.point_data["z_value"], atol=1e-6)
+    np.testing.assert_allclose(mesh.point_data["z_value"], _smooth(p), atol=0.05)
+    path = write(tmp_path / "height.ply", mesh)                 # a coordinate name would clash in PLY
+    assert read(path).n_cells == mesh.n_cells
 
 
 def test_interpolate_to_image_of_3d_sites_samples_a_plane():
