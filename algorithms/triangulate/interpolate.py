@@ -43,14 +43,14 @@ from splatview.algorithms.triangulate.delaunay2d import delaunay_2d_arrays
 from splatview.algorithms.triangulate.delaunay3d import delaunay_3d_arrays
 from splatview.algorithms.triangulate.sites import Triangulation, merge_duplicates
 
-__all__ = ["METHODS", "KERNELS", "MAX_DENSE_SITES", "interpolate", "natural_coordinates", "interpolate_to_image",
-           "height_field"]
+__all__ = ["METHODS", "KERNELS", "MAX_DENSE_SITES", "MAX_SPARSE_NNZ", "MAX_SPARSE_NNZ_3D", "interpolate",
+           "natural_coordinates", "interpolate_to_image", "height_field"]
 
 #: interpolation methods of :func:`interpolate`
 METHODS = ("linear", "nearest", "natural", "rbf")
 #: radial basis function kernels
 KERNELS = ("thin_plate", "gaussian", "wendland")
-#: most sites of the dense (global-kernel) RBF solve; ``wendland`` is sparse and has no such limit
+#: most sites of the dense (global-kernel) RBF solve (``wendland`` is sparse, bounded by its matrix entries)
 MAX_DENSE_SITES = 8000
 #: most non-zeros of the sparse Wendland matrices (all levels) for 2-D sites; the LU fill is about ten times this
 MAX_SPARSE_NNZ = 12_000_000
