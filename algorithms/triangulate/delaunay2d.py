@@ -20,12 +20,16 @@ __all__ = ["delaunay_2d_arrays", "delaunay_2d"]
 
 #: insertions between two progress reports
 CHUNK = 1 << 16
+#: the engine's int32 triangle and mark arrays hold up to this many points
+MAX_POINTS = 1 << 29
 
 
 def _triangulate(xy: np.ndarray, progress, cancel, who: str) -> Triangulation:
     n = len(xy)
     if n < 3:
         raise DatasetError(f"{who}: needs at least 3 distinct points, got {n} point{'s' * (n != 1)}")
+    if n > MAX_POINTS:
+        raise DatasetError(f"{who}: at most {MAX_POINTS:,} points, got {n:,}")
     report(progress, cancel, 0.0, "sorting sites")
     seq = _d.insertion_order(xy, 0)
     P = _d.gather_rows(xy, seq)

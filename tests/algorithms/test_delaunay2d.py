@@ -17,6 +17,7 @@ import splatview
 from splatview.algorithms.core.datasets import DatasetError, PointCloud
 from splatview.algorithms.core.progress import Cancelled, CancelToken
 from splatview.algorithms.triangulate.delaunay2d import delaunay_2d, delaunay_2d_arrays
+from splatview.algorithms.triangulate.sites import merge_duplicates, prepare_sites, triangle_angles
 
 EPS = 2.0 ** -53
 
@@ -360,3 +361,47 @@ def test_range_scan_projected_to_xy(shared_data):
     assert np.isclose(0.5 * area2.sum(), hull.volume, rtol=1e-9)
     sample = np.random.default_rng(11).choice(len(tri), 5000, replace=False)
     assert empty_circle_violations(pts, tri[sample]) == 0
+
+
+# ----------------------------------------------------------------------------- sites helpers
+
+
+def test_prepare_sites_dims_and_constant_z():
+    p3 = np.column_stack([np.arange(4.0), np.arange(4.0) ** 2, np.full(4, -1.5)])
+    xy, z0 = prepare_sites(p3)
+    assert xy.shape == (4, 2) and z0 == -1.5 and np.array_equal(xy, p3[:, :2])
+    p3[1, 2] = 0.0
+    xyz, z0 = prepare_sites(p3)
+    assert xyz.shape == (4, 3) and z0 is None
+    xy, z0 = prepare_sites(p3, 2)
+    assert xy.shape == (4, 2) and z0 is None
+    xy[0, 0] = 99.0
+    assert p3[0, 0] == 0.0                          # a copy, never a view of the input
+    with pytest.raises(DatasetError, match="dims=3"):
+        prepare_sites(p3[:, :2], 3)
+    with pytest.raises(DatasetError, match="row 2"):
+        prepare_sites([[0, 0], [1, 1], [np.inf, 0]])
+    with pytest.raises(DatasetError, match="shape"):
+        prepare_sites(np.zeros((3, 4)))
+
+
+def test_merge_duplicates_matches_numpy_unique():
+    rng = np.random.default_rng(13)
+    p = rng.integers(0, 6, (500, 3)).astype(np.float64)
+    unique, index, inverse = merge_duplicates(p)
+    assert len(unique) == len(np.unique(p, axis=0))
+    assert np.array_equal(unique[inverse], p) and np.array_equal(p[index], unique)
+    _, first = np.unique(p, axis=0, return_index=True)
+    assert np.array_equal(index, np.sort(first))     # first occurrences, in input order
+
+
+def test_triangle_angles_of_known_triangles():
+    pts = np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 1.0], [0.5, np.sqrt(3) / 2], [2.0, 0.0]])
+    ang = triangle_angles(pts, [[0, 1, 2], [0, 1, 3], [0, 1, 4]])
+    assert np.allclose(ang[0], [90, 45, 45]) and np.allclose(ang[1], [60, 60, 60])
+    assert np.allclose(ang[2], [0, 180, 0])          # degenerate: collinear
+    rng = np.random.default_rng(14)
+    p3 = rng.standard_normal((50, 3))
+    t = rng.integers(0, 50, (40, 3))
+    t = t[(t[:, 0] != t[:, 1]) & (t[:, 1] != t[:, 2]) & (t[:, 0] != t[:, 2])]
+    assert np.allclose(triangle_angles(p3, t).sum(1), 180.0)
