@@ -2,7 +2,7 @@
 that never crosses constrained edges, segment recovery by splitting, flood fills and Delaunay refinement
 (Ruppert / Chew / Shewchuk with Üngör's off-centres and concentric-shell segment splitting).
 
-State (arrays owned by the caller, grown there when a kernel returns ``NEED_SPACE``):
+State (arrays owned by the caller, grown there when a kernel returns ``NEED_SPACE`` / ``NEED_HEAP``):
 
 * ``P`` (capP, 2) float64 points; ``PT`` (capP,) int8 kind (0 input, 1 on a segment, 2 free Steiner);
   ``PS`` (capP,) int32 input segment of a kind-1 point (-1 none);
@@ -29,6 +29,7 @@ NEED_SPACE = 1
 CAP_REACHED = 2
 BUDGET = 3
 FAILED = 4
+NEED_HEAP = 5
 
 
 @njit(cache=True, inline="always")
@@ -668,7 +669,8 @@ def locate_many(P, T, N, C, nt, q):
 def refine(P, T, N, C, TA, TR, SA, SO, ST, VT, PT, PS, cnt, ISA, hk, ht, hv, hcnt, es, ein, ecnt,
            cos2, offc, lens2, max_points, budget, rebuild, forced):
     """Delaunay refinement until no subsegment is encroached and no triangle is bad, or ``budget``
-    insertions were made (BUDGET), or a capacity is exhausted (NEED_SPACE; call again with rebuild), or
+    insertions were made (BUDGET), or a capacity is exhausted (NEED_SPACE: grow the mesh arrays and call again,
+    the queues are intact; NEED_HEAP: the bad-triangle queue is full, call again with a larger one and rebuild), or
     ``max_points`` points exist (CAP_REACHED). ``forced`` lists triangles to split whatever their shape.
     Returns (status, insertions made)."""
     capP = P.shape[0]
@@ -689,12 +691,12 @@ def refine(P, T, N, C, TA, TR, SA, SO, ST, VT, PT, PS, cnt, ISA, hk, ht, hv, hcn
             key = tri_key(P, T, C, PT, PS, ISA, TA, t, cos2)
             if key >= 0:
                 if hcnt[0] >= hcap:
-                    return NEED_SPACE, 0
+                    return NEED_HEAP, 0
                 _heap_add(hk, ht, hv, hcnt, key, t, T[t, 0], T[t, 1], T[t, 2])
         for q in range(len(forced)):
             t = forced[q]
             if hcnt[0] >= hcap:
-                return NEED_SPACE, 0
+                return NEED_HEAP, 0
             _heap_add(hk, ht, hv, hcnt, 500000.0, t, T[t, 0], T[t, 1], T[t, 2])
     done = 0
     while True:
@@ -795,7 +797,7 @@ def refine(P, T, N, C, TA, TR, SA, SO, ST, VT, PT, PS, cnt, ISA, hk, ht, hv, hcn
                 if hcnt[0] >= hcap:
                     _heap_compact(hk, ht, hv, hcnt, T)
                     if hcnt[0] >= hcap - 8:
-                        return NEED_SPACE, done
+                        return NEED_HEAP, done
                 _heap_add(hk, ht, hv, hcnt, key, ti, T[ti, 0], T[ti, 1], T[ti, 2])
             for j in range(3):
                 if C[ti, j] > 0:
@@ -912,12 +914,13 @@ def insert_points(P, T, N, C, TA, TR, SA, SO, ST, VT, cnt, which):
 @njit(cache=True)
 def measures(P, T, nt, bound):
     """(smallest angle, largest angle (degrees), largest area, triangles with an angle below ``bound``)."""
-    amin = 180.0
-    amax = 0.0
+    cmax = -1.0          # cosine of the smallest angle
+    cmin = 1.0           # cosine of the largest angle
     area_max = 0.0
     below = 0
+    cb = np.cos(np.radians(bound))
     for t in range(nt):
-        lo = 180.0
+        hi = -1.0
         for k in range(3):
             o = T[t, k]
             u = T[t, (k + 1) % 3]
@@ -926,12 +929,12 @@ def measures(P, T, nt, bound):
             e1y = P[u, 1] - P[o, 1]
             e2x = P[v, 0] - P[o, 0]
             e2y = P[v, 1] - P[o, 1]
-            a = np.degrees(np.arctan2(abs(e1x * e2y - e1y * e2x), e1x * e2x + e1y * e2y))
-            lo = min(lo, a)
-            amax = max(amax, a)
+            c = (e1x * e2x + e1y * e2y) / np.sqrt((e1x * e1x + e1y * e1y) * (e2x * e2x + e2y * e2y))
+            hi = max(hi, c)
+            cmin = min(cmin, c)
             if k == 0:
                 area_max = max(area_max, 0.5 * (e1x * e2y - e1y * e2x))
-        amin = min(amin, lo)
-        if lo < bound:
+        cmax = max(cmax, hi)
+        if hi > cb:
             below += 1
-    return amin, amax, area_max, below
+    return (np.degrees(np.arccos(min(1.0, cmax))), np.degrees(np.arccos(max(-1.0, cmin))), area_max, below)

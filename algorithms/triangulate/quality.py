@@ -339,7 +339,7 @@ def quality_triangulate_arrays(vertices, segments=None, holes=None, regions=None
 
     # 2. Delaunay triangulation and segment recovery
     tris, nbrs = _delaunay_initial(pts)
-    mesh = _Mesh(pts, 4 * n_in + 8 * len(segs) + 256, max(8 * len(segs) + 64, 256))
+    mesh = _Mesh(pts, 4 * n_in + 8 * len(segs) + 256, 8 * len(segs) + n_in // 8 + 1024)
     m0 = len(tris)
     if 2 * m0 + 16 > len(mesh.T):
         mesh.grow(True, False)
@@ -429,15 +429,17 @@ def quality_triangulate_arrays(vertices, segments=None, holes=None, regions=None
     max_points = n_in + int(max_steiner)
     complete = True
     forced = np.zeros(0, np.int32)
+    hcap = 4 * len(mesh.T)
     for _round in range(64):
-        hcap = 4 * len(mesh.T)
         hk, ht, hv = np.zeros(hcap), np.zeros(hcap, np.int32), np.zeros((hcap, 3), np.int32)
         hcnt, ecnt = np.zeros(2, np.int64), np.zeros(1, np.int64)
         es, ein = np.zeros(len(mesh.SA), np.int32), np.zeros(len(mesh.SA), np.int8)
         rebuild = True
         while True:
-            status, _done = K.refine(*mesh.state(), mesh.PT, mesh.PS, mesh.cnt, isa, hk, ht, hv, hcnt, es, ein,
-                                     ecnt, cos2, offc, lens2, max_points, 200_000, rebuild, forced)
+            status, done = K.refine(*mesh.state(), mesh.PT, mesh.PS, mesh.cnt, isa, hk, ht, hv, hcnt, es, ein,
+                                    ecnt, cos2, offc, lens2, max_points, 200_000, rebuild, forced)
+            if not (status == K.NEED_HEAP and done == 0 and rebuild):
+                forced = np.zeros(0, np.int32)      # queued (an interrupted rebuild queues them again)
             rebuild = False
             if status == K.DONE:
                 break
@@ -447,14 +449,17 @@ def quality_triangulate_arrays(vertices, segments=None, holes=None, regions=None
                               "every bound was met", stacklevel=2)
                 break
             if status == K.NEED_SPACE:
-                if mesh.cnt[0] + 2 >= len(mesh.P) or mesh.cnt[1] + 64 >= len(mesh.T):
+                if mesh.cnt[0] + 2 >= len(mesh.P) or mesh.cnt[1] + 4 >= len(mesh.T):
                     mesh.grow(True, False)
                 if mesh.cnt[2] + 2 >= len(mesh.SA):
                     mesh.grow(False, True)
-                hcap = 4 * len(mesh.T)
+                    es, ein = _Mesh._grow(es, len(mesh.SA), 0), _Mesh._grow(ein, len(mesh.SA), 0)
+            elif status == K.NEED_HEAP:
+                hcap = max(2 * hcap, 4 * len(mesh.T))
                 hk, ht, hv = np.zeros(hcap), np.zeros(hcap, np.int32), np.zeros((hcap, 3), np.int32)
-                es, ein = np.zeros(len(mesh.SA), np.int32), np.zeros(len(mesh.SA), np.int8)
                 rebuild = True
+            elif status == K.FAILED:
+                raise DatasetError("quality triangulation: internal failure of the refinement kernel")
             n_now = int(mesh.cnt[0])
             report(progress, cancel, 0.1 + 0.85 * (1 - 1 / (1 + (n_now - n_in) / (10 * n_in + 1000))),
                    f"refining: {n_now - n_in} Steiner points")
