@@ -30,6 +30,7 @@ CAP_REACHED = 2
 BUDGET = 3
 FAILED = 4
 NEED_HEAP = 5
+MAX_TRIES = 64
 
 
 @njit(cache=True, inline="always")
@@ -678,6 +679,7 @@ def refine(P, T, N, C, TA, TR, SA, SO, ST, VT, PT, PS, cnt, ISA, hk, ht, hv, hcn
     hcap = hk.shape[0]
     mark, cav, bu, bv, bn, bnb, bc, bt, breg, barea, vm1, vs1, vm2, vs2, newt, stk = scratch(capP, T.shape[0])
     wcnt = np.zeros(1, np.int64)
+    tries = np.zeros(T.shape[0], np.int32)     # rejected attempts per triangle: a safety net against cycles
     if rebuild:
         hcnt[0] = 0
         ecnt[0] = 0
@@ -764,7 +766,9 @@ def refine(P, T, N, C, TA, TR, SA, SO, ST, VT, PT, PS, cnt, ISA, hk, ht, hv, hcn
                     es[ecnt[0]] = ls
                     ecnt[0] += 1
                 ein[ls] = 2
-                _heap_push(hk, ht, hv, hcnt, key, t, a, b, c)
+                tries[t] += 1
+                if tries[t] <= MAX_TRIES:
+                    _heap_push(hk, ht, hv, hcnt, key, t, a, b, c)
                 continue
             if lt < 0:
                 continue
@@ -778,7 +782,9 @@ def refine(P, T, N, C, TA, TR, SA, SO, ST, VT, PT, PS, cnt, ISA, hk, ht, hv, hcn
             r = insert(P, T, N, C, TA, TR, SA, SO, ST, VT, cnt, mark, cav, bu, bv, bn, bnb, bc, bt, breg, barea,
                        vm1, vs1, vm2, vs2, newt, stk, wcnt, es, ein, ecnt, p, lt, -1, True, lens2)
             if r == -2:
-                _heap_push(hk, ht, hv, hcnt, key, t, a, b, c)
+                tries[t] += 1
+                if tries[t] <= MAX_TRIES:
+                    _heap_push(hk, ht, hv, hcnt, key, t, a, b, c)
                 continue
             if r == -4:
                 _heap_push(hk, ht, hv, hcnt, key, t, a, b, c)
@@ -792,6 +798,7 @@ def refine(P, T, N, C, TA, TR, SA, SO, ST, VT, PT, PS, cnt, ISA, hk, ht, hv, hcn
         # queue what the insertion made
         for i in range(r):
             ti = newt[i]
+            tries[ti] = 0
             key = tri_key(P, T, C, PT, PS, ISA, TA, ti, cos2)
             if key >= 0:
                 if hcnt[0] >= hcap:

@@ -276,10 +276,12 @@ def test_max_steiner_cap_warns_and_returns_a_valid_mesh():
     assert_segments_are_edges(r.points, r.triangles, V, S)
 
 
-def test_polygon_with_holes_asset():
+@pytest.mark.parametrize("angle", [30.0, 33.0])
+def test_polygon_with_holes_asset(angle):
     V, S, H = polygon_with_holes()
-    r = quality_triangulate_arrays(V, S, H, min_angle=30.0)
-    assert angles_deg(r.points, r.triangles).min() >= 30.0 - 1e-6
+    r = quality_triangulate_arrays(V, S, H, min_angle=angle, max_area=2e-3)
+    assert angles_deg(r.points, r.triangles).min() >= angle - 1e-6
+    assert signed_areas(r.points, r.triangles).max() <= 2e-3
     assert_segments_are_edges(r.points, r.triangles, V, S)
     outline, square, tri = V[:7], V[7:11], V[11:14]
     assert signed_areas(r.points, r.triangles).sum() == pytest.approx(
