@@ -352,3 +352,32 @@ def test_progress_reaches_one_and_cancel_stops_the_work():
         token.cancel()
         with pytest.raises(Cancelled):
             fn(p, cancel=token)
+
+
+def test_range_scan_cells_tile_its_box_and_bunny_cells_are_bounded(shared_data):
+    from scipy.spatial.distance import cdist
+
+    import splatview
+    from splatview.algorithms.triangulate.voronoi import voronoi_2d, voronoi_3d_arrays
+    cloud = splatview.read(shared_data / "bun045.ply")
+    g = voronoi_2d(cloud, dims=2)                           # the scan seen from its viewing direction
+    xy = np.asarray(cloud.points, np.float64)[:, :2]
+    b = np.concatenate([xy.min(0), xy.max(0)])
+    size = b[2:] - b[:2]
+    assert np.isclose(g.cell_data["area"].sum(), np.prod(1.2 * size), rtol=1e-9)
+    n_dup = cloud.n_points - len(np.unique(xy, axis=0))
+    assert g.n_cells == cloud.n_points - n_dup
+    # a sample of cells: the query points inside hold their site as nearest (brute force over all sites)
+    rng = np.random.default_rng(18)
+    for c in rng.choice(g.n_cells, 25, replace=False):
+        poly = g.points[g.connectivity[g.offsets[c]:g.offsets[c + 1]], :2].astype(np.float64)
+        lo, hi = poly.min(0), poly.max(0)
+        q = rng.uniform(lo, hi, (60, 2))
+        q = q[_inside_convex(poly, q)]
+        if len(q):
+            d = cdist(q, xy)
+            site = g.cell_data["site"][c]
+            assert np.all(d[:, site] <= d.min(axis=1) * (1 + 1e-4) + 1e-7)   # float32 vertices
+    mesh = splatview.read(shared_data / "stanford-bunny.obj")
+    v = voronoi_3d_arrays(mesh.points)
+    assert len(v.cells) > 0.5 * len(v.sites) and np.all(v.volume > 0)
