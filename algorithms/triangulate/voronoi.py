@@ -256,7 +256,7 @@ class Voronoi2D:
     inverse : ndarray, shape (N,) int64
         The site (cell) of each input point.
     n_duplicates : int
-        Input points merged into another (exact duplicates, and points Qhull found coincident).
+        Input points merged into another (exact duplicates, and any the Delaunay engine merged).
     """
 
     sites: np.ndarray
@@ -801,7 +801,8 @@ class Voronoi3D:
     sites : ndarray, shape (K, 3) float64
         The distinct sites (duplicates merged).
     vertices : ndarray, shape (V, 3) float64
-        Voronoi vertices (circumcentres of Delaunay tetrahedra; those within 1e-10 of the box size merged).
+        Voronoi vertices: circumcentres of Delaunay tetrahedra (neighbours' coinciding within 1e-10 of the
+        sites' extent, as cospherical sites give, merged).
     cells : ndarray, shape (C,) int64
         The site (index into :attr:`sites`) of each bounded cell.
     face_offsets : ndarray, shape (F + 1,) int64
