@@ -31,6 +31,7 @@ BUDGET = 3
 FAILED = 4
 NEED_HEAP = 5
 MAX_TRIES = 64
+CAVITY_MAX = 1 << 16   # triangles one insertion may replace
 
 
 @njit(cache=True, inline="always")
@@ -87,9 +88,10 @@ def insert(P, T, N, C, TA, TR, SA, SO, ST, VT, cnt,
     """Insert point p (already in P) by Bowyer-Watson from triangle ``seed`` (which contains it). With
     ``split_s >= 0`` p splits that subsegment (``seed`` is a triangle on it). Returns the number of new
     triangles (listed in ``newt``), -2 when ``check_enc`` and p encroaches a subsegment on the cavity
-    boundary (those are queued, nothing changed), -3 when the cavity is not star-shaped (nothing
-    changed), -4 when the triangle arrays are full (nothing changed)."""
+    boundary (those are queued, nothing changed), -3 when the cavity is not star-shaped or larger than
+    the scratch arrays (nothing changed), -4 when the triangle arrays are full (nothing changed)."""
     capT = T.shape[0]
+    kmax = cav.shape[0]
     wcnt[0] += 1
     stamp = wcnt[0]
     k = 0
@@ -119,6 +121,8 @@ def insert(P, T, N, C, TA, TR, SA, SO, ST, VT, cnt,
             if o < 0 or mark[o] == stamp:
                 continue
             if _incircle(P, T[o, 0], T[o, 1], T[o, 2], p) > 0:
+                if k >= kmax:
+                    return -3
                 mark[o] = stamp
                 cav[k] = o
                 k += 1
@@ -499,22 +503,23 @@ def _heap_compact(hk, ht, hv, hcnt, T):
 
 @njit(cache=True)
 def scratch(capP, capT):
-    mark = np.zeros(capT, np.int64)
-    cav = np.empty(capT, np.int32)
-    bu = np.empty(capT + 2, np.int32)
-    bv = np.empty(capT + 2, np.int32)
-    bn = np.empty(capT + 2, np.int32)
-    bnb = np.empty(capT + 2, np.int32)
-    bc = np.empty(capT + 2, np.int32)
-    bt = np.empty(capT + 2, np.int32)
-    breg = np.empty(capT + 2)
-    barea = np.empty(capT + 2)
+    m = min(capT, CAVITY_MAX)
+    mark = np.zeros(capT, np.int32)
+    cav = np.empty(m, np.int32)
+    bu = np.empty(m + 2, np.int32)
+    bv = np.empty(m + 2, np.int32)
+    bn = np.empty(m + 2, np.int32)
+    bnb = np.empty(m + 2, np.int32)
+    bc = np.empty(m + 2, np.int32)
+    bt = np.empty(m + 2, np.int32)
+    breg = np.empty(m + 2)
+    barea = np.empty(m + 2)
     vm1 = np.empty(capP, np.int32)
-    vs1 = np.zeros(capP, np.int64)
+    vs1 = np.zeros(capP, np.int32)
     vm2 = np.empty(capP, np.int32)
-    vs2 = np.zeros(capP, np.int64)
-    newt = np.empty(capT + 2, np.int32)
-    stk = np.empty(capT, np.int32)
+    vs2 = np.zeros(capP, np.int32)
+    newt = np.empty(m + 2, np.int32)
+    stk = np.empty(m + 2, np.int32)
     return mark, cav, bu, bv, bn, bnb, bc, bt, breg, barea, vm1, vs1, vm2, vs2, newt, stk
 
 

@@ -429,7 +429,7 @@ def quality_triangulate_arrays(vertices, segments=None, holes=None, regions=None
     max_points = n_in + int(max_steiner)
     complete = True
     forced = np.zeros(0, np.int32)
-    hcap = 4 * len(mesh.T)
+    hcap = len(mesh.T) // 2 + 1024
     for _round in range(64):
         hk, ht, hv = np.zeros(hcap), np.zeros(hcap, np.int32), np.zeros((hcap, 3), np.int32)
         hcnt, ecnt = np.zeros(2, np.int64), np.zeros(1, np.int64)
@@ -455,7 +455,7 @@ def quality_triangulate_arrays(vertices, segments=None, holes=None, regions=None
                     mesh.grow(False, True)
                     es, ein = _Mesh._grow(es, len(mesh.SA), 0), _Mesh._grow(ein, len(mesh.SA), 0)
             elif status == K.NEED_HEAP:
-                hcap = max(2 * hcap, 4 * len(mesh.T))
+                hcap = max(2 * hcap, len(mesh.T) // 2 + 1024)
                 hk, ht, hv = np.zeros(hcap), np.zeros(hcap, np.int32), np.zeros((hcap, 3), np.int32)
                 rebuild = True
             elif status == K.FAILED:
