@@ -565,6 +565,8 @@ def _merge_close(vertices, indices, cell_of, k, tol, among=None):
         nxt = np.arange(1, len(indices) + 1)
         nxt[offs[1:][counts > 0] - 1] = offs[:-1][counts > 0]
         keep = indices != indices[nxt]
+        if not len(pairs) and keep.all():
+            return vertices, indices, cell_of, offs          # nothing merged, no repeats
         indices, cell_of = indices[keep], cell_of[keep]
     counts = np.bincount(cell_of, minlength=k)
     if (counts < 3).any() and (counts > 0).any():
