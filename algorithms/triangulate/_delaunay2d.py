@@ -4,10 +4,10 @@
   last one, a quarter the one before, ...) with the points of each round sorted along a Hilbert curve,
   the curve's direction alternating between rounds so each round starts near where the last one ended.
 * Topology: one int32 array ``mesh (T, 6)``: the vertices of triangle t counter-clockwise in columns
-  0..2, its neighbour across the edge opposite vertex j in column 3 + j (one cache line per triangle),
-  over the points plus one *ghost vertex* ``g = n``: every hull edge
-  ``u -> v`` (interior on its left) carries the ghost triangle ``(v, u, g)``, so the triangulation is a
-  closed sphere of ``2 (n + 1) - 4`` triangles and the hull needs no special case (no super-triangle).
+  0..2, its neighbour across the edge opposite vertex j in column 3 + j (24 bytes per triangle, read
+  together), over the points plus one *ghost vertex* ``g = n``: every hull edge ``u -> v`` (interior on
+  its left) carries the ghost triangle ``(v, u, g)``, so the triangulation is a closed sphere of
+  ``2 (n + 1) - 4`` triangles and the hull needs no special case (no super-triangle).
 * Point location: a visibility walk from the last created triangle with exact ``orient2d``; a walk that
   crosses the hull ends in the ghost triangle of the crossed edge.
 * Insertion: the cavity of triangles in conflict with the new point (exact ``incircle > 0``; a ghost
@@ -27,7 +27,7 @@ from numba import njit
 
 from ._predicates import incircle, orient2d
 
-#: status codes of _insert_range
+#: status codes of insert_range
 OK = 0
 ERR_WALK = 1        # the walk did not terminate (never expected: Delaunay walks are acyclic)
 ERR_CAVITY = 2      # cavity boundary inconsistent (never expected)

@@ -25,6 +25,9 @@ Conventions: ``orient2d(a, b, c) > 0`` when a, b, c are counter-clockwise; ``inc
 when d lies inside the circle through counter-clockwise a, b, c. Both return a float whose sign is exact
 (the magnitude is an approximation of the determinant). ``orient2d`` and ``incircle`` are inlined into
 numba callers (only their floating-point filter; the exact stages stay calls).
+
+Numba's on-disk cache keys a compiled function by its own source file only: after changing the code of
+this module, touch the modules whose numba functions call it, or their caches keep the old code.
 """
 from __future__ import annotations
 
