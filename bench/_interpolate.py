@@ -6,7 +6,7 @@ sites, values and queries: time and RMS error against Franke's function.
 
 Sites are uniform in the unit square; queries a regular grid over [0.05, 0.95]² (inside the hull, so every
 method answers everywhere). Sizes: linear / nearest / natural 10^5 sites and 10^6 queries, Wendland 2·10^4
-sites, the dense RBFs 4,000 sites, both with 250,000 queries (``--quick``: 5,000 / 5,000 / 1,000 sites,
+sites, the dense RBFs 2,000 sites, both with 250,000 queries (``--quick``: 5,000 / 5,000 / 1,000 sites,
 40,000 queries). Times are the best of a few runs after a warm-up run (numba compilation and
 cache loading excluded) and include building the triangulation / solving the RBF system.
 """
@@ -58,7 +58,7 @@ def rows(quick: bool = False) -> list[dict]:
         Keys ``case``, ``ours_s``, ``scipy_s``, ``triangle_s`` (None), ``ours_quality``, ``anchor_quality``,
         ``note``.
     """
-    n_big, n_wend, n_rbf = (5_000, 5_000, 1_000) if quick else (100_000, 20_000, 4_000)
+    n_big, n_wend, n_rbf = (5_000, 5_000, 1_000) if quick else (100_000, 20_000, 2_000)
     side_big, side_rbf = (200, 200) if quick else (1000, 500)
     repeat = 2 if quick else 3
     out = []
