@@ -941,7 +941,8 @@ def measures(P, T, nt, bound):
             e1y = P[u, 1] - P[o, 1]
             e2x = P[v, 0] - P[o, 0]
             e2y = P[v, 1] - P[o, 1]
-            c = (e1x * e2x + e1y * e2y) / np.sqrt((e1x * e1x + e1y * e1y) * (e2x * e2x + e2y * e2y))
+            den = np.sqrt(e1x * e1x + e1y * e1y) * np.sqrt(e2x * e2x + e2y * e2y)
+            c = (e1x * e2x + e1y * e2y) / den if den > 0 else 1.0
             hi = max(hi, c)
             cmin = min(cmin, c)
             if k == 0:

@@ -384,9 +384,12 @@ def quality_triangulate_arrays(vertices, segments=None, holes=None, regions=None
         ids = np.arange(s0, s0 + len(t), dtype=np.int32)
         mesh.SA[ids, 0] = mesh.T[t, (j + 1) % 3]
         mesh.SA[ids, 1] = mesh.T[t, (j + 2) % 3]
-        mesh.SO[ids] = -1
+        mesh.SO[ids] = len(segs) + np.arange(len(t))       # hull edges get ids after the input segments
         mesh.C[t, j] = ids + 1
         mesh.cnt[2] = s0 + len(t)
+        hull = np.c_[mesh.T[t, (j + 1) % 3], mesh.T[t, (j + 2) % 3]]
+    else:
+        hull = np.zeros((0, 2), np.int64)
     label = np.zeros(nt, np.int32)
     ext = np.flatnonzero(((mesh.N[:nt] < 0) & (mesh.C[:nt] == 0)).any(axis=1)).astype(np.int32)
     K.flood(mesh.T, mesh.N, mesh.C, nt, ext, label, 1)
@@ -425,7 +428,9 @@ def quality_triangulate_arrays(vertices, segments=None, holes=None, regions=None
     cos2 = cos_b * cos_b if min_angle > 0 else 1.0
     offc = 0.475 * math.sqrt((1.0 + cos_b) / (1.0 - cos_b)) if min_angle > 0 else 0.0
     lens2 = (2.0 * cos2 - 1.0) ** 2 if min_angle > 0 else 0.0
-    isa = segs.astype(np.int32) if len(segs) else np.zeros((1, 2), np.int32)
+    isa = np.r_[segs.reshape(-1, 2), hull].astype(np.int32)     # the segments of the small-angle rule
+    if not len(isa):
+        isa = np.zeros((1, 2), np.int32)
     max_points = n_in + int(max_steiner)
     complete = True
     forced = np.zeros(0, np.int32)
@@ -492,7 +497,9 @@ def quality_triangulate_arrays(vertices, segments=None, holes=None, regions=None
     alive = np.flatnonzero(mesh.ST[:int(mesh.cnt[2])] >= 0)
     E = mesh.SA[alive].copy()
     so = mesh.SO[alive].astype(np.int64)
-    origin = np.where(so >= 0, seg_index[np.maximum(so, 0)] if len(seg_index) else -1, -1).astype(np.int64)
+    inner = (so >= 0) & (so < len(segs))
+    origin = np.full(len(so), -1, np.int64)
+    origin[inner] = seg_index[so[inner]]
     pidx = np.full(npts, -1, np.int64)
     pidx[:n_in] = point_index
     amin, amax, area_max, below = K.measures(P, T, nt, min_angle - 1e-7)

@@ -465,3 +465,20 @@ def test_random_star_domains_with_a_hole(seed):
     assert_segments_are_edges(P, T, V, S)
     assert_constrained_delaunay(P, T, r.segments)
     assert (angles_deg(P, T).min(axis=1) < 28.0 - 1e-6).sum() == r.n_unimproved
+
+
+def test_point_set_with_a_sharp_hull_corner_terminates():
+    # the convex hull has a 2.9 degree corner at the origin: hull edges act as segments there too
+    V = np.array([[0, 0], [1, 0], [1, 0.05], [0.6, 0.01], [0.8, 0.02]])
+    with pytest.warns(UserWarning, match="cannot be improved"):
+        r = quality_triangulate_arrays(V, min_angle=30.0)
+    assert r.complete and 0 < r.n_unimproved <= 10 and r.n_steiner < 500
+    ang = angles_deg(r.points, r.triangles)
+    bad = np.flatnonzero(ang.min(axis=1) < 30.0 - 1e-6)
+    # they sit in the corner's wedge: each has a vertex on each of the two hull edges from the origin
+    P = r.points[r.triangles[bad]]
+    on_bottom = np.abs(P[..., 1]) < 1e-12
+    on_top = np.abs(P[..., 1] - 0.05 * P[..., 0]) < 1e-12
+    assert ((on_bottom & ~on_top).any(axis=1) & (on_top & ~on_bottom).any(axis=1)).all()
+    from scipy.spatial import ConvexHull
+    assert signed_areas(r.points, r.triangles).sum() == pytest.approx(ConvexHull(V).volume, rel=1e-12)
