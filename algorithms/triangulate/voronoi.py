@@ -915,6 +915,78 @@ def _edge_rings(s, nb, wanted, tet_edges, local_edge, even):
     return edges[:ne], off[:ne + 1], ring[:nr]
 
 
+@njit(cache=True)
+def _assemble_3d(p, cc, edges, ring_off, ring, inner):
+    """Faces of the bounded cells from the edge rings: each ring without its cyclic repeats (merged
+    circumcentres), dropped below 3 vertices, as it is for the edge's lower site and reversed for the other;
+    faces grouped by site; volumes from fans of tetrahedra from the site. Returns per-site face offsets
+    (K + 1), face vertex offsets, face vertices (circumcentre ids), the site across each face, volumes (K)."""
+    k = len(p)
+    ne = len(edges)
+    length = np.zeros(ne, np.int64)
+    nfaces = np.zeros(k + 1, np.int64)
+    nverts = np.zeros(k + 1, np.int64)
+    for e in range(ne):
+        r0, r1 = ring_off[e], ring_off[e + 1]
+        n = 0
+        for r in range(r0, r1):
+            nx = r + 1 if r + 1 < r1 else r0
+            if ring[r] != ring[nx]:
+                n += 1
+        length[e] = n
+        if n >= 3:
+            for q in range(2):
+                v = edges[e, q]
+                if inner[v]:
+                    nfaces[v + 1] += 1
+                    nverts[v + 1] += n
+    for v in range(k):
+        nfaces[v + 1] += nfaces[v]
+        nverts[v + 1] += nverts[v]
+    nf, nv = nfaces[k], nverts[k]
+    face_offsets = np.zeros(nf + 1, np.int64)
+    face_indices = np.empty(nv, np.int64)
+    face_site = np.empty(nf, np.int64)
+    volume = np.zeros(k)
+    fcur = nfaces[:k].copy()
+    vcur = nverts[:k].copy()
+    longest = 1
+    for e in range(ne):
+        longest = max(longest, ring_off[e + 1] - ring_off[e])
+    buf = np.empty(longest, np.int64)
+    for e in range(ne):
+        n = length[e]
+        if n < 3:
+            continue
+        r0, r1 = ring_off[e], ring_off[e + 1]
+        m = 0
+        for r in range(r0, r1):
+            nx = r + 1 if r + 1 < r1 else r0
+            if ring[r] != ring[nx]:
+                buf[m] = ring[r]
+                m += 1
+        for q in range(2):
+            v = edges[e, q]
+            if not inner[v]:
+                continue
+            f = fcur[v]
+            fcur[v] += 1
+            face_site[f] = edges[e, 1 - q]
+            base = vcur[v]
+            vcur[v] += n
+            for j in range(n):
+                face_indices[base + j] = buf[j] if q == 0 else buf[n - 1 - j]
+            face_offsets[f + 1] = base + n
+            a = face_indices[base]
+            for j in range(1, n - 1):
+                b, c = face_indices[base + j], face_indices[base + j + 1]
+                ax, ay, az = cc[a, 0] - p[v, 0], cc[a, 1] - p[v, 1], cc[a, 2] - p[v, 2]
+                bx, by, bz = cc[b, 0] - p[v, 0], cc[b, 1] - p[v, 1], cc[b, 2] - p[v, 2]
+                cx, cy, cz = cc[c, 0] - p[v, 0], cc[c, 1] - p[v, 1], cc[c, 2] - p[v, 2]
+                volume[v] += ((ay * bz - az * by) * cx + (az * bx - ax * bz) * cy + (ax * by - ay * bx) * cz) / 6.0
+    return nfaces, face_offsets, face_indices, face_site, volume
+
+
 def voronoi_3d_arrays(sites, bounds=None, *, progress=None, cancel=None) -> Voronoi3D:
     """The bounded Voronoi cells of 3-D sites: the cells of the sites not on the convex hull (a hull site's
     cell is unbounded and is left out), as polyhedra built from the Delaunay tetrahedralization — a face
@@ -985,49 +1057,18 @@ def voronoi_3d_arrays(sites, bounds=None, *, progress=None, cancel=None) -> Voro
     edges, ring_off, ring_tet = _edge_rings(s, nb.astype(np.int64), inner, _TET_EDGES, _LOCAL_EDGE, _EVEN)
     # merge coincident circumcentres (cospherical sites), then drop the repeats in each ring
     ring = _cocircular_alias(cc, nb, 1e-10 * diag)[ring_tet]
-    e_of = np.repeat(np.arange(len(edges)), np.diff(ring_off))
-    nxt = np.arange(1, len(ring) + 1)
-    nxt[ring_off[1:] - 1] = ring_off[:-1]
-    keep = ring != ring[nxt]
-    ring, e_of = ring[keep], e_of[keep]
-    cnt = np.bincount(e_of, minlength=len(edges))
-    ok = cnt[e_of] >= 3
-    ring, e_of = ring[ok], e_of[ok]
-    cnt = np.bincount(e_of, minlength=len(edges))
-    ring_off = _ragged(cnt)
-    # faces per cell: the ring as it is for the edge's first site, reversed for its second
-    face_e = np.concatenate([np.flatnonzero(inner[edges[:, 0]] & (cnt >= 3)),
-                             np.flatnonzero(inner[edges[:, 1]] & (cnt >= 3))])
-    side = np.concatenate([np.zeros(int((inner[edges[:, 0]] & (cnt >= 3)).sum()), np.int64),
-                           np.ones(int((inner[edges[:, 1]] & (cnt >= 3)).sum()), np.int64)])
-    owner = edges[face_e, side]
-    other = edges[face_e, 1 - side]
-    order = np.argsort(owner, kind="stable")
-    face_e, side, owner, other = face_e[order], side[order], owner[order], other[order]
-    n_f = cnt[face_e]
-    face_offsets = _ragged(n_f)
-    w = _within(n_f)
-    start = np.repeat(ring_off[face_e], n_f)
-    rev = np.repeat(side, n_f) == 1
-    w = np.where(rev, np.repeat(n_f, n_f) - 1 - w, w)
-    face_indices = ring[start + w]
-    is_cell = np.zeros(k, bool)
-    is_cell[owner] = True
-    cells = np.flatnonzero(is_cell)
-    face_cell = (np.cumsum(is_cell) - 1)[owner]
-    cell_faces = _ragged(np.bincount(face_cell, minlength=len(cells)))
+    cell_faces, face_offsets, face_indices, face_site, volume = _assemble_3d(uniq, cc, edges, ring_off, ring, inner)
+    n_f = np.diff(face_offsets)
+    has = np.diff(cell_faces) > 0
+    cells = np.flatnonzero(has)
+    cell_faces = np.concatenate([[0], cell_faces[1:][has]])
+    face_cell = np.repeat(np.arange(len(cells)), np.diff(cell_faces))
     used = np.zeros(len(s), bool)
     used[face_indices] = True
     vertices = cc[used]
     face_indices = (np.cumsum(used) - 1)[face_indices]
-    vor = Voronoi3D(uniq, vertices, cells, face_offsets, face_indices, face_cell, other, cell_faces,
-                    np.zeros(len(cells)), point_index, inverse, int(len(pts) - k))
-    tris, tface = vor.fan_triangles()
-    apex = uniq[cells[face_cell[tface]]]
-    a, b, c = vertices[tris[:, 0]] - apex, vertices[tris[:, 1]] - apex, vertices[tris[:, 2]] - apex
-    vol = np.einsum("ij,ij->i", np.cross(a, b), c) / 6.0
-    volume = np.bincount(face_cell[tface], weights=vol, minlength=len(cells))
-    vor = Voronoi3D(**{**vor.__dict__, "volume": volume})
+    vor = Voronoi3D(uniq, vertices, cells, face_offsets, face_indices, face_cell, face_site, cell_faces,
+                    volume[cells], point_index, inverse, int(len(pts) - k))
     report(progress, cancel, 1.0, "Voronoi faces")
     if box is not None:
         inside = ((vertices >= box[0]) & (vertices <= box[1])).all(axis=1)
