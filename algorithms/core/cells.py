@@ -1,5 +1,6 @@
 """Cell tables and topology: corner, edge and face tables of the VTK cell types, the cells of a structured
-grid, shared-face pairing, boundary facets, edges and cell adjacency.
+grid, shared-face pairing, boundary facets, edges and cell adjacency, and the triangulation of polygon
+cells (fans of convex ones, ear clipping of concave ones).
 
 Tables use local corner ids of VTK's vertex order; a *cube* numbering (``c = dx + 2 dy + 4 dz``) is used by
 marching cubes and box outlines. Everything here is arrays in, arrays out.
