@@ -67,10 +67,15 @@ def _draw_method(state, o) -> None:
         _, o.max_area = imgui.drag_float("max area (0: none)", o.max_area, 1e-4, 0.0, 1e9, "%.5g")
     elif o.method == "diagram":
         _, o.metric = combo_value("metric", o.metric, DIAGRAM_METRICS)
+        if o.metric in ("additive", "multiplicative") and o.weight not in attrs and attrs:
+            o.weight = "weight" if "weight" in attrs else attrs[0]      # a weighted metric needs one
         _, o.weight = combo_value("weight", o.weight, [""] + attrs, ["(none)"] + attrs)
         _draw_raster(o)
     else:
-        _, o.scalar = combo_value("scalar", o.scalar, attrs + ["x", "y", "z"])
+        names = attrs + ["x", "y", "z"]
+        if o.scalar not in names:
+            o.scalar = names[0]                 # what the combo shows is what Run takes
+        _, o.scalar = combo_value("scalar", o.scalar, names)
         _, o.interpolation = combo_value("interpolation", o.interpolation, INTERPOLATION_METHODS)
         if o.interpolation == "rbf":
             _, o.kernel = combo_value("kernel", o.kernel, RBF_KERNELS)
