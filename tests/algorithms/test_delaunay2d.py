@@ -120,7 +120,8 @@ def assert_ccw(p: np.ndarray, t: np.ndarray) -> np.ndarray:
 
 def check_mesh(tr, *, hull_vertices: int | None = None) -> None:
     """Structural invariants: CCW triangles, every vertex used, neighbours consistent and sharing the
-    edge opposite the vertex, Euler characteristic of a disc, 2K - 2 - h triangles, hull area."""
+    edge opposite the vertex, Euler characteristic of a disc, 2K - 2 - h triangles, hull area, and the
+    exact local Delaunay property of every interior edge."""
     p, t, nb = tr.points, tr.simplices, tr.neighbors
     p = p * 2.0 ** -np.frexp(np.abs(p).max())[1]      # exact: areas neither overflow nor underflow
     k, m = len(p), len(t)
@@ -143,6 +144,7 @@ def check_mesh(tr, *, hull_vertices: int | None = None) -> None:
     assert m == 2 * k - 2 - h
     hull = ConvexHull(p - p[0])        # translated: Qhull loses the hull of far-offset sets otherwise
     assert np.isclose(0.5 * area2.sum(), hull.volume, rtol=1e-9, atol=0)
+    assert local_violations(tr.points, t, nb) == 0
 
 
 # ----------------------------------------------------------------------------- random input
@@ -183,6 +185,7 @@ def test_large_uniform_set_counts_and_sampled_empty_circles():
     h = len(ConvexHull(p).vertices)
     assert len(tr.simplices) == 2 * len(p) - 2 - h
     assert (tr.neighbors < 0).sum() == h
+    assert local_violations(tr.points, tr.simplices, tr.neighbors) == 0
     sample = rng.choice(len(tr.simplices), 20_000, replace=False)
     assert empty_circle_violations(tr.points, tr.simplices[sample]) == 0
 
@@ -359,6 +362,7 @@ def test_range_scan_projected_to_xy(shared_data):
     hull = ConvexHull(pts)
     area2 = assert_ccw(pts, tri)
     assert np.isclose(0.5 * area2.sum(), hull.volume, rtol=1e-9)
+    assert local_violations(pts, tri, mesh.cell_data["neighbors"]) == 0
     sample = np.random.default_rng(11).choice(len(tri), 5000, replace=False)
     assert empty_circle_violations(pts, tri[sample]) == 0
 
