@@ -159,8 +159,9 @@ def delaunay_2d(ds: Dataset, *, dims: int | None = None, progress: ProgressFn | 
         raise DatasetError(f"delaunay_2d: dims must be None or 2, got {dims!r}")
     pts = np.asarray(ds.points, dtype=np.float64)
     xy, z0 = prepare_sites(pts, dims, name="delaunay_2d: points")
-    if xy.shape[1] != 2:
+    if xy.shape[1] != 2 and len(xy) >= 3:
         raise DatasetError("delaunay_2d: the points' z is not constant; pass dims=2 to drop it")
+    xy = np.ascontiguousarray(xy[:, :2])
     tr = _triangulate(xy, progress, cancel, "delaunay_2d")
     z = np.full((len(tr.points), 1), 0.0 if z0 is None else z0)
     point_data = {k: np.asarray(v)[tr.point_index] for k, v in ds.point_data.items()}

@@ -348,6 +348,8 @@ def test_dataset_wrapper_carries_attributes_and_restores_z():
     assert np.all(flat.points[:, 2] == 0) and flat.n_cells == mesh.n_cells
     with pytest.raises(DatasetError, match="dims"):
         delaunay_2d(wavy, dims=3)
+    with pytest.raises(DatasetError, match="at least 3 distinct points, got 2 points"):
+        delaunay_2d(PointCloud(rng.random((2, 3))))
 
 
 def test_range_scan_projected_to_xy(shared_data):
