@@ -182,6 +182,39 @@ def test_quality_mesh_of_the_polygon_with_holes_meets_its_bounds(tmp_path, capsy
         assert max(bary) < 0
 
 
+def _inside(poly, q):
+    x, y = q
+    c = False
+    for i in range(len(poly)):
+        (x0, y0), (x1, y1) = poly[i], poly[(i + 1) % len(poly)]
+        if (y0 > y) != (y1 > y) and x < x0 + (y - y0) * (x1 - x0) / (y1 - y0):
+            c = not c
+    return c
+
+
+def test_quality_mesh_of_points_inside_a_boundary_file(tmp_path, capsys):
+    v, s, h = polygon_with_holes()
+    poly = tmp_path / "b.poly"
+    _write_poly(poly, v, s, h)
+    outline, square, tri = v[0:7], v[7:11], v[11:14]
+    pts = uniform_sites(400, seed=3)
+    domain = np.array([_inside(outline, q) and not _inside(square, q) and not _inside(tri, q) for q in pts])
+    src = _cloud(tmp_path, np.c_[pts, np.zeros(400)])
+    out = tmp_path / "q.ply"
+    assert main(["triangulate", str(src), "-o", str(out), "--method", "quality", "--boundary", str(poly),
+                 "--min-angle", "20"]) == 0
+    assert "Steiner points:" in capsys.readouterr().out
+    m = io.read(out)
+    p = m.points.astype(np.float64)
+    used = np.unique(m.faces)
+    cen = p[m.faces].mean(axis=1)[:, :2]
+    assert all(_inside(outline, q) and not _inside(square, q) and not _inside(tri, q) for q in cen)
+    have = {tuple(np.round(r, 5)) for r in p[used, :2]}
+    want = {tuple(np.round(r, 5)) for r in pts.astype(np.float32).astype(np.float64)[domain]}
+    assert want <= have                        # every site inside the domain is a vertex of the mesh
+    assert _angles(m.points, m.faces).min() >= 20 - 1e-3
+
+
 @pytest.mark.parametrize("argv, words", [
     (["--min-angle", "30"], ["--min-angle", "quality"]),
     (["--method", "quality", "--min-angle", "40"], ["[0, 33]"]),
