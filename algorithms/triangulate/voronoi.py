@@ -377,15 +377,18 @@ def _push(px, py, pl, pid, n, x, y, lab, vid, tol):
 def _clip_cells(sites, box, ring_off, ring_xy, ring_lab, ring_id, clip_off, clip_lab, out_off, tol):
     """Sutherland–Hodgman per cell: the initial polygon (its ring, or the box when the ring is empty)
     clipped by each of the cell's half-planes. Every vertex carries the label of the line its outgoing
-    edge lies on and its id (ring ids; -1 for a vertex a clip made). Returns the output vertices, labels and
-    ids (cell i at out_off[i], used[i] of them)."""
+    edge lies on and its id (ring ids; -1 for a vertex a clip made). Returns the output vertices, their
+    outgoing and incoming labels and ids, cell after cell (used[i] for cell i); out_off bounds each cell's
+    size."""
     k = len(sites)
     cap = out_off[k]
     ox = np.empty(cap)
     oy = np.empty(cap)
     ol = np.empty(cap, np.int64)
     oid = np.empty(cap, np.int64)
+    olin = np.empty(cap, np.int64)
     used = np.zeros(k, np.int64)
+    pos = 0
     width = 4
     for i in range(k):
         width = max(width, out_off[i + 1] - out_off[i])
@@ -442,11 +445,12 @@ def _clip_cells(sites, box, ring_off, ring_xy, ring_lab, ring_id, clip_off, clip
             n = m
         if n < 3:
             n = 0
-        base = out_off[i]
         for v in range(n):
-            ox[base + v], oy[base + v], ol[base + v], oid[base + v] = ax[v], ay[v], al[v], ai[v]
+            ox[pos + v], oy[pos + v], ol[pos + v], oid[pos + v] = ax[v], ay[v], al[v], ai[v]
+            olin[pos + v] = al[v - 1] if v > 0 else al[n - 1]
+        pos += n
         used[i] = n
-    return ox, oy, ol, oid, used
+    return ox[:pos], oy[:pos], ol[:pos], olin[:pos], oid[:pos], used
 
 
 @njit(cache=True)
@@ -504,6 +508,22 @@ def _rings(p, s, nb, cc, hull, ring_off, far):
             ring_lab[end], ring_lab[end + 1], ring_lab[end + 2] = _FAKE, _FAKE, b
             ring_t[end] = ring_t[end + 1] = ring_t[end + 2] = -2
     return ring_xy, ring_lab, ring_t
+
+
+@njit(cache=True)
+def _shoelace(vertices, indices, offsets, cx, cy):
+    """Signed area of each polygon (vertices[indices[offsets[i]:offsets[i + 1]]]), about (cx, cy)."""
+    k = len(offsets) - 1
+    area = np.zeros(k)
+    for i in range(k):
+        a = 0.0
+        for r in range(offsets[i], offsets[i + 1]):
+            q = r + 1 if r + 1 < offsets[i + 1] else offsets[i]
+            x0, y0 = vertices[indices[r], 0] - cx, vertices[indices[r], 1] - cy
+            x1, y1 = vertices[indices[q], 0] - cx, vertices[indices[q], 1] - cy
+            a += x0 * y1 - x1 * y0
+        area[i] = 0.5 * a
+    return area
 
 
 def _ragged(counts: np.ndarray) -> np.ndarray:
@@ -690,40 +710,28 @@ def voronoi_2d_arrays(sites, bounds=None, *, progress=None, cancel=None) -> Voro
         report(progress, cancel, 0.75, "Voronoi cells")
     cap = np.where(np.diff(ring_off) > 0, np.diff(ring_off), 4) + np.diff(clip_off)
     out_off = _ragged(cap)
-    ox, oy, ol, oid, used = _clip_cells(uniq, box, ring_off, ring_xy, ring_lab, ring_id, clip_off, clip_lab,
-                                        out_off, tol)
-    sel = np.repeat(out_off[:-1], used) + _within(used)
+    ox, oy, lab_out, lab_in, ids, used = _clip_cells(uniq, box, ring_off, ring_xy, ring_lab, ring_id, clip_off,
+                                                     clip_lab, out_off, tol)
     offsets = _ragged(used)
     cell_of = np.repeat(np.arange(k), used)
-    ids, lab_out = oid[sel], ol[sel]
     if (ids == -2).any() or (lab_out == _FAKE).any():
         raise DatasetError("voronoi_2d: internal error: an unbounded cell was not closed outside the box")
-    prev = np.arange(len(sel)) - 1
-    first, last = offsets[:-1][used > 0], offsets[1:][used > 0] - 1
-    prev[first] = last
     # vertices: the circumcentres kept, then those the box clip made (shared by the lines meeting there)
     made = ids < 0
-    mxy, mind = _share_vertices(cell_of[made], lab_out[prev][made], lab_out[made],
-                                np.column_stack([ox[sel][made], oy[sel][made]]))
+    mxy, mind = _share_vertices(cell_of[made], lab_in[made], lab_out[made], np.column_stack([ox[made], oy[made]]))
     mark = np.zeros(len(cc), bool)
     mark[ids[~made]] = True
     kept = np.flatnonzero(mark)
-    remap = np.cumsum(mark) - 1
-    indices = np.empty(len(sel), np.int64)
-    indices[~made] = remap[ids[~made]]
+    indices = np.empty(len(ids), np.int64)
+    indices[~made] = (np.cumsum(mark) - 1)[ids[~made]]
     indices[made] = len(kept) + mind
     vertices = np.concatenate([cc[kept].reshape(-1, 2), mxy])
     if made.any() and len(kept):       # a clip vertex on a circumcentre (a Voronoi vertex on the box)
         near = np.minimum(np.abs(vertices - box[:2]), np.abs(vertices - box[2:])).min(axis=1) <= 2e-10 * diag
         vertices, indices, cell_of, offsets = _merge_close(vertices, indices, cell_of, k, 1e-10 * diag,
                                                            np.flatnonzero(near))
-        used = np.diff(offsets)
-        first, last = offsets[:-1][used > 0], offsets[1:][used > 0] - 1
     centre = 0.5 * (box[:2] + box[2:])                 # shoelace about the box centre: no cancellation
-    x, y = vertices[indices, 0] - centre[0], vertices[indices, 1] - centre[1]
-    nxt = np.arange(len(indices)) + 1
-    nxt[last] = first
-    area = np.bincount(cell_of, weights=0.5 * (x * y[nxt] - x[nxt] * y), minlength=k)
+    area = _shoelace(vertices, indices, offsets, centre[0], centre[1])
     report(progress, cancel, 1.0, "Voronoi cells")
     return Voronoi2D(uniq, vertices, offsets, indices, unbounded, area, box, point_index, inverse,
                      int(len(pts) - k))
