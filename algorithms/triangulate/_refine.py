@@ -951,3 +951,14 @@ def measures(P, T, nt, bound):
         if hi > cb:
             below += 1
     return (np.degrees(np.arccos(min(1.0, cmax))), np.degrees(np.arccos(max(-1.0, cmin))), area_max, below)
+
+
+@njit(cache=True)
+def left_bad(P, T, C, PT, PS, ISA, TA, nt, cos2):
+    """Triangles still failing a bound the refinement was meant to meet (not exempted by the small-angle
+    rule): what a dropped insertion or the Steiner cap left behind."""
+    n = 0
+    for t in range(nt):
+        if tri_key(P, T, C, PT, PS, ISA, TA, t, cos2) >= 0:
+            n += 1
+    return n

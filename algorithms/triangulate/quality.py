@@ -80,6 +80,9 @@ class QualityResult:
     n_unimproved : int
         Triangles left with an angle below the bound because they sit in a small angle between input
         segments (those cannot be improved).
+    n_left_bad : int
+        Triangles still failing the angle or area bound otherwise (0 unless ``max_steiner`` stopped the
+        refinement or a Steiner point could not be placed).
     complete : bool
         False when ``max_steiner`` stopped the refinement before every bound was met.
     """
@@ -96,6 +99,7 @@ class QualityResult:
     max_area: float
     n_duplicates: int = 0
     n_unimproved: int = 0
+    n_left_bad: int = 0
     complete: bool = True
 
 
@@ -503,14 +507,18 @@ def quality_triangulate_arrays(vertices, segments=None, holes=None, regions=None
     pidx = np.full(npts, -1, np.int64)
     pidx[:n_in] = point_index
     amin, amax, area_max, below = K.measures(P, T, nt, min_angle - 1e-7)
-    n_unimproved = int(below) if complete else 0
+    n_left = int(K.left_bad(mesh.P, mesh.T, mesh.C, mesh.PT, mesh.PS, isa, mesh.TA, nt, cos2 * (1 + 1e-9)))
+    n_unimproved = max(int(below) - n_left, 0)
     if n_unimproved:
         warnings.warn(f"{n_unimproved} triangles keep an angle below {min_angle:g}° next to small angles between "
                       f"input segments (these cannot be improved)", stacklevel=2)
+    if n_left and complete:
+        warnings.warn(f"{n_left} triangles still miss the angle or area bound: their Steiner points could not be "
+                      "placed", stacklevel=2)
     return QualityResult(points=P, triangles=T, segments=E, segment_origin=origin, region=mesh.TR[:nt].copy(),
                          point_index=pidx, n_steiner=npts - n_in, min_angle=float(amin),
                          max_angle=float(amax), max_area=float(area_max), n_duplicates=len(v0) - n_in,
-                         n_unimproved=n_unimproved, complete=complete)
+                         n_unimproved=n_unimproved, n_left_bad=n_left, complete=complete)
 
 
 # ----------------------------------------------------------------------------- dataset level

@@ -130,7 +130,7 @@ def test_plate_angles_at_least_bound(plate_30):
     *_, r = plate_30
     ang = angles_deg(r.points, r.triangles)
     assert ang.min() >= 30.0 - 1e-6
-    assert r.n_unimproved == 0 and r.complete
+    assert r.n_unimproved == 0 and r.n_left_bad == 0 and r.complete
     assert abs(r.min_angle - ang.min()) < 1e-6 and abs(r.max_angle - ang.max()) < 1e-6
 
 
@@ -238,7 +238,7 @@ def test_small_input_angles_terminate_and_only_there_below_bound():
     with warnings.catch_warnings(record=True) as w:
         warnings.simplefilter("always")
         r = quality_triangulate_arrays(V, S, min_angle=30.0, max_steiner=20_000)
-    assert r.complete and r.n_unimproved > 0
+    assert r.complete and r.n_unimproved > 0 and r.n_left_bad == 0
     assert any("cannot be improved" in str(x.message) for x in w)
     assert_segments_are_edges(r.points, r.triangles, V, S)
     a = angles_deg(r.points, r.triangles)
@@ -271,7 +271,7 @@ def test_max_steiner_cap_warns_and_returns_a_valid_mesh():
     V, S, H, _ = plate_with_two_holes()
     with pytest.warns(UserWarning, match="max_steiner"):
         r = quality_triangulate_arrays(V, S, H, min_angle=30.0, max_area=1e-5, max_steiner=500)
-    assert not r.complete and r.n_steiner <= 500
+    assert not r.complete and r.n_steiner <= 500 and r.n_left_bad > 0
     assert (signed_areas(r.points, r.triangles) > 0).all()
     assert_segments_are_edges(r.points, r.triangles, V, S)
 
