@@ -121,6 +121,27 @@ def test_voronoi_2d_cells_and_3d_cells_with_the_clip_plane():
     assert abs(float(np.dot(n, mid) + d)) < 1e-6 * np.linalg.norm(n) + 1e-6    # through the middle
 
 
+def test_tetra_result_cut_by_the_clip_plane_gives_its_cross_section():
+    st = AppState()
+    commands.add_layer(st, "cube", PointCloud(np.random.default_rng(3).random((300, 3))))
+    assert _deliver(st, _run(st, source="layer", method="delaunay_3d", clip=True)) == "done"
+    tets = st.layers[-1]
+    w = st.plane_widget
+    assert _deliver(st, commands.cut_with_options(st, tets)) == "done"
+    cs = st.layers[-1].dataset
+    assert isinstance(cs, TriangleMesh) and cs.n_faces > 20
+    d = (cs.points.astype(np.float64) - w.point) @ w.normal
+    assert np.abs(d).max() < 1e-5
+    # the tetrahedra fill the hull, so the cut is the hull's section: the hull of the crossings of all segments
+    # between points on either side of the plane (normal +z by default)
+    assert np.allclose(w.normal, [0, 0, 1])
+    p = tets.dataset.points.astype(np.float64)
+    lo, hi = p[p[:, 2] < w.point[2]], p[p[:, 2] >= w.point[2]]
+    t = (w.point[2] - lo[:, None, 2]) / (hi[None, :, 2] - lo[:, None, 2])
+    x = lo[:, None, :2] + t[..., None] * (hi[None, :, :2] - lo[:, None, :2])
+    assert np.isclose(cs.face_areas().sum(), ConvexHull(x.reshape(-1, 2)).volume, rtol=1e-4)
+
+
 def test_delaunay_3d_of_a_cloud_is_a_tetra_grid_with_its_report():
     st = AppState()
     commands.add_layer(st, "cube", PointCloud(np.random.default_rng(2).random((250, 3))))

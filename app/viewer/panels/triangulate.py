@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from imgui_bundle import imgui
 
-from splatview.algorithms.core.datasets import ImageData
+from splatview.algorithms.core.datasets import ImageData, UnstructuredGrid
 
 from .. import commands
 from ..options import (
@@ -62,6 +62,12 @@ def _draw_method(state, o) -> None:
         _, o.lift = imgui.checkbox("vertices keep the sites' z (2.5-D)", o.lift)
     elif o.method in ("delaunay_3d", "voronoi"):
         _, o.clip = imgui.checkbox("clip 3-D results by the Cutting plane", o.clip)
+        ly = state.current
+        tets = ly is not None and isinstance(ly.dataset, UnstructuredGrid) and commands.can_contour(ly.dataset)
+        imgui.begin_disabled(not tets)
+        if imgui.button("Cut the selected grid by the plane"):     # the cross-section through its cells
+            commands.cut_with_options(state, ly)
+        imgui.end_disabled()
     elif o.method == "quality":
         _, o.min_angle = imgui.slider_float("min angle (°)", o.min_angle, 0.0, 33.0, "%.1f")
         _, o.max_area = imgui.drag_float("max area (0: none)", o.max_area, 1e-4, 0.0, 1e9, "%.5g")
