@@ -446,7 +446,7 @@ def quality_triangulate_arrays(vertices, segments=None, holes=None, regions=None
         rebuild = True
         while True:
             status, done = K.refine(*mesh.state(), mesh.PT, mesh.PS, mesh.cnt, isa, hk, ht, hv, hcnt, es, ein,
-                                    ecnt, cos2, offc, lens2, max_points, 200_000, rebuild, forced)
+                                    ecnt, cos2, offc, lens2, max_points, 50_000, rebuild, forced)
             if not (status == K.NEED_HEAP and done == 0 and rebuild):
                 forced = np.zeros(0, np.int32)      # queued (an interrupted rebuild queues them again)
             rebuild = False

@@ -482,3 +482,22 @@ def test_point_set_with_a_sharp_hull_corner_terminates():
     assert ((on_bottom & ~on_top).any(axis=1) & (on_top & ~on_bottom).any(axis=1)).all()
     from scipy.spatial import ConvexHull
     assert signed_areas(r.points, r.triangles).sum() == pytest.approx(ConvexHull(V).volume, rel=1e-12)
+
+
+def test_progress_increases_and_cancel_during_refinement():
+    V, S, H, _ = plate_with_two_holes()
+    seen = []
+    r = quality_triangulate_arrays(V, S, H, min_angle=30.0, max_area=1e-4,
+                                   progress=lambda f, m: seen.append((f, m)))
+    fr = [f for f, _ in seen]
+    assert fr == sorted(fr) and 0 <= fr[0] and fr[-1] <= 1 and r.n_steiner > 10_000
+    assert any(m.startswith("refining:") for _, m in seen)
+    tok = CancelToken()
+
+    def cancel_when_refining(f, m):
+        if m.startswith("refining:"):
+            tok.cancel()
+
+    with pytest.raises(Cancelled):
+        quality_triangulate_arrays(V, S, H, min_angle=30.0, max_area=1e-4, progress=cancel_when_refining,
+                                   cancel=tok)
