@@ -14,7 +14,7 @@ from splatview.algorithms.core.datasets import Dataset, DatasetError, TriangleMe
 from splatview.algorithms.core.progress import CancelToken, ProgressFn, report
 
 from . import _delaunay2d as _d
-from .sites import Triangulation, prepare_sites
+from .sites import Triangulation, merge_duplicates, prepare_sites
 
 __all__ = ["delaunay_2d_arrays", "delaunay_2d"]
 
@@ -42,7 +42,7 @@ def _triangulate(xy: np.ndarray, progress, cancel, who: str) -> Triangulation:
     if j < 0:
         raise DatasetError(f"{who}: needs at least 3 distinct points, got 1 distinct point ({n} given)")
     if k < 0:
-        if len(np.unique(P, axis=0)) < 3:
+        if len(merge_duplicates(P)[0]) < 3:
             raise DatasetError(f"{who}: needs at least 3 distinct points, got 2 distinct points ({n} given)")
         raise DatasetError(f"{who}: all {n} points are collinear")
     if (j, k) != (1, 2):                                # the first non-degenerate triangle goes first
