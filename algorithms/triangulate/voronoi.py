@@ -454,12 +454,12 @@ def _clip_cells(sites, box, ring_off, ring_xy, ring_lab, ring_id, clip_off, clip
 
 
 @njit(cache=True)
-def _rings(p, s, nb, cc, hull, ring_off, far):
+def _rings(p, s, nb, cc, alias, hull, ring_off, far):
     """The initial polygon of every cell, counter-clockwise: the circumcentres of the site's triangles walked
-    through the neighbours (ids: the triangles; labels: the vertex across the edge to the next triangle,
-    whose bisector the Voronoi edge lies on). A hull site's fan is open: it is closed by three far points —
-    along the ray of its last hull edge, further out between the two rays, along the ray of its first hull
-    edge — ``far`` away from the box, so the box clip removes them (ids -2)."""
+    through the neighbours (ids: the triangles' aliases; labels: the vertex across the edge to the next
+    triangle, whose bisector the Voronoi edge lies on). A hull site's fan is open: it is closed by three far
+    points — along the ray of its last hull edge, further out between the two rays, along the ray of its
+    first hull edge — ``far`` away from the box, so the box clip removes them (ids -2)."""
     k = len(ring_off) - 1
     first_t = np.full(k, -1, np.int64)
     first_c = np.zeros(k, np.int64)
@@ -478,8 +478,9 @@ def _rings(p, s, nb, cc, hull, ring_off, far):
         fx, fy = p[b, 1] - p[v, 1], -(p[b, 0] - p[v, 0])
         end = ring_off[v + 1] - (3 if hull[v] else 0)
         for pos in range(ring_off[v], end):
-            ring_t[pos] = t
-            ring_xy[pos, 0], ring_xy[pos, 1] = cc[t, 0], cc[t, 1]
+            ta = alias[t]                       # cocircular neighbours: one circumcentre
+            ring_t[pos] = ta
+            ring_xy[pos, 0], ring_xy[pos, 1] = cc[ta, 0], cc[ta, 1]
             w = s[t, (c + 2) % 3]
             ring_lab[pos] = w
             tn = nb[t, (c + 1) % 3]             # across the edge (v, w): the next triangle counter-clockwise
@@ -702,9 +703,7 @@ def voronoi_2d_arrays(sites, bounds=None, *, progress=None, cancel=None) -> Voro
         far = 4.0 * (float(np.abs(cc - centre).max()) + diag)
         counts = np.bincount(s.ravel(), minlength=k) + np.where(unbounded, 3, 0)
         ring_off = _ragged(counts)
-        ring_xy, ring_lab, ring_t = _rings(uniq, s, nb, cc, unbounded, ring_off, far)
-        ring_id = np.where(ring_t >= 0, alias[np.maximum(ring_t, 0)], ring_t)
-        ring_xy[ring_t >= 0] = cc[ring_id[ring_t >= 0]]
+        ring_xy, ring_lab, ring_id = _rings(uniq, s, nb, cc, alias, unbounded, ring_off, far)
         clip_off = _ragged(np.full(k, 4))
         clip_lab = np.tile(-1 - np.arange(4, dtype=np.int64), k)
         report(progress, cancel, 0.75, "Voronoi cells")
