@@ -12,12 +12,18 @@ Input handling (both engines):
   points that are coplanar only up to rounding still get a tetrahedralization).
 * Exact duplicates are merged into their first occurrence (``Triangulation.inverse``,
   ``n_duplicates``).
-* Tetrahedra come out positively oriented (``orient3d(a, b, c, d) > 0``: ``d`` lies on the side of
-  ``abc`` that sees ``a, b, c`` clockwise); ``neighbors[i, j]`` is the tetrahedron across the face
+* Tetrahedra come out positively oriented (``det[b - a, c - a, d - a] > 0``: seen from ``d``, ``a, b, c``
+  turn counter-clockwise; VTK's convention); ``neighbors[i, j]`` is the tetrahedron across the face
   opposite vertex ``j``, -1 on the hull.
 
 Engines:
 
+``"numba"`` (the default, ``"auto"``)
+    Our incremental Bowyer-Watson engine (:mod:`._delaunay3d`) with exact adaptive predicates and a
+    symbolic perturbation of the insphere test (:mod:`._predicates3d`): every input point (after merging
+    exact duplicates) is a vertex, every tetrahedron has positive volume, and cospherical input (grids)
+    gets one consistent Delaunay tetrahedralization (unique for the given point order: ties between
+    cospherical points are broken by their indices, not by the insertion order).
 ``"qhull"``
     scipy's ``scipy.spatial.Delaunay`` (options ``Qbb Qc Qz Q12 Qt``). On degenerate input (grids,
     cospherical points) Qhull's triangulated output may contain flat tetrahedra of zero volume; they are
@@ -31,18 +37,20 @@ import numpy as np
 from splatview.algorithms.core.attributes import flat_point_data
 from splatview.algorithms.core.datasets import Dataset, DatasetError, UnstructuredGrid
 from splatview.algorithms.core.progress import CancelToken, ProgressFn, report
+from splatview.algorithms.triangulate._delaunay3d import tetrahedralize
 from splatview.algorithms.triangulate._predicates3d import orient3d_many
 from splatview.algorithms.triangulate.sites import Triangulation, merge_duplicates, prepare_sites
 
 __all__ = ["delaunay_3d_arrays", "delaunay_3d", "ENGINES"]
 
 #: the engines :func:`delaunay_3d_arrays` accepts ("auto" picks the default)
-ENGINES = ("auto", "qhull")
+ENGINES = ("auto", "numba", "qhull")
 QHULL_OPTIONS = "Qbb Qc Qz Q12 Qt"
 
 
-def _check_spread(p: np.ndarray, name: str) -> None:
-    """DatasetError when the distinct points ``p`` (K >= 4) are all collinear or all coplanar (exact test)."""
+def _check_spread(p: np.ndarray, name: str) -> tuple[int, int, int, int]:
+    """Four of the distinct points ``p`` (K >= 4) spanning a tetrahedron, far apart; DatasetError when they
+    are all collinear or all coplanar (exact test)."""
     k = len(p)
     c = p.mean(axis=0)
     i0 = int(np.argmax(((p - c) ** 2).sum(axis=1)))
@@ -54,7 +62,7 @@ def _check_spread(p: np.ndarray, name: str) -> None:
     # orientation of every point against the triangle (i0, i1, i2); all exactly zero = coplanar
     o = orient3d_many(p, i0, i1, i2)
     if np.any(o != 0):
-        return
+        return i0, i1, i2, int(np.argmax(np.abs(o)))
     # collinear points are coplanar too; name them so when the (rounded) cross products all vanish
     what = "collinear" if not np.any(cr) else "coplanar"
     raise DatasetError(f"{name}: all {k} distinct points are {what}")
@@ -90,8 +98,8 @@ def delaunay_3d_arrays(points, *, engine: str = "auto", progress: ProgressFn | N
     ----------
     points : array_like, shape (N, 3)
         Finite coordinates; exact duplicates are merged.
-    engine : {"auto", "qhull"}
-        Which implementation runs (see the module docstring).
+    engine : {"auto", "numba", "qhull"}
+        Which implementation runs (see the module docstring); "auto" is "numba".
     progress : callable (fraction, message) -> None, optional
         Progress callback.
     cancel : CancelToken, optional
@@ -118,11 +126,15 @@ def delaunay_3d_arrays(points, *, engine: str = "auto", progress: ProgressFn | N
     if k < 4:
         raise DatasetError(f"{name}: need at least 4 distinct points, got {k}"
                            + (f" ({len(p)} before merging duplicates)" if len(p) != k else ""))
-    _check_spread(uniq, name)
+    first = _check_spread(uniq, name)
     report(progress, cancel, 0.05, "tetrahedralizing")
-    simplices, neighbors = _qhull(uniq, name)
-    report(progress, cancel, 0.95, "orienting")
-    _orient_positive(uniq, simplices, neighbors)
+    if engine == "qhull":
+        simplices, neighbors = _qhull(uniq, name)
+        report(progress, cancel, 0.95, "orienting")
+        _orient_positive(uniq, simplices, neighbors)
+    else:
+        simplices, neighbors = tetrahedralize(
+            uniq, first, report=lambda f: report(progress, cancel, 0.05 + 0.9 * f, "inserting points"))
     report(progress, cancel, 1.0, "done")
     return Triangulation(uniq, simplices, neighbors, point_index, inverse, int(len(p) - k))
 
@@ -135,7 +147,7 @@ def delaunay_3d(ds: Dataset, *, engine: str = "auto", progress: ProgressFn | Non
     ----------
     ds : Dataset
         Any dataset with points (a point cloud, a mesh, a grid); its point attributes are carried over.
-    engine : {"auto", "qhull"}
+    engine : {"auto", "numba", "qhull"}
         As :func:`delaunay_3d_arrays`.
     progress : callable (fraction, message) -> None, optional
         Progress callback.
