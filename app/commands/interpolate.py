@@ -89,11 +89,7 @@ def run(args) -> int:
     print(f"wrote {args.output} (ImageData, dims {'x'.join(map(str, image.dims))}, "
           f"{int(valid.sum())} of {valid.size} grid points defined{rng})")
     if args.height_field:
-        mesh = height_field(image, args.scalar)
-        if args.scalar in ("x", "y", "z"):         # a coordinate's name would clash with the point columns
-            pd = dict(mesh.point_data)
-            mesh = mesh.replace(point_data={**{k: v for k, v in pd.items() if k != args.scalar},
-                                            f"{args.scalar}_value": pd[args.scalar]})
+        mesh = height_field(image, args.scalar)   # a coordinate scalar (x, y, z) is carried as <name>_value
         io.write(args.height_field, mesh)
         print(f"wrote {args.height_field} (TriangleMesh, {mesh.n_points} points, {mesh.n_faces} triangles)")
     return 0

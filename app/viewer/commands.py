@@ -1491,7 +1491,8 @@ def _interpolate_job(ds, o, progress, cancel):
     mesh = height_field(image, o.scalar, scale=scale)
     label = o.interpolation if o.interpolation != "rbf" else f"rbf {o.kernel}"
     return [(f"{o.scalar} {label}", image, {"visible": False}),
-            (f"{o.scalar} {label} height", mesh, {"scalar": o.scalar})], (
+            (f"{o.scalar} {label} height", mesh,
+             {"scalar": o.scalar if o.scalar in mesh.point_data else f"{o.scalar}_value"})], (
         f"{int(valid.sum()):,} of {valid.size:,} grid points defined | height scale {scale:.3g}")
 
 

@@ -265,6 +265,7 @@ def test_panel_runs_on_the_range_scan_and_the_bunny(shared_data):
     assert _deliver(st, _run(st, source="layer", method="interpolate", scalar="z", interpolation="natural",
                              dims=[40, 40])) == "done"
     img = st.layers[-2].dataset
+    assert st.layers[-1].scalar in st.layers[-1].dataset.point_data         # the height field is colored
     v = img.flat(np.asarray(img.point_data["z"]))
     zs = scan.dataset.points[:, 2]
     assert np.isfinite(v).mean() > 0.5 and np.nanmin(v) >= zs.min() - 1e-6 and np.nanmax(v) <= zs.max() + 1e-6
