@@ -32,6 +32,7 @@ FAILED = 4
 NEED_HEAP = 5
 MAX_TRIES = 64
 CAVITY_MAX = 1 << 16   # triangles one insertion may replace
+QUEUE_BUCKETS = 8192   # bad-triangle queue: buckets of shortest edge, the last one for forced splits
 
 
 @njit(cache=True, inline="always")
@@ -364,7 +365,7 @@ def tri_key(P, T, C, PT, PS, ISA, TA, t, cos2):
         d = -(e0x * e1x + e0y * e1y)
         la = l0
         lb = l1
-    key = max(0.0, np.floor(-2.0 * np.log2(min(l0, min(l1, l2)))) + 4096.0)
+    key = min(max(0.0, np.floor(-2.0 * np.log2(min(l0, min(l1, l2)))) + 4096.0), QUEUE_BUCKETS - 2.0)
     if area > TA[t]:
         return key
     if not (d > 0 and d * d > cos2 * la * lb):
@@ -429,76 +430,64 @@ def _steiner_location(P, T, t, offc):
 
 
 @njit(cache=True)
-def _heap_add(hk, ht, hv, hcnt, bucket, t, a, b, c):
-    """Queue triangle t with priority ``bucket`` (larger first), first in first out within a bucket."""
-    hcnt[1] += 1
-    _heap_push(hk, ht, hv, hcnt, bucket * 8589934592.0 - (hcnt[1] % 4294967296), t, a, b, c)
-
-
-@njit(cache=True)
-def _heap_push(hk, ht, hv, hcnt, key, t, a, b, c):
+def _q_push(hq, he, hcnt, qb, t, a, b, c):
+    """Append triangle t (vertices a, b, c) to bucket qb of the queue (the caller ensured room)."""
     i = hcnt[0]
     hcnt[0] += 1
-    while i > 0:
-        par = (i - 1) // 2
-        if hk[par] >= key:
-            break
-        hk[i] = hk[par]
-        ht[i] = ht[par]
-        hv[i, 0] = hv[par, 0]
-        hv[i, 1] = hv[par, 1]
-        hv[i, 2] = hv[par, 2]
-        i = par
-    hk[i] = key
-    ht[i] = t
-    hv[i, 0] = a
-    hv[i, 1] = b
-    hv[i, 2] = c
+    he[i, 0] = t
+    he[i, 1] = a
+    he[i, 2] = b
+    he[i, 3] = c
+    he[i, 4] = -1
+    he[i, 5] = qb
+    if hq[qb, 1] >= 0:
+        he[hq[qb, 1], 4] = i
+    else:
+        hq[qb, 0] = i
+    hq[qb, 1] = i
+    if qb > hcnt[1]:
+        hcnt[1] = qb
 
 
 @njit(cache=True)
-def _heap_pop(hk, ht, hv, hcnt):
-    n = hcnt[0] - 1
-    hcnt[0] = n
-    key = hk[n]
-    t = ht[n]
-    a = hv[n, 0]
-    b = hv[n, 1]
-    c = hv[n, 2]
-    i = 0
-    while True:
-        ch = 2 * i + 1
-        if ch >= n:
-            break
-        if ch + 1 < n and hk[ch + 1] > hk[ch]:
-            ch += 1
-        if hk[ch] <= key:
-            break
-        hk[i] = hk[ch]
-        ht[i] = ht[ch]
-        hv[i, 0] = hv[ch, 0]
-        hv[i, 1] = hv[ch, 1]
-        hv[i, 2] = hv[ch, 2]
-        i = ch
-    if n > 0:
-        hk[i] = key
-        ht[i] = t
-        hv[i, 0] = a
-        hv[i, 1] = b
-        hv[i, 2] = c
+def _q_pop(hq, he, hcnt):
+    """The entry at the head of the highest non-empty bucket (removed), or -1 when the queue is empty."""
+    qb = hcnt[1]
+    while qb >= 0 and hq[qb, 0] < 0:
+        qb -= 1
+    hcnt[1] = qb
+    if qb < 0:
+        return -1
+    i = hq[qb, 0]
+    hq[qb, 0] = he[i, 4]
+    if hq[qb, 0] < 0:
+        hq[qb, 1] = -1
+    return i
 
 
 @njit(cache=True)
-def _heap_compact(hk, ht, hv, hcnt, T):
-    n = hcnt[0]
+def _q_room(hq, he, hcnt, T, need):
+    """Make room for ``need`` more entries by dropping stale ones (order kept); False when that fails."""
+    cap = he.shape[0]
+    if hcnt[0] + need <= cap:
+        return True
+    keep = np.empty((hcnt[0], 6), np.int32)
+    n = 0
+    for qb in range(hq.shape[0]):
+        i = hq[qb, 0]
+        while i >= 0:
+            t = he[i, 0]
+            if T[t, 0] == he[i, 1] and T[t, 1] == he[i, 2] and T[t, 2] == he[i, 3]:
+                keep[n] = he[i]
+                n += 1
+            i = he[i, 4]
+        hq[qb, 0] = -1
+        hq[qb, 1] = -1
     hcnt[0] = 0
-    tk = hk[:n].copy()
-    tt = ht[:n].copy()
-    tv = hv[:n].copy()
-    for i in range(n):
-        t = tt[i]
-        if T[t, 0] == tv[i, 0] and T[t, 1] == tv[i, 1] and T[t, 2] == tv[i, 2]:
-            _heap_push(hk, ht, hv, hcnt, tk[i], t, tv[i, 0], tv[i, 1], tv[i, 2])
+    hcnt[1] = -1
+    for k in range(n):
+        _q_push(hq, he, hcnt, keep[k, 5], keep[k, 0], keep[k, 1], keep[k, 2], keep[k, 3])
+    return hcnt[0] + need <= cap
 
 
 @njit(cache=True)
@@ -672,7 +661,7 @@ def locate_many(P, T, N, C, nt, q):
 
 
 @njit(cache=True)
-def refine(P, T, N, C, TA, TR, SA, SO, ST, VT, PT, PS, cnt, ISA, hk, ht, hv, hcnt, es, ein, ecnt,
+def refine(P, T, N, C, TA, TR, SA, SO, ST, VT, PT, PS, cnt, ISA, hq, he, hcnt, es, ein, ecnt,
            cos2, offc, lens2, max_points, budget, rebuild, forced):
     """Delaunay refinement until no subsegment is encroached and no triangle is bad, or ``budget``
     insertions were made (BUDGET), or a capacity is exhausted (NEED_SPACE: grow the mesh arrays and call again,
@@ -681,12 +670,13 @@ def refine(P, T, N, C, TA, TR, SA, SO, ST, VT, PT, PS, cnt, ISA, hk, ht, hv, hcn
     Returns (status, insertions made)."""
     capP = P.shape[0]
     capS = SA.shape[0]
-    hcap = hk.shape[0]
     mark, cav, bu, bv, bn, bnb, bc, bt, breg, barea, vm1, vs1, vm2, vs2, newt, stk = scratch(capP, T.shape[0])
     wcnt = np.zeros(1, np.int64)
     tries = np.zeros(T.shape[0], np.int32)     # rejected attempts per triangle: a safety net against cycles
     if rebuild:
         hcnt[0] = 0
+        hcnt[1] = -1
+        hq[:, :] = -1
         ecnt[0] = 0
         ein[:] = 0
         for s in range(cnt[2]):
@@ -697,14 +687,14 @@ def refine(P, T, N, C, TA, TR, SA, SO, ST, VT, PT, PS, cnt, ISA, hk, ht, hv, hcn
         for t in range(cnt[1]):
             key = tri_key(P, T, C, PT, PS, ISA, TA, t, cos2)
             if key >= 0:
-                if hcnt[0] >= hcap:
+                if not _q_room(hq, he, hcnt, T, 1):
                     return NEED_HEAP, 0
-                _heap_add(hk, ht, hv, hcnt, key, t, T[t, 0], T[t, 1], T[t, 2])
+                _q_push(hq, he, hcnt, int(key), t, T[t, 0], T[t, 1], T[t, 2])
         for q in range(len(forced)):
             t = forced[q]
-            if hcnt[0] >= hcap:
+            if not _q_room(hq, he, hcnt, T, 1):
                 return NEED_HEAP, 0
-            _heap_add(hk, ht, hv, hcnt, 500000.0, t, T[t, 0], T[t, 1], T[t, 2])
+            _q_push(hq, he, hcnt, QUEUE_BUCKETS - 1, t, T[t, 0], T[t, 1], T[t, 2])
     done = 0
     while True:
         if done >= budget:
@@ -744,21 +734,23 @@ def refine(P, T, N, C, TA, TR, SA, SO, ST, VT, PT, PS, cnt, ISA, hk, ht, hv, hcn
             PS[p] = SO[s]
             done += 1
         else:
-            if hcnt[0] == 0:
+            qi = _q_pop(hq, he, hcnt)
+            if qi < 0:
                 return DONE, done
-            t = ht[0]
-            a = hv[0, 0]
-            b = hv[0, 1]
-            c = hv[0, 2]
-            key = hk[0]
-            _heap_pop(hk, ht, hv, hcnt)
+            t = he[qi, 0]
+            a = he[qi, 1]
+            b = he[qi, 2]
+            c = he[qi, 3]
+            qb = he[qi, 5]
             if not (T[t, 0] == a and T[t, 1] == b and T[t, 2] == c):
                 continue
             x, y = _steiner_location(P, T, t, offc)
             if cnt[0] >= max_points:
                 return CAP_REACHED, done
             if cnt[0] >= capP:
-                _heap_push(hk, ht, hv, hcnt, key, t, a, b, c)
+                if not _q_room(hq, he, hcnt, T, 1):
+                    return NEED_HEAP, done
+                _q_push(hq, he, hcnt, qb, t, a, b, c)
                 return NEED_SPACE, done
             p = cnt[0]
             P[p, 0] = x
@@ -773,7 +765,9 @@ def refine(P, T, N, C, TA, TR, SA, SO, ST, VT, PT, PS, cnt, ISA, hk, ht, hv, hcn
                 ein[ls] = 2
                 tries[t] += 1
                 if tries[t] <= MAX_TRIES:
-                    _heap_push(hk, ht, hv, hcnt, key, t, a, b, c)
+                    if not _q_room(hq, he, hcnt, T, 1):
+                        return NEED_HEAP, done
+                    _q_push(hq, he, hcnt, qb, t, a, b, c)
                 continue
             if lt < 0:
                 continue
@@ -789,10 +783,14 @@ def refine(P, T, N, C, TA, TR, SA, SO, ST, VT, PT, PS, cnt, ISA, hk, ht, hv, hcn
             if r == -2:
                 tries[t] += 1
                 if tries[t] <= MAX_TRIES:
-                    _heap_push(hk, ht, hv, hcnt, key, t, a, b, c)
+                    if not _q_room(hq, he, hcnt, T, 1):
+                        return NEED_HEAP, done
+                    _q_push(hq, he, hcnt, qb, t, a, b, c)
                 continue
             if r == -4:
-                _heap_push(hk, ht, hv, hcnt, key, t, a, b, c)
+                if not _q_room(hq, he, hcnt, T, 1):
+                    return NEED_HEAP, done
+                _q_push(hq, he, hcnt, qb, t, a, b, c)
                 return NEED_SPACE, done
             if r < 0:
                 continue
@@ -806,11 +804,9 @@ def refine(P, T, N, C, TA, TR, SA, SO, ST, VT, PT, PS, cnt, ISA, hk, ht, hv, hcn
             tries[ti] = 0
             key = tri_key(P, T, C, PT, PS, ISA, TA, ti, cos2)
             if key >= 0:
-                if hcnt[0] >= hcap:
-                    _heap_compact(hk, ht, hv, hcnt, T)
-                    if hcnt[0] >= hcap - 8:
-                        return NEED_HEAP, done
-                _heap_add(hk, ht, hv, hcnt, key, ti, T[ti, 0], T[ti, 1], T[ti, 2])
+                if not _q_room(hq, he, hcnt, T, 1):
+                    return NEED_HEAP, done
+                _q_push(hq, he, hcnt, int(key), ti, T[ti, 0], T[ti, 1], T[ti, 2])
             for j in range(3):
                 if C[ti, j] > 0:
                     s = C[ti, j] - 1

@@ -440,12 +440,12 @@ def quality_triangulate_arrays(vertices, segments=None, holes=None, regions=None
     forced = np.zeros(0, np.int32)
     hcap = len(mesh.T) // 2 + 1024
     for _round in range(64):
-        hk, ht, hv = np.zeros(hcap), np.zeros(hcap, np.int32), np.zeros((hcap, 3), np.int32)
-        hcnt, ecnt = np.zeros(2, np.int64), np.zeros(1, np.int64)
+        hq, he = np.full((K.QUEUE_BUCKETS, 2), -1, np.int32), np.zeros((hcap, 6), np.int32)
+        hcnt, ecnt = np.array([0, -1], np.int64), np.zeros(1, np.int64)
         es, ein = np.zeros(len(mesh.SA), np.int32), np.zeros(len(mesh.SA), np.int8)
         rebuild = True
         while True:
-            status, done = K.refine(*mesh.state(), mesh.PT, mesh.PS, mesh.cnt, isa, hk, ht, hv, hcnt, es, ein,
+            status, done = K.refine(*mesh.state(), mesh.PT, mesh.PS, mesh.cnt, isa, hq, he, hcnt, es, ein,
                                     ecnt, cos2, offc, lens2, max_points, 50_000, rebuild, forced)
             if not (status == K.NEED_HEAP and done == 0 and rebuild):
                 forced = np.zeros(0, np.int32)      # queued (an interrupted rebuild queues them again)
@@ -465,7 +465,7 @@ def quality_triangulate_arrays(vertices, segments=None, holes=None, regions=None
                     es, ein = _Mesh._grow(es, len(mesh.SA), 0), _Mesh._grow(ein, len(mesh.SA), 0)
             elif status == K.NEED_HEAP:
                 hcap = max(2 * hcap, len(mesh.T) // 2 + 1024)
-                hk, ht, hv = np.zeros(hcap), np.zeros(hcap, np.int32), np.zeros((hcap, 3), np.int32)
+                he = np.zeros((hcap, 6), np.int32)
                 rebuild = True
             elif status == K.FAILED:
                 raise DatasetError("quality triangulation: internal failure of the refinement kernel")
