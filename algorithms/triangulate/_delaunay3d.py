@@ -69,9 +69,11 @@ def _locate(pts, tv, ta, start, p, inf, face, seed):
                 t = ta[t, j] >> 2
                 break
     prev = -1
+    steps = 0
     while True:
         seed = (seed * 1103515245 + 12345) & 0x7FFFFFFF
         r = (seed >> 16) & 3
+        steps += 1
         moved = False
         for i in range(4):
             j = (r + i) & 3
@@ -93,9 +95,9 @@ def _locate(pts, tv, ta, start, p, inf, face, seed):
                             moved = True
                         break
             if not moved:
-                return t, seed
+                return t, seed, steps
         if _is_ghost(tv, t, inf):
-            return t, seed
+            return t, seed, steps
 
 
 @njit(cache=True)
@@ -123,7 +125,8 @@ def _insert(pts, order, i0, i1, tv, ta, mark, freel, st, face):
     i = i0
     while i < i1:
         p = order[i]
-        t0, seed = _locate(pts, tv, ta, last, p, inf, face, seed)
+        t0, seed, steps = _locate(pts, tv, ta, last, p, inf, face, seed)
+        st[5] += steps
         stamp += 1
         inmark = 2 * stamp
         outmark = 2 * stamp + 1
@@ -143,6 +146,7 @@ def _insert(pts, order, i0, i1, tv, ta, mark, freel, st, face):
                     continue
                 inside = False
                 if mark[u] != outmark:
+                    st[6] += 1
                     if _conflict(pts, tv, ta, u, p, inf, face):
                         inside = True
                     else:
@@ -383,17 +387,20 @@ def tetrahedralize(p: np.ndarray, first: tuple[int, int, int, int], report=None,
     Returns (simplices (M, 4) int32 positively oriented, neighbors (M, 4) int32).
     """
     n = len(p)
-    pts = np.zeros((n + 1, 3))
-    pts[:n] = p
     q = np.asarray(first, np.int64)
-    order = brio_order(p, q)
+    # vertices renumbered in insertion order, so that consecutive insertions touch nearby memory
+    rank = np.concatenate([q, brio_order(p, q)])
+    pts = np.zeros((n + 1, 3))
+    pts[:n] = p[rank]
+    q = np.arange(4, dtype=np.int64)
+    order = np.arange(4, n, dtype=np.int64)
     cap = max(64, int(7.5 * n) + 64)
     tv = np.full((cap, 4), -1, np.int32)
     ta = np.full((cap, 4), -1, np.int32)
     mark = np.zeros(cap, np.int32)
     freel = np.zeros(cap, np.int32)
     ntet = _init(pts, q, tv, ta, FACE)
-    st = np.array([ntet, 0, 0, 0, 12345], np.int64)
+    st = np.array([ntet, 0, 0, 0, 12345, 0, 0, 0], np.int64)
     i = 0
     m = len(order)
     while i < m:
@@ -407,4 +414,5 @@ def tetrahedralize(p: np.ndarray, first: tuple[int, int, int, int], report=None,
             freel = np.concatenate([freel, np.zeros(grow, np.int32)])
         if report is not None:
             report(i / max(m, 1))
-    return _extract(tv, ta, st[0], n)
+    simp, nbr = _extract(tv, ta, st[0], n)
+    return rank.astype(np.int32)[simp], nbr

@@ -22,8 +22,8 @@ Engines:
     Our incremental Bowyer-Watson engine (:mod:`._delaunay3d`) with exact adaptive predicates and a
     symbolic perturbation of the insphere test (:mod:`._predicates3d`): every input point (after merging
     exact duplicates) is a vertex, every tetrahedron has positive volume, and cospherical input (grids)
-    gets one consistent Delaunay tetrahedralization (unique for the given point order: ties between
-    cospherical points are broken by their indices, not by the insertion order).
+    gets one consistent Delaunay tetrahedralization (ties between cospherical points broken by a fixed,
+    seeded order of the points, so the same input always gives the same output).
 ``"qhull"``
     scipy's ``scipy.spatial.Delaunay`` (options ``Qbb Qc Qz Q12 Qt``). On degenerate input (grids,
     cospherical points) Qhull's triangulated output may contain flat tetrahedra of zero volume; they are
