@@ -12,7 +12,8 @@ State (arrays owned by the caller, grown there when a kernel returns ``NEED_SPAC
 * ``SA`` (capS, 2) int32 subsegment endpoints, ``SO`` (capS,) int32 input segment (-1: hull edge),
   ``ST`` (capS,) int32 a triangle having the subsegment as an edge (-1: dead);
 * ``VT`` (capP,) int32 a triangle incident to each point;
-* ``cnt`` int64 [n_points, n_triangles, n_subsegments].
+* ``cnt`` int64 [n_points, n_triangles, n_subsegments, Steiner attempts, attempts beyond a segment,
+  attempts encroaching a segment, 0, 0].
 
 Edge j of triangle t runs from ``T[t, (j + 1) % 3]`` to ``T[t, (j + 2) % 3]``.
 """
@@ -45,7 +46,7 @@ def _incircle(P, a, b, c, d):
     return _incircle_xy(P[a, 0], P[a, 1], P[b, 0], P[b, 1], P[c, 0], P[c, 1], P[d, 0], P[d, 1])
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def locate(P, T, N, C, t, p, stop_at_segments, maxsteps):
     """Walk from triangle t toward point p. Returns (t, -1) when found; (-1, s) when blocked by subsegment s
     (stop_at_segments); (-2, -1) when the walk leaves the triangulation or does not end."""
@@ -244,7 +245,7 @@ def _encroaches(P, a, b, v, lens2):
     return d * d >= lens2 * (ux * ux + uy * uy) * (wx * wx + wy * wy)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _edge_index(C, t, s):
     for j in range(3):
         if C[t, j] == s + 1:
@@ -252,7 +253,7 @@ def _edge_index(C, t, s):
     return -1
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def encroached(P, T, N, C, SA, ST, s, lens2):
     """True when the apex of a triangle on subsegment s encroaches it (see ``_encroaches``)."""
     t = ST[s]
@@ -333,7 +334,7 @@ def split_point(P, T, N, C, SA, ST, s, shells):
     return ax + f * dx, ay + f * dy
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def tri_key(P, T, C, PT, PS, ISA, TA, t, cos2):
     """Badness of triangle t: -1 when good, else its priority bucket: shorter shortest edges first, buckets a
     factor sqrt(2) of squared length apart (Triangle's queue order)."""
@@ -390,7 +391,7 @@ def tri_key(P, T, C, PT, PS, ISA, TA, t, cos2):
     return key
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _steiner_location(P, T, t, offc):
     """Circumcentre of triangle t, or Üngör's off-centre when that is nearer its shortest edge."""
     i0 = T[t, 0]
@@ -429,7 +430,7 @@ def _steiner_location(P, T, t, offc):
     return ox + ux, oy + uy
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _q_push(hq, he, hcnt, qb, t, a, b, c):
     """Append triangle t (vertices a, b, c) to bucket qb of the queue (the caller ensured room)."""
     i = hcnt[0]
@@ -449,7 +450,7 @@ def _q_push(hq, he, hcnt, qb, t, a, b, c):
         hcnt[1] = qb
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _q_pop(hq, he, hcnt):
     """The entry at the head of the highest non-empty bucket (removed), or -1 when the queue is empty."""
     qb = hcnt[1]
@@ -757,8 +758,10 @@ def refine(P, T, N, C, TA, TR, SA, SO, ST, VT, PT, PS, cnt, ISA, hq, he, hcnt, e
             P[p, 1] = y
             if not (np.isfinite(x) and np.isfinite(y)):
                 continue
+            cnt[3] += 1
             lt, ls = locate(P, T, N, C, t, p, True, 10 * cnt[1] + 100)
             if lt == -1:
+                cnt[4] += 1
                 if ein[ls] == 0:
                     es[ecnt[0]] = ls
                     ecnt[0] += 1
@@ -781,6 +784,7 @@ def refine(P, T, N, C, TA, TR, SA, SO, ST, VT, PT, PS, cnt, ISA, hq, he, hcnt, e
             r = insert(P, T, N, C, TA, TR, SA, SO, ST, VT, cnt, mark, cav, bu, bv, bn, bnb, bc, bt, breg, barea,
                        vm1, vs1, vm2, vs2, newt, stk, wcnt, es, ein, ecnt, p, lt, -1, True, lens2)
             if r == -2:
+                cnt[5] += 1
                 tries[t] += 1
                 if tries[t] <= MAX_TRIES:
                     if not _q_room(hq, he, hcnt, T, 1):

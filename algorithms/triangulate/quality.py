@@ -177,7 +177,7 @@ class _Mesh:
         self.VT = np.full(capP, -1, np.int32)
         self.PT = np.zeros(capP, np.int8)
         self.PS = np.full(capP, -1, np.int32)
-        self.cnt = np.array([n, 0, 0], np.int64)
+        self.cnt = np.array([n, 0, 0, 0, 0, 0, 0, 0], np.int64)
 
     @staticmethod
     def _grow(a: np.ndarray, n: int, fill) -> np.ndarray:
