@@ -19,9 +19,12 @@ Pipeline of :func:`quality_triangulate_arrays`:
    angle below ``min_angle``, or area above its bound) gets its circumcentre, or Üngör's off-centre when
    that lies nearer its shortest edge (the same off-centre constant as Triangle); a point that would
    encroach a subsegment, or that lies beyond one, is not inserted: the subsegment is split instead.
-   Skinny triangles at a small input angle whose shortest edge joins points on two segments at equal
-   distances from the apex are left as they are (Miller, Pav and Walkington's rule), which lets
-   refinement terminate for any input; those angles are reported, not improved;
+   Encroached subsegments go first; bad triangles are taken in Triangle's order (shortest shortest edge
+   first, in buckets a factor sqrt(2) apart, first in first out within a bucket), which matters for the
+   Steiner count. Skinny triangles at a small input angle whose shortest edge joins points on two
+   segments (or convex hull edges) at equal distances from the apex are left as they are (Miller, Pav and
+   Walkington's rule), which lets refinement terminate for any input; those angles are reported
+   (``n_unimproved`` and a warning), not improved. ``max_steiner`` is the last safety net;
 5. a per-point ``size`` function (maximum area at a point) is enforced in rounds: after each refinement
    the triangles whose area exceeds ``size`` at their centroid are split and refinement runs again.
 
