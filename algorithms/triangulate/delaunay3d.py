@@ -34,7 +34,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from splatview.algorithms.core.attributes import flat_point_data
+from splatview.algorithms.core.attributes import composed_index, flat_point_data
 from splatview.algorithms.core.datasets import Dataset, DatasetError, UnstructuredGrid
 from splatview.algorithms.core.progress import CancelToken, ProgressFn, report
 from splatview.algorithms.triangulate._delaunay3d import tetrahedralize
@@ -157,8 +157,10 @@ def delaunay_3d(ds: Dataset, *, engine: str = "auto", progress: ProgressFn | Non
     Returns
     -------
     UnstructuredGrid
-        Tetra cells over the distinct points of ``ds``; point attributes subset to the kept points, and
-        ``source_index`` (K,) int64 naming each kept point's index in ``ds``.
+        Tetra cells over the distinct points of ``ds`` (positively oriented); point attributes subset to
+        the kept points, plus ``source_index`` (K,) int64: each kept point's index in ``ds`` (composed with
+        ``ds``'s own ``source_index`` when it has one); cell attribute ``neighbors`` (M, 4) int32: the
+        tetrahedron across the face opposite each vertex, -1 on the hull.
 
     Raises
     ------
@@ -166,6 +168,8 @@ def delaunay_3d(ds: Dataset, *, engine: str = "auto", progress: ProgressFn | Non
         As :func:`delaunay_3d_arrays`.
     """
     tri = delaunay_3d_arrays(np.asarray(ds.points, np.float64), engine=engine, progress=progress, cancel=cancel)
-    pd = {k: np.asarray(v)[tri.point_index] for k, v in flat_point_data(ds).items()}
-    pd["source_index"] = tri.point_index
-    return UnstructuredGrid.from_cells(tri.points, {"tetra": tri.simplices}, point_data=pd)
+    src = flat_point_data(ds)
+    pd = {k: np.asarray(v)[tri.point_index] for k, v in src.items()}
+    pd["source_index"] = composed_index(src, "source_index", tri.point_index)
+    return UnstructuredGrid.from_cells(tri.points, {"tetra": tri.simplices}, point_data=pd,
+                                       cell_data={"neighbors": tri.neighbors})

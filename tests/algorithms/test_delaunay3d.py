@@ -280,6 +280,10 @@ def test_dataset_wrapper_carries_point_attributes():
     _, tets = grid.cells_of_type(CellType.TETRA)
     p64 = grid.points.astype(np.float64)
     assert _signed_volumes(p64, tets).sum() == pytest.approx(ConvexHull(p64).volume, rel=1e-6)
+    _assert_faces_matched(tets, grid.cell_data["neighbors"])
+    # a selection of a selection maps back to the first source
+    again = delaunay_3d(PointCloud(pts[::-1], point_data={"source_index": np.arange(len(pts))[::-1].copy()}))
+    np.testing.assert_array_equal(pts[again.point_data["source_index"]], again.points)
 
 
 def test_stanford_bunny_vertices(shared_data):
