@@ -10,6 +10,8 @@ Input handling (both engines):
 * NaN / inf coordinates, fewer than 4 distinct points, all points collinear or coplanar: a
   :class:`DatasetError` with one line (coplanarity is decided by the exact orientation predicate, so
   points that are coplanar only up to rounding still get a tetrahedralization).
+* Coordinates of magnitude beyond 2^±40 are scaled by a power of two before the predicates run (exact,
+  unless much smaller coordinates of the same set underflow).
 * Exact duplicates are merged into their first occurrence (``Triangulation.inverse``,
   ``n_duplicates``).
 * Tetrahedra come out positively oriented (``det[b - a, c - a, d - a] > 0``: seen from ``d``, ``a, b, c``
@@ -66,6 +68,15 @@ def _check_spread(p: np.ndarray, name: str) -> tuple[int, int, int, int]:
     # collinear points are coplanar too; name them so when the (rounded) cross products all vanish
     what = "collinear" if not np.any(cr) else "coplanar"
     raise DatasetError(f"{name}: all {k} distinct points are {what}")
+
+
+def _scaled(p: np.ndarray) -> np.ndarray:
+    """``p`` times a power of two bringing its largest magnitude into [0.5, 1) when that is beyond 2^±40,
+    so the predicates' products neither overflow nor underflow (exact unless tiny coordinates underflow)."""
+    m = float(np.abs(p).max())
+    if m == 0.0 or 2.0 ** -40 <= m <= 2.0 ** 40:
+        return p
+    return np.ldexp(p, -np.frexp(m)[1])
 
 
 def _qhull(p: np.ndarray, name: str) -> tuple[np.ndarray, np.ndarray]:
@@ -126,15 +137,16 @@ def delaunay_3d_arrays(points, *, engine: str = "auto", progress: ProgressFn | N
     if k < 4:
         raise DatasetError(f"{name}: need at least 4 distinct points, got {k}"
                            + (f" ({len(p)} before merging duplicates)" if len(p) != k else ""))
-    first = _check_spread(uniq, name)
+    work = _scaled(uniq)
+    first = _check_spread(work, name)
     report(progress, cancel, 0.05, "tetrahedralizing")
     if engine == "qhull":
-        simplices, neighbors = _qhull(uniq, name)
+        simplices, neighbors = _qhull(work, name)
         report(progress, cancel, 0.95, "orienting")
-        _orient_positive(uniq, simplices, neighbors)
+        _orient_positive(work, simplices, neighbors)
     else:
         simplices, neighbors = tetrahedralize(
-            uniq, first, report=lambda f: report(progress, cancel, 0.05 + 0.9 * f, "inserting points"))
+            work, first, report=lambda f: report(progress, cancel, 0.05 + 0.9 * f, "inserting points"))
     report(progress, cancel, 1.0, "done")
     return Triangulation(uniq, simplices, neighbors, point_index, inverse, int(len(p) - k))
 

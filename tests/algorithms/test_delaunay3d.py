@@ -301,3 +301,12 @@ def test_stanford_bunny_vertices(shared_data):
     _assert_empty_circumspheres(tri.points, tri.simplices[sub])
     grid = delaunay_3d(mesh)
     assert grid.n_cells == len(tri.simplices)
+
+
+@pytest.mark.parametrize("scale", [1e-150, 1e150])
+def test_extreme_coordinate_scales_give_the_unit_scale_tetrahedra(scale):
+    p = np.random.default_rng(10).random((500, 3))
+    unit = delaunay_3d_arrays(p)
+    big = delaunay_3d_arrays(p * scale)
+    assert {tuple(t) for t in np.sort(big.simplices, 1)} == {tuple(t) for t in np.sort(unit.simplices, 1)}
+    assert np.all(_signed_volumes(p, big.simplices) > 0)
