@@ -85,7 +85,7 @@ def locate_brute(P, T, nt, p):
 
 @njit(cache=True)
 def insert(P, T, N, C, TA, TR, SA, SO, ST, VT, cnt,
-           mark, cav, bu, bv, bn, bnb, bc, bt, breg, barea, vm1, vs1, vm2, vs2, newt, stk, wcnt,
+           mark, cav, bd, bf, vm, newt, stk, wcnt,
            es, ein, ecnt, p, seed, split_s, check_enc, lens2):
     """Insert point p (already in P) by Bowyer-Watson from triangle ``seed`` (which contains it). With
     ``split_s >= 0`` p splits that subsegment (``seed`` is a triangle on it). Returns the number of new
@@ -94,6 +94,18 @@ def insert(P, T, N, C, TA, TR, SA, SO, ST, VT, cnt,
     the scratch arrays (nothing changed), -4 when the triangle arrays are full (nothing changed)."""
     capT = T.shape[0]
     kmax = cav.shape[0]
+    bu = bd[0]
+    bv = bd[1]
+    bn = bd[2]
+    bnb = bd[3]
+    bc = bd[4]
+    bt = bd[5]
+    breg = bf[0]
+    barea = bf[1]
+    vm1 = vm[0]
+    vs1 = vm[1]
+    vm2 = vm[2]
+    vs2 = vm[3]
     wcnt[0] += 1
     stamp = wcnt[0]
     k = 0
@@ -496,21 +508,12 @@ def scratch(capP, capT):
     m = min(capT, CAVITY_MAX)
     mark = np.zeros(capT, np.int32)
     cav = np.empty(m, np.int32)
-    bu = np.empty(m + 2, np.int32)
-    bv = np.empty(m + 2, np.int32)
-    bn = np.empty(m + 2, np.int32)
-    bnb = np.empty(m + 2, np.int32)
-    bc = np.empty(m + 2, np.int32)
-    bt = np.empty(m + 2, np.int32)
-    breg = np.empty(m + 2)
-    barea = np.empty(m + 2)
-    vm1 = np.empty(capP, np.int32)
-    vs1 = np.zeros(capP, np.int32)
-    vm2 = np.empty(capP, np.int32)
-    vs2 = np.zeros(capP, np.int32)
+    bd = np.empty((6, m + 2), np.int32)  # boundary: u, v, outer neighbour, back index, constraint, owner
+    bf = np.empty((2, m + 2))                 # the owner's region attribute and area bound
+    vm = np.zeros((4, capP), np.int32)        # boundary edge starting / ending at a vertex, with stamps
     newt = np.empty(m + 2, np.int32)
     stk = np.empty(m + 2, np.int32)
-    return mark, cav, bu, bv, bn, bnb, bc, bt, breg, barea, vm1, vs1, vm2, vs2, newt, stk
+    return mark, cav, bd, bf, vm, newt, stk
 
 
 @njit(cache=True)
@@ -543,7 +546,7 @@ def recover(P, T, N, C, TA, TR, SA, SO, ST, VT, PT, PS, cnt, pa, pb, po, npend, 
     is an input vertex where segments meet). Returns (status, count still pending)."""
     capP = P.shape[0]
     capS = SA.shape[0]
-    mark, cav, bu, bv, bn, bnb, bc, bt, breg, barea, vm1, vs1, vm2, vs2, newt, stk = scratch(capP, T.shape[0])
+    mark, cav, bd, bf, vm, newt, stk = scratch(capP, T.shape[0])
     wcnt = np.zeros(1, np.int64)
     es = np.empty(1, np.int32)
     ein = np.zeros(capS, np.int8)
@@ -598,8 +601,8 @@ def recover(P, T, N, C, TA, TR, SA, SO, ST, VT, PT, PS, cnt, pa, pb, po, npend, 
             t = locate_brute(P, T, cnt[1], p)
             if t < 0:
                 return FAILED, npend + 1
-        r = insert(P, T, N, C, TA, TR, SA, SO, ST, VT, cnt, mark, cav, bu, bv, bn, bnb, bc, bt, breg, barea,
-                   vm1, vs1, vm2, vs2, newt, stk, wcnt, es, ein, ecnt, p, t, -1, False, 0.0)
+        r = insert(P, T, N, C, TA, TR, SA, SO, ST, VT, cnt, mark, cav, bd, bf, vm, newt, stk, wcnt,
+                   es, ein, ecnt, p, t, -1, False, 0.0)
         if r == -4:
             return NEED_SPACE, npend + 1
         if r < 0:
@@ -671,7 +674,7 @@ def refine(P, T, N, C, TA, TR, SA, SO, ST, VT, PT, PS, cnt, ISA, hq, he, hcnt, e
     Returns (status, insertions made)."""
     capP = P.shape[0]
     capS = SA.shape[0]
-    mark, cav, bu, bv, bn, bnb, bc, bt, breg, barea, vm1, vs1, vm2, vs2, newt, stk = scratch(capP, T.shape[0])
+    mark, cav, bd, bf, vm, newt, stk = scratch(capP, T.shape[0])
     wcnt = np.zeros(1, np.int64)
     tries = np.zeros(T.shape[0], np.int32)     # rejected attempts per triangle: a safety net against cycles
     if rebuild:
@@ -721,8 +724,8 @@ def refine(P, T, N, C, TA, TR, SA, SO, ST, VT, PT, PS, cnt, ISA, hq, he, hcnt, e
             b = SA[s, 1]
             if (x == P[a, 0] and y == P[a, 1]) or (x == P[b, 0] and y == P[b, 1]):
                 continue          # too short to split in floating point
-            r = insert(P, T, N, C, TA, TR, SA, SO, ST, VT, cnt, mark, cav, bu, bv, bn, bnb, bc, bt, breg, barea,
-                       vm1, vs1, vm2, vs2, newt, stk, wcnt, es, ein, ecnt, p, ST[s], s, False, lens2)
+            r = insert(P, T, N, C, TA, TR, SA, SO, ST, VT, cnt, mark, cav, bd, bf, vm, newt, stk, wcnt,
+                       es, ein, ecnt, p, ST[s], s, False, lens2)
             if r == -4:
                 ein[s] = 1
                 es[ecnt[0]] = s
@@ -781,8 +784,8 @@ def refine(P, T, N, C, TA, TR, SA, SO, ST, VT, PT, PS, cnt, ISA, hq, he, hcnt, e
                     dup = True
             if dup:
                 continue
-            r = insert(P, T, N, C, TA, TR, SA, SO, ST, VT, cnt, mark, cav, bu, bv, bn, bnb, bc, bt, breg, barea,
-                       vm1, vs1, vm2, vs2, newt, stk, wcnt, es, ein, ecnt, p, lt, -1, True, lens2)
+            r = insert(P, T, N, C, TA, TR, SA, SO, ST, VT, cnt, mark, cav, bd, bf, vm, newt, stk, wcnt,
+                       es, ein, ecnt, p, lt, -1, True, lens2)
             if r == -2:
                 cnt[5] += 1
                 tries[t] += 1
@@ -896,7 +899,7 @@ def check_segments(P, S):
 def insert_points(P, T, N, C, TA, TR, SA, SO, ST, VT, cnt, which):
     """Insert existing points ``which`` (left out of the initial triangulation) by Bowyer-Watson.
     Returns the number that could not be placed."""
-    mark, cav, bu, bv, bn, bnb, bc, bt, breg, barea, vm1, vs1, vm2, vs2, newt, stk = scratch(P.shape[0], T.shape[0])
+    mark, cav, bd, bf, vm, newt, stk = scratch(P.shape[0], T.shape[0])
     wcnt = np.zeros(1, np.int64)
     es = np.empty(1, np.int32)
     ein = np.zeros(1, np.int8)
@@ -916,8 +919,8 @@ def insert_points(P, T, N, C, TA, TR, SA, SO, ST, VT, cnt, which):
         if dup:
             bad += 1
             continue
-        r = insert(P, T, N, C, TA, TR, SA, SO, ST, VT, cnt, mark, cav, bu, bv, bn, bnb, bc, bt, breg, barea,
-                   vm1, vs1, vm2, vs2, newt, stk, wcnt, es, ein, ecnt, p, t, -1, False, 0.0)
+        r = insert(P, T, N, C, TA, TR, SA, SO, ST, VT, cnt, mark, cav, bd, bf, vm, newt, stk, wcnt,
+                   es, ein, ecnt, p, t, -1, False, 0.0)
         if r < 0:
             bad += 1
     return bad
