@@ -25,14 +25,21 @@ import numpy as np
 from numba import njit
 
 from splatview.algorithms.triangulate._predicates import (
+    EPSILON,
     ISP_ERRBOUND_A,
     O3D_ERRBOUND_A,
+    expansion_estimate,
     expansion_sign,
     expansion_sum,
+    fast_two_sum,
     negate_expansion,
     scale_expansion,
     two_diff,
 )
+
+#: Shewchuk's stage-B bound of insphere: the rounded differences' exact determinant has the true sign when
+#: its magnitude exceeds this times the permanent
+ISP_ERRBOUND_B = (5.0 + 72.0 * EPSILON) * EPSILON
 
 __all__ = ["orient3d", "insphere", "insphere_sos", "orient3d_pts", "insphere_pts", "orient3d_many"]
 
@@ -174,25 +181,32 @@ def orient3d_many(p, a, b, c):
 
 
 @njit(cache=True)
-def _insphere_exact(p, ia, ib, ic, id_, ie):
-    """Exact sign of the insphere determinant (rows a, b, c, d of p, relative to e)."""
-    m = np.empty((4, 3, 2))
-    ml = np.empty((4, 3), np.int64)
-    rows = (ia, ib, ic, id_)
-    short = True
-    for r in range(4):
-        for k in range(3):
-            ml[r, k] = _diff(p[rows[r], k], p[ie, k], m[r, k])
-            if ml[r, k] > 1:
-                short = False
-    # worst-case lengths: entries 2, products 8, 2x2 minors 16, 3x3 dets 192, lifts 24, terms 9216
-    # (all differences exact: entries 1, 3x3 dets 24, lifts 6, terms 288)
-    big = 1 if short else 8
-    n_term = 288 if short else 9216
-    n_out = 4 * n_term + 8
-    out = np.empty(n_out)
-    acc = np.empty(n_out)
-    term = np.empty(n_term)
+def _compress(e, elen):
+    """Shewchuk's compress, in place: the same value in (usually far) fewer components; returns the length."""
+    bottom = elen - 1
+    q = e[bottom]
+    for i in range(elen - 2, -1, -1):
+        qnew, small = fast_two_sum(q, e[i])
+        if small != 0.0:
+            e[bottom] = qnew
+            bottom -= 1
+            q = small
+        else:
+            q = qnew
+    top = 0
+    for i in range(bottom + 1, elen):
+        qnew, small = fast_two_sum(e[i], q)
+        if small != 0.0:
+            e[top] = small
+            top += 1
+        q = qnew
+    e[top] = q
+    return top + 1
+
+
+@njit(cache=True)
+def _insphere_det(m, ml, big):
+    """The insphere determinant of the entry table (rows a, b, c, d relative to e) as (sign, estimate)."""
     lift = np.empty(32 * big)
     lw = np.empty(32 * big)
     sq = np.empty(16 * big)
@@ -202,9 +216,9 @@ def _insphere_exact(p, ia, ib, ic, id_, ie):
     s2 = np.empty(32 * big)
     w1 = np.empty(8 * big)
     w2 = np.empty(8 * big)
-    t1 = np.empty(512)
-    t2 = np.empty(n_term)
-    acc[0] = 0.0
+    t1 = np.empty(64 * big)
+    t2 = np.empty(64 * big)
+    acc = np.zeros(1)
     alen = 1
     # mine = la*D(bcd) - lb*D(acd) + lc*D(abd) - ld*D(abc)
     for r in range(4):
@@ -224,14 +238,46 @@ def _insphere_exact(p, ia, ib, ic, id_, ie):
             nd = _det3(m, ml, 0, 1, 3, d3, mi, s1, s2, w1, w2, t1, t2)
         else:
             nd = _det3(m, ml, 0, 1, 2, d3, mi, s1, s2, w1, w2, t1, t2)
-        nt = _emul(d3, nd, lift, ln, term, t1, t2)
+        nd = _compress(d3, nd)
+        ln = _compress(lift, ln)
+        # buffers sized by the actual lengths
+        nmax = 2 * nd * ln
+        term = np.empty(nmax)
+        u1 = np.empty(2 * nd)
+        u2 = np.empty(nmax)
+        nt = _emul(d3, nd, lift, ln, term, u1, u2)
         if r % 2 == 1:
             negate_expansion(term, nt)
+        out = np.empty(alen + nt)
         n2 = expansion_sum(acc, alen, term, nt, out)
-        for q in range(n2):
-            acc[q] = out[q]
-        alen = n2
-    return expansion_sign(acc, alen)
+        alen = _compress(out, n2)
+        acc = out
+    return expansion_sign(acc, alen), expansion_estimate(acc, alen)
+
+
+@njit(cache=True)
+def _insphere_exact(p, ia, ib, ic, id_, ie, permanent):
+    """Exact sign of the insphere determinant (rows a, b, c, d of p, relative to e)."""
+    m = np.zeros((4, 3, 2))
+    ml = np.ones((4, 3), np.int64)
+    rows = (ia, ib, ic, id_)
+    short = True
+    for r in range(4):
+        for k in range(3):
+            x, y = two_diff(p[rows[r], k], p[ie, k])
+            m[r, k, 0] = x
+            if y != 0.0:
+                short = False
+    # stage B: the rounded differences' determinant, exactly (worst-case lengths: 3x3 dets 24, lifts 6)
+    sg, est = _insphere_det(m, ml, 1)
+    if short or abs(est) >= ISP_ERRBOUND_B * permanent:
+        return sg
+    # exact: the differences as two-component expansions (3x3 dets up to 192 components, lifts 24)
+    for r in range(4):
+        for k in range(3):
+            ml[r, k] = _diff(p[rows[r], k], p[ie, k], m[r, k])
+    sg, est = _insphere_det(m, ml, 8)
+    return sg
 
 
 @njit(cache=True)
@@ -301,7 +347,7 @@ def insphere(p, a, b, c, d, e):
     err = ISP_ERRBOUND_A * permanent
     if det > err or -det > err:
         return det
-    return _insphere_exact(p, a, b, c, d, e)
+    return _insphere_exact(p, a, b, c, d, e, permanent)
 
 
 @njit(cache=True)
