@@ -16,6 +16,7 @@ from scipy.spatial import ConvexHull, cKDTree
 from splatview.algorithms.core.datasets import CellType, DatasetError, PointCloud, UnstructuredGrid
 from splatview.algorithms.core.progress import Cancelled, CancelToken
 from splatview.algorithms.io import read
+from splatview.algorithms.triangulate._predicates3d import insphere, insphere_sos, orient3d
 from splatview.algorithms.triangulate.delaunay3d import delaunay_3d, delaunay_3d_arrays
 
 # ----------------------------------------------------------------------------- independent checks
@@ -310,3 +311,43 @@ def test_extreme_coordinate_scales_give_the_unit_scale_tetrahedra(scale):
     big = delaunay_3d_arrays(p * scale)
     assert {tuple(t) for t in np.sort(big.simplices, 1)} == {tuple(t) for t in np.sort(unit.simplices, 1)}
     assert np.all(_signed_volumes(p, big.simplices) > 0)
+
+
+# ----------------------------------------------------------------------------- the predicates
+
+
+def test_orient3d_and_insphere_signs_are_exact():
+    rng = np.random.default_rng(11)
+    for it in range(600):
+        if it % 3 == 0:
+            q = rng.integers(-3, 4, (5, 3)).astype(float)              # exact zeros are common
+        elif it % 3 == 1:
+            q = rng.random((5, 3))
+            q[4] = q[0] + (q[1] - q[0]) * 0.5 + 1e-17 * rng.random(3)   # nearly on an edge
+        else:
+            v = rng.normal(size=(5, 3))
+            q = v / np.linalg.norm(v, axis=1)[:, None] * 0.7 + 0.1       # cospherical up to rounding
+        assert np.sign(orient3d(q, 0, 1, 2, 3)) == _exact_volume_sign(q, (0, 1, 2, 3))
+        assert np.sign(insphere(q, 0, 1, 2, 3, 4)) == np.sign(_exact_inside(q, (0, 1, 2, 3), q[4]))
+
+
+def test_perturbed_insphere_is_the_limit_of_raised_lifts():
+    """insphere_sos equals the sign of the lifted 5x5 determinant with |p_i|^2 + eps^(30 - i), eps -> 0."""
+    lat = np.array([[x, y, z] for x in range(3) for y in range(3) for z in range(3)], float)
+    eps = Fraction(1, 10**30)
+    rng = np.random.default_rng(12)
+    checked = 0
+    for _ in range(800):
+        ids = rng.choice(27, 5, replace=False)
+        o = _exact_volume_sign(lat, ids[:4])
+        if o == 0:
+            continue
+        if o < 0:
+            ids[[0, 1]] = ids[[1, 0]]
+        rows = [[Fraction(float(x)) for x in lat[i]] for i in ids]
+        m = [r + [r[0] ** 2 + r[1] ** 2 + r[2] ** 2 + eps ** (30 - int(i)), Fraction(1)] for r, i in zip(rows, ids)]
+        # the 5x5 lifted determinant is negative inside for positively oriented a, b, c, d
+        want = -np.sign(_det(m))
+        assert insphere_sos(lat, *ids) == want
+        checked += 1
+    assert checked > 500
