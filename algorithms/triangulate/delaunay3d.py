@@ -48,6 +48,8 @@ __all__ = ["delaunay_3d_arrays", "delaunay_3d", "ENGINES"]
 #: the engines :func:`delaunay_3d_arrays` accepts ("auto" picks the default)
 ENGINES = ("auto", "numba", "qhull")
 QHULL_OPTIONS = "Qbb Qc Qz Q12 Qt"
+#: the numba engine numbers tetrahedra and their faces in 32 bits (about 7 tetrahedra per point)
+MAX_POINTS = 50_000_000
 
 
 def _check_spread(p: np.ndarray, name: str) -> tuple[int, int, int, int]:
@@ -125,7 +127,8 @@ def delaunay_3d_arrays(points, *, engine: str = "auto", progress: ProgressFn | N
     Raises
     ------
     DatasetError
-        Bad shape, NaN/inf, fewer than 4 distinct points, all points collinear or coplanar, unknown engine.
+        Bad shape, NaN/inf, fewer than 4 distinct points, all points collinear or coplanar, unknown engine,
+        more than :data:`MAX_POINTS` distinct points for the numba engine.
     """
     name = "delaunay_3d: points"
     if engine not in ENGINES:
@@ -137,6 +140,8 @@ def delaunay_3d_arrays(points, *, engine: str = "auto", progress: ProgressFn | N
     if k < 4:
         raise DatasetError(f"{name}: need at least 4 distinct points, got {k}"
                            + (f" ({len(p)} before merging duplicates)" if len(p) != k else ""))
+    if engine != "qhull" and k > MAX_POINTS:
+        raise DatasetError(f"{name}: at most {MAX_POINTS:,} distinct points (32-bit tetrahedron ids), got {k:,}")
     work = _scaled(uniq)
     first = _check_spread(work, name)
     report(progress, cancel, 0.05, "tetrahedralizing")
