@@ -102,7 +102,8 @@ def _locate(pts, tv, ta, start, p, inf, face, seed):
 
 @njit(cache=True)
 def _insert(pts, order, i0, i1, tv, ta, mark, freel, st, face):
-    """Insert points ``order[i0:i1]``. ``st`` = [n_tets (high water), n_free, stamp, last tet, seed].
+    """Insert points ``order[i0:i1]``. ``st`` = [n_tets (high water), n_free, stamp, last tet, seed, walk
+    steps, conflict tests, unused].
 
     Returns (index of the first point not inserted, status): status NEED_SPACE asks the caller to grow
     the tetrahedron arrays and call again from that index.
