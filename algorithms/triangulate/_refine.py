@@ -294,6 +294,19 @@ def encroached(P, T, N, C, SA, ST, s, lens2):
     return False
 
 
+@njit(cache=True, inline="always")
+def _shell_fraction(length, from_b):
+    """Where a concentric-shell split cuts a segment of this length, as a fraction from its end a: at the
+    power of two (in [length / 3, length / 1.5]) from the end at the sharp corner — a, or b when from_b."""
+    pw = 1.0
+    while length > 3.0 * pw:
+        pw *= 2.0
+    while length < 1.5 * pw:
+        pw *= 0.5
+    f = pw / length
+    return 1.0 - f if from_b else f
+
+
 @njit(cache=True)
 def split_point(P, T, N, C, SA, ST, s, shells):
     """Where subsegment s is split: its midpoint, or with ``shells`` a power-of-two distance from the end
@@ -334,15 +347,7 @@ def split_point(P, T, N, C, SA, ST, s, shells):
                 acute_b = acute_b or c1
                 acute_a = acute_a or c2
         if acute_a != acute_b:
-            length = np.sqrt(dx * dx + dy * dy)
-            pw = 1.0
-            while length > 3.0 * pw:
-                pw *= 2.0
-            while length < 1.5 * pw:
-                pw *= 0.5
-            f = pw / length
-            if acute_b:
-                f = 1.0 - f
+            f = _shell_fraction(np.sqrt(dx * dx + dy * dy), acute_b)
     return ax + f * dx, ay + f * dy
 
 
@@ -582,15 +587,7 @@ def recover(P, T, N, C, TA, TR, SA, SO, ST, VT, PT, PS, cnt, pa, pb, po, npend, 
         ea = PT[a] == 0 and deg[a] >= 2
         eb = PT[b] == 0 and deg[b] >= 2
         if ea != eb:
-            length = np.sqrt(dx * dx + dy * dy)
-            pw = 1.0
-            while length > 3.0 * pw:
-                pw *= 2.0
-            while length < 1.5 * pw:
-                pw *= 0.5
-            f = pw / length
-            if eb:
-                f = 1.0 - f
+            f = _shell_fraction(np.sqrt(dx * dx + dy * dy), eb)
         p = cnt[0]
         P[p, 0] = P[a, 0] + f * dx
         P[p, 1] = P[a, 1] + f * dy
