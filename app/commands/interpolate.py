@@ -16,8 +16,7 @@ import numpy as np
 from splatview.algorithms import io
 from splatview.algorithms.core.datasets import DatasetError
 
-from ._common import TerminalProgress, read_dataset
-from .voronoi import parse_bounds2, parse_dims2
+from ._common import TerminalProgress, parse_bounds2, parse_dims2, read_dataset
 
 METHODS = ("linear", "nearest", "natural", "rbf")
 KERNELS = ("thin_plate", "gaussian", "wendland")

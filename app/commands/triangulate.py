@@ -24,8 +24,7 @@ import numpy as np
 from splatview.algorithms import io
 from splatview.algorithms.core.datasets import DatasetError, TriangleMesh, UnstructuredGrid
 
-from ._common import TerminalProgress, read_dataset
-from .voronoi import parse_bounds2
+from ._common import TerminalProgress, parse_bounds2, read_dataset
 
 METHODS = ("delaunay", "voronoi", "quality")
 

@@ -9,64 +9,14 @@ cell boundaries as polylines (line cells).
 """
 from __future__ import annotations
 
-import argparse
-
 import numpy as np
 
 from splatview.algorithms import io
 from splatview.algorithms.core.datasets import DatasetError
 
-from ._common import TerminalProgress, parse_floats, read_dataset
+from ._common import TerminalProgress, parse_bounds2, parse_dims2, read_dataset
 
 METRICS = ("euclidean", "manhattan", "additive", "multiplicative")
-
-
-def parse_dims2(text: str) -> tuple[int, int]:
-    """A raster size option, ``NX,NY``.
-
-    Parameters
-    ----------
-    text : str
-        Two comma-separated integers, each >= 2.
-
-    Returns
-    -------
-    (int, int)
-
-    Raises
-    ------
-    argparse.ArgumentTypeError
-        For anything else.
-    """
-    try:
-        nx, ny = (int(x) for x in text.split(","))
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"--dims must be two comma-separated integers NX,NY, got {text!r}") from None
-    if nx < 2 or ny < 2:
-        raise argparse.ArgumentTypeError(f"--dims needs at least 2 grid points per axis, got {text!r}")
-    return nx, ny
-
-
-def parse_bounds2(text: str) -> tuple[float, float, float, float]:
-    """A 2-D box option, ``X0,Y0,X1,Y1`` (finite, X0 < X1, Y0 < Y1; negative numbers allowed).
-
-    Parameters
-    ----------
-    text : str
-
-    Returns
-    -------
-    (float, float, float, float)
-
-    Raises
-    ------
-    argparse.ArgumentTypeError
-        For anything else.
-    """
-    b = parse_floats(4, "--bounds")(text)
-    if not all(np.isfinite(b)) or not (b[0] < b[2] and b[1] < b[3]):
-        raise argparse.ArgumentTypeError(f"--bounds needs finite X0 < X1 and Y0 < Y1, got {text!r}")
-    return b
 
 
 def register(sub) -> None:
