@@ -25,7 +25,7 @@ from splatview.algorithms.core.validate import count, nonnegative_number, positi
 from splatview.algorithms.points.sampling import add_noise_and_outliers, check_fractions, rejection_sample
 
 __all__ = ["sphere_cloud", "torus_cloud", "knot_cloud", "box_cloud", "sphere_mesh", "torus_mesh", "box_mesh",
-           "trefoil", "trefoil_frame"]
+           "trefoil", "trefoil_frame", "crossing_planes_cloud"]
 
 TAU = 2.0 * np.pi
 
@@ -516,3 +516,73 @@ def box_mesh(size=(2.0, 2.0, 2.0), center=0.0) -> TriangleMesh:
             fid += [2 * axis + (sgn > 0)] * 2
     return TriangleMesh(np.array(verts) + c, np.array(faces), normals=np.array(norms),
                         cell_data={"face": np.array(fid, np.int32)})
+
+
+# ----------------------------------------------------------------------------- two crossing planes
+
+
+def crossing_planes_cloud(n: int, seed=0, noise: float = 0.0, outliers: float = 0.0, angle: float = 60.0,
+                          size: float = 2.0) -> PointCloud:
+    """Points on two squares of side ``size`` centred at the origin that cross along the y axis at ``angle``
+    degrees: plane 0 is ``z = 0`` (normal +z), plane 1 is plane 0 turned by ``angle`` about the y axis
+    (spanned by ``(cos a, 0, sin a)`` and +y, normal ``(-sin a, 0, cos a)``). Each point picks a plane with
+    probability 1/2 (equal areas) and is uniform on it; each plane continues through the intersection line.
+
+    Unlike the other generators, ``noise`` is a fraction of ``size`` (the side), not of the bounding-box
+    diagonal. Outliers replace ``round(outliers * n)`` points, uniform in the bounding box enlarged by 10 % of
+    its diagonal (as :func:`~splatview.algorithms.points.sampling.add_noise_and_outliers` draws them), with
+    random normals.
+
+    Parameters
+    ----------
+    n : int
+        Number of points, in [1, ``MAX_COUNT``] of :mod:`splatview.algorithms.core.validate`.
+    seed : int, None or numpy.random.Generator
+        Seed of the generator, or the generator itself.
+    noise : float
+        Std of the Gaussian offset along the normal, as a fraction of ``size`` (>= 0).
+    outliers : float
+        Fraction of points replaced by uniform outliers, in [0, 1).
+    angle : float
+        Angle between the planes in degrees, in (0, 90].
+    size : float
+        Side of each square (> 0).
+
+    Returns
+    -------
+    PointCloud
+        n points (float32) with the planes' unit normals (N, 3) float32; point attributes ``"plane"`` (N,)
+        int32 (0 or 1, -1 for an outlier) and ``"is_outlier"`` (N,) uint8.
+
+    Raises
+    ------
+    DatasetError
+        For an argument out of its range.
+    """
+    n = count(n)
+    noise, outliers = check_fractions(noise, outliers)
+    s = positive_number("size", size)
+    try:
+        a_deg = float(angle)
+    except (TypeError, ValueError):
+        raise DatasetError(f"angle: expected a number of degrees, got {angle!r}") from None
+    if not np.isfinite(a_deg) or not 0.0 < a_deg <= 90.0:
+        raise DatasetError(f"angle: must be in (0, 90] degrees, got {angle!r}")
+    rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
+    a = np.radians(a_deg)
+    h = s / 2.0
+    plane = (rng.random(n) < 0.5).astype(np.int32)
+    uv = (rng.random((n, 2)) * 2.0 - 1.0) * h
+    axis_u = np.where(plane[:, None] == 1, np.array([np.cos(a), 0.0, np.sin(a)]), np.array([1.0, 0.0, 0.0]))
+    nrm = np.where(plane[:, None] == 1, np.array([-np.sin(a), 0.0, np.cos(a)]), np.array([0.0, 0.0, 1.0]))
+    pos = axis_u * uv[:, :1] + np.array([0.0, 1.0, 0.0]) * uv[:, 1:]
+    if noise > 0:
+        pos = pos + nrm * (rng.standard_normal(n) * (noise * s))[:, None]
+    mask = np.zeros(n, bool)
+    if outliers > 0:
+        zmax = h * np.sin(a)
+        lo = np.array([-h, -h, -zmax])
+        hi = np.array([h, h, zmax])
+        pos, nrm, mask = add_noise_and_outliers(rng, pos, nrm, 0.0, outliers, np.stack([lo, hi]))
+        plane[mask] = -1
+    return PointCloud(pos, normals=nrm, point_data={"plane": plane, "is_outlier": mask.astype(np.uint8)})
