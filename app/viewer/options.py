@@ -9,7 +9,7 @@ from dataclasses import dataclass, field
 __all__ = ["AXES", "FUNCTIONS", "CRITERIA", "CRITERIA_LABELS", "PREDICATES", "CONNECTIVITY", "KEEP", "PROBE_AT",
            "CuttingOptions", "SelectionOptions", "ProcessingOptions", "PanelOptions", "SITE_SOURCES",
            "TRIANGULATE_METHODS", "TRIANGULATE_LABELS", "DIAGRAM_METRICS", "INTERPOLATION_METHODS", "RBF_KERNELS",
-           "TriangulateOptions"]
+           "TriangulateOptions", "RECONSTRUCT_METHODS", "NORMAL_ORIENTATIONS", "ReconstructOptions"]
 
 AXES = ("x", "y", "z")
 FUNCTIONS = ("plane", "sphere", "cylinder", "quadric", "box")
@@ -110,9 +110,29 @@ class TriangulateOptions:
     report: str = ""                        # the last run's report (Steiner points, angle range, ...)
 
 
+RECONSTRUCT_METHODS = ("poisson", "ball-pivot", "alpha", "hoppe", "rbf", "local-delaunay", "patches")
+NORMAL_ORIENTATIONS = ("mst", "centroid", "none")
+
+
+@dataclass
+class ReconstructOptions:
+    """Reconstruct panel: the normals' estimate, the method, its parameters (per method; None: from the
+    data), the data-derived defaults of the layer ``for_uid`` and the last report."""
+
+    normals_k: int = 10
+    orient: str = "mst"                     # one of NORMAL_ORIENTATIONS
+    method: str = "poisson"                 # one of RECONSTRUCT_METHODS
+    values: dict = field(default_factory=dict)      # method -> parameter -> value (None: from the data)
+    suggested: dict = field(default_factory=dict)   # method -> parameter -> the data-derived default
+    for_uid: int = -1                       # the layer ``values`` and ``suggested`` belong to
+    compare: bool = True                    # report the result's distance to the input points
+    report: str = ""                        # the last run's metrics
+
+
 @dataclass
 class PanelOptions:
     cutting: CuttingOptions = field(default_factory=CuttingOptions)
     selection: SelectionOptions = field(default_factory=SelectionOptions)
     processing: ProcessingOptions = field(default_factory=ProcessingOptions)
     triangulate: TriangulateOptions = field(default_factory=TriangulateOptions)
+    reconstruct: ReconstructOptions = field(default_factory=ReconstructOptions)
