@@ -34,7 +34,8 @@ from splatview.algorithms.core.datasets import (
     colors_to_float,
 )
 from splatview.algorithms.extract.cutting import grid_surface, outer_faces, slice_axes, slice_axis
-from splatview.algorithms.points.splats import knn_radii, mesh_vertex_radii, normals_and_radii, pca_normals
+from splatview.algorithms.points.normals import pca_normals
+from splatview.algorithms.points.splats import knn_radii, mesh_vertex_radii, normals_and_radii
 from splatview.algorithms.triangulate.voronoi import default_bounds
 from splatview.shaders import ColorMode
 

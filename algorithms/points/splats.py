@@ -1,10 +1,10 @@
 """Splat attributes for point-based rendering: radii from k nearest neighbours and PCA normals.
 
 ``knn_radii`` gives each point the distance to its k-th nearest neighbour (times ``scale``) — with
-k ≈ 8 the discs overlap enough to close the surface without excessive blur. ``pca_normals`` fits a
-plane to the k nearest neighbours (smallest eigenvector of the covariance) and orients normals
-toward a viewpoint or away from the centroid. The reconstruction family brings consistent
-(MST-propagated) orientation; this is the simple estimate the renderer needs.
+k ≈ 8 the discs overlap enough to close the surface without excessive blur. ``pca_normals`` (from
+:mod:`.normals`, the one PCA implementation, re-exported here) fits a plane to the k nearest neighbours
+and orients normals toward a viewpoint or away from the centroid; ``normals_and_radii`` gets both from one
+neighbour query. Consistent (MST-propagated) orientation is :func:`.normals.orient_normals_mst`.
 """
 from __future__ import annotations
 
@@ -13,27 +13,15 @@ from scipy.spatial import cKDTree
 
 from ..core.cells import face_edges
 from ..core.datasets import DatasetError, PointCloud, TriangleMesh
-from ..core.progress import CancelToken, ProgressFn, report
-from ..core.validate import integer, point_array, positive_number, vector
+from ..core.progress import CancelToken, ProgressFn
+from ..core.validate import point_array, positive_number
+from .normals import check_k, fit_planes, knn_chunks, orient_towards, pca_normals
 
 __all__ = ["knn_radii", "pca_normals", "normals_and_radii", "splat_attributes", "mesh_vertex_radii", "edge_radii"]
-
-_CHUNK_NEIGHBOURS = 4_000_000   # neighbour rows per KD-tree query chunk: bounds memory and cancel latency
-
-
-def _chunk(k: int) -> int:
-    return max(1024, _CHUNK_NEIGHBOURS // (k + 1))
 
 
 def _check_points(points) -> np.ndarray:
     return point_array("points", points, finite=True)
-
-
-def _check_k(k, n: int) -> int:
-    k = integer("k", k, lo=1)
-    if k > 256:
-        raise DatasetError(f"k = {k} is too large (at most 256 neighbours)")
-    return int(min(k, max(n - 1, 1)))
 
 
 def knn_radii(points, k: int = 8, scale: float = 1.0, *, tree: cKDTree | None = None,
@@ -67,79 +55,20 @@ def knn_radii(points, k: int = 8, scale: float = 1.0, *, tree: cKDTree | None = 
         return np.zeros(0, np.float32)
     if n == 1:
         return np.ones(1, np.float32) * float(scale)
-    k = _check_k(k, n)
+    k = check_k(k, n)
     tree = tree or cKDTree(p)
     out = np.empty(n, np.float32)
-    step = _chunk(k)
-    for s in range(0, n, step):
-        report(progress, cancel, s / n, "splat radii")
-        d, _ = tree.query(p[s:s + step], k=k + 1, workers=-1)
-        out[s:s + step] = d[:, -1]
+    for rows, d, _ in knn_chunks(tree, p, k, progress=progress, cancel=cancel, message="splat radii"):
+        out[rows] = d[:, -1]
     pos = out[out > 0]
     fill = np.median(pos) if pos.size else 0.05   # all points coincide: 1/20 of the unit box the app frames
     out[out <= 0] = fill
     return out * np.float32(scale)
 
 
-def pca_normals(points, k: int = 10, *, viewpoint=None, tree: cKDTree | None = None,
-                progress: ProgressFn | None = None, cancel: CancelToken | None = None) -> np.ndarray:
-    """Unit normals from the smallest principal axis of each k-neighbourhood.
-
-    Orientation: toward ``viewpoint`` when given, else away from the cloud's centroid.
-
-    Parameters
-    ----------
-    points : (N, 3) array
-        Finite coordinates, N >= 3.
-    k : int
-        Neighbours per fit, 1..256 (at least 3).
-    viewpoint : (3,) floats, optional
-        Normals are flipped to face it.
-    tree : scipy.spatial.cKDTree, optional
-        A tree over ``points`` to reuse.
-    progress, cancel
-        Progress callback and cancel token.
-
-    Returns
-    -------
-    (N, 3) float32
-    """
-    p = _check_points(points)
-    n = len(p)
-    if n < 3:
-        raise DatasetError(f"pca_normals: need at least 3 points, got {n}")
-    k = max(_check_k(k, n), min(3, n - 1))
-    if viewpoint is not None:
-        viewpoint = vector("pca_normals: viewpoint", viewpoint)
-    tree = tree or cKDTree(p)
-    normals = np.empty((n, 3), np.float32)
-    step = _chunk(k)
-    for s in range(0, n, step):
-        report(progress, cancel, s / n, "normals")
-        _, idx = tree.query(p[s:s + step], k=k + 1, workers=-1)
-        normals[s:s + step] = _pca_normal(p, idx)
-    return _orient(normals, p, viewpoint)
-
-
-def _pca_normal(p: np.ndarray, idx: np.ndarray) -> np.ndarray:
-    """Smallest principal axis of each neighbourhood ``p[idx[m]]`` (m, k+1)."""
-    nb = p[idx]                                        # (m, k+1, 3)
-    nb = nb - nb.mean(axis=1, keepdims=True)
-    cov = np.matmul(nb.transpose(0, 2, 1), nb)         # (m, 3, 3)
-    _, vec = np.linalg.eigh(cov)                       # ascending eigenvalues
-    return vec[:, :, 0]
-
-
-def _orient(normals: np.ndarray, p: np.ndarray, viewpoint=None) -> np.ndarray:
-    ref = np.asarray(viewpoint, np.float64)[None, :] - p if viewpoint is not None else p - p.mean(axis=0)
-    flip = np.einsum("ij,ij->i", normals, ref) < 0
-    normals[flip] *= -1
-    return normals
-
-
 def normals_and_radii(points, k_normals: int = 10, k_radii: int = 8, *, progress: ProgressFn | None = None,
                       cancel: CancelToken | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """:func:`pca_normals` and :func:`knn_radii` (scale 1) from one KD-tree query per point.
+    """:func:`~.normals.pca_normals` and :func:`knn_radii` (scale 1) from one KD-tree query per point.
 
     Parameters
     ----------
@@ -160,21 +89,18 @@ def normals_and_radii(points, k_normals: int = 10, k_radii: int = 8, *, progress
     n = len(p)
     if n < 3:
         raise DatasetError(f"normals_and_radii: need at least 3 points, got {n}")
-    kn = max(_check_k(k_normals, n), min(3, n - 1))
-    kr = _check_k(k_radii, n)
-    k = max(kn, kr)
+    kn = check_k(k_normals, n, lo=3, who="k")
+    kr = check_k(k_radii, n, who="k")
     tree = cKDTree(p)
-    normals = np.empty((n, 3), np.float32)
+    normals = np.empty((n, 3))
     radii = np.empty(n, np.float32)
-    step = _chunk(k)
-    for s in range(0, n, step):
-        report(progress, cancel, s / n, "normals and radii")
-        d, idx = tree.query(p[s:s + step], k=k + 1, workers=-1)
-        normals[s:s + step] = _pca_normal(p, idx[:, : kn + 1])
-        radii[s:s + step] = d[:, kr]
+    for rows, d, idx in knn_chunks(tree, p, max(kn, kr), progress=progress, cancel=cancel,
+                                   message="normals and radii"):
+        normals[rows] = fit_planes(p, idx[:, : kn + 1])[1]
+        radii[rows] = d[:, kr]
     pos = radii[radii > 0]
     radii[radii <= 0] = np.median(pos) if pos.size else 0.05
-    return _orient(normals, p), radii
+    return orient_towards(normals, p).astype(np.float32), radii
 
 
 def mesh_vertex_radii(mesh: TriangleMesh, factor: float = 0.65) -> np.ndarray:
