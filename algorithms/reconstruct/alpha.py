@@ -1,0 +1,325 @@
+"""Alpha shapes in 2-D and 3-D from the Delaunay complex (Edelsbrunner & Mücke 1994).
+
+The alpha shape here is the *regularized* one: the union of the Delaunay simplices (tetrahedra in 3-D,
+triangles in 2-D) whose circumradius is below ``alpha``; ``alpha = inf`` keeps every simplex and gives the
+convex hull. Its boundary is the set of facets between a kept and a removed simplex (or the outside of the
+hull), oriented outward (right-hand normals in 3-D, and in 2-D edges with the kept triangles on their
+left, i.e. counter-clockwise around the region).
+
+Manifold boundary (3-D). Kept tetrahedra that touch only along an edge or at a vertex make the facet set
+non-manifold: 4, 6, ... triangles on one edge, or a vertex whose triangles form several fans. We resolve
+these by **duplicating vertices per local sheet**: every edge of a boundary triangle is paired with the one
+boundary triangle reached by rotating around that edge through the kept tetrahedra (the other side of the
+same wedge of solid), and a vertex gets one copy for each group of its triangle corners connected by such
+pairings. The result is a closed, edge-manifold, vertex-manifold, consistently oriented triangle set (every
+edge in exactly two triangles, traversed in opposite directions) whose geometry is exactly the boundary of
+the kept simplices; where the solid pinches, two sheets meet at coincident copies of one input point
+(:attr:`AlphaShape.vertex_index` tells which). We do not add or drop simplices (no dangling triangles, no
+isolated edges: the shape is the regularized one), so nothing of the measured alpha solid is lost.
+
+Suggested alpha: :func:`suggest_alpha` is ``ALPHA_FACTOR`` (2.5) times the median nearest-neighbour
+spacing. On a uniform surface sampling the Delaunay triangles of the surface have circumradii of about
+0.6–1.5 spacings, so 2.5 spacings keeps almost every surface sliver while the tetrahedra spanning the
+inside of a shape (circumradius of the order of its thickness) are removed.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from splatview.algorithms.core.attributes import composed_index, flat_point_data
+from splatview.algorithms.core.datasets import Dataset, DatasetError, TriangleMesh, UnstructuredGrid
+from splatview.algorithms.core.progress import CancelToken, ProgressFn, report
+from splatview.algorithms.reconstruct._alpha import FACES_OUT, edge_partners, sheet_corners, tet_circumradii
+from splatview.algorithms.reconstruct.common import spacing
+from splatview.algorithms.triangulate.delaunay2d import delaunay_2d_arrays
+from splatview.algorithms.triangulate.delaunay3d import delaunay_3d_arrays
+from splatview.algorithms.triangulate.sites import prepare_sites
+
+__all__ = ["AlphaShape", "alpha_shape_arrays", "alpha_shape", "suggest_alpha", "circumradii", "ALPHA_FACTOR"]
+
+#: :func:`suggest_alpha` is this many median nearest-neighbour spacings
+ALPHA_FACTOR = 2.5
+#: rounds of filling the gaps around crowded edges before removing solid there instead
+FILL_ROUNDS = 4
+
+
+@dataclass(frozen=True)
+class AlphaShape:
+    """The regularized alpha shape of a point set and its outward boundary.
+
+    Attributes
+    ----------
+    points : ndarray, shape (V, d) float64
+        The boundary's vertices (d = 2 or 3). In 3-D a point where the shape pinches appears once per
+        local sheet through it.
+    faces : ndarray, shape (F, 3) int32 in 3-D, (E, 2) int32 in 2-D
+        Boundary triangles (right-hand normals away from the kept tetrahedra) or boundary edges (kept
+        triangles on their left); indices into ``points``.
+    vertex_index : ndarray, shape (V,) int64
+        Input index of each vertex of ``points``.
+    simplices : ndarray, shape (M, d + 1) int32
+        The kept Delaunay simplices, as indices into the input points (positively oriented tetrahedra,
+        counter-clockwise triangles).
+    radius : ndarray, shape (M,) float64
+        Circumradius of each kept simplex.
+    alpha : float
+        The alpha used.
+    n_split : int
+        Vertices added by splitting pinched points into one copy per sheet (0 in 2-D).
+    n_changed : int
+        Tetrahedra whose kept state was changed to resolve edges that splitting alone leaves crowded
+        (0 in 2-D).
+    """
+
+    points: np.ndarray
+    faces: np.ndarray
+    vertex_index: np.ndarray
+    simplices: np.ndarray
+    radius: np.ndarray
+    alpha: float
+    n_split: int
+    n_changed: int
+
+
+def circumradii(points: np.ndarray, simplices: np.ndarray) -> np.ndarray:
+    """Circumradius of each triangle (2-D) or tetrahedron (3-D).
+
+    Parameters
+    ----------
+    points : (N, d) float array, d = 2 or 3
+    simplices : (M, d + 1) int array
+
+    Returns
+    -------
+    (M,) float64
+        inf for a degenerate simplex.
+    """
+    p = np.asarray(points, np.float64)
+    s = np.asarray(simplices)
+    if len(s) == 0:
+        return np.zeros(0)
+    a = p[s[:, 0]]
+    if p.shape[1] == 2:
+        u, v = p[s[:, 1]] - a, p[s[:, 2]] - a
+        d = 2.0 * (u[:, 0] * v[:, 1] - u[:, 1] * v[:, 0])
+        uu, vv = (u * u).sum(1), (v * v).sum(1)
+        cx = v[:, 1] * uu - u[:, 1] * vv
+        cy = u[:, 0] * vv - v[:, 0] * uu
+        num = np.hypot(cx, cy)
+    else:
+        return tet_circumradii(np.ascontiguousarray(p), np.ascontiguousarray(s, np.int64))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        r = num / np.abs(d)
+    r[~np.isfinite(r)] = np.inf
+    return r
+
+
+def suggest_alpha(points) -> float:
+    """A data-derived alpha: :data:`ALPHA_FACTOR` times the median nearest-neighbour spacing.
+
+    Parameters
+    ----------
+    points : (N, 2) or (N, 3) array
+        The samples (N >= 2, finite).
+
+    Returns
+    -------
+    float
+        > 0; proportional to the scale of ``points``.
+    """
+    p = np.asarray(points, np.float64)
+    if p.ndim != 2 or p.shape[1] not in (2, 3):
+        raise DatasetError(f"suggest_alpha: expected points of shape (N, 2) or (N, 3), got {p.shape}")
+    if not np.isfinite(p).all():
+        raise DatasetError(f"suggest_alpha: point {int(np.flatnonzero(~np.isfinite(p).all(axis=1))[0])} is not finite")
+    if len(p) < 2:
+        raise DatasetError(f"suggest_alpha: need at least 2 points, got {len(p)}")
+    return ALPHA_FACTOR * spacing(p)
+
+
+def _check_alpha(alpha, points) -> float:
+    if alpha is None:
+        return suggest_alpha(points)
+    try:
+        a = float(alpha)
+    except (TypeError, ValueError):
+        raise DatasetError(f"alpha_shape: alpha must be a positive number or inf, got {alpha!r}") from None
+    if not a > 0:     # also NaN
+        raise DatasetError(f"alpha_shape: alpha must be a positive number or inf, got {alpha!r}")
+    return a
+
+
+def _boundary_2d(tri, kept: np.ndarray) -> np.ndarray:
+    s, nb = tri.simplices, tri.neighbors
+    nbk = np.where(nb >= 0, kept[np.maximum(nb, 0)], False)
+    t, j = np.nonzero(kept[:, None] & ~nbk)
+    a = s[t, (j + 1) % 3]
+    b = s[t, (j + 2) % 3]
+    return np.stack([a, b], axis=1)
+
+
+def _split_sheets(tri, kept: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Outward boundary triangles of the kept tetrahedra with one vertex per local sheet: (faces (F, 3) int32
+    into the returned vertex list, vertex (V,) int64 Delaunay vertex of each)."""
+    s, nb = tri.simplices, tri.neighbors
+    nbk = np.where(nb >= 0, kept[np.maximum(nb, 0)], False)
+    ft, fj = np.nonzero(kept[:, None] & ~nbk)
+    nf = len(ft)
+    if nf == 0:
+        return np.zeros((0, 3), np.int32), np.zeros(0, np.int64)
+    face_id = np.full(s.shape, -1, np.int64)
+    face_id[ft, fj] = np.arange(nf)
+    faces = s[ft[:, None], FACES_OUT[fj]].astype(np.int64)
+    partners = edge_partners(s, nb, kept, face_id, ft.astype(np.int64), fj.astype(np.int64), FACES_OUT)
+    root = sheet_corners(faces, partners)
+    uniq, inv = np.unique(root, return_inverse=True)
+    return inv.reshape(-1, 3).astype(np.int32), faces.reshape(-1)[uniq]
+
+
+def _crowded_edges(faces: np.ndarray, n: int) -> np.ndarray:
+    """Edges (K, 2) of the triangles ``faces`` (vertices < n) shared by more than two of them."""
+    e = np.sort(faces[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2).astype(np.int64), axis=1)
+    key, count = np.unique(e[:, 0] * n + e[:, 1], return_counts=True)
+    key = key[count > 2]
+    return np.stack([key // n, key % n], axis=1)
+
+
+def _boundary_3d(tri, kept: np.ndarray, progress, cancel) -> tuple[np.ndarray, np.ndarray, int, int, np.ndarray]:
+    """The manifold outward boundary: (faces (F, 3) int32, vertex (V,) int64 Delaunay vertex of each, copies
+    added by splitting, tetrahedra added or removed to resolve edges that splitting cannot, the final kept
+    mask).
+
+    Splitting gives every edge two triangles except where one umbrella of a vertex passes through the same
+    edge twice (two wedges of solid meeting along an edge whose endpoints are not otherwise pinched); such
+    an edge is resolved by filling the removed tetrahedra around it (after which it is interior or a hull
+    edge with two triangles), or after ``FILL_ROUNDS`` rounds by removing the kept ones; then the boundary
+    is recomputed until no edge is crowded."""
+    kept = kept.copy()
+    s = tri.simplices
+    order = start = None
+    changed = 0
+    for rounds in range(4 * FILL_ROUNDS):
+        report(progress, cancel, 0.75 + 0.2 * min(rounds, 5) / 5, "boundary sheets")
+        faces, vertex = _split_sheets(tri, kept)
+        bad = vertex[_crowded_edges(faces, len(vertex))]
+        if len(bad) == 0:
+            break
+        fill = rounds < FILL_ROUNDS
+        if order is None:     # vertex -> tetrahedra, only needed when some edge is crowded
+            order = np.argsort(s.reshape(-1), kind="stable")
+            start = np.searchsorted(s.reshape(-1)[order], np.arange(len(tri.points) + 1))
+        for a, b in bad:
+            around = np.intersect1d(order[start[a]:start[a + 1]] // 4, order[start[b]:start[b + 1]] // 4)
+            changed += int((kept[around] != fill).sum())
+            kept[around] = fill
+    else:
+        raise DatasetError("alpha_shape: could not resolve the non-manifold edges of the boundary")
+    n_split = int(len(vertex) - len(np.unique(vertex)))
+    return faces, vertex, n_split, changed, kept
+
+
+def alpha_shape_arrays(points, alpha: float | None = None, *, progress: ProgressFn | None = None,
+                       cancel: CancelToken | None = None) -> AlphaShape:
+    """The regularized alpha shape of 2-D or 3-D points and its outward, manifold boundary.
+
+    Parameters
+    ----------
+    points : array_like, shape (N, 2) or (N, 3)
+        Finite coordinates (exact duplicates are merged). 3-D points must not all be coplanar.
+    alpha : float, optional
+        Keep the Delaunay simplices of circumradius below ``alpha`` (> 0; ``inf`` gives the convex hull);
+        default :func:`suggest_alpha`.
+    progress : callable (fraction, message) -> None, optional
+        Progress callback.
+    cancel : CancelToken, optional
+        Cancellation token.
+
+    Returns
+    -------
+    AlphaShape
+        Boundary vertices and faces (triangles in 3-D, edges in 2-D), the kept simplices in input
+        indices, their circumradii, alpha and the number of split vertices.
+
+    Raises
+    ------
+    DatasetError
+        Wrong shape, NaN/inf, alpha <= 0 or not a number, too few distinct points, collinear (2-D) or
+        coplanar (3-D) points.
+    """
+    p = np.asarray(points)
+    if p.ndim != 2 or p.shape[1] not in (2, 3):
+        raise DatasetError(f"alpha_shape: expected points of shape (N, 2) or (N, 3), got {p.shape}")
+    p, _ = prepare_sites(p, p.shape[1], name="alpha_shape: points")
+    a = _check_alpha(alpha, p)
+    report(progress, cancel, 0.0, "Delaunay")
+    sub = (lambda f, m="": report(progress, cancel, 0.6 * f, m)) if (progress or cancel) else None
+    engine = delaunay_2d_arrays if p.shape[1] == 2 else delaunay_3d_arrays
+    tri = engine(p, progress=sub, cancel=cancel)
+    report(progress, cancel, 0.6, "circumradii")
+    r = circumradii(tri.points, tri.simplices)
+    kept = r < a
+    report(progress, cancel, 0.7, "boundary")
+    if p.shape[1] == 2:
+        edges = _boundary_2d(tri, kept)
+        used, inv = np.unique(edges, return_inverse=True)
+        faces = inv.reshape(-1, 2).astype(np.int32)
+        vertex, n_split, n_changed = used.astype(np.int64), 0, 0
+    else:
+        faces, vertex, n_split, n_changed, kept = _boundary_3d(tri, kept, progress, cancel)
+    report(progress, cancel, 1.0, "done")
+    return AlphaShape(points=tri.points[vertex], faces=faces, vertex_index=tri.point_index[vertex],
+                      simplices=tri.point_index[tri.simplices[kept]].astype(np.int32), radius=r[kept],
+                      alpha=a, n_split=n_split, n_changed=n_changed)
+
+
+def alpha_shape(ds: Dataset, alpha: float | None = None, *, dims: int | None = None,
+                progress: ProgressFn | None = None,
+                cancel: CancelToken | None = None) -> TriangleMesh | UnstructuredGrid:
+    """The alpha shape of a dataset's points.
+
+    Parameters
+    ----------
+    ds : Dataset
+        A point cloud (or any dataset with points); point attributes are carried over.
+    alpha : float, optional
+        As :func:`alpha_shape_arrays` (default :func:`suggest_alpha`).
+    dims : {None, 2, 3}
+        2 treats the points as 2-D sites (z dropped); None does so when every z is equal.
+    progress : callable (fraction, message) -> None, optional
+        Progress callback.
+    cancel : CancelToken, optional
+        Cancellation token.
+
+    Returns
+    -------
+    TriangleMesh or UnstructuredGrid
+        3-D: the outward, edge-manifold boundary mesh (point_data ``source_index``: input point of each
+        vertex, plus the input's point attributes). 2-D: an UnstructuredGrid over the input points (at their
+        z) with the kept triangles and then the boundary edges as ``line`` cells (cell_data ``boundary``:
+        1 for the lines), point_data ``source_index`` and the input's attributes.
+
+    Raises
+    ------
+    DatasetError
+        As :func:`alpha_shape_arrays`; also a dataset without points.
+    """
+    pts = np.asarray(ds.points, np.float64)
+    if pts.ndim != 2 or len(pts) == 0:
+        raise DatasetError("alpha_shape: the dataset has no points")
+    sites, _ = prepare_sites(pts, dims, name="alpha_shape: points")
+    shape = alpha_shape_arrays(sites, alpha, progress=progress, cancel=cancel)
+    src = flat_point_data(ds)
+    if sites.shape[1] == 3:
+        pd = {k: np.asarray(v)[shape.vertex_index] for k, v in src.items() if k != "normals"}
+        pd["source_index"] = composed_index(src, "source_index", shape.vertex_index)
+        return TriangleMesh(shape.points.astype(np.float32), shape.faces, point_data=pd,
+                            cell_data={})
+    tris = shape.simplices
+    lines = shape.vertex_index[shape.faces].astype(np.int32)
+    pd = {k: np.asarray(v) for k, v in src.items()}
+    pd["source_index"] = composed_index(src, "source_index", np.arange(len(pts)))
+    boundary = np.concatenate([np.zeros(len(tris), np.int32), np.ones(len(lines), np.int32)])
+    return UnstructuredGrid.from_cells(pts, [("triangle", tris), ("line", lines)], point_data=pd,
+                                       cell_data={"boundary": boundary})
