@@ -22,6 +22,7 @@ from numba import njit
 ACTIVE, BOUNDARY, INTERIOR = 0, 1, 2
 EMPTY_SLACK = 1e-7        # a point counts as inside a ball when d^2 < rho^2 (1 - EMPTY_SLACK)
 THETA_ZERO = 1e-7         # pivot angles in (-THETA_ZERO, 0) count as 0 (cospherical points)
+PATIENT = True
 SEED_NEIGHBOURS = 16      # a seed triangle is sought among this many nearest unused neighbours
 TWO_PI = 2.0 * np.pi
 _MUL = np.uint64(0x9E3779B97F4A7C15)
@@ -358,21 +359,28 @@ def _pivot(e, P, N, rho, origin, inv_cell, dims, cell_start, cell_pts, used, vfr
         cbuf[2] = mz + ct * uz + st * vz
         if not _above(P, b, a, y, cbuf):
             continue
-        if _empty(P, cbuf, rho2, near, k, a, b, y):
-            x = y
+        if not _empty(P, cbuf, rho2, near, k, a, b, y):
+            continue
+        # the ball rests on a, b, y: the triangle must fit the mesh (y not interior, no third triangle on an
+        # edge, neighbours oriented alike); otherwise, as in the paper, the edge is a boundary edge, or
+        # (PATIENT) the ball pivots on to the next point
+        if used[y] and vfront[y] == 0:
+            if PATIENT:
+                continue
             break
+        e1 = _find_edge(a, y, n, ekeys, evals, ebits)
+        if e1 >= 0 and not (ES[e1] != INTERIOR and EA[e1] == y and EB[e1] == a):
+            if PATIENT:
+                continue
+            break
+        e2 = _find_edge(y, b, n, ekeys, evals, ebits)
+        if e2 >= 0 and not (ES[e2] != INTERIOR and EA[e2] == b and EB[e2] == y):
+            if PATIENT:
+                continue
+            break
+        x = y
+        break
     if x < 0:
-        ES[e] = BOUNDARY
-        return False
-    if used[x] and vfront[x] == 0:
-        ES[e] = BOUNDARY            # the ball reached an interior vertex
-        return False
-    e1 = _find_edge(a, x, n, ekeys, evals, ebits)
-    if e1 >= 0 and not (ES[e1] != INTERIOR and EA[e1] == x and EB[e1] == a):
-        ES[e] = BOUNDARY
-        return False
-    e2 = _find_edge(x, b, n, ekeys, evals, ebits)
-    if e2 >= 0 and not (ES[e2] != INTERIOR and EA[e2] == b and EB[e2] == x):
         ES[e] = BOUNDARY
         return False
     f = cnt[0]
@@ -454,3 +462,130 @@ def reactivate(P, rho, origin, inv_cell, dims, cell_start, cell_pts, EA, EB, EO,
         cnt[3] += 1
         back += 1
     return back
+
+
+@njit(cache=True)
+def _unit_normal_ok(P, N, i0, i1, i2, min_dot):
+    """Whether the oriented triangle is not degenerate and its unit normal has a dot product above
+    ``min_dot`` with each vertex normal."""
+    ax = P[i1, 0] - P[i0, 0]
+    ay = P[i1, 1] - P[i0, 1]
+    az = P[i1, 2] - P[i0, 2]
+    bx = P[i2, 0] - P[i0, 0]
+    by = P[i2, 1] - P[i0, 1]
+    bz = P[i2, 2] - P[i0, 2]
+    nx = ay * bz - az * by
+    ny = az * bx - ax * bz
+    nz = ax * by - ay * bx
+    ln = np.sqrt(nx * nx + ny * ny + nz * nz)
+    if not ln > 1e-14 * (ax * ax + ay * ay + az * az + bx * bx + by * by + bz * bz):
+        return False
+    for v in (i0, i1, i2):
+        if (nx * N[v, 0] + ny * N[v, 1] + nz * N[v, 2]) < min_dot * ln:
+            return False
+    return True
+
+
+@njit(cache=True)
+def close_holes(P, N, F, EA, EB, EO, ES, ekeys, evals, ebits, cnt, max_len, max_perimeter, min_dot):
+    """Close the simple boundary loops (no pinched vertex) of at most ``max_len`` edges and perimeter
+    ``max_perimeter`` by ear clipping: the ear with the shortest new diagonal whose triangle agrees with
+    the vertex normals (unit normal dot > ``min_dot``) and whose diagonal is not an edge already. A loop
+    that runs out of such ears stays open where it is. Returns the number of triangles added."""
+    n = P.shape[0]
+    ne = cnt[1]
+    nout = np.zeros(n, np.int32)
+    outedge = np.full(n, -1, np.int32)
+    for e in range(ne):
+        if ES[e] == BOUNDARY:
+            nout[EA[e]] += 1
+            outedge[EA[e]] = e
+    seen = np.zeros(ne, np.uint8)
+    loop = np.empty(max_len + 1, np.int32)
+    ledge = np.empty(max_len + 1, np.int32)
+    added = 0
+    for e0 in range(ne):
+        if ES[e0] != BOUNDARY or seen[e0]:
+            continue
+        m = 0
+        e = e0
+        ok = True
+        per = 0.0
+        while True:
+            seen[e] = 1
+            a = EA[e]
+            b = EB[e]
+            if nout[a] != 1 or m >= max_len:
+                ok = False
+            if m < max_len:
+                loop[m] = a
+                ledge[m] = e
+            m += 1
+            dx = P[b, 0] - P[a, 0]
+            dy = P[b, 1] - P[a, 1]
+            dz = P[b, 2] - P[a, 2]
+            per += np.sqrt(dx * dx + dy * dy + dz * dz)
+            if b == EA[e0]:
+                break
+            e = outedge[b]
+            if e < 0 or seen[e] or nout[b] != 1:
+                ok = False
+                break
+        if not ok or m < 3 or per > max_perimeter:
+            continue
+        if m == 3 and (EO[ledge[0]] == loop[2] or EO[ledge[1]] == loop[0] or EO[ledge[2]] == loop[1]):
+            continue                            # the loop is one triangle's own boundary
+        # ear clipping; loop[i] -> loop[i + 1] are the remaining boundary edges (ledge their numbers)
+        while m >= 3:
+            best = -1
+            bl = np.inf
+            for i in range(m):
+                p0 = loop[(i + m - 1) % m]
+                p1 = loop[i]
+                p2 = loop[(i + 1) % m]
+                if m > 3 and _find_edge(p0, p2, n, ekeys, evals, ebits) >= 0:
+                    continue
+                if not _unit_normal_ok(P, N, p2, p1, p0, min_dot):
+                    continue
+                dx = P[p2, 0] - P[p0, 0]
+                dy = P[p2, 1] - P[p0, 1]
+                dz = P[p2, 2] - P[p0, 2]
+                d2 = dx * dx + dy * dy + dz * dz
+                if d2 < bl:
+                    bl = d2
+                    best = i
+                if m == 3:
+                    break
+            if best < 0:
+                break
+            i = best
+            ip = (i + m - 1) % m
+            inx = (i + 1) % m
+            p0 = loop[ip]
+            p1 = loop[i]
+            p2 = loop[inx]
+            f = cnt[0]
+            F[f, 0] = p2
+            F[f, 1] = p1
+            F[f, 2] = p0
+            cnt[0] = f + 1
+            added += 1
+            ES[ledge[ip]] = INTERIOR
+            ES[ledge[i]] = INTERIOR
+            if m == 3:
+                ES[ledge[inx]] = INTERIOR
+                break
+            # the diagonal p0 -> p2 replaces the two clipped edges
+            d = cnt[1]
+            EA[d] = p0
+            EB[d] = p2
+            EO[d] = p1
+            ES[d] = BOUNDARY
+            cnt[1] = d + 1
+            hash_insert(ekeys, evals, ebits, min(np.int64(p0), np.int64(p2)) * n + max(np.int64(p0), np.int64(p2)), d)
+            ledge[ip] = d
+            for j in range(i, m - 1):
+                loop[j] = loop[j + 1]
+                ledge[j] = ledge[j + 1]
+            m -= 1
+    return added

@@ -42,29 +42,50 @@ first occurrence).
 from __future__ import annotations
 
 import numpy as np
+from scipy.spatial import cKDTree
 
 from splatview.algorithms.core.attributes import composed_index, flat_point_data
 from splatview.algorithms.core.datasets import Dataset, DatasetError, TriangleMesh
-from splatview.algorithms.core.progress import CancelToken, ProgressFn, report
+from splatview.algorithms.core.progress import CancelToken, ProgressFn, Stepper, report
 from splatview.algorithms.reconstruct import _ball_pivot as _k
 from splatview.algorithms.reconstruct.common import cloud_arrays, mesh_from_arrays, spacing
+from splatview.algorithms.reconstruct.normals import ensure_normals
 
-__all__ = ["ball_pivot_arrays", "ball_pivot", "suggest_radii", "RADIUS_FACTORS", "MAX_RADII",
-           "MAX_NEIGHBOURHOOD"]
+__all__ = ["ball_pivot_arrays", "ball_pivot", "suggest_radii", "RADIUS_FACTORS", "MAX_RADII", "MAX_NEIGHBOURHOOD",
+           "HOLE_SIZE"]
 
 #: the radii :func:`suggest_radii` proposes, as multiples of the median nearest-neighbour spacing
-RADIUS_FACTORS = (1.0, 2.0, 4.0)
+RADIUS_FACTORS = (2.5, 3.25, 4.0)
+#: the further radii of a non-uniform sampling grow by this factor ...
+RADIUS_STEP = 1.3
+#: ... up to this many radii in all
+MAX_SUGGESTED = 8
 #: at most this many radii
 MAX_RADII = 16
 #: a radius whose 27-cell neighbourhood holds more points than this on average is refused
 MAX_NEIGHBOURHOOD = 200_000
-_MAX_CELLS_AXIS = (1 << 21) - 4
+#: boundary loops with a perimeter of at most this many times the largest radius are closed at the end
+HOLE_SIZE = 10.0
+#: ... and at most this many edges
+MAX_HOLE_EDGES = 64
+#: a triangle closing a hole has a unit normal with a dot product above this with its vertex normals
+HOLE_MIN_DOT = 0.3
 _WORK_PER_CHUNK = 4_000_000     # point visits between two progress reports (about 10-30 ms)
 
 
 def suggest_radii(points) -> tuple[float, ...]:
     """Ball radii for :func:`ball_pivot_arrays` derived from the sampling: :data:`RADIUS_FACTORS` times the
-    median distance from a point to its nearest neighbour (:func:`~.common.spacing`).
+    median distance ``s`` from a point to its nearest neighbour (:func:`~.common.spacing`), followed, where
+    the density varies, by radii growing by :data:`RADIUS_STEP` up to ``4 s q``, ``q`` the 95th percentile
+    of the local spacing (mean distance to the 6 nearest neighbours) over its median (at most
+    :data:`MAX_SUGGESTED` radii).
+
+    Why these factors: for a random (Poisson) sampling of density ``l`` the median nearest-neighbour
+    distance is ``s = sqrt(ln 2 / (pi l))`` and a Delaunay triangle of the samples has a circumradius
+    above ``rho`` with probability ``(1 + pi l rho^2) exp(-pi l rho^2)``: 23 % for ``rho = 2 s``, 7 % for
+    ``2.5 s`` and 0.02 % for ``4 s``. The first radius 2.5 s meshes most of the surface cheaply (the work
+    grows with ``rho^2``), 3.25 s and 4 s fill the larger gaps from the boundary edges left behind, and
+    the larger radii the sparser parts of a non-uniform sampling.
 
     Parameters
     ----------
@@ -77,8 +98,20 @@ def suggest_radii(points) -> tuple[float, ...]:
         Increasing radii.
     """
     p, _ = cloud_arrays(points, min_points=2, who="suggest_radii")
-    s = spacing(p)
-    return tuple(float(f * s) for f in RADIUS_FACTORS)
+    tree = cKDTree(p)
+    s = spacing(p, tree=tree)
+    radii = [f * s for f in RADIUS_FACTORS]
+    k = min(7, len(p))
+    if k >= 3:
+        q = p if len(p) <= 20_000 else p[np.random.default_rng(0).choice(len(p), 20_000, replace=False)]
+        d, _ = tree.query(q, k=k, workers=-1)
+        local = d[:, 1:].mean(axis=1)
+        local = local[local > 0]
+        if local.size:
+            top = 4.0 * s * float(np.percentile(local, 95) / np.median(local))
+            while radii[-1] * RADIUS_STEP <= top * 1.05 and len(radii) < MAX_SUGGESTED:
+                radii.append(radii[-1] * RADIUS_STEP)
+    return tuple(float(r) for r in radii)
 
 
 def _check_radii(radii, p: np.ndarray) -> np.ndarray:
@@ -96,6 +129,16 @@ def _check_radii(radii, p: np.ndarray) -> np.ndarray:
     if bad.any():
         raise DatasetError(f"ball_pivot: radii must be positive finite numbers, got {float(r[bad][0])}")
     return np.unique(r)
+
+
+def _check_hole_size(h) -> float:
+    try:
+        h = float(h)
+    except (TypeError, ValueError):
+        raise DatasetError(f"ball_pivot: hole_size must be a number, got {h!r}") from None
+    if not (np.isfinite(h) and h >= 0):
+        raise DatasetError(f"ball_pivot: hole_size must be a finite number >= 0, got {h}")
+    return h
 
 
 def _distinct(p: np.ndarray) -> np.ndarray:
@@ -188,7 +231,8 @@ class _Front:
                 self.ebits, self.Q, self.cnt)
 
 
-def ball_pivot_arrays(points: np.ndarray, normals: np.ndarray, radii=None, *, progress: ProgressFn | None = None,
+def ball_pivot_arrays(points: np.ndarray, normals: np.ndarray, radii=None, *, hole_size: float = HOLE_SIZE,
+                      progress: ProgressFn | None = None,
                       cancel: CancelToken | None = None) -> np.ndarray:
     """Ball-pivoting triangulation of oriented points.
 
@@ -200,6 +244,10 @@ def ball_pivot_arrays(points: np.ndarray, normals: np.ndarray, radii=None, *, pr
         Their normals, consistently oriented (outwards for a closed surface); normalized here.
     radii : float or sequence of float, optional
         Ball radii (> 0), used in increasing order; default :func:`suggest_radii`.
+    hole_size : float
+        Boundary loops left by the front whose perimeter is at most ``hole_size`` times the largest radius
+        (and that have at most :data:`MAX_HOLE_EDGES` edges and no pinched vertex) are closed by ear
+        clipping; 0 keeps every hole.
     progress : callable (fraction, message) -> None, optional
         Progress callback.
     cancel : CancelToken, optional
@@ -219,6 +267,7 @@ def ball_pivot_arrays(points: np.ndarray, normals: np.ndarray, radii=None, *, pr
     """
     p, nrm = cloud_arrays(points, normals, need_normals=True, min_points=3, who="ball_pivot")
     r = _check_radii(radii, p)
+    hole_size = _check_hole_size(hole_size)
     # the distinct points, in the order of the first grid's cells (neighbours are near in memory)
     idx = _distinct(p)
     max_cells = max(16 * len(idx), 1 << 22)
@@ -250,22 +299,30 @@ def ball_pivot_arrays(points: np.ndarray, normals: np.ndarray, radii=None, *, pr
                    f"ball pivoting: radius {rho:.4g}, {int(front.cnt[0])} triangles")
             if done:
                 break
+    if hole_size > 0:
+        nb = int((front.ES[:int(front.cnt[1])] == _k.BOUNDARY).sum())
+        front.reserve(nb)
+        _k.close_holes(p, nrm, front.F, front.EA, front.EB, front.EO, front.ES, front.ekeys, front.evals, front.ebits,
+                       front.cnt, MAX_HOLE_EDGES, hole_size * float(r[-1]), HOLE_MIN_DOT)
     report(progress, cancel, 1.0, "ball pivoting")
     return order[front.F[:int(front.cnt[0])]].astype(np.int32)
 
 
-def ball_pivot(ds: Dataset, radii=None, *, k: int = 10, progress: ProgressFn | None = None,
-               cancel: CancelToken | None = None) -> TriangleMesh:
+def ball_pivot(ds: Dataset, radii=None, *, hole_size: float = HOLE_SIZE, k: int = 10,
+               progress: ProgressFn | None = None, cancel: CancelToken | None = None) -> TriangleMesh:
     """Ball-pivoting mesh of a cloud.
 
     Parameters
     ----------
     ds : PointCloud or TriangleMesh
-        The samples with normals (consistently oriented).
+        The samples; their normals (consistently oriented) when they have any, else normals estimated and
+        oriented by :func:`~splatview.algorithms.reconstruct.normals.ensure_normals`.
     radii : float or sequence of float, optional
         Ball radii, as :func:`ball_pivot_arrays` (default :func:`suggest_radii`).
+    hole_size : float
+        As :func:`ball_pivot_arrays`.
     k : int
-        Neighbours for normal estimation when the cloud has none.
+        Neighbours of the normal estimate when the cloud has no normals.
     progress : callable (fraction, message) -> None, optional
         Progress callback.
     cancel : CancelToken, optional
@@ -282,14 +339,19 @@ def ball_pivot(ds: Dataset, radii=None, *, k: int = 10, progress: ProgressFn | N
     DatasetError
         As :func:`ball_pivot_arrays`.
     """
-    p, nrm = cloud_arrays(ds, need_normals=True, min_points=3, who="ball_pivot")
-    faces = ball_pivot_arrays(p, nrm, radii, progress=progress, cancel=cancel)
+    if not isinstance(ds, Dataset):
+        raise DatasetError(f"ball_pivot: expected a PointCloud or TriangleMesh, got {type(ds).__name__}")
+    p, _ = cloud_arrays(ds, min_points=3, who="ball_pivot")
+    split = 0.3 if getattr(ds, "normals", None) is None else 0.0     # estimating normals takes the first 30 %
+    p, nrm = ensure_normals(ds, k=k, progress=Stepper(progress, cancel, 0.0, split), cancel=cancel)
+    faces = ball_pivot_arrays(p, nrm, radii, hole_size=hole_size, progress=Stepper(progress, cancel, split, 1.0),
+                              cancel=cancel)
     used = np.zeros(len(p), bool)
     used[faces.ravel()] = True
     keep = np.flatnonzero(used)
     remap = np.full(len(p), -1, np.int64)
     remap[keep] = np.arange(len(keep))
-    src = flat_point_data(ds) if isinstance(ds, Dataset) else {}
+    src = flat_point_data(ds)
     pd = {key: np.asarray(v)[keep] for key, v in src.items() if len(v) == len(p)}
     pd["source_index"] = composed_index(src, "source_index", keep)
     return mesh_from_arrays(p[keep], remap[faces], point_data=pd, normals=nrm[keep].astype(np.float32))
