@@ -83,12 +83,12 @@ def _sample(points, normals, cell, max_distance, progress, cancel) -> tuple[np.n
     cell = CELL_FACTOR * s if cell is None else positive_number(f"{who}: cell", cell)
     max_distance = (MAX_DISTANCE_FACTOR * cell if max_distance is None
                     else positive_number(f"{who}: max_distance", max_distance))
-    if max(max_distance, reach) > 64 * cell:
-        raise DatasetError(f"{who}: max_distance {max_distance:g} (or the sampling gap {reach:g}) is more than "
-                           f"64 cells of {cell:g}; use a larger cell")
     pad = int(math.ceil(max_distance / cell)) + 1
     origin, cell, dims = implicit_grid(p.min(axis=0), p.max(axis=0), cell, pad=pad, who=who)
     nx, ny, nz = dims
+    if max(max_distance, reach) > 64 * cell:
+        raise DatasetError(f"{who}: max_distance {max_distance:g} (or the sampling gap {reach:g}) is more than "
+                           f"64 cells of {cell:g}; use a larger cell")
     report(progress, cancel, 0.05, "tangent planes")
     centers, _, _ = pca_tangent_planes(p, K_PLANES, tree=tree_p, cancel=cancel)
     offset = np.linalg.norm(centers - p, axis=1)          # centroid to its own sample
