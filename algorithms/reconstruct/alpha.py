@@ -1,26 +1,35 @@
 """Alpha shapes in 2-D and 3-D from the Delaunay complex (Edelsbrunner & Mücke 1994).
 
-The alpha shape here is the *regularized* one: the union of the Delaunay simplices (tetrahedra in 3-D,
-triangles in 2-D) whose circumradius is below ``alpha``; ``alpha = inf`` keeps every simplex and gives the
-convex hull. Its boundary is the set of facets between a kept and a removed simplex (or the outside of the
-hull), oriented outward (right-hand normals in 3-D, and in 2-D edges with the kept triangles on their
-left, i.e. counter-clockwise around the region).
+2-D: the union of the Delaunay triangles of circumradius below ``alpha`` (the regularized alpha shape) and its
+boundary edges, oriented with the kept triangles on their left. ``alpha = inf`` gives the convex hull.
 
-Manifold boundary (3-D). Kept tetrahedra that touch only along an edge or at a vertex make the facet set
-non-manifold: 4, 6, ... triangles on one edge, or a vertex whose triangles form several fans. We resolve
-these by **duplicating vertices per local sheet**: every edge of a boundary triangle is paired with the one
-boundary triangle reached by rotating around that edge through the kept tetrahedra (the other side of the
-same wedge of solid), and a vertex gets one copy for each group of its triangle corners connected by such
-pairings. The result is a closed, edge-manifold, vertex-manifold, consistently oriented triangle set (every
-edge in exactly two triangles, traversed in opposite directions) whose geometry is exactly the boundary of
-the kept simplices; where the solid pinches, two sheets meet at coincident copies of one input point
-(:attr:`AlphaShape.vertex_index` tells which). We do not add or drop simplices (no dangling triangles, no
-isolated edges: the shape is the regularized one), so nothing of the measured alpha solid is lost.
+3-D: the alpha complex, with the alpha-complex rule for faces: a tetrahedron is in it when its circumradius
+is below ``alpha``; a triangle when it bounds such a tetrahedron, or when its own smallest circumsphere
+(the diametral sphere of its circumcircle) is empty (no apex of its two tetrahedra inside) and of radius
+below ``alpha``. On a surface sample these lone ("singular") triangles are the surface itself: the
+tetrahedra of such a sample have large circumspheres, so the regularized (tetrahedra only) shape that
+Open3D returns is mostly holes until alpha is of the order of the shape's thickness.
+``alpha = inf`` keeps every tetrahedron and gives the convex hull.
 
-Suggested alpha: :func:`suggest_alpha` is ``ALPHA_FACTOR`` (2.5) times the median nearest-neighbour
-spacing. On a uniform surface sampling the Delaunay triangles of the surface have circumradii of about
-0.6–1.5 spacings, so 2.5 spacings keeps almost every surface sliver while the tetrahedra spanning the
-inside of a shape (circumradius of the order of its thickness) are removed.
+Boundary extraction (manifold by construction). The complex's triangles ("walls") are seen from the empty
+space: each side of a wall that faces an empty tetrahedron or the outside of the hull is a candidate
+triangle, oriented with its normal into that empty space (so outward from the kept tetrahedra). Every edge
+of a side is paired with the next wall side reached by rotating around the edge through the same empty
+space, which makes the sides a closed, oriented 2-manifold once each vertex is given one copy per group of
+corners connected by such pairings (vertices duplicated per local sheet where the shape pinches). A lone
+triangle has two sides: a breadth-first flood over the pairings, seeded from the layers of largest signed
+volume and from hull sides first, keeps one side of each (never crossing round the rim of a hole onto the
+far side), and layers of which less than :data:`MIN_LAYER_SHARE` survived (the inside of a closed sheet) are
+dropped. The kept sides are re-split into vertex fans. Where one vertex fan passes twice through an edge,
+the removed tetrahedra around that edge are filled (or, after :data:`FILL_ROUNDS` rounds, the kept ones
+removed) and the boundary recomputed (:attr:`AlphaShape.n_changed`). The output never has an edge in more
+than two triangles and is consistently oriented; it may have boundary edges where lone triangles end (holes
+in a sheet smaller than alpha allows to close).
+
+Suggested alpha: :func:`suggest_alpha` is :data:`ALPHA_FACTOR` = 5 median nearest-neighbour spacings
+(common.spacing) for 3-D points and :data:`ALPHA_FACTOR_2D` = 5 for 2-D sites: on a uniform random
+sampling the largest empty circles are 3–4 spacings across, so 5 spacings closes a sampled sphere
+(closed, Euler characteristic 2) and torus (0) while leaving holes wider than that open.
 """
 from __future__ import annotations
 
@@ -31,18 +40,37 @@ import numpy as np
 from splatview.algorithms.core.attributes import composed_index, flat_point_data
 from splatview.algorithms.core.datasets import Dataset, DatasetError, TriangleMesh, UnstructuredGrid
 from splatview.algorithms.core.progress import CancelToken, ProgressFn, report
-from splatview.algorithms.reconstruct._alpha import FACES_OUT, edge_partners, sheet_corners, tet_circumradii
+from splatview.algorithms.reconstruct._alpha import (
+    FACES_OUT,
+    components,
+    face_radii,
+    sheet_corners,
+    side_partners,
+    take_single_layer,
+    tet_circumradii,
+)
 from splatview.algorithms.reconstruct.common import spacing
 from splatview.algorithms.triangulate.delaunay2d import delaunay_2d_arrays
 from splatview.algorithms.triangulate.delaunay3d import delaunay_3d_arrays
 from splatview.algorithms.triangulate.sites import prepare_sites
 
-__all__ = ["AlphaShape", "alpha_shape_arrays", "alpha_shape", "suggest_alpha", "circumradii", "ALPHA_FACTOR"]
+__all__ = ["AlphaShape", "alpha_shape_arrays", "alpha_shape", "suggest_alpha", "circumradii", "ALPHA_FACTOR",
+           "ALPHA_FACTOR_2D"]
 
-#: :func:`suggest_alpha` is this many median nearest-neighbour spacings
-ALPHA_FACTOR = 2.5
+#: :func:`suggest_alpha` is this many median nearest-neighbour spacings for 3-D points (surface samples)
+ALPHA_FACTOR = 5.0
+#: ... and this many for 2-D sites (area samples)
+ALPHA_FACTOR_2D = 5.0
+#: with a finite alpha, tetrahedra of lower shape quality (volume / volume of the regular tetrahedron of the
+#: same circumradius) are not kept as solid: flat slivers on a sampled surface; their faces still enter the
+#: complex when their own smallest circumsphere is empty and below alpha. 0 (the default) keeps every
+#: tetrahedron below alpha: 0.05 halves the boundary edges on the bunny but opens a few holes in a torus
+SLIVER_QUALITY = 0.0
 #: rounds of filling the gaps around crowded edges before removing solid there instead
 FILL_ROUNDS = 4
+#: a layer (connected component of wall sides) keeps its taken sides only if at least this share of them
+#: was taken (drops the flaps of solid left on the inside of a closed two-sided sheet)
+MIN_LAYER_SHARE = 0.25
 
 
 @dataclass(frozen=True)
@@ -109,7 +137,7 @@ def circumradii(points: np.ndarray, simplices: np.ndarray) -> np.ndarray:
         cy = u[:, 0] * vv - v[:, 0] * uu
         num = np.hypot(cx, cy)
     else:
-        return tet_circumradii(np.ascontiguousarray(p), np.ascontiguousarray(s, np.int64))
+        return tet_circumradii(np.ascontiguousarray(p), np.ascontiguousarray(s, np.int64))[0]
     with np.errstate(divide="ignore", invalid="ignore"):
         r = num / np.abs(d)
     r[~np.isfinite(r)] = np.inf
@@ -117,7 +145,8 @@ def circumradii(points: np.ndarray, simplices: np.ndarray) -> np.ndarray:
 
 
 def suggest_alpha(points) -> float:
-    """A data-derived alpha: :data:`ALPHA_FACTOR` times the median nearest-neighbour spacing.
+    """A data-derived alpha: :data:`ALPHA_FACTOR` (3-D) or :data:`ALPHA_FACTOR_2D` (2-D sites: (N, 2) points
+    or (N, 3) points with one z) times the median nearest-neighbour spacing.
 
     Parameters
     ----------
@@ -129,14 +158,10 @@ def suggest_alpha(points) -> float:
     float
         > 0; proportional to the scale of ``points``.
     """
-    p = np.asarray(points, np.float64)
-    if p.ndim != 2 or p.shape[1] not in (2, 3):
-        raise DatasetError(f"suggest_alpha: expected points of shape (N, 2) or (N, 3), got {p.shape}")
-    if not np.isfinite(p).all():
-        raise DatasetError(f"suggest_alpha: point {int(np.flatnonzero(~np.isfinite(p).all(axis=1))[0])} is not finite")
+    p, _ = prepare_sites(points, None, name="suggest_alpha: points")
     if len(p) < 2:
         raise DatasetError(f"suggest_alpha: need at least 2 points, got {len(p)}")
-    return ALPHA_FACTOR * spacing(p)
+    return (ALPHA_FACTOR if p.shape[1] == 3 else ALPHA_FACTOR_2D) * spacing(p)
 
 
 def _check_alpha(alpha, points) -> float:
@@ -160,20 +185,54 @@ def _boundary_2d(tri, kept: np.ndarray) -> np.ndarray:
     return np.stack([a, b], axis=1)
 
 
-def _split_sheets(tri, kept: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Outward boundary triangles of the kept tetrahedra with one vertex per local sheet: (faces (F, 3) int32
-    into the returned vertex list, vertex (V,) int64 Delaunay vertex of each)."""
+def _split_sheets(tri, kept: np.ndarray, single: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The sides of the alpha complex's walls facing empty space, one layer of each two-sided wall, with one
+    vertex per local sheet: (faces (F, 3) int32 into the returned vertex list, vertex (V,) int64 Delaunay
+    vertex of each)."""
     s, nb = tri.simplices, tri.neighbors
     nbk = np.where(nb >= 0, kept[np.maximum(nb, 0)], False)
-    ft, fj = np.nonzero(kept[:, None] & ~nbk)
-    nf = len(ft)
-    if nf == 0:
+    wall = kept[:, None] | nbk | single
+    inner = ~kept[:, None] & wall
+    outer = (nb < 0) & wall
+    it, ij = np.nonzero(inner)
+    ot, oj = np.nonzero(outer)
+    n_in, n_side = len(it), len(it) + len(ot)
+    if n_side == 0:
         return np.zeros((0, 3), np.int32), np.zeros(0, np.int64)
-    face_id = np.full(s.shape, -1, np.int64)
-    face_id[ft, fj] = np.arange(nf)
-    faces = s[ft[:, None], FACES_OUT[fj]].astype(np.int64)
-    partners = edge_partners(s, nb, kept, face_id, ft.astype(np.int64), fj.astype(np.int64), FACES_OUT)
-    root = sheet_corners(faces, partners)
+    side_in = np.full(s.shape, -1, np.int64)
+    side_in[it, ij] = np.arange(n_in)
+    side_out = np.full(s.shape, -1, np.int64)
+    side_out[ot, oj] = np.arange(n_in, n_side)
+    st = np.concatenate([it, ot]).astype(np.int64)
+    sj = np.concatenate([ij, oj]).astype(np.int64)
+    souter = np.arange(n_side) >= n_in
+    local = np.where(souter[:, None], FACES_OUT[sj], FACES_OUT[sj][:, [0, 2, 1]])
+    faces = s[st[:, None], local].astype(np.int64)
+    partners = side_partners(s, nb, wall, side_in, side_out, st, sj, souter, FACES_OUT)
+    # the other side of a two-sided wall: the empty neighbour's inner side, or the outer side of a hull face
+    twin = np.full(n_side, -1, np.int64)
+    t2 = nb[it, ij]
+    has = t2 >= 0
+    back = np.argmax(nb[t2[has]] == it[has, None], axis=1)
+    twin[np.flatnonzero(has)] = side_in[t2[has], back]
+    twin[np.flatnonzero(~has)] = side_out[it[~has], ij[~has]]
+    twin[n_in:] = side_in[ot, oj]
+    # layers of larger signed volume first (the outside of a closed sheet before its inside)
+    label = components(partners)
+    p = tri.points - tri.points.mean(axis=0)
+    det = np.einsum("ij,ij->i", p[faces[:, 0]], np.cross(p[faces[:, 1]], p[faces[:, 2]]))
+    volume = np.bincount(label, det)
+    order = np.lexsort((~souter, -volume[label]))     # and within a layer, from the outside of the hull
+    taken = take_single_layer(partners, twin, order)
+    share = np.bincount(label, taken) / np.bincount(label)
+    taken &= share[label] >= MIN_LAYER_SHARE
+    keep = np.flatnonzero(taken)
+    new_id = np.full(n_side, -1, np.int64)
+    new_id[keep] = np.arange(len(keep))
+    faces = faces[keep]
+    part = partners[keep]
+    part = np.where(part >= 0, new_id[np.maximum(part, 0)], -1)
+    root = sheet_corners(faces, part)
     uniq, inv = np.unique(root, return_inverse=True)
     return inv.reshape(-1, 3).astype(np.int32), faces.reshape(-1)[uniq]
 
@@ -186,7 +245,8 @@ def _crowded_edges(faces: np.ndarray, n: int) -> np.ndarray:
     return np.stack([key // n, key % n], axis=1)
 
 
-def _boundary_3d(tri, kept: np.ndarray, progress, cancel) -> tuple[np.ndarray, np.ndarray, int, int, np.ndarray]:
+def _boundary_3d(tri, kept: np.ndarray, single: np.ndarray, progress,
+                 cancel) -> tuple[np.ndarray, np.ndarray, int, int, np.ndarray]:
     """The manifold outward boundary: (faces (F, 3) int32, vertex (V,) int64 Delaunay vertex of each, copies
     added by splitting, tetrahedra added or removed to resolve edges that splitting cannot, the final kept
     mask).
@@ -202,7 +262,7 @@ def _boundary_3d(tri, kept: np.ndarray, progress, cancel) -> tuple[np.ndarray, n
     changed = 0
     for rounds in range(4 * FILL_ROUNDS):
         report(progress, cancel, 0.75 + 0.2 * min(rounds, 5) / 5, "boundary sheets")
-        faces, vertex = _split_sheets(tri, kept)
+        faces, vertex = _split_sheets(tri, kept, single)
         bad = vertex[_crowded_edges(faces, len(vertex))]
         if len(bad) == 0:
             break
@@ -252,14 +312,25 @@ def alpha_shape_arrays(points, alpha: float | None = None, *, progress: Progress
     if p.ndim != 2 or p.shape[1] not in (2, 3):
         raise DatasetError(f"alpha_shape: expected points of shape (N, 2) or (N, 3), got {p.shape}")
     p, _ = prepare_sites(p, p.shape[1], name="alpha_shape: points")
+    if p.shape[1] == 3 and len(p) >= 4:
+        c = p - p.mean(axis=0)
+        sv = np.linalg.svd(c[:: max(1, len(c) // 20000)], compute_uv=False)
+        if sv[0] > 0 and sv[2] <= 1e-9 * sv[0]:     # thickness below 1e-9 of the extent
+            raise DatasetError("alpha_shape: the 3-D points are coplanar (up to rounding); pass 2-D sites")
     a = _check_alpha(alpha, p)
     report(progress, cancel, 0.0, "Delaunay")
     sub = (lambda f, m="": report(progress, cancel, 0.6 * f, m)) if (progress or cancel) else None
     engine = delaunay_2d_arrays if p.shape[1] == 2 else delaunay_3d_arrays
     tri = engine(p, progress=sub, cancel=cancel)
     report(progress, cancel, 0.6, "circumradii")
-    r = circumradii(tri.points, tri.simplices)
-    kept = r < a
+    if p.shape[1] == 3:
+        r, quality = tet_circumradii(tri.points, tri.simplices.astype(np.int64))
+        kept = r < a
+        if np.isfinite(a):
+            kept &= quality >= SLIVER_QUALITY
+    else:
+        r = circumradii(tri.points, tri.simplices)
+        kept = r < a
     report(progress, cancel, 0.7, "boundary")
     if p.shape[1] == 2:
         edges = _boundary_2d(tri, kept)
@@ -267,7 +338,9 @@ def alpha_shape_arrays(points, alpha: float | None = None, *, progress: Progress
         faces = inv.reshape(-1, 2).astype(np.int32)
         vertex, n_split, n_changed = used.astype(np.int64), 0, 0
     else:
-        faces, vertex, n_split, n_changed, kept = _boundary_3d(tri, kept, progress, cancel)
+        rho, attached = face_radii(tri.points, tri.simplices, tri.neighbors)
+        single = ~attached & (rho < a)
+        faces, vertex, n_split, n_changed, kept = _boundary_3d(tri, kept, single, progress, cancel)
     report(progress, cancel, 1.0, "done")
     return AlphaShape(points=tri.points[vertex], faces=faces, vertex_index=tri.point_index[vertex],
                       simplices=tri.point_index[tri.simplices[kept]].astype(np.int32), radius=r[kept],
