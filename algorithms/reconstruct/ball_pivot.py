@@ -7,37 +7,49 @@ radii from the sampling spacing.
 
 The algorithm, per radius in increasing order:
 
-* **Neighbours** come from a uniform grid of cell 2 rho (hashed, so only occupied cells cost memory):
-  the 27 cells around a query hold every point within 2 rho of it.
+* **Neighbours** come from a dense uniform grid of cell 2 rho over the points (coarsened when it would
+  have more than ``max(16 N, 2^22)`` cells), the points renumbered in the order of its cells so that
+  neighbours are near in memory: the 27 cells around a query hold every point within 2 rho of it.
 * **Seed**: an unused point p and pairs of its unused neighbours (the 16 nearest, in order of
   distance) form a triangle whose normal agrees with the three vertex normals (positive dot products),
   whose rho-ball lies on the normals' side and contains no other point.
-* **Front**: the seed's three edges, each directed as in its triangle and remembering the triangle's ball.
-  An edge's ball is pivoted about it, away from the triangle's third vertex, and the first point hit
-  whose triangle agrees with the normals and whose ball is empty is taken (the angles of all candidates
-  within 2 rho of the edge's midpoint are compared; cospherical points tie at the same angle and are
-  taken one after the other). Then, as in the paper:
+* **Front**: the seed's three edges, each directed as in its triangle and remembering the triangle's ball,
+  processed first in, first out. An edge's ball is pivoted about it, away from the triangle's third
+  vertex: its centre runs on the circle of centres equidistant (rho) from the edge's ends, and each point
+  within 2 rho of the edge's midpoint is ranked by the angle at which the ball first touches it (in closed
+  form, ``cos(t - phi) = (r^2 + |x - m|^2 - rho^2) / (2 r R)``). Points are taken in that order: the first
+  whose triangle agrees with the normals, whose ball lies on the triangle's normal side and holds no
+  other point (up to a relative slack of 1e-7, so that cospherical points such as a grid's count as on
+  the sphere and tie at the same angle) and whose triangle fits the mesh is used:
 
   - the point is unused: *join* — a triangle and two new front edges;
   - the point is on the front: *glue* — the triangle, and each new edge that coincides with an existing
     front edge of opposite direction closes it instead of being added;
-  - no point, an interior point (a used point with no front edge), or a new edge that would be the third
-    triangle's or run against its neighbour's orientation: the edge becomes a *boundary* edge.
+  - no such point: the edge becomes a *boundary* edge. A point that does not fit the mesh (an interior
+    point, a used point with no front edge; or a new edge that would be an edge's third triangle or run
+    against its neighbour's orientation) is passed over and the ball pivots on (the paper gives up the
+    edge there).
 
   Triangles are oriented (counter-clockwise seen from the side the normals point to) by construction:
   every new triangle runs along its pivot edge in the direction opposite to that edge's triangle.
 * When the front is empty the remaining unused points are tried as seeds.
 * With the next, larger radius every boundary edge whose triangle has an empty ball of the new radius is
   put back on the front, and unused points may seed again.
+* Finally small holes are closed: each simple boundary loop (no pinched vertex) of perimeter at most
+  ``hole_size`` (:data:`HOLE_SIZE`) times the largest radius and at most :data:`MAX_HOLE_EDGES` edges
+  is triangulated by ear clipping — the ear with the shortest new diagonal among those whose triangle
+  agrees with the vertex normals (unit normal dot > :data:`HOLE_MIN_DOT`) and whose diagonal is not an
+  edge yet. Holes across sharp creases (where no ear agrees) and the surface's real holes stay open.
 
 Every edge is in at most two triangles and they are consistently oriented; a vertex may still be pinched
 (two fans meeting at it) where fronts met and did not zip up.
 
 Input handling: NaN / inf, fewer than 3 points, missing or zero normals, radii that are not positive
-finite numbers, more than :data:`MAX_RADII` radii, a radius so small that the grid would need more than
-2^21 cells along an axis, or so large that a neighbourhood would hold more than
-:data:`MAX_NEIGHBOURHOOD` points: a :class:`DatasetError`. Exact duplicate points take part once (the
-first occurrence).
+finite numbers, more than :data:`MAX_RADII` radii, a radius above the bounding-box diagonal, radii all
+below half the median spacing (no ball rests on three points), a radius for which a neighbourhood
+query would visit more than :data:`MAX_NEIGHBOURHOOD` points on average (a radius far too large, or one
+so small against the cloud's extent that the grid had to be coarsened to fit in memory): a
+:class:`DatasetError`. Exact duplicate points take part once (the first occurrence).
 """
 from __future__ import annotations
 
@@ -128,7 +140,16 @@ def _check_radii(radii, p: np.ndarray) -> np.ndarray:
     bad = ~(np.isfinite(r) & (r > 0))
     if bad.any():
         raise DatasetError(f"ball_pivot: radii must be positive finite numbers, got {float(r[bad][0])}")
-    return np.unique(r)
+    r = np.unique(r)
+    diag = float(np.linalg.norm(p.max(axis=0) - p.min(axis=0)))
+    if r[-1] > diag:
+        raise DatasetError(f"ball_pivot: radius {float(r[-1]):.6g} is too large: larger than the cloud "
+                           f"(bounding-box diagonal {diag:.6g})")
+    s = spacing(p)
+    if r[-1] < 0.5 * s:
+        raise DatasetError(f"ball_pivot: radii up to {float(r[-1]):.6g} are too small for this sampling (median "
+                           f"spacing {s:.6g}): no ball would rest on three points; use a few spacings")
+    return r
 
 
 def _check_hole_size(h) -> float:
