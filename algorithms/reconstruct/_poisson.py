@@ -504,3 +504,25 @@ def overlay(slab, off, f, bricks, T, n, x):
                         lo = (1 - ty) * ((1 - tx) * cv[0] + tx * cv[1]) + ty * ((1 - tx) * cv[2] + tx * cv[3])
                         up = (1 - ty) * ((1 - tx) * cv[4] + tx * cv[5]) + ty * ((1 - tx) * cv[6] + tx * cv[7])
                         slab[aa, bb, cc] = (1 - tz) * lo + tz * up
+
+
+@njit(cache=True)
+def splat_counts(ids, wts, out):
+    """out[node] += phi_node(s) over the samples (the kernel sample count of each node)."""
+    for p in range(ids.shape[0]):
+        for c in range(8):
+            q = ids[p, c]
+            if q >= 0:
+                out[q] += wts[p, c]
+
+
+@njit(cache=True)
+def interp_sum(ids, wts, x, out):
+    """out = sum of phi x over the stored corners (a corner that is not stored counts as 0)."""
+    for p in range(ids.shape[0]):
+        v = 0.0
+        for c in range(8):
+            q = ids[p, c]
+            if q >= 0:
+                v += wts[p, c] * x[q]
+        out[p] = v

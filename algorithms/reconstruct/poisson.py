@@ -3,12 +3,13 @@
 The oriented samples define a vector field ``V`` (each normal, weighted by the surface area its sample
 stands for, splatted trilinearly onto the finest grid); the indicator function ``chi`` minimizes
 
-    E(chi) = integral |grad chi - V|^2  +  screening * sum_s A_s chi(s)^2
+    E(chi) = integral |grad chi - V|^2  +  2 screening * sum_s A_s chi(s)^2
 
-(``A_s`` the area per sample, in units of the finest cell: the screening pulls ``chi`` to zero at the samples
-with a weight that does not depend on the depth), i.e. it solves the screened Poisson equation
+(``A_s`` the area a sample stands for, in finest cells squared, from the kernel density of the samples two
+levels above the finest; the screening pulls ``chi`` to zero at the samples with a weight that does not
+depend on the depth), i.e. it solves the screened Poisson equation
 ``(L + S) chi = b`` with ``L`` the Laplacian (Neumann boundary), ``b_i = integral grad(phi_i) . V`` and
-``S = screening * sum_s A_s phi(s) phi(s)^T``, discretized with trilinear (degree-1 B-spline) finite
+``S = 2 screening * sum_s A_s phi(s) phi(s)^T``, discretized with trilinear (degree-1 B-spline) finite
 elements as in the reference implementation.
 
 Adaptive grid. The domain is a cube 1.1 times the data's largest extent, of ``2**depth`` cells per side.
@@ -26,11 +27,12 @@ stores a cell defines it there; coarser levels, trilinearly interpolated, elsewh
 are welded by grid edge, so the surface is closed (watertight) wherever it does not leave the domain.
 Triangles are oriented outwards (towards increasing ``chi``, along the normals).
 
-Density and trimming. Each output vertex gets ``density``: the kernel density of the samples around it
-(``k / (pi r_k^2)`` with ``r_k`` its distance to its ``DENSITY_K``-th nearest sample) divided by the median of
-the same estimate at the samples, so ~1 where the surface is sampled and -> 0 on the parts that Poisson
-invents far from any data (the "balloons" that close an open scan). ``trim = t`` removes the triangles
-with a vertex of density below ``t`` (e.g. 0.1-0.3 for a raw range scan); ``None`` keeps the closed surface.
+Density and trimming. Each output vertex gets ``density``: the kernel density of the samples at the vertex
+(``rho(x) = sum_s sum_j phi_j(x) phi_j(s)`` over the hat functions of the level ``DENSITY_DEPTH`` above the
+finest, i.e. a smooth sample count over about 4 finest cells around ``x``) divided by the median of the
+same at the samples: ~1 where the surface is sampled, -> 0 on the parts that Poisson invents far from
+any data (the "balloons" that close an open scan). ``trim = t`` removes the triangles with a vertex of
+density below ``t`` (e.g. 0.1-0.3 for a raw range scan); ``None`` keeps the closed surface.
 
 Memory. :func:`poisson_memory` estimates the peak bytes from the number of points and the depth (assuming a
 surface area of a few times the square of the domain's side); :func:`poisson_arrays` refuses a depth whose
@@ -42,7 +44,6 @@ import os
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 from splatview.algorithms.core.datasets import Dataset, DatasetError, TriangleMesh
 from splatview.algorithms.core.progress import CancelToken, ProgressFn, report
@@ -63,11 +64,13 @@ BAND = 2
 SCALE = 1.1
 #: depths above this are refused outright
 MAX_DEPTH = 16
-#: neighbours of the sample-area and vertex-density estimates
-DENSITY_K = 8
+#: the sample density is estimated this many levels above the finest (cells 2**DENSITY_DEPTH finer cells wide)
+DENSITY_DEPTH = 2
 #: conjugate-gradient iterations at most, and relative tolerance, per level (dense, sparse)
 CG_ITERS = (200, 40)
 CG_TOL = (1e-4, 1e-3)
+#: the screening term's weight is SCREEN_SCALE * screening * (area per sample)
+SCREEN_SCALE = 2.0
 #: levels with more stored nodes than this apply the screening per sample, not as per-node stencils
 STENCIL_NODES = 8_000_000
 #: finest-grid nodes per contour slab
@@ -393,14 +396,6 @@ def poisson_arrays(points, normals, *, depth: int = 8, screening: float = 4.0, t
     nrm = nrm[order]
     del cell
 
-    tree = cKDTree(g)
-    kk = int(min(DENSITY_K, n_pts - 1))
-    dk, _ = tree.query(g, k=kk + 1, workers=-1)
-    rk = dk[:, -1]
-    rk = np.where(rk > 0, rk, np.median(rk[rk > 0]) if (rk > 0).any() else 1.0)
-    area = np.pi * rk * rk / kk                       # surface area per sample, finest cells^2
-    med = float(np.median(area))
-    area = np.clip(area, 0.1 * med, 10.0 * med)
     report(progress, cancel, 0.05, "poisson: octree")
 
     lmin = min(2, depth)
@@ -413,6 +408,21 @@ def poisson_arrays(points, normals, *, depth: int = 8, screening: float = 4.0, t
         report(progress, cancel, 0.05 + 0.05 * (lv - lmin + 1) / (depth - lmin + 1), f"poisson: level {lv}")
     _check_memory(_memory(n_pts, depth, {lv.level: len(lv.bricks) for lv in levels if not lv.dense}), depth, n_pts)
 
+    # kernel density at the level DENSITY_DEPTH above the finest: rho(x) = sum_s K(x, s), K(x, s) =
+    # sum_j phi_j(x) phi_j(s); the area a sample stands for is (2/3) h^2 / rho(s) (2/3: the mean of
+    # sum_j phi_j^2 across a cell, which a plane through the samples integrates to)
+    klev = levels[max(0, len(levels) - 1 - DENSITY_DEPTH)]
+    kids, kwts = klev.corners(g)
+    rho = np.zeros(klev.nodes)
+    K.splat_counts(kids, kwts, rho)
+    rho_s = np.empty(n_pts)
+    K.interp_sum(kids, kwts, rho, rho_s)
+    del kids, kwts
+    rho_med = float(np.median(rho_s))
+    area = (2.0 / 3.0) * klev.scale ** 2 / np.maximum(rho_s, 1e-12)
+    med = float(np.median(area))
+    area = np.clip(area, 0.1 * med, 10.0 * med)
+
     fine = levels[-1]
     ids, wts = fine.corners(g)
     V = np.zeros((fine.nodes, 3), np.float32)
@@ -424,7 +434,7 @@ def poisson_arrays(points, normals, *, depth: int = 8, screening: float = 4.0, t
     report(progress, cancel, 0.12, "poisson: solving")
 
     W = K.stencil_table()
-    sw = (screening * area).astype(np.float64)
+    sw = (SCREEN_SCALE * screening * area).astype(np.float64)
     work = np.array([float(lv.nodes) * (4.0 if lv.dense else 1.0) for lv in levels])
     acc = 0.12 + 0.63 * np.concatenate([[0.0], np.cumsum(work) / work.sum()])
     for i, lv in enumerate(levels):
@@ -445,12 +455,14 @@ def poisson_arrays(points, normals, *, depth: int = 8, screening: float = 4.0, t
     ijk, faces = _contour(levels, depth, iso, progress, cancel, 0.75, 0.93)
     del levels
     report(progress, cancel, 0.93, "poisson: density")
-    if len(ijk):
-        dv, _ = tree.query(ijk, k=kk, workers=-1)
-        dv = dv.reshape(len(ijk), -1)[:, -1]
-        density = np.minimum(med / np.maximum(np.pi * dv * dv / kk, 1e-12), 1e3).astype(np.float32)
-    else:
-        density = np.zeros(0, np.float32)
+    density = np.empty(len(ijk), np.float32)
+    chunk = 1 << 20
+    for a in range(0, len(ijk), chunk):
+        vids, vwts = klev.corners(np.ascontiguousarray(ijk[a:a + chunk]))
+        out = np.empty(len(vids))
+        K.interp_sum(vids, vwts, rho, out)
+        density[a:a + chunk] = out / rho_med
+    del rho, klev
     if trim is not None and len(faces):
         keep = (density[faces] >= trim).all(axis=1)
         faces = faces[keep]
