@@ -6,8 +6,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from splatview.algorithms.core.datasets import DatasetError
-from splatview.assets.surfaces import crossing_planes_cloud
+from splatview.algorithms.core.datasets import DatasetError, TriangleMesh
+from splatview.algorithms.core.progress import Cancelled, CancelToken
+from splatview.algorithms.reconstruct.patches import surface_patches, surface_patches_arrays
+from splatview.assets.surfaces import box_cloud, crossing_planes_cloud, sphere_cloud
 
 
 def _plane_normals(angle_deg):
@@ -57,3 +59,196 @@ def test_crossing_planes_rejects_bad_arguments(kwargs):
     args = {"n": 100} | kwargs
     with pytest.raises(DatasetError):
         crossing_planes_cloud(**args)
+
+
+# ----------------------------------------------------------------------------- segmentation
+
+
+def _truth_mapping(res, truth):
+    """Surface id -> truth plane by majority (surfaces 0 and 1)."""
+    s0 = int(np.bincount(truth[res.labels == 0] + 1, minlength=3)[1:].argmax())
+    return {0: s0, 1: 1 - s0}
+
+
+def _surface_vertices(res, s):
+    on = res.member == s
+    return res.projected[on]
+
+
+def _edge_lengths(V, F):
+    e = np.concatenate([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]])
+    return np.linalg.norm(V[e[:, 0]] - V[e[:, 1]], axis=1)
+
+
+@pytest.mark.parametrize("noise, k", [(0.01, 16), (0.02, 64)])
+def test_crossing_planes_with_noise_and_outliers_give_two_surfaces_and_flag_the_outliers(noise, k):
+    angle = 60.0
+    pc = crossing_planes_cloud(5000, seed=1, noise=noise, outliers=0.05, angle=angle)
+    res = surface_patches_arrays(pc, k=k)
+    p = pc.points.astype(np.float64)
+    truth = pc.point_data["plane"]
+    true_out = pc.point_data["is_outlier"].astype(bool)
+    nt = _plane_normals(angle)
+    sigma = noise * 2.0                                   # the side is 2
+    plane_dist = np.abs(p @ nt.T)                         # distances to both (infinite) planes
+    line_dist = np.hypot(p[:, 0], p[:, 2])                # distance to the intersection line (the y axis)
+
+    assert res.n_surfaces == 2
+    # outliers: nearly every flagged point is a true outlier; every outlier farther than 6 sigma from both
+    # planes is found (closer ones are indistinguishable from the noise)
+    precision = (res.outlier & true_out).sum() / res.outlier.sum()
+    far = plane_dist.min(axis=1) > 6 * sigma
+    recall_far = (res.outlier & true_out & far).sum() / (true_out & far).sum()
+    assert precision >= 0.97, precision
+    assert recall_far >= 0.95, recall_far
+    assert np.array_equal(res.outlier, res.labels < 0)
+
+    # labels against the truth plane: off the intersection line almost all agree
+    to_truth = _truth_mapping(res, truth)
+    mapped = np.where(res.labels >= 0, np.vectorize(lambda s: to_truth.get(s, -2))(res.labels), -1)
+    on = truth >= 0
+    assert (mapped[on] == truth[on]).mean() >= 0.93
+    off_line = on & (line_dist > 0.2)
+    assert (mapped[off_line] == truth[off_line]).mean() >= 0.99
+
+    # points on both surfaces lie along the intersection line
+    dual = (res.member >= 0).all(axis=1)
+    assert dual.sum() > 50
+    assert np.quantile(line_dist[dual], 0.95) < 3 * res.tau
+
+    spacing_ = 2.0 / np.sqrt(2500)                        # sqrt(area / points) of one square
+    for s in (0, 1):
+        t = to_truth[s]
+        # denoised vertices: closer to the true plane than the raw noise
+        dv = np.abs(_surface_vertices(res, s) @ nt[t])
+        assert np.median(dv) < 0.4 * sigma and np.quantile(dv, 0.99) < 2.0 * sigma
+        # the surface continues through the line: triangles cross it (in the plane's own x direction)
+        f = res.faces[res.face_surface == s]
+        slot = np.where(res.member[:, 0] == s, 0, 1)
+        P = res.projected[np.arange(len(p)), slot]
+        ux = np.array([1.0, 0, 0]) if t == 0 else np.array([np.cos(np.radians(angle)), 0, np.sin(np.radians(angle))])
+        fu = P[f] @ ux
+        assert ((fu.min(axis=1) < 0) & (fu.max(axis=1) > 0)).sum() > 50
+        assert (res.member[f] == s).any(axis=2).all()    # a surface's triangles use only its points
+        # small triangles
+        assert np.quantile(_edge_lengths(P, f), 0.99) < 3 * spacing_
+        assert len(f) > 1.5 * 2500 * 0.8
+
+
+def test_clean_crossing_planes_labels_agree_with_the_truth():
+    pc = crossing_planes_cloud(8000, seed=4, angle=40.0)
+    res = surface_patches_arrays(pc.points)
+    truth = pc.point_data["plane"]
+    assert res.n_surfaces == 2
+    assert res.outlier.sum() <= 8
+    to_truth = _truth_mapping(res, truth)
+    mapped = np.array([to_truth.get(s, -1) for s in res.labels])
+    assert (mapped == truth).mean() >= 0.995
+
+
+@pytest.mark.parametrize("noise", [0.0, 0.003])
+def test_sphere_is_one_closed_outward_surface_without_outliers(noise):
+    pc = sphere_cloud(10_000, seed=2, noise=noise)
+    res = surface_patches_arrays(pc)
+    assert res.n_surfaces == 1
+    assert res.outlier.sum() <= 10
+    V = res.projected[:, 0]
+    h = np.sqrt(4 * np.pi / 10_000)
+    r = np.linalg.norm(V, axis=1)
+    raw = np.abs(np.linalg.norm(pc.points.astype(np.float64), axis=1) - 1)
+    assert np.abs(r - 1).max() < 0.25 * h + 3 * raw.max()
+    if noise > 0:
+        assert np.median(np.abs(r - 1)) < 0.5 * np.median(raw)     # denoised
+    F = res.faces
+    e = np.sort(np.concatenate([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]]), axis=1)
+    _, cnt = np.unique(e, axis=0, return_counts=True)
+    assert cnt.max() <= 2
+    assert (cnt == 1).sum() < 0.01 * len(cnt)                      # nearly closed
+    if noise == 0:                                                 # closed, genus 0
+        assert (cnt == 1).sum() == 0 and len(np.unique(F)) - len(cnt) + len(F) == 2
+    assert len(F) > 0.97 * (2 * 10_000 - 4)
+    fn = np.cross(V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]])
+    assert ((fn * V[F].mean(axis=1)).sum(axis=1) > 0).mean() > 0.99  # outward
+
+
+def test_box_comes_out_as_its_six_faces_with_edge_points_on_both():
+    pc = box_cloud(12_000, seed=3)
+    res = surface_patches_arrays(pc)
+    face = pc.point_data["face"]
+    assert res.n_surfaces == 6
+    assert res.outlier.sum() <= 12
+    seen = set()
+    for s in range(6):
+        counts = np.bincount(face[res.labels == s], minlength=6)
+        assert counts.max() >= 0.97 * counts.sum()
+        seen.add(int(counts.argmax()))
+    assert seen == set(range(6))
+    # points on two faces lie on an edge of the box (cube of side 2)
+    dual = (res.member >= 0).all(axis=1)
+    q = np.abs(pc.points.astype(np.float64))
+    edge_dist = np.sort(1.0 - q, axis=1)[:, 1]            # second-smallest distance to a face plane
+    assert dual.any() and edge_dist[dual].max() < 3 * res.tau + 1e-6
+
+
+def test_min_patch_above_the_cloud_size_makes_every_point_an_outlier():
+    pc = crossing_planes_cloud(2000, seed=0)
+    res = surface_patches_arrays(pc, min_patch=3000)
+    assert res.n_surfaces == 0 and res.outlier.all() and len(res.faces) == 0
+
+
+def test_surface_patches_wrapper_gives_one_mesh_per_surface_and_labels_the_cloud():
+    pc = crossing_planes_cloud(4000, seed=5, noise=0.005, outliers=0.03)
+    meshes, cloud = surface_patches(pc)
+    res = surface_patches_arrays(pc)
+    assert len(meshes) == res.n_surfaces == 2
+    assert np.array_equal(cloud.point_data["surface"], res.labels)
+    assert np.array_equal(cloud.point_data["outlier"].astype(bool), res.outlier)
+    assert "plane" in cloud.point_data                    # the input's attributes are kept
+    for s, m in enumerate(meshes):
+        assert isinstance(m, TriangleMesh)
+        src = m.point_data["source_index"]
+        assert ((res.member[src] == s).any(axis=1)).all()
+        assert len(m.faces) == (res.face_surface == s).sum()
+        assert np.allclose(np.linalg.norm(m.normals, axis=1), 1, atol=1e-5)
+
+
+# ----------------------------------------------------------------------------- bad input, cancel
+
+
+@pytest.mark.parametrize("kwargs", [{"k": 3}, {"k": 500}, {"angle": 0.0}, {"angle": 90.0}, {"angle": float("nan")},
+                                    {"min_patch": 0}])
+def test_surface_patches_rejects_bad_parameters(kwargs):
+    pc = crossing_planes_cloud(1000, seed=0)
+    with pytest.raises(DatasetError):
+        surface_patches_arrays(pc, **kwargs)
+
+
+def test_surface_patches_rejects_bad_points():
+    p = np.random.default_rng(0).random((100, 3))
+    p[7, 1] = np.nan
+    with pytest.raises(DatasetError):
+        surface_patches_arrays(p)
+    with pytest.raises(DatasetError):
+        surface_patches_arrays(np.zeros((10, 3)))         # fewer than k + 1 points
+    with pytest.raises(DatasetError):
+        surface_patches_arrays(np.zeros((100, 2)))
+    with pytest.raises(DatasetError):
+        surface_patches(np.zeros((100, 3)))               # not a dataset
+
+
+def test_surface_patches_cancel_and_progress():
+    pc = crossing_planes_cloud(20_000, seed=0, noise=0.002)
+    token = CancelToken()
+    seen = []
+
+    def progress(f, msg):
+        seen.append(f)
+        if f > 0.3:
+            token.cancel()
+
+    with pytest.raises(Cancelled):
+        surface_patches_arrays(pc, progress=progress, cancel=token)
+    assert max(seen) < 0.6                                # stopped at the next report
+    fr = []
+    surface_patches_arrays(crossing_planes_cloud(3000, seed=0), progress=lambda f, m: fr.append(f))
+    assert fr[-1] == 1.0 and all(b >= a for a, b in zip(fr, fr[1:]))
