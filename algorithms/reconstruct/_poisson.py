@@ -526,3 +526,69 @@ def interp_sum(ids, wts, x, out):
             if q >= 0:
                 v += wts[p, c] * x[q]
         out[p] = v
+
+
+@njit(cache=True)
+def straddles(T, n, x, iso, out):
+    """out[i, j, k] = 1 where the level's cell (i, j, k) (all corners stored) has corners on both sides of
+    iso (above: value > iso)."""
+    for k in range(n):
+        for j in range(n):
+            for i in range(n):
+                above = 0
+                for dz in range(2):
+                    for dy in range(2):
+                        for dx in range(2):
+                            if x[_node(T, i + dx, j + dy, k + dz)] > iso:
+                                above += 1
+                out[i, j, k] = 1 if 0 < above < 8 else 0
+
+
+@njit(cache=True)
+def fill_tiles(batch, tiles, S, f, T, n, x):
+    """Write into each tile of a batch (tile t occupies x-range [(S + 2) t, (S + 2) t + S] of ``batch``, its
+    finest nodes ``tiles[t] * S + (0..S)``) the trilinear field of every cell of one level whose 8 corners
+    are stored and that touches the tile; called for the levels from coarse to fine. Cells on both sides of a
+    tile's border are used, so a node shared by two tiles gets the same value in both."""
+    cv = np.empty(8)
+    for t in range(tiles.shape[0]):
+        ox = tiles[t, 0] * S
+        oy = tiles[t, 1] * S
+        oz = tiles[t, 2] * S
+        xoff = t * (S + 2)
+        i_lo = max(ox // f - 1, 0)
+        j_lo = max(oy // f - 1, 0)
+        k_lo = max(oz // f - 1, 0)
+        i_hi = min((ox + S) // f, n - 1)
+        j_hi = min((oy + S) // f, n - 1)
+        k_hi = min((oz + S) // f, n - 1)
+        for k in range(k_lo, k_hi + 1):
+            c0 = k * f - oz
+            for j in range(j_lo, j_hi + 1):
+                b0 = j * f - oy
+                for i in range(i_lo, i_hi + 1):
+                    if T[i >> 2, j >> 2, k >> 2] < 0:
+                        continue
+                    a0 = i * f - ox
+                    ok = True
+                    c = 0
+                    for dz in range(2):
+                        for dy in range(2):
+                            for dx in range(2):
+                                q = _node(T, i + dx, j + dy, k + dz)
+                                if q < 0:
+                                    ok = False
+                                else:
+                                    cv[c] = x[q]
+                                c += 1
+                    if not ok:
+                        continue
+                    for cc in range(max(c0, 0), min(c0 + f, S) + 1):
+                        tz = (cc - c0) / f
+                        for bb in range(max(b0, 0), min(b0 + f, S) + 1):
+                            ty = (bb - b0) / f
+                            for aa in range(max(a0, 0), min(a0 + f, S) + 1):
+                                tx = (aa - a0) / f
+                                lo = (1 - ty) * ((1 - tx) * cv[0] + tx * cv[1]) + ty * ((1 - tx) * cv[2] + tx * cv[3])
+                                up = (1 - ty) * ((1 - tx) * cv[4] + tx * cv[5]) + ty * ((1 - tx) * cv[6] + tx * cv[7])
+                                batch[xoff + aa, bb, cc] = (1 - tz) * lo + tz * up

@@ -300,36 +300,13 @@ def _solve_level(lv: _Level, W: np.ndarray, ids, wts, sw, progress, cancel, f0: 
     return it
 
 
-def _contour(levels: list[_Level], depth: int, iso: float, progress, cancel, f0: float, f1: float):
-    """Marching cubes of the composite function on the finest grid, by z-slabs, welded by grid edge."""
-    side = (1 << depth) + 1
-    per = max(2, min(side, SLAB_NODES // (side * side)))
-    starts = list(range(0, side - 1, per - 1))
-    base = levels[0]
-    for lv in levels:
-        if lv.dense:
-            base = lv
-    sparse = [lv for lv in levels if not lv.dense]
-    keys, ts, faces_all, nv = [], [], [], 0
-    for si, z0 in enumerate(starts):
-        z1 = min(z0 + per - 1, side - 1)
-        slab = np.empty((side, side, z1 - z0 + 1), np.float32, order="F")
-        off = np.array([0, 0, z0], np.int64)
-        K.overlay(slab, off, int(base.scale), base.bricks, base.T, base.n, base.x)
-        for lv in sparse:
-            K.overlay(slab, off, int(lv.scale), lv.bricks, lv.T, lv.n, lv.x)
-        report(progress, cancel, f0 + (f1 - f0) * (si + 0.5) / len(starts), "contouring")
-        faces, p0, _p1, t, _cells, axis = marching_cubes(slab, iso)
-        nx, ny = side, side
-        a, b, c = p0 % nx, (p0 // nx) % ny, p0 // (nx * ny) + z0
-        keys.append(((a + side * (b + side * c)) * 3 + axis).astype(np.int64))
-        ts.append(t)
-        faces_all.append(faces.astype(np.int64) + nv)
-        nv += len(p0)
-        del slab
+def _weld(side: int, keys: list, ts: list, faces_all: list) -> tuple[np.ndarray, np.ndarray]:
+    """One vertex per finest-grid edge (key = 3 * flat node + axis): positions in finest-grid units."""
+    if not keys:
+        return np.zeros((0, 3)), np.zeros((0, 3), np.int32)
     key = np.concatenate(keys)
     t = np.concatenate(ts)
-    faces = np.concatenate(faces_all) if faces_all else np.zeros((0, 3), np.int64)
+    faces = np.concatenate(faces_all)
     uniq, first, inv = np.unique(key, return_index=True, return_inverse=True)
     faces = inv.reshape(-1)[faces].astype(np.int32)
     t = t[first].astype(np.float64)
@@ -338,6 +315,68 @@ def _contour(levels: list[_Level], depth: int, iso: float, progress, cancel, f0:
     ijk = np.stack([node % side, (node // side) % side, node // (side * side)], axis=1).astype(np.float64)
     ijk[np.arange(len(uniq)), ax] += t
     return ijk, faces
+
+
+def _contour(levels: list[_Level], depth: int, iso: float, progress, cancel, f0: float, f1: float):
+    """Marching cubes of the composite function on the finest grid, welded by grid edge.
+
+    With sparse levels the finest grid is contoured by *tiles*, one per cell of the densest fully stored
+    level: only the tiles whose coarse cell straddles the isovalue or that a sparse level's band touches
+    (elsewhere the composite is the coarse trilinear function, on one side of the isovalue). Tiles are
+    batched side by side along x with a gap column whose triangles are dropped."""
+    side = (1 << depth) + 1
+    base = [lv for lv in levels if lv.dense][-1]
+    sparse = [lv for lv in levels if not lv.dense]
+    keys, ts, faces_all = [], [], []
+    if not sparse:
+        grid = np.zeros((side, side, side), np.float32, order="F")
+        K.overlay(grid, np.zeros(3, np.int64), int(base.scale), base.bricks, base.T, base.n, base.x)
+        faces, p0, _p1, t, _cells, axis = marching_cubes(grid, iso)
+        return _weld(side, [p0 * 3 + axis], [t], [faces.astype(np.int64)])
+    S = int(base.scale)
+    nt = base.n
+    cand = np.zeros((nt, nt, nt), np.uint8)
+    K.straddles(base.T, nt, base.x, np.float32(iso), cand)
+    cand = cand.astype(bool)
+    for lv in sparse:
+        f = int(lv.scale)
+        lo = (lv.bricks.astype(np.int64) * 4 * f) // S
+        hi = np.minimum(((lv.bricks.astype(np.int64) * 4 + 4) * f - 1) // S, nt - 1)
+        for dz in range(2):
+            for dy in range(2):
+                for dx in range(2):
+                    q = np.minimum(lo + np.array([dx, dy, dz]), hi)
+                    cand[q[:, 0], q[:, 1], q[:, 2]] = True
+    tiles = np.argwhere(cand.transpose(2, 1, 0))[:, ::-1].astype(np.int64)   # z-major order
+    per = max(1, SLAB_NODES // 4 // ((S + 2) * (S + 1) * (S + 1)))
+    nv = 0
+    for bi, a in enumerate(range(0, len(tiles), per)):
+        tb = np.ascontiguousarray(tiles[a:a + per])
+        batch = np.zeros((len(tb) * (S + 2), S + 1, S + 1), np.float32, order="F")
+        for lv in [base] + sparse:
+            K.fill_tiles(batch, tb, S, int(lv.scale), lv.T, lv.n, lv.x)
+        report(progress, cancel, f0 + (f1 - f0) * min(1.0, (a + per) / len(tiles)), "contouring")
+        faces, p0, _p1, t, cells, axis = marching_cubes(batch, iso)
+        nxb = batch.shape[0]
+        keep = (cells % (nxb - 1)) % (S + 2) < S
+        faces = faces[keep]
+        used = np.zeros(len(p0), bool)
+        used[faces.ravel()] = True
+        remap = np.cumsum(used) - 1
+        faces = remap[faces]
+        p0, t, axis = p0[used], t[used], axis[used]
+        ix = p0 % nxb
+        tile = ix // (S + 2)
+        g = tb[tile] * S
+        gx = g[:, 0] + ix % (S + 2)
+        gy = g[:, 1] + (p0 // nxb) % (S + 1)
+        gz = g[:, 2] + p0 // (nxb * (S + 1))
+        keys.append((gx + side * (gy + side * gz)) * 3 + axis)
+        ts.append(t)
+        faces_all.append(faces.astype(np.int64) + nv)
+        nv += len(p0)
+        del batch
+    return _weld(side, keys, ts, faces_all)
 
 
 def poisson_arrays(points, normals, *, depth: int = 8, screening: float = 4.0, trim: float | None = None,
