@@ -321,3 +321,16 @@ def test_bunny_distance_matches_brute_force_on_a_subset(shared_data):
     assert m["triangles"] == 69451 and m["unused_vertices"] == 1113 and m["boundary_edges"] == 223
     assert m["nonmanifold_edges"] == 0 and m["euler_characteristic"] == -3 and m["components"] == 1
     assert m["genus"] is None and not m["watertight"]
+
+
+def test_point_mesh_distance_agrees_with_open3d_raycasting():
+    o3d = pytest.importorskip("open3d")
+    s = torus_mesh(nu=48, nv=24)
+    v, f = s.points.astype(np.float64), s.faces
+    rng = np.random.default_rng(7)
+    p = rng.uniform(-1.6, 1.6, (20000, 3))
+    d, _, _ = point_mesh_distance(p, v, f)
+    scene = o3d.t.geometry.RaycastingScene()
+    scene.add_triangles(o3d.core.Tensor(v.astype(np.float32)), o3d.core.Tensor(f.astype(np.uint32)))
+    ref = scene.compute_distance(o3d.core.Tensor(p.astype(np.float32))).numpy()
+    np.testing.assert_allclose(d, ref, atol=1e-5)           # Open3D computes in float32
