@@ -6,16 +6,28 @@ oriented unit normal ``n_i`` (:func:`~splatview.algorithms.points.normals.pca_ta
 :func:`~splatview.algorithms.reconstruct.normals.ensure_normals` when the cloud has none). The implicit
 function is ``f(p) = (p − c_i)·n_i`` for the centre ``c_i`` nearest to ``p``: positive outside.
 
-It is sampled on a uniform grid of cell ``cell`` (default :data:`CELL_FACTOR` × the median nearest-neighbour
-spacing — the zero set cannot resolve more than the samples do, and a finer grid only follows the
-plane-to-plane steps of ``f``) and is **undefined** at grid points farther than ``max_distance`` from the
-nearest centre (default :data:`MAX_DISTANCE_FACTOR` × cell: every corner of a cell the surface crosses stays
-defined) or whose projection onto that centre's plane lies farther than ``ρ + δ`` from it (Hoppe's
-test; ρ + δ = :data:`PROJECTION_FACTOR` × the spacing, capped at ``max_distance``: at a hole or an open
-scan's border the zero set stops within about that distance of the last samples). Only grid points in a band
-of ``max_distance`` around the centres are evaluated (one nearest-centre KD-tree query each, never a dense
-distance query). The zero isosurface comes from marching cubes with the undefined points masked, so no
-sheets appear where ``f`` is undefined (:func:`~splatview.algorithms.reconstruct.common.contour_implicit`).
+It is sampled on a uniform grid of cell ``cell`` (default :data:`CELL_FACTOR` = 1.5 × the median
+nearest-neighbour spacing ``s`` — the zero set cannot resolve more than the samples do, and a finer grid only
+follows the plane-to-plane steps of ``f``). ``f`` is **undefined** at a grid point
+
+* where ``|f|`` exceeds ``max_distance`` (default :data:`MAX_DISTANCE_FACTOR` = 2 cells: every corner of a cell
+  the surface crosses lies within √3 cells of it), or
+* where its projection ``z = p − f n_i`` onto the plane lies farther than ``ρ + δ`` from every sample (Hoppe's
+  test). ρ + δ is the radius of a disc on the surface that surely holds a sample: for a Poisson (uniformly
+  random) sampling of median nearest-neighbour distance ``s``, ``s·√((ln N + 5) / ln 2)`` (an empty disc of
+  that radius has probability ``e⁻⁵ / N``); about 4.6 s at 20k points, 4.9 s at 100k. Irregular random
+  sampling needs that much: smaller values tear holes where the samples happen to leave a gap. At a hole or an
+  open scan's border the zero set therefore stops within about ρ + δ of the last samples.
+
+Only grid points in a slab around the samples' own planes are evaluated (numba marks them; one
+nearest-centre KD-tree query each, and a nearest-sample query only where the cheap bound
+``|z − c_i| + |c_i − p_i| <= ρ + δ`` does not already settle Hoppe's test) — never a dense distance query. The
+zero isosurface comes from marching cubes with the undefined points masked, so no sheets appear where ``f``
+is undefined (:func:`~splatview.algorithms.reconstruct.common.contour_implicit`).
+
+Limitation (Hoppe's own): beside a sharp edge the nearest centre can belong to the other face, whose plane
+extended past the edge gives ``f`` the wrong sign there; the surface then has short fins and slits along
+sharp edges (at most ρ + δ long), while smooth parts and flat faces are exact to a fraction of a cell.
 """
 from __future__ import annotations
 
@@ -45,6 +57,7 @@ CELL_FACTOR = 1.5            # default grid cell = this × the median nearest-ne
 MAX_DISTANCE_FACTOR = 2.0    # default max_distance (largest defined |f|) = this × the cell
 K_PLANES = 10                # neighbours of each tangent plane's centroid
 _QUERY_CHUNK = 1_000_000     # grid points per nearest-centre query
+_MARK_CHUNK = 20_000         # samples per band-marking call (cancel latency)
 
 
 def _reach(s: float, n: int) -> float:
@@ -95,7 +108,10 @@ def _sample(points, normals, cell, max_distance, progress, cancel) -> tuple[np.n
     report(progress, cancel, 0.2, "band near the data")
     mask = np.zeros(nx * ny * nz, np.uint8)
     # candidates: near some sample's own plane (a margin of one spacing over the tests below)
-    mark_slabs(p, n, origin[0], origin[1], origin[2], cell, max_distance + s, reach + s, nx, ny, nz, mask)
+    for s0 in range(0, len(p), _MARK_CHUNK):
+        report(progress, cancel, 0.2 + 0.05 * s0 / len(p), "band near the data")
+        mark_slabs(p[s0:s0 + _MARK_CHUNK], n[s0:s0 + _MARK_CHUNK], origin[0], origin[1], origin[2], cell,
+                   max_distance + s, reach + s, nx, ny, nz, mask)
     cand = np.flatnonzero(mask)
     del mask
     values = np.full(nx * ny * nz, np.float32(cell), np.float32)   # undefined points: any finite value
@@ -134,7 +150,8 @@ def signed_distance_grid(points, normals, *, cell: float | None = None,
     normals : (N, 3) array
         Their oriented normals (non-zero).
     cell, max_distance : float, optional
-        Grid cell and the distance beyond which ``f`` is undefined (default: from the spacing).
+        Grid cell and the largest defined ``|f|`` (default: from the spacing; see
+        :func:`hoppe_surface_arrays`).
 
     Returns
     -------
@@ -161,8 +178,8 @@ def hoppe_surface_arrays(points, normals, *, cell: float | None = None, max_dist
     cell : float, optional
         Grid cell (> 0; default 1.5 × the median nearest-neighbour spacing).
     max_distance : float, optional
-        ``f`` is undefined farther than this from the nearest tangent-plane centre (> 0, at most 64 cells;
-        default 2.5 cells).
+        ``f`` is undefined where ``|f|`` (the distance to the nearest centre's plane) exceeds this (> 0, at
+        most 64 cells; default 2 cells).
     progress, cancel
         Progress callback and cancel token.
 
