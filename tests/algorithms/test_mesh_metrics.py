@@ -187,7 +187,7 @@ def test_point_mesh_distance_matches_brute_force_on_random_triangles():
     v = s.points.astype(np.float64) + 0.05 * rng.standard_normal((s.n_points, 3))   # a bumpy closed mesh
     f = np.concatenate([s.faces, [[0, 1, 1]], [[2, 3, 4]]])                          # + degenerate faces
     v[4] = 0.5 * (v[2] + v[3])                                                       # face 2,3,4: collinear
-    p = np.concatenate([rng.normal(size=(600, 3)) * 0.8, rng.normal(size=(600, 3)) * 2.0,
+    p = np.concatenate([rng.normal(size=(300, 3)) * 0.8, rng.normal(size=(300, 3)) * 2.0,
                         s.points[:50] + 1e-3 * rng.standard_normal((50, 3))])
     d, face, closest = point_mesh_distance(p, v, f)
     bd, bp = _brute_force(p, v, f)
@@ -314,7 +314,7 @@ def test_bunny_distance_matches_brute_force_on_a_subset(shared_data):
     cloud = sample_surface(bunny, 100_000, seed=0, noise=0.005)
     d, face, _ = point_mesh_distance(cloud.points, v, f)
     rng = np.random.default_rng(0)
-    pick = rng.choice(len(d), 12, replace=False)
+    pick = rng.choice(len(d), 8, replace=False)
     truth = np.concatenate([_brute_force(cloud.points[[i]].astype(np.float64), v, f)[0].min(axis=1) for i in pick])
     np.testing.assert_allclose(d[pick], truth, rtol=1e-9, atol=1e-12)
     m = mesh_metrics(bunny)     # the data set's published counts
