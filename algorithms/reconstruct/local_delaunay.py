@@ -4,18 +4,21 @@ Delaunay triangulations on tangent planes.
 For every point: its ``k`` nearest neighbours are projected onto its tangent plane (PCA plane of the same
 neighbourhood, :func:`~splatview.algorithms.points.normals.pca_tangent_planes`, or the given normals), and its
 Delaunay fan among them is read off its Voronoi cell in that plane (the cell is the intersection of the
-half-planes towards each projected neighbour, clipped to a square of half-size half the distance to the
-k-th neighbour; every cell edge is a Delaunay neighbour, consecutive edges a fan triangle, and a triangle whose
-circumcentre lies outside the square — so that its empty circle is not known to be empty — is not made).
+half-planes towards each projected neighbour, clipped to a square of half-size 0.9 times the distance to the
+6th neighbour (at most the k-th); every cell edge is a Delaunay neighbour, consecutive edges a fan triangle,
+and a triangle whose circumcentre lies outside the square — so that its empty circle is not known to be
+empty — is not made).
 
 Merging the fans (the documented rule for fans that disagree):
 
 1. **Votes**: a triangle is kept when it is in the fans of at least ``MIN_VOTES`` = 2 of its 3 vertices.
 2. **Non-manifold edges**: on an edge shared by more than two kept triangles, the two with the most votes
    (then the shortest longest edge) stay, the others go; repeated until no edge has more than two.
-3. **Orientation**: breadth-first over the edges shared by exactly two triangles, each neighbour made to
+3. **Folds**: of two triangles on one edge that lie on the same side of it (overlapping), the one with fewer
+   votes (then the longer) goes.
+4. **Orientation**: breadth-first over the edges shared by exactly two triangles, each neighbour made to
    traverse the shared edge opposite to its parent.
-4. **Outward per component**: with oriented input normals, the orientation that agrees with most of them
+5. **Outward per component**: with oriented input normals, the orientation that agrees with most of them
    (face normal against the mean normal of its corners); without, the one whose signed volume about the
    component's centroid is positive (outward on closed surfaces and on most open patches of them).
 """
@@ -34,10 +37,13 @@ __all__ = ["local_delaunay_arrays", "local_delaunay", "MIN_VOTES", "K_RANGE"]
 
 #: a triangle is kept when the fans of at least this many of its vertices contain it
 MIN_VOTES = 2
+#: rounds of adding single-vote triangles into holes
+FILL_ROUNDS = 3
 #: neighbours per fan accepted by :func:`local_delaunay_arrays`
 K_RANGE = (4, 100)
-#: the Voronoi cell is clipped to a square of this many k-th-neighbour distances (half-size)
-BOX_FACTOR = 0.5
+#: the Voronoi cell is clipped to a square of half-size this many 6th-neighbour distances (at most the k-th
+#: neighbour's distance), so the fans do not depend on k beyond the neighbours they can see
+BOX_FACTOR = 0.9
 
 
 def _check_k(k) -> int:
@@ -78,6 +84,38 @@ def _resolve_nonmanifold(faces: np.ndarray, votes: np.ndarray, longest: np.ndarr
         rank = np.arange(len(ks2)) - np.repeat(st, np.diff(np.r_[st, len(ks2)]))
         keep[fid[o][rank >= 2]] = False
     return keep
+
+
+def _folds(points: np.ndarray, faces: np.ndarray, votes: np.ndarray, longest: np.ndarray) -> np.ndarray:
+    """Mask of the faces to drop because they fold back over a neighbour: two faces on one edge whose third
+    vertices lie on the same side of the edge (the triangles overlap); the one with fewer votes (then the
+    longer longest edge) goes."""
+    n = len(points)
+    key, _ = _edges(faces, n)
+    order = np.argsort(key, kind="stable")
+    ks = key[order]
+    start = np.r_[0, np.flatnonzero(ks[1:] != ks[:-1]) + 1]
+    cnt = np.diff(np.r_[start, len(ks)])
+    pair = start[cnt == 2]
+    e1, e2 = order[pair], order[pair + 1]
+    f1, f2 = e1 // 3, e2 // 3
+    a = faces.reshape(-1)[e1]
+    b = faces.reshape(-1)[3 * f1 + (e1 % 3 + 1) % 3]
+    c1 = faces.reshape(-1)[3 * f1 + (e1 % 3 + 2) % 3]
+    fb = faces[f2]
+    c2 = fb.sum(axis=1) - a - b           # the vertex of the second face off the edge
+    pa, pb = points[a], points[b]
+    t = pb - pa
+    t /= np.maximum(np.linalg.norm(t, axis=1), 1e-300)[:, None]
+    d1 = points[c1] - pa
+    d2 = points[c2] - pa
+    d1 -= np.einsum("ij,ij->i", d1, t)[:, None] * t
+    d2 -= np.einsum("ij,ij->i", d2, t)[:, None] * t
+    fold = np.einsum("ij,ij->i", d1, d2) > 0
+    worse = np.where((votes[f1] < votes[f2]) | ((votes[f1] == votes[f2]) & (longest[f1] > longest[f2])), f1, f2)
+    drop = np.zeros(len(faces), bool)
+    drop[worse[fold]] = True
+    return drop
 
 
 def _orient(points: np.ndarray, faces: np.ndarray, normals: np.ndarray | None) -> tuple[np.ndarray, int]:
@@ -162,7 +200,7 @@ def local_delaunay_arrays(points, normals=None, *, k: int = 20, progress: Progre
     own = np.argsort(dist <= 0, axis=1, kind="stable")        # positive distances first, order kept
     idx = np.take_along_axis(idx, own, axis=1)[:, :kk]
     report(progress, cancel, 0.35, "local Delaunay fans")
-    box = BOX_FACTOR * dist[:, -1]
+    box = np.minimum(dist[:, -1], BOX_FACTOR * dist[:, min(6, kk)])
     tris, _ = local_fans(p, np.ascontiguousarray(plane, np.float64), np.ascontiguousarray(idx, np.int64),
                          np.ascontiguousarray(box, np.float64))
     report(progress, cancel, 0.6, "merging fans")
@@ -182,17 +220,29 @@ def local_delaunay_arrays(points, normals=None, *, k: int = 20, progress: Progre
     report(progress, cancel, 0.75, "resolving non-manifold edges")
     ok = np.flatnonzero(votes >= MIN_VOTES)
     ok = ok[_resolve_nonmanifold(cand[ok], votes[ok], longest[ok], n)]
-    # holes: a single-vote triangle whose edges are all still open (in at most one kept triangle) is added
-    key, _ = _edges(cand[ok], n)
-    ukey, ucount = np.unique(key, return_counts=True)
+    # holes: a single-vote triangle whose edges are all still open (in at most one kept triangle, at least one
+    # in exactly one) is added; repeated while that closes more
     one = np.flatnonzero(votes == 1)
     k1, _ = _edges(cand[one], n)
-    pos = np.minimum(np.searchsorted(ukey, k1), len(ukey) - 1)
-    used = np.where(ukey[pos] == k1, ucount[pos], 0).reshape(-1, 3)
-    fill = one[(used <= 1).all(axis=1) & (used == 1).any(axis=1)]
-    both = np.concatenate([ok, fill])
+    both = ok
+    added = np.zeros(len(one), bool)
+    for _ in range(FILL_ROUNDS):
+        key, _ = _edges(cand[both], n)
+        ukey, ucount = np.unique(key, return_counts=True)
+        pos = np.minimum(np.searchsorted(ukey, k1), len(ukey) - 1)
+        used = np.where(ukey[pos] == k1, ucount[pos], 0).reshape(-1, 3)
+        fill = (used <= 1).all(axis=1) & (used == 1).any(axis=1) & ~added
+        if not fill.any():
+            break
+        added |= fill
+        both = np.concatenate([both, one[fill]])
+        both = both[_resolve_nonmanifold(cand[both], votes[both], longest[both], n)]
+    for _ in range(3):
+        drop = _folds(p, cand[both], votes[both], longest[both])
+        if not drop.any():
+            break
+        both = both[~drop]
     faces = cand[both]
-    faces = faces[_resolve_nonmanifold(faces, votes[both], longest[both], n)]
     report(progress, cancel, 0.85, "orienting")
     faces, _ = _orient(p, faces, nrm)
     report(progress, cancel, 1.0, "done")
