@@ -38,6 +38,17 @@ def test_mst_oriented_normals_agree_with_the_analytic_ones(make):
     assert ((flat >= 0) & (flat <= 1)).all()
 
 
+@pytest.mark.parametrize("make", [lambda: sphere_cloud(12000, seed=21, noise=0.005),
+                                  lambda: torus_cloud(12000, seed=22, noise=0.005)], ids=["sphere", "torus"])
+def test_noisy_samplings_orient_with_larger_neighbourhoods(make):
+    """Noise of about one sample spacing: with k = 20 neighbourhoods ≥ 99% of the normals point to the
+    right side and the MST flips none (no normal more than 135° from the truth)."""
+    p, truth = _truth(make())
+    n, _, _ = estimate_normals_arrays(p, 20)
+    d = np.einsum("ij,ij->i", n, truth)
+    assert (d > 0).mean() >= 0.99 and (d < -0.7).sum() == 0
+
+
 def test_mst_orients_a_torus_where_the_centroid_rule_fails():
     """The torus is not star-shaped from its centroid: away-from-centroid flips the inner ring's normals,
     the MST propagation does not."""
