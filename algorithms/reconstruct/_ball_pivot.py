@@ -23,7 +23,7 @@ ACTIVE, BOUNDARY, INTERIOR = 0, 1, 2
 EMPTY_SLACK = 1e-7        # a point counts as inside a ball when d^2 < rho^2 (1 - EMPTY_SLACK)
 THETA_ZERO = 1e-7         # pivot angles in (-THETA_ZERO, 0) count as 0 (cospherical points)
 PATIENT = True            # pass over a point whose triangle does not fit the mesh (else: boundary edge)
-SEED_NEIGHBOURS = 16      # a seed triangle is sought among this many nearest unused neighbours
+SEED_NEIGHBOURS = 8      # a seed triangle is sought among this many nearest unused neighbours
 TWO_PI = 2.0 * np.pi
 _MUL = np.uint64(0x9E3779B97F4A7C15)
 

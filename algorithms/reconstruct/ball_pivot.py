@@ -10,7 +10,7 @@ The algorithm, per radius in increasing order:
 * **Neighbours** come from a dense uniform grid of cell 2 rho over the points (coarsened when it would
   have more than ``max(16 N, 2^22)`` cells), the points renumbered in the order of its cells so that
   neighbours are near in memory: the 27 cells around a query hold every point within 2 rho of it.
-* **Seed**: an unused point p and pairs of its unused neighbours (the 16 nearest, in order of
+* **Seed**: an unused point p and pairs of its unused neighbours (the 8 nearest, in order of
   distance) form a triangle whose normal agrees with the three vertex normals (positive dot products),
   whose rho-ball lies on the normals' side and contains no other point.
 * **Front**: the seed's three edges, each directed as in its triangle and remembering the triangle's ball,
@@ -287,10 +287,12 @@ def ball_pivot_arrays(points: np.ndarray, normals: np.ndarray, radii=None, *, ho
         When ``cancel`` was set.
     """
     p, nrm = cloud_arrays(points, normals, need_normals=True, min_points=3, who="ball_pivot")
-    r = _check_radii(radii, p)
+    idx = _distinct(p)
+    if len(idx) < 3:
+        raise DatasetError(f"ball_pivot: need at least 3 distinct points, got {len(idx)}")
+    r = _check_radii(radii, p[idx])
     hole_size = _check_hole_size(hole_size)
     # the distinct points, in the order of the first grid's cells (neighbours are near in memory)
-    idx = _distinct(p)
     max_cells = max(16 * len(idx), 1 << 22)
     order = idx[np.argsort(_Grid(p[idx], float(r[0]), max_cells).keys, kind="stable")]
     p = np.ascontiguousarray(p[order])

@@ -208,3 +208,9 @@ def test_fewer_open_edges_than_open3d_on_a_closed_mesh_sampling():
     ref = o3d.geometry.TriangleMesh.create_from_point_cloud_ball_pivoting(pcd, o3d.utility.DoubleVector(radii))
     _, theirs, _ = _edges(np.asarray(ref.triangles))
     assert (ours == 1).mean() < 0.5 * (theirs == 1).mean()
+
+
+def test_coincident_points_are_refused():
+    p = np.repeat([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0]], 10, axis=0)
+    with pytest.raises(DatasetError, match="distinct"):
+        ball_pivot_arrays(p, np.tile([0.0, 0.0, 1.0], (len(p), 1)))
