@@ -74,7 +74,8 @@ def ensure_normals(ds_or_points, normals=None, *, k: int = 10, progress: Progres
     Parameters
     ----------
     ds_or_points : PointCloud, TriangleMesh or (N, 3) array
-        The samples (a mesh gives its vertices and vertex normals), N >= 3.
+        The samples (a mesh gives its vertices and its stored vertex normals, else the area-weighted normals
+        of its faces), N >= 3.
     normals : (N, 3) array, optional
         Normals for an array input (override the dataset's).
     k : int
@@ -88,6 +89,9 @@ def ensure_normals(ds_or_points, normals=None, *, k: int = 10, progress: Progres
     normals : (N, 3) float64
         Unit vectors.
     """
+    if normals is None and isinstance(ds_or_points, TriangleMesh) and ds_or_points.normals is None \
+            and ds_or_points.n_faces:
+        normals = ds_or_points.vertex_normals()        # a mesh's faces orient its vertices
     p, given = _raw(ds_or_points, normals, "normals")
     if given is not None:
         return p, _complete(p, given, k, progress, cancel)

@@ -164,6 +164,15 @@ def test_ensure_normals_estimates_outward_normals_when_there_are_none():
     assert np.allclose(m, ds.normals, atol=1e-6)
 
 
+def test_ensure_normals_of_a_mesh_without_normals_uses_its_faces():
+    from splatview.assets.surfaces import torus_mesh
+    mesh = torus_mesh(nu=48, nv=24)
+    bare = TriangleMesh(mesh.points, mesh.faces)
+    p, n = ensure_normals(bare)
+    assert np.allclose(n, bare.vertex_normals(), atol=1e-6)
+    assert np.quantile(np.einsum("ij,ij->i", n, mesh.normals), 0.01) > 0.99      # outward, near the truth
+
+
 def test_estimate_normals_of_a_mesh_gives_a_cloud_with_components():
     from splatview.assets.surfaces import sphere_mesh
     mesh = sphere_mesh(3)
