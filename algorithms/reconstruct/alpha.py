@@ -19,8 +19,9 @@ space, which makes the sides a closed, oriented 2-manifold once each vertex is g
 corners connected by such pairings (vertices duplicated per local sheet where the shape pinches). A lone
 triangle has two sides: a breadth-first flood over the pairings, seeded from the layers of largest signed
 volume and from hull sides first, keeps one side of each (never crossing round the rim of a hole onto the
-far side), and layers of which less than :data:`MIN_LAYER_SHARE` survived (the inside of a closed sheet) are
-dropped. The kept sides are re-split into vertex fans. Where one vertex fan passes twice through an edge,
+far side), layers of which less than :data:`MIN_LAYER_SHARE` survived (the inside of a closed sheet) are
+dropped, and so are loose pieces under :data:`SMALL_PIECE` triangles (and 1% of the largest piece). The
+kept sides are re-split into vertex fans. Where one vertex fan passes twice through an edge,
 the removed tetrahedra around that edge are filled (or, after :data:`FILL_ROUNDS` rounds, the kept ones
 removed) and the boundary recomputed (:attr:`AlphaShape.n_changed`). The output never has an edge in more
 than two triangles and is consistently oriented; it may have boundary edges where lone triangles end (holes
@@ -71,6 +72,10 @@ FILL_ROUNDS = 4
 #: a layer (connected component of wall sides) keeps its taken sides only if at least this share of them
 #: was taken (drops the flaps of solid left on the inside of a closed two-sided sheet)
 MIN_LAYER_SHARE = 0.25
+#: connected pieces of the output with fewer triangles than this, and under 1% of the largest piece, are
+#: dropped: on a sampled surface they are the far sides of thin solid bits of the sheet (flat tetrahedra
+#: below alpha), lying on the near side already kept
+SMALL_PIECE = 50
 
 
 @dataclass(frozen=True)
@@ -232,6 +237,17 @@ def _split_sheets(tri, kept: np.ndarray, single: np.ndarray) -> tuple[np.ndarray
     faces = faces[keep]
     part = partners[keep]
     part = np.where(part >= 0, new_id[np.maximum(part, 0)], -1)
+    # small loose pieces (the far side of thin solid bits of a sheet) go
+    piece = components(part)
+    size = np.bincount(piece)
+    small = (size < SMALL_PIECE) & (size < 0.01 * size.max())
+    if small.any():
+        keep = np.flatnonzero(~small[piece])
+        new_id = np.full(len(faces), -1, np.int64)
+        new_id[keep] = np.arange(len(keep))
+        faces = faces[keep]
+        part = part[keep]
+        part = np.where(part >= 0, new_id[np.maximum(part, 0)], -1)
     root = sheet_corners(faces, part)
     uniq, inv = np.unique(root, return_inverse=True)
     return inv.reshape(-1, 3).astype(np.int32), faces.reshape(-1)[uniq]
