@@ -38,7 +38,7 @@ __all__ = ["local_delaunay_arrays", "local_delaunay", "MIN_VOTES", "K_RANGE"]
 #: a triangle is kept when the fans of at least this many of its vertices contain it
 MIN_VOTES = 2
 #: rounds of adding single-vote triangles into holes
-FILL_ROUNDS = 3
+FILL_ROUNDS = 2
 #: neighbours per fan accepted by :func:`local_delaunay_arrays`
 K_RANGE = (4, 100)
 #: the Voronoi cell is clipped to a square of half-size this many 6th-neighbour distances (at most the k-th
