@@ -294,7 +294,9 @@ def ball_pivot_arrays(points: np.ndarray, normals: np.ndarray, radii=None, *, ho
     hole_size = _check_hole_size(hole_size)
     # the distinct points, in the order of the first grid's cells (neighbours are near in memory)
     max_cells = max(16 * len(idx), 1 << 22)
-    order = idx[np.argsort(_Grid(p[idx], float(r[0]), max_cells).keys, kind="stable")]
+    first = _Grid(p[idx], float(r[0]), max_cells)
+    order = idx[first.pts]
+    first.pts = np.arange(len(idx), dtype=np.int32)        # the same grid over the renumbered points
     p = np.ascontiguousarray(p[order])
     nrm = np.ascontiguousarray(nrm[order])
     n = len(p)
@@ -306,7 +308,7 @@ def ball_pivot_arrays(points: np.ndarray, normals: np.ndarray, radii=None, *, ho
     cbuf = np.empty(3, np.float64)
     for ri, rho in enumerate(r):
         rho = float(rho)
-        grid = _Grid(p, rho, max_cells)
+        grid = first if ri == 0 else _Grid(p, rho, max_cells)
         report(progress, cancel, ri / len(r), f"ball pivoting: radius {rho:.4g}")
         if ri > 0:
             front.reserve(0, queue=int(front.cnt[1]))
