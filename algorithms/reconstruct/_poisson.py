@@ -59,6 +59,9 @@ def apply_stencil(bricks, nbr, free, n, W, h, srow, sst, x, y):
         la = a - 1
         pad_o[a] = 0 if la < 0 else (2 if la > 3 else 1)
         pad_l[a] = la & 3
+    w0 = np.empty(27)
+    for o in range(27):
+        w0[o] = h * W[0, 0, 0, o]
     rel = np.empty(27, np.int64)
     for dz in range(3):
         for dy in range(3):
@@ -97,14 +100,18 @@ def apply_stencil(bricks, nbr, free, n, W, h, srow, sst, x, y):
             i = bx + li
             j = by + lj
             k = bz + lk
-            cx = 1 if (i == 0 or i == n) else 0
-            cy = 1 if (j == 0 or j == n) else 0
-            cz = 1 if (k == 0 or k == n) else 0
             centre = (li + 1) + 6 * (lj + 1) + 36 * (lk + 1)
             acc = 0.0
-            for o in range(27):
-                acc += W[cx, cy, cz, o] * loc[centre + rel[o]]
-            acc *= h
+            if i == 0 or i == n or j == 0 or j == n or k == 0 or k == n:
+                cx = 1 if (i == 0 or i == n) else 0
+                cy = 1 if (j == 0 or j == n) else 0
+                cz = 1 if (k == 0 or k == n) else 0
+                for o in range(27):
+                    acc += W[cx, cy, cz, o] * loc[centre + rel[o]]
+                acc *= h
+            else:
+                for o in range(27):
+                    acc += w0[o] * loc[centre + rel[o]]
             r = srow[node]
             if r >= 0:
                 for o in range(27):
@@ -529,19 +536,30 @@ def interp_sum(ids, wts, x, out):
 
 
 @njit(cache=True)
-def straddles(T, n, x, iso, out):
-    """out[i, j, k] = 1 where the level's cell (i, j, k) (all corners stored) has corners on both sides of
-    iso (above: value > iso)."""
-    for k in range(n):
-        for j in range(n):
-            for i in range(n):
-                above = 0
-                for dz in range(2):
-                    for dy in range(2):
-                        for dx in range(2):
-                            if x[_node(T, i + dx, j + dy, k + dz)] > iso:
-                                above += 1
-                out[i, j, k] = 1 if 0 < above < 8 else 0
+def mark_tiles(bricks, T, n, x, iso, eps, f, S, cand):
+    """cand[tile] = 1 for the tiles (S finest cells wide) holding a cell of this level whose 8 corners are
+    stored and whose corner values reach both sides of iso (within eps)."""
+    for bi in range(bricks.shape[0]):
+        for s in range(64):
+            i = bricks[bi, 0] * 4 + (s & 3)
+            j = bricks[bi, 1] * 4 + ((s >> 2) & 3)
+            k = bricks[bi, 2] * 4 + (s >> 4)
+            if i >= n or j >= n or k >= n:
+                continue
+            lo = np.inf
+            hi = -np.inf
+            ok = True
+            for dz in range(2):
+                for dy in range(2):
+                    for dx in range(2):
+                        q = _node(T, i + dx, j + dy, k + dz)
+                        if q < 0:
+                            ok = False
+                        else:
+                            lo = min(lo, x[q])
+                            hi = max(hi, x[q])
+            if ok and lo <= iso + eps and hi > iso - eps:
+                cand[(i * f) // S, (j * f) // S, (k * f) // S] = 1
 
 
 @njit(cache=True)

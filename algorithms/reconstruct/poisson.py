@@ -246,6 +246,24 @@ def _band_bricks(g: np.ndarray, scale: float, n: int) -> np.ndarray:
     return np.stack([key % nbs, (key // nbs) % nbs, key // (nbs * nbs)], axis=1).astype(np.int32)
 
 
+def _covering_bricks(bricks: np.ndarray, finer: np.ndarray, n: int) -> np.ndarray:
+    """``bricks`` plus the bricks of this level holding every node that the trilinear prolongation to the
+    finer level's stored nodes reads, with one node to spare (so the finer band's Dirichlet values and the
+    composite function agree)."""
+    nbs = n // 4 + 1
+    f = finer.astype(np.int64)
+    lo = np.clip(2 * f - 1, 0, n) >> 2               # a fine brick holds fine nodes 4b..4b+3
+    hi = np.clip(2 * f + 3, 0, n) >> 2               # ... read from coarse nodes 2b-1 .. 2b+3 (margin 1)
+    keys = [bricks[:, 0].astype(np.int64) + nbs * (bricks[:, 1] + nbs * bricks[:, 2].astype(np.int64))]
+    for dz in range(2):
+        for dy in range(2):
+            for dx in range(2):
+                q = np.minimum(lo + np.array([dx, dy, dz]), hi)
+                keys.append(q[:, 0] + nbs * (q[:, 1] + nbs * q[:, 2]))
+    key = np.unique(np.concatenate(keys))
+    return np.stack([key % nbs, (key // nbs) % nbs, key // (nbs * nbs)], axis=1).astype(np.int32)
+
+
 def _dense_bricks(n: int) -> np.ndarray:
     nbs = n // 4 + 1
     k, j, i = np.meshgrid(np.arange(nbs), np.arange(nbs), np.arange(nbs), indexing="ij")
@@ -295,8 +313,7 @@ def _solve_level(lv: _Level, W: np.ndarray, ids, wts, sw, progress, cancel, f0: 
         K.cg_direction(rz_new / rz, z, p)
         rz = rz_new
         it += 1
-        if it % 4 == 0:
-            report(progress, cancel, f0 + (f1 - f0) * it / iters, f"level {lv.level}: CG iteration {it}")
+        report(progress, cancel, f0 + (f1 - f0) * it / iters, f"level {lv.level}: CG iteration {it}")
     return it
 
 
@@ -321,8 +338,9 @@ def _contour(levels: list[_Level], depth: int, iso: float, progress, cancel, f0:
     """Marching cubes of the composite function on the finest grid, welded by grid edge.
 
     With sparse levels the finest grid is contoured by *tiles*, one per cell of the densest fully stored
-    level: only the tiles whose coarse cell straddles the isovalue or that a sparse level's band touches
-    (elsewhere the composite is the coarse trilinear function, on one side of the isovalue). Tiles are
+    level: only the tiles holding a cell, of any level, whose corner values straddle the isovalue (the
+    composite is continuous and trilinear on each cell of the finest level that stores it, so it crosses
+    the isovalue only in such cells). Tiles are
     batched side by side along x with a gap column whose triangles are dropped."""
     side = (1 << depth) + 1
     base = [lv for lv in levels if lv.dense][-1]
@@ -336,17 +354,9 @@ def _contour(levels: list[_Level], depth: int, iso: float, progress, cancel, f0:
     S = int(base.scale)
     nt = base.n
     cand = np.zeros((nt, nt, nt), np.uint8)
-    K.straddles(base.T, nt, base.x, np.float32(iso), cand)
-    cand = cand.astype(bool)
-    for lv in sparse:
-        f = int(lv.scale)
-        lo = (lv.bricks.astype(np.int64) * 4 * f) // S
-        hi = np.minimum(((lv.bricks.astype(np.int64) * 4 + 4) * f - 1) // S, nt - 1)
-        for dz in range(2):
-            for dy in range(2):
-                for dx in range(2):
-                    q = np.minimum(lo + np.array([dx, dy, dz]), hi)
-                    cand[q[:, 0], q[:, 1], q[:, 2]] = True
+    eps = 1e-6 * max(1.0, abs(iso))
+    for lv in [base] + sparse:
+        K.mark_tiles(lv.bricks, lv.T, lv.n, lv.x, iso, eps, int(lv.scale), S, cand)
     tiles = np.argwhere(cand.transpose(2, 1, 0))[:, ::-1].astype(np.int64)   # z-major order
     per = max(1, SLAB_NODES // 4 // ((S + 2) * (S + 1) * (S + 1)))
     nv = 0
@@ -399,7 +409,7 @@ def poisson_arrays(points, normals, *, depth: int = 8, screening: float = 4.0, t
         Remove the triangles with a vertex whose relative sample density is below this (0 <= trim; ~0.1-0.3
         removes the surface invented far from the data of an open scan). None keeps the closed surface.
     progress, cancel
-        Progress callback (per level, CG iteration chunk and contour slab) and cancel token.
+        Progress callback (per level, CG iteration and contour batch) and cancel token.
 
     Returns
     -------
@@ -439,12 +449,19 @@ def poisson_arrays(points, normals, *, depth: int = 8, screening: float = 4.0, t
 
     lmin = min(2, depth)
     levels: list[_Level] = []
-    for lv in range(lmin, depth + 1):
+    finer = None
+    for lv in range(depth, lmin - 1, -1):            # fine to coarse: each band covers the finer one
         n = 1 << lv
         dense = lv <= DENSE_DEPTH
-        bricks = _dense_bricks(n) if dense else _band_bricks(g, float(1 << (depth - lv)), n)
-        levels.append(_Level(lv, depth, bricks, dense))
-        report(progress, cancel, 0.05 + 0.05 * (lv - lmin + 1) / (depth - lmin + 1), f"poisson: level {lv}")
+        if dense:
+            bricks = _dense_bricks(n)
+        else:
+            bricks = _band_bricks(g, float(1 << (depth - lv)), n)
+            if finer is not None:
+                bricks = _covering_bricks(bricks, finer, n)
+        levels.insert(0, _Level(lv, depth, bricks, dense))
+        finer = bricks
+        report(progress, cancel, 0.05 + 0.05 * (depth - lv + 1) / (depth - lmin + 1), f"poisson: level {lv}")
     _check_memory(_memory(n_pts, depth, {lv.level: len(lv.bricks) for lv in levels if not lv.dense}), depth, n_pts)
 
     # kernel density at the level DENSITY_DEPTH above the finest: rho(x) = sum_s K(x, s), K(x, s) =
