@@ -321,8 +321,9 @@ def compare(mesh, reference, *, samples: int = 100_000, seed=0, progress: Progre
 
     ``samples`` points are drawn area-uniformly on each surface; each sample's distance is exact to the
     other surface's triangles (:func:`point_mesh_distance`). Chamfer is the mean of the two directed mean
-    distances, Hausdorff the larger of the two directed maxima (of the samples: a lower bound of the true
-    Hausdorff distance, tight to about the sample spacing).
+    distances, Hausdorff the larger of the two directed maxima, taken over the samples and every vertex of
+    each surface (a lower bound of the true Hausdorff distance, tight to about the sample spacing; the
+    vertices catch spikes too small to be sampled).
 
     A :class:`PointCloud` reference is used as its points, all of them: reference → mesh distances are
     exact to the mesh's triangles, but mesh → reference distances go to the nearest cloud point, since a
@@ -374,9 +375,12 @@ def compare(mesh, reference, *, samples: int = 100_000, seed=0, progress: Progre
         kind = "cloud"
         ref_pts = pc
         report(progress, cancel, 0.0, "distance to the cloud")
-        d_ab, idx = cKDTree(pc).query(sa, workers=-1)
+        tree = cKDTree(pc)
+        d_ab, idx = tree.query(sa, workers=-1)
+        max_ab = max(float(d_ab.max()), float(tree.query(va[np.unique(fa)], workers=-1)[0].max()))
         d2_ba, f_ba, _ = _Bvh(va, fa).query(pc, sub(0.3, 1.0), cancel)
         d_ba = np.sqrt(d2_ba)
+        max_ba = float(d_ba.max())
         nc = None
         if reference.normals is not None:
             pn = np.asarray(reference.normals, np.float64)
@@ -390,9 +394,14 @@ def compare(mesh, reference, *, samples: int = 100_000, seed=0, progress: Progre
         ref_pts = vb[np.unique(fb)]
         sb, sfb = _surface_samples(vb, fb, int(samples), rng, "compare (reference)")
         nb = _unit_face_normals(vb, fb)
-        d2_ab, f_ab, _ = _Bvh(vb, fb).query(sa, sub(0.0, 0.5), cancel)
-        d2_ba, f_ba, _ = _Bvh(va, fa).query(sb, sub(0.5, 1.0), cancel)
+        bvh_a, bvh_b = _Bvh(va, fa), _Bvh(vb, fb)
+        d2_ab, f_ab, _ = bvh_b.query(sa, sub(0.0, 0.4), cancel)
+        d2_ba, f_ba, _ = bvh_a.query(sb, sub(0.4, 0.8), cancel)
         d_ab, d_ba = np.sqrt(d2_ab), np.sqrt(d2_ba)
+        vert_ab = bvh_b.query(va[np.unique(fa)], sub(0.8, 0.9), cancel)[0]
+        vert_ba = bvh_a.query(ref_pts, sub(0.9, 1.0), cancel)[0]
+        max_ab = math.sqrt(max(float(d2_ab.max()), float(vert_ab.max())))
+        max_ba = math.sqrt(max(float(d2_ba.max()), float(vert_ba.max())))
         nc = _mean_abs_dot(np.concatenate([na[sfa], nb[sfb]]), np.concatenate([nb[f_ab], na[f_ba]]))
         n_ref_samples = len(sb)
     diag = float(np.linalg.norm(ref_pts.max(axis=0) - ref_pts.min(axis=0)))
@@ -400,7 +409,7 @@ def compare(mesh, reference, *, samples: int = 100_000, seed=0, progress: Progre
         raise DatasetError("compare (reference): the reference has a zero bounding-box diagonal")
     report(progress, cancel, 1.0, "compare")
     chamfer_abs = 0.5 * (float(d_ab.mean()) + float(d_ba.mean()))
-    hausdorff_abs = max(float(d_ab.max()), float(d_ba.max()))
+    hausdorff_abs = max(max_ab, max_ba)
     return {
         "chamfer": chamfer_abs / diag,
         "hausdorff": hausdorff_abs / diag,
@@ -408,8 +417,8 @@ def compare(mesh, reference, *, samples: int = 100_000, seed=0, progress: Progre
         "hausdorff_abs": hausdorff_abs,
         "mean_to_reference": float(d_ab.mean()),
         "mean_from_reference": float(d_ba.mean()),
-        "max_to_reference": float(d_ab.max()),
-        "max_from_reference": float(d_ba.max()),
+        "max_to_reference": max_ab,
+        "max_from_reference": max_ba,
         "normal_consistency": nc,
         "diagonal": diag,
         "samples": int(samples),

@@ -275,6 +275,15 @@ def test_compare_to_a_shifted_plane_is_the_shift():
     assert r["hausdorff_abs"] == pytest.approx(0.1)
 
 
+def test_hausdorff_catches_a_spike_too_thin_to_be_sampled():
+    v, f = _grid_mesh(4)
+    spike_v = np.concatenate([v, [[0.5, 0.5, 1.0], [0.5 + 1e-7, 0.5, 0.0]]])
+    spike_f = np.concatenate([f, [[12, len(v), len(v) + 1]]])      # vertex 12 = (0.5, 0.5, 0), area 5e-8
+    r = compare((spike_v, spike_f), (v, f), samples=2000, seed=0)
+    assert r["max_to_reference"] == pytest.approx(1.0) and r["hausdorff_abs"] == pytest.approx(1.0)
+    assert r["mean_to_reference"] < 1e-3 and r["max_from_reference"] < 1e-12
+
+
 def test_compare_to_a_cloud_on_the_surface():
     s = sphere_mesh(3)
     cloud = sample_surface(s, 20000, seed=5)
