@@ -54,7 +54,7 @@ def fit_planes(pts, nbr, kp, tau, tri_u, min_inliers, sep_cos, lo, hi, centers, 
     """Up to two planes per point i in [lo, hi) from its kp nearest neighbours (i excluded).
 
     Each plane is the best of the triangles ``tri_u`` (M, 3) (fractions in [0, 1) picking three of the
-    still unexplained neighbours) scored by how many neighbours lie within ``tau`` of the triangle's plane,
+    still unexplained neighbours) scored by how many neighbours lie within ``tau[i]`` of the triangle's plane,
     refitted twice by PCA of its inliers (their RMS distance from it: rms (N, 2)). The second plane is
     sought among the neighbours the first one does not explain and kept when it has ``min_inliers`` and
     makes an angle beyond ``acos(sep_cos)`` with the first. Writes centers (N, 2, 3), unit normals
@@ -117,7 +117,7 @@ def fit_planes(pts, nbr, kp, tau, tri_u, min_inliers, sep_cos, lo, hi, centers, 
                 c[0] = pts[a, 0]
                 c[1] = pts[a, 1]
                 c[2] = pts[a, 2]
-                k = _count_inliers(pts, av, nav, c, n, tau, inl)
+                k = _count_inliers(pts, av, nav, c, n, tau[i], inl)
                 if k > best:
                     best = k
                     best_inl[:k] = inl[:k]
@@ -126,7 +126,7 @@ def fit_planes(pts, nbr, kp, tau, tri_u, min_inliers, sep_cos, lo, hi, centers, 
             k = best
             for _ in range(2):
                 _pca(pts, best_inl, k, bc, bn)
-                k2 = _count_inliers(pts, av, nav, bc, bn, tau, inl)
+                k2 = _count_inliers(pts, av, nav, bc, bn, tau[i], inl)
                 if k2 < 3:
                     break
                 k = k2
@@ -153,14 +153,14 @@ def fit_planes(pts, nbr, kp, tau, tri_u, min_inliers, sep_cos, lo, hi, centers, 
             for t in range(m):
                 j = idx[t]
                 d = (pts[j, 0] - bc[0]) * bn[0] + (pts[j, 1] - bc[1]) * bn[1] + (pts[j, 2] - bc[2]) * bn[2]
-                if abs(d) < tau:
+                if abs(d) < tau[i]:
                     used[t] = True
 
 
 @njit(cache=True)
 def node_edges(pts, nbr, kp, valid, centers, normals, cos_max, tau, lo, hi, ea, eb, ew):
     """Edges between the plane nodes (node = 2 i + p) of neighbouring points whose planes agree: the
-    normals within the angle ``acos(cos_max)`` and each point within ``tau`` of the other's plane. Writes
+    normals within the angle ``acos(cos_max)`` and each point within ``tau`` (N,) of the other's plane. Writes
     into ea, eb (node ids) and ew (1 - |n_a . n_b|) from slot 0; returns the number written (at most the
     arrays' length)."""
     npts = pts.shape[0]
@@ -190,7 +190,7 @@ def node_edges(pts, nbr, kp, valid, centers, normals, cos_max, tau, lo, hi, ea, 
                           * normals[i, p, 1] + (pts[j, 2] - centers[i, p, 2]) * normals[i, p, 2])
                     di = ((pts[i, 0] - centers[j, q, 0]) * normals[j, q, 0] + (pts[i, 1] - centers[j, q, 1])
                           * normals[j, q, 1] + (pts[i, 2] - centers[j, q, 2]) * normals[j, q, 2])
-                    if abs(dj) >= tau or abs(di) >= tau:
+                    if abs(dj) >= tau[i] or abs(di) >= tau[j]:
                         continue
                     if m < cap:
                         ea[m] = 2 * i + p
@@ -390,7 +390,7 @@ def orient_faces(faces, start_of, adj):
 def vote_members(pts, nbr, kp, node_surf, centers, normals, tau, min_votes, fixed, member, anchor_out):
     """Surfaces of each point by the votes of its kp neighbours: a neighbour's node of surface S votes for S
     when its plane (``centers``/``normals`` (2 N, 3), the node's anchor plane; ``node_surf`` (2 N,), -1 =
-    none) passes within ``tau`` of the point. Where ``fixed[i]`` the first surface member[i, 0] stays and
+    none) passes within ``tau[i]`` of the point. Where ``fixed[i]`` the first surface member[i, 0] stays and
     the best-voted other one (at least ``min_votes``) becomes member[i, 1]; elsewhere the two best-voted
     surfaces replace member[i] (when any has the votes). anchor_out (N, 2): the voting node whose plane is
     nearest (-1 where member[i] was not set here)."""
@@ -419,7 +419,7 @@ def vote_members(pts, nbr, kp, node_surf, centers, normals, tau, min_votes, fixe
                     continue
                 d = abs((pts[i, 0] - centers[node, 0]) * normals[node, 0] + (pts[i, 1] - centers[node, 1])
                         * normals[node, 1] + (pts[i, 2] - centers[node, 2]) * normals[node, 2])
-                if d >= tau:
+                if d >= tau[i]:
                     continue
                 f = -1
                 for t in range(ns):
@@ -535,3 +535,26 @@ def select_faces(tris, nverts, need):
                 h = (h + 1) & (cap - 1)
             table[h] = key
     return keep
+
+
+@njit(cache=True)
+def local_sigma(pts, nbr, kp, out):
+    """RMS distance of each point's neighbourhood (itself and its kp nearest) from its PCA plane."""
+    npts = pts.shape[0]
+    idx = np.empty(kp + 1, np.int64)
+    c = np.empty(3)
+    n = np.empty(3)
+    for i in range(npts):
+        m = 0
+        for col in range(min(kp + 1, nbr.shape[1])):
+            j = nbr[i, col]
+            if j < npts:
+                idx[m] = j
+                m += 1
+        _pca(pts, idx, m, c, n)
+        ss = 0.0
+        for t in range(m):
+            j = idx[t]
+            d = (pts[j, 0] - c[0]) * n[0] + (pts[j, 1] - c[1]) * n[1] + (pts[j, 2] - c[2]) * n[2]
+            ss += d * d
+        out[i] = np.sqrt(ss / m)

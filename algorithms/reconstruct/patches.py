@@ -17,7 +17,8 @@ The steps of :func:`surface_patches_arrays`:
    outlier off the surface belongs to none); each such plane is a graph node.
 2. **Patches.** Nodes of neighbouring points are joined when their normals agree within ``angle`` and
    each point lies within ``tau`` of the other's plane. A node is *core* when its plane agrees within
-   ``CORE_ANGLE * angle`` with the planes of at least ``CORE_AGREE`` of its neighbours; near a crossing
+   the core angle (``CORE_FACTOR`` times the median angle between neighbouring normals, clamped to
+   [``CORE_MIN``, ``angle``]) with the planes of at least ``CORE_AGREE`` of its neighbours; near a crossing
    under noise, the planes fitted to a blend of both surfaces turn from one to the other and are not core.
    The core nodes are clustered bottom-up, joins taken in order of similarity (``1 - |n_a . n_b|``,
    Kruskal with union-find: single-linkage agglomerative clustering cut at ``angle``). The other nodes
@@ -45,8 +46,9 @@ The steps of :func:`surface_patches_arrays`:
 
 Defaults derived from the data. ``tau = TAU_FACTOR * sigma`` where ``sigma`` is the median RMS distance of
 the ``k`` neighbours from their PCA plane (the noise level; at least ``TAU_FLOOR`` times the median
-nearest-neighbour spacing, so a clean surface still has a tolerance). ``angle`` is ``ANGLE_FACTOR`` times
-the median angle between the first-plane normals of neighbouring points, clamped to
+nearest-neighbour spacing, so a clean surface still has a tolerance), and locally up to ``LOCAL_MAX`` times
+that where the neighbourhood's own residual is larger (curvature). ``angle`` is ``ANGLE_FACTOR`` times the
+``ANGLE_QUANTILE`` quantile of the angles between the first-plane normals of neighbouring points, clamped to
 [``ANGLE_MIN``, ``ANGLE_MAX``] degrees. ``min_patch`` is ``max(MIN_PATCH_FACTOR * k, N / 1000)`` points.
 
 Sharp edges: a dihedral angle beyond ``angle`` separates surfaces (the planes along a box's edge belong to
@@ -73,24 +75,31 @@ from splatview.algorithms.reconstruct import _patches as _k
 from splatview.algorithms.reconstruct.common import cloud_arrays, mesh_from_arrays, spacing
 
 __all__ = ["PatchResult", "surface_patches_arrays", "surface_patches", "patch_defaults", "TAU_FACTOR",
-           "TAU_FLOOR", "MEMBER_FACTOR", "CORE_ANGLE", "CORE_AGREE", "ANGLE_FACTOR", "ANGLE_MIN", "ANGLE_MAX",
-           "MIN_PATCH_FACTOR", "FAN_RADIUS", "FAN_RANK", "MESH_NEIGHBOURS",
-           "ATTACH_PASSES", "PLANE_TRIANGLES"]
+           "TAU_FLOOR", "LOCAL_MAX", "MEMBER_FACTOR", "CORE_FACTOR", "CORE_MIN", "CORE_AGREE", "ANGLE_FACTOR",
+           "ANGLE_QUANTILE", "ANGLE_MIN", "ANGLE_MAX", "MIN_PATCH_FACTOR", "FAN_RADIUS", "FAN_RANK",
+           "MESH_NEIGHBOURS", "ATTACH_PASSES", "PLANE_TRIANGLES"]
 
 #: a point belongs to a plane within this many noise levels (``sigma``) of it
 TAU_FACTOR = 3.0
 #: the plane tolerance is at least this fraction of the median nearest-neighbour spacing
 TAU_FLOOR = 0.1
+#: the local tolerance is at most LOCAL_MAX times the global one
+LOCAL_MAX = 3.0
 #: a point belongs to a plane within MEMBER_FACTOR * tau of it (the plane is fitted to its neighbours,
 #: so on a curved surface the point itself lies off it by about the sag of its neighbourhood)
 MEMBER_FACTOR = 1.5
-#: a core plane agrees within CORE_ANGLE * angle with the planes of at least CORE_AGREE of its neighbours
-CORE_ANGLE = 0.7
+#: a core plane agrees within the core angle with the planes of at least CORE_AGREE of its neighbours; the
+#: core angle is CORE_FACTOR times the median angle between neighbouring normals (the noise of the normals),
+#: clamped to [CORE_MIN, angle]
+CORE_FACTOR = 1.5
+CORE_MIN = 12.0
 CORE_AGREE = 0.75
-#: the default angle is this many times the median angle between neighbouring normals ...
+#: the default angle is ANGLE_FACTOR times the ANGLE_QUANTILE quantile of the angles between the normals
+#: of neighbouring points ...
 ANGLE_FACTOR = 2.0
+ANGLE_QUANTILE = 0.9
 #: ... clamped to [ANGLE_MIN, ANGLE_MAX] degrees
-ANGLE_MIN = 10.0
+ANGLE_MIN = 20.0
 ANGLE_MAX = 30.0
 #: clusters smaller than max(MIN_PATCH_FACTOR * k, N / 1000) points are dropped (their points are outliers)
 MIN_PATCH_FACTOR = 3
@@ -248,7 +257,12 @@ def surface_patches_arrays(points, *, k: int = 16, angle: float | None = None, m
     _, nbr = tree.query(pts, k=kq + 1, workers=-1)
     nbr = np.ascontiguousarray(nbr, dtype=np.int64)
     d = _defaults(pts, nbr, k, tree)
-    tau = d["tau"]
+    tau0 = d["tau"]
+    # the tolerance follows the local fit residual (curvature of a clean surface, uneven noise) within
+    # [1, LOCAL_MAX] times the global one; the median over the neighbourhood ignores a point's own oddity
+    sig = np.empty(n)
+    _k.local_sigma(pts, nbr, k, sig)
+    tau = np.clip(TAU_FACTOR * np.median(sig[nbr[:, : k + 1]], axis=1), tau0, LOCAL_MAX * tau0)
     if min_patch is None:
         min_patch = d["min_patch"]
     report(progress, cancel, 0.1, "local planes")
@@ -266,17 +280,18 @@ def surface_patches_arrays(points, *, k: int = 16, angle: float | None = None, m
         _k.fit_planes(pts, nbr, k, tau, tri_u, min_inl, sep_cos, lo, min(n, lo + _CHUNK), centers, normals,
                       counts, dist, rms)
         report(progress, cancel, 0.1 + 0.4 * min(n, lo + _CHUNK) / n, "local planes")
-    valid = (counts > 0) & (dist < MEMBER_FACTOR * tau)
+    valid = (counts > 0) & (dist < MEMBER_FACTOR * tau[:, None])
 
     if angle is None:
         angle = _default_angle(nbr, k, valid, normals)
+    core_angle = float(np.clip(CORE_FACTOR * _neighbour_angle(nbr, k, valid, normals, 0.5), CORE_MIN, angle))
     cos_max = float(np.cos(np.radians(angle)))
     # a second plane that turned out within the final angle of the first is not a second surface
     second_ok = np.abs(np.einsum("ni,ni->n", normals[:, 0], normals[:, 1])) < cos_max
     valid[:, 1] &= second_ok
     # core planes agree with the planes of most of their neighbours; where two surfaces cross, the planes
     # fitted to a blend of both turn from one to the other and disagree with their neighbours
-    core = valid & (_agreement(nbr, k, valid, normals, np.cos(np.radians(CORE_ANGLE * angle))) >= CORE_AGREE)
+    core = valid & (_agreement(nbr, k, valid, normals, np.cos(np.radians(core_angle))) >= CORE_AGREE)
 
     # 2. patches: single linkage over the core planes, most similar first
     ea, eb, ew = _edges(pts, nbr, k, valid, centers, normals, cos_max, tau, progress, cancel)
@@ -358,7 +373,7 @@ def surface_patches_arrays(points, *, k: int = 16, angle: float | None = None, m
     pc_ = a_c[np.maximum(anc, 0)]
     pn_ = a_n[np.maximum(anc, 0)]
     off = np.einsum("npi,npi->np", pts[:, None, :] - pc_, pn_)
-    far = np.abs(off) >= MEMBER_FACTOR * tau
+    far = np.abs(off) >= MEMBER_FACTOR * tau[:, None]
     own_ok = far & (node_surf[own] == member) & valid.ravel()[own]
     pc_[own_ok] = cflat3[own[own_ok]]
     pn_[own_ok] = nflat3[own[own_ok]]
@@ -372,7 +387,7 @@ def surface_patches_arrays(points, *, k: int = 16, angle: float | None = None, m
     faces, face_surface = _mesh(pts, nbr, k, member, projected, plane_normals, progress, cancel)
     report(progress, cancel, 1.0, "done")
     return PatchResult(labels=labels, outlier=outlier, faces=faces, face_surface=face_surface, n_surfaces=n_surf,
-                       member=member, projected=projected, plane_normals=plane_normals, tau=float(tau),
+                       member=member, projected=projected, plane_normals=plane_normals, tau=float(tau0),
                        angle=float(angle), min_patch=int(min_patch))
 
 
@@ -392,15 +407,20 @@ def _agreement(nbr, k, valid, normals, cos_core):
     return out
 
 
-def _default_angle(nbr, k, valid, normals):
+def _neighbour_angle(nbr, k, valid, normals, quantile):
+    """The ``quantile`` quantile of the angles (degrees) between the first planes of neighbouring points."""
     i = np.repeat(np.arange(len(nbr)), k)
     j = nbr[:, 1: k + 1].ravel()
     ok = valid[i, 0] & valid[j, 0]
     if not ok.any():
-        return ANGLE_MIN
+        return 0.0
     dot = np.abs(np.einsum("ni,ni->n", normals[i[ok], 0], normals[j[ok], 0]))
-    med = float(np.degrees(np.arccos(np.clip(np.median(dot), 0.0, 1.0))))
-    return float(np.clip(ANGLE_FACTOR * med, ANGLE_MIN, ANGLE_MAX))
+    return float(np.degrees(np.arccos(np.clip(np.quantile(dot, 1.0 - quantile), 0.0, 1.0))))
+
+
+def _default_angle(nbr, k, valid, normals):
+    return float(np.clip(ANGLE_FACTOR * _neighbour_angle(nbr, k, valid, normals, ANGLE_QUANTILE), ANGLE_MIN,
+                         ANGLE_MAX))
 
 
 def _edges(pts, nbr, k, valid, centers, normals, cos_max, tau, progress, cancel):

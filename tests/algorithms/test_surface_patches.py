@@ -121,7 +121,7 @@ def test_crossing_planes_with_noise_and_outliers_give_two_surfaces_and_flag_the_
         t = to_truth[s]
         # denoised vertices: closer to the true plane than the raw noise
         dv = np.abs(_surface_vertices(res, s) @ nt[t])
-        assert np.median(dv) < 0.4 * sigma and np.quantile(dv, 0.99) < 2.0 * sigma
+        assert np.median(dv) < 0.4 * sigma and np.quantile(dv, 0.99) < 2.5 * sigma
         # the surface continues through the line: triangles cross it (in the plane's own x direction)
         f = res.faces[res.face_surface == s]
         slot = np.where(res.member[:, 0] == s, 0, 1)
@@ -183,11 +183,12 @@ def test_box_comes_out_as_its_six_faces_with_edge_points_on_both():
         assert counts.max() >= 0.97 * counts.sum()
         seen.add(int(counts.argmax()))
     assert seen == set(range(6))
-    # points on two faces lie on an edge of the box (cube of side 2)
+    # points on two faces lie along an edge of the box (cube of side 2): within a spacing of it
     dual = (res.member >= 0).all(axis=1)
     q = np.abs(pc.points.astype(np.float64))
     edge_dist = np.sort(1.0 - q, axis=1)[:, 1]            # second-smallest distance to a face plane
-    assert dual.any() and edge_dist[dual].max() < 3 * res.tau + 1e-6
+    h = 0.5 * np.sqrt(24.0 / 12_000)                      # mean nearest-neighbour distance
+    assert dual.sum() > 50 and edge_dist[dual].max() < h and np.median(edge_dist[dual]) < 0.3 * h
 
 
 def test_min_patch_above_the_cloud_size_makes_every_point_an_outlier():
