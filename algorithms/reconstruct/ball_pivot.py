@@ -90,7 +90,7 @@ def suggest_radii(points) -> tuple[float, ...]:
     median distance ``s`` from a point to its nearest neighbour (:func:`~.common.spacing`), followed, where
     the density varies, by radii growing by :data:`RADIUS_STEP` up to ``4 s q``, ``q`` the 95th percentile
     of the local spacing (mean distance to the 6 nearest neighbours) over its median (at most
-    :data:`MAX_SUGGESTED` radii).
+    :data:`MAX_SUGGESTED` radii; none above the bounding-box diagonal).
 
     Why these factors: for a random (Poisson) sampling of density ``l`` the median nearest-neighbour
     distance is ``s = sqrt(ln 2 / (pi l))`` and a Delaunay triangle of the samples has a circumradius
@@ -123,6 +123,9 @@ def suggest_radii(points) -> tuple[float, ...]:
             top = 4.0 * s * float(np.percentile(local, 95) / np.median(local))
             while radii[-1] * RADIUS_STEP <= top * 1.05 and len(radii) < MAX_SUGGESTED:
                 radii.append(radii[-1] * RADIUS_STEP)
+    diag = float(np.linalg.norm(p.max(axis=0) - p.min(axis=0)))
+    if diag > 0:                                # a tiny cloud: no ball larger than the cloud itself
+        radii = [r for r in radii if r <= diag] or [diag]
     return tuple(float(r) for r in radii)
 
 

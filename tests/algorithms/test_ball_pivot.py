@@ -214,3 +214,15 @@ def test_coincident_points_are_refused():
     p = np.repeat([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0]], 10, axis=0)
     with pytest.raises(DatasetError, match="distinct"):
         ball_pivot_arrays(p, np.tile([0.0, 0.0, 1.0], (len(p), 1)))
+
+
+def test_tiny_clouds_get_their_triangles():
+    tri = np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
+    up = np.tile([0.0, 0.0, 1.0], (3, 1))
+    np.testing.assert_array_equal(np.sort(ball_pivot_arrays(tri, up), axis=None), [0, 1, 2])
+    f = ball_pivot_arrays(tri, -up)                 # seen from below: the other orientation
+    n = np.cross(tri[f[0, 1]] - tri[f[0, 0]], tri[f[0, 2]] - tri[f[0, 0]])
+    assert n[2] < 0
+    square = np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 1.0, 0.0], [0.0, 1.0, 0.0]])
+    faces = ball_pivot_arrays(square, np.tile([0.0, 0.0, 1.0], (4, 1)))
+    assert len(faces) == 2 and len(np.unique(faces)) == 4
