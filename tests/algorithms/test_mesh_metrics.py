@@ -343,3 +343,19 @@ def test_point_mesh_distance_agrees_with_open3d_raycasting():
     scene.add_triangles(o3d.core.Tensor(v.astype(np.float32)), o3d.core.Tensor(f.astype(np.uint32)))
     ref = scene.compute_distance(o3d.core.Tensor(p.astype(np.float32))).numpy()
     np.testing.assert_allclose(d, ref, atol=1e-5)           # Open3D computes in float32
+
+
+def test_compare_reports_progress_and_cancels():
+    from splatview.algorithms.core.progress import Cancelled, CancelToken
+
+    s = sphere_mesh(2)
+    seen = []
+    compare(s, s, samples=1000, progress=lambda fr, msg: seen.append(fr))
+    assert seen and seen[-1] == 1.0 and all(0.0 <= x <= 1.0 for x in seen)
+    assert seen == sorted(seen)
+    token = CancelToken()
+    token.cancel()
+    with pytest.raises(Cancelled):
+        compare(s, s, samples=1000, cancel=token)
+    with pytest.raises(Cancelled):
+        point_mesh_distance(np.zeros((10, 3)), s.points, s.faces, cancel=token)
