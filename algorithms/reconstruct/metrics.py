@@ -106,16 +106,17 @@ def mesh_metrics(mesh) -> dict:
     Returns
     -------
     dict
-        ``triangles``, ``vertices`` (all, used or not), ``unused_vertices``, ``edges`` (distinct),
-        ``boundary_edges``, ``nonmanifold_edges``, ``nonmanifold_vertices``, ``closed`` (no boundary
-        edge), ``watertight`` (closed and edge-manifold), ``euler_characteristic``, ``genus`` (int, or None
-        when not closed and manifold, or when a component's Euler characteristic is odd: non-orientable),
-        ``components``, ``oriented``, ``misoriented_edges``, ``degenerate_faces`` (repeated vertex id or a
-        doubled area at most 1e-12 times the longest edge squared), ``area``, ``min_angle`` and
-        ``max_angle`` (degrees, over the non-degenerate faces; None when there are none) and
-        ``aspect_histogram``: ``{"counts": [...], "edges": [...]}`` of the aspect ratio
-        ``l_max (l_0 + l_1 + l_2) / (4 sqrt(3) A)`` (1 for an equilateral triangle) over
-        :data:`ASPECT_BIN_EDGES` (``counts[i]`` in ``[edges[i], edges[i + 1])``, the last edge infinite).
+        ``triangles``, ``vertices`` (all, used or not), ``unused_vertices`` (in no face with three
+        distinct ids), ``edges`` (distinct), ``boundary_edges``, ``nonmanifold_edges``,
+        ``nonmanifold_vertices``, ``closed`` (no boundary edge), ``watertight`` (closed and
+        edge-manifold), ``euler_characteristic``, ``genus`` (int, or None when not closed and manifold, or
+        when a component's Euler characteristic is odd: non-orientable), ``components``, ``oriented``,
+        ``misoriented_edges``, ``degenerate_faces`` (repeated vertex id or a doubled area at most 1e-12
+        times the longest edge squared), ``area``, ``min_angle`` and ``max_angle`` (degrees, over the
+        non-degenerate faces; None when there are none) and ``aspect_histogram``: ``{"counts": [...],
+        "edges": [...]}`` of the aspect ratio ``l_max (l_0 + l_1 + l_2) / (4 sqrt(3) A)`` (1 for an
+        equilateral triangle) over :data:`ASPECT_BIN_EDGES` (``counts[i]`` in ``[edges[i], edges[i + 1])``,
+        the last edge infinite).
         Counts are Python ints, lengths Python floats.
     """
     v, f = _mesh_arrays(mesh, "mesh_metrics")
