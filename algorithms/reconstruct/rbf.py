@@ -27,7 +27,7 @@ Solve
 Contour
     f is evaluated on a uniform grid of cell ``cell`` only within the support of the centres (each
     centre adds to the grid points of its ball), is **undefined** where the Shepard weight Σ φᵢ is below
-    :data:`MIN_WEIGHT` (about one centre at two thirds of its support), and the zero set comes from
+    :data:`MIN_WEIGHT` (about one centre at 0.85 of its support), and the zero set comes from
     marching cubes with the undefined points masked
     (:func:`~splatview.algorithms.reconstruct.common.contour_implicit`), so there are no sheets away from
     the data: every output vertex lies within ``s + ε`` of a centre. Holes in the sampling wider than
@@ -68,7 +68,7 @@ SUPPORT_FACTOR = 3.0            # default support s = this × L
 OFFSET_FACTOR = 1.0             # default off-surface offset ε = this × L
 CELL_FACTOR = 0.75              # default grid cell = this × L
 SEPARATION_RATIO = 3.0          # centres are thinned to a separation of support / this
-MIN_WEIGHT = 0.05               # f is undefined where the Shepard weight sum φ is below this
+MIN_WEIGHT = 0.005              # f is undefined where the Shepard weight sum φ is below this
 MAX_NONZEROS = 60_000_000       # most entries of the Wendland matrix (about 0.7 GB with its CSR indices)
 MAX_GRID_POINTS = 80_000_000    # most points of the evaluation grid (13 bytes each)
 DEFAULT_GRID_POINTS = 30_000_000  # the default cell is enlarged to keep the grid within this
@@ -275,6 +275,8 @@ def rbf_surface_arrays(points, normals, *, support: float | None = None, offset:
     """
     who = "rbf"
     p, n = cloud_arrays(points, normals, need_normals=True, min_points=8, who=who)
+    if not float(np.ptp(p, axis=0).max()) > 0:
+        raise DatasetError(f"{who}: all {len(p)} points coincide; there is no surface to fit")
     lam = nonnegative_number(f"{who}: smoothing", smoothing)
     s = None if support is None else positive_number(f"{who}: support", support)
     eps = None if offset is None else positive_number(f"{who}: offset", offset)
