@@ -77,9 +77,9 @@ def _gather(qx, qy, qz, r2, P, origin, inv_cell, dims, cell_start, cell_pts, out
     margin of one cell, x fastest; the three cells of a row are one run of ``cell_pts``."""
     nx = dims[0]
     ny = dims[1]
-    ci = np.int64((qx - origin[0]) * inv_cell) + 1
-    cj = np.int64((qy - origin[1]) * inv_cell) + 1
-    ck = np.int64((qz - origin[2]) * inv_cell) + 1
+    ci = min(max(np.int64((qx - origin[0]) * inv_cell) + 1, 1), nx - 2)
+    cj = min(max(np.int64((qy - origin[1]) * inv_cell) + 1, 1), ny - 2)
+    ck = min(max(np.int64((qz - origin[2]) * inv_cell) + 1, 1), dims[2] - 2)
     m = 0
     for dk in range(-1, 2):
         for dj in range(-1, 2):

@@ -186,7 +186,7 @@ class _Grid:
         self.coarse = cell > 2.0 * rho
         self.origin = lo.astype(np.float64)
         self.inv_cell = 1.0 / cell
-        self.dims = (np.floor(ext / cell).astype(np.int64) + 3)
+        self.dims = (np.floor(ext * self.inv_cell).astype(np.int64) + 3)
         c = (np.floor((p - lo) * self.inv_cell).astype(np.int64) + 1)
         np.minimum(c, self.dims - 2, out=c)
         self.keys = c[:, 0] + self.dims[0] * (c[:, 1] + self.dims[1] * c[:, 2])
