@@ -69,6 +69,19 @@ CASES = [
     (["interpolate", "p.ply", "-o", "g.vti", "--scalar", "f", "--dims", "4,4"], "--epsilon", "-2", -2.0),
     (["interpolate", "p.ply", "-o", "g.vti", "--scalar", "f", "--dims", "4,4"], "--support", "-0.5", -0.5),
     (["interpolate", "p.ply", "-o", "g.vti", "--scalar", "f", "--dims", "4,4"], "--smoothing", "-1e-3", -0.001),
+    (["normals", "p.ply", "-o", "n.ply"], "--k", "-3", -3),
+    (["normals", "p.ply", "-o", "n.ply"], "--radius", "-0.5", -0.5),
+    (["normals", "p.ply", "-o", "n.ply", "--orient", "viewpoint"], "--viewpoint", "-1,-2,3", (-1.0, -2.0, 3.0)),
+    (["reconstruct", "p.ply", "-o", "m.ply", "--method", "patches"], "--k", "-4", -4),
+    (["reconstruct", "p.ply", "-o", "m.ply", "--method", "patches"], "--angle", "-30", -30.0),
+    (["reconstruct", "p.ply", "-o", "m.ply", "--method", "patches"], "--min-patch", "-2", -2),
+    (["reconstruct", "p.ply", "-o", "m.ply", "--method", "alpha"], "--alpha", "-0.1", -0.1),
+    (["reconstruct", "p.ply", "-o", "m.ply", "--method", "ball-pivot"], "--radii", "-0.1,0.2", (-0.1, 0.2)),
+    (["reconstruct", "p.ply", "-o", "m.ply", "--method", "poisson"], "--depth", "-8", -8),
+    (["reconstruct", "p.ply", "-o", "m.ply", "--method", "poisson"], "--screening", "-4", -4.0),
+    (["reconstruct", "p.ply", "-o", "m.ply", "--method", "poisson"], "--trim", "-.1", -0.1),
+    (["reconstruct", "p.ply", "-o", "m.ply", "--method", "hoppe"], "--cell", "-0.01", -0.01),
+    (["reconstruct", "p.ply", "-o", "m.ply", "--method", "hoppe"], "--max-distance", "-1e-2", -0.01),
 ]
 
 
@@ -80,7 +93,18 @@ def _dest(option: str) -> str:
 def received(monkeypatch):
     """Replace every command's function with one that records the arguments it was given."""
     from splatview.app.commands import cut as cut_cmd
-    from splatview.app.commands import interpolate, path, render, sample, select, triangulate, view, voronoi
+    from splatview.app.commands import (
+        interpolate,
+        normals,
+        path,
+        reconstruct,
+        render,
+        sample,
+        select,
+        triangulate,
+        view,
+        voronoi,
+    )
     got = []
 
     def record(args):
@@ -88,7 +112,7 @@ def received(monkeypatch):
         return 0
     for mod, names in ((render, ["run"]), (view, ["run"]), (cut_cmd, ["run"]), (select, ["run"]),
                        (sample, ["run"]), (path, ["run_orbit", "run_convert"]), (triangulate, ["run"]),
-                       (voronoi, ["run"]), (interpolate, ["run"])):
+                       (voronoi, ["run"]), (interpolate, ["run"]), (normals, ["run"]), (reconstruct, ["run"])):
         for name in names:
             monkeypatch.setattr(mod, name, record)
     return got
@@ -133,7 +157,7 @@ def _numeric_options(parser: argparse.ArgumentParser, words=()):
 
 def test_every_numeric_option_is_covered():
     words = ("render", "view", "path", "orbit", "convert", "cut", "select", "sample", "triangulate", "voronoi",
-             "interpolate")
+             "interpolate", "normals", "reconstruct")
     have = {(tuple(w for w in c[0] if w in words), c[1]) for c in CASES}
     found = set(_numeric_options(cli.build_parser()))
     assert found, "no numeric options found"
