@@ -10,7 +10,8 @@ cannot run on its input reports why in the Log (``state.error``) and returns Non
 Groups: layers and jobs (add, duplicate, open, save), camera (fit, reset, views, ortho, pivot, screenshot),
 camera path (record, orbit, playback, save, load), cutting (cut, iso-surface, brick, slices, curve, probe),
 selection (points, cells, gradient, connected components), processing (normals, radii, surface samples) and
-triangulate (generated sites, Delaunay 2D / 3D, Voronoi cells, quality meshing, metric diagrams, interpolation).
+triangulate (generated sites, Delaunay 2D / 3D, Voronoi cells, quality meshing, metric diagrams, interpolation)
+and reconstruct (a method's data-derived defaults, a surface from a cloud with its metrics).
 """
 from __future__ import annotations
 
@@ -1275,8 +1276,10 @@ def _cloud_of(ds) -> PointCloud | None:
     return None
 
 
-def estimate_normals(state: AppState, layer: Layer, k: int) -> Job | None:
-    """PCA normals from ``k`` neighbours: a copy of the cloud (of a mesh's vertices) with normals.
+def estimate_normals(state: AppState, layer: Layer, k: int, orient: str = "mst") -> Job | None:
+    """PCA normals from ``k`` neighbours, oriented consistently along a minimum spanning tree (``orient``
+    ``"mst"``, :func:`splatview.algorithms.reconstruct.normals.estimate_normals`): a copy of the cloud (of a
+    mesh's vertices) with normals and the point attributes ``flatness`` and ``normal_component``.
 
     Parameters
     ----------
@@ -1285,21 +1288,24 @@ def estimate_normals(state: AppState, layer: Layer, k: int) -> Job | None:
     layer : Layer
         The input layer (kept).
     k : int
+    orient : {"mst", "centroid", "none"}
+        How the normals are oriented (existing normals are replaced).
 
     Returns
     -------
     Job or None
         The started job; None when the input cannot be used (the reason is in the Log).
     """
-    from splatview.algorithms.points.splats import pca_normals
+    from splatview.algorithms.reconstruct.normals import estimate_normals as estimate
     src = _cloud_of(layer.dataset)
     if src is None:
         state.error(f"normals: {layer.name} is not a point cloud or mesh")
         return None
 
     def job(progress, cancel):
-        return src.replace(normals=pca_normals(src.points, k=k, progress=progress, cancel=cancel))
-    return run_job(state, f"normals k={k}", job, layer_name=f"{layer.name} normals k={k}")
+        return estimate(src, k=k, orient=orient, keep_existing=False, progress=progress, cancel=cancel)
+    suffix = "" if orient == "mst" else f" {orient}"
+    return run_job(state, f"normals k={k}{suffix}", job, layer_name=f"{layer.name} normals k={k}{suffix}")
 
 
 def estimate_radii(state: AppState, layer: Layer, k: int, scale: float = 1.0) -> Job | None:
@@ -1597,3 +1603,145 @@ def triangulate(state: AppState, layer: Layer | None = None) -> Job | None:
 
     o.report = ""
     return run_job(state, f"triangulate {opts.method}", work, on_result=on_result)
+
+
+# ============================================================================ reconstruct
+
+def _reconstruct_input(state: AppState, layer: Layer | None, who: str) -> Layer | None:
+    ly = layer or state.current
+    if ly is None:
+        state.error(f"{who}: select a point cloud or mesh layer")
+        return None
+    if not isinstance(ly.dataset, (PointCloud, TriangleMesh)) or ly.dataset.n_points == 0:
+        state.error(f"{who}: {ly.name} is not a point cloud or mesh with points")
+        return None
+    return ly
+
+
+def _keep_defaults(o, ly: Layer, method: str, derived: dict, used: dict | None = None) -> None:
+    """Record the data-derived defaults of ``method`` for ``ly`` (and the values a run used) in the options."""
+    if o.for_uid != ly.uid:
+        o.values, o.suggested, o.for_uid = {}, {}, ly.uid
+    o.suggested[method] = dict(derived)
+    o.values[method] = dict(used if used is not None else derived)
+
+
+def reconstruct_defaults(state: AppState, layer: Layer | None = None, method: str | None = None) -> Job | None:
+    """Fill the Reconstruct panel's parameters of ``method`` (default ``options.reconstruct.method``) with the
+    defaults derived from ``layer``'s points (:func:`~splatview.algorithms.reconstruct.methods.method_defaults`,
+    in a job: the spacing of 10^6 points takes a moment; cached with the dataset).
+
+    Parameters
+    ----------
+    state : AppState
+        The viewer's model.
+    layer : Layer, optional
+        Default the selected layer.
+    method : str, optional
+        A reconstruction method name.
+
+    Returns
+    -------
+    Job or None
+        None when the input cannot be used (the reason is in the Log).
+    """
+    from splatview.algorithms.reconstruct.methods import METHODS, method_defaults
+    o = state.options.reconstruct
+    method = method or o.method
+    ly = _reconstruct_input(state, layer, "reconstruct defaults")
+    if ly is None:
+        return None
+    if method not in METHODS:
+        state.error(f"reconstruct: unknown method {method!r} (choices: {', '.join(METHODS)})")
+        return None
+    ds = ly.dataset
+
+    def on_result(derived):
+        _keep_defaults(o, ly, method, derived)
+        state.info(f"reconstruct {method} defaults for {ly.name}: " + ", ".join(
+            f"{k}={_param_text(v)}" for k, v in derived.items()))
+    return run_job(state, f"reconstruct defaults {method}", lambda p, c: method_defaults(ds, method),
+                   on_result=on_result)
+
+
+def _param_text(v) -> str:
+    if v is None:
+        return "auto"
+    if isinstance(v, (tuple, list)):
+        return ",".join(_param_text(x) for x in v)
+    return f"{v:.4g}" if isinstance(v, float) else str(v)
+
+
+def _reconstruct_report(results, cloud, compare: bool, step) -> str:
+    """The metrics of each mesh result (and, for a single mesh, its distance to the input points)."""
+    from splatview.algorithms.reconstruct.methods import summarize
+    meshes = [(nm, ds) for nm, ds in results if isinstance(ds, TriangleMesh)]
+    parts = []
+    for i, (nm, mesh) in enumerate(meshes):
+        step(i / max(len(meshes), 1), f"metrics {nm}")
+        lines = summarize(mesh, cloud if compare and len(meshes) == 1 else None)
+        parts.append((f"{nm}: " if len(meshes) > 1 else "") + ", ".join(lines))
+    labelled = next((ds for _, ds in results if isinstance(ds, PointCloud)), None)
+    if labelled is not None and "surface" in labelled.point_data:
+        lab = np.asarray(labelled.point_data["surface"])
+        parts.append(f"{len(meshes)} surfaces, {int(np.count_nonzero(lab < 0)):,} outliers of {len(lab):,} points")
+    return " | ".join(parts) if parts else "no result"
+
+
+def reconstruct(state: AppState, layer: Layer | None = None) -> Job | None:
+    """The Reconstruct panel's Run (``state.options.reconstruct``): the method on ``layer`` (default the
+    selected one) with the panel's parameters (those not set come from the data,
+    :func:`~splatview.algorithms.reconstruct.methods.run_method`). The result arrives as new layers beside the
+    cloud, which stays selected: one mesh, or for ``patches`` one mesh per surface and the cloud coloured by
+    ``surface``; the metrics (triangles, boundary and non-manifold edges, genus, minimum angle, Chamfer /
+    Hausdorff distance to the input points as fractions of the diagonal) go to ``options.reconstruct.report``
+    and the Log, and the values used to the panel's parameters.
+
+    Parameters
+    ----------
+    state : AppState
+        The viewer's model.
+    layer : Layer, optional
+        The cloud (or mesh, whose vertices are used).
+
+    Returns
+    -------
+    Job or None
+        The started, cancellable job; None when it cannot start (the reason is in the Log).
+    """
+    from splatview.algorithms.core.progress import Stepper
+    from splatview.algorithms.reconstruct.methods import METHODS, check_params, input_cloud, method_defaults, run_method
+    o = state.options.reconstruct
+    ly = _reconstruct_input(state, layer, "reconstruct")
+    if ly is None:
+        return None
+    method, ds, compare = o.method, ly.dataset, o.compare
+    if method not in METHODS:
+        state.error(f"reconstruct: unknown method {method!r} (choices: {', '.join(METHODS)})")
+        return None
+    try:
+        given = check_params(method, o.values.get(method) if o.for_uid == ly.uid else None)
+    except DatasetError as exc:
+        state.error(f"reconstruct: {exc}")
+        return None
+
+    def work(progress, cancel):
+        step = Stepper(progress, cancel)
+        derived = method_defaults(ds, method)
+        results = run_method(ds, method, given, progress=step.sub(0.0, 0.9), cancel=cancel)
+        report = _reconstruct_report(results, input_cloud(ds), compare, step.sub(0.9, 1.0))
+        return results, derived, {**derived, **given}, report
+
+    def on_result(result):
+        results, derived, used, report = result
+        for nm, res in results:
+            labelled = isinstance(res, PointCloud) and "surface" in res.point_data
+            add_layer(state, f"{ly.name} {nm}", res, **({"scalar": "surface", "mode": "points"} if labelled else {}))
+        _keep_defaults(o, ly, method, derived, used)
+        if ly in state.layers:              # the input stays selected: the panel shows what was used
+            state.selected = state.layers.index(ly)
+        o.report = report
+        state.info(f"reconstruct {method}: {report}")
+
+    o.report = ""
+    return run_job(state, f"reconstruct {method}", work, on_result=on_result)

@@ -8,6 +8,11 @@ points, connected components), logging each result layer's type and counts.
 generated sites and for Delaunay 3D of a cube cloud (clipped by the plane), logging the layers and reports;
 then starts a slow natural-neighbour interpolation and clicks the panel's Cancel.
 
+``reconstruct``: on a sphere cloud without normals, clicks the Reconstruct panel's "Estimate normals", then on
+the new layer "Defaults from data" and Run for Poisson, ball pivoting and the alpha shape, and on two crossing
+planes with outliers Run for surface patches, logging the layers that arrive and the reports; then starts a
+slow Poisson run and clicks the panel's Cancel.
+
 ``smoke``: opens the ``--test-file`` through the drop callback (the path the file dialog and drag-and-drop
 take), clicks every render mode in the Render panel, runs "Estimate normals" from the Processing panel as a
 job and waits for its layer, starts a slow normals job (k = 256, 300k points) and clicks the status bar's Cancel, then
@@ -22,7 +27,7 @@ import numpy as np
 
 from . import commands
 
-SCENARIOS = ("smoke", "algorithms", "triangulate")
+SCENARIOS = ("smoke", "algorithms", "triangulate", "reconstruct")
 
 
 def _wait(ctx, cond, timeout_s: float = 60.0) -> bool:
@@ -77,7 +82,7 @@ def register(app, name: str) -> None:
     def run(ctx):
         try:
             {"smoke": _smoke, "algorithms": _algorithms,
-             "triangulate": _triangulate}[name](ctx, app, state, view, result, say)
+             "triangulate": _triangulate, "reconstruct": _reconstruct}[name](ctx, app, state, view, result, say)
         except Exception as exc:  # noqa: BLE001 - report, then let the app exit normally
             import traceback
             result["exception"] = f"{type(exc).__name__}: {exc}"
@@ -387,4 +392,67 @@ def _triangulate(ctx, app, state, view, result, say):
                      "new_layers": [ly.name for ly in state.layers[n:]]}
     result["triangulate"] = out
     say(f"triangulate {out}")
+    _finish(ctx, app, state, result)
+
+
+def _reconstruct_run(ctx, state, view, result, method: str, **values) -> dict:
+    """Pick ``method`` in the Reconstruct panel, click "Defaults from data", edit ``values`` like a user,
+    click Run, wait; what came out."""
+    o = state.options.reconstruct
+    o.method = method
+    ctx.yield_(2)
+    _click_and_wait(ctx, state, "//Reconstruct/Defaults from data", result, 60)
+    derived = dict(o.values.get(method, {}))
+    o.values.setdefault(method, {}).update(values)
+    ctx.yield_(2)
+    added = _click_and_wait(ctx, state, "//Reconstruct/Run##reconstruct", result, 180)
+    ctx.yield_(3)
+    return {"added": added, "report": o.report, "derived": {k: v for k, v in derived.items()},
+            "used": dict(o.values.get(method, {})), "scalar": state.layers[-1].scalar if added else None,
+            "triangles_drawn": int(view.renderer.last_stats.get("triangles", 0))}
+
+
+def _reconstruct(ctx, app, state, view, result, say):
+    from splatview.algorithms.core.datasets import PointCloud
+    from splatview.assets.surfaces import crossing_planes_cloud, sphere_cloud
+    app.focus("Reconstruct")
+    ctx.yield_(3)
+    ball = sphere_cloud(3000, seed=1)
+    commands.add_layer(state, "ball", PointCloud(ball.points))
+    ctx.yield_(2)
+    out = {"normals": _click_and_wait(ctx, state, "//Reconstruct/Estimate normals##reconstruct", result, 60)}
+    cloud = state.layers[-1]
+    out["normals_inputs"] = {"has_normals": cloud.dataset.normals is not None,
+                             "outward": float(np.mean(np.einsum("ij,ij->i", cloud.dataset.normals,
+                                                                cloud.dataset.points) > 0))
+                             if cloud.dataset.normals is not None else 0.0}
+    for method, values in (("poisson", {"depth": 6}), ("ball-pivot", {}), ("alpha", {})):
+        state.selected = state.layers.index(cloud)
+        ctx.yield_(2)
+        out[method] = _reconstruct_run(ctx, state, view, result, method, **values)
+    from splatview.algorithms.reconstruct.methods import METHODS
+    if "patches" in METHODS:
+        commands.add_layer(state, "planes", crossing_planes_cloud(4000, seed=2, outliers=0.02))
+        ctx.yield_(2)
+        out["patches"] = _reconstruct_run(ctx, state, view, result, "patches")
+    # a slow run (Poisson depth 9 on 150k points: seconds), cancelled from the panel
+    big = sphere_cloud(150_000, seed=3)
+    commands.add_layer(state, "big ball", big.replace(radii=np.full(big.n_points, 0.01, np.float32)), visible=False)
+    o = state.options.reconstruct
+    o.method = "poisson"
+    o.for_uid, o.values = state.layers[-1].uid, {"poisson": {"depth": 9}}
+    ctx.yield_(2)
+    n, h = len(state.layers), len(state.jobs.history)
+    _click(ctx, "//Reconstruct/Run##reconstruct", result)
+    started = _wait(ctx, lambda: any(j.name.startswith("reconstruct poisson") for j in state.jobs.running), 20)
+    ctx.yield_(2)
+    job = next((j for j in state.jobs.running if j.name.startswith("reconstruct poisson")), None)
+    running = job is not None and job.active
+    _click(ctx, "//Reconstruct/Cancel##reconstruct", result)
+    _wait(ctx, lambda: len(state.jobs.history) > h and not any(j.name.startswith("reconstruct")
+                                                                  for j in state.jobs.running), 60)
+    out["cancel"] = {"started": started, "running_at_click": running, "state": job.state if job else None,
+                     "new_layers": [ly.name for ly in state.layers[n:]]}
+    result["reconstruct"] = out
+    say(f"reconstruct {out}")
     _finish(ctx, app, state, result)

@@ -9,6 +9,7 @@ from .camera_path import draw_camera_path_panel
 from .cutting import draw_cutting_panel
 from .help import draw_help_panel, draw_log_panel
 from .processing import draw_processing_panel
+from .reconstruct import draw_reconstruct_panel
 from .render import draw_legend_overlay, draw_render_panel
 from .scene import draw_scene_panel
 from .selection import draw_selection_panel
@@ -17,7 +18,8 @@ from .triangulate import draw_triangulate_panel
 
 __all__ = ["panel_specs", "draw_scene_panel", "draw_render_panel", "draw_camera_path_panel",
            "draw_processing_panel", "draw_cutting_panel", "draw_selection_panel", "draw_help_panel",
-           "draw_log_panel", "draw_status_bar", "draw_legend_overlay", "draw_triangulate_panel"]
+           "draw_log_panel", "draw_status_bar", "draw_legend_overlay", "draw_triangulate_panel",
+           "draw_reconstruct_panel"]
 
 TOP, BOTTOM = "LeftTop", "LeftBottom"
 
@@ -35,4 +37,5 @@ def panel_specs() -> list[tuple[str, object, str]]:
             ("Help", draw_help_panel, TOP),
             ("Render", draw_render_panel, BOTTOM), ("Processing", draw_processing_panel, BOTTOM),
             ("Cutting", draw_cutting_panel, BOTTOM), ("Selection", draw_selection_panel, BOTTOM),
-            ("Triangulate", draw_triangulate_panel, BOTTOM), ("Log", draw_log_panel, BOTTOM)]
+            ("Triangulate", draw_triangulate_panel, BOTTOM),
+            ("Reconstruct", draw_reconstruct_panel, BOTTOM), ("Log", draw_log_panel, BOTTOM)]
