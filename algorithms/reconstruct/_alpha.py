@@ -101,11 +101,12 @@ def tet_circumradii(points, simplices):
 @njit(cache=True)
 def face_radii(points, simplices, neighbors):
     """For every face (t, j) (opposite local vertex j of tetrahedron t): the radius of its smallest
-    circumsphere (the triangle's circumradius) and whether it is attached (an apex of one of its two
-    tetrahedra lies strictly inside that sphere). Both (M, 4); symmetric across shared faces."""
+    circumsphere (the triangle's circumradius, symmetric across shared faces) and whether the apex of t
+    (vertex j) lies strictly inside that sphere (the face is attached when either side's apex does).
+    Both (M, 4)."""
     m = simplices.shape[0]
     rho = np.empty((m, 4))
-    attached = np.zeros((m, 4), np.bool_)
+    inside = np.zeros((m, 4), np.bool_)
     for t in range(m):
         for j in range(4):
             t2 = neighbors[t, j]
@@ -127,7 +128,11 @@ def face_radii(points, simplices, neighbors):
             ox = uu * (vy * wz - vz * wy) + vv * (wy * uz - wz * uy)
             oy = uu * (vz * wx - vx * wz) + vv * (wz * ux - wx * uz)
             oz = uu * (vx * wy - vy * wx) + vv * (wx * uy - wy * ux)
-            att = False
+            k2 = -1
+            if t2 >= 0:
+                for k in range(4):
+                    if neighbors[t2, k] == t:
+                        k2 = k
             if ww == 0.0:
                 r2 = np.inf
             else:
@@ -138,23 +143,16 @@ def face_radii(points, simplices, neighbors):
                 cx, cy, cz = a[0] + ox, a[1] + oy, a[2] + oz
                 q = points[simplices[t, j]]
                 if (q[0] - cx) ** 2 + (q[1] - cy) ** 2 + (q[2] - cz) ** 2 < r2:
-                    att = True
-                if t2 >= 0 and not att:
-                    for k in range(4):
-                        v = simplices[t2, k]
-                        if neighbors[t2, k] == t:
-                            q = points[v]
-                            if (q[0] - cx) ** 2 + (q[1] - cy) ** 2 + (q[2] - cz) ** 2 < r2:
-                                att = True
+                    inside[t, j] = True
+                if k2 >= 0:
+                    q = points[simplices[t2, k2]]
+                    if (q[0] - cx) ** 2 + (q[1] - cy) ** 2 + (q[2] - cz) ** 2 < r2:
+                        inside[t2, k2] = True
             r = np.sqrt(r2) if np.isfinite(r2) else np.inf
             rho[t, j] = r
-            attached[t, j] = att
-            if t2 >= 0:
-                for k in range(4):
-                    if neighbors[t2, k] == t:
-                        rho[t2, k] = r
-                        attached[t2, k] = att
-    return rho, attached
+            if k2 >= 0:
+                rho[t2, k2] = r
+    return rho, inside
 
 
 @njit(cache=True)

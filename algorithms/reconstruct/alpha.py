@@ -9,7 +9,10 @@ is below ``alpha``; a triangle when it bounds such a tetrahedron, or when its ow
 below ``alpha``. On a surface sample these lone ("singular") triangles are the surface itself: the
 tetrahedra of such a sample have large circumspheres, so the regularized (tetrahedra only) shape that
 Open3D returns is mostly holes until alpha is of the order of the shape's thickness.
-``alpha = inf`` keeps every tetrahedron and gives the convex hull.
+``alpha = inf`` keeps every tetrahedron and gives the convex hull. With a finite alpha, flat slivers below
+alpha (shape quality under ``sliver_quality``, :data:`SLIVER_QUALITY` by default) are not kept as solid: on a
+sampled surface they are four nearly coplanar samples, and of their faces only the two on the shorter
+diagonal may enter, as lone triangles — otherwise both pairs would stack two layers of the surface.
 
 Boundary extraction (manifold by construction). The complex's triangles ("walls") are seen from the empty
 space: each side of a wall that faces an empty tetrahedron or the outside of the hull is a candidate
@@ -64,9 +67,11 @@ ALPHA_FACTOR = 5.0
 ALPHA_FACTOR_2D = 5.0
 #: with a finite alpha, tetrahedra of lower shape quality (volume / volume of the regular tetrahedron of the
 #: same circumradius) are not kept as solid: flat slivers on a sampled surface; their faces still enter the
-#: complex when their own smallest circumsphere is empty and below alpha. 0 (the default) keeps every
-#: tetrahedron below alpha: 0.05 halves the boundary edges on the bunny but opens a few holes in a torus
-SLIVER_QUALITY = 0.0
+#: complex when their own smallest circumsphere is empty and below alpha (for the two faces on the sliver's
+#: shorter diagonal its own fourth vertex is not counted). 0 keeps every tetrahedron below alpha as solid.
+#: Measured at the suggested alpha: bunny (100k samples) boundary edges 2.5% -> 1.2% of the edges; a
+#: sampled torus (20k) goes from closed to 0.15% open edges
+SLIVER_QUALITY = 0.05
 #: rounds of filling the gaps around crowded edges before removing solid there instead
 FILL_ROUNDS = 4
 #: a layer (connected component of wall sides) keeps its taken sides only if at least this share of them
@@ -179,6 +184,26 @@ def _check_alpha(alpha, points) -> float:
     if not a > 0:     # also NaN
         raise DatasetError(f"alpha_shape: alpha must be a positive number or inf, got {alpha!r}")
     return a
+
+
+def _sliver_faces(points: np.ndarray, simplices: np.ndarray, sliver: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(tetrahedron, local face) index pairs of the two faces on the shorter diagonal of each sliver: of the
+    three pairs of opposite edges the longest pair are the diagonals of the flat quadrilateral."""
+    t = np.flatnonzero(sliver)
+    s = simplices[t]
+    pairs = np.array([[0, 1, 2, 3], [0, 2, 1, 3], [0, 3, 1, 2]])
+    q = points[s]
+
+    def length(i, j):
+        return np.linalg.norm(q[:, i] - q[:, j], axis=1)
+
+    lens = np.stack([np.stack([length(a, b), length(c, d)], 1) for a, b, c, d in pairs], 1)   # (T, 3, 2)
+    best = np.argmax(lens.sum(axis=2), axis=1)
+    rows = np.arange(len(t))
+    short = np.argmin(lens[rows, best], axis=1)                 # which of the two diagonals
+    ends = pairs[best].reshape(-1, 2, 2)[rows, short]           # its two local vertices
+    others = pairs[best].reshape(-1, 2, 2)[rows, 1 - short]     # the faces opposite these contain the diagonal
+    return np.repeat(t, 2), others.reshape(-1) if len(ends) else np.zeros(0, np.int64)
 
 
 def _boundary_2d(tri, kept: np.ndarray) -> np.ndarray:
@@ -296,8 +321,8 @@ def _boundary_3d(tri, kept: np.ndarray, single: np.ndarray, progress,
     return faces, vertex, n_split, changed, kept
 
 
-def alpha_shape_arrays(points, alpha: float | None = None, *, progress: ProgressFn | None = None,
-                       cancel: CancelToken | None = None) -> AlphaShape:
+def alpha_shape_arrays(points, alpha: float | None = None, *, sliver_quality: float | None = None,
+                       progress: ProgressFn | None = None, cancel: CancelToken | None = None) -> AlphaShape:
     """The regularized alpha shape of 2-D or 3-D points and its outward, manifold boundary.
 
     Parameters
@@ -307,6 +332,9 @@ def alpha_shape_arrays(points, alpha: float | None = None, *, progress: Progress
     alpha : float, optional
         Keep the Delaunay simplices of circumradius below ``alpha`` (> 0; ``inf`` gives the convex hull);
         default :func:`suggest_alpha`.
+    sliver_quality : float, optional
+        3-D: tetrahedra below alpha of lower shape quality than this are not kept as solid (their shorter-
+        diagonal faces may enter as lone triangles instead); default :data:`SLIVER_QUALITY`, 0 keeps them all.
     progress : callable (fraction, message) -> None, optional
         Progress callback.
     cancel : CancelToken, optional
@@ -334,6 +362,9 @@ def alpha_shape_arrays(points, alpha: float | None = None, *, progress: Progress
         if sv[0] > 0 and sv[2] <= 1e-9 * sv[0]:     # thickness below 1e-9 of the extent
             raise DatasetError("alpha_shape: the 3-D points are coplanar (up to rounding); pass 2-D sites")
     a = _check_alpha(alpha, p)
+    sq = SLIVER_QUALITY if sliver_quality is None else float(sliver_quality)
+    if not 0.0 <= sq <= 1.0:
+        raise DatasetError(f"alpha_shape: sliver_quality must be in [0, 1], got {sliver_quality!r}")
     report(progress, cancel, 0.0, "Delaunay")
     sub = (lambda f, m="": report(progress, cancel, 0.6 * f, m)) if (progress or cancel) else None
     engine = delaunay_2d_arrays if p.shape[1] == 2 else delaunay_3d_arrays
@@ -342,8 +373,10 @@ def alpha_shape_arrays(points, alpha: float | None = None, *, progress: Progress
     if p.shape[1] == 3:
         r, quality = tet_circumradii(tri.points, tri.simplices.astype(np.int64))
         kept = r < a
-        if np.isfinite(a):
-            kept &= quality >= SLIVER_QUALITY
+        sliver = np.zeros_like(kept)
+        if np.isfinite(a) and sq > 0:
+            sliver = kept & (quality < sq)
+            kept &= ~sliver
     else:
         r = circumradii(tri.points, tri.simplices)
         kept = r < a
@@ -354,8 +387,18 @@ def alpha_shape_arrays(points, alpha: float | None = None, *, progress: Progress
         faces = inv.reshape(-1, 2).astype(np.int32)
         vertex, n_split, n_changed = used.astype(np.int64), 0, 0
     else:
-        rho, attached = face_radii(tri.points, tri.simplices, tri.neighbors)
-        single = ~attached & (rho < a)
+        rho, inside = face_radii(tri.points, tri.simplices, tri.neighbors)
+        # attached: the apex of a neighbouring tetrahedron inside the face's smallest circumsphere; for a
+        # sliver that is left out, its own fourth vertex does not count for the two faces on its shorter
+        # diagonal (the pair a 2-D Delaunay of its four nearly coplanar points would choose)
+        inside[_sliver_faces(tri.points, tri.simplices, sliver)] = False
+        nb = tri.neighbors
+        back = np.zeros_like(inside)
+        t, j = np.nonzero(nb >= 0)
+        t2 = nb[t, j]
+        jj = np.argmax(nb[t2] == t[:, None], axis=1)
+        back[t, j] = inside[t2, jj]
+        single = ~(inside | back) & (rho < a)
         faces, vertex, n_split, n_changed, kept = _boundary_3d(tri, kept, single, progress, cancel)
     report(progress, cancel, 1.0, "done")
     return AlphaShape(points=tri.points[vertex], faces=faces, vertex_index=tri.point_index[vertex],

@@ -46,16 +46,30 @@ def test_sphere_sample_closed_manifold_genus0_outward():
     assert _signed_volume(shape.points, shape.faces) == pytest.approx(4 / 3 * np.pi * 8, rel=0.02)
 
 
-def test_torus_sample_at_suggested_alpha_closed_genus1():
+def test_torus_sample_all_solid_closed_genus1():
     cloud = torus_cloud(20000, major_radius=1.0, minor_radius=0.35, seed=1)
     pts = np.asarray(cloud.points, np.float64)
-    shape = alpha_shape_arrays(pts)
+    shape = alpha_shape_arrays(pts, sliver_quality=0.0)
     assert shape.alpha == pytest.approx(suggest_alpha(pts))
     _check_closed_manifold(shape, 0)
     q = shape.points
     tube = np.hypot(np.hypot(q[:, 0], q[:, 1]) - 1.0, q[:, 2])
     assert np.abs(tube - 0.35).max() < 1e-5
     assert _signed_volume(q, shape.faces) == pytest.approx(2 * np.pi ** 2 * 1.0 * 0.35 ** 2, rel=0.03)
+
+
+def test_torus_sample_default_manifold_nearly_closed():
+    cloud = torus_cloud(20000, major_radius=1.0, minor_radius=0.35, seed=1)
+    pts = np.asarray(cloud.points, np.float64)
+    shape = alpha_shape_arrays(pts)
+    edges, count = _edges(shape.faces)
+    assert count.max() == 2 and (count == 1).mean() < 0.005
+    assert _directed_edges_unique(shape.faces)
+    assert abs(len(shape.points) - len(edges) + len(shape.faces)) < 0.005 * len(pts)
+    n = np.cross(shape.points[shape.faces[:, 1]] - shape.points[shape.faces[:, 0]],
+                 shape.points[shape.faces[:, 2]] - shape.points[shape.faces[:, 0]])
+    truth = np.asarray(cloud.normals, np.float64)[shape.vertex_index[shape.faces]].sum(axis=1)
+    assert (np.einsum("ij,ij->i", n, truth) > 0).mean() > 0.999        # outward
 
 
 def test_infinite_alpha_is_the_convex_hull():
@@ -151,6 +165,11 @@ def test_cancel_is_honoured():
     tok.cancel()
     with pytest.raises(Cancelled):
         alpha_shape_arrays(np.random.default_rng(0).uniform(size=(500, 3)), 0.3, cancel=tok)
+
+
+def test_bad_sliver_quality_raises():
+    with pytest.raises(DatasetError, match="sliver_quality"):
+        alpha_shape_arrays(np.random.default_rng(0).uniform(size=(100, 3)), 1.0, sliver_quality=2.0)
 
 
 @pytest.mark.parametrize("alpha", [0.0, -1.0, float("nan"), "big"])
