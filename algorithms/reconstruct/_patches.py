@@ -5,7 +5,7 @@ consistent winding of the merged fans.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
 
 @njit(cache=True)
@@ -50,7 +50,7 @@ def _count_inliers(pts, av, nav, c, n, tau, out):
 
 
 @njit(cache=True)
-def fit_planes(pts, nbr, kp, tau, tri_u, min_inliers, sep_cos, lo, hi, centers, normals, counts, dist, rms):
+def _fit_range(pts, nbr, kp, tau, tri_u, min_inliers, sep_cos, lo, hi, centers, normals, counts, dist, rms):
     """Up to two planes per point i in [lo, hi) from its kp nearest neighbours (i excluded).
 
     Each plane is the best of the triangles ``tri_u`` (M, 3) (fractions in [0, 1) picking three of the
@@ -241,7 +241,7 @@ def roots(parent):
 
 
 @njit(cache=True)
-def fans(vpos, vnrm, vrad, cand, lo, hi, out, nout):
+def _fans_range(vpos, vnrm, vrad, cand, lo, hi, out, nout):
     """The Delaunay fan of each vertex v in [lo, hi) among its candidates ``cand[v]`` (-1 = none), in the
     vertex's plane (normal ``vnrm[v]``): the Voronoi cell of v is clipped from the square of half-side
     ``vrad[v]`` by the bisectors of the projected candidates; consecutive cell edges that come from two
@@ -538,13 +538,14 @@ def select_faces(tris, nverts, need):
 
 
 @njit(cache=True)
-def local_sigma(pts, nbr, kp, out):
-    """RMS distance of each point's neighbourhood (itself and its kp nearest) from its PCA plane."""
+def _sigma_range(pts, nbr, kp, lo, hi, out):
+    """RMS distance of the neighbourhood (itself and its kp nearest) of each point in [lo, hi) from its PCA
+    plane."""
     npts = pts.shape[0]
     idx = np.empty(kp + 1, np.int64)
     c = np.empty(3)
     n = np.empty(3)
-    for i in range(npts):
+    for i in range(lo, hi):
         m = 0
         for col in range(min(kp + 1, nbr.shape[1])):
             j = nbr[i, col]
@@ -558,3 +559,35 @@ def local_sigma(pts, nbr, kp, out):
             d = (pts[j, 0] - c[0]) * n[0] + (pts[j, 1] - c[1]) * n[1] + (pts[j, 2] - c[2]) * n[2]
             ss += d * d
         out[i] = np.sqrt(ss / m)
+
+
+_BLOCK = 512
+
+
+@njit(cache=True, nogil=True, parallel=True)
+def fit_planes(pts, nbr, kp, tau, tri_u, min_inliers, sep_cos, lo, hi, centers, normals, counts, dist, rms):
+    """Up to two planes per point i in [lo, hi) (see ``_fit_range``), blocks of points in parallel."""
+    nb = (hi - lo + _BLOCK - 1) // _BLOCK
+    for b in prange(nb):
+        a = lo + b * _BLOCK
+        _fit_range(pts, nbr, kp, tau, tri_u, min_inliers, sep_cos, a, min(hi, a + _BLOCK), centers, normals,
+                   counts, dist, rms)
+
+
+@njit(cache=True, nogil=True, parallel=True)
+def fans(vpos, vnrm, vrad, cand, lo, hi, out, nout):
+    """The Delaunay fans of the vertices in [lo, hi) (see ``_fans_range``), blocks in parallel."""
+    nb = (hi - lo + _BLOCK - 1) // _BLOCK
+    for b in prange(nb):
+        a = lo + b * _BLOCK
+        _fans_range(vpos, vnrm, vrad, cand, a, min(hi, a + _BLOCK), out, nout)
+
+
+@njit(cache=True, nogil=True, parallel=True)
+def local_sigma(pts, nbr, kp, out):
+    """RMS distance of each point's neighbourhood (itself and its kp nearest) from its PCA plane."""
+    n = pts.shape[0]
+    nb = (n + _BLOCK - 1) // _BLOCK
+    for b in prange(nb):
+        a = b * _BLOCK
+        _sigma_range(pts, nbr, kp, a, min(n, a + _BLOCK), out)

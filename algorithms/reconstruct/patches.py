@@ -462,12 +462,12 @@ def _mesh(pts, nbr, k, member, projected, normals, progress, cancel):
     s = vsurf[:, None]
     cand = np.where(m0 == s, vert_of_node[2 * nb], np.where(m1 == s, vert_of_node[2 * nb + 1], -1))
     cand[miss] = -1
-    cand = np.ascontiguousarray(cand)
+    cand = np.ascontiguousarray(cand, dtype=np.int32)
     kth = np.linalg.norm(pts[nbr[vpt, min(FAN_RANK, nbr.shape[1] - 1)]] - pts[vpt], axis=1)
     vrad = FAN_RADIUS * np.maximum(kth, 1e-12 * (1.0 + np.abs(pts).max()))
     V = len(nodes)
     _k.orient_vertex_normals(vnrm, cand)
-    out = np.full((V, cand.shape[1] + 4, 2), -1, np.int64)
+    out = np.full((V, cand.shape[1] + 4, 2), -1, np.int32)
     nout = np.zeros(V, np.int64)
     for lo in range(0, V, _CHUNK):
         hi = min(V, lo + _CHUNK)
@@ -475,7 +475,7 @@ def _mesh(pts, nbr, k, member, projected, normals, progress, cancel):
         report(progress, cancel, 0.75 + 0.15 * hi / V, "meshes")
     cols = np.arange(out.shape[1])[None, :] < nout[:, None]
     v = np.broadcast_to(np.arange(V)[:, None], cols.shape)[cols]
-    tri = np.stack([v, out[..., 0][cols], out[..., 1][cols]], 1)
+    tri = np.stack([v, out[..., 0][cols], out[..., 1][cols]], 1).astype(np.int64)
     if len(tri) == 0:
         return np.zeros((0, 3), np.int32), np.zeros(0, np.int32)
     # the same oriented triangle from the fans of its vertices: rotate the smallest vertex first
