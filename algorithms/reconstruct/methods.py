@@ -28,6 +28,7 @@ from splatview.algorithms.reconstruct import hoppe as _hoppe
 from splatview.algorithms.reconstruct import local_delaunay as _local_delaunay
 from splatview.algorithms.reconstruct import patches as _patches
 from splatview.algorithms.reconstruct import poisson as _poisson
+from splatview.algorithms.reconstruct import rbf as _rbf
 from splatview.algorithms.reconstruct.common import cloud_arrays
 from splatview.algorithms.reconstruct.metrics import compare, mesh_metrics
 from splatview.algorithms.reconstruct.normals import ensure_normals
@@ -166,6 +167,10 @@ def _run_hoppe(cloud, values, progress, cancel) -> list:
     return [("hoppe", mesh)]
 
 
+def _run_rbf(cloud, values, progress, cancel) -> list:
+    return [("rbf", _rbf.rbf_surface(cloud, progress=progress, cancel=cancel, **values))]
+
+
 def _run_local_delaunay(cloud, values, progress, cancel) -> list:
     return [(f"local delaunay k={values['k']}",
              _local_delaunay.local_delaunay(cloud, progress=progress, cancel=cancel, **values))]
@@ -209,6 +214,14 @@ METHODS: dict[str, MethodSpec] = {
          Param("max_distance", "float", "the distance undefined beyond this from the data", positive=True),
          _K_NORMALS),
         _pick(lambda p: _hoppe.hoppe_defaults(p), "cell", "max_distance"), _run_hoppe),
+    "rbf": MethodSpec(
+        "rbf", "compactly supported (Wendland) RBF implicit surface with off-surface constraints", True,
+        (Param("support", "float", "radius of the basis functions", positive=True),
+         Param("offset", "float", "distance of the off-surface constraints along the normals", positive=True),
+         Param("cell", "float", "grid cell size", positive=True),
+         Param("smoothing", "float", "regularisation added to the diagonal (0: interpolate)", 0.0, lo=0.0),
+         _K_NORMALS),
+        _pick(lambda p: _rbf.rbf_defaults(p), "support", "offset", "cell", "smoothing"), _run_rbf),
     "local-delaunay": MethodSpec(
         "local-delaunay", "Linsen-Prautzsch fans: 2-D Delaunay of each point's neighbours on its tangent plane",
         False, (Param("k", "int", "neighbours projected onto each tangent plane", 20, lo=_local_delaunay.K_RANGE[0],
