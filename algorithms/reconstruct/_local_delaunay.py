@@ -9,17 +9,16 @@ from numba import njit
 
 
 @njit(cache=True)
-def local_fans(points, normals, nbr, box):
+def local_fans(points, normals, nbr, box, start, stop):
     """The Delaunay fan of every point among its neighbours projected on its tangent plane.
 
     ``points`` (N, 3), ``normals`` (N, 3) unit, ``nbr`` (N, k) neighbour indices (nearest first, the point
     itself excluded, -1 = none), ``box`` (N,) half-size of the square the Voronoi cell is clipped to (a
-    triangle whose circumcentre lies beyond it is not made). Returns (tris (T, 3) int64, first vertex the
-    centre point, counter-clockwise about ``normals``; count (N,) int64 triangles per point)."""
-    n, k = nbr.shape
+    triangle whose circumcentre lies beyond it is not made), for the points ``start <= i < stop``. Returns
+    (tris (T, 3) int64, first vertex the centre point, counter-clockwise about ``normals``)."""
+    k = nbr.shape[1]
     cap = k + 8
-    tris = np.empty((n * cap, 3), np.int64)
-    count = np.zeros(n, np.int64)
+    tris = np.empty(((stop - start) * cap, 3), np.int64)
     px = np.empty(2 * cap)
     py = np.empty(2 * cap)
     pl = np.empty(2 * cap, np.int64)
@@ -27,7 +26,7 @@ def local_fans(points, normals, nbr, box):
     qy = np.empty(2 * cap)
     ql = np.empty(2 * cap, np.int64)
     nt = 0
-    for i in range(n):
+    for i in range(start, stop):
         nx, ny, nz = normals[i, 0], normals[i, 1], normals[i, 2]
         # tangent frame u, v with u x v = n
         if abs(nx) < 0.6:
@@ -92,8 +91,7 @@ def local_fans(points, normals, nbr, box):
                 tris[nt, 1] = nbr[i, la]
                 tris[nt, 2] = nbr[i, lb]
                 nt += 1
-                count[i] += 1
-    return tris[:nt], count
+    return tris[:nt]
 
 
 @njit(cache=True)

@@ -201,9 +201,8 @@ def _sliver_faces(points: np.ndarray, simplices: np.ndarray, sliver: np.ndarray)
     best = np.argmax(lens.sum(axis=2), axis=1)
     rows = np.arange(len(t))
     short = np.argmin(lens[rows, best], axis=1)                 # which of the two diagonals
-    ends = pairs[best].reshape(-1, 2, 2)[rows, short]           # its two local vertices
     others = pairs[best].reshape(-1, 2, 2)[rows, 1 - short]     # the faces opposite these contain the diagonal
-    return np.repeat(t, 2), others.reshape(-1) if len(ends) else np.zeros(0, np.int64)
+    return np.repeat(t, 2), others.reshape(-1)
 
 
 def _boundary_2d(tri, kept: np.ndarray) -> np.ndarray:

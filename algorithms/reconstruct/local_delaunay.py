@@ -37,6 +37,8 @@ __all__ = ["local_delaunay_arrays", "local_delaunay", "MIN_VOTES", "K_RANGE"]
 
 #: a triangle is kept when the fans of at least this many of its vertices contain it
 MIN_VOTES = 2
+#: points per call of the fan kernel (progress and cancel are checked between calls)
+FAN_CHUNK = 65536
 #: rounds of adding single-vote triangles into holes
 FILL_ROUNDS = 2
 #: neighbours per fan accepted by :func:`local_delaunay_arrays`
@@ -201,8 +203,14 @@ def local_delaunay_arrays(points, normals=None, *, k: int = 20, progress: Progre
     idx = np.take_along_axis(idx, own, axis=1)[:, :kk]
     report(progress, cancel, 0.35, "local Delaunay fans")
     box = np.minimum(dist[:, -1], BOX_FACTOR * dist[:, min(6, kk)])
-    tris, _ = local_fans(p, np.ascontiguousarray(plane, np.float64), np.ascontiguousarray(idx, np.int64),
-                         np.ascontiguousarray(box, np.float64))
+    plane = np.ascontiguousarray(plane, np.float64)
+    idx = np.ascontiguousarray(idx, np.int64)
+    box = np.ascontiguousarray(box, np.float64)
+    parts = []
+    for s0 in range(0, n, FAN_CHUNK):
+        report(progress, cancel, 0.35 + 0.25 * s0 / n, "local Delaunay fans")
+        parts.append(local_fans(p, plane, idx, box, s0, min(n, s0 + FAN_CHUNK)))
+    tris = np.concatenate(parts)
     report(progress, cancel, 0.6, "merging fans")
     if len(tris) == 0:
         return np.zeros((0, 3), np.int32)
