@@ -8,6 +8,10 @@ import pytest
 
 from splatview.algorithms.core.datasets import DatasetError, TriangleMesh
 from splatview.algorithms.core.progress import Cancelled, CancelToken
+from splatview.algorithms.io import read
+from splatview.algorithms.points.sampling import sample_surface
+from splatview.algorithms.reconstruct.common import spacing
+from splatview.algorithms.reconstruct.metrics import point_mesh_distance
 from splatview.algorithms.reconstruct.patches import surface_patches, surface_patches_arrays
 from splatview.assets.surfaces import box_cloud, crossing_planes_cloud, sphere_cloud
 
@@ -211,6 +215,25 @@ def test_surface_patches_wrapper_gives_one_mesh_per_surface_and_labels_the_cloud
         assert ((res.member[src] == s).any(axis=1)).all()
         assert len(m.faces) == (res.face_surface == s).sum()
         assert np.allclose(np.linalg.norm(m.normals, axis=1), 1, atol=1e-5)
+
+
+@pytest.mark.parametrize("noise", [0.0, 0.005])
+def test_bunny_sampling_is_one_dominant_surface_and_noise_is_reduced(shared_data, noise):
+    mesh = read(shared_data / "stanford-bunny.obj")
+    pc = sample_surface(mesh, 30_000, seed=1, noise=noise)
+    res = surface_patches_arrays(pc)
+    sizes = np.bincount(res.labels[res.labels >= 0])
+    assert sizes.max() >= 0.98 * len(res.labels)
+    assert res.outlier.sum() <= 0.005 * len(res.labels)
+    V0, F0 = mesh.points.astype(np.float64), mesh.faces
+    h = spacing(pc.points.astype(np.float64))
+    d, _, _ = point_mesh_distance(res.projected[res.member >= 0], V0, F0)
+    if noise == 0:
+        # clean: the projection onto the local planes moves points by a fraction of a spacing
+        assert np.median(d) < 0.2 * h and np.quantile(d, 0.99) < 1.5 * h
+    else:
+        d0, _, _ = point_mesh_distance(pc.points.astype(np.float64), V0, F0)
+        assert np.median(d) < 0.75 * np.median(d0) and np.quantile(d, 0.99) < np.quantile(d0, 0.99)
 
 
 # ----------------------------------------------------------------------------- bad input, cancel
