@@ -216,3 +216,25 @@ def test_reconstruct_panel_through_the_imgui_test_engine(tmp_path):
     c = r["cancel"]
     assert c["started"] and c["running_at_click"] and c["state"] == "cancelled" and c["new_layers"] == []
     assert shot.exists()
+
+
+def test_panel_reconstructs_the_raw_range_scan_without_balloons(shared_data):
+    """bun045 (a raw scan, no normals): normals estimated and MST-oriented, Poisson with density trimming;
+    the surface stays within the scan's box (no balloon closing the open back) and near its points."""
+    from scipy.spatial import cKDTree
+
+    from splatview.algorithms import io
+    st = AppState()
+    scan = commands.add_layer(st, "bun045", io.read(shared_data / "bun045.ply"))
+    assert scan.dataset.normals is None
+    assert _deliver(st, _run(st, "poisson", scan, depth=8, trim=0.2), timeout=300) == "done"
+    m = st.layers[-1].dataset
+    p = scan.dataset.points.astype(np.float64)
+    lo, hi = p.min(axis=0), p.max(axis=0)
+    diag = float(np.linalg.norm(hi - lo))
+    v = m.points.astype(np.float64)
+    assert m.n_faces > 10_000
+    assert (v >= lo - 0.03 * diag).all() and (v <= hi + 0.03 * diag).all()
+    d, _ = cKDTree(p).query(v)
+    assert np.quantile(d, 0.99) < 0.01 * diag
+    assert "trim" in st.options.reconstruct.values["poisson"] and "of the diagonal" in st.options.reconstruct.report
