@@ -118,8 +118,6 @@ def splat(x, coef, support, origin, cell, num, den):
     s2 = support * support
     for p in range(x.shape[0]):
         x0, x1, x2 = x[p, 0], x[p, 1], x[p, 2]
-        i0 = max(int(np.ceil((x0 - support - origin[0]) / cell)), 0)
-        i1 = min(int(np.floor((x0 + support - origin[0]) / cell)), nx - 1)
         j0 = max(int(np.ceil((x1 - support - origin[1]) / cell)), 0)
         j1 = min(int(np.floor((x1 + support - origin[1]) / cell)), ny - 1)
         k0 = max(int(np.ceil((x2 - support - origin[2]) / cell)), 0)
@@ -132,6 +130,9 @@ def splat(x, coef, support, origin, cell, num, den):
                 dyz = dy * dy + dz * dz
                 if dyz >= s2:
                     continue
+                half = np.sqrt(s2 - dyz)          # the row of grid points inside the ball
+                i0 = max(int(np.ceil((x0 - half - origin[0]) / cell)), 0)
+                i1 = min(int(np.floor((x0 + half - origin[0]) / cell)), nx - 1)
                 for i in range(i0, i1 + 1):
                     dx = origin[0] + i * cell - x0
                     dd = dx * dx + dyz

@@ -21,13 +21,13 @@ Basis
 Solve
     Conjugate gradients from c = y (the solution of the rescaled system where the data are locally
     constant), to a relative residual of :data:`CG_RTOL`. The diagonal of Φ is constant, so a Jacobi
-    preconditioner would be the identity; the thinning bounds the condition number instead (about 50
+    preconditioner would be the identity; the thinning bounds the condition number instead (about 20
     iterations at the default support). The matrix is built from a bucket grid (numba), and refused
     beyond :data:`MAX_NONZEROS` entries before it is allocated.
 Contour
     f is evaluated on a uniform grid of cell ``cell`` only within the support of the centres (each
     centre adds to the grid points of its ball), is **undefined** where the Shepard weight Σ φᵢ is below
-    :data:`MIN_WEIGHT` (about one centre at 0.85 of its support), and the zero set comes from
+    :data:`MIN_WEIGHT` (about one centre at 0.8 of its support), and the zero set comes from
     marching cubes with the undefined points masked
     (:func:`~splatview.algorithms.reconstruct.common.contour_implicit`), so there are no sheets away from
     the data: every output vertex lies within ``s + ε`` of a centre. Holes in the sampling wider than
@@ -72,7 +72,7 @@ MIN_WEIGHT = 0.005              # f is undefined where the Shepard weight sum φ
 MAX_NONZEROS = 60_000_000       # most entries of the Wendland matrix (about 0.7 GB with its CSR indices)
 MAX_GRID_POINTS = 80_000_000    # most points of the evaluation grid (13 bytes each)
 DEFAULT_GRID_POINTS = 30_000_000  # the default cell is enlarged to keep the grid within this
-CG_RTOL = 1e-4                  # relative residual of the conjugate-gradient solve
+CG_RTOL = 1e-3                  # relative residual of the conjugate-gradient solve
 CG_MAXITER = 2000
 _ROWS_CHUNK = 50_000            # matrix rows per kernel call between progress reports
 _SPLAT_CHUNK = 20_000           # centres per evaluation call between progress reports
@@ -100,16 +100,17 @@ def rbf_defaults(points) -> dict:
     Returns
     -------
     dict
-        ``{"support": s, "offset": ε, "cell": float, "separation": float, "spacing": L}``: the Wendland
-        support, the off-surface offset, the grid cell, the separation the centres are thinned to and
-        the median distance to the 4th nearest neighbour they all come from.
+        ``{"support": s, "offset": ε, "cell": float, "smoothing": 0.0, "separation": float, "spacing": L}``:
+        the Wendland support, the off-surface offset, the grid cell, the smoothing (interpolation), the
+        separation the centres are thinned to and the median distance to the 4th nearest neighbour they
+        all come from.
     """
     p, _ = cloud_arrays(points, min_points=8, who="rbf")
     L = _lengths(p)
     s = SUPPORT_FACTOR * L
     eps = OFFSET_FACTOR * L
     return {"support": s, "offset": eps, "cell": _default_cell(p.min(axis=0), p.max(axis=0), L, s + eps),
-            "separation": s / SEPARATION_RATIO, "spacing": L}
+            "smoothing": 0.0, "separation": s / SEPARATION_RATIO, "spacing": L}
 
 
 # ------------------------------------------------------------------------------------------- constraints
@@ -256,7 +257,8 @@ def rbf_surface_arrays(points, normals, *, support: float | None = None, offset:
     cell : float, optional
         Grid cell of the contour (> 0; default 0.75 L, enlarged to keep the grid within 3·10⁷ points).
     smoothing : float
-        λ >= 0 added to the diagonal of the Wendland matrix (0 interpolates; about 1 for noisy data).
+        λ >= 0 added to the diagonal of the Wendland matrix, whose diagonal is 1 and whose row sums are about 3
+        at the default support (0 interpolates; 1 to 10 smooths noisy samples).
     progress, cancel
         Progress callback and cancel token.
 
