@@ -1679,7 +1679,8 @@ def _reconstruct_report(results, cloud, compare: bool, step) -> str:
     parts = []
     for i, (nm, mesh) in enumerate(meshes):
         step(i / max(len(meshes), 1), f"metrics {nm}")
-        lines = summarize(mesh, cloud if compare and len(meshes) == 1 else None)
+        lines = summarize(mesh, cloud if compare and len(meshes) == 1 else None,
+                          progress=step.sub(i / len(meshes), (i + 1) / len(meshes)))
         parts.append((f"{nm}: " if len(meshes) > 1 else "") + ", ".join(lines))
     labelled = next((ds for _, ds in results if isinstance(ds, PointCloud)), None)
     if labelled is not None and "surface" in labelled.point_data:
