@@ -7,33 +7,35 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
+from splatview.algorithms.points._normals import smallest_eigen
+
 
 @njit(cache=True)
 def _pca(pts, idx, m, c, n):
-    """Centroid (into c) and smallest-eigenvalue eigenvector (into n) of pts[idx[:m]]."""
+    """Centroid (into c) and smallest-eigenvalue eigenvector (into n) of pts[idx[:m]] (Hoppe's tangent
+    plane)."""
     c[:] = 0.0
     for t in range(m):
         for d in range(3):
             c[d] += pts[idx[t], d]
     for d in range(3):
         c[d] /= m
-    cov = np.zeros((3, 3))
+    a00 = a01 = a02 = a11 = a12 = a22 = 0.0
     for t in range(m):
         x0 = pts[idx[t], 0] - c[0]
         x1 = pts[idx[t], 1] - c[1]
         x2 = pts[idx[t], 2] - c[2]
-        cov[0, 0] += x0 * x0
-        cov[0, 1] += x0 * x1
-        cov[0, 2] += x0 * x2
-        cov[1, 1] += x1 * x1
-        cov[1, 2] += x1 * x2
-        cov[2, 2] += x2 * x2
-    cov[1, 0] = cov[0, 1]
-    cov[2, 0] = cov[0, 2]
-    cov[2, 1] = cov[1, 2]
-    w, v = np.linalg.eigh(cov)
-    for d in range(3):
-        n[d] = v[d, 0]
+        a00 += x0 * x0
+        a01 += x0 * x1
+        a02 += x0 * x2
+        a11 += x1 * x1
+        a12 += x1 * x2
+        a22 += x2 * x2
+    # the closed-form 3x3 eigensolver of the normals module (the one PCA-normal implementation)
+    nx, ny, nz, _, _, _ = smallest_eigen(a00, a01, a02, a11, a12, a22)
+    n[0] = nx
+    n[1] = ny
+    n[2] = nz
 
 
 @njit(cache=True)

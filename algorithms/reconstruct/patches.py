@@ -175,17 +175,6 @@ def _check_args(n, k, angle, min_patch):
     return k, angle, min_patch
 
 
-def _noise_level(pts, nbr, k):
-    """Median RMS distance of the k neighbours from their PCA plane."""
-    rng = np.random.default_rng(0)
-    sel = np.arange(len(pts)) if len(pts) <= 20_000 else rng.choice(len(pts), 20_000, replace=False)
-    x = pts[nbr[sel, : k + 1]]
-    x = x - x.mean(axis=1, keepdims=True)
-    cov = np.einsum("nki,nkj->nij", x, x) / x.shape[1]
-    lam = np.linalg.eigvalsh(cov)[:, 0]
-    return float(np.median(np.sqrt(np.maximum(lam, 0.0))))
-
-
 def patch_defaults(points, k: int = 16) -> dict:
     """The data-derived tolerances of :func:`surface_patches_arrays` (``angle`` needs the planes and is
     derived inside).
@@ -206,15 +195,19 @@ def patch_defaults(points, k: int = 16) -> dict:
     k, _, _ = _check_args(len(pts), k, None, None)
     tree = cKDTree(pts)
     _, nbr = tree.query(pts, k=k + 1, workers=-1)
-    return _defaults(pts, nbr, k, tree)
+    return _defaults(pts, nbr, k, tree)[0]
 
 
 def _defaults(pts, nbr, k, tree):
+    """The global tolerances and the per-point fit residuals (RMS distance of the point's k-neighbourhood
+    from its PCA plane; their median is the noise level)."""
     h = spacing(pts, tree=tree)
-    sigma = _noise_level(pts, nbr, k)
+    sig = np.empty(len(pts))
+    _k.local_sigma(pts, nbr, k, sig)
+    sigma = float(np.median(sig))
     tau = max(TAU_FACTOR * sigma, TAU_FLOOR * h)
     return {"k": k, "tau": tau, "sigma": sigma, "spacing": h,
-            "min_patch": int(max(MIN_PATCH_FACTOR * k, len(pts) // 1000))}
+            "min_patch": int(max(MIN_PATCH_FACTOR * k, len(pts) // 1000))}, sig
 
 
 def surface_patches_arrays(points, *, k: int = 16, angle: float | None = None, min_patch: int | None = None,
@@ -256,12 +249,10 @@ def surface_patches_arrays(points, *, k: int = 16, angle: float | None = None, m
     kq = min(n - 1, max(2 * k, MESH_NEIGHBOURS))
     _, nbr = tree.query(pts, k=kq + 1, workers=-1)
     nbr = np.ascontiguousarray(nbr, dtype=np.int64)
-    d = _defaults(pts, nbr, k, tree)
+    d, sig = _defaults(pts, nbr, k, tree)
     tau0 = d["tau"]
     # the tolerance follows the local fit residual (curvature of a clean surface, uneven noise) within
     # [1, LOCAL_MAX] times the global one; the median over the neighbourhood ignores a point's own oddity
-    sig = np.empty(n)
-    _k.local_sigma(pts, nbr, k, sig)
     tau = np.clip(TAU_FACTOR * np.median(sig[nbr[:, : k + 1]], axis=1), tau0, LOCAL_MAX * tau0)
     if min_patch is None:
         min_patch = d["min_patch"]
