@@ -58,7 +58,10 @@ tolerance of an edge on both of its faces. A smooth closed surface (sphere, toru
 Noise: two surfaces crossing at 60 degrees are separated while the noise std stays below about a quarter of
 the k-neighbourhood radius (1 % of the side of two 2 x 2 squares with 5,000 points needs the default k = 16;
 2 % needs k = 64); at smaller crossing angles it must be smaller still (45 degrees at 1 % needs k = 32).
-Raise ``k`` for noisier data. On a clean curved surface the projection onto the local planes moves the
+Raise ``k`` for noisier data: on the bunny sampled to 10^5 points with 0.5 % noise (of the bounding-box
+diagonal) k = 16 splits a few small pieces off at the most curved places and k = 32 gives one surface.
+The noise level is read from the data, so a cloud that is all noise reads as a very noisy surface. On a
+clean curved surface the projection onto the local planes moves the
 points inward by up to the sag of a neighbourhood (about 0.2 spacings on a sphere of 10^4 points).
 """
 from __future__ import annotations
@@ -142,7 +145,8 @@ class PatchResult:
     plane_normals : ndarray, shape (N, 2, 3) float64
         Unit normals of the planes (unoriented; undefined where ``member`` is -1).
     tau : float
-        Distance tolerance used.
+        Global distance tolerance (per point it is up to ``LOCAL_MAX`` times larger where the local fit
+        residual is).
     angle : float
         Angle threshold used (degrees).
     min_patch : int
