@@ -143,3 +143,45 @@ def splat(x, coef, support, origin, cell, num, den):
                         w = u2 * u2 * (4.0 * t + 1.0)
                         num[i, j, k] += c * w
                         den[i, j, k] += w
+
+
+@njit(cache=True)
+def plane_shift(c, nrm, c_ijk, x, dims, keys, starts, radius, out):
+    """out[i] = the Wendland-weighted mean of (x_j - c_i) . n_i over the points x (sorted by bucket, buckets
+    of edge >= ``radius``) within ``radius`` of c_i: how far along its normal the weighted tangent plane
+    of the points lies (0 when there are none)."""
+    inv = 1.0 / radius
+    r2 = radius * radius
+    nx, ny, nz = dims[0], dims[1], dims[2]
+    for r in range(c.shape[0]):
+        c0, c1, c2 = c[r, 0], c[r, 1], c[r, 2]
+        n0, n1, n2 = nrm[r, 0], nrm[r, 1], nrm[r, 2]
+        gi, gj, gk = c_ijk[r, 0], c_ijk[r, 1], c_ijk[r, 2]
+        num = 0.0
+        den = 0.0
+        for dk in range(-1, 2):
+            k = gk + dk
+            if k < 0 or k >= nz:
+                continue
+            for dj in range(-1, 2):
+                j = gj + dj
+                if j < 0 or j >= ny:
+                    continue
+                for di in range(-1, 2):
+                    i = gi + di
+                    if i < 0 or i >= nx:
+                        continue
+                    a, b = _bucket_range(keys, starts, (k * ny + j) * nx + i)
+                    for q in range(a, b):
+                        d0 = x[q, 0] - c0
+                        d1 = x[q, 1] - c1
+                        d2 = x[q, 2] - c2
+                        dd = d0 * d0 + d1 * d1 + d2 * d2
+                        if dd < r2:
+                            t = np.sqrt(dd) * inv
+                            u = 1.0 - t
+                            u2 = u * u
+                            w = u2 * u2 * (4.0 * t + 1.0)
+                            num += w * (d0 * n0 + d1 * n1 + d2 * n2)
+                            den += w
+        out[r] = num / den if den > 0.0 else 0.0

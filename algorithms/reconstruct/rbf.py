@@ -9,7 +9,10 @@ Constraints
     nearly singular. Every centre ``c`` carries the constraint ``f(c) = 0`` and two off-surface
     constraints ``f(c ± ε n) = ±ε`` along its normal (so f is not trivially zero; positive outside). An
     off-surface point whose nearest centre is not its own (a thin part, a concave fold) is retried at
-    ε/2 and otherwise dropped.
+    ε/2 and otherwise dropped. With ``smoothing`` > 0 each centre is first moved along its normal onto the
+    Wendland-weighted tangent plane of the samples within :data:`DENOISE_FACTOR` × s (the weighted mean of
+    their offsets along the normal, as a moving-least-squares projection does): on noisy samples this
+    removes most of the noise across the surface, at the cost of a slight shrinkage where it is curved.
 Basis
     Wendland's C2 function φ(r) = (1 − r/s)⁴₊ (4r/s + 1) of support ``s`` centred at every constraint
     point, **rescaled** (Deparis, Forti & Quarteroni 2014): f(x) = Σ cᵢ φᵢ(x) / Σ φᵢ(x). A plain
@@ -61,7 +64,8 @@ from splatview.algorithms.reconstruct.common import (
 from splatview.algorithms.reconstruct.normals import ensure_normals
 
 __all__ = ["rbf_surface_arrays", "rbf_surface", "rbf_defaults", "SUPPORT_FACTOR", "OFFSET_FACTOR", "CELL_FACTOR",
-           "SEPARATION_RATIO", "MIN_WEIGHT", "MAX_NONZEROS", "MAX_GRID_POINTS", "DEFAULT_GRID_POINTS", "CG_RTOL"]
+           "SEPARATION_RATIO", "DENOISE_FACTOR", "MIN_WEIGHT", "MAX_NONZEROS", "MAX_GRID_POINTS",
+           "DEFAULT_GRID_POINTS", "CG_RTOL"]
 
 SPACING_K = 4                   # the length L of the defaults: median distance to the 4th nearest neighbour
 SUPPORT_FACTOR = 3.0            # default support s = this × L
@@ -69,6 +73,7 @@ OFFSET_FACTOR = 1.0             # default off-surface offset ε = this × L
 CELL_FACTOR = 0.75              # default grid cell = this × L
 SEPARATION_RATIO = 3.0          # centres are thinned to a separation of support / this
 MIN_WEIGHT = 0.005              # f is undefined where the Shepard weight sum φ is below this
+DENOISE_FACTOR = 2.0            # smoothing > 0: centres move onto the tangent plane of the samples within this × s
 MAX_NONZEROS = 60_000_000       # most entries of the Wendland matrix (about 0.7 GB with its CSR indices)
 MAX_GRID_POINTS = 80_000_000    # most points of the evaluation grid (13 bytes each)
 DEFAULT_GRID_POINTS = 30_000_000  # the default cell is enlarged to keep the grid within this
@@ -116,11 +121,12 @@ def rbf_defaults(points) -> dict:
 # ------------------------------------------------------------------------------------------- constraints
 
 
-def _buckets(x: np.ndarray, edge: float):
-    """The points sorted into a uniform grid of buckets of the given edge: (order, sorted points, their
-    bucket coordinates, grid dims, the occupied bucket keys and where each starts in the sorted points)."""
-    ijk = np.floor((x - x.min(axis=0)) / edge).astype(np.int64)
-    dims = ijk.max(axis=0) + 1
+def _buckets(x: np.ndarray, edge: float, lo: np.ndarray | None = None, dims: np.ndarray | None = None):
+    """The points sorted into a uniform grid of buckets of the given edge from ``lo`` (default: their
+    minimum): (order, sorted points, their bucket coordinates, grid dims, the occupied bucket keys and where
+    each starts in the sorted points)."""
+    ijk = np.floor((x - (x.min(axis=0) if lo is None else lo)) / edge).astype(np.int64)
+    dims = ijk.max(axis=0) + 1 if dims is None else dims
     if float(np.prod(dims.astype(np.float64))) >= 2.0 ** 62:
         raise DatasetError(f"rbf: a length of {edge:g} is too small for the extent of the data")
     key = (ijk[:, 2] * dims[1] + ijk[:, 1]) * dims[0] + ijk[:, 0]
@@ -148,6 +154,19 @@ def _thin(p, n, sep, seed=0):
     nsum[weak] = nrm[heads[weak]]
     length[weak] = 1.0
     return centres, nsum / length[:, None]
+
+
+def _denoise(centres, normals, p, radius):
+    """The centres moved along their normals onto the Wendland-weighted tangent plane of the samples within
+    ``radius`` (smoothing > 0)."""
+    lo = np.minimum(p.min(axis=0), centres.min(axis=0))
+    dims = np.floor((np.maximum(p.max(axis=0), centres.max(axis=0)) - lo) / radius).astype(np.int64) + 1
+    _, x, _, dims, keys, starts = _buckets(p, radius, lo, dims)
+    c_ijk = np.floor((centres - lo) / radius).astype(np.int64)
+    shift = np.empty(len(centres))
+    _rbf.plane_shift(np.ascontiguousarray(centres), np.ascontiguousarray(normals), c_ijk, x, dims, keys, starts,
+                     radius, shift)
+    return centres + shift[:, None] * normals
 
 
 def _constraints(centres, normals, eps):
@@ -258,7 +277,8 @@ def rbf_surface_arrays(points, normals, *, support: float | None = None, offset:
         Grid cell of the contour (> 0; default 0.75 L, enlarged to keep the grid within 3·10⁷ points).
     smoothing : float
         λ >= 0 added to the diagonal of the Wendland matrix, whose diagonal is 1 and whose row sums are about 3
-        at the default support (0 interpolates; 1 to 10 smooths noisy samples).
+        at the default support (0 interpolates; 1 to 10 smooths noisy samples); > 0 also moves the centres
+        onto the local tangent planes of the samples (module docstring).
     progress, cancel
         Progress callback and cancel token.
 
@@ -295,6 +315,9 @@ def rbf_surface_arrays(points, normals, *, support: float | None = None, offset:
 
     report(progress, cancel, 0.02, "rbf: thinning the samples")
     centres, cn = _thin(p, n, s / SEPARATION_RATIO)
+    if lam:
+        report(progress, cancel, 0.04, "rbf: moving the centres onto the local tangent planes")
+        centres = _denoise(centres, cn, p, DENOISE_FACTOR * s)
     x, y = _constraints(centres, cn, eps)
     if len(x) == len(centres):
         raise DatasetError(f"{who}: no off-surface point could be placed at offset {eps:g}; use a smaller offset")

@@ -73,7 +73,7 @@ def test_smoothing_follows_the_true_sphere_closer_than_the_noisy_samples():
     assert _topology(v, f) == (2, 0, 0)
     d, d0 = _sphere_distance(v), _sphere_distance(v0)
     assert d.mean() < 0.6 * data_error
-    assert d.mean() < d0.mean() and d.max() < d0.max() and d.max() < 0.04
+    assert d.mean() < d0.mean() and d.max() < d0.max() and d.max() < 0.02
 
 
 def test_open_hemisphere_has_no_sheets_away_from_the_data():
