@@ -15,16 +15,18 @@ elements as in the reference implementation.
 Adaptive grid. The domain is a cube 1.1 times the data's largest extent, of ``2**depth`` cells per side.
 Levels up to ``DENSE_DEPTH`` (5) are stored entirely; every finer level stores only the 4x4x4-node bricks
 within ``BAND`` cells of a cell holding a sample (an adaptive octree in brick form: memory grows with the
-surface area, not the volume). The solve is cascadic: each level is solved by Jacobi-preconditioned
-conjugate gradients, starting from the coarser solution prolonged (exactly: the hat spaces are nested);
-on a sparse level the nodes on the border of the stored band keep the coarser solution (Dirichlet data),
-so the finer levels correct the function only near the samples, where the detail is. Right-hand sides of
-the coarser levels are the restriction of the finest one (exact Galerkin: the same continuous ``V``).
+surface area, not the volume), plus the bricks that the prolongation to the finer band reads. The solve
+is cascadic: each level is solved by Jacobi-preconditioned conjugate gradients, starting from the coarser
+solution prolonged (exactly: the hat spaces are nested); on a sparse level the nodes on the border of the
+stored band keep the coarser solution (Dirichlet data), so the finer levels correct the function only
+near the samples, where the detail is. Right-hand sides of the coarser levels are the restriction of the
+finest one (exact Galerkin: the same continuous ``V``).
 
 Surface. The isovalue is the area-weighted mean of ``chi`` at the samples. The contour is extracted by
-our marching cubes on the finest grid, in slabs that hold the composite function (the finest level that
-stores a cell defines it there; coarser levels, trilinearly interpolated, elsewhere); the slabs' vertices
-are welded by grid edge, so the surface is closed (watertight) wherever it does not leave the domain.
+our marching cubes on the finest grid, by tiles (one per cell of the densest fully stored level) that hold
+a straddling cell of some level, filled with the composite function (the finest level that stores a cell
+defines it there; coarser levels, trilinearly interpolated, elsewhere) and welded by grid edge, so the
+surface is closed (watertight) wherever it does not leave the domain; no dense finest grid is allocated.
 Triangles are oriented outwards (towards increasing ``chi``, along the normals).
 
 Density and trimming. Each output vertex gets ``density``: the kernel density of the samples at the vertex
@@ -33,6 +35,16 @@ finest, i.e. a smooth sample count over about 4 finest cells around ``x``) divid
 same at the samples: ~1 where the surface is sampled, -> 0 on the parts that Poisson invents far from
 any data (the "balloons" that close an open scan). ``trim = t`` removes the triangles with a vertex of
 density below ``t`` (e.g. 0.1-0.3 for a raw range scan); ``None`` keeps the closed surface.
+
+Noise. The samples' thickness across the surface is estimated first (RMS distance of 24 neighbours from
+their PCA plane, median over 2000 samples, in finest cells: ~0.1 on a clean sampling). Thick (noisy)
+data get the normals splatted with the trilinear kernel of a coarser level (one level up from half a
+cell, two from two cells) and the screening divided by ``1 + 3 noise^2``, so that the surface follows the
+mean of the samples rather than each one.
+
+Departures from the reference implementation: one depth everywhere near the data (no per-sample depth
+from the sampling density; the noise rule above is global), trilinear normal splatting, and a cascadic
+solve without V-cycles (the coarse levels are not corrected afterwards by the finer residuals).
 
 Memory. :func:`poisson_memory` estimates the peak bytes from the number of points and the depth (assuming a
 surface area of a few times the square of the domain's side); :func:`poisson_arrays` refuses a depth whose
@@ -44,6 +56,7 @@ import os
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.spatial import cKDTree
 
 from splatview.algorithms.core.datasets import Dataset, DatasetError, TriangleMesh
 from splatview.algorithms.core.progress import CancelToken, ProgressFn, report
@@ -69,12 +82,17 @@ DENSITY_DEPTH = 2
 #: conjugate-gradient iterations at most, and relative tolerance, per level (dense, sparse)
 CG_ITERS = (200, 40)
 CG_TOL = (1e-4, 1e-3)
+#: samples and neighbours of the noise estimate
+NOISE_SAMPLES = 2000
+NOISE_K = 24
+#: the screening is divided by 1 + NOISE_SCREEN (noise / cell)^2 (noisy samples pull the surface less)
+NOISE_SCREEN = 3.0
 #: the screening term's weight is SCREEN_SCALE * screening * (area per sample)
 SCREEN_SCALE = 2.0
 #: levels with more stored nodes than this apply the screening per sample, not as per-node stencils
 STENCIL_NODES = 8_000_000
-#: finest-grid nodes per contour slab
-SLAB_NODES = 40_000_000
+#: finest-grid nodes per contour batch
+CONTOUR_NODES = 10_000_000
 
 _BYTES_PER_SAMPLE = 420        # points, normals, grid coordinates, weights, sort keys, corner ids and weights
 _BYTES_PER_NODE = 38           # field, right-hand side, mask + the five CG vectors of the level being solved
@@ -193,7 +211,7 @@ def _memory(n_points: int, depth: int, sparse_bricks: dict[int, float] | None = 
         finest = nb * 64
     total += finest * (_BYTES_PER_NODE - 9 + 12)          # CG vectors of the finest level + its vector field
     side = float((1 << depth) + 1)
-    total += min(side ** 3, SLAB_NODES + side * side) * 8  # slab values and marching-cubes masks
+    total += min(side ** 3, 2 * CONTOUR_NODES) * 8              # batch values and marching-cubes masks
     total += _AREA_FACTOR * float(4 ** depth) * 2.0 * 60   # output vertices, faces, welding keys
     return int(total)
 
@@ -262,6 +280,21 @@ def _covering_bricks(bricks: np.ndarray, finer: np.ndarray, n: int) -> np.ndarra
                 keys.append(q[:, 0] + nbs * (q[:, 1] + nbs * q[:, 2]))
     key = np.unique(np.concatenate(keys))
     return np.stack([key % nbs, (key // nbs) % nbs, key // (nbs * nbs)], axis=1).astype(np.int32)
+
+
+def _noise_cells(g: np.ndarray) -> float:
+    """Median thickness of the samples across their surface (the RMS distance of NOISE_K neighbours from
+    their PCA plane, at NOISE_SAMPLES seeded samples), in finest cells."""
+    if len(g) < NOISE_K + 1:
+        return 0.0
+    tree = cKDTree(g)
+    m = min(NOISE_SAMPLES, len(g))
+    q = g[np.random.default_rng(0).choice(len(g), m, replace=False)]
+    _, nb = tree.query(q, k=NOISE_K, workers=-1)
+    nbp = g[nb]
+    d = nbp - nbp.mean(axis=1, keepdims=True)
+    lam = np.linalg.eigvalsh(np.einsum("mki,mkj->mij", d, d) / NOISE_K)[:, 0]
+    return float(np.sqrt(max(np.median(lam), 0.0)))
 
 
 def _dense_bricks(n: int) -> np.ndarray:
@@ -358,7 +391,7 @@ def _contour(levels: list[_Level], depth: int, iso: float, progress, cancel, f0:
     for lv in [base] + sparse:
         K.mark_tiles(lv.bricks, lv.T, lv.n, lv.x, iso, eps, int(lv.scale), S, cand)
     tiles = np.argwhere(cand.transpose(2, 1, 0))[:, ::-1].astype(np.int64)   # z-major order
-    per = max(1, SLAB_NODES // 4 // ((S + 2) * (S + 1) * (S + 1)))
+    per = max(1, CONTOUR_NODES // ((S + 2) * (S + 1) * (S + 1)))
     nv = 0
     for bi, a in enumerate(range(0, len(tiles), per)):
         tb = np.ascontiguousarray(tiles[a:a + per])
@@ -481,8 +514,20 @@ def poisson_arrays(points, normals, *, depth: int = 8, screening: float = 4.0, t
 
     fine = levels[-1]
     ids, wts = fine.corners(g)
-    V = np.zeros((fine.nodes, 3), np.float32)
-    K.splat_vectors(ids, wts, (nrm * area[:, None]).astype(np.float64), V)
+    noise = _noise_cells(g)
+    up = min(0 if noise < 0.5 else 1 if noise < 2.0 else 2, len(levels) - 1)
+    slev = levels[-1 - up]
+    sids, swts = (ids, wts) if up == 0 else slev.corners(g)
+    V = np.zeros((slev.nodes, 3), np.float32)
+    K.splat_vectors(sids, swts, (nrm * area[:, None] / slev.scale ** 3).astype(np.float64), V)
+    del sids, swts
+    for a, b in zip(levels[len(levels) - 1 - up:-1], levels[len(levels) - up:]):
+        Vf = np.empty((b.nodes, 3), np.float32)
+        for c in range(3):
+            comp = np.empty(b.nodes, np.float32)
+            K.prolong(b.bricks, b.n, a.T, np.ascontiguousarray(V[:, c]), comp)
+            Vf[:, c] = comp
+        V = Vf
     K.divergence(fine.bricks, fine.nbr, fine.n, V, fine.b)
     del V
     for a, b in zip(levels[::-1][:-1], levels[::-1][1:]):
@@ -490,7 +535,7 @@ def poisson_arrays(points, normals, *, depth: int = 8, screening: float = 4.0, t
     report(progress, cancel, 0.12, "poisson: solving")
 
     W = K.stencil_table()
-    sw = (SCREEN_SCALE * screening * area).astype(np.float64)
+    sw = (SCREEN_SCALE * screening / (1.0 + NOISE_SCREEN * noise * noise) * area).astype(np.float64)
     work = np.array([float(lv.nodes) * (4.0 if lv.dense else 1.0) for lv in levels])
     acc = 0.12 + 0.63 * np.concatenate([[0.0], np.cumsum(work) / work.sum()])
     for i, lv in enumerate(levels):
