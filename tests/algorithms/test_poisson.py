@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
 from splatview import read
@@ -126,6 +128,42 @@ def test_trim_removes_the_balloon_of_an_open_hemisphere():
     v, f = trimmed.vertices, trimmed.faces
     area = 0.5 * np.linalg.norm(np.cross(v[f[:, 1]] - v[f[:, 0]], v[f[:, 2]] - v[f[:, 0]]), axis=1).sum()
     assert 0.9 * 2 * np.pi < area < 1.1 * 2 * np.pi
+
+
+def test_untrimmed_open_surface_has_no_cracks_only_the_domain_cut():
+    # the balloon of an open hemisphere leaves the reconstruction cube (1.1x the data's extent around its
+    # centre); every boundary edge must lie on the cube's faces: none between tiles or octree levels
+    p, n = _hemisphere()
+    r = poisson_arrays(p, n, depth=7)
+    counts, _ = _edges(r.faces)
+    assert (counts <= 2).all()
+    f = r.faces.astype(np.int64)
+    und = np.sort(np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]]), axis=1)
+    u, c = np.unique(und, axis=0, return_counts=True)
+    v = r.vertices[u[c == 1].ravel()]
+    assert len(v) > 0
+    lo, hi = p.min(axis=0), p.max(axis=0)
+    half = 0.55 * float((hi - lo).max())
+    centre = 0.5 * (lo + hi)
+    cell = 2 * half / 128
+    on_face = (np.abs(np.abs(v - centre) - half) < 1e-3 * cell).any(axis=1)
+    assert on_face.all()
+
+
+def test_noisy_sphere_is_one_closed_surface_near_the_truth():
+    c = sphere_cloud(20_000, radius=1.0, seed=5, noise=0.005)       # sigma = 0.017 (half a cell)
+    r = poisson_arrays(c.points, c.normals, depth=7)
+    f = r.faces.astype(np.int64)
+    n = len(r.vertices)
+    graph = coo_matrix((np.ones(2 * len(f)), (np.r_[f[:, 0], f[:, 1]], np.r_[f[:, 1], f[:, 2]])), shape=(n, n))
+    _, lab = connected_components(graph, directed=False)
+    flab = lab[f[:, 0]]
+    big = np.bincount(flab).argmax()
+    assert (flab == big).mean() > 0.99                 # a few specks at most
+    main = f[flab == big]
+    assert _check_closed(r.vertices, main) == 2
+    rr = np.abs(np.linalg.norm(r.vertices[np.unique(main)], axis=1) - 1.0)
+    assert rr.max() < 0.06 and rr.mean() < 0.008
 
 
 def test_trim_of_a_sampled_plane_keeps_only_the_square():
