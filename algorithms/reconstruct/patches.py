@@ -55,14 +55,15 @@ Sharp edges: a dihedral angle beyond ``angle`` separates surfaces (the planes al
 one face or the other, never a blend), so a box comes out as **six faces**, each point within the
 tolerance of an edge on both of its faces. A smooth closed surface (sphere, torus) is one surface.
 
-Noise: two surfaces crossing at 60 degrees are separated while the noise std stays below about a quarter of
-the k-neighbourhood radius (1 % of the side of two 2 x 2 squares with 5,000 points needs the default k = 16;
-2 % needs k = 64); at smaller crossing angles it must be smaller still (45 degrees at 1 % needs k = 32).
-Raise ``k`` for noisier data: on the bunny sampled to 10^5 points with 0.5 % noise (of the bounding-box
-diagonal) k = 16 splits a few small pieces off at the most curved places and k = 32 gives one surface.
-The noise level is read from the data, so a cloud that is all noise reads as a very noisy surface. On a
-clean curved surface the projection onto the local planes moves the
-points inward by up to the sag of a neighbourhood (about 0.2 spacings on a sphere of 10^4 points).
+Noise: two surfaces crossing at 60 degrees are separated while the k-neighbourhood radius is about
+``NOISE_RATIO`` noise stds or more; with ``auto_k`` (default) ``k`` is raised to reach that (at most
+``K_MAX``): 1 % noise (of the side of two 2 x 2 squares) keeps k = 16 at 5,000 points and gets k = 23 at
+12,000; 2 % at 5,000 points gets k = 27. Smaller crossing angles need more (45 degrees at 1 % with 5,000
+points needs k = 32, which auto_k does not choose). The bunny sampled to 10^5 points with 0.5 % noise (of
+the bounding-box diagonal) gets a larger k and comes out as one surface (k = 16: a few small pieces split off
+at the most curved places). The noise level is read from the data, so a cloud that is all noise reads as a
+very noisy surface. On a clean curved surface the projection onto the local planes moves the points inward
+by up to the sag of a neighbourhood (about 0.2 spacings on a sphere of 10^4 points).
 """
 from __future__ import annotations
 
@@ -78,14 +79,18 @@ from splatview.algorithms.reconstruct import _patches as _k
 from splatview.algorithms.reconstruct.common import cloud_arrays, mesh_from_arrays, spacing
 
 __all__ = ["PatchResult", "surface_patches_arrays", "surface_patches", "patch_defaults", "TAU_FACTOR",
-           "TAU_FLOOR", "LOCAL_MAX", "MEMBER_FACTOR", "CORE_FACTOR", "CORE_MIN", "CORE_AGREE", "ANGLE_FACTOR",
-           "ANGLE_QUANTILE", "ANGLE_MIN", "ANGLE_MAX", "MIN_PATCH_FACTOR", "FAN_RADIUS", "FAN_RANK",
-           "MESH_NEIGHBOURS", "ATTACH_PASSES", "PLANE_TRIANGLES"]
+           "TAU_FLOOR", "NOISE_RATIO", "K_MAX", "LOCAL_MAX", "MEMBER_FACTOR", "CORE_FACTOR", "CORE_MIN",
+           "CORE_AGREE", "ANGLE_FACTOR", "ANGLE_QUANTILE", "ANGLE_MIN", "ANGLE_MAX", "MIN_PATCH_FACTOR",
+           "FAN_RADIUS", "FAN_RANK", "MESH_NEIGHBOURS", "ATTACH_PASSES", "PLANE_TRIANGLES"]
 
 #: a point belongs to a plane within this many noise levels (``sigma``) of it
 TAU_FACTOR = 3.0
 #: the plane tolerance is at least this fraction of the median nearest-neighbour spacing
 TAU_FLOOR = 0.1
+#: with auto_k, k is raised until the median k-th-neighbour distance is NOISE_RATIO noise levels (the
+#: planes of two crossing surfaces stay apart up to about that noise), at most to K_MAX
+NOISE_RATIO = 5.0
+K_MAX = 96
 #: the local tolerance is at most LOCAL_MAX times the global one
 LOCAL_MAX = 3.0
 #: a point belongs to a plane within MEMBER_FACTOR * tau of it (the plane is fitted to its neighbours,
@@ -151,6 +156,8 @@ class PatchResult:
         Angle threshold used (degrees).
     min_patch : int
         Smallest surface kept (points).
+    k : int
+        Neighbours per point used (``k`` raised for noisy data, see ``auto_k``).
     """
 
     labels: np.ndarray
@@ -164,6 +171,7 @@ class PatchResult:
     tau: float
     angle: float
     min_patch: int
+    k: int
 
 
 def _check_args(n, k, angle, min_patch):
@@ -215,7 +223,8 @@ def _defaults(pts, nbr, k, tree):
 
 
 def surface_patches_arrays(points, *, k: int = 16, angle: float | None = None, min_patch: int | None = None,
-                           progress: ProgressFn | None = None, cancel: CancelToken | None = None) -> PatchResult:
+                           auto_k: bool = True, progress: ProgressFn | None = None,
+                           cancel: CancelToken | None = None) -> PatchResult:
     """Segment a noisy cloud into surfaces (crossing surfaces separated), flag outliers and mesh each surface
     (see the module docstring for the method and its defaults).
 
@@ -224,12 +233,15 @@ def surface_patches_arrays(points, *, k: int = 16, angle: float | None = None, m
     points : (N, 3) array or PointCloud
         The samples (normals are not needed and not used).
     k : int
-        Neighbours per point, in [6, 128]; raise it for noisier data.
+        Neighbours per point, in [6, 128].
     angle : float, optional
         Largest angle in degrees between the normals of neighbouring points of one surface, in (0, 90)
         (default: derived from the data).
     min_patch : int, optional
         Fewest points of a surface; smaller clusters are outliers (default ``max(3 k, N / 1000)``).
+    auto_k : bool
+        Raise ``k`` (up to ``K_MAX``) where the data is too noisy for it: until the median k-th-neighbour
+        distance is ``NOISE_RATIO`` noise levels (``PatchResult.k`` tells the k used).
     progress, cancel
         Progress callback and cancel token.
 
@@ -250,10 +262,23 @@ def surface_patches_arrays(points, *, k: int = 16, angle: float | None = None, m
     k, angle, min_patch = _check_args(n, k, angle, min_patch)
     report(progress, cancel, 0.0, "neighbours")
     tree = cKDTree(pts)
-    kq = min(n - 1, max(2 * k, MESH_NEIGHBOURS))
-    _, nbr = tree.query(pts, k=kq + 1, workers=-1)
+    kq = min(n - 1, max(k, MESH_NEIGHBOURS))
+    dnb, nbr = tree.query(pts, k=kq + 1, workers=-1)
     nbr = np.ascontiguousarray(nbr, dtype=np.int64)
     d, sig = _defaults(pts, nbr, k, tree)
+    if auto_k:
+        # noisy data: the planes need neighbourhoods of NOISE_RATIO noise levels in radius (r_k ~ sqrt(k))
+        r_k = float(np.median(dnb[:, k]))
+        if d["sigma"] > 0 and r_k < NOISE_RATIO * d["sigma"]:
+            k2 = int(min(K_MAX, n - 1, np.ceil(k * (NOISE_RATIO * d["sigma"] / max(r_k, 1e-300)) ** 2)))
+            if k2 > k:
+                k = k2
+                kq = min(n - 1, max(k, MESH_NEIGHBOURS))
+                report(progress, cancel, 0.05, "neighbours")
+                _, nbr = tree.query(pts, k=kq + 1, workers=-1)
+                nbr = np.ascontiguousarray(nbr, dtype=np.int64)
+                d, sig = _defaults(pts, nbr, k, tree)
+    del dnb
     tau0 = d["tau"]
     # the tolerance follows the local fit residual (curvature of a clean surface, uneven noise) within
     # [1, LOCAL_MAX] times the global one; the median over the neighbourhood ignores a point's own oddity
@@ -383,7 +408,7 @@ def surface_patches_arrays(points, *, k: int = 16, angle: float | None = None, m
     report(progress, cancel, 1.0, "done")
     return PatchResult(labels=labels, outlier=outlier, faces=faces, face_surface=face_surface, n_surfaces=n_surf,
                        member=member, projected=projected, plane_normals=plane_normals, tau=float(tau0),
-                       angle=float(angle), min_patch=int(min_patch))
+                       angle=float(angle), min_patch=int(min_patch), k=int(k))
 
 
 def _agreement(nbr, k, valid, normals, cos_core):
@@ -541,7 +566,7 @@ def _orient(faces, vpos):
 
 
 def surface_patches(ds: Dataset, *, k: int = 16, angle: float | None = None, min_patch: int | None = None,
-                    progress: ProgressFn | None = None,
+                    auto_k: bool = True, progress: ProgressFn | None = None,
                     cancel: CancelToken | None = None) -> tuple[list[TriangleMesh], PointCloud]:
     """Segment a cloud into surfaces and mesh each (:func:`surface_patches_arrays`).
 
@@ -555,6 +580,8 @@ def surface_patches(ds: Dataset, *, k: int = 16, angle: float | None = None, min
         Largest normal angle in degrees within a surface (default: derived from the data).
     min_patch : int, optional
         Fewest points of a surface (default ``max(3 k, N / 1000)``).
+    auto_k : bool
+        Raise ``k`` for noisy data (see :func:`surface_patches_arrays`).
     progress, cancel
         Progress callback and cancel token.
 
@@ -576,7 +603,8 @@ def surface_patches(ds: Dataset, *, k: int = 16, angle: float | None = None, min
     """
     if not isinstance(ds, Dataset) or not hasattr(ds, "points"):
         raise DatasetError(f"surface_patches: expected a point cloud, got {type(ds).__name__}")
-    res = surface_patches_arrays(ds, k=k, angle=angle, min_patch=min_patch, progress=progress, cancel=cancel)
+    res = surface_patches_arrays(ds, k=k, angle=angle, min_patch=min_patch, auto_k=auto_k, progress=progress,
+                                 cancel=cancel)
     meshes = []
     for s in range(res.n_surfaces):
         sel = res.face_surface == s

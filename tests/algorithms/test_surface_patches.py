@@ -276,3 +276,16 @@ def test_surface_patches_cancel_and_progress():
     fr = []
     surface_patches_arrays(crossing_planes_cloud(3000, seed=0), progress=lambda f, m: fr.append(f))
     assert fr[-1] == 1.0 and all(b >= a for a, b in zip(fr, fr[1:]))
+
+
+def test_auto_k_raises_the_neighbourhood_for_noisy_data_only():
+    pc = crossing_planes_cloud(12_000, seed=6, noise=0.01, outliers=0.05)
+    res = surface_patches_arrays(pc)                      # k = 16 neighbourhoods are ~3 noise levels wide
+    assert res.k > 16 and res.n_surfaces == 2
+    truth = pc.point_data["plane"]
+    p = pc.points.astype(np.float64)
+    to_truth = _truth_mapping(res, truth)
+    mapped = np.array([to_truth.get(s, -1) for s in res.labels])
+    off_line = (truth >= 0) & (np.hypot(p[:, 0], p[:, 2]) > 0.2)
+    assert (mapped[off_line] == truth[off_line]).mean() >= 0.99
+    assert surface_patches_arrays(crossing_planes_cloud(4000, seed=6, noise=0.002)).k == 16
