@@ -28,9 +28,11 @@ Solve
     iterations at the default support). The matrix is built from a bucket grid (numba), and refused
     beyond :data:`MAX_NONZEROS` entries before it is allocated.
 Contour
-    f is evaluated on a uniform grid of cell ``cell`` only within the support of the centres (each
-    centre adds to the grid points of its ball), is **undefined** where the Shepard weight Σ φᵢ is below
-    :data:`MIN_WEIGHT` (about one centre at 0.8 of its support), and the zero set comes from
+    f is evaluated on a uniform grid of cell ``cell`` only within the support of the constraints (each
+    adds to the grid points of its ball), is **undefined** where the Shepard weight Σ φᵢ is below
+    :data:`MIN_WEIGHT` (about one constraint at 0.8 of its support: a band of about ε + 0.8 s on either
+    side of the samples, which the cells the surface crosses must fit in — hence cell <= s), and the
+    zero set comes from
     marching cubes with the undefined points masked
     (:func:`~splatview.algorithms.reconstruct.common.contour_implicit`), so there are no sheets away from
     the data: every output vertex lies within ``s + ε`` of a centre. Holes in the sampling wider than
@@ -40,7 +42,8 @@ Defaults (:func:`rbf_defaults`) come from ``L``, the median distance from a samp
 neighbour (:func:`~splatview.algorithms.reconstruct.common.spacing`, k = 4, robust to the clumps of a
 random sampling): support ``s`` = :data:`SUPPORT_FACTOR` × L (gaps of a random sampling stay within it),
 offset ε = :data:`OFFSET_FACTOR` × L (the separation of the centres), cell = :data:`CELL_FACTOR` × L,
-enlarged where needed to keep the grid within :data:`DEFAULT_GRID_POINTS` points.
+enlarged where needed to keep the grid within :data:`DEFAULT_GRID_POINTS` points (the default support then
+grows to at least :data:`CELL_SUPPORT_RATIO` cells). A cell larger than the support is refused.
 """
 from __future__ import annotations
 
@@ -64,7 +67,7 @@ from splatview.algorithms.reconstruct.common import (
 from splatview.algorithms.reconstruct.normals import ensure_normals
 
 __all__ = ["rbf_surface_arrays", "rbf_surface", "rbf_defaults", "SUPPORT_FACTOR", "OFFSET_FACTOR", "CELL_FACTOR",
-           "SEPARATION_RATIO", "DENOISE_FACTOR", "MIN_WEIGHT", "MAX_NONZEROS", "MAX_GRID_POINTS",
+           "SEPARATION_RATIO", "DENOISE_FACTOR", "CELL_SUPPORT_RATIO", "MIN_WEIGHT", "MAX_NONZEROS", "MAX_GRID_POINTS",
            "DEFAULT_GRID_POINTS", "CG_RTOL"]
 
 SPACING_K = 4                   # the length L of the defaults: median distance to the 4th nearest neighbour
@@ -72,6 +75,7 @@ SUPPORT_FACTOR = 3.0            # default support s = this × L
 OFFSET_FACTOR = 1.0             # default off-surface offset ε = this × L
 CELL_FACTOR = 0.75              # default grid cell = this × L
 SEPARATION_RATIO = 3.0          # centres are thinned to a separation of support / this
+CELL_SUPPORT_RATIO = 2.0        # a default cell enlarged for the grid limit keeps the support >= this × cell
 MIN_WEIGHT = 0.005              # f is undefined where the Shepard weight sum φ is below this
 DENOISE_FACTOR = 2.0            # smoothing > 0: centres move onto the tangent plane of the samples within this × s
 MAX_NONZEROS = 60_000_000       # most entries of the Wendland matrix (about 0.7 GB with its CSR indices)
@@ -87,11 +91,23 @@ def _lengths(p: np.ndarray, tree: cKDTree | None = None) -> float:
     return spacing(p, SPACING_K, tree=tree)
 
 
-def _default_cell(lo, hi, L: float, pad_length: float) -> float:
-    cell = CELL_FACTOR * L
-    ext = np.asarray(hi, np.float64) - np.asarray(lo, np.float64) + 2.0 * pad_length
-    vol = float(np.prod(np.maximum(ext, cell)))
-    return max(cell, (vol / DEFAULT_GRID_POINTS) ** (1.0 / 3.0))
+def _resolve(p: np.ndarray, s, eps, h, tree: cKDTree | None = None) -> tuple[float, float, float, float]:
+    """(support, offset, cell, L) with the ``None`` ones derived from the data (module docstring)."""
+    L = _lengths(p, tree) if None in (s, eps, h) else 0.0
+    s_given = s is not None
+    s = SUPPORT_FACTOR * L if s is None else s
+    eps = OFFSET_FACTOR * L if eps is None else eps
+    if h is None:
+        h = CELL_FACTOR * L
+        ext = p.max(axis=0) - p.min(axis=0) + 2.0 * (s + eps)
+        vol = float(np.prod(np.maximum(ext, h)))
+        h = max(h, (vol / DEFAULT_GRID_POINTS) ** (1.0 / 3.0))
+        if not s_given:
+            s = max(s, CELL_SUPPORT_RATIO * h)   # an enlarged cell takes the support along
+    if h > s:
+        raise DatasetError(f"rbf: the cell {h:g} is larger than the support {s:g}; the band where f is defined "
+                           "would not hold the cells the surface crosses (use a cell of at most half the support)")
+    return s, eps, h, L
 
 
 def rbf_defaults(points) -> dict:
@@ -111,11 +127,8 @@ def rbf_defaults(points) -> dict:
         all come from.
     """
     p, _ = cloud_arrays(points, min_points=8, who="rbf")
-    L = _lengths(p)
-    s = SUPPORT_FACTOR * L
-    eps = OFFSET_FACTOR * L
-    return {"support": s, "offset": eps, "cell": _default_cell(p.min(axis=0), p.max(axis=0), L, s + eps),
-            "smoothing": 0.0, "separation": s / SEPARATION_RATIO, "spacing": L}
+    s, eps, h, L = _resolve(p, None, None, None)
+    return {"support": s, "offset": eps, "cell": h, "smoothing": 0.0, "separation": s / SEPARATION_RATIO, "spacing": L}
 
 
 # ------------------------------------------------------------------------------------------- constraints
@@ -304,12 +317,8 @@ def rbf_surface_arrays(points, normals, *, support: float | None = None, offset:
     eps = None if offset is None else positive_number(f"{who}: offset", offset)
     h = None if cell is None else positive_number(f"{who}: cell", cell)
     report(progress, cancel, 0.0, "rbf: spacing")
-    tree = cKDTree(p)
-    L = _lengths(p, tree) if None in (s, eps, h) else 0.0
-    s = SUPPORT_FACTOR * L if s is None else s
-    eps = OFFSET_FACTOR * L if eps is None else eps
+    s, eps, h, _ = _resolve(p, s, eps, h)
     lo, hi = p.min(axis=0), p.max(axis=0)
-    h = _default_cell(lo, hi, L, s + eps) if h is None else h
     pad = int(math.ceil((s + eps) / h)) + 1
     origin, h, dims = implicit_grid(lo, hi, h, pad=pad, max_points=MAX_GRID_POINTS, who=who)
 

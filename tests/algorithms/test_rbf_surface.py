@@ -14,7 +14,7 @@ from splatview.algorithms.points.sampling import sample_surface
 from splatview.algorithms.reconstruct import rbf
 from splatview.algorithms.reconstruct.metrics import point_mesh_distance
 from splatview.algorithms.reconstruct.rbf import rbf_defaults, rbf_surface, rbf_surface_arrays
-from splatview.assets.surfaces import sphere_cloud, torus_cloud
+from splatview.assets.surfaces import box_cloud, sphere_cloud, torus_cloud
 
 
 def _topology(v, f):
@@ -74,6 +74,27 @@ def test_smoothing_follows_the_true_sphere_closer_than_the_noisy_samples():
     d, d0 = _sphere_distance(v), _sphere_distance(v0)
     assert d.mean() < 0.6 * data_error
     assert d.mean() < d0.mean() and d.max() < d0.max() and d.max() < 0.02
+
+
+def test_box_faces_are_flat_and_deviations_stay_at_the_sharp_edges():
+    ds = box_cloud(20000, seed=2)
+    v, f = rbf_surface_arrays(ds.points, ds.normals)
+    q = np.abs(v) - 1.0
+    d = np.abs(np.linalg.norm(np.maximum(q, 0.0), axis=1) + np.minimum(q.max(axis=1), 0.0))
+    assert d.mean() < 2e-3 and (d < 0.02).mean() > 0.98 and d.max() < 0.1   # spacing L is about 0.037
+    near_edge = (np.abs(v) > 0.9).sum(axis=1) >= 2
+    assert d[~near_edge].max() < 0.03                   # away from the edges the faces come out flat
+    _, _, nonmanifold = _topology(v, f)
+    assert nonmanifold == 0
+
+
+def test_two_spheres_give_two_closed_surfaces_and_nothing_between():
+    a, b = sphere_cloud(6000, seed=11), sphere_cloud(6000, seed=12, center=(3.0, 0.0, 0.0))
+    v, f = rbf_surface_arrays(np.vstack([a.points, b.points]), np.vstack([a.normals, b.normals]))
+    assert _topology(v, f) == (4, 0, 0) and _components(v, f) == 2
+    left = v[:, 0] < 1.5
+    assert _sphere_distance(v[left]).max() < 0.01
+    assert _sphere_distance(v[~left] - [3.0, 0.0, 0.0]).max() < 0.01
 
 
 def test_open_hemisphere_has_no_sheets_away_from_the_data():
@@ -155,6 +176,7 @@ def test_bunny_surface_stays_on_the_mesh(shared_data):
     (dict(cell=-0.1), "cell"),
     (dict(smoothing=-1.0), "smoothing"),
     (dict(cell=1e-4), "grid"),
+    (dict(support=0.05, cell=0.1), "larger than the support"),
 ])
 def test_bad_parameters_raise_dataset_error(kwargs, match):
     ds = sphere_cloud(3000, seed=9)
