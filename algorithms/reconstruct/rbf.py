@@ -32,8 +32,7 @@ Contour
     adds to the grid points of its ball), is **undefined** where the Shepard weight Σ φᵢ is below
     :data:`MIN_WEIGHT` (about one constraint at 0.8 of its support: a band of about ε + 0.8 s on either
     side of the samples, which the cells the surface crosses must fit in — hence cell <= s), and the
-    zero set comes from
-    marching cubes with the undefined points masked
+    zero set comes from marching cubes with the undefined points masked
     (:func:`~splatview.algorithms.reconstruct.common.contour_implicit`), so there are no sheets away from
     the data: every output vertex lies within ``s + ε`` of a centre. Holes in the sampling wider than
     about the support stay open.
@@ -282,12 +281,14 @@ def rbf_surface_arrays(points, normals, *, support: float | None = None, offset:
     normals : (N, 3) array
         Their consistently oriented normals (outward; non-zero).
     support : float, optional
-        Wendland support radius s (> 0; default 3 × the median 4th-neighbour distance L). The centres are
-        thinned to a separation of s / 3; larger supports bridge wider gaps, smooth more and resolve less.
+        Wendland support radius s (> 0; default 3 × the median 4th-neighbour distance L, and at least 2
+        cells when the default cell is enlarged). The centres are thinned to a separation of s / 3; larger
+        supports bridge wider gaps, smooth more and resolve less.
     offset : float, optional
         Off-surface offset ε (> 0; default L).
     cell : float, optional
-        Grid cell of the contour (> 0; default 0.75 L, enlarged to keep the grid within 3·10⁷ points).
+        Grid cell of the contour (> 0, at most the support; default 0.75 L, enlarged to keep the grid
+        within 3·10⁷ points).
     smoothing : float
         λ >= 0 added to the diagonal of the Wendland matrix, whose diagonal is 1 and whose row sums are about 3
         at the default support (0 interpolates; 1 to 10 smooths noisy samples); > 0 also moves the centres
@@ -304,9 +305,10 @@ def rbf_surface_arrays(points, normals, *, support: float | None = None, offset:
     Raises
     ------
     DatasetError
-        Non-finite or too few points, missing or zero normals, a non-positive support/offset/cell, a
-        negative smoothing, a grid above :data:`MAX_GRID_POINTS` points or a matrix above
-        :data:`MAX_NONZEROS` entries (both before they are allocated), a solve that does not converge.
+        Non-finite, coincident or too few points, missing or zero normals, a non-positive support, offset
+        or cell, a cell larger than the support, a negative smoothing, a grid above :data:`MAX_GRID_POINTS`
+        points or a matrix above :data:`MAX_NONZEROS` entries (both before they are allocated), a solve that
+        does not converge.
     """
     who = "rbf"
     p, n = cloud_arrays(points, normals, need_normals=True, min_points=8, who=who)
