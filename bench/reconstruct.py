@@ -42,6 +42,7 @@ COLUMNS = ("case", "ours s", "open3d s", "pymeshlab s", "ours chamfer", "o3d cha
            "ours hausdorff", "o3d hausdorff", "pml hausdorff", "ours open/nm-e/nm-v", "o3d open/nm-e/nm-v",
            "pml open/nm-e/nm-v", "note")
 TOOLS = ("ours", "o3d", "pml")
+PML_ALPHA_MAX = 30_000     # pymeshlab's alpha shape (qhull with its checks) takes minutes beyond this
 
 
 class NA(Exception):
@@ -50,7 +51,7 @@ class NA(Exception):
 
 def _reason(exc: BaseException) -> str:
     text = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-    return f"n/a ({text[:70]})"
+    return f"n/a ({text[:110]})"
 
 
 def _timed(fn, *a, **k):
@@ -178,6 +179,9 @@ def pml_surface(method: str, p, n, params: dict):
         ms.generate_surface_reconstruction_screened_poisson(depth=params["depth"], preclean=False,
                                                            threads=os.cpu_count() or 1)
     elif method == "alpha":
+        if len(p) > PML_ALPHA_MAX:
+            raise NA(f"skipped above {PML_ALPHA_MAX // 1000}k points: MeshLab's qhull runs consistency checks, "
+                     "over 10 min at 100k")
         ms.generate_alpha_shape(alpha=pml.PureValue(float(params["alpha"])), filtering="Alpha Shape")
     else:
         raise NA("no such method")
