@@ -212,3 +212,19 @@ def test_bad_points_and_normals_raise_dataset_error():
         rbf_surface(PointCloud(p[:2]))                    # too few points to estimate normals from
     with pytest.raises(DatasetError, match="at least 8"):
         rbf_surface_arrays(p[:5], n[:5])
+
+
+def test_raw_scan_without_normals_has_no_balloons(shared_data):
+    scan = read(shared_data / "bun045.ply")
+    p = np.asarray(scan.points, np.float64)[::3]
+    assert scan.normals is None
+    mesh = rbf_surface(PointCloud(p))
+    v, f = np.asarray(mesh.points, np.float64), np.asarray(mesh.faces)
+    d = rbf_defaults(p)
+    reach = d["support"] + d["offset"]
+    near, _ = cKDTree(p).query(v)
+    assert near.max() <= reach * 1.001
+    assert (near < 2 * d["spacing"]).mean() > 0.95                 # the surface runs through the samples
+    assert (v.min(axis=0) >= p.min(axis=0) - reach).all() and (v.max(axis=0) <= p.max(axis=0) + reach).all()
+    _, boundary, nonmanifold = _topology(v, f)
+    assert boundary > 0 and nonmanifold == 0                        # an open scan stays open
