@@ -168,7 +168,7 @@ def _other(s, a, b, x):
 def _hull_end(simplices, neighbors, t, a, b, x):
     """Rotate around edge ab from tetrahedron t, entered through its face {a, b, x}, through every
     tetrahedron until the exit face is on the hull: (tetrahedron, local index of that hull face)."""
-    for _ in range(1000000):
+    for _ in range(100000):
         s = simplices[t]
         ix = _local(s, x)
         t2 = neighbors[t, ix]
@@ -207,7 +207,7 @@ def side_partners(simplices, neighbors, wall, side_in, side_out, side_tet, side_
                     continue
                 t = te
                 x = _other(simplices[te], a, b, simplices[te, ie])
-            for _ in range(1000000):
+            for _ in range(100000):
                 s = simplices[t]
                 ix = _local(s, x)
                 if wall[t, ix]:

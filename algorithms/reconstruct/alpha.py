@@ -25,8 +25,9 @@ volume and from hull sides first, keeps one side of each (never crossing round t
 far side), layers of which less than :data:`MIN_LAYER_SHARE` survived (the inside of a closed sheet) are
 dropped, and so are loose pieces under :data:`SMALL_PIECE` triangles (and 1% of the largest piece). The
 kept sides are re-split into vertex fans. Where one vertex fan passes twice through an edge,
-the removed tetrahedra around that edge are filled (or, after :data:`FILL_ROUNDS` rounds, the kept ones
-removed) and the boundary recomputed (:attr:`AlphaShape.n_changed`). The output never has an edge in more
+the removed tetrahedra around that edge are filled when all are below :data:`FILL_LIMIT` alpha (otherwise,
+and after :data:`FILL_ROUNDS` rounds, the kept tetrahedra and lone triangles there are removed) and the
+boundary recomputed (:attr:`AlphaShape.n_changed`). The output never has an edge in more
 than two triangles and is consistently oriented; it may have boundary edges where lone triangles end (holes
 in a sheet smaller than alpha allows to close).
 
@@ -74,6 +75,8 @@ ALPHA_FACTOR_2D = 5.0
 SLIVER_QUALITY = 0.05
 #: rounds of filling the gaps around crowded edges before removing solid there instead
 FILL_ROUNDS = 4
+#: a gap around a crowded edge is filled only when its tetrahedra have circumradii below this many alphas
+FILL_LIMIT = 2.0
 #: a layer (connected component of wall sides) keeps its taken sides only if at least this share of them
 #: was taken (drops the flaps of solid left on the inside of a closed two-sided sheet)
 MIN_LAYER_SHARE = 0.25
@@ -285,37 +288,50 @@ def _crowded_edges(faces: np.ndarray, n: int) -> np.ndarray:
     return np.stack([key // n, key % n], axis=1)
 
 
-def _boundary_3d(tri, kept: np.ndarray, single: np.ndarray, progress,
+def _boundary_3d(tri, kept: np.ndarray, single: np.ndarray, radius: np.ndarray, alpha: float, progress,
                  cancel) -> tuple[np.ndarray, np.ndarray, int, int, np.ndarray]:
     """The manifold outward boundary: (faces (F, 3) int32, vertex (V,) int64 Delaunay vertex of each, copies
     added by splitting, tetrahedra added or removed to resolve edges that splitting cannot, the final kept
     mask).
 
-    Splitting gives every edge two triangles except where one umbrella of a vertex passes through the same
-    edge twice (two wedges of solid meeting along an edge whose endpoints are not otherwise pinched); such
-    an edge is resolved by filling the removed tetrahedra around it (after which it is interior or a hull
-    edge with two triangles), or after ``FILL_ROUNDS`` rounds by removing the kept ones; then the boundary
-    is recomputed until no edge is crowded."""
+    Splitting gives every edge two triangles except where one fan of a vertex passes through the same edge
+    twice; such an edge is resolved by filling the removed tetrahedra around it when they are all smaller
+    than ``FILL_LIMIT`` alpha (after which it is interior or a hull edge with two triangles), otherwise (and
+    after ``FILL_ROUNDS`` rounds) by removing the kept tetrahedra and lone triangles around it (it then
+    bounds nothing); the boundary is recomputed until no edge is crowded."""
     kept = kept.copy()
+    single = single.copy()
     s = tri.simplices
     order = start = None
     changed = 0
-    for rounds in range(4 * FILL_ROUNDS):
+    for rounds in range(3 * FILL_ROUNDS):
         report(progress, cancel, 0.75 + 0.2 * min(rounds, 5) / 5, "boundary sheets")
         faces, vertex = _split_sheets(tri, kept, single)
-        bad = vertex[_crowded_edges(faces, len(vertex))]
-        if len(bad) == 0:
+        crowded = _crowded_edges(faces, len(vertex))
+        if len(crowded) == 0:
             break
-        fill = rounds < FILL_ROUNDS
+        if rounds == 3 * FILL_ROUNDS - 1:     # last resort: leave the crowded edges' triangles out
+            key = np.sort(faces[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2).astype(np.int64), axis=1)
+            key = key[:, 0] * len(vertex) + key[:, 1]
+            bad_key = crowded[:, 0] * len(vertex) + crowded[:, 1]
+            faces = faces[~np.isin(key, bad_key).reshape(-1, 3).any(axis=1)]
+            used, inv = np.unique(faces, return_inverse=True)
+            faces, vertex = inv.reshape(-1, 3).astype(np.int32), vertex[used]
+            break
         if order is None:     # vertex -> tetrahedra, only needed when some edge is crowded
             order = np.argsort(s.reshape(-1), kind="stable")
             start = np.searchsorted(s.reshape(-1)[order], np.arange(len(tri.points) + 1))
-        for a, b in bad:
+        for a, b in vertex[crowded]:
             around = np.intersect1d(order[start[a]:start[a + 1]] // 4, order[start[b]:start[b + 1]] // 4)
-            changed += int((kept[around] != fill).sum())
-            kept[around] = fill
-    else:
-        raise DatasetError("alpha_shape: could not resolve the non-manifold edges of the boundary")
+            gap = around[~kept[around]]
+            if rounds < FILL_ROUNDS and (radius[gap] < FILL_LIMIT * alpha).all():
+                changed += len(gap)
+                kept[gap] = True
+            else:
+                changed += int(kept[around].sum())
+                kept[around] = False
+                sa = s[around]
+                single[around] &= (sa == a) | (sa == b)     # faces opposite a or b do not contain the edge
     n_split = int(len(vertex) - len(np.unique(vertex)))
     return faces, vertex, n_split, changed, kept
 
@@ -398,7 +414,7 @@ def alpha_shape_arrays(points, alpha: float | None = None, *, sliver_quality: fl
         jj = np.argmax(nb[t2] == t[:, None], axis=1)
         back[t, j] = inside[t2, jj]
         single = ~(inside | back) & (rho < a)
-        faces, vertex, n_split, n_changed, kept = _boundary_3d(tri, kept, single, progress, cancel)
+        faces, vertex, n_split, n_changed, kept = _boundary_3d(tri, kept, single, r, a, progress, cancel)
     report(progress, cancel, 1.0, "done")
     return AlphaShape(points=tri.points[vertex], faces=faces, vertex_index=tri.point_index[vertex],
                       simplices=tri.point_index[tri.simplices[kept]].astype(np.int32), radius=r[kept],
