@@ -5,7 +5,7 @@ walls, and the union-find that groups triangle corners into one vertex per local
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
 # outward faces of a positively oriented tetrahedron (0, 1, 2, 3): the face opposite vertex j, ordered so
 # that its right-hand normal points away from vertex j ((x, y, z, j) is an odd permutation of (0, 1, 2, 3))
@@ -59,14 +59,14 @@ def sheet_corners(faces, partners):
     return parent
 
 
-@njit(cache=True)
+@njit(cache=True, parallel=True)
 def tet_circumradii(points, simplices):
     """Circumradius (inf when degenerate) and shape quality (volume over that of the regular tetrahedron
     with the same circumradius, in [0, 1]; 0 for a flat sliver) of each tetrahedron, both (M,) float64."""
     m = simplices.shape[0]
     out = np.empty(m)
     qual = np.zeros(m)
-    for t in range(m):
+    for t in prange(m):
         a = points[simplices[t, 0]]
         ux = points[simplices[t, 1], 0] - a[0]
         uy = points[simplices[t, 1], 1] - a[1]
@@ -179,7 +179,7 @@ def _hull_end(simplices, neighbors, t, a, b, x):
     return -1, -1
 
 
-@njit(cache=True)
+@njit(cache=True, parallel=True)
 def side_partners(simplices, neighbors, wall, side_in, side_out, side_tet, side_j, side_outer, faces_out):
     """The sheet partner of every side of a wall (a face of the alpha complex seen from one of its empty
     sides: an empty tetrahedron, or the outside of the hull) across each of its three edges: the next wall
@@ -187,7 +187,7 @@ def side_partners(simplices, neighbors, wall, side_in, side_out, side_tet, side_
     corners c and c + 1 of its face (:func:`side_faces` order). Returns (S, 3) int64."""
     ns = side_tet.shape[0]
     out = np.full((ns, 3), -1, np.int64)
-    for k in range(ns):
+    for k in prange(ns):
         t0 = side_tet[k]
         j0 = side_j[k]
         s0 = simplices[t0]
