@@ -7,18 +7,21 @@ from numba import njit
 
 
 @njit(cache=True)
-def _bucket_range(keys, starts, key):
+def _bucket_run(keys, starts, key_lo, key_hi):
+    """The run of sorted points in the buckets with keys in [key_lo, key_hi] (one row of up to three
+    neighbouring buckets: their keys are consecutive, and so are their points)."""
     lo = 0
     hi = keys.shape[0]
     while lo < hi:
         mid = (lo + hi) >> 1
-        if keys[mid] < key:
+        if keys[mid] < key_lo:
             lo = mid + 1
         else:
             hi = mid
-    if lo < keys.shape[0] and keys[lo] == key:
-        return starts[lo], starts[lo + 1]
-    return 0, 0
+    e = lo
+    while e < keys.shape[0] and keys[e] <= key_hi:
+        e += 1
+    return starts[lo], starts[e]
 
 
 @njit(cache=True)
@@ -45,23 +48,20 @@ def thin(x, normals, cell_ijk, dims, keys, starts, sep, close, order, label):
                 j = gj + dj
                 if j < 0 or j >= ny:
                     continue
-                for di in range(-1, 2):
-                    i = gi + di
-                    if i < 0 or i >= nx:
+                row = (k * ny + j) * nx
+                a, b = _bucket_run(keys, starts, row + max(gi - 1, 0), row + min(gi + 1, nx - 1))
+                for q in range(a, b):
+                    if label[q] >= 0:
                         continue
-                    a, b = _bucket_range(keys, starts, (k * ny + j) * nx + i)
-                    for q in range(a, b):
-                        if label[q] >= 0:
-                            continue
-                        d0 = x[q, 0] - x[r, 0]
-                        d1 = x[q, 1] - x[r, 1]
-                        d2 = x[q, 2] - x[r, 2]
-                        dd = d0 * d0 + d1 * d1 + d2 * d2
-                        if dd < s2:
-                            dot = (normals[q, 0] * normals[r, 0] + normals[q, 1] * normals[r, 1]
-                                   + normals[q, 2] * normals[r, 2])
-                            if dot > 0.0 or dd <= c2:
-                                label[q] = r
+                    d0 = x[q, 0] - x[r, 0]
+                    d1 = x[q, 1] - x[r, 1]
+                    d2 = x[q, 2] - x[r, 2]
+                    dd = d0 * d0 + d1 * d1 + d2 * d2
+                    if dd < s2:
+                        dot = (normals[q, 0] * normals[r, 0] + normals[q, 1] * normals[r, 1]
+                               + normals[q, 2] * normals[r, 2])
+                        if dot > 0.0 or dd <= c2:
+                            label[q] = r
 
 
 @njit(cache=True)
@@ -85,26 +85,23 @@ def wendland_rows(x, cell_ijk, dims, keys, starts, support, r0, r1, count_only, 
                 j = gj + dj
                 if j < 0 or j >= ny:
                     continue
-                for di in range(-1, 2):
-                    i = gi + di
-                    if i < 0 or i >= nx:
-                        continue
-                    a, b = _bucket_range(keys, starts, (k * ny + j) * nx + i)
-                    for q in range(a, b):
-                        d0 = x[q, 0] - xr0
-                        d1 = x[q, 1] - xr1
-                        d2 = x[q, 2] - xr2
-                        dd = d0 * d0 + d1 * d1 + d2 * d2
-                        if dd < s2:
-                            if count_only:
-                                c += 1
-                            else:
-                                t = np.sqrt(dd) * inv
-                                u = 1.0 - t
-                                u2 = u * u
-                                indices[pos] = q
-                                data[pos] = u2 * u2 * (4.0 * t + 1.0)
-                                pos += 1
+                row = (k * ny + j) * nx
+                a, b = _bucket_run(keys, starts, row + max(gi - 1, 0), row + min(gi + 1, nx - 1))
+                for q in range(a, b):
+                    d0 = x[q, 0] - xr0
+                    d1 = x[q, 1] - xr1
+                    d2 = x[q, 2] - xr2
+                    dd = d0 * d0 + d1 * d1 + d2 * d2
+                    if dd < s2:
+                        if count_only:
+                            c += 1
+                        else:
+                            t = np.sqrt(dd) * inv
+                            u = 1.0 - t
+                            u2 = u * u
+                            indices[pos] = q
+                            data[pos] = u2 * u2 * (4.0 * t + 1.0)
+                            pos += 1
         if count_only:
             counts[r] = c
 
@@ -167,21 +164,18 @@ def plane_shift(c, nrm, c_ijk, x, dims, keys, starts, radius, out):
                 j = gj + dj
                 if j < 0 or j >= ny:
                     continue
-                for di in range(-1, 2):
-                    i = gi + di
-                    if i < 0 or i >= nx:
-                        continue
-                    a, b = _bucket_range(keys, starts, (k * ny + j) * nx + i)
-                    for q in range(a, b):
-                        d0 = x[q, 0] - c0
-                        d1 = x[q, 1] - c1
-                        d2 = x[q, 2] - c2
-                        dd = d0 * d0 + d1 * d1 + d2 * d2
-                        if dd < r2:
-                            t = np.sqrt(dd) * inv
-                            u = 1.0 - t
-                            u2 = u * u
-                            w = u2 * u2 * (4.0 * t + 1.0)
-                            num += w * (d0 * n0 + d1 * n1 + d2 * n2)
-                            den += w
+                row = (k * ny + j) * nx
+                a, b = _bucket_run(keys, starts, row + max(gi - 1, 0), row + min(gi + 1, nx - 1))
+                for q in range(a, b):
+                    d0 = x[q, 0] - c0
+                    d1 = x[q, 1] - c1
+                    d2 = x[q, 2] - c2
+                    dd = d0 * d0 + d1 * d1 + d2 * d2
+                    if dd < r2:
+                        t = np.sqrt(dd) * inv
+                        u = 1.0 - t
+                        u2 = u * u
+                        w = u2 * u2 * (4.0 * t + 1.0)
+                        num += w * (d0 * n0 + d1 * n1 + d2 * n2)
+                        den += w
         out[r] = num / den if den > 0.0 else 0.0

@@ -3,7 +3,7 @@ Carr et al. 2001, Turk & O'Brien 2002, Morse et al. 2001) and its zero set.
 
 Constraints
     The samples are thinned to a minimum separation ``q = support / 3`` (a greedy maximal independent set
-    of the graph joining samples closer than ``q`` whose normals agree, visited in a seeded random order);
+    of the graph joining samples closer than ``q`` whose normals agree, visited bucket by bucket);
     each kept sample becomes a centre at the mean of the samples it absorbed, with their mean normal (Carr
     et al. reduce the centres too). Without the thinning, the clumps of a random sampling make the matrix
     nearly singular. Every centre ``c`` carries the constraint ``f(c) = 0`` and two off-surface
@@ -148,7 +148,7 @@ def _buckets(x: np.ndarray, edge: float, lo: np.ndarray | None = None, dims: np.
             np.append(starts, len(x)).astype(np.int64))
 
 
-def _thin(p, n, sep, seed=0):
+def _thin(p, n, sep):
     """Centres (mean of the samples each kept sample absorbed) and their unit mean normals."""
     order, x, ijk, dims, keys, starts = _buckets(p, sep)
     nrm = np.ascontiguousarray(n[order])
@@ -156,7 +156,7 @@ def _thin(p, n, sep, seed=0):
     label = np.empty(m, np.int64)
     # coincident samples always merge (their rows would be equal), whatever their normals
     _rbf.thin(x, nrm, ijk, dims, keys, starts, sep, 1e-3 * sep,
-              np.random.default_rng(seed).permutation(m).astype(np.int64), label)
+              np.arange(m, dtype=np.int64), label)
     heads, lab = np.unique(label, return_inverse=True)
     cnt = np.bincount(lab).astype(np.float64)
     centres = np.stack([np.bincount(lab, x[:, a]) for a in range(3)], axis=1) / cnt[:, None]
