@@ -88,7 +88,7 @@ SMALL_PIECE = 50
 
 @dataclass(frozen=True)
 class AlphaShape:
-    """The regularized alpha shape of a point set and its outward boundary.
+    """The alpha shape of a point set (2-D: regularized; 3-D: the alpha complex) and its outward boundary.
 
     Attributes
     ----------
@@ -338,7 +338,7 @@ def _boundary_3d(tri, kept: np.ndarray, single: np.ndarray, radius: np.ndarray, 
 
 def alpha_shape_arrays(points, alpha: float | None = None, *, sliver_quality: float | None = None,
                        progress: ProgressFn | None = None, cancel: CancelToken | None = None) -> AlphaShape:
-    """The regularized alpha shape of 2-D or 3-D points and its outward, manifold boundary.
+    """The alpha shape of 2-D or 3-D points (see the module docstring) and its outward, manifold boundary.
 
     Parameters
     ----------
