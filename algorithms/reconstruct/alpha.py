@@ -24,12 +24,11 @@ triangle has two sides: a breadth-first flood over the pairings, seeded from the
 volume and from hull sides first, keeps one side of each (never crossing round the rim of a hole onto the
 far side), layers of which less than :data:`MIN_LAYER_SHARE` survived (the inside of a closed sheet) are
 dropped, and so are loose pieces under :data:`SMALL_PIECE` triangles (and 1% of the largest piece). The
-kept sides are re-split into vertex fans. Where one vertex fan passes twice through an edge,
-the removed tetrahedra around that edge are filled when all are below :data:`FILL_LIMIT` alpha (otherwise,
-and after :data:`FILL_ROUNDS` rounds, the kept tetrahedra and lone triangles there are removed) and the
-boundary recomputed (:attr:`AlphaShape.n_changed`). The output never has an edge in more
-than two triangles and is consistently oriented; it may have boundary edges where lone triangles end (holes
-in a sheet smaller than alpha allows to close).
+kept sides are re-split into vertex fans. Where one vertex fan passes twice through an edge (two wedges
+meeting along an edge whose ends are not otherwise pinched; a few dozen edges on a 100k-point bunny), the
+triangles on that edge are left out and the vertices re-split (:attr:`AlphaShape.n_dropped`). The output
+never has an edge in more than two triangles and is consistently oriented; it may have boundary edges where
+lone triangles end (holes in a sheet that alpha does not close).
 
 Suggested alpha: :func:`suggest_alpha` is :data:`ALPHA_FACTOR` = 5 median nearest-neighbour spacings
 (common.spacing) for 3-D points and :data:`ALPHA_FACTOR_2D` = 5 for 2-D sites: on a uniform random
@@ -73,10 +72,6 @@ ALPHA_FACTOR_2D = 5.0
 #: Measured at the suggested alpha: bunny (100k samples) boundary edges 2.5% -> 1.2% of the edges; a
 #: sampled torus (20k) goes from closed to 0.15% open edges
 SLIVER_QUALITY = 0.05
-#: rounds of filling the gaps around crowded edges before removing solid there instead
-FILL_ROUNDS = 4
-#: a gap around a crowded edge is filled only when its tetrahedra have circumradii below this many alphas
-FILL_LIMIT = 2.0
 #: a layer (connected component of wall sides) keeps its taken sides only if at least this share of them
 #: was taken (drops the flaps of solid left on the inside of a closed two-sided sheet)
 MIN_LAYER_SHARE = 0.25
@@ -109,9 +104,8 @@ class AlphaShape:
         The alpha used.
     n_split : int
         Vertices added by splitting pinched points into one copy per sheet (0 in 2-D).
-    n_changed : int
-        Tetrahedra whose kept state was changed to resolve edges that splitting alone leaves crowded
-        (0 in 2-D).
+    n_dropped : int
+        Boundary triangles left out on the edges that splitting alone leaves crowded (0 in 2-D).
     """
 
     points: np.ndarray
@@ -121,7 +115,7 @@ class AlphaShape:
     radius: np.ndarray
     alpha: float
     n_split: int
-    n_changed: int
+    n_dropped: int
 
 
 def circumradii(points: np.ndarray, simplices: np.ndarray) -> np.ndarray:
@@ -288,52 +282,46 @@ def _crowded_edges(faces: np.ndarray, n: int) -> np.ndarray:
     return np.stack([key // n, key % n], axis=1)
 
 
-def _boundary_3d(tri, kept: np.ndarray, single: np.ndarray, radius: np.ndarray, alpha: float, progress,
-                 cancel) -> tuple[np.ndarray, np.ndarray, int, int, np.ndarray]:
+def _fan_split(faces: np.ndarray, vertex: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Give every vertex one copy per fan of its triangles (fans joined across edges of exactly two
+    triangles): (faces (F, 3) int32, vertex (V,) int64)."""
+    n = max(len(vertex), 1)
+    key = np.sort(faces[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2).astype(np.int64), axis=1)
+    key = key[:, 0] * n + key[:, 1]
+    order = np.argsort(key, kind="stable")
+    ks = key[order]
+    start = np.r_[0, np.flatnonzero(ks[1:] != ks[:-1]) + 1]
+    cnt = np.diff(np.r_[start, len(ks)])
+    pair = start[cnt == 2]
+    e1, e2 = order[pair], order[pair + 1]
+    partners = np.full(len(key), -1, np.int64)
+    partners[e1], partners[e2] = e2 // 3, e1 // 3
+    root = sheet_corners(faces.astype(np.int64), partners.reshape(-1, 3))
+    uniq, inv = np.unique(root, return_inverse=True)
+    return inv.reshape(-1, 3).astype(np.int32), vertex[faces.reshape(-1)[uniq]]
+
+
+def _boundary_3d(tri, kept: np.ndarray, single: np.ndarray, progress,
+                 cancel) -> tuple[np.ndarray, np.ndarray, int, int]:
     """The manifold outward boundary: (faces (F, 3) int32, vertex (V,) int64 Delaunay vertex of each, copies
-    added by splitting, tetrahedra added or removed to resolve edges that splitting cannot, the final kept
-    mask).
+    added by splitting, triangles dropped on crowded edges).
 
     Splitting gives every edge two triangles except where one fan of a vertex passes through the same edge
-    twice; such an edge is resolved by filling the removed tetrahedra around it when they are all smaller
-    than ``FILL_LIMIT`` alpha (after which it is interior or a hull edge with two triangles), otherwise (and
-    after ``FILL_ROUNDS`` rounds) by removing the kept tetrahedra and lone triangles around it (it then
-    bounds nothing); the boundary is recomputed until no edge is crowded."""
-    kept = kept.copy()
-    single = single.copy()
-    s = tri.simplices
-    order = start = None
-    changed = 0
-    for rounds in range(3 * FILL_ROUNDS):
-        report(progress, cancel, 0.75 + 0.2 * min(rounds, 5) / 5, "boundary sheets")
-        faces, vertex = _split_sheets(tri, kept, single)
-        crowded = _crowded_edges(faces, len(vertex))
-        if len(crowded) == 0:
-            break
-        if rounds == 3 * FILL_ROUNDS - 1:     # last resort: leave the crowded edges' triangles out
-            key = np.sort(faces[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2).astype(np.int64), axis=1)
-            key = key[:, 0] * len(vertex) + key[:, 1]
-            bad_key = crowded[:, 0] * len(vertex) + crowded[:, 1]
-            faces = faces[~np.isin(key, bad_key).reshape(-1, 3).any(axis=1)]
-            used, inv = np.unique(faces, return_inverse=True)
-            faces, vertex = inv.reshape(-1, 3).astype(np.int32), vertex[used]
-            break
-        if order is None:     # vertex -> tetrahedra, only needed when some edge is crowded
-            order = np.argsort(s.reshape(-1), kind="stable")
-            start = np.searchsorted(s.reshape(-1)[order], np.arange(len(tri.points) + 1))
-        for a, b in vertex[crowded]:
-            around = np.intersect1d(order[start[a]:start[a + 1]] // 4, order[start[b]:start[b + 1]] // 4)
-            gap = around[~kept[around]]
-            if rounds < FILL_ROUNDS and (radius[gap] < FILL_LIMIT * alpha).all():
-                changed += len(gap)
-                kept[gap] = True
-            else:
-                changed += int(kept[around].sum())
-                kept[around] = False
-                sa = s[around]
-                single[around] &= (sa == a) | (sa == b)     # faces opposite a or b do not contain the edge
+    twice (a few dozen edges on a 100k-point bunny); the triangles on such edges are left out and the
+    vertices re-split into fans."""
+    report(progress, cancel, 0.75, "boundary sheets")
+    faces, vertex = _split_sheets(tri, kept, single)
+    crowded = _crowded_edges(faces, len(vertex))
+    dropped = 0
+    if len(crowded):
+        report(progress, cancel, 0.95, "crowded edges")
+        key = np.sort(faces[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2).astype(np.int64), axis=1)
+        key = key[:, 0] * len(vertex) + key[:, 1]
+        bad = np.isin(key, crowded[:, 0] * len(vertex) + crowded[:, 1]).reshape(-1, 3).any(axis=1)
+        dropped = int(bad.sum())
+        faces, vertex = _fan_split(faces[~bad], vertex)
     n_split = int(len(vertex) - len(np.unique(vertex)))
-    return faces, vertex, n_split, changed, kept
+    return faces, vertex, n_split, dropped
 
 
 def alpha_shape_arrays(points, alpha: float | None = None, *, sliver_quality: float | None = None,
@@ -400,7 +388,7 @@ def alpha_shape_arrays(points, alpha: float | None = None, *, sliver_quality: fl
         edges = _boundary_2d(tri, kept)
         used, inv = np.unique(edges, return_inverse=True)
         faces = inv.reshape(-1, 2).astype(np.int32)
-        vertex, n_split, n_changed = used.astype(np.int64), 0, 0
+        vertex, n_split, n_dropped = used.astype(np.int64), 0, 0
     else:
         rho, inside = face_radii(tri.points, tri.simplices, tri.neighbors)
         # attached: the apex of a neighbouring tetrahedron inside the face's smallest circumsphere; for a
@@ -414,11 +402,11 @@ def alpha_shape_arrays(points, alpha: float | None = None, *, sliver_quality: fl
         jj = np.argmax(nb[t2] == t[:, None], axis=1)
         back[t, j] = inside[t2, jj]
         single = ~(inside | back) & (rho < a)
-        faces, vertex, n_split, n_changed, kept = _boundary_3d(tri, kept, single, r, a, progress, cancel)
+        faces, vertex, n_split, n_dropped = _boundary_3d(tri, kept, single, progress, cancel)
     report(progress, cancel, 1.0, "done")
     return AlphaShape(points=tri.points[vertex], faces=faces, vertex_index=tri.point_index[vertex],
                       simplices=tri.point_index[tri.simplices[kept]].astype(np.int32), radius=r[kept],
-                      alpha=a, n_split=n_split, n_changed=n_changed)
+                      alpha=a, n_split=n_split, n_dropped=n_dropped)
 
 
 def alpha_shape(ds: Dataset, alpha: float | None = None, *, dims: int | None = None,
