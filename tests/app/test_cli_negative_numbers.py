@@ -69,6 +69,8 @@ CASES = [
     (["interpolate", "p.ply", "-o", "g.vti", "--scalar", "f", "--dims", "4,4"], "--epsilon", "-2", -2.0),
     (["interpolate", "p.ply", "-o", "g.vti", "--scalar", "f", "--dims", "4,4"], "--support", "-0.5", -0.5),
     (["interpolate", "p.ply", "-o", "g.vti", "--scalar", "f", "--dims", "4,4"], "--smoothing", "-1e-3", -0.001),
+    (["metrics", "m.ply"], "--samples", "-5", None),
+    (["metrics", "m.ply"], "--seed", "-1", -1),
     (["normals", "p.ply", "-o", "n.ply"], "--k", "-3", -3),
     (["normals", "p.ply", "-o", "n.ply"], "--radius", "-0.5", -0.5),
     (["normals", "p.ply", "-o", "n.ply", "--orient", "viewpoint"], "--viewpoint", "-1,-2,3", (-1.0, -2.0, 3.0)),
@@ -98,6 +100,7 @@ def received(monkeypatch):
     from splatview.app.commands import cut as cut_cmd
     from splatview.app.commands import (
         interpolate,
+        metrics,
         normals,
         path,
         reconstruct,
@@ -115,7 +118,8 @@ def received(monkeypatch):
         return 0
     for mod, names in ((render, ["run"]), (view, ["run"]), (cut_cmd, ["run"]), (select, ["run"]),
                        (sample, ["run"]), (path, ["run_orbit", "run_convert"]), (triangulate, ["run"]),
-                       (voronoi, ["run"]), (interpolate, ["run"]), (normals, ["run"]), (reconstruct, ["run"])):
+                       (voronoi, ["run"]), (interpolate, ["run"]), (normals, ["run"]), (reconstruct, ["run"]),
+                       (metrics, ["run"])):
         for name in names:
             monkeypatch.setattr(mod, name, record)
     return got
@@ -160,7 +164,7 @@ def _numeric_options(parser: argparse.ArgumentParser, words=()):
 
 def test_every_numeric_option_is_covered():
     words = ("render", "view", "path", "orbit", "convert", "cut", "select", "sample", "triangulate", "voronoi",
-             "interpolate", "normals", "reconstruct")
+             "interpolate", "metrics", "normals", "reconstruct")
     have = {(tuple(w for w in c[0] if w in words), c[1]) for c in CASES}
     found = set(_numeric_options(cli.build_parser()))
     assert found, "no numeric options found"
