@@ -57,6 +57,7 @@ class Param:
     allow_inf: bool = False
     optional: bool = False
     none: str = "auto"
+    hint: Any = None
 
     def check(self, value, who: str) -> Any:
         """The value converted to the parameter's type, checked against its range.
@@ -231,7 +232,7 @@ METHODS: dict[str, MethodSpec] = {
         "patches", "noisy / intersecting surfaces: normal clustering into patches, outliers removed", False,
         (Param("k", "int", "neighbours of each point's triangles", 16, lo=6, hi=128),
          Param("angle", "float", "largest normal angle within a patch (degrees; default: from the data)",
-               positive=True, hi=89.9, optional=True),
+               positive=True, hi=89.9, optional=True, hint=float(_patches.ANGLE_MIN)),
          Param("min_patch", "int", "points of the smallest kept patch (default: from the data)", lo=1,
                optional=True)),
         _pick(lambda p: _patches.patch_defaults(p), "min_patch"), _run_patches),
@@ -250,7 +251,7 @@ METHODS: dict[str, MethodSpec] = {
                lo=0.0),
          Param("trim", "float", "remove triangles with a vertex of relative sample density below this (about "
                "0.1-0.3 for open scans; default: keep the closed surface)", lo=0.0, optional=True,
-               none="none"),
+               none="none", hint=0.2),
          _K_NORMALS),
         _none, _run_poisson),
 }

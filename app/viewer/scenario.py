@@ -9,7 +9,8 @@ generated sites and for Delaunay 3D of a cube cloud (clipped by the plane), logg
 then starts a slow natural-neighbour interpolation and clicks the panel's Cancel.
 
 ``reconstruct``: on a sphere cloud without normals, clicks the Reconstruct panel's "Estimate normals", then on
-the new layer "Defaults from data" and Run for Poisson, ball pivoting and the alpha shape, and on two crossing
+the new layer "Defaults from data" and Run for Poisson (its trim set by the panel's button), ball pivoting and
+the alpha shape, and on two crossing
 planes with outliers Run for surface patches, logging the layers that arrive and the reports; then starts a
 slow Poisson run and clicks the panel's Cancel.
 
@@ -395,9 +396,9 @@ def _triangulate(ctx, app, state, view, result, say):
     _finish(ctx, app, state, result)
 
 
-def _reconstruct_run(ctx, state, view, result, method: str, **values) -> dict:
-    """Pick ``method`` in the Reconstruct panel, click "Defaults from data", edit ``values`` like a user,
-    click Run, wait; what came out."""
+def _reconstruct_run(ctx, state, view, result, method: str, clicks=(), **values) -> dict:
+    """Pick ``method`` in the Reconstruct panel, click "Defaults from data", edit ``values`` like a user and
+    click the parameter buttons ``clicks``, click Run, wait; what came out."""
     o = state.options.reconstruct
     o.method = method
     ctx.yield_(2)
@@ -405,6 +406,9 @@ def _reconstruct_run(ctx, state, view, result, method: str, **values) -> dict:
     derived = dict(o.values.get(method, {}))
     o.values.setdefault(method, {}).update(values)
     ctx.yield_(2)
+    for ref in clicks:
+        _click(ctx, ref, result)
+        ctx.yield_(2)
     added = _click_and_wait(ctx, state, "//Reconstruct/Run##reconstruct", result, 180)
     ctx.yield_(3)
     return {"added": added, "report": o.report, "derived": {k: v for k, v in derived.items()},
@@ -426,10 +430,11 @@ def _reconstruct(ctx, app, state, view, result, say):
                              "outward": float(np.mean(np.einsum("ij,ij->i", cloud.dataset.normals,
                                                                 cloud.dataset.points) > 0))
                              if cloud.dataset.normals is not None else 0.0}
-    for method, values in (("poisson", {"depth": 6}), ("ball-pivot", {}), ("alpha", {})):
+    for method, clicks, values in (("poisson", ("//Reconstruct/set##poisson.trim",), {"depth": 6}),
+                                   ("ball-pivot", (), {}), ("alpha", (), {})):
         state.selected = state.layers.index(cloud)
         ctx.yield_(2)
-        out[method] = _reconstruct_run(ctx, state, view, result, method, **values)
+        out[method] = _reconstruct_run(ctx, state, view, result, method, clicks, **values)
     from splatview.algorithms.reconstruct.methods import METHODS
     if "patches" in METHODS:
         commands.add_layer(state, "planes", crossing_planes_cloud(4000, seed=2, outliers=0.02))

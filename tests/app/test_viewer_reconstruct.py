@@ -207,7 +207,7 @@ def test_reconstruct_panel_through_the_imgui_test_engine(tmp_path):
         assert f"{mesh['cells']:,} triangles" in r[method]["report"]
         assert r[method]["triangles_drawn"] >= mesh["cells"]
         assert all(v is not None for k, v in r[method]["derived"].items() if k != "trim"), r[method]["derived"]
-    assert r["poisson"]["used"]["depth"] == 6
+    assert r["poisson"]["used"]["depth"] == 6 and r["poisson"]["used"]["trim"] == 0.2      # typed and "set"
     assert r["alpha"]["used"]["alpha"] == pytest.approx(r["alpha"]["derived"]["alpha"])
     if "patches" not in METHODS:
         return

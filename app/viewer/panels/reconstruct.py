@@ -63,6 +63,18 @@ def _draw_value(o, spec, p, values: dict) -> None:
         values[p.name] = new
     if imgui.is_item_hovered() and p.help:
         imgui.set_tooltip(p.help)
+    if p.optional:
+        _draw_optional(spec, p, values)
+
+
+def _draw_optional(spec, p, values: dict) -> None:
+    """An optional parameter: "set" starts from the parameter's typical value, "auto" lets the method choose."""
+    imgui.same_line()
+    if values.get(p.name) is None:
+        if p.hint is not None and imgui.small_button(f"set##{spec.name}.{p.name}"):
+            values[p.name] = p.hint
+    elif imgui.small_button(f"{p.none}##{spec.name}.{p.name}"):
+        values[p.name] = None
 
 
 def _draw_method(state, o, ly) -> None:
