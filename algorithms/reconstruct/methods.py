@@ -124,8 +124,9 @@ class Param:
 class MethodSpec:
     """A reconstruction method: its name, a one-line summary, whether it needs normals (estimated and
     MST-oriented when the cloud has none), its parameters, the function deriving defaults from the points
-    (``derive(points) -> dict``, a subset of the parameter names) and the runner
-    ``run(cloud, values, progress, cancel) -> list of (name, Dataset)``."""
+    (``derive(points) -> dict``, a subset of the parameter names), the runner
+    ``run(cloud, values, progress, cancel) -> list of (name, Dataset)`` and the Dataset wrapper it calls (whose
+    keyword arguments the parameters are)."""
 
     name: str
     summary: str
@@ -133,6 +134,7 @@ class MethodSpec:
     params: tuple[Param, ...]
     derive: Callable[[np.ndarray], dict]
     run: Callable[..., list]
+    wrapper: Callable[..., object]
 
     def param(self, name: str) -> Param:
         """The parameter called ``name``.
@@ -214,7 +216,8 @@ METHODS: dict[str, MethodSpec] = {
         (Param("cell", "float", "grid cell size", positive=True),
          Param("max_distance", "float", "the distance undefined beyond this from the data", positive=True),
          _K_NORMALS),
-        _pick(lambda p: _hoppe.hoppe_defaults(p), "cell", "max_distance"), _run_hoppe),
+        _pick(lambda p: _hoppe.hoppe_defaults(p), "cell", "max_distance"), _run_hoppe,
+        _hoppe.hoppe_surface),
     "rbf": MethodSpec(
         "rbf", "compactly supported (Wendland) RBF implicit surface with off-surface constraints", True,
         (Param("support", "float", "radius of the basis functions", positive=True),
@@ -222,12 +225,14 @@ METHODS: dict[str, MethodSpec] = {
          Param("cell", "float", "grid cell size", positive=True),
          Param("smoothing", "float", "regularisation added to the diagonal (0: interpolate)", 0.0, lo=0.0),
          _K_NORMALS),
-        _pick(lambda p: _rbf.rbf_defaults(p), "support", "offset", "cell", "smoothing"), _run_rbf),
+        _pick(lambda p: _rbf.rbf_defaults(p), "support", "offset", "cell", "smoothing"), _run_rbf,
+        _rbf.rbf_surface),
     "local-delaunay": MethodSpec(
         "local-delaunay", "Linsen-Prautzsch fans: 2-D Delaunay of each point's neighbours on its tangent plane",
         False, (Param("k", "int", "neighbours projected onto each tangent plane", 20, lo=_local_delaunay.K_RANGE[0],
                       hi=_local_delaunay.K_RANGE[1]),),
-        _none, _run_local_delaunay),
+        _none, _run_local_delaunay,
+        _local_delaunay.local_delaunay),
     "patches": MethodSpec(
         "patches", "noisy / intersecting surfaces: normal clustering into patches, outliers removed", False,
         (Param("k", "int", "neighbours of each point's triangles", 16, lo=6, hi=128),
@@ -235,15 +240,18 @@ METHODS: dict[str, MethodSpec] = {
                positive=True, hi=89.9, optional=True, hint=float(_patches.ANGLE_MIN)),
          Param("min_patch", "int", "points of the smallest kept patch (default: from the data)", lo=1,
                optional=True)),
-        _pick(lambda p: _patches.patch_defaults(p), "min_patch"), _run_patches),
+        _pick(lambda p: _patches.patch_defaults(p), "min_patch"), _run_patches,
+        _patches.surface_patches),
     "alpha": MethodSpec(
         "alpha", "alpha shape: boundary of the Delaunay simplices of circumradius < alpha (inf: convex hull)",
         False, (Param("alpha", "float", "the alpha radius (inf: the convex hull)", positive=True, allow_inf=True),),
-        lambda points: {"alpha": float(_alpha.suggest_alpha(points))}, _run_alpha),
+        lambda points: {"alpha": float(_alpha.suggest_alpha(points))}, _run_alpha,
+        _alpha.alpha_shape),
     "ball-pivot": MethodSpec(
         "ball-pivot", "Bernardini's ball pivoting with several radii in increasing order", True,
         (Param("radii", "floats", "ball radii, increasing", positive=True), _K_NORMALS),
-        lambda points: {"radii": tuple(float(r) for r in _ball_pivot.suggest_radii(points))}, _run_ball_pivot),
+        lambda points: {"radii": tuple(float(r) for r in _ball_pivot.suggest_radii(points))}, _run_ball_pivot,
+        _ball_pivot.ball_pivot),
     "poisson": MethodSpec(
         "poisson", "screened Poisson: indicator function on an octree, its level set at the samples", True,
         (Param("depth", "int", "octree depth (the memory it needs is checked first)", 8, lo=1, hi=_poisson.MAX_DEPTH),
@@ -253,7 +261,8 @@ METHODS: dict[str, MethodSpec] = {
                "0.1-0.3 for open scans; default: keep the closed surface)", lo=0.0, optional=True,
                none="none", hint=0.2),
          _K_NORMALS),
-        _none, _run_poisson),
+        _none, _run_poisson,
+        _poisson.poisson_surface),
 }
 
 
