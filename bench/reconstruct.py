@@ -1,7 +1,7 @@
 """Benchmark: surface reconstruction from point clouds, ours next to Open3D and pymeshlab in the same run,
 on the same clouds — one table.
 
-    .venv/bin/python bench/reconstruct.py [--quick] [--full] [--only clean,noisy] [--markdown OUT.md]
+    .venv/bin/python bench/reconstruct.py [--quick] [--full] [--only clean,noisy,1m] [--markdown OUT.md]
 
 The Stanford bunny (``stanford-bunny.obj`` of the shared data folder; the script says so and stops when it
 is absent) is sampled area-uniformly to 100k points (``--quick``: 20k), once clean and once with Gaussian
@@ -20,8 +20,9 @@ noise along the normal of std 0.5% of the bounding-box diagonal. Rows:
   (:func:`splatview.algorithms.reconstruct.metrics.compare`, exact point-to-triangle, fractions of the
   bunny's bounding-box diagonal) and boundary / non-manifold edges / non-manifold vertices of the result.
 
-``--full`` adds Poisson depth 10 on 10^6 clean points. Our times exclude numba compilation (each method is
-run once on a small cloud first). A method that is missing or fails prints ``n/a (reason)`` in its cell.
+``--full`` (or ``1m`` in ``--only``) adds Poisson depth 10 on 10^6 clean points. Our times exclude numba
+compilation (each method is run once on a small cloud first). A method that is missing or fails prints
+``n/a (reason)`` in its cell.
 Open3D and pymeshlab are benchmark oracles here (the ``bench`` extra), never dependencies of splatview.
 """
 from __future__ import annotations
@@ -330,7 +331,7 @@ def rows(quick: bool = False, full: bool = False, only=("clean", "noisy")) -> li
     full : bool
         Add Poisson depth 10 on 10^6 clean points.
     only : sequence of str
-        Which clouds: ``clean`` and/or ``noisy``.
+        Which clouds: ``clean``, ``noisy``, ``1m`` (the same as ``full``).
 
     Returns
     -------
@@ -375,7 +376,7 @@ def rows(quick: bool = False, full: bool = False, only=("clean", "noisy")) -> li
                 note += f"; radii {', '.join(f'{r:.3g}' for r in params['radii'])} (pymeshlab: the first)"
             out.append(_surface_row(f"{name}: {label}", method, p, n, params, truth, samples, o3d_ok, pml_ok,
                                     note))
-    if full:
+    if full or "1m" in only:
         print("  clean 1M: Poisson depth 10 ...", file=sys.stderr, flush=True)
         cloud = sample_surface(truth, 1_000_000, seed=0)
         p = np.asarray(cloud.points, np.float64)
@@ -425,7 +426,7 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--quick", action="store_true", help="20k points instead of 100k")
     ap.add_argument("--full", action="store_true", help="add Poisson depth 10 on 10^6 points")
-    ap.add_argument("--only", default="clean,noisy", help="comma-separated clouds: clean, noisy")
+    ap.add_argument("--only", default="clean,noisy", help="comma-separated clouds: clean, noisy, 1m")
     ap.add_argument("--markdown", help="also write the table to this file")
     args = ap.parse_args(argv)
     if not BUNNY.exists():
