@@ -572,7 +572,7 @@ def marching_cubes(values: np.ndarray, iso: float, progress=None, cancel=None
     B = np.empty((nz, ny, nxp), np.uint8)
     W = B.view(np.uint64)
     A = np.empty((nz, ny, nw), np.uint64)
-    cnt = np.empty((nz, ny, 3), np.int64)
+    cnt = np.zeros((nz, ny, 3), np.int64)   # zeros: a pass that overflows leaves later rows unwritten
     roff = np.empty((nz, ny, 3), np.int64)
     maskx, masky = _byte_masks(nx, nw)
     tdt = np.float32 if v.dtype == np.float32 else np.float64

@@ -82,6 +82,30 @@ def test_noisy_volume_buffer_growth_and_vertex_count():
     assert np.allclose(v, 0.1, atol=1e-5)
 
 
+def test_buffer_growth_reads_no_uninitialised_memory(monkeypatch):
+    """A volume whose crossings overflow the first vertex buffers: the retry must size them from counts
+    it wrote, not from rows the overflowing pass never reached (junk in an uninitialised buffer once asked
+    numpy for petabytes). ``numpy.empty`` is made to return junk-filled buffers after the kernels are
+    compiled."""
+    rng = np.random.default_rng(1)
+    d = np.asfortranarray(rng.standard_normal((64, 64, 64)).astype(np.float32))
+    marching_cubes(d[:8, :8, :8].copy(order="F"), 0.0)          # compile / load the kernels first
+    real_empty = np.empty
+
+    def junk_empty(shape, dtype=float, order="C"):
+        a = real_empty(shape, dtype, order=order)
+        a.fill(min(np.iinfo(dtype).max // 8, 2 ** 40) if np.dtype(dtype).kind in "iu" else np.nan)
+        return a
+
+    monkeypatch.setattr(np, "empty", junk_empty)
+    faces, p0, p1, t, cells, axis = marching_cubes(d, 0.0)
+    monkeypatch.undo()
+    b = d > 0.0
+    crossed = (b[1:] != b[:-1]).sum() + (b[:, 1:] != b[:, :-1]).sum() + (b[:, :, 1:] != b[:, :, :-1]).sum()
+    assert (b[1:] != b[:-1]).sum() > 2 ** 16      # more x-edge crossings than the first buffers hold
+    assert len(p0) == crossed and np.isfinite(t).all()
+
+
 def test_c_ordered_input_and_float64():
     d = np.ascontiguousarray(_sphere_field(20, (9.5, 9.6, 9.7), 5.0, np.float64))
     faces, p0, p1, t, cells, axis = marching_cubes(d, 0.0)
