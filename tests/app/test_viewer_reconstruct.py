@@ -5,11 +5,6 @@ against the true planes, the metrics report, bad requests in the Log and cancell
 driven through the imgui test engine."""
 from __future__ import annotations
 
-import json
-import os
-import shutil
-import subprocess
-import sys
 import time
 
 import numpy as np
@@ -180,24 +175,9 @@ def test_a_cancelled_run_adds_no_layer():
 
 # ----------------------------------------------------------------------------- the panel in the window
 
-@pytest.mark.skipif(shutil.which("xvfb-run") is None and not os.environ.get("DISPLAY"),
-                    reason="needs xvfb-run (apt install xvfb) or a DISPLAY to open the viewer window")
-def test_reconstruct_panel_through_the_imgui_test_engine(tmp_path):
+def test_reconstruct_panel_through_the_imgui_test_engine(viewer_script):
     """``--test-script reconstruct``: normals, then Defaults from data and Run for four methods, then Cancel."""
-    log, shot = tmp_path / "log.json", tmp_path / "shot.png"
-    cmd = [sys.executable, "-m", "splatview", "view", "--size", "1024x700", "--test-script", "reconstruct",
-           "--test-log", str(log), "--screenshot", str(shot)]
-    if shutil.which("xvfb-run"):
-        cmd = ["xvfb-run", "-a", "-s", "-screen 0 1280x800x24", *cmd]
-    proc = subprocess.run(cmd, cwd=tmp_path, env=dict(os.environ, SPLATVIEW_NO_INI="1"), capture_output=True,
-                          text=True, timeout=400)
-    out = proc.stdout + proc.stderr
-    if proc.returncode != 0 and ("cannot open display" in out.lower() or "glfw" in out.lower() and not log.exists()):
-        pytest.skip(f"no usable X display for the viewer: {out.strip().splitlines()[-1:]}")
-    assert proc.returncode == 0 and log.exists(), out[-3000:]
-    doc = json.loads(log.read_text())
-    assert doc.get("finished") and "exception" not in doc, doc.get("exception")
-    assert not doc.get("failed_clicks") and doc["errors"] == [], (doc.get("failed_clicks"), doc["errors"])
+    doc, shot = viewer_script("reconstruct")
     r = doc["reconstruct"]
     (nl,) = r["normals"]
     assert nl["type"] == "PointCloud" and nl["points"] == 3000 and r["normals_inputs"]["outward"] > 0.99

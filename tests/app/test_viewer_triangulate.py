@@ -4,15 +4,9 @@ Truth: Euler counts from scipy's convex hull, angles recomputed here, brute-forc
 linear data."""
 from __future__ import annotations
 
-import json
-import os
-import shutil
-import subprocess
-import sys
 import time
 
 import numpy as np
-import pytest
 from scipy.spatial import ConvexHull
 
 from splatview.algorithms.core.datasets import CellType, ImageData, PointCloud, TriangleMesh, UnstructuredGrid
@@ -217,24 +211,9 @@ def test_a_cancelled_run_adds_no_layer():
 
 # ----------------------------------------------------------------------------- the panel in the window
 
-@pytest.mark.skipif(shutil.which("xvfb-run") is None and not os.environ.get("DISPLAY"),
-                    reason="needs xvfb-run (apt install xvfb) or a DISPLAY to open the viewer window")
-def test_triangulate_panel_through_the_imgui_test_engine(tmp_path):
+def test_triangulate_panel_through_the_imgui_test_engine(viewer_script):
     """``--test-script triangulate``: Run clicked in the panel for four methods, then Cancel on a slow run."""
-    log, shot = tmp_path / "log.json", tmp_path / "shot.png"
-    cmd = [sys.executable, "-m", "splatview", "view", "--size", "1024x700", "--test-script", "triangulate",
-           "--test-log", str(log), "--screenshot", str(shot)]
-    if shutil.which("xvfb-run"):
-        cmd = ["xvfb-run", "-a", "-s", "-screen 0 1280x800x24", *cmd]
-    proc = subprocess.run(cmd, cwd=tmp_path, env=dict(os.environ, SPLATVIEW_NO_INI="1"), capture_output=True,
-                          text=True, timeout=400)
-    out = proc.stdout + proc.stderr
-    if proc.returncode != 0 and ("cannot open display" in out.lower() or "glfw" in out.lower() and not log.exists()):
-        pytest.skip(f"no usable X display for the viewer: {out.strip().splitlines()[-1:]}")
-    assert proc.returncode == 0 and log.exists(), out[-3000:]
-    doc = json.loads(log.read_text())
-    assert doc.get("finished") and "exception" not in doc, doc.get("exception")
-    assert not doc.get("failed_clicks") and doc["errors"] == [], (doc.get("failed_clicks"), doc["errors"])
+    doc, shot = viewer_script("triangulate")
     t = doc["triangulate"]
     d2 = t["delaunay_2d"]["added"]
     assert [a["type"] for a in d2] == ["PointCloud", "TriangleMesh"] and d2[0]["points"] == 300
