@@ -350,6 +350,22 @@ def _algorithms(ctx, app, state, view, result, say):
     _finish(ctx, app, state, result)
 
 
+def _run_and_cancel(ctx, state, result, run: str, cancel: str, job_prefix: str) -> dict:
+    """Click ``run``, wait for the job named ``job_prefix...`` to start, click ``cancel``, wait for it to
+    end; whether it started and was running at the click, its final state and the layers that arrived."""
+    n, h = len(state.layers), len(state.jobs.history)
+    _click(ctx, run, result)
+    started = _wait(ctx, lambda: any(j.name.startswith(job_prefix) for j in state.jobs.running), 20)
+    ctx.yield_(2)
+    job = next((j for j in state.jobs.running if j.name.startswith(job_prefix)), None)
+    running = job is not None and job.active
+    _click(ctx, cancel, result)
+    _wait(ctx, lambda: len(state.jobs.history) > h and not any(j.name.startswith(job_prefix)
+                                                                  for j in state.jobs.running), 60)
+    return {"started": started, "running_at_click": running, "state": job.state if job else None,
+            "new_layers": [ly.name for ly in state.layers[n:]]}
+
+
 def _triangulate_run(ctx, state, view, result, **opts) -> dict:
     """Set the Triangulate panel's options like a user, click Run, wait; what came out."""
     o = state.options.triangulate
@@ -379,18 +395,8 @@ def _triangulate(ctx, app, state, view, result, say):
     o.source, o.n, o.method, o.scalar, o.interpolation, o.dims = "uniform", 2000, "interpolate", "franke", \
         "natural", [2048, 2048]
     ctx.yield_(2)
-    n = len(state.layers)
-    h = len(state.jobs.history)
-    _click(ctx, "//Triangulate/Run", result)
-    started = _wait(ctx, lambda: any(j.name.startswith("triangulate") for j in state.jobs.running), 20)
-    ctx.yield_(2)
-    job = next((j for j in state.jobs.running if j.name.startswith("triangulate")), None)
-    running = job is not None and job.active
-    _click(ctx, "//Triangulate/Cancel##triangulate", result)
-    _wait(ctx, lambda: len(state.jobs.history) > h and not any(j.name.startswith("triangulate")
-                                                                  for j in state.jobs.running), 60)
-    out["cancel"] = {"started": started, "running_at_click": running, "state": job.state if job else None,
-                     "new_layers": [ly.name for ly in state.layers[n:]]}
+    out["cancel"] = _run_and_cancel(ctx, state, result, "//Triangulate/Run", "//Triangulate/Cancel##triangulate",
+                                    "triangulate")
     result["triangulate"] = out
     say(f"triangulate {out}")
     _finish(ctx, app, state, result)
@@ -447,17 +453,8 @@ def _reconstruct(ctx, app, state, view, result, say):
     o.method = "poisson"
     o.for_uid, o.values = state.layers[-1].uid, {"poisson": {"depth": 9}}
     ctx.yield_(2)
-    n, h = len(state.layers), len(state.jobs.history)
-    _click(ctx, "//Reconstruct/Run##reconstruct", result)
-    started = _wait(ctx, lambda: any(j.name.startswith("reconstruct poisson") for j in state.jobs.running), 20)
-    ctx.yield_(2)
-    job = next((j for j in state.jobs.running if j.name.startswith("reconstruct poisson")), None)
-    running = job is not None and job.active
-    _click(ctx, "//Reconstruct/Cancel##reconstruct", result)
-    _wait(ctx, lambda: len(state.jobs.history) > h and not any(j.name.startswith("reconstruct")
-                                                                  for j in state.jobs.running), 60)
-    out["cancel"] = {"started": started, "running_at_click": running, "state": job.state if job else None,
-                     "new_layers": [ly.name for ly in state.layers[n:]]}
+    out["cancel"] = _run_and_cancel(ctx, state, result, "//Reconstruct/Run##reconstruct",
+                                    "//Reconstruct/Cancel##reconstruct", "reconstruct poisson")
     result["reconstruct"] = out
     say(f"reconstruct {out}")
     _finish(ctx, app, state, result)
