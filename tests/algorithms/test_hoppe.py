@@ -3,6 +3,7 @@ surface, closedness and genus (Euler characteristic), no sheets where the functi
 surfaces, a raw scan), and bad input."""
 import numpy as np
 import pytest
+from surface_helpers import face_normals, sphere_distance, topology, torus_distance
 
 from splatview.algorithms.core.datasets import DatasetError, ImageData, TriangleMesh
 from splatview.algorithms.reconstruct.hoppe import (
@@ -14,41 +15,21 @@ from splatview.algorithms.reconstruct.hoppe import (
 from splatview.assets.surfaces import box_cloud, sphere_cloud, torus_cloud
 
 
-def _topology(v, f):
-    """(Euler characteristic, boundary edges, edges with more than two faces)."""
-    e = np.sort(np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]]), axis=1)
-    _, c = np.unique(e, axis=0, return_counts=True)
-    return len(v) - len(c) + len(f), int((c == 1).sum()), int((c > 2).sum())
-
-
-def _sphere_distance(v):
-    return np.abs(np.linalg.norm(v, axis=1) - 1.0)
-
-
-def _torus_distance(v, R=1.0, r=0.35):
-    return np.abs(np.hypot(np.hypot(v[:, 0], v[:, 1]) - R, v[:, 2]) - r)
-
-
-def _face_normals(v, f):
-    n = np.cross(v[f[:, 1]] - v[f[:, 0]], v[f[:, 2]] - v[f[:, 0]])
-    return n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-300)
-
-
 def test_sphere_surface_is_closed_genus_0_and_near_the_truth():
     ds = sphere_cloud(20000, seed=1)
     v, f = hoppe_surface_arrays(ds.points, ds.normals)
     assert f.dtype == np.int32 and v.dtype == np.float64 and len(f) > 10000
-    assert _topology(v, f) == (2, 0, 0)                       # closed, manifold, Euler characteristic 2
-    assert _sphere_distance(v).max() < 0.005                  # ~0.3 grid cells
+    assert topology(v, f) == (2, 0, 0)                       # closed, manifold, Euler characteristic 2
+    assert sphere_distance(v).max() < 0.005                  # ~0.3 grid cells
     centroid = v[f].mean(axis=1)
-    assert (np.einsum("ij,ij->i", _face_normals(v, f), centroid) > 0).mean() > 0.99   # outward
+    assert (np.einsum("ij,ij->i", face_normals(v, f), centroid) > 0).mean() > 0.99   # outward
 
 
 def test_torus_surface_has_genus_1():
     ds = torus_cloud(20000, seed=2)
     v, f = hoppe_surface_arrays(ds.points, ds.normals)
-    assert _topology(v, f) == (0, 0, 0)                       # closed, manifold, genus 1
-    assert _torus_distance(v).max() < 0.008
+    assert topology(v, f) == (0, 0, 0)                       # closed, manifold, genus 1
+    assert torus_distance(v).max() < 0.008
 
 
 def test_surface_from_estimated_normals():
@@ -57,8 +38,8 @@ def test_surface_from_estimated_normals():
     mesh = hoppe_surface(ds)
     assert isinstance(mesh, TriangleMesh)
     v = mesh.points.astype(np.float64)
-    assert _topology(v, mesh.faces) == (2, 0, 0)
-    assert _sphere_distance(v).max() < 0.008
+    assert topology(v, mesh.faces) == (2, 0, 0)
+    assert sphere_distance(v).max() < 0.008
 
 
 def test_box_surface_stays_near_the_faces_and_is_only_torn_at_the_sharp_edges():
@@ -68,7 +49,7 @@ def test_box_surface_stays_near_the_faces_and_is_only_torn_at_the_sharp_edges():
     p = ds.points.astype(np.float64)
     v, f = hoppe_surface_arrays(p, ds.normals)
     d = hoppe_defaults(p)
-    _, boundary, nonmanifold = _topology(v, f)
+    _, boundary, nonmanifold = topology(v, f)
     assert nonmanifold == 0
     off = np.abs(np.abs(v).max(axis=1) - 1.0)                # distance to the box surface |x|∞ = 1 (outside)
     assert np.quantile(off, 0.9) < 0.25 * d["cell"]                # the faces (the edges are bevelled)
@@ -88,9 +69,9 @@ def test_open_surface_ends_near_the_data_without_sheets():
     p, n = ds.points[keep].astype(np.float64), ds.normals[keep].astype(np.float64)
     v, f = hoppe_surface_arrays(p, n)
     d = hoppe_defaults(p)
-    _, boundary, nonmanifold = _topology(v, f)
+    _, boundary, nonmanifold = topology(v, f)
     assert boundary > 0 and nonmanifold == 0
-    assert _sphere_distance(v).max() < 0.01                   # on the sphere, also beyond the rim
+    assert sphere_distance(v).max() < 0.01                   # on the sphere, also beyond the rim
     assert v[:, 2].min() > -d["reach"] - d["cell"]           # the rim extends less than ρ + δ
     from scipy.spatial import cKDTree
     gap, _ = cKDTree(p).query(v)
@@ -118,7 +99,7 @@ def test_parameters_change_the_resolution():
     coarse = hoppe_surface(ds, cell=0.08)
     fine = hoppe_surface(ds, cell=0.04)
     assert 2.5 < fine.n_faces / coarse.n_faces < 6             # faces ~ 1 / cell²
-    assert _topology(coarse.points, coarse.faces)[:2] == (2, 0)
+    assert topology(coarse.points, coarse.faces)[:2] == (2, 0)
 
 
 def test_bad_input_is_refused():

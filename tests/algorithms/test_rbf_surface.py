@@ -6,6 +6,7 @@ import pytest
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
+from surface_helpers import face_normals, sphere_distance, topology, torus_distance
 
 from splatview import read
 from splatview.algorithms.core.datasets import DatasetError, PointCloud, TriangleMesh
@@ -17,61 +18,41 @@ from splatview.algorithms.reconstruct.rbf import rbf_defaults, rbf_surface, rbf_
 from splatview.assets.surfaces import box_cloud, sphere_cloud, torus_cloud
 
 
-def _topology(v, f):
-    """(Euler characteristic, boundary edges, edges with more than two faces)."""
-    e = np.sort(np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]]), axis=1)
-    _, c = np.unique(e, axis=0, return_counts=True)
-    return len(v) - len(c) + len(f), int((c == 1).sum()), int((c > 2).sum())
-
-
 def _components(v, f):
     e = np.concatenate([f[:, [0, 1]], f[:, [1, 2]]])
     g = coo_matrix((np.ones(len(e)), (e[:, 0], e[:, 1])), shape=(len(v), len(v)))
     return connected_components(g, directed=False)[0]
 
 
-def _sphere_distance(v):
-    return np.abs(np.linalg.norm(v, axis=1) - 1.0)
-
-
-def _torus_distance(v, R=1.0, r=0.35):
-    return np.abs(np.hypot(np.hypot(v[:, 0], v[:, 1]) - R, v[:, 2]) - r)
-
-
-def _face_normals(v, f):
-    n = np.cross(v[f[:, 1]] - v[f[:, 0]], v[f[:, 2]] - v[f[:, 0]])
-    return n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-300)
-
-
 def test_sphere_surface_is_closed_genus_0_outward_and_near_the_sphere():
     ds = sphere_cloud(10000, seed=1)
     v, f = rbf_surface_arrays(ds.points, ds.normals)
     assert v.dtype == np.float64 and f.dtype == np.int32 and len(f) > 5000
-    assert _topology(v, f) == (2, 0, 0)
+    assert topology(v, f) == (2, 0, 0)
     assert _components(v, f) == 1
-    d = _sphere_distance(v)
+    d = sphere_distance(v)
     assert d.max() < 0.01 and d.mean() < 1e-3      # the default cell is about 0.03
     centroid = v[f].mean(axis=1)
-    outward = np.einsum("ij,ij->i", _face_normals(v, f), centroid / np.linalg.norm(centroid, axis=1)[:, None])
+    outward = np.einsum("ij,ij->i", face_normals(v, f), centroid / np.linalg.norm(centroid, axis=1)[:, None])
     assert (outward > 0.5).mean() > 0.99
 
 
 def test_torus_surface_has_genus_1_and_is_near_the_torus():
     ds = torus_cloud(10000, seed=2)
     v, f = rbf_surface_arrays(ds.points, ds.normals)
-    assert _topology(v, f) == (0, 0, 0)             # closed, one handle
+    assert topology(v, f) == (0, 0, 0)             # closed, one handle
     assert _components(v, f) == 1
-    d = _torus_distance(v)
+    d = torus_distance(v)
     assert d.max() < 0.02 and d.mean() < 2e-3
 
 
 def test_smoothing_follows_the_true_sphere_closer_than_the_noisy_samples():
     ds = sphere_cloud(10000, seed=5, noise=0.003)
-    data_error = _sphere_distance(np.asarray(ds.points, np.float64)).mean()
+    data_error = sphere_distance(np.asarray(ds.points, np.float64)).mean()
     v0, f0 = rbf_surface_arrays(ds.points, ds.normals, smoothing=0.0)
     v, f = rbf_surface_arrays(ds.points, ds.normals, smoothing=5.0)
-    assert _topology(v, f) == (2, 0, 0)
-    d, d0 = _sphere_distance(v), _sphere_distance(v0)
+    assert topology(v, f) == (2, 0, 0)
+    d, d0 = sphere_distance(v), sphere_distance(v0)
     assert d.mean() < 0.6 * data_error
     assert d.mean() < d0.mean() and d.max() < d0.max() and d.max() < 0.02
 
@@ -84,17 +65,17 @@ def test_box_faces_are_flat_and_deviations_stay_at_the_sharp_edges():
     assert d.mean() < 2e-3 and (d < 0.02).mean() > 0.98 and d.max() < 0.1   # spacing L is about 0.037
     near_edge = (np.abs(v) > 0.9).sum(axis=1) >= 2
     assert d[~near_edge].max() < 0.03                   # away from the edges the faces come out flat
-    _, _, nonmanifold = _topology(v, f)
+    _, _, nonmanifold = topology(v, f)
     assert nonmanifold == 0
 
 
 def test_two_spheres_give_two_closed_surfaces_and_nothing_between():
     a, b = sphere_cloud(6000, seed=11), sphere_cloud(6000, seed=12, center=(3.0, 0.0, 0.0))
     v, f = rbf_surface_arrays(np.vstack([a.points, b.points]), np.vstack([a.normals, b.normals]))
-    assert _topology(v, f) == (4, 0, 0) and _components(v, f) == 2
+    assert topology(v, f) == (4, 0, 0) and _components(v, f) == 2
     left = v[:, 0] < 1.5
-    assert _sphere_distance(v[left]).max() < 0.01
-    assert _sphere_distance(v[~left] - [3.0, 0.0, 0.0]).max() < 0.01
+    assert sphere_distance(v[left]).max() < 0.01
+    assert sphere_distance(v[~left] - [3.0, 0.0, 0.0]).max() < 0.01
 
 
 def test_open_hemisphere_has_no_sheets_away_from_the_data():
@@ -104,9 +85,9 @@ def test_open_hemisphere_has_no_sheets_away_from_the_data():
     p, n = p[keep], n[keep]
     v, f = rbf_surface_arrays(p, n)
     d = rbf_defaults(p)
-    chi, boundary, nonmanifold = _topology(v, f)
+    chi, boundary, nonmanifold = topology(v, f)
     assert chi == 1 and boundary > 0 and nonmanifold == 0          # one disc: not closed into a balloon
-    assert _sphere_distance(v).max() < 0.01                         # no sheet off the sphere
+    assert sphere_distance(v).max() < 0.01                         # no sheet off the sphere
     near, _ = cKDTree(p).query(v)
     assert near.max() <= d["support"] + d["offset"]                 # nothing beyond the support of the data
     assert v[:, 2].min() > -(d["support"] + d["offset"])
@@ -118,10 +99,10 @@ def test_wrapper_estimates_missing_normals_and_returns_an_outward_mesh():
     mesh = rbf_surface(bare, k=12)
     assert isinstance(mesh, TriangleMesh)
     v, f = np.asarray(mesh.points, np.float64), np.asarray(mesh.faces)
-    assert _topology(v, f) == (2, 0, 0)
-    assert _sphere_distance(v).max() < 0.015
+    assert topology(v, f) == (2, 0, 0)
+    assert sphere_distance(v).max() < 0.015
     centroid = v[f].mean(axis=1)
-    assert (np.einsum("ij,ij->i", _face_normals(v, f), centroid) > 0).mean() > 0.99
+    assert (np.einsum("ij,ij->i", face_normals(v, f), centroid) > 0).mean() > 0.99
 
 
 def test_defaults_follow_the_fourth_neighbour_spacing():
@@ -136,7 +117,7 @@ def test_defaults_follow_the_fourth_neighbour_spacing():
     # a coarser explicit cell gives fewer triangles and still a closed sphere
     v, f = rbf_surface_arrays(ds.points, ds.normals, cell=2 * got["cell"])
     v1, f1 = rbf_surface_arrays(ds.points, ds.normals)
-    assert len(f) < 0.5 * len(f1) and _topology(v, f) == (2, 0, 0)
+    assert len(f) < 0.5 * len(f1) and topology(v, f) == (2, 0, 0)
 
 
 def test_progress_is_monotone_and_cancel_is_prompt():
@@ -165,7 +146,7 @@ def test_bunny_surface_stays_on_the_mesh(shared_data):
     diag = float(np.linalg.norm(ref_v.max(axis=0) - ref_v.min(axis=0)))
     dist, _, _ = point_mesh_distance(v, ref_v, ref_f)
     assert dist.mean() < 5e-4 * diag and dist.max() < 0.02 * diag
-    chi, boundary, nonmanifold = _topology(v, f)
+    chi, boundary, nonmanifold = topology(v, f)
     assert nonmanifold == 0 and boundary < 0.01 * len(f)    # open only where the bunny's base is
 
 
@@ -226,5 +207,5 @@ def test_raw_scan_without_normals_has_no_balloons(shared_data):
     assert near.max() <= reach * 1.001
     assert (near < 2 * d["spacing"]).mean() > 0.95                 # the surface runs through the samples
     assert (v.min(axis=0) >= p.min(axis=0) - reach).all() and (v.max(axis=0) <= p.max(axis=0) + reach).all()
-    _, boundary, nonmanifold = _topology(v, f)
+    _, boundary, nonmanifold = topology(v, f)
     assert boundary > 0 and nonmanifold == 0                        # an open scan stays open
