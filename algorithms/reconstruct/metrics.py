@@ -24,7 +24,7 @@ from splatview.algorithms.points.sampling import sample_triangles
 
 from . import _metrics
 
-__all__ = ["mesh_metrics", "point_mesh_distance", "compare", "ASPECT_BIN_EDGES", "MAX_SAMPLES"]
+__all__ = ["mesh_metrics", "point_mesh_distance", "compare", "TriangleBvh", "ASPECT_BIN_EDGES", "MAX_SAMPLES"]
 
 #: bin edges of the aspect-ratio histogram (1 = equilateral); the last bin is open
 ASPECT_BIN_EDGES = (1.0, 1.5, 2.0, 3.0, 5.0, 10.0, 100.0, math.inf)
@@ -216,8 +216,17 @@ def mesh_metrics(mesh) -> dict:
     return out
 
 
-class _Bvh:
-    """A bounding-volume hierarchy over the triangles of one mesh, queried for exact closest points."""
+class TriangleBvh:
+    """A bounding-volume hierarchy over the triangles of one mesh, queried for exact closest points; build
+    it once and query it many times (remeshing projects onto the same input every iteration).
+
+    Parameters
+    ----------
+    v : (V, 3) float array
+        Vertices (finite).
+    f : (M, 3) int array
+        Triangles (M >= 1).
+    """
 
     def __init__(self, v: np.ndarray, f: np.ndarray):
         self.v = np.ascontiguousarray(v, np.float64)
@@ -227,6 +236,25 @@ class _Bvh:
         self.box_lo, self.box_hi = box[0, :3], box[0, 3:]
 
     def query(self, points: np.ndarray, progress=None, cancel=None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Closest points on the mesh.
+
+        Parameters
+        ----------
+        points : (N, 3) float64 array
+            Query points (finite).
+        progress, cancel
+            Progress callback and cancel token.
+
+        Returns
+        -------
+        dist2 : (N,) float64
+            Squared distances.
+        face : (N,) int64
+            Nearest triangle.
+        closest : (N, 3) float64
+            Closest point on it.
+        """
+        points = np.asarray(points, np.float64)
         n = len(points)
         dist2 = np.empty(n)
         face = np.empty(n, np.int64)
@@ -278,7 +306,7 @@ def point_mesh_distance(points, vertices, faces, *, progress: ProgressFn | None 
     p = _query_points(points, "point_mesh_distance")
     v, f = _vertex_face_arrays(vertices, faces, "point_mesh_distance")
     _nonempty(v, f, "point_mesh_distance")
-    d2, face, closest = _Bvh(v, f).query(p, progress, cancel)
+    d2, face, closest = TriangleBvh(v, f).query(p, progress, cancel)
     report(progress, cancel, 1.0, "distance to the surface")
     return np.sqrt(d2), face, closest
 
@@ -379,7 +407,7 @@ def compare(mesh, reference, *, samples: int = 100_000, seed=0, progress: Progre
         tree = cKDTree(pc)
         d_ab, idx = tree.query(sa, workers=-1)
         max_ab = max(float(d_ab.max()), float(tree.query(va[np.unique(fa)], workers=-1)[0].max()))
-        d2_ba, f_ba, _ = _Bvh(va, fa).query(pc, sub(0.3, 1.0), cancel)
+        d2_ba, f_ba, _ = TriangleBvh(va, fa).query(pc, sub(0.3, 1.0), cancel)
         d_ba = np.sqrt(d2_ba)
         max_ba = float(d_ba.max())
         nc = None
@@ -395,7 +423,7 @@ def compare(mesh, reference, *, samples: int = 100_000, seed=0, progress: Progre
         ref_pts = vb[np.unique(fb)]
         sb, sfb = _surface_samples(vb, fb, int(samples), rng, "compare (reference)")
         nb = _unit_face_normals(vb, fb)
-        bvh_a, bvh_b = _Bvh(va, fa), _Bvh(vb, fb)
+        bvh_a, bvh_b = TriangleBvh(va, fa), TriangleBvh(vb, fb)
         d2_ab, f_ab, _ = bvh_b.query(sa, sub(0.0, 0.4), cancel)
         d2_ba, f_ba, _ = bvh_a.query(sb, sub(0.4, 0.8), cancel)
         d_ab, d_ba = np.sqrt(d2_ab), np.sqrt(d2_ba)
