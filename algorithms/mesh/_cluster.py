@@ -1,0 +1,218 @@
+"""numba kernel of floating-cell clustering (:mod:`splatview.algorithms.mesh.cluster`).
+
+The vertices are binned in a uniform grid of cell edge ``radius`` (``ijk`` per vertex, the sorted
+occupied cell keys ``keys`` with ``key = (i * ny + j) * nz + k``, and the vertices of each cell in
+compressed rows ``starts`` / ``members``), so the 27 cells around a vertex's cell hold every vertex
+within ``radius`` of it.
+"""
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+
+@njit(cache=True)
+def floating_pass(points, order, start, stop, ijk, dims, keys, starts, members, r2, label, centres, n_centres):
+    """Visit ``order[start:stop]``; each vertex not yet claimed becomes the centre of cluster
+    ``n_centres`` and claims every unclaimed vertex within ``sqrt(r2)`` of it (itself included).
+
+    ``label`` (N,) int64 (-1: unclaimed) and ``centres`` are written in place; returns the new number of
+    clusters.
+    """
+    nk = keys.shape[0]
+    ny = dims[1]
+    nz = dims[2]
+    for t in range(start, stop):
+        v = order[t]
+        if label[v] >= 0:
+            continue
+        c = n_centres
+        centres[c] = v
+        n_centres += 1
+        label[v] = c
+        px = points[v, 0]
+        py = points[v, 1]
+        pz = points[v, 2]
+        i0 = ijk[v, 0]
+        j0 = ijk[v, 1]
+        k0 = ijk[v, 2]
+        for i in range(max(i0 - 1, 0), min(i0 + 2, dims[0])):
+            for j in range(max(j0 - 1, 0), min(j0 + 2, ny)):
+                for k in range(max(k0 - 1, 0), min(k0 + 2, nz)):
+                    key = (i * ny + j) * nz + k
+                    pos = np.searchsorted(keys, key)
+                    if pos >= nk or keys[pos] != key:
+                        continue
+                    for s in range(starts[pos], starts[pos + 1]):
+                        m = members[s]
+                        if label[m] >= 0:
+                            continue
+                        dx = points[m, 0] - px
+                        dy = points[m, 1] - py
+                        dz = points[m, 2] - pz
+                        if dx * dx + dy * dy + dz * dz <= r2:
+                            label[m] = c
+    return n_centres
+
+
+@njit(cache=True)
+def _angle(y, x):
+    """atan2(y, x) for y >= 0, to about 1e-5 rad (a rational fit of atan on [0, 1])."""
+    ax = abs(x)
+    mx = max(ax, y)
+    if mx == 0.0:
+        return 0.0
+    a = min(ax, y) / mx
+    s = a * a
+    r = ((-0.0464964749 * s + 0.15931422) * s - 0.327622764) * s * a + a
+    if y > ax:
+        r = 0.5 * np.pi - r
+    if x < 0.0:
+        r = np.pi - r
+    return r
+
+
+@njit(cache=True)
+def importance(v, f, feature_weight):
+    """Per vertex: a third of the incident area times ``1 + feature_weight (k_n + k_g)`` (normal spread
+    and angle defect, see :func:`splatview.algorithms.mesh.cluster.vertex_importance`); also whether some
+    face uses the vertex."""
+    n = v.shape[0]
+    acc = np.zeros((n, 5))                         # doubled area, doubled area vector (3), angle sum
+    used = np.zeros(n, np.bool_)
+    for t in range(f.shape[0]):
+        i0 = f[t, 0]
+        i1 = f[t, 1]
+        i2 = f[t, 2]
+        ax = v[i1, 0] - v[i0, 0]
+        ay = v[i1, 1] - v[i0, 1]
+        az = v[i1, 2] - v[i0, 2]
+        bx = v[i2, 0] - v[i1, 0]
+        by = v[i2, 1] - v[i1, 1]
+        bz = v[i2, 2] - v[i1, 2]
+        cx = v[i0, 0] - v[i2, 0]
+        cy = v[i0, 1] - v[i2, 1]
+        cz = v[i0, 2] - v[i2, 2]
+        nx = cy * az - cz * ay                     # (p0 - p2) x (p1 - p0) = (p1 - p0) x (p2 - p0)
+        ny = cz * ax - cx * az
+        nz = cx * ay - cy * ax
+        twice = np.sqrt(nx * nx + ny * ny + nz * nz)
+        for c in range(3):
+            i = i0 if c == 0 else (i1 if c == 1 else i2)
+            if c == 0:
+                d = -(ax * cx + ay * cy + az * cz)
+            elif c == 1:
+                d = -(bx * ax + by * ay + bz * az)
+            else:
+                d = -(cx * bx + cy * by + cz * bz)
+            acc[i, 0] += twice
+            acc[i, 1] += nx
+            acc[i, 2] += ny
+            acc[i, 3] += nz
+            acc[i, 4] += _angle(twice, d)
+            used[i] = True
+    w = np.zeros(n)
+    for i in range(n):
+        area = acc[i, 0]
+        if area > 0.0:
+            spread = np.sqrt(acc[i, 1] * acc[i, 1] + acc[i, 2] * acc[i, 2] + acc[i, 3] * acc[i, 3]) / area
+            kn = 1.0 - min(spread, 1.0)
+            kg = min(abs(2.0 * np.pi - acc[i, 4]) / np.pi, 2.0)
+            w[i] = area / 6.0 * (1.0 + feature_weight * (kn + kg))
+    return w, used
+
+
+_MUL = np.uint64(0x9E3779B97F4A7C15)
+
+
+@njit(cache=True)
+def _bits(n):
+    b = 4
+    while (1 << b) < 2 * n:
+        b += 1
+    return b
+
+
+@njit(cache=True)
+def grid_cluster(v, used, w, lo, cell, dims):
+    """Uniform-grid clusters of the used vertices: ``labels`` (N,) (-1 unused; clusters numbered in the
+    order of their first vertex), their count, and per cluster the weighted coordinate sums, the weight
+    sum, the plain coordinate sums and the vertex count (K, 8)."""
+    n = v.shape[0]
+    bits = _bits(n)
+    mask = (np.int64(1) << bits) - 1
+    tkeys = np.full(1 << bits, -1, np.int64)
+    tvals = np.empty(1 << bits, np.int64)
+    labels = np.full(n, -1, np.int64)
+    sums = np.zeros((n, 8))
+    k = 0
+    inv = 1.0 / cell
+    for i in range(n):
+        if not used[i]:
+            continue
+        key = np.int64(0)
+        for d in range(3):
+            q = np.int64(np.floor((v[i, d] - lo[d]) * inv))
+            q = min(max(q, 0), dims[d] - 1)
+            key = key * dims[d] + q
+        s = np.int64((np.uint64(key) * _MUL) >> np.uint64(64 - bits))
+        while True:
+            tk = tkeys[s]
+            if tk == key:
+                lab = tvals[s]
+                break
+            if tk == -1:
+                tkeys[s] = key
+                tvals[s] = k
+                lab = k
+                k += 1
+                break
+            s = (s + 1) & mask
+        labels[i] = lab
+        wi = w[i]
+        for d in range(3):
+            sums[lab, d] += wi * v[i, d]
+            sums[lab, 4 + d] += v[i, d]
+        sums[lab, 3] += wi
+        sums[lab, 7] += 1.0
+    return labels, k, sums[:k]
+
+
+@njit(cache=True)
+def cluster_faces(labels, f):
+    """The faces over the clusters whose three labels differ, each set of three labels once (the first
+    face, with its orientation); (L, 3) int64."""
+    m = f.shape[0]
+    bits = _bits(m)
+    mask = (np.int64(1) << bits) - 1
+    table = np.full(1 << bits, -1, np.int64)
+    out = np.empty((m, 3), np.int64)
+    srt = np.empty((m, 3), np.int64)
+    cnt = 0
+    for t in range(m):
+        a = labels[f[t, 0]]
+        b = labels[f[t, 1]]
+        c = labels[f[t, 2]]
+        if a == b or b == c or a == c:
+            continue
+        lo = min(a, min(b, c))
+        hi = max(a, max(b, c))
+        mid = a + b + c - lo - hi
+        h = (np.uint64(lo) * _MUL + np.uint64(mid)) * _MUL + np.uint64(hi)
+        s = np.int64((h * _MUL) >> np.uint64(64 - bits))
+        while True:
+            e = table[s]
+            if e == -1:
+                table[s] = cnt
+                out[cnt, 0] = a
+                out[cnt, 1] = b
+                out[cnt, 2] = c
+                srt[cnt, 0] = lo
+                srt[cnt, 1] = mid
+                srt[cnt, 2] = hi
+                cnt += 1
+                break
+            if srt[e, 0] == lo and srt[e, 1] == mid and srt[e, 2] == hi:
+                break
+            s = (s + 1) & mask
+    return out[:cnt].copy()
