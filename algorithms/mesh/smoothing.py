@@ -1,0 +1,265 @@
+"""Mesh smoothing by explicit diffusion of the vertex positions (Telea 8.4): uniform and cotangent
+Laplacian, Taubin's lambda|mu filter, and curvature-weighted diffusion that keeps creases.
+
+Every method runs passes ``x_i <- x_i + s_i (sum_j w_ij x_j - x_i)`` (Jacobi: all vertices from the previous
+pass) with weights ``w_ij`` over the ring of vertex i that sum to 1, precomputed once from the input in
+compressed rows; the passes run in a numba kernel, in chunks between progress reports.
+
+Methods
+-------
+``"laplacian"``
+    Uniform weights ``1 / valence``, step ``s_i = k`` (the diffusivity). Shrinks the mesh.
+``"cotan"``
+    Cotangent weights ``(cot a_ij + cot b_ij) / 2`` of the input (Desbrun et al. 1999), negative ones (opposite
+    angles summing to more than 180 degrees) clamped to zero, each row normalised to sum 1 (a row with no
+    positive weight falls back to uniform weights); step ``k``. Moves vertices along the normal more than
+    within the surface, so the sampling is kept better than by the uniform Laplacian.
+``"taubin"``
+    Taubin's (1995) non-shrinking filter: each iteration is a pass with ``lambda = k`` followed by a pass
+    with ``mu < -lambda``; by default ``mu = 1 / (k_PB - 1 / lambda)`` with the pass-band frequency
+    ``k_PB = 0.03`` (:data:`TAUBIN_PASS_BAND`; ``k = 0.5`` gives ``mu = -0.508``). Uniform weights. Taubin
+    recommends k_PB in [0.01, 0.1]; the frequencies below k_PB are amplified slightly by every iteration
+    (at most by ``1 + (lambda + mu)^2 / (4 lambda |mu|)``), so with k_PB = 0.1 (Open3D's default is 0.11)
+    a coarse closed mesh inflates by 1.4-2.2% of its volume over 100 iterations; 0.03 keeps that under
+    1% (fandisk +0.3%, a noisy 5k-face sphere +0.6%).
+``"curvature"``
+    Curvature-weighted diffusion: uniform weights, and the step of vertex i is ``k / (1 + (c_i / c_0)^2)``
+    with ``c_i = |H_i| * l`` the magnitude of the low-pass-filtered mean curvature made dimensionless by the
+    mean edge length ``l`` and ``c_0 =`` :data:`CURVATURE_SCALE`. ``H`` is the cotangent mean curvature
+    (:func:`~splatview.algorithms.mesh.curvature.curvature_arrays`) averaged over the ring
+    :data:`CURVATURE_FILTER` times (signed, so that noise averages out and creases, whose curvature has one
+    sign along them, stay); it is computed again every :data:`CURVATURE_EVERY` iterations. Flat and noisy
+    regions diffuse at nearly ``k``, creases and corners of CAD parts hardly move.
+
+Boundary
+--------
+``"fixed"``: vertices on boundary edges do not move. ``"smooth"``: a vertex on exactly two boundary edges
+moves by the 1-D Laplacian of the boundary curve (the mean of its two boundary neighbours, same step), so
+the boundary is smoothed along itself and a planar boundary stays in its plane; other boundary vertices
+(where boundary loops touch) stay fixed. Vertices on non-manifold edges and vertices on no face never
+move. One iteration of ``"taubin"`` is two passes (lambda then mu), as in Open3D and VTK.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from splatview.algorithms.core.datasets import DatasetError, TriangleMesh
+from splatview.algorithms.core.progress import CancelToken, ProgressFn, report
+from splatview.algorithms.core.validate import finite_number, integer
+from splatview.algorithms.mesh import _smoothing as _k
+from splatview.algorithms.mesh.common import carry_attributes, edge_table, mesh_arrays, result_mesh
+from splatview.algorithms.mesh.curvature import cotangent_weights, curvature_arrays
+
+__all__ = ["smooth_arrays", "smooth", "SMOOTHING_METHODS", "BOUNDARY_MODES", "TAUBIN_PASS_BAND", "MAX_ITERATIONS",
+           "CURVATURE_SCALE", "CURVATURE_FILTER", "CURVATURE_EVERY", "smoothing_weights"]
+
+#: the smoothing methods
+SMOOTHING_METHODS = ("laplacian", "cotan", "taubin", "curvature")
+#: what happens at boundary vertices
+BOUNDARY_MODES = ("fixed", "smooth")
+#: Taubin's pass-band frequency k_PB, giving the default mu = 1 / (k_PB - 1 / lambda)
+TAUBIN_PASS_BAND = 0.03
+#: more iterations than this are refused
+MAX_ITERATIONS = 100_000
+#: dimensionless curvature |H| * mean edge length at which the curvature method halves the diffusivity
+CURVATURE_SCALE = 0.1
+#: ring averages of the signed mean curvature before its magnitude weighs the diffusivity
+CURVATURE_FILTER = 2
+#: the curvature method re-estimates the curvature every this many iterations
+CURVATURE_EVERY = 10
+_WORK_PER_CHUNK = 20_000_000     # weight entries visited between two progress reports (about 20 ms)
+
+
+def _check(method, boundary, iterations, k, mu) -> tuple[str, str, int, float, float | None]:
+    if not isinstance(method, str) or method not in SMOOTHING_METHODS:
+        raise DatasetError(f"smooth: method must be one of {', '.join(SMOOTHING_METHODS)}, got {method!r}")
+    if not isinstance(boundary, str) or boundary not in BOUNDARY_MODES:
+        raise DatasetError(f"smooth: boundary must be one of {', '.join(BOUNDARY_MODES)}, got {boundary!r}")
+    n_it = integer("smooth: iterations", iterations, lo=0, hi=MAX_ITERATIONS)
+    kk = finite_number("smooth: k", k)
+    if not 0.0 < kk <= 1.0:
+        raise DatasetError(f"smooth: k (the diffusivity) must lie in (0, 1], got {k!r}")
+    m = None
+    if mu is not None:
+        if method != "taubin":
+            raise DatasetError(f"smooth: mu is a parameter of the taubin method, not of {method}")
+        m = finite_number("smooth: mu", mu)
+        if not -2.0 < m < 0.0:
+            raise DatasetError(f"smooth: mu must lie in (-2, 0) (a negative, inflating step), got {mu!r}")
+    return method, boundary, n_it, kk, m
+
+
+def _csr(rows: np.ndarray, cols: np.ndarray, vals: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Compressed rows (sorted by row, then column) with each row normalised to sum 1."""
+    order = np.lexsort((cols, rows))
+    rows, cols, vals = rows[order], cols[order], vals[order]
+    indptr = np.zeros(n + 1, np.int64)
+    np.cumsum(np.bincount(rows, minlength=n), out=indptr[1:])
+    sums = np.bincount(rows, weights=vals, minlength=n)
+    vals = vals / sums[rows]
+    return indptr, cols.astype(np.int64), vals
+
+
+def smoothing_weights(vertices: np.ndarray, faces: np.ndarray, *, method: str = "laplacian",
+                      boundary: str = "fixed") -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The weights the smoothing passes use, in compressed rows, and which vertices move.
+
+    Parameters
+    ----------
+    vertices : (N, 3) float array
+    faces : (M, 3) int array
+    method : str
+        ``"cotan"`` for clamped, normalised cotangent weights; any other method uses uniform weights.
+    boundary : {"fixed", "smooth"}
+        Boundary rule (module notes).
+
+    Returns
+    -------
+    indptr : (N + 1,) int64
+    indices : (nnz,) int64
+    weights : (nnz,) float64
+        Row i (``indices[indptr[i]:indptr[i + 1]]``) sums to 1; empty for vertices that do not move.
+    movable : (N,) bool
+        The vertices that move.
+    """
+    v, f = mesh_arrays((vertices, faces), who="smooth")
+    n = len(v)
+    t = edge_table(f, n)
+    e = t.edges
+    w = np.maximum(cotangent_weights(v, f)[1], 0.0) if method == "cotan" else np.ones(len(e))
+    rows = np.concatenate([e[:, 0], e[:, 1]])
+    cols = np.concatenate([e[:, 1], e[:, 0]])
+    vals = np.concatenate([w, w])
+    if method == "cotan":
+        flat = np.bincount(rows, weights=vals, minlength=n) <= 1e-300   # no positive weight: uniform instead
+        vals[flat[rows]] = 1.0
+    rim = np.zeros(n, bool)
+    rim[e[t.face_count == 1].ravel()] = True
+    pinned = np.zeros(n, bool)
+    pinned[e[t.face_count > 2].ravel()] = True
+    on_face = np.zeros(n, bool)
+    on_face[f.ravel()] = True
+    movable = on_face & ~pinned & ~rim
+    keep = movable[rows] & (vals > 0)
+    rows, cols, vals = rows[keep], cols[keep], vals[keep]
+    if boundary == "smooth" and rim.any():
+        be = e[t.face_count == 1]
+        br = np.concatenate([be[:, 0], be[:, 1]])
+        bc = np.concatenate([be[:, 1], be[:, 0]])
+        curve = rim & ~pinned & (np.bincount(br, minlength=n) == 2)
+        use = curve[br]
+        rows = np.concatenate([rows, br[use]])
+        cols = np.concatenate([cols, bc[use]])
+        vals = np.concatenate([vals, np.ones(int(use.sum()))])
+        movable = movable | curve
+    has_row = np.bincount(rows, minlength=n) > 0
+    movable &= has_row
+    indptr, indices, weights = _csr(rows, cols, vals, n)
+    return indptr, indices, weights, movable
+
+
+def _curvature_steps(v, f, indptr, indices, weights, movable, k, edge_len) -> np.ndarray:
+    mean, _ = curvature_arrays(v, f)
+    rows = np.repeat(np.arange(len(v)), np.diff(indptr))
+    h = mean
+    for _ in range(CURVATURE_FILTER):       # low-pass: ring averages of the signed curvature
+        ring = np.bincount(rows, weights=weights * h[indices], minlength=len(v))
+        h = np.where(np.diff(indptr) > 0, 0.5 * (h + ring), h)
+    c = np.abs(h) * edge_len / CURVATURE_SCALE
+    return np.where(movable, k / (1.0 + c * c), 0.0)
+
+
+def smooth_arrays(vertices: np.ndarray, faces: np.ndarray, *, method: str = "laplacian", iterations: int = 10,
+                  k: float = 0.5, mu: float | None = None, boundary: str = "fixed", progress: ProgressFn | None = None,
+                  cancel: CancelToken | None = None) -> np.ndarray:
+    """Smoothed vertex positions (see the module notes for the methods and the boundary rules).
+
+    Parameters
+    ----------
+    vertices : (N, 3) float array
+        Not modified.
+    faces : (M, 3) int array
+        M >= 1; the connectivity is not changed.
+    method : {"laplacian", "cotan", "taubin", "curvature"}
+    iterations : int
+        In [0, :data:`MAX_ITERATIONS`] (a Taubin iteration is a lambda and a mu pass).
+    k : float
+        Diffusivity (Taubin's lambda), in (0, 1].
+    mu : float, optional
+        Taubin's inflating step, in (-2, 0); default from the pass band (:data:`TAUBIN_PASS_BAND`).
+    boundary : {"fixed", "smooth"}
+    progress, cancel
+        Progress callback and cancel token (checked between chunks of passes).
+
+    Returns
+    -------
+    (N, 3) float64
+        The new positions; vertices that do not move keep their input coordinates exactly.
+
+    Raises
+    ------
+    DatasetError
+        Unknown method or boundary rule, iterations not an integer in range, k or mu out of range,
+        non-finite vertices, bad faces.
+    """
+    method, boundary, n_it, kk, m = _check(method, boundary, iterations, k, mu)
+    v, f = mesh_arrays((vertices, faces), who="smooth")
+    x = np.array(v, np.float64, order="C", copy=True)
+    if n_it == 0:
+        return x
+    report(progress, cancel, 0.0, "smoothing: weights")
+    indptr, indices, weights, movable = smoothing_weights(v, f, method=method, boundary=boundary)
+    if method == "taubin":
+        if m is None:
+            m = 1.0 / (TAUBIN_PASS_BAND - 1.0 / kk)
+        steps = np.stack([np.where(movable, kk, 0.0), np.where(movable, m, 0.0)])
+    else:
+        steps = np.where(movable, kk, 0.0)[None, :]
+    per_it = len(steps)
+    chunk = max(1, _WORK_PER_CHUNK // max(1, len(indices) * per_it))
+    edge_len = 0.0
+    if method == "curvature":
+        chunk = min(chunk, CURVATURE_EVERY)
+        t = edge_table(f, len(v))
+        edge_len = float(np.linalg.norm(v[t.edges[:, 0]] - v[t.edges[:, 1]], axis=1).mean())
+    y = np.empty_like(x)
+    done = 0
+    while done < n_it:
+        todo = min(chunk, n_it - done)
+        if method == "curvature":
+            steps = _curvature_steps(x, f, indptr, indices, weights, movable, kk, edge_len)[None, :]
+        where = _k.diffuse(indptr, indices, weights, steps, x, y, todo * per_it, 0)
+        if where == 1:
+            x, y = y, x
+        done += todo
+        report(progress, cancel, done / n_it, f"smoothing: {done} of {n_it} iterations")
+    return x
+
+
+def smooth(mesh: TriangleMesh, *, method: str = "laplacian", iterations: int = 10, k: float = 0.5,
+           mu: float | None = None, boundary: str = "fixed", progress: ProgressFn | None = None,
+           cancel: CancelToken | None = None) -> TriangleMesh:
+    """A smoothed copy of a mesh: new positions (:func:`smooth_arrays`), the same faces, point attributes,
+    colors and cell attributes unchanged, vertex normals recomputed when the input had normals.
+
+    Parameters
+    ----------
+    mesh : TriangleMesh
+    method, iterations, k, mu, boundary, progress, cancel
+        As :func:`smooth_arrays`.
+
+    Returns
+    -------
+    TriangleMesh
+
+    Raises
+    ------
+    DatasetError
+        As :func:`smooth_arrays`; not a TriangleMesh.
+    """
+    if not isinstance(mesh, TriangleMesh):
+        raise DatasetError(f"smooth: expected a TriangleMesh, got {type(mesh).__name__}")
+    v, f = mesh_arrays(mesh, who="smooth")
+    x = smooth_arrays(v, f, method=method, iterations=iterations, k=k, mu=mu, boundary=boundary, progress=progress,
+                      cancel=cancel)
+    return result_mesh(mesh, x, f, attributes=carry_attributes(mesh), cell_data=mesh.cell_data)
