@@ -62,16 +62,12 @@ def point_triangle_dist2(px, py, pz, V, a, b, c):
 
 
 @njit(cache=True)
-def _nearest(px, py, pz, V, Fin, cand, nc):
-    best = np.inf
-    bf = -1
+def _within(px, py, pz, V, Fin, cand, nc, r2):
     for i in range(nc):
         g = cand[i]
-        d = point_triangle_dist2(px, py, pz, V, Fin[g, 0], Fin[g, 1], Fin[g, 2])
-        if d < best:
-            best = d
-            bf = g
-    return best, bf
+        if point_triangle_dist2(px, py, pz, V, Fin[g, 0], Fin[g, 1], Fin[g, 2]) <= r2:
+            return True
+    return False
 
 
 @njit(cache=True)
@@ -142,9 +138,30 @@ def envelope_accepts(V, F, Fin, tris, ntri, border, nborder, cand, nc, gs, ngs, 
                 px = 0.5 * (V[u, 0] + V[w, 0])
                 py = 0.5 * (V[u, 1] + V[w, 1])
                 pz = 0.5 * (V[u, 2] + V[w, 2])
-            d, _ = _nearest(px, py, pz, V, Fin, cand, nc)
-            if d > h2:
+            if not _within(px, py, pz, V, Fin, cand, nc, h2):
                 return False
+    # (3) input -> output: the samples of the removed faces
+    t2 = tol_a * tol_a
+    for i in range(ngs):
+        s = gs[i]
+        px, py, pz = S[s, 0], S[s, 1], S[s, 2]
+        best = np.inf
+        who = 0
+        for q in range(ntri):
+            d = point_triangle_dist2(px, py, pz, V, tris[q, 0], tris[q, 1], tris[q, 2])
+            if d < best:
+                best = d
+                who = -(q + 1)
+        if best > t2:
+            for j in range(nborder):
+                f = border[j]
+                d = point_triangle_dist2(px, py, pz, V, F[f, 0], F[f, 1], F[f, 2])
+                if d < best:
+                    best = d
+                    who = f
+        if best > t2:
+            return False
+        new_owner[i] = who
     # (2) exact output -> input by convexity, pieces as barycentric corner triples on a stack
     for q in range(ntri):
         a, b, c = tris[q, 0], tris[q, 1], tris[q, 2]
@@ -161,20 +178,19 @@ def envelope_accepts(V, F, Fin, tris, ntri, border, nborder, cand, nc, gs, ngs, 
             x0, x1, x2 = pieces[top, 0], pieces[top, 1], pieces[top, 2]
             y0, y1, y2 = pieces[top, 3], pieces[top, 4], pieces[top, 5]
             z0, z1, z2 = pieces[top, 6], pieces[top, 7], pieces[top, 8]
-            d0, g0 = _nearest(x0, y0, z0, V, Fin, cand, nc)
-            d1, g1 = _nearest(x1, y1, z1, V, Fin, cand, nc)
-            d2, g2 = _nearest(x2, y2, z2, V, Fin, cand, nc)
-            if d0 > e2 or d1 > e2 or d2 > e2:
-                return False
             ok = False
-            for r in range(3):
-                g = g0 if r == 0 else (g1 if r == 1 else g2)
+            for i in range(nc):
+                g = cand[i]
                 ia, ib, ic = Fin[g, 0], Fin[g, 1], Fin[g, 2]
                 if (point_triangle_dist2(x0, y0, z0, V, ia, ib, ic) <= e2
                         and point_triangle_dist2(x1, y1, z1, V, ia, ib, ic) <= e2
                         and point_triangle_dist2(x2, y2, z2, V, ia, ib, ic) <= e2):
                     ok = True
                     break
+            if not ok and (not _within(x0, y0, z0, V, Fin, cand, nc, e2)
+                           or not _within(x1, y1, z1, V, Fin, cand, nc, e2)
+                           or not _within(x2, y2, z2, V, Fin, cand, nc, e2)):
+                return False
             if ok:
                 continue
             if depth >= MAX_DEPTH:
@@ -202,26 +218,4 @@ def envelope_accepts(V, F, Fin, tris, ntri, border, nborder, cand, nc, gs, ngs, 
                 pieces[top, 8] = p[8]
                 pieces[top, 9] = depth + 1.0
                 top += 1
-    # (3) input -> output: the samples of the removed faces
-    t2 = tol_a * tol_a
-    for i in range(ngs):
-        s = gs[i]
-        px, py, pz = S[s, 0], S[s, 1], S[s, 2]
-        best = np.inf
-        who = 0
-        for q in range(ntri):
-            d = point_triangle_dist2(px, py, pz, V, tris[q, 0], tris[q, 1], tris[q, 2])
-            if d < best:
-                best = d
-                who = -(q + 1)
-        if best > t2:
-            for j in range(nborder):
-                f = border[j]
-                d = point_triangle_dist2(px, py, pz, V, F[f, 0], F[f, 1], F[f, 2])
-                if d < best:
-                    best = d
-                    who = f
-        if best > t2:
-            return False
-        new_owner[i] = who
     return True
