@@ -99,8 +99,8 @@ except ModuleNotFoundError as _exc:
     _remesh = None
 
 __all__ = ["Param", "OperationSpec", "OperationResult", "SIMPLIFY_METHODS", "SMOOTH_METHODS", "OPERATIONS",
-           "TRANSFORMS", "operation_spec", "run_operation", "run_simplify", "run_transform", "summarize",
-           "summary_lines", "describe_values", "diagonal", "mean_edge_length", "load_progressive"]
+           "TRANSFORMS", "operation_spec", "operation_defaults", "run_operation", "run_simplify", "run_transform",
+           "summarize", "summary_lines", "describe_values", "diagonal", "mean_edge_length", "load_progressive"]
 
 #: fraction of the bounding-box diagonal of the default clustering cell / floating radius
 CLUSTER_CELL_FRACTION = 1.0 / 64.0
@@ -435,10 +435,7 @@ def _run_subdivide(mesh, values, progress, cancel) -> TriangleMesh:
 
 def _refine_values(mesh, by: str) -> np.ndarray:
     if by == "curvature":
-        if _curvature is None:
-            raise DatasetError("adaptive: curvature is not available in this installation")
-        mean, _ = _curvature.curvature_arrays(*mesh_arrays(mesh, who="adaptive"))
-        return np.abs(np.asarray(mean, np.float64))
+        return np.asarray(_subdivide.curvature_magnitude(*mesh_arrays(mesh, who="adaptive")), np.float64)
     if by not in mesh.point_data:
         have = ", ".join(mesh.point_data) or "none"
         raise DatasetError(f"adaptive: the mesh has no point attribute {by!r} (it has: {have})")
@@ -476,7 +473,8 @@ if _subdivide is not None:
         "subdivide", "Loop subdivision (x4 faces per level), attributes interpolated",
         (Param("levels", "int", "subdivision levels", 1, lo=1, hi=8),), _run_subdivide)
     OPERATIONS["adaptive"] = OperationSpec(
-        "adaptive", "adaptive refinement where |mean curvature| or a scalar exceeds a threshold (conforming)",
+        "adaptive", "adaptive refinement where the curvature (largest |principal curvature|) or a "
+        "scalar exceeds a threshold (conforming)",
         (Param("by", "choice", "what drives the refinement: curvature or a point attribute", "curvature",
                choices=("curvature",), free=True),
          Param("threshold", "float", "split faces whose value exceeds this (default: the value's 75th percentile)",
@@ -549,6 +547,34 @@ def _fill(spec: OperationSpec, mesh: TriangleMesh, given: dict) -> tuple[dict, d
         elif not p.optional:
             raise DatasetError(f"{spec.name}: {p.name} needs a value")
     return values, sources
+
+
+def operation_defaults(name: str, mesh: TriangleMesh, params: dict | None = None) -> tuple[dict, dict]:
+    """The values operation ``name`` would use on ``mesh``: the given ones checked, the others derived from the
+    data or their fixed defaults (what a panel shows before Run).
+
+    Parameters
+    ----------
+    name : str
+        As :func:`operation_spec` takes.
+    mesh : TriangleMesh
+    params : dict, optional
+        Parameter name -> value (``None``: from the data / the default).
+
+    Returns
+    -------
+    values : dict
+        Parameter name -> value (None where the operation chooses).
+    sources : dict
+        Parameter name -> ``"given"``, ``"data"`` or ``"default"``.
+
+    Raises
+    ------
+    DatasetError
+        As :func:`run_operation`.
+    """
+    spec = operation_spec(name)
+    return _fill(spec, _triangles(mesh, spec.name), dict(params or {}))
 
 
 def run_operation(name: str, mesh: TriangleMesh, params: dict | None = None, *, progress: ProgressFn | None = None,

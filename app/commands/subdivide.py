@@ -1,8 +1,8 @@
 """``splatview subdivide IN -o OUT --levels N [--adaptive curvature|SCALAR --threshold T]``: Loop subdivision
 (every face split in four per level, point attributes interpolated by the Loop stencils), or adaptive
-refinement where the absolute mean curvature or a point attribute exceeds ``--threshold`` (default: its 75th
-percentile, printed), kept conforming. Prints the values used, the counts and metrics before and after and the
-time. See :mod:`splatview.algorithms.mesh.subdivide`."""
+refinement where the curvature (largest absolute principal curvature) or a point attribute exceeds
+``--threshold`` (default: its 75th percentile, printed), kept conforming. Prints the values used, the counts and
+metrics before and after and the time. See :mod:`splatview.algorithms.mesh.subdivide`."""
 from __future__ import annotations
 
 from splatview.algorithms import io
@@ -26,8 +26,8 @@ def register(sub) -> None:
     p.add_argument("-o", "--output", required=True, metavar="OUT", help="output mesh (e.g. .ply)")
     p.add_argument("--levels", type=number("--levels", int), default=1, metavar="N", help="levels (default 1)")
     p.add_argument("--adaptive", default=None, metavar="curvature|SCALAR",
-                   help="refine only where |mean curvature| (curvature) or this point attribute exceeds "
-                        "--threshold")
+                   help="refine only where the curvature (largest |principal curvature|) or this point "
+                        "attribute exceeds --threshold")
     p.add_argument("--threshold", type=number("--threshold"), default=None, metavar="T",
                    help="with --adaptive: the value above which faces are split (default: its 75th percentile)")
     p.set_defaults(func=run)

@@ -1746,3 +1746,211 @@ def reconstruct(state: AppState, layer: Layer | None = None) -> Job | None:
 
     o.report = ""
     return run_job(state, f"reconstruct {method}", work, on_result=on_result)
+
+
+# ============================================================================ mesh processing
+
+def _mesh_layer(state: AppState, layer: Layer | None, who: str, any_dataset: bool = False) -> Layer | None:
+    ly = layer or state.current
+    if ly is None:
+        state.error(f"{who}: select a {'layer' if any_dataset else 'triangle mesh layer'}")
+        return None
+    if any_dataset:
+        if ly.dataset.n_points == 0:
+            state.error(f"{who}: {ly.name} has no points")
+            return None
+    elif not isinstance(ly.dataset, TriangleMesh) or ly.dataset.n_faces == 0:
+        state.error(f"{who}: {ly.name} is not a triangle mesh with triangles")
+        return None
+    return ly
+
+
+def _transform_request(o) -> dict:
+    """The keyword arguments of :func:`~splatview.algorithms.mesh.operations.run_transform` for the panel's
+    transform."""
+    kind = o.transform
+    if kind in ("translate", "rotate", "matrix"):
+        return {kind: list(getattr(o, kind))}
+    if kind == "scale":
+        return {"scale": list(o.scale)}
+    if kind == "taper":
+        return {"axis": o.axis, "factor": float(o.factor)}
+    if kind in ("twist", "bend"):
+        return {"axis": o.axis, "angle": float(o.angle)}
+    return {"attribute": o.warp_attribute or None, "factor": float(o.warp_factor)}
+
+
+def _mesh_run(o, ds, op: str):
+    """``(label, spec name or None, run(progress, cancel) -> OperationResult)`` of the panel's operation."""
+    from splatview.algorithms.mesh import operations as ops
+    if op == "transform":
+        kind, kw = o.transform, _transform_request(o)
+        return kind, None, lambda p, c: ops.run_transform(ds, kind, **kw)
+    if op == "simplify":
+        method = o.simplify_method
+        spec = ops.SIMPLIFY_METHODS.get(method)
+        if spec is None:
+            raise DatasetError(f"unknown simplification method {method!r} (choices: {', '.join(ops.SIMPLIFY_METHODS)})")
+        params = {k: spec.param(k).check(v, method) for k, v in o.values.get(method, {}).items() if v is not None}
+        aim = {"target": float(o.target)} if o.aim == "target" else {"faces": int(o.faces)} \
+            if o.aim == "faces" else {"epsilon": o.epsilon if o.epsilon is not None
+                                      else ops.ENVELOPE_FRACTION * ops.diagonal(ds)}
+        for key in ("target", "faces", "epsilon"):
+            params.pop(key, None)
+        return method, method, lambda p, c: ops.run_simplify(method, ds, **aim, **params, progress=p, cancel=c)
+    name = {"smooth": f"smooth:{o.smooth_method}", "subdivide": "adaptive" if o.adaptive else "subdivide"}.get(op, op)
+    spec = ops.operation_spec(name)           # unknown names and bad values: in the Log before any job
+    params = {k: spec.param(k).check(v, spec.name) for k, v in o.values.get(name, {}).items() if v is not None}
+    label = {"smooth": o.smooth_method, "subdivide": "adaptive" if o.adaptive else "loop"}.get(op, op)
+    return label, name, lambda p, c: ops.run_operation(name, ds, params, progress=p, cancel=c)
+
+
+def curvature_range(values) -> tuple[float, float]:
+    """A symmetric colormap range for a curvature attribute: +- its 98th percentile of absolute values (the
+    few extreme values at creases and spikes do not wash the map out).
+
+    Parameters
+    ----------
+    values : (N,) array
+
+    Returns
+    -------
+    (float, float)
+        ``(-a, a)`` with ``a > 0``.
+    """
+    a = np.abs(np.asarray(values, np.float64))
+    a = a[np.isfinite(a)]
+    m = float(np.percentile(a, 98)) if len(a) else 0.0
+    return (-m, m) if m > 0 else (-1.0, 1.0)
+
+
+def color_by_curvature(state: AppState, layer: Layer | None = None, kind: str | None = None) -> bool:
+    """Colour a mesh layer that carries ``mean_curvature`` / ``gaussian_curvature`` by one of them, on a
+    diverging colormap with a symmetric range (:func:`curvature_range`).
+
+    Parameters
+    ----------
+    state : AppState
+        The viewer's model.
+    layer : Layer, optional
+        Default the selected layer.
+    kind : str, optional
+        ``"mean"`` or ``"gaussian"`` (default ``options.mesh.curvature``).
+
+    Returns
+    -------
+    bool
+        False when the layer has no such attribute (the reason is in the Log).
+    """
+    ly = layer or state.current
+    kind = kind or state.options.mesh.curvature
+    name = f"{kind}_curvature"
+    if ly is None or name not in getattr(ly.dataset, "point_data", {}):
+        state.error(f"curvature: {'no layer selected' if ly is None else ly.name + ' has no ' + name} "
+                    f"(run the curvature operation first)")
+        return False
+    ly.scalar, ly.colormap = name, "coolwarm"
+    ly.scalar_range = curvature_range(ly.dataset.point_data[name])
+    ly.touch()
+    return True
+
+
+def mesh_process(state: AppState, layer: Layer | None = None, operation: str | None = None) -> Job | None:
+    """The Mesh processing panel's Run (``state.options.mesh``): the operation (default ``options.mesh.operation``:
+    simplify, smooth, curvature, subdivide, remesh or transform) on ``layer`` (default the selected one) with
+    the panel's parameters (those not set come from the data, :mod:`splatview.algorithms.mesh.operations`),
+    then the before/after metrics (faces, vertices, boundary and non-manifold edges, minimum angle, Hausdorff
+    distance). The result arrives as a new layer beside the input, which stays selected (a progressive mesh's
+    level is selected instead, for its LOD slider); curvature is shown as a colormap; the metrics go to
+    ``options.mesh.report`` and the Log.
+
+    Parameters
+    ----------
+    state : AppState
+        The viewer's model.
+    layer : Layer, optional
+        A triangle mesh (any dataset for transform).
+    operation : str, optional
+        One of :data:`~splatview.app.viewer.options.MESH_OPERATIONS`.
+
+    Returns
+    -------
+    Job or None
+        The started, cancellable job; None when it cannot start (the reason is in the Log).
+    """
+    from splatview.algorithms.core.progress import Stepper
+    from splatview.algorithms.mesh.operations import describe_values, summarize, summary_lines
+    o = state.options.mesh
+    op = operation or o.operation
+    ly = _mesh_layer(state, layer, f"mesh {op}", any_dataset=op == "transform")
+    if ly is None:
+        return None
+    ds, hausdorff = ly.dataset, o.hausdorff and op not in ("transform", "curvature")
+    try:
+        label, _, run = _mesh_run(o, ds, op)
+    except DatasetError as exc:
+        state.error(f"mesh {op}: {exc}")
+        return None
+
+    def work(progress, cancel):
+        step = Stepper(progress, cancel)
+        res = run(step.sub(0.0, 0.85), cancel)
+        summary = summarize(ds, res.mesh, hausdorff=hausdorff, progress=step.sub(0.85, 1.0), cancel=cancel)
+        return res, summary
+
+    def on_result(result):
+        res, summary = result
+        kw = {}
+        if op == "curvature":
+            name = f"{o.curvature}_curvature"
+            kw = {"scalar": name, "colormap": "coolwarm", "scalar_range": curvature_range(res.mesh.point_data[name])}
+        new = add_layer(state, f"{ly.name} {label}", res.mesh, **kw)
+        if res.progressive is not None:
+            o.lod[new.uid] = {"pm": res.progressive, "cursor": res.progressive.cursor(new.dataset.n_faces),
+                              "faces": new.dataset.n_faces}
+        elif ly in state.layers:            # the input stays selected
+            state.selected = state.layers.index(ly)
+        o.summary = summary
+        o.report = f"{label}: {describe_values(res)} | " + ", ".join(summary_lines(summary)) + \
+            f" | {res.seconds:.2f} s"
+        state.info(f"mesh {label}: {o.report}")
+
+    o.report = ""
+    return run_job(state, f"mesh {op} {label}", work, on_result=on_result)
+
+
+def set_lod(state: AppState, layer: Layer | None, n_faces: int) -> int | None:
+    """Move a progressive-mesh layer (made by the simplify operation's ``progressive`` method) to the level
+    nearest ``n_faces`` on the render thread: the cursor splits or collapses only the vertices between the two
+    levels and only this layer's geometry is rebuilt (interactive while dragging the LOD slider).
+
+    Parameters
+    ----------
+    state : AppState
+        The viewer's model.
+    layer : Layer or None
+        Default the selected layer.
+    n_faces : int
+        The wanted face count (clamped to the progressive mesh's range).
+
+    Returns
+    -------
+    int or None
+        The level's face count; None when the layer has no progressive mesh (the reason is in the Log).
+    """
+    ly = layer or state.current
+    entry = state.options.mesh.lod.get(ly.uid) if ly is not None else None
+    if entry is None:
+        state.error("LOD: the layer has no progressive mesh (simplify it with the progressive method)")
+        return None
+    pm = entry["pm"]
+    n = int(min(max(int(n_faces), pm.n_faces_min), pm.n_faces_max))
+    if n == entry["faces"] and ly.dataset.n_faces == n:
+        return n
+    v, f = entry["cursor"].move_to(n)
+    ly.dataset = TriangleMesh(v, f)
+    if ly.scalar is not None and ly.scalar not in ly.dataset.point_data:
+        ly.scalar = None
+    ly.touch()
+    entry["faces"] = len(f)
+    return len(f)

@@ -9,7 +9,9 @@ from dataclasses import dataclass, field
 __all__ = ["AXES", "FUNCTIONS", "CRITERIA", "CRITERIA_LABELS", "PREDICATES", "CONNECTIVITY", "KEEP", "PROBE_AT",
            "CuttingOptions", "SelectionOptions", "ProcessingOptions", "PanelOptions", "SITE_SOURCES",
            "TRIANGULATE_METHODS", "TRIANGULATE_LABELS", "DIAGRAM_METRICS", "INTERPOLATION_METHODS", "RBF_KERNELS",
-           "TriangulateOptions", "RECONSTRUCT_METHODS", "NORMAL_ORIENTATIONS", "ReconstructOptions"]
+           "TriangulateOptions", "RECONSTRUCT_METHODS", "NORMAL_ORIENTATIONS", "ReconstructOptions",
+           "MESH_OPERATIONS", "MESH_OPERATION_LABELS", "SIMPLIFY_METHODS", "SMOOTH_METHODS", "SIMPLIFY_AIMS",
+           "TRANSFORM_KINDS", "CURVATURE_KINDS", "MeshOptions"]
 
 AXES = ("x", "y", "z")
 FUNCTIONS = ("plane", "sphere", "cylinder", "quadric", "box")
@@ -129,6 +131,53 @@ class ReconstructOptions:
     report: str = ""                        # the last run's metrics
 
 
+MESH_OPERATIONS = ("simplify", "smooth", "curvature", "subdivide", "remesh", "transform")
+MESH_OPERATION_LABELS = ("simplify", "smooth", "curvature (colormap)", "subdivide / adaptive refinement",
+                         "remesh", "transform")
+SIMPLIFY_METHODS = ("qem", "decimate", "cluster", "floating", "envelope", "progressive")
+SMOOTH_METHODS = ("laplacian", "cotan", "taubin", "curvature")
+SIMPLIFY_AIMS = ("target", "faces", "epsilon")
+TRANSFORM_KINDS = ("translate", "rotate", "scale", "matrix", "taper", "twist", "bend", "warp")
+CURVATURE_KINDS = ("mean", "gaussian")
+
+
+def _identity16() -> list[float]:
+    return [1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0]
+
+
+@dataclass
+class MeshOptions:
+    """Mesh processing panel: the operation and its parameters (per operation name of the registry,
+    ``splatview.algorithms.mesh.operations``; None: from the data), the simplification aim, the transform,
+    the last report and summary, and the progressive meshes behind the LOD slider (layer uid -> ``{"pm",
+    "cursor", "faces"}``)."""
+
+    operation: str = "simplify"             # one of MESH_OPERATIONS
+    simplify_method: str = "qem"            # one of SIMPLIFY_METHODS
+    aim: str = "target"                     # one of SIMPLIFY_AIMS
+    target: float = 0.1                     # fraction of the faces kept
+    faces: int = 1000
+    epsilon: float | None = None            # error bound (None: 0.5% of the diagonal)
+    smooth_method: str = "taubin"           # one of SMOOTH_METHODS
+    values: dict = field(default_factory=dict)      # operation spec name -> parameter -> value
+    adaptive: bool = False                  # subdivide: adaptive refinement instead of Loop everywhere
+    transform: str = "rotate"               # one of TRANSFORM_KINDS
+    translate: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
+    rotate: list[float] = field(default_factory=lambda: [0.0, 0.0, 1.0, 30.0])    # axis and degrees
+    scale: list[float] = field(default_factory=lambda: [1.0, 1.0, 1.0])
+    matrix: list[float] = field(default_factory=_identity16)                    # row-major 4x4
+    axis: str = "z"                         # taper / twist / bend, one of AXES
+    factor: float = 0.5                     # taper factor
+    angle: float = 45.0                     # twist / bend degrees
+    warp_attribute: str = ""
+    warp_factor: float = 1.0
+    curvature: str = "mean"                 # the colormapped curvature, one of CURVATURE_KINDS
+    hausdorff: bool = True                  # measure the distance between input and result
+    report: str = ""                        # the last run's values and before/after metrics
+    summary: dict = field(default_factory=dict)     # the last run's summarize() result
+    lod: dict = field(default_factory=dict)         # layer uid -> {"pm", "cursor", "faces"}
+
+
 @dataclass
 class PanelOptions:
     cutting: CuttingOptions = field(default_factory=CuttingOptions)
@@ -136,3 +185,4 @@ class PanelOptions:
     processing: ProcessingOptions = field(default_factory=ProcessingOptions)
     triangulate: TriangulateOptions = field(default_factory=TriangulateOptions)
     reconstruct: ReconstructOptions = field(default_factory=ReconstructOptions)
+    mesh: MeshOptions = field(default_factory=MeshOptions)

@@ -14,6 +14,12 @@ the alpha shape, and on two crossing
 planes with outliers Run for surface patches, logging the layers that arrive and the reports; then starts a
 slow Poisson run and clicks the panel's Cancel.
 
+``mesh``: on a torus mesh, clicks the Mesh processing panel's Run for curvature (colormap), Taubin smoothing,
+Loop subdivision, adaptive refinement, remeshing, a rotation and every installed simplification method, logging
+the layers that arrive and the reports; then builds a progressive mesh, moves its LOD slider through a few
+levels (typed values and a drag), logging the layer's face count and the triangles drawn at each; then starts a
+slow smoothing run and clicks the panel's Cancel.
+
 ``smoke``: opens the ``--test-file`` through the drop callback (the path the file dialog and drag-and-drop
 take), clicks every render mode in the Render panel, runs "Estimate normals" from the Processing panel as a
 job and waits for its layer, starts a slow normals job (k = 256, 300k points) and clicks the status bar's Cancel, then
@@ -28,7 +34,7 @@ import numpy as np
 
 from . import commands
 
-SCENARIOS = ("smoke", "algorithms", "triangulate", "reconstruct")
+SCENARIOS = ("smoke", "algorithms", "triangulate", "reconstruct", "mesh")
 
 
 def _wait(ctx, cond, timeout_s: float = 60.0) -> bool:
@@ -82,8 +88,8 @@ def register(app, name: str) -> None:
 
     def run(ctx):
         try:
-            {"smoke": _smoke, "algorithms": _algorithms,
-             "triangulate": _triangulate, "reconstruct": _reconstruct}[name](ctx, app, state, view, result, say)
+            {"smoke": _smoke, "algorithms": _algorithms, "triangulate": _triangulate,
+             "reconstruct": _reconstruct, "mesh": _mesh}[name](ctx, app, state, view, result, say)
         except Exception as exc:  # noqa: BLE001 - report, then let the app exit normally
             import traceback
             result["exception"] = f"{type(exc).__name__}: {exc}"
@@ -457,4 +463,91 @@ def _reconstruct(ctx, app, state, view, result, say):
                                     "//Reconstruct/Cancel##reconstruct", "reconstruct poisson")
     result["reconstruct"] = out
     say(f"reconstruct {out}")
+    _finish(ctx, app, state, result)
+
+
+def _mesh_run(ctx, state, view, result, source, **opts) -> dict:
+    """Select ``source``, set the Mesh processing panel's options like a user, click Run, wait; what came out."""
+    o = state.options.mesh
+    state.selected = state.layers.index(source)
+    for k, v in opts.items():
+        setattr(o, k, v)
+    ctx.yield_(2)
+    added = _click_and_wait(ctx, state, "//Mesh processing/Run##mesh", result, 120)
+    ctx.yield_(3)
+    new = state.layers[-1] if added else None
+    return {"added": added, "report": o.report, "scalar": new.scalar if new else None,
+            "scalar_range": list(new.scalar_range) if new is not None and new.scalar_range else None,
+            "triangles_drawn": int(view.renderer.last_stats.get("triangles", 0))}
+
+
+def _mesh_lod(ctx, state, view, result) -> dict:
+    """Move the selected progressive mesh's LOD slider to a few typed levels and by a drag; the layer's face
+    count after each."""
+    o = state.options.mesh
+    ly = state.current
+    entry = o.lod.get(ly.uid) if ly is not None else None
+    if entry is None:
+        return {"levels": [], "error": "no progressive mesh selected"}
+    pm = entry["pm"]
+    lo, hi = int(pm.n_faces_min), int(pm.n_faces_max)
+    levels = []
+    for n in (hi, lo + (hi - lo) // 4, lo, lo + (hi - lo) // 2, hi):
+        t0 = time.perf_counter()
+        ctx.item_input_value("//Mesh processing/faces##lod", int(n))
+        ctx.yield_(2)
+        levels.append({"asked": int(n), "faces": int(ly.dataset.n_faces), "vertices": int(ly.dataset.n_points),
+                       "seconds": time.perf_counter() - t0,
+                       "triangles_drawn": int(view.renderer.last_stats.get("triangles", 0))})
+    before = int(ly.dataset.n_faces)
+    if not ctx.is_error():
+        ctx.item_drag_with_delta("//Mesh processing/faces##lod", _vec(-60.0, 0.0))
+        ctx.yield_(2)
+    return {"levels": levels, "range": [lo, hi], "drag": [before, int(ly.dataset.n_faces)]}
+
+
+def _vec(x: float, y: float):
+    from imgui_bundle import imgui
+    return imgui.ImVec2(x, y)
+
+
+def _mesh(ctx, app, state, view, result, say):
+    from splatview.algorithms.mesh import operations as ops
+    from splatview.assets.surfaces import sphere_mesh, torus_mesh
+    app.focus("Mesh processing")
+    ctx.yield_(3)
+    torus = commands.add_layer(state, "torus", torus_mesh(nu=96, nv=48))
+    ctx.yield_(2)
+    out = {}
+    runs = [("curvature", {"operation": "curvature", "curvature": "mean"}),
+            ("smooth", {"operation": "smooth", "smooth_method": "taubin"}),
+            ("subdivide", {"operation": "subdivide", "adaptive": False}),
+            ("adaptive", {"operation": "subdivide", "adaptive": True}),
+            ("remesh", {"operation": "remesh"}),
+            ("transform", {"operation": "transform", "transform": "rotate", "rotate": [0.0, 0.0, 1.0, 90.0]})]
+    for key, opts in runs:
+        available = {"curvature": "curvature", "smooth": "smooth:taubin", "subdivide": "subdivide",
+                     "adaptive": "adaptive", "remesh": "remesh", "transform": None}[key]
+        if available is not None and available.split(":")[-1] not in {**ops.OPERATIONS, **ops.SMOOTH_METHODS}:
+            continue
+        out[key] = _mesh_run(ctx, state, view, result, torus, **opts)
+    for method in ops.SIMPLIFY_METHODS:
+        if method != "progressive":
+            out[method] = _mesh_run(ctx, state, view, result, torus, operation="simplify", simplify_method=method,
+                                    aim="target", target=0.2)
+    if "progressive" in ops.SIMPLIFY_METHODS:
+        out["progressive"] = _mesh_run(ctx, state, view, result, torus, operation="simplify",
+                                       simplify_method="progressive", aim="target", target=1.0)
+        out["lod"] = _mesh_lod(ctx, state, view, result)
+    # a slow run (cotangent smoothing, 10^5 iterations of an 82k-face sphere), cancelled from the panel
+    big = commands.add_layer(state, "big sphere", sphere_mesh(6), visible=False)
+    o = state.options.mesh
+    o.operation, o.smooth_method = "smooth", "cotan"
+    o.values["smooth:cotan"] = {"iterations": 100_000}
+    state.selected = state.layers.index(big)
+    ctx.yield_(2)
+    out["cancel"] = _run_and_cancel(ctx, state, result, "//Mesh processing/Run##mesh",
+                                    "//Mesh processing/Cancel##mesh", "mesh smooth")
+    result["mesh"] = out
+    say(f"mesh {out}")
     _finish(ctx, app, state, result)

@@ -8,6 +8,7 @@ from __future__ import annotations
 from .camera_path import draw_camera_path_panel
 from .cutting import draw_cutting_panel
 from .help import draw_help_panel, draw_log_panel
+from .mesh import draw_mesh_panel
 from .processing import draw_processing_panel
 from .reconstruct import draw_reconstruct_panel
 from .render import draw_legend_overlay, draw_render_panel
@@ -19,7 +20,7 @@ from .triangulate import draw_triangulate_panel
 __all__ = ["panel_specs", "draw_scene_panel", "draw_render_panel", "draw_camera_path_panel",
            "draw_processing_panel", "draw_cutting_panel", "draw_selection_panel", "draw_help_panel",
            "draw_log_panel", "draw_status_bar", "draw_legend_overlay", "draw_triangulate_panel",
-           "draw_reconstruct_panel"]
+           "draw_reconstruct_panel", "draw_mesh_panel"]
 
 TOP, BOTTOM = "LeftTop", "LeftBottom"
 
@@ -38,4 +39,5 @@ def panel_specs() -> list[tuple[str, object, str]]:
             ("Render", draw_render_panel, BOTTOM), ("Processing", draw_processing_panel, BOTTOM),
             ("Cutting", draw_cutting_panel, BOTTOM), ("Selection", draw_selection_panel, BOTTOM),
             ("Triangulate", draw_triangulate_panel, BOTTOM),
-            ("Reconstruct", draw_reconstruct_panel, BOTTOM), ("Log", draw_log_panel, BOTTOM)]
+            ("Reconstruct", draw_reconstruct_panel, BOTTOM), ("Mesh processing", draw_mesh_panel, BOTTOM),
+            ("Log", draw_log_panel, BOTTOM)]
