@@ -25,7 +25,7 @@ import numpy as np
 from splatview.algorithms.core.datasets import DatasetError, TriangleMesh
 from splatview.algorithms.mesh.common import edge_table, mesh_arrays, vertex_normals
 
-__all__ = ["curvature_arrays", "curvature", "mixed_areas", "cotangent_weights"]
+__all__ = ["curvature_arrays", "curvature", "mixed_areas", "cotangent_weights", "corner_cotangents"]
 
 
 def _corner_geometry(v: np.ndarray, f: np.ndarray):
@@ -79,6 +79,23 @@ def mixed_areas(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
     v, f = mesh_arrays((vertices, faces), who="mixed_areas")
     cot, ang, sq, area, ok = _corner_geometry(v, f)
     return _mixed(f, len(v), cot, ang, sq, area, ok)
+
+
+def corner_cotangents(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    """The cotangent of each corner's angle.
+
+    Parameters
+    ----------
+    vertices : (N, 3) float64 array
+    faces : (M, 3) int64 array
+        Indices in range (not checked here).
+
+    Returns
+    -------
+    (M, 3) float64
+        ``[f, c]`` at corner c of face f; zero on degenerate faces.
+    """
+    return _corner_geometry(np.asarray(vertices, np.float64), np.asarray(faces, np.int64))[0]
 
 
 def cotangent_weights(vertices: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -48,7 +48,7 @@ from splatview.algorithms.core.progress import CancelToken, ProgressFn, report
 from splatview.algorithms.core.validate import finite_number, integer
 from splatview.algorithms.mesh import _smoothing as _k
 from splatview.algorithms.mesh.common import carry_attributes, edge_table, mesh_arrays, result_mesh
-from splatview.algorithms.mesh.curvature import cotangent_weights, curvature_arrays
+from splatview.algorithms.mesh.curvature import corner_cotangents, curvature_arrays
 
 __all__ = ["smooth_arrays", "smooth", "SMOOTHING_METHODS", "BOUNDARY_MODES", "TAUBIN_PASS_BAND", "MAX_ITERATIONS",
            "CURVATURE_SCALE", "CURVATURE_FILTER", "CURVATURE_EVERY", "smoothing_weights"]
@@ -89,20 +89,13 @@ def _check(method, boundary, iterations, k, mu) -> tuple[str, str, int, float, f
     return method, boundary, n_it, kk, m
 
 
-def _csr(rows: np.ndarray, cols: np.ndarray, vals: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Compressed rows (sorted by row, then column) with each row normalised to sum 1."""
-    order = np.lexsort((cols, rows))
-    rows, cols, vals = rows[order], cols[order], vals[order]
-    indptr = np.zeros(n + 1, np.int64)
-    np.cumsum(np.bincount(rows, minlength=n), out=indptr[1:])
-    sums = np.bincount(rows, weights=vals, minlength=n)
-    vals = vals / sums[rows]
-    return indptr, cols.astype(np.int64), vals
-
-
 def smoothing_weights(vertices: np.ndarray, faces: np.ndarray, *, method: str = "laplacian",
                       boundary: str = "fixed") -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """The weights the smoothing passes use, in compressed rows, and which vertices move.
+
+    Built from one sort of the directed keys ``i * N + j`` of every face edge in both directions: each
+    distinct key is an entry (i, j) of the matrix and the length of its run is the number of faces on the
+    edge (1 on the boundary, more than 2 where non-manifold).
 
     Parameters
     ----------
@@ -117,6 +110,7 @@ def smoothing_weights(vertices: np.ndarray, faces: np.ndarray, *, method: str = 
     -------
     indptr : (N + 1,) int64
     indices : (nnz,) int64
+        Ascending within each row.
     weights : (nnz,) float64
         Row i (``indices[indptr[i]:indptr[i + 1]]``) sums to 1; empty for vertices that do not move.
     movable : (N,) bool
@@ -124,38 +118,50 @@ def smoothing_weights(vertices: np.ndarray, faces: np.ndarray, *, method: str = 
     """
     v, f = mesh_arrays((vertices, faces), who="smooth")
     n = len(v)
-    t = edge_table(f, n)
-    e = t.edges
-    w = np.maximum(cotangent_weights(v, f)[1], 0.0) if method == "cotan" else np.ones(len(e))
-    rows = np.concatenate([e[:, 0], e[:, 1]])
-    cols = np.concatenate([e[:, 1], e[:, 0]])
-    vals = np.concatenate([w, w])
+    a = f.ravel()
+    b = f[:, [1, 2, 0]].ravel()
+    keys = np.concatenate([a * n + b, b * n + a])
     if method == "cotan":
-        flat = np.bincount(rows, weights=vals, minlength=n) <= 1e-300   # no positive weight: uniform instead
-        vals[flat[rows]] = 1.0
+        half = 0.5 * corner_cotangents(v, f)[:, [2, 0, 1]].ravel()     # edge c -> c+1 is opposite corner c+2
+        order = np.argsort(keys)
+        keys = keys[order]
+        vals = np.concatenate([half, half])[order]
+    else:
+        keys = np.sort(keys)
+    first = np.empty(len(keys), bool)
+    first[0] = True
+    np.not_equal(keys[1:], keys[:-1], out=first[1:])
+    starts = np.flatnonzero(first)
+    count = np.diff(np.append(starts, len(keys)))
+    uk = keys[starts]
+    rows, cols = uk // n, uk % n
+    if method == "cotan":
+        w = np.maximum(np.add.reduceat(vals, starts), 0.0)
+        flat = np.bincount(rows, weights=w, minlength=n) <= 1e-300   # no positive weight: uniform instead
+        w[flat[rows]] = 1.0
+    else:
+        w = np.ones(len(uk))
     rim = np.zeros(n, bool)
-    rim[e[t.face_count == 1].ravel()] = True
+    rim[rows[count == 1]] = True
     pinned = np.zeros(n, bool)
-    pinned[e[t.face_count > 2].ravel()] = True
-    on_face = np.zeros(n, bool)
-    on_face[f.ravel()] = True
-    movable = on_face & ~pinned & ~rim
-    keep = movable[rows] & (vals > 0)
-    rows, cols, vals = rows[keep], cols[keep], vals[keep]
+    pinned[rows[count > 2]] = True
+    movable = np.zeros(n, bool)
+    movable[a] = True
+    movable &= ~pinned & ~rim
+    sel = movable[rows] & (w > 0)
     if boundary == "smooth" and rim.any():
-        be = e[t.face_count == 1]
-        br = np.concatenate([be[:, 0], be[:, 1]])
-        bc = np.concatenate([be[:, 1], be[:, 0]])
-        curve = rim & ~pinned & (np.bincount(br, minlength=n) == 2)
-        use = curve[br]
-        rows = np.concatenate([rows, br[use]])
-        cols = np.concatenate([cols, bc[use]])
-        vals = np.concatenate([vals, np.ones(int(use.sum()))])
-        movable = movable | curve
-    has_row = np.bincount(rows, minlength=n) > 0
-    movable &= has_row
-    indptr, indices, weights = _csr(rows, cols, vals, n)
-    return indptr, indices, weights, movable
+        curve = rim & ~pinned & (np.bincount(rows[count == 1], minlength=n) == 2)
+        along = curve[rows] & (count == 1)
+        w = np.where(along, 1.0, w)
+        sel |= along
+        movable |= curve
+    rows, cols, w = rows[sel], cols[sel], w[sel]
+    per_row = np.bincount(rows, minlength=n)
+    movable &= per_row > 0
+    indptr = np.zeros(n + 1, np.int64)
+    np.cumsum(per_row, out=indptr[1:])
+    w = w / np.bincount(rows, weights=w, minlength=n)[rows]
+    return indptr, cols.astype(np.int64), w, movable
 
 
 def _curvature_steps(v, f, indptr, indices, weights, movable, k, edge_len) -> np.ndarray:
