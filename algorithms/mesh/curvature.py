@@ -23,7 +23,7 @@ from __future__ import annotations
 import numpy as np
 
 from splatview.algorithms.core.datasets import DatasetError, TriangleMesh
-from splatview.algorithms.mesh.common import edge_table, mesh_arrays, vertex_normals
+from splatview.algorithms.mesh.common import edge_table, mesh_arrays
 
 __all__ = ["curvature_arrays", "curvature", "mixed_areas", "cotangent_weights", "corner_cotangents"]
 
@@ -149,17 +149,19 @@ def curvature_arrays(vertices: np.ndarray, faces: np.ndarray) -> tuple[np.ndarra
     cot, ang, sq, area, ok = _corner_geometry(v, f)
     a = _mixed(f, n, cot, ang, sq, area, ok)
     # mean-curvature normal: for face (i, j, k) corner i gets cot_k (x_i - x_j) + cot_j (x_i - x_k)
-    lap = np.zeros((n, 3))
+    contrib = np.empty((len(f), 3, 3))
     for c in range(3):
         i, j, k = f[:, c], f[:, (c + 1) % 3], f[:, (c + 2) % 3]
-        contrib = cot[:, (c + 2) % 3, None] * (v[i] - v[j]) + cot[:, (c + 1) % 3, None] * (v[i] - v[k])
-        for d in range(3):
-            lap[:, d] += np.bincount(i, weights=contrib[:, d], minlength=n)
+        contrib[:, c] = cot[:, (c + 2) % 3, None] * (v[i] - v[j]) + cot[:, (c + 1) % 3, None] * (v[i] - v[k])
+    corner = f.ravel()
+    lap = np.stack([np.bincount(corner, weights=contrib[:, :, d].ravel(), minlength=n) for d in range(3)], 1)
+    # area-weighted vertex normals (only their direction against the mean-curvature normal is used)
+    cr = np.cross(v[f[:, 1]] - v[f[:, 0]], v[f[:, 2]] - v[f[:, 0]])
+    nrm = np.stack([np.bincount(corner, weights=np.repeat(cr[:, d], 3), minlength=n) for d in range(3)], 1)
     angle_sum = np.bincount(f.ravel(), weights=ang.ravel(), minlength=n)
     has = a > 0
     kn = np.zeros((n, 3))
     kn[has] = lap[has] / (2.0 * a[has, None])
-    nrm = vertex_normals(v, f)
     sign = np.where(np.einsum("ij,ij->i", kn, nrm) < 0, -1.0, 1.0)
     mean = 0.5 * np.linalg.norm(kn, axis=1) * sign
     gauss = np.zeros(n)
