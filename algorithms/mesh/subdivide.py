@@ -46,7 +46,8 @@ from splatview.algorithms.core.datasets import DatasetError, TriangleMesh
 from splatview.algorithms.core.progress import CancelToken, ProgressFn, report
 from splatview.algorithms.core.validate import integer
 from splatview.algorithms.core.validate import threshold as threshold_value
-from splatview.algorithms.mesh.common import edge_table, face_normals, mesh_arrays, result_mesh
+from splatview.algorithms.mesh.common import edge_table, mesh_arrays, result_mesh
+from splatview.algorithms.mesh.curvature import curvature_arrays
 from splatview.algorithms.reconstruct.metrics import TriangleBvh
 
 __all__ = ["loop_arrays", "loop_subdivide", "adaptive_refine_arrays", "adaptive_refine", "transfer_attributes",
@@ -515,9 +516,9 @@ def adaptive_refine_arrays(V, F, values, threshold: float, *, levels: int = 1, s
 
 
 def curvature_magnitude(V, F) -> np.ndarray:
-    """The larger absolute principal curvature at each vertex, from discrete mean curvature (dihedral
-    angles times edge lengths) and Gaussian curvature (angle deficit), both per a third of the vertex's
-    face area.
+    """The larger absolute principal curvature at each vertex, from the mean and Gaussian curvature of
+    :func:`~splatview.algorithms.mesh.curvature.curvature_arrays` (Meyer et al.: cotangent Laplacian,
+    angle defect over mixed areas; boundary vertices take their interior neighbours' values).
 
     Parameters
     ----------
@@ -527,43 +528,9 @@ def curvature_magnitude(V, F) -> np.ndarray:
     Returns
     -------
     (N,) float64
-        ``|H| + sqrt(max(H^2 - K, 0))`` (1 / radius on a sphere); 0 on vertices without area.
+        ``|H| + sqrt(max(H^2 - K, 0))`` (1 / radius on a sphere, 1 / r on a cylinder of radius r).
     """
-    V, F = mesh_arrays((V, F), who="curvature_magnitude")
-    n = len(V)
-    t = edge_table(F, n)
-    normals, areas = face_normals(V, F)
-    area_v = np.bincount(F.ravel(), np.repeat(areas / 3.0, 3), minlength=n)
-    # signed dihedral angle on manifold edges (positive where convex)
-    half = t.face_edges.ravel()
-    order = np.argsort(half, kind="stable")
-    two = np.flatnonzero(t.face_count == 2)
-    starts = np.searchsorted(half[order], two)
-    h1, h2 = order[starts], order[starts + 1]
-    f1, f2 = h1 // 3, h2 // 3
-    opp2 = F.ravel()[3 * f2 + (h2 % 3 + 2) % 3]
-    e = t.edges[two]
-    cosang = np.clip(np.einsum("ij,ij->i", normals[f1], normals[f2]), -1.0, 1.0)
-    ang = np.arccos(cosang)
-    side = np.einsum("ij,ij->i", normals[f1], V[opp2] - V[e[:, 0]])
-    ang = np.where(side > 0, -ang, ang)
-    length = np.linalg.norm(V[e[:, 1]] - V[e[:, 0]], axis=1)
-    h_acc = np.bincount(e.ravel(), np.repeat(length * ang, 2), minlength=n) / 4.0
-    # angle deficit
-    p = V[F]
-    angles = np.empty((len(F), 3))
-    for c in range(3):
-        u = p[:, (c + 1) % 3] - p[:, c]
-        w = p[:, (c + 2) % 3] - p[:, c]
-        angles[:, c] = np.arctan2(np.linalg.norm(np.cross(u, w), axis=1), np.einsum("ij,ij->i", u, w))
-    total = np.bincount(F.ravel(), angles.ravel(), minlength=n)
-    on_boundary = np.zeros(n, bool)
-    on_boundary[t.edges[t.face_count != 2].ravel()] = True
-    deficit = np.where(on_boundary, np.pi, 2.0 * np.pi) - total
-    with np.errstate(divide="ignore", invalid="ignore"):
-        H = np.where(area_v > 0, h_acc / area_v, 0.0)
-        K = np.where(area_v > 0, deficit / area_v, 0.0)
-    K = np.where(on_boundary, 0.0, K)
+    H, K = curvature_arrays(V, F)
     return np.abs(H) + np.sqrt(np.maximum(H * H - K, 0.0))
 
 
@@ -578,7 +545,7 @@ def adaptive_refine(mesh: TriangleMesh, by: str = "curvature", threshold: float 
         The input.
     by : str
         ``"curvature"`` (the larger absolute principal curvature, :func:`curvature_magnitude`, in 1 / the
-        mesh's length unit) or the name of a scalar point attribute.
+        mesh's length unit) or the name of a point attribute (a vector attribute by its length).
     threshold : float
         Faces whose mean corner value is above it are split.
     levels : int
@@ -597,7 +564,7 @@ def adaptive_refine(mesh: TriangleMesh, by: str = "curvature", threshold: float 
     Raises
     ------
     DatasetError
-        An unknown or non-scalar attribute, a missing or NaN threshold, and as
+        An unknown attribute, a missing or NaN threshold, and as
         :func:`adaptive_refine_arrays`.
     """
     who = "adaptive_refine"
@@ -607,12 +574,8 @@ def adaptive_refine(mesh: TriangleMesh, by: str = "curvature", threshold: float 
     if by == "curvature":
         values = curvature_magnitude(V, F)
     elif isinstance(by, str) and by in mesh.point_data:
-        a = np.asarray(mesh.point_data[by])
-        if a.ndim == 2 and a.shape[1] == 1:
-            a = a[:, 0]
-        if a.ndim != 1:
-            raise DatasetError(f"{who}: point attribute {by!r} has {a.shape[1]} components; a scalar is needed")
-        values = a.astype(np.float64)
+        a = np.asarray(mesh.point_data[by], np.float64)
+        values = a if a.ndim == 1 else np.linalg.norm(a.reshape(len(a), -1), axis=1)
     else:
         names = ", ".join(sorted(mesh.point_data)) or "none"
         raise DatasetError(f"{who}: by must be 'curvature' or a point attribute (the mesh has: {names}), got {by!r}")

@@ -511,6 +511,15 @@ def test_adaptive_by_curvature_refines_the_tips_of_an_ellipsoid():
     np.testing.assert_allclose(out.point_data["x"], out.points[:, 0], atol=1e-5)
 
 
+def test_adaptive_by_a_vector_attribute_uses_its_length():
+    v, f = _grid(6)
+    mesh = TriangleMesh(v, f, point_data={"vec": np.stack([v[:, 0], np.zeros(len(v))], 1), "s": v[:, 0].copy()})
+    by_vec = adaptive_refine(mesh, by="vec", threshold=0.6)
+    by_scalar = adaptive_refine(mesh, by="s", threshold=0.6)
+    assert len(f) < len(by_vec.faces) == len(by_scalar.faces)
+    np.testing.assert_array_equal(by_vec.faces, by_scalar.faces)
+
+
 def test_adaptive_bad_input():
     v, f = _grid(3)
     mesh = TriangleMesh(v, f, point_data={"s": v[:, 0].copy(), "vec": v[:, :2].copy()})
@@ -524,8 +533,6 @@ def test_adaptive_bad_input():
         adaptive_refine_arrays(v, f, v[:, 0], 0.5, levels=-1)
     with pytest.raises(DatasetError, match="nope"):
         adaptive_refine(mesh, by="nope", threshold=0.5)
-    with pytest.raises(DatasetError, match="scalar"):
-        adaptive_refine(mesh, by="vec", threshold=0.5)
     with pytest.raises(DatasetError, match="threshold"):
         adaptive_refine(mesh, by="s")
     with pytest.raises(DatasetError, match="NaN"):
