@@ -25,11 +25,13 @@ Methods
 ``"curvature"``
     Curvature-weighted diffusion: uniform weights, and the step of vertex i is ``k / (1 + (c_i / c_0)^2)``
     with ``c_i = |H_i| * l`` the magnitude of the low-pass-filtered mean curvature made dimensionless by the
-    mean edge length ``l`` and ``c_0 =`` :data:`CURVATURE_SCALE`. ``H`` is the cotangent mean curvature
-    (:func:`~splatview.algorithms.mesh.curvature.curvature_arrays`) averaged over the ring
-    :data:`CURVATURE_FILTER` times (signed, so that noise averages out and creases, whose curvature has one
-    sign along them, stay); it is computed again every :data:`CURVATURE_EVERY` iterations. Flat and noisy
-    regions diffuse at nearly ``k``, creases and corners of CAD parts hardly move.
+    mean edge length ``l`` and ``c_0 =`` :data:`CURVATURE_SCALE`. ``H`` is the cotangent mean curvature of
+    the input (:func:`~splatview.algorithms.mesh.curvature.curvature_arrays`) averaged over the ring
+    :data:`CURVATURE_FILTER` times (signed, so that noise averages out while creases, whose curvature has one
+    sign along them, stay). Flat and noisy regions diffuse at nearly ``k``; creases and corners of CAD parts
+    hardly move. The diffusivities are computed once, from the input: re-estimating them from the smoothed
+    surface lets the creases erode faster (their curvature drops, so their diffusivity rises). Like the
+    uniform Laplacian it shrinks curved regions over many iterations.
 
 Boundary
 --------
@@ -47,11 +49,11 @@ from splatview.algorithms.core.datasets import DatasetError, TriangleMesh
 from splatview.algorithms.core.progress import CancelToken, ProgressFn, report
 from splatview.algorithms.core.validate import finite_number, integer
 from splatview.algorithms.mesh import _smoothing as _k
-from splatview.algorithms.mesh.common import carry_attributes, edge_table, mesh_arrays, result_mesh
+from splatview.algorithms.mesh.common import carry_attributes, mesh_arrays, result_mesh
 from splatview.algorithms.mesh.curvature import corner_cotangents, curvature_arrays
 
 __all__ = ["smooth_arrays", "smooth", "SMOOTHING_METHODS", "BOUNDARY_MODES", "TAUBIN_PASS_BAND", "MAX_ITERATIONS",
-           "CURVATURE_SCALE", "CURVATURE_FILTER", "CURVATURE_EVERY", "smoothing_weights"]
+           "CURVATURE_SCALE", "CURVATURE_FILTER", "smoothing_weights"]
 
 #: the smoothing methods
 SMOOTHING_METHODS = ("laplacian", "cotan", "taubin", "curvature")
@@ -62,11 +64,9 @@ TAUBIN_PASS_BAND = 0.03
 #: more iterations than this are refused
 MAX_ITERATIONS = 100_000
 #: dimensionless curvature |H| * mean edge length at which the curvature method halves the diffusivity
-CURVATURE_SCALE = 0.1
+CURVATURE_SCALE = 0.05
 #: ring averages of the signed mean curvature before its magnitude weighs the diffusivity
 CURVATURE_FILTER = 2
-#: the curvature method re-estimates the curvature every this many iterations
-CURVATURE_EVERY = 10
 _WORK_PER_CHUNK = 20_000_000     # weight entries visited between two progress reports (about 20 ms)
 
 
@@ -223,17 +223,13 @@ def smooth_arrays(vertices: np.ndarray, faces: np.ndarray, *, method: str = "lap
         steps = np.where(movable, kk, 0.0)[None, :]
     per_it = len(steps)
     chunk = max(1, _WORK_PER_CHUNK // max(1, len(indices) * per_it))
-    edge_len = 0.0
     if method == "curvature":
-        chunk = min(chunk, CURVATURE_EVERY)
-        t = edge_table(f, len(v))
-        edge_len = float(np.linalg.norm(v[t.edges[:, 0]] - v[t.edges[:, 1]], axis=1).mean())
+        edge_len = float(np.linalg.norm(v[f] - v[f[:, [1, 2, 0]]], axis=2).mean())
+        steps = _curvature_steps(v, f, indptr, indices, weights, movable, kk, edge_len)[None, :]
     y = np.empty_like(x)
     done = 0
     while done < n_it:
         todo = min(chunk, n_it - done)
-        if method == "curvature":
-            steps = _curvature_steps(x, f, indptr, indices, weights, movable, kk, edge_len)[None, :]
         where = _k.diffuse(indptr, indices, weights, steps, x, y, todo * per_it, 0)
         if where == 1:
             x, y = y, x
