@@ -277,3 +277,17 @@ def test_flat_data_along_the_axis_is_left_unchanged():
     np.testing.assert_array_equal(bend_points(p, "z", 90), p)
     mesh = TriangleMesh(p, [[0, 1, 2]])
     np.testing.assert_array_equal(taper(mesh, "z", 3.0).points, mesh.points)
+
+
+def test_point_normals_follow_the_jacobian_of_a_deformation():
+    p = _cylinder()
+    radial = p * [1.0, 1.0, 0.0] / 0.5
+    cloud = PointCloud(p, normals=radial)
+    # a twist maps the cylinder onto itself: the normals stay radial at the moved points
+    out = twist(cloud, "z", 120.0)
+    q = out.points.astype(np.float64)
+    np.testing.assert_allclose(out.normals, q * [1.0, 1.0, 0.0] / 0.5, atol=1e-5)
+    # a taper makes a cone: the normal tilts toward the axis end that widens, by atan of the radius slope
+    out = taper(cloud, "z", 3.0)
+    slope = 0.5 * (3.0 - 1.0) / 2.0                                 # d radius / d z
+    np.testing.assert_allclose(out.normals[:, 2], -slope / np.hypot(1.0, slope), atol=1e-5)
