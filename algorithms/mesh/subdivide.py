@@ -46,6 +46,7 @@ from splatview.algorithms.core.datasets import DatasetError, TriangleMesh
 from splatview.algorithms.core.progress import CancelToken, ProgressFn, report
 from splatview.algorithms.core.validate import integer
 from splatview.algorithms.core.validate import threshold as threshold_value
+from splatview.algorithms.mesh import _subdivide as _k
 from splatview.algorithms.mesh.common import edge_table, mesh_arrays, result_mesh
 from splatview.algorithms.mesh.curvature import curvature_arrays
 from splatview.algorithms.reconstruct.metrics import TriangleBvh
@@ -233,18 +234,26 @@ def _check_levels(levels, n_faces: int, who: str, factor: int = 4) -> int:
 
 
 def _loop(V, F, levels, columns, want_stencil, progress, cancel):
-    """Loop levels on (V, F): positions and extra float columns level by level, the stencil composed when
-    asked; also each output face's input face."""
+    """Loop levels on (V, F): positions and extra float columns level by level (by the sparse level
+    matrices when the stencil is composed, else by the kernel), the stencil composed when asked; also each
+    output face's input face."""
+    report(progress, cancel, 0.0, "Loop subdivision: edges")
     topo = _Topology.build(F, len(V))
-    data = np.hstack([V] + columns) if columns else V
+    data = np.ascontiguousarray(np.hstack([V] + columns) if columns else V)
     stencil = sp.identity(len(V), format="csr") if want_stencil else None
     parent = np.arange(len(F), dtype=np.int64)
     for lev in range(levels):
-        report(progress, cancel, lev / max(levels, 1), f"Loop level {lev + 1} of {levels}")
-        s = _loop_level(topo)
-        data = s @ data
+        step = 1.0 / levels
+        report(progress, cancel, lev * step, f"Loop level {lev + 1} of {levels}")
         if want_stencil:
+            s = _loop_level(topo)
+            report(progress, cancel, (lev + 0.3) * step, f"Loop level {lev + 1} of {levels}: stencil")
+            data = s @ data
             stencil = s @ stencil
+        else:
+            beta = np.where(topo.vclass == _INTERIOR, loop_beta(topo.valence), 0.0)
+            data = _k.loop_apply(topo.edges, topo.count, topo.faces, topo.face_edges, topo.vclass, beta, data)
+        report(progress, cancel, (lev + 0.6) * step, f"Loop level {lev + 1} of {levels}: faces")
         parent = np.repeat(parent, 4)
         topo = topo.refined(faces_only=lev == levels - 1)
     report(progress, cancel, 1.0, "Loop subdivision done")
