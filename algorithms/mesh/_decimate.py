@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from splatview.algorithms.mesh._envelope import _gather_candidates, envelope_accepts
+from splatview.algorithms.mesh._envelope import envelope_accepts, gather_samples
 
 #: faces per vertex at most (a removal that would give a vertex more is refused)
 CAP = 40
@@ -412,7 +412,7 @@ def init_queue(V, F, vf, vfn, feat, featn, fixed, valive, version, hk, hv, hver,
 @njit(cache=True)
 def run(V, F, falive, vf, vfn, feat, featn, fixed, valive, version, hk, hv, hver, st,
         target_faces, max_error, aspect_min, budget, envelope,
-        Fin, in_off, in_ids, S, sface, shead, snext, imark, cand, gs, eps, tol_a):
+        tri, box, left, right, start, count, S, shead, snext, gs, eps, tol_a):
     """Remove vertices in order of error until ``budget`` removals, the face target, the error bound or an
     empty queue. st: [heap size, live faces, removals, rejections, envelope stamp]. Returns 1 when finished,
     0 when the budget ran out."""
@@ -433,6 +433,8 @@ def run(V, F, falive, vf, vfn, feat, featn, fixed, valive, version, hk, hv, hver
     fmark = np.zeros(len(F), np.int64)
     new_owner = np.empty(len(gs), np.int64)
     pieces = np.empty((64, 10))
+    snode = np.empty(128, np.int64)
+    sd2 = np.empty(128)
     done = 0
     while done < budget:
         if st[1] <= target_faces or st[0] == 0:
@@ -540,9 +542,8 @@ def run(V, F, falive, vf, vfn, feat, featn, fixed, valive, version, hk, hv, hver
         ngs = 0
         if ok and envelope:
             st[4] += 1
-            nc, ngs = _gather_candidates(loop, size, lfaces, nf, shead, snext, sface, Fin, in_off, in_ids, imark,
-                                         st[4], cand, gs, len(gs))
-            if nc < 0:
+            ngs = gather_samples(lfaces, nf, shead, snext, gs)
+            if ngs < 0:
                 ok = False
             else:
                 nb = 0
@@ -556,8 +557,8 @@ def run(V, F, falive, vf, vfn, feat, featn, fixed, valive, version, hk, hv, hver
                             fmark[f] = st[4]
                             border[nb] = f
                             nb += 1
-                ok = envelope_accepts(V, F, Fin, tris, ntri, border, nb, cand, nc, gs, ngs, S, eps, 0.5 * eps,
-                                      tol_a, new_owner, pieces)
+                ok = envelope_accepts(V, F, tris, ntri, border, nb, gs, ngs, S, eps, tol_a, new_owner, pieces,
+                                      tri, box, left, right, start, count, snode, sd2)
         if not ok:
             st[3] += 1
             continue

@@ -6,22 +6,30 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-#: sub-triangle depth of the exact output -> input test (4^depth pieces per new triangle at most)
-MAX_DEPTH = 5
+#: sub-triangle depth of the exact output -> input test
+MAX_DEPTH = 7
+#: pieces of one patch at most (a removal needing more is refused)
+MAX_PIECES = 8192
+_STACK = 128
 
 
 @njit(cache=True)
 def point_triangle_dist2(px, py, pz, V, a, b, c):
-    """Squared distance from a point to triangle (a, b, c) of V (Ericson's closest-point regions)."""
-    ax, ay, az = V[a, 0], V[a, 1], V[a, 2]
-    abx, aby, abz = V[b, 0] - ax, V[b, 1] - ay, V[b, 2] - az
-    acx, acy, acz = V[c, 0] - ax, V[c, 1] - ay, V[c, 2] - az
+    """Squared distance from a point to triangle (a, b, c) of V."""
+    return tri_dist2(px, py, pz, V[a, 0], V[a, 1], V[a, 2], V[b, 0], V[b, 1], V[b, 2], V[c, 0], V[c, 1], V[c, 2])
+
+
+@njit(cache=True)
+def tri_dist2(px, py, pz, ax, ay, az, bx, by, bz, cx, cy, cz):
+    """Squared distance from a point to the triangle of corners a, b, c (Ericson's closest-point regions)."""
+    abx, aby, abz = bx - ax, by - ay, bz - az
+    acx, acy, acz = cx - ax, cy - ay, cz - az
     apx, apy, apz = px - ax, py - ay, pz - az
     d1 = abx * apx + aby * apy + abz * apz
     d2 = acx * apx + acy * apy + acz * apz
     if d1 <= 0.0 and d2 <= 0.0:
         return apx * apx + apy * apy + apz * apz
-    bpx, bpy, bpz = px - V[b, 0], py - V[b, 1], pz - V[b, 2]
+    bpx, bpy, bpz = px - bx, py - by, pz - bz
     d3 = abx * bpx + aby * bpy + abz * bpz
     d4 = acx * bpx + acy * bpy + acz * bpz
     if d3 >= 0.0 and d4 <= d3:
@@ -31,7 +39,7 @@ def point_triangle_dist2(px, py, pz, V, a, b, c):
         t = d1 / (d1 - d3) if d1 - d3 != 0.0 else 0.0
         qx, qy, qz = apx - t * abx, apy - t * aby, apz - t * abz
         return qx * qx + qy * qy + qz * qz
-    cpx, cpy, cpz = px - V[c, 0], py - V[c, 1], pz - V[c, 2]
+    cpx, cpy, cpz = px - cx, py - cy, pz - cz
     d5 = abx * cpx + aby * cpy + abz * cpz
     d6 = acx * cpx + acy * cpy + acz * cpz
     if d6 >= 0.0 and d5 <= d6:
@@ -45,9 +53,9 @@ def point_triangle_dist2(px, py, pz, V, a, b, c):
     if va <= 0.0 and (d4 - d3) >= 0.0 and (d5 - d6) >= 0.0:
         den = (d4 - d3) + (d5 - d6)
         t = (d4 - d3) / den if den != 0.0 else 0.0
-        qx = bpx - t * (V[c, 0] - V[b, 0])
-        qy = bpy - t * (V[c, 1] - V[b, 1])
-        qz = bpz - t * (V[c, 2] - V[b, 2])
+        qx = bpx - t * (cx - bx)
+        qy = bpy - t * (cy - by)
+        qz = bpz - t * (cz - bz)
         return qx * qx + qy * qy + qz * qz
     den = va + vb + vc
     if den == 0.0:          # degenerate triangle: its sides
@@ -62,69 +70,96 @@ def point_triangle_dist2(px, py, pz, V, a, b, c):
 
 
 @njit(cache=True)
-def _within(px, py, pz, V, Fin, cand, nc, r2):
-    for i in range(nc):
-        g = cand[i]
-        if point_triangle_dist2(px, py, pz, V, Fin[g, 0], Fin[g, 1], Fin[g, 2]) <= r2:
-            return True
-    return False
+def _box_d2(px, py, pz, box, nd):
+    d = 0.0
+    x = max(box[nd, 0] - px, px - box[nd, 3], 0.0)
+    d += x * x
+    x = max(box[nd, 1] - py, py - box[nd, 4], 0.0)
+    d += x * x
+    x = max(box[nd, 2] - pz, pz - box[nd, 5], 0.0)
+    return d + x * x
 
 
 @njit(cache=True)
-def _gather_candidates(loop, nloop, pfaces, npf, shead, snext, sface, Fin, in_off, in_ids, imark, stamp,
-                       cand, gs, ngs_max):
-    """The samples owned by the removed faces (into gs) and the input faces near the patch (into cand):
-    the faces of those samples and of the loop vertices, grown by one ring of the input."""
-    nc = 0
+def nearest(px, py, pz, bound, tri, box, left, right, start, count, snode, sd2):
+    """The squared distance to the nearest input triangle and its position in ``tri`` (the BVH of
+    :class:`~splatview.algorithms.reconstruct.metrics.TriangleBvh`); stops early at a distance <= bound."""
+    best = np.inf
+    bi = -1
+    snode[0] = 0
+    sd2[0] = _box_d2(px, py, pz, box, 0)
+    sp = 1
+    while sp > 0:
+        sp -= 1
+        nd = snode[sp]
+        if sd2[sp] >= best:
+            continue
+        a = left[nd]
+        if a < 0:
+            for i in range(start[nd], start[nd] + count[nd]):
+                d = tri_dist2(px, py, pz, tri[i, 0], tri[i, 1], tri[i, 2], tri[i, 3], tri[i, 4], tri[i, 5],
+                              tri[i, 6], tri[i, 7], tri[i, 8])
+                if d < best:
+                    best = d
+                    bi = i
+            if best <= bound:
+                return best, bi
+            continue
+        b = right[nd]
+        da = _box_d2(px, py, pz, box, a)
+        db = _box_d2(px, py, pz, box, b)
+        if da > db:
+            a, b, da, db = b, a, db, da
+        if db < best and sp < len(snode):
+            snode[sp] = b
+            sd2[sp] = db
+            sp += 1
+        if da < best and sp < len(snode):
+            snode[sp] = a
+            sd2[sp] = da
+            sp += 1
+    return best, bi
+
+
+@njit(cache=True)
+def gather_samples(pfaces, npf, shead, snext, gs):
+    """The samples owned by the removed faces, into gs; -1 when they do not fit."""
     ngs = 0
     for i in range(npf):
         s = shead[pfaces[i]]
         while s >= 0:
-            if ngs >= ngs_max:
-                return -1, -1
+            if ngs >= len(gs):
+                return -1
             gs[ngs] = s
             ngs += 1
-            g = sface[s]
-            if imark[g] != stamp:
-                imark[g] = stamp
-                cand[nc] = g
-                nc += 1
             s = snext[s]
-    for i in range(nloop):
-        u = loop[i]
-        for k in range(in_off[u], in_off[u + 1]):
-            g = in_ids[k]
-            if imark[g] != stamp:
-                imark[g] = stamp
-                cand[nc] = g
-                nc += 1
-    n0 = nc
-    for i in range(n0):
-        g = cand[i]
-        for c in range(3):
-            u = Fin[g, c]
-            for k in range(in_off[u], in_off[u + 1]):
-                h = in_ids[k]
-                if imark[h] != stamp:
-                    imark[h] = stamp
-                    cand[nc] = h
-                    nc += 1
-    return nc, ngs
+    return ngs
 
 
 @njit(cache=True)
-def envelope_accepts(V, F, Fin, tris, ntri, border, nborder, cand, nc, gs, ngs, S, eps, half, tol_a,
-                     new_owner, pieces):
+def _tri_d2(x0, y0, z0, x1, y1, z1, x2, y2, z2, tri, i):
+    return (max(tri_dist2(x0, y0, z0, tri[i, 0], tri[i, 1], tri[i, 2], tri[i, 3], tri[i, 4], tri[i, 5], tri[i, 6],
+                          tri[i, 7], tri[i, 8]),
+                tri_dist2(x1, y1, z1, tri[i, 0], tri[i, 1], tri[i, 2], tri[i, 3], tri[i, 4], tri[i, 5], tri[i, 6],
+                          tri[i, 7], tri[i, 8]),
+                tri_dist2(x2, y2, z2, tri[i, 0], tri[i, 1], tri[i, 2], tri[i, 3], tri[i, 4], tri[i, 5], tri[i, 6],
+                          tri[i, 7], tri[i, 8])))
+
+
+@njit(cache=True)
+def envelope_accepts(V, F, tris, ntri, border, nborder, gs, ngs, S, eps, tol_a, new_owner, pieces,
+                     tri, box, left, right, start, count, snode, sd2):
     """Whether a patch of new triangles is admissible.
 
-    (1) envelope: each new triangle's edge midpoints and centroid are within ``half`` (epsilon / 2) of the
-    input; (2) output -> input, exact: each triangle is cut into pieces until all three corners of a
-    piece are within ``eps`` of one input triangle (the distance to a triangle is convex, so the whole
-    piece is); (3) input -> output: every sample owned by the removed faces is within ``tol_a`` of a new
-    triangle or of a face on the patch's border (``new_owner``: -(q + 1) for new triangle q, else the
-    border face)."""
+    (1) envelope: each new triangle's edge midpoints and centroid are within epsilon / 2 of the input;
+    (3) input -> output: every sample owned by the removed faces is within ``tol_a`` of a new triangle or
+    of a face on the patch's border (``new_owner``: -(q + 1) for new triangle q, else the border face);
+    (2) output -> input, exact: each triangle is cut into pieces until each piece is within ``eps`` of the
+    input, by convexity (its three corners within eps of one input triangle: the distance to a triangle is
+    convex, so the whole piece is) or by the Lipschitz bound (the largest corner distance plus the
+    longest side over sqrt 3, the farthest any point of a triangle is from its nearest corner)."""
     e2 = eps * eps
-    h2 = half * half
+    h2 = 0.25 * e2
     for q in range(ntri):
         a, b, c = tris[q, 0], tris[q, 1], tris[q, 2]
         for m in range(4):
@@ -138,9 +173,9 @@ def envelope_accepts(V, F, Fin, tris, ntri, border, nborder, cand, nc, gs, ngs, 
                 px = 0.5 * (V[u, 0] + V[w, 0])
                 py = 0.5 * (V[u, 1] + V[w, 1])
                 pz = 0.5 * (V[u, 2] + V[w, 2])
-            if not _within(px, py, pz, V, Fin, cand, nc, h2):
+            d, _ = nearest(px, py, pz, h2, tri, box, left, right, start, count, snode, sd2)
+            if d > h2:
                 return False
-    # (3) input -> output: the samples of the removed faces
     t2 = tol_a * tol_a
     for i in range(ngs):
         s = gs[i]
@@ -162,36 +197,38 @@ def envelope_accepts(V, F, Fin, tris, ntri, border, nborder, cand, nc, gs, ngs, 
         if best > t2:
             return False
         new_owner[i] = who
-    # (2) exact output -> input by convexity, pieces as barycentric corner triples on a stack
+    used = 0
+    r3 = 1.0 / np.sqrt(3.0)
     for q in range(ntri):
         a, b, c = tris[q, 0], tris[q, 1], tris[q, 2]
-        top = 0
         for k in range(3):
-            pieces[top, k * 3 + 0] = V[a, k]
-            pieces[top, k * 3 + 1] = V[b, k]
-            pieces[top, k * 3 + 2] = V[c, k]
-        pieces[top, 9] = 0.0
+            pieces[0, k * 3 + 0] = V[a, k]
+            pieces[0, k * 3 + 1] = V[b, k]
+            pieces[0, k * 3 + 2] = V[c, k]
+        pieces[0, 9] = 0.0
         top = 1
         while top > 0:
             top -= 1
+            used += 1
+            if used > MAX_PIECES:
+                return False
             depth = pieces[top, 9]
             x0, x1, x2 = pieces[top, 0], pieces[top, 1], pieces[top, 2]
             y0, y1, y2 = pieces[top, 3], pieces[top, 4], pieces[top, 5]
             z0, z1, z2 = pieces[top, 6], pieces[top, 7], pieces[top, 8]
-            ok = False
-            for i in range(nc):
-                g = cand[i]
-                ia, ib, ic = Fin[g, 0], Fin[g, 1], Fin[g, 2]
-                if (point_triangle_dist2(x0, y0, z0, V, ia, ib, ic) <= e2
-                        and point_triangle_dist2(x1, y1, z1, V, ia, ib, ic) <= e2
-                        and point_triangle_dist2(x2, y2, z2, V, ia, ib, ic) <= e2):
-                    ok = True
-                    break
-            if not ok and (not _within(x0, y0, z0, V, Fin, cand, nc, e2)
-                           or not _within(x1, y1, z1, V, Fin, cand, nc, e2)
-                           or not _within(x2, y2, z2, V, Fin, cand, nc, e2)):
+            d0, g0 = nearest(x0, y0, z0, 0.0, tri, box, left, right, start, count, snode, sd2)
+            d1, g1 = nearest(x1, y1, z1, 0.0, tri, box, left, right, start, count, snode, sd2)
+            d2, g2 = nearest(x2, y2, z2, 0.0, tri, box, left, right, start, count, snode, sd2)
+            if d0 > e2 or d1 > e2 or d2 > e2:
                 return False
-            if ok:
+            l01 = (x1 - x0) ** 2 + (y1 - y0) ** 2 + (z1 - z0) ** 2
+            l12 = (x2 - x1) ** 2 + (y2 - y1) ** 2 + (z2 - z1) ** 2
+            l20 = (x0 - x2) ** 2 + (y0 - y2) ** 2 + (z0 - z2) ** 2
+            if np.sqrt(max(d0, d1, d2)) + np.sqrt(max(l01, l12, l20)) * r3 <= eps:
+                continue
+            if (_tri_d2(x0, y0, z0, x1, y1, z1, x2, y2, z2, tri, g0) <= e2
+                    or _tri_d2(x0, y0, z0, x1, y1, z1, x2, y2, z2, tri, g1) <= e2
+                    or _tri_d2(x0, y0, z0, x1, y1, z1, x2, y2, z2, tri, g2) <= e2):
                 continue
             if depth >= MAX_DEPTH:
                 return False
@@ -207,15 +244,8 @@ def envelope_accepts(V, F, Fin, tris, ntri, border, nborder, cand, nc, gs, ngs, 
                     p = (mx20, mx12, x2, my20, my12, y2, mz20, mz12, z2)
                 else:
                     p = (mx01, mx12, mx20, my01, my12, my20, mz01, mz12, mz20)
-                pieces[top, 0] = p[0]
-                pieces[top, 1] = p[1]
-                pieces[top, 2] = p[2]
-                pieces[top, 3] = p[3]
-                pieces[top, 4] = p[4]
-                pieces[top, 5] = p[5]
-                pieces[top, 6] = p[6]
-                pieces[top, 7] = p[7]
-                pieces[top, 8] = p[8]
+                for k in range(9):
+                    pieces[top, k] = p[k]
                 pieces[top, 9] = depth + 1.0
                 top += 1
     return True

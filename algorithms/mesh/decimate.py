@@ -120,7 +120,7 @@ class _State:
     def run(self, target_faces, max_error, budget, env=None) -> bool:
         if env is None:
             z1 = np.zeros(1, np.int64)
-            env = (np.zeros((1, 3), np.int64), z1, z1, np.zeros((1, 3)), z1, z1, z1, z1, z1, z1, 1.0, 1.0)
+            env = (np.zeros((1, 9)), np.zeros((1, 6)), z1, z1, z1, z1, np.zeros((1, 3)), z1, z1, z1, 1.0, 1.0)
         r = _k.run(self.v, self.f, self.falive, self.vf, self.vfn, self.feat, self.featn, self.fixed, self.valive,
                    self.version, self.hk, self.hv, self.hver, self.st, int(target_faces), float(max_error),
                    ASPECT_MIN, int(budget), self.envelope, *env)

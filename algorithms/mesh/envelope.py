@@ -44,6 +44,7 @@ from splatview.algorithms.core.datasets import DatasetError, TriangleMesh
 from splatview.algorithms.core.progress import CancelToken, ProgressFn, report
 from splatview.algorithms.mesh.common import carry_attributes, mesh_arrays, result_mesh, target_face_count
 from splatview.algorithms.mesh.decimate import _drive, _State
+from splatview.algorithms.reconstruct.metrics import TriangleBvh
 
 __all__ = ["envelope_arrays", "simplify_envelope", "MAX_SAMPLES", "FEATURE_ANGLE"]
 
@@ -140,12 +141,8 @@ def envelope_arrays(vertices: np.ndarray, triangles: np.ndarray, epsilon: float,
     starts = np.ones(len(order), bool)
     starts[1:] = ~same
     shead[sface[order[starts]]] = order[starts]
-    counts = np.bincount(f.ravel(), minlength=len(v))
-    in_off = np.zeros(len(v) + 1, np.int64)
-    np.cumsum(counts, out=in_off[1:])
-    in_ids = (np.argsort(f.ravel(), kind="stable") // 3).astype(np.int64)
-    env = (np.ascontiguousarray(f), in_off, in_ids, s, sface, shead, snext, np.zeros(m, np.int64),
-           np.empty(m, np.int64), np.empty(len(s), np.int64), eps_in, tol_a)
+    _, tri, box, left, right, start, count = TriangleBvh(v, f).nodes
+    env = (tri, box, left, right, start, count, s, shead, snext, np.empty(len(s), np.int64), eps_in, tol_a)
     report(progress, cancel, 0.02, "classifying vertices")
     state = _State(v, f, FEATURE_ANGLE, True)
     if tol_a > 0:
