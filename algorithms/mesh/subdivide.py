@@ -30,8 +30,10 @@ boundary rule on crease edges) and Loop's vertex rules for the old vertices whos
 stay where they are so that the coarse faces they share keep their shape. Where the whole mesh is marked
 this is exactly one level of Loop subdivision. ``smooth=False`` places every new vertex at its edge's
 midpoint and moves nothing, so the output lies on the input's faces. ``levels`` repeats the refinement on
-the result, with the values interpolated by the level's stencil; green triangles are treated as ordinary
-faces by the next level (they are not merged back first), so angles at repeated transitions can shrink.
+the result, with the values interpolated by the level's stencil; a green half, and every red quarter of
+one, is split red instead of being bisected when a later level splits one of its edges (the closure goes
+on from it), so no triangle is bisected twice and the smallest angle stays that of one green bisection of
+the input's faces (red quarters are similar to their parent).
 
 :func:`transfer_attributes` gives each vertex of a target mesh the point attributes of the source at its
 closest point on the source surface, interpolated barycentrically in the source triangle there.
@@ -372,8 +374,9 @@ def loop_subdivide(mesh: TriangleMesh, levels: int = 1, *, progress: ProgressFn 
 # adaptive refinement
 
 
-def _closure(red: np.ndarray, fe: np.ndarray, n_edges: int) -> tuple[np.ndarray, np.ndarray]:
-    """Red faces and split edges after the red closure: no face is left with two split edges."""
+def _closure(red: np.ndarray, fe: np.ndarray, n_edges: int, green: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Red faces and split edges after the red closure: no face is left with two split edges, and no face
+    of a green lineage (``green``) with one (it is split red rather than bisected again)."""
     marked = np.zeros(n_edges, bool)
     marked[fe[red].ravel()] = True
     half = fe.ravel()
@@ -387,7 +390,8 @@ def _closure(red: np.ndarray, fe: np.ndarray, n_edges: int) -> tuple[np.ndarray,
         pos = np.repeat(starts[fresh] - np.cumsum(np.concatenate([[0], lens[:-1]])), lens) + np.arange(lens.sum())
         cand = np.unique(order[pos] // 3)
         cand = cand[~red[cand]]
-        grow = cand[marked[fe[cand]].sum(axis=1) >= 2]
+        k = marked[fe[cand]].sum(axis=1)
+        grow = cand[(k >= 2) | (green[cand] & (k >= 1))]
         if not len(grow):
             break
         red[grow] = True
@@ -397,12 +401,12 @@ def _closure(red: np.ndarray, fe: np.ndarray, n_edges: int) -> tuple[np.ndarray,
     return red, marked
 
 
-def _adaptive_level(V, F, values, thr, smooth, who):
+def _adaptive_level(V, F, values, thr, smooth, green_in, who):
     n = len(V)
     topo = _Topology.build(F, n)
     fe = topo.face_edges
     red = values[F].mean(axis=1) > thr
-    red, marked = _closure(red, fe, len(topo.edges))
+    red, marked = _closure(red, fe, len(topo.edges), green_in)
     k = marked[fe].sum(axis=1)
     red = k == 3
     green = k == 1
@@ -437,7 +441,9 @@ def _adaptive_level(V, F, values, thr, smooth, who):
     halves = np.stack([np.stack([a, mg, c], 1), np.stack([mg, b, c], 1)], 1).reshape(-1, 3)
     faces = np.concatenate([F[keep], halves, quarters])
     parent = np.concatenate([keep, np.repeat(g, 2), np.repeat(r, 4)])
-    return s, faces, parent
+    # green halves and everything red-split from them are never bisected (only split red)
+    green_out = np.concatenate([green_in[keep], np.ones(2 * len(g), bool), np.repeat(green_in[r], 4)])
+    return s, faces, parent, green_out
 
 
 def _adaptive(V, F, values, thr, levels, smooth, columns, want_stencil, who, progress, cancel):
@@ -445,16 +451,17 @@ def _adaptive(V, F, values, thr, levels, smooth, columns, want_stencil, who, pro
     stencil = sp.identity(len(V), format="csr") if want_stencil else None
     parent = np.arange(len(F), dtype=np.int64)
     faces = F
+    green = np.zeros(len(F), bool)
     for lev in range(levels):
         report(progress, cancel, lev / max(levels, 1), f"refinement level {lev + 1} of {levels}")
-        s, faces_new, par = _adaptive_level(data[:, :3], faces, data[:, 3], thr, smooth, who)
+        s, faces_new, par, green_new = _adaptive_level(data[:, :3], faces, data[:, 3], thr, smooth, green, who)
         if len(faces_new) == len(faces):
             break                                                     # nothing above the threshold
         data = s @ data
         if want_stencil:
             stencil = s @ stencil
         parent = parent[par]
-        faces = faces_new
+        faces, green = faces_new, green_new
     report(progress, cancel, 1.0, "refinement done")
     return data, faces, stencil, parent
 

@@ -319,6 +319,7 @@ def test_non_manifold_edges_and_pinched_vertices_take_crease_rules():
     v2, f2, st = loop_arrays(v, f, 1)
     st = st.toarray()
     assert len(f2) == 20
+    np.testing.assert_allclose(loop_arrays(v, f, 1, stencil=False)[0], v2, atol=1e-15)   # kernel path
     assert np.isfinite(v2).all()
     np.testing.assert_allclose(st.sum(axis=1), 1.0)
     # the new vertex of the non-manifold edge is its midpoint
@@ -490,6 +491,29 @@ def test_adaptive_levels_refine_further_inside_the_region():
     h2 = (1 / 8) ** 2 / 2
     assert area[cx < 0.4].min() == pytest.approx(h2)               # untouched faces there
     assert area[cx > 0.8].max() < h2 / 16 + 1e-12                   # split three times there
+
+
+def _min_angle(v, f):
+    p = v[f]
+    out = []
+    for c in range(3):
+        u = p[:, (c + 1) % 3] - p[:, c]
+        w = p[:, (c + 2) % 3] - p[:, c]
+        out.append(np.degrees(np.arctan2(np.linalg.norm(np.cross(u, w), axis=1), np.einsum("ij,ij->i", u, w))))
+    return np.min(out)
+
+
+def test_adaptive_levels_never_bisect_a_triangle_twice():
+    # right isosceles grid triangles: a green bisection of a leg leaves 18.43 degrees (atan 1/3); bisecting
+    # such a half again would leave less
+    v, f = _grid(8)
+    values = np.hypot(v[:, 0] - 0.5, v[:, 1] - 0.5)                  # refine a ring-shaped front outward
+    first = _min_angle(*adaptive_refine_arrays(v, f, values, 0.3, smooth=False)[:2])
+    assert first == pytest.approx(np.degrees(np.arctan(1 / 3)), abs=1e-6)
+    for levels in (2, 3, 4):
+        v2, f2, _ = adaptive_refine_arrays(v, f, values, 0.3, levels=levels, smooth=False)
+        assert _min_angle(v2, f2) >= first - 1e-9
+        assert _t_junctions(v2, f2) == 0
 
 
 def test_curvature_magnitude_is_one_over_the_radius_on_a_sphere():
