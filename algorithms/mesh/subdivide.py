@@ -401,12 +401,14 @@ def _closure(red: np.ndarray, fe: np.ndarray, n_edges: int, green: np.ndarray) -
     return red, marked
 
 
-def _adaptive_level(V, F, values, thr, smooth, green_in, who):
+def _adaptive_level(V, F, values, thr, smooth, green_in, who, tick):
     n = len(V)
     topo = _Topology.build(F, n)
+    tick(0.2, "red-green closure")
     fe = topo.face_edges
     red = values[F].mean(axis=1) > thr
     red, marked = _closure(red, fe, len(topo.edges), green_in)
+    tick(0.5, "splitting")
     k = marked[fe].sum(axis=1)
     red = k == 3
     green = k == 1
@@ -453,8 +455,11 @@ def _adaptive(V, F, values, thr, levels, smooth, columns, want_stencil, who, pro
     faces = F
     green = np.zeros(len(F), bool)
     for lev in range(levels):
-        report(progress, cancel, lev / max(levels, 1), f"refinement level {lev + 1} of {levels}")
-        s, faces_new, par, green_new = _adaptive_level(data[:, :3], faces, data[:, 3], thr, smooth, green, who)
+        def tick(frac, msg, lev=lev):
+            report(progress, cancel, (lev + frac) / levels, f"refinement level {lev + 1} of {levels}: {msg}")
+
+        tick(0.0, "edges")
+        s, faces_new, par, green_new = _adaptive_level(data[:, :3], faces, data[:, 3], thr, smooth, green, who, tick)
         if len(faces_new) == len(faces):
             break                                                     # nothing above the threshold
         data = s @ data

@@ -544,6 +544,21 @@ def test_adaptive_by_a_vector_attribute_uses_its_length():
     np.testing.assert_array_equal(by_vec.faces, by_scalar.faces)
 
 
+def test_adaptive_and_transfer_report_progress_and_can_be_cancelled():
+    s = sphere_mesh(2)
+    seen = []
+    adaptive_refine_arrays(s.points, s.faces, np.asarray(s.points[:, 2], float), 0.0, levels=2,
+                           progress=lambda f, m: seen.append(f))
+    assert seen[-1] == 1.0 and all(b >= a for a, b in zip(seen, seen[1:])) and len(seen) >= 4
+    tok = CancelToken()
+    tok.cancel()
+    with pytest.raises(Cancelled):
+        adaptive_refine_arrays(s.points, s.faces, np.asarray(s.points[:, 2], float), 0.0, cancel=tok)
+    src = TriangleMesh(s.points, s.faces, point_data={"a": np.zeros(s.n_points)})
+    with pytest.raises(Cancelled):
+        transfer_attributes(src, src, cancel=tok)
+
+
 def test_adaptive_bad_input():
     v, f = _grid(3)
     mesh = TriangleMesh(v, f, point_data={"s": v[:, 0].copy(), "vec": v[:, :2].copy()})
