@@ -12,7 +12,8 @@ that every tool gets the same input (VTK's Loop filter refuses unreferenced poin
 * ``qem``         quadric decimation to 10% of the faces: ours ``qem_arrays``, fast-simplification,
   PyVista ``decimate`` (vtkQuadricDecimation), Open3D ``simplify_quadric_decimation``, pymeshlab
   ``meshing_decimation_quadric_edge_collapse`` (its defaults);
-* ``cluster``     vertex clustering at a cell of diagonal / 64: ours ``cluster_arrays``, Open3D
+* ``cluster``     vertex clustering at a cell of diagonal / 64: ours ``cluster_arrays`` (weighted mean and
+  quadric placement), Open3D
   ``simplify_vertex_clustering``, pymeshlab ``meshing_decimation_clustering``;
 * ``floating``    floating-cell clustering with the radius found (bisection) to give the face count of our
   uniform clustering at diagonal / 64 — the paper's claim is that floating cells err less at equal size;
@@ -251,8 +252,8 @@ def sec_qem(ctx: Ctx) -> None:
     _qem_anchors(ctx, op, n)
 
 
-def _uniform(ctx: Ctx, cell: float):
-    return _ours("cluster", "cluster_arrays")(ctx.v, ctx.f, cell=cell)[:2]
+def _uniform(ctx: Ctx, cell: float, placement: str = "mean"):
+    return _ours("cluster", "cluster_arrays")(ctx.v, ctx.f, cell=cell, placement=placement)[:2]
 
 
 def _floating(ctx: Ctx, radius: float):
@@ -279,6 +280,8 @@ def sec_cluster(ctx: Ctx) -> None:
     cell = ctx.diag / 64
     op = "vertex clustering, cell diag/64"
     _row(ctx, op, "ours", lambda _: _uniform(ctx, cell), note="importance-weighted mean per cell")
+    _row(ctx, op, "ours quadric", lambda _: _uniform(ctx, cell, "quadric"),
+         note="quadric-optimal point per cell (Lindstrom), clamped to the cell")
     _row(ctx, op, "Open3D", lambda m: m.simplify_vertex_clustering(voxel_size=cell),
          setup=lambda: _o3d_mesh(ctx.v, ctx.f), to_vf=_o3d_vf, note="plain mean per voxel")
 
@@ -499,7 +502,7 @@ def _warm_up() -> None:
     s = sphere_mesh(3)
     v, f = np.asarray(s.points, np.float64), np.asarray(s.faces, np.int64)
     calls = [("qem", "qem_arrays", lambda fn: fn(v, f, target=0.1)),
-             ("cluster", "cluster_arrays", lambda fn: fn(v, f)),
+             ("cluster", "cluster_arrays", lambda fn: [fn(v, f, placement=p) for p in ("mean", "quadric")]),
              ("cluster", "floating_cluster_arrays", lambda fn: fn(v, f, radius=0.1)),
              ("decimate", "decimate_arrays", lambda fn: fn(v, f, target=0.1)),
              ("envelope", "envelope_arrays", lambda fn: fn(v, f, 0.02, target=0.1)),

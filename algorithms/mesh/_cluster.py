@@ -216,3 +216,128 @@ def cluster_faces(labels, f):
                 break
             s = (s + 1) & mask
     return out[:cnt].copy()
+
+
+@njit(cache=True)
+def cluster_quadrics(v, f, labels, k):
+    """Sum of the area-weighted plane quadrics of the faces around each cluster (each face added once to
+    each distinct cluster of its corners, as Lindstrom 2000): (K, 10) rows ``A_xx, A_xy, A_xz, A_yy, A_yz,
+    A_zz, b_x, b_y, b_z, c`` of ``x^T A x + 2 b^T x + c``."""
+    q = np.zeros((k, 10))
+    for t in range(f.shape[0]):
+        i0 = f[t, 0]
+        i1 = f[t, 1]
+        i2 = f[t, 2]
+        ax = v[i1, 0] - v[i0, 0]
+        ay = v[i1, 1] - v[i0, 1]
+        az = v[i1, 2] - v[i0, 2]
+        bx = v[i2, 0] - v[i0, 0]
+        by = v[i2, 1] - v[i0, 1]
+        bz = v[i2, 2] - v[i0, 2]
+        nx = ay * bz - az * by
+        ny = az * bx - ax * bz
+        nz = ax * by - ay * bx
+        twice = np.sqrt(nx * nx + ny * ny + nz * nz)
+        if twice <= 0.0:
+            continue
+        w = 0.5 * twice
+        nx /= twice
+        ny /= twice
+        nz /= twice
+        d = -(nx * v[i0, 0] + ny * v[i0, 1] + nz * v[i0, 2])
+        l0 = labels[i0]
+        l1 = labels[i1]
+        l2 = labels[i2]
+        for c in range(3):
+            lab = l0 if c == 0 else (l1 if c == 1 else l2)
+            if (c == 1 and lab == l0) or (c == 2 and (lab == l0 or lab == l1)):
+                continue
+            q[lab, 0] += w * nx * nx
+            q[lab, 1] += w * nx * ny
+            q[lab, 2] += w * nx * nz
+            q[lab, 3] += w * ny * ny
+            q[lab, 4] += w * ny * nz
+            q[lab, 5] += w * nz * nz
+            q[lab, 6] += w * nx * d
+            q[lab, 7] += w * ny * d
+            q[lab, 8] += w * nz * d
+            q[lab, 9] += w * d * d
+    return q
+
+
+@njit(cache=True)
+def _jacobi3(a, v):
+    """Diagonalise the symmetric 3x3 ``a`` in place by cyclic Jacobi rotations; ``v`` receives the
+    eigenvectors as columns (``a_in = v diag(a) v^T``)."""
+    for i in range(3):
+        for j in range(3):
+            v[i, j] = 1.0 if i == j else 0.0
+    for _ in range(32):
+        off = abs(a[0, 1]) + abs(a[0, 2]) + abs(a[1, 2])
+        scale = abs(a[0, 0]) + abs(a[1, 1]) + abs(a[2, 2])
+        if off <= 1e-15 * scale or off == 0.0:
+            return
+        for p in range(2):
+            for r in range(p + 1, 3):
+                apr = a[p, r]
+                if apr == 0.0:
+                    continue
+                theta = (a[r, r] - a[p, p]) / (2.0 * apr)
+                t = 1.0 / (abs(theta) + np.sqrt(theta * theta + 1.0))
+                if theta < 0.0:
+                    t = -t
+                c = 1.0 / np.sqrt(t * t + 1.0)
+                s = t * c
+                for k in range(3):
+                    akp = a[k, p]
+                    akr = a[k, r]
+                    a[k, p] = c * akp - s * akr
+                    a[k, r] = s * akp + c * akr
+                for k in range(3):
+                    apk = a[p, k]
+                    ark = a[r, k]
+                    a[p, k] = c * apk - s * ark
+                    a[r, k] = s * apk + c * ark
+                for k in range(3):
+                    vkp = v[k, p]
+                    vkr = v[k, r]
+                    v[k, p] = c * vkp - s * vkr
+                    v[k, r] = s * vkp + c * vkr
+
+
+@njit(cache=True)
+def quadric_points(q, mean, corner, size, rcond):
+    """Per cluster the minimiser of its quadric (rows of :func:`cluster_quadrics`) nearest ``mean``: the
+    directions whose eigenvalue is below ``rcond`` times the largest are left at the mean (truncated
+    pseudo-inverse, Lindstrom 2000); the point is clamped to the cell ``[corner, corner + size]``."""
+    k = q.shape[0]
+    out = np.empty((k, 3))
+    a = np.empty((3, 3))
+    v = np.empty((3, 3))
+    r = np.empty(3)
+    for c in range(k):
+        a[0, 0] = q[c, 0]
+        a[0, 1] = q[c, 1]
+        a[0, 2] = q[c, 2]
+        a[1, 1] = q[c, 3]
+        a[1, 2] = q[c, 4]
+        a[2, 2] = q[c, 5]
+        a[1, 0] = a[0, 1]
+        a[2, 0] = a[0, 2]
+        a[2, 1] = a[1, 2]
+        for i in range(3):
+            r[i] = -(q[c, 6 + i] + a[i, 0] * mean[c, 0] + a[i, 1] * mean[c, 1] + a[i, 2] * mean[c, 2])
+        _jacobi3(a, v)
+        lmax = max(a[0, 0], max(a[1, 1], a[2, 2]))
+        for d in range(3):
+            out[c, d] = mean[c, d]
+        if lmax > 0.0:
+            for i in range(3):
+                lam = a[i, i]
+                if lam > rcond * lmax:
+                    y = (v[0, i] * r[0] + v[1, i] * r[1] + v[2, i] * r[2]) / lam
+                    for d in range(3):
+                        out[c, d] += y * v[d, i]
+        for d in range(3):
+            out[c, d] = min(max(out[c, d], corner[c, d]), corner[c, d] + size)
+    return out

@@ -19,8 +19,12 @@ rings and ranks the same vertices first.
 cells along the longest side of the bounding box; default: the diagonal / 64) anchored at the box's
 minimum corner; one output vertex per occupied cell, placed at the importance-weighted mean of the
 cell's vertices (a cell whose weights are all zero takes the plain mean). The mean lies in the cell, so
-every input vertex is within one cell diagonal of its representative. Lindstrom's quadric-optimal
-placement is not used: it lowers the error on smooth parts but needs a 3x3 solve per cell.
+every input vertex is within one cell diagonal of its representative. With ``placement="quadric"`` the
+vertex is instead the point of least quadric error (Lindstrom 2000: the area-weighted plane quadrics of
+the faces around the cell, each face counted once per distinct cell of its corners), found by a truncated
+pseudo-inverse around the mean (eigenvalues below :data:`QUADRIC_RCOND` times the largest dropped, so
+flat cells keep the mean in the plane's directions) and clamped to the cell: sharper creases and a lower
+mean error for about twice the time.
 
 **Floating cells** (:func:`floating_cluster_arrays`): the vertices in order of decreasing importance;
 each vertex not yet claimed becomes a cluster centre and claims every unclaimed vertex within
@@ -57,6 +61,10 @@ FEATURE_WEIGHT = 10.0
 DEFAULT_DIVISIONS = 64
 #: at most this many cells along an axis (integer cell keys stay exact)
 MAX_DIVISIONS = 1 << 20
+#: representatives of uniform clustering: the importance-weighted mean, or the quadric-optimal point
+PLACEMENTS = ("mean", "quadric")
+#: quadric placement drops the directions whose eigenvalue is below this times the largest
+QUADRIC_RCOND = 1e-3
 _CHUNK = 1 << 16          # floating-cell centres tried between two progress reports
 
 
@@ -124,9 +132,11 @@ def _carry(source: TriangleMesh, index: np.ndarray) -> dict:
 # ----------------------------------------------------------------------------- uniform grid
 
 
-def _uniform(vertices, faces, cell, divisions, progress, cancel):
+def _uniform(vertices, faces, cell, divisions, placement, progress, cancel):
     who = "vertex clustering"
     v, f = mesh_arrays((vertices, faces), who=who)
+    if placement not in PLACEMENTS:
+        raise DatasetError(f"{who}: placement must be one of {', '.join(PLACEMENTS)}, got {placement!r}")
     if cell is not None and divisions is not None:
         raise DatasetError(f"{who}: give a cell size or a number of divisions, not both")
     if cell is not None:
@@ -157,6 +167,11 @@ def _uniform(vertices, faces, cell, divisions, progress, cancel):
     if flat.any():
         out[flat] = sums[flat, 4:7] / sums[flat, 7:8]
         weights = np.where(flat[labels] & used, 1.0, w)
+    if placement == "quadric":
+        report(progress, cancel, 0.5, "quadrics")
+        box = np.empty((k, 3))
+        box[labels[used]] = np.clip(np.floor((p - lo) / size), 0, dims - 1)
+        out = _k.quadric_points(_k.cluster_quadrics(v, f, labels, k), out, lo + box * size, size, QUADRIC_RCOND)
     report(progress, cancel, 0.7, "triangles")
     nf = _k.cluster_faces(labels, f)
     report(progress, cancel, 1.0, "done")
@@ -164,7 +179,7 @@ def _uniform(vertices, faces, cell, divisions, progress, cancel):
 
 
 def cluster_arrays(vertices: np.ndarray, faces: np.ndarray, *, cell: float | None = None,
-                   divisions: int | None = None, progress: ProgressFn | None = None,
+                   divisions: int | None = None, placement: str = "mean", progress: ProgressFn | None = None,
                    cancel: CancelToken | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Uniform-grid vertex clustering (Rossignac and Borrel): one importance-weighted vertex per occupied
     cell, the triangles over three distinct cells.
@@ -190,12 +205,13 @@ def cluster_arrays(vertices: np.ndarray, faces: np.ndarray, *, cell: float | Non
     labels : (N,) int64
         The output vertex of each input vertex; -1 for vertices no face uses.
     """
-    out, nf, labels, _ = _uniform(vertices, faces, cell, divisions, progress, cancel)
+    out, nf, labels, _ = _uniform(vertices, faces, cell, divisions, placement, progress, cancel)
     return out, nf, labels
 
 
 def vertex_cluster(mesh: TriangleMesh, cell: float | None = None, divisions: int | None = None, *,
-                   progress: ProgressFn | None = None, cancel: CancelToken | None = None) -> TriangleMesh:
+                   placement: str = "mean", progress: ProgressFn | None = None,
+                   cancel: CancelToken | None = None) -> TriangleMesh:
     """:func:`cluster_arrays` on a mesh; point attributes and colors are blended with the clustering weights.
 
     Parameters
@@ -206,6 +222,9 @@ def vertex_cluster(mesh: TriangleMesh, cell: float | None = None, divisions: int
         Edge of the cubic cells.
     divisions : int, optional
         Cells along the longest side (not with ``cell``).
+    placement : {"mean", "quadric"}
+        The representative of a cell (see :func:`cluster_arrays`); attributes are blended with the
+        clustering weights either way.
     progress, cancel
         Progress callback and cancel token.
 
@@ -215,7 +234,7 @@ def vertex_cluster(mesh: TriangleMesh, cell: float | None = None, divisions: int
         The clustered mesh; cell attributes are not carried.
     """
     v, f = mesh_arrays(mesh, who="vertex clustering")
-    out, nf, labels, weights = _uniform(v, f, cell, divisions, progress, cancel)
+    out, nf, labels, weights = _uniform(v, f, cell, divisions, placement, progress, cancel)
     attrs = _blend(mesh, labels, weights, len(out)) if isinstance(mesh, TriangleMesh) else None
     return result_mesh(mesh if isinstance(mesh, TriangleMesh) else None, out, nf, attributes=attrs)
 

@@ -70,10 +70,11 @@ def _check_faces(nv, nf, labels, f):
 # ----------------------------------------------------------------------------- uniform grid
 
 
-def test_uniform_clusters_are_the_occupied_cells_and_each_vertex_is_within_a_cell_diagonal():
+@pytest.mark.parametrize("placement", ["mean", "quadric"])
+def test_uniform_clusters_are_the_occupied_cells_and_each_vertex_is_within_a_cell_diagonal(placement):
     v, f = _arrays(torus_mesh(nu=96, nv=48))
     cell = 0.13
-    out, nf, labels = cluster_arrays(v, f, cell=cell)
+    out, nf, labels = cluster_arrays(v, f, cell=cell, placement=placement)
     # the cells, computed here: a grid of edge `cell` anchored at the minimum corner of the box
     ijk = np.floor((v - v.min(axis=0)) / cell).astype(np.int64)
     cells, cell_of = np.unique(ijk, axis=0, return_inverse=True)
@@ -82,10 +83,23 @@ def test_uniform_clusters_are_the_occupied_cells_and_each_vertex_is_within_a_cel
     assert len(np.unique(np.stack([cell_of.reshape(-1), labels], 1), axis=0)) == len(cells)
     d = np.linalg.norm(out[labels] - v, axis=1)
     assert d.max() <= cell * np.sqrt(3) * (1 + 1e-9)
-    # the representative lies in its cell (a weighted mean of points inside the cell's box)
+    # the representative lies in its cell (a weighted mean of points inside the cell's box, or clamped to it)
     lo = v.min(axis=0) + cells[cell_of.reshape(-1)] * cell
     assert (out[labels] >= lo - 1e-9).all() and (out[labels] <= lo + cell + 1e-9).all()
     _check_faces(len(out), nf, labels, f)
+
+
+def test_quadric_placement_puts_every_vertex_of_a_box_on_its_faces_edges_and_corners():
+    v, f = _grid_box(10)
+    corners = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], float)
+    out, nf, _ = cluster_arrays(v, f, cell=0.3, placement="quadric")
+    # the planes of a cell's faces meet in the box's corner, run along its edge, or are its face
+    assert np.abs(np.abs(out).max(axis=1) - 1.0).max() < 1e-9
+    assert cKDTree(out).query(corners)[0].max() < 1e-9
+    mean, _, _ = cluster_arrays(v, f, cell=0.3)
+    assert np.abs(np.abs(mean).max(axis=1) - 1.0).max() > 0.01          # the means cut the corners
+    assert cKDTree(mean).query(corners)[0].max() > 0.01
+    _check_faces(len(out), nf, cluster_arrays(v, f, cell=0.3)[2], f)
 
 
 def test_divisions_count_cells_along_the_longest_side():
@@ -244,7 +258,8 @@ def test_floating_clustering_of_a_sphere_stays_on_the_sphere():
 
 @pytest.mark.parametrize("kw", [{"cell": 0}, {"cell": -1.0}, {"cell": np.nan}, {"cell": np.inf}, {"cell": "a"},
                                 {"divisions": 0}, {"divisions": 2.5}, {"divisions": -3},
-                                {"divisions": 2**21}, {"cell": 1e-9}, {"cell": 0.1, "divisions": 4}])
+                                {"divisions": 2**21}, {"cell": 1e-9}, {"cell": 0.1, "divisions": 4},
+                                {"placement": "median"}])
 def test_bad_cell_or_divisions_raise(kw):
     v, f = _arrays(sphere_mesh(1))
     with pytest.raises(DatasetError):
