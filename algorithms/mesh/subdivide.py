@@ -54,12 +54,14 @@ from splatview.algorithms.mesh.curvature import curvature_arrays
 from splatview.algorithms.reconstruct.metrics import TriangleBvh
 
 __all__ = ["loop_arrays", "loop_subdivide", "adaptive_refine_arrays", "adaptive_refine", "transfer_attributes",
-           "loop_beta", "curvature_magnitude", "MAX_FACES", "MAX_LEVELS"]
+           "loop_beta", "curvature_magnitude", "MAX_FACES", "MAX_LEVELS", "MAX_STENCIL_ENTRIES"]
 
 #: the most faces a subdivision may produce; more is refused before anything is allocated
 MAX_FACES = 50_000_000
 #: the most levels one call may ask for
 MAX_LEVELS = 12
+#: a composed Loop stencil of more (estimated) entries is refused; ``stencil=False`` still subdivides
+MAX_STENCIL_ENTRIES = 200_000_000
 
 _INTERIOR, _CREASE, _FIXED = 0, 1, 2
 
@@ -275,7 +277,8 @@ def loop_arrays(V, F, levels: int = 1, *, stencil: bool = True, progress: Progre
     levels : int
         Subdivision levels in [0, :data:`MAX_LEVELS`]; ``M * 4**levels`` may not exceed :data:`MAX_FACES`.
     stencil : bool
-        Whether to compose and return the stencil (False returns None and saves its cost).
+        Whether to compose and return the stencil (False returns None and saves its time and memory; an
+        estimate over :data:`MAX_STENCIL_ENTRIES` weights is refused).
     progress, cancel
         Progress callback and cancel token (checked once per level).
 
@@ -295,6 +298,10 @@ def loop_arrays(V, F, levels: int = 1, *, stencil: bool = True, progress: Progre
     """
     V, F = mesh_arrays((V, F), who="loop_arrays")
     k = _check_levels(levels, len(F), "loop_arrays")
+    entries = 6 * len(F) * 4 ** k                  # about 12 per output vertex, half a vertex per output face
+    if stencil and k > 0 and entries > MAX_STENCIL_ENTRIES:
+        raise DatasetError(f"loop_arrays: the stencil of {k} levels on {len(F):,} faces would hold about "
+                           f"{entries:,} weights (at most {MAX_STENCIL_ENTRIES:,}); pass stencil=False")
     out, faces, s, _ = _loop(V, F, k, [], bool(stencil), progress, cancel)
     return out, faces, s
 

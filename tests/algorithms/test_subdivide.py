@@ -357,6 +357,13 @@ def test_loop_refuses_bad_levels_before_allocating(levels, words):
         loop_subdivide(s, levels)
 
 
+def test_loop_refuses_a_stencil_too_large_for_memory_before_allocating():
+    v, f = _grid(70)                                                 # 9,800 faces: 6 levels make 40M (allowed)
+    assert 9_800 * 4 ** 6 <= MAX_FACES
+    with pytest.raises(DatasetError, match="stencil=False"):
+        loop_arrays(v, f, 6)
+
+
 def test_loop_refuses_bad_arrays_and_zero_levels_is_the_identity():
     v, f = _grid(3)
     bad = v.copy()
