@@ -14,6 +14,7 @@ Non-manifold input is handled as creases, never refused: an edge on more than tw
 boundary (midpoint) rule like a boundary edge; a vertex on exactly two such crease edges (boundary or
 non-manifold) takes the boundary rule along them; a vertex on one or more than two crease edges, a pinched
 vertex (two or more fans of faces meeting only there) and an unreferenced vertex stay where they are.
+Degenerate faces (a repeated corner) and duplicated faces are split like the others.
 New faces keep the orientation of their parent and the output is conforming: ``V' = V + E``,
 ``F' = 4 F``, ``E' = 2 E + 3 F`` per level.
 
@@ -117,6 +118,7 @@ class _Topology:
         faces = _quarters(f, n + fe)
         if faces_only:
             return _Topology(n + ne, faces, None, None, None, None, None)
+        # without repeated corners: every child's edges follow from its parent's
         new_v = n + np.arange(ne, dtype=np.int64)
         edges = np.empty((2 * ne + 3 * m, 2), np.int64)
         edges[0:2 * ne:2, 0], edges[0:2 * ne:2, 1] = e[:, 0], new_v
@@ -243,6 +245,7 @@ def _loop(V, F, levels, columns, want_stencil, progress, cancel):
     output face's input face."""
     report(progress, cancel, 0.0, "Loop subdivision: edges")
     topo = _Topology.build(F, len(V))
+    degenerate = bool(((F[:, 0] == F[:, 1]) | (F[:, 1] == F[:, 2]) | (F[:, 2] == F[:, 0])).any())
     data = np.ascontiguousarray(np.hstack([V] + columns) if columns else V)
     stencil = sp.identity(len(V), format="csr") if want_stencil else None
     parent = np.arange(len(F), dtype=np.int64)
@@ -259,7 +262,10 @@ def _loop(V, F, levels, columns, want_stencil, progress, cancel):
             data = _k.loop_apply(topo.edges, topo.count, topo.faces, topo.face_edges, topo.vclass, beta, data)
         report(progress, cancel, (lev + 0.6) * step, f"Loop level {lev + 1} of {levels}: faces")
         parent = np.repeat(parent, 4)
-        topo = topo.refined(faces_only=lev == levels - 1)
+        last = lev == levels - 1
+        topo = topo.refined(faces_only=last or degenerate)
+        if degenerate and not last:                                   # the derived edge table assumes 3 corners
+            topo = _Topology.build(topo.faces, topo.n)
     report(progress, cancel, 1.0, "Loop subdivision done")
     return data, topo.faces, stencil, parent
 

@@ -332,6 +332,20 @@ def test_non_manifold_edges_and_pinched_vertices_take_crease_rules():
     assert count.max() == 3
 
 
+@pytest.mark.parametrize("faces", [[[0, 1, 2], [0, 2, 2], [2, 1, 3]],         # a face with a repeated corner
+                                   [[0, 1, 2], [0, 1, 2], [1, 3, 2]],         # the same face twice
+                                   [[0, 1, 2], [0, 2, 1], [1, 3, 2]]])        # and once reversed
+def test_degenerate_and_duplicate_faces_subdivide_with_weights_summing_to_one(faces):
+    v = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [1, 1, 0.5]], float)
+    f = np.array(faces)
+    v2, f2, st = loop_arrays(v, f, 3)
+    assert len(f2) == 64 * len(f)
+    np.testing.assert_allclose(np.asarray(st.sum(axis=1)).ravel(), 1.0, atol=1e-12)
+    np.testing.assert_allclose(loop_arrays(v, f, 3, stencil=False)[0], v2, atol=1e-12)
+    v3, f3, s3 = adaptive_refine_arrays(v, f, v[:, 0], 0.4, levels=2)
+    np.testing.assert_allclose(np.asarray(s3.sum(axis=1)).ravel(), 1.0, atol=1e-12)
+
+
 def test_bunny_one_level_doubles_the_boundary_and_keeps_euler(shared_data):
     from splatview.algorithms import io
 
