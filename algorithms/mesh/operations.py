@@ -14,8 +14,8 @@ a face target).
 
 Simplification takes one of three aims: a fraction of the input's faces (``target``), a face count
 (``faces``) or an error bound (``epsilon``, a distance in the mesh's units): the maximum distance of
-decimation, the quadric error bound of QEM (as a distance: its square bounds the quadric), the envelope
-width, or the cell size / radius of the clusterings. :func:`run_simplify` runs one, :func:`run_operation`
+decimation, the quadric error bound of QEM (an RMS distance to the merged planes), the envelope width, or
+the cell size / radius of the clusterings. :func:`run_simplify` runs one, :func:`run_operation`
 any operation, :func:`run_transform` the transforms of any dataset, :func:`summarize` compares the input
 and the result (counts, boundary and non-manifold edges, watertightness, minimum angle, Hausdorff distance).
 
@@ -306,9 +306,8 @@ def _run_decimate(mesh, values, progress, cancel) -> TriangleMesh:
 
 
 def _run_qem(mesh, values, progress, cancel) -> TriangleMesh:
-    err = values.get("max_error")
     return _call(_qem.simplify_qem, mesh, target=values.get("target"), faces=values.get("faces"),
-                 max_error=None if err is None else err * err, progress=progress, cancel=cancel)
+                 max_error=values.get("max_error"), progress=progress, cancel=cancel)
 
 
 def _run_envelope(mesh, values, progress, cancel) -> TriangleMesh:
@@ -378,8 +377,8 @@ if _qem is not None:
     SIMPLIFY_METHODS["qem"] = OperationSpec(
         "qem", "Garland-Heckbert quadric error edge collapse (boundary quadrics, link and flip checks)",
         (_TARGET, _FACES,
-         Param("max_error", "float", "stop before a collapse whose quadric error exceeds this distance squared",
-               optional=True, positive=True)),
+         Param("max_error", "float", "skip collapses whose quadric error (an RMS distance to the merged planes) "
+               "exceeds this", optional=True, positive=True)),
         _run_qem)
 if _envelope is not None:
     SIMPLIFY_METHODS["envelope"] = OperationSpec(
@@ -458,9 +457,8 @@ def _remesh_defaults(mesh) -> dict:
 
 
 def _run_remesh(mesh, values, progress, cancel) -> TriangleMesh:
-    sizes = values.get("size_field")
-    return _call(_remesh.remesh, mesh, edge_length=None if sizes is not None else values.get("edge_length"),
-                 size_field=sizes, iterations=values["iterations"], feature_angle=values["feature_angle"],
+    return _call(_remesh.remesh, mesh, edge_length=values.get("edge_length"), size_field=values.get("size_field"),
+                 iterations=values["iterations"], feature_angle=values["feature_angle"],
                  progress=progress, cancel=cancel)
 
 
@@ -484,7 +482,8 @@ if _subdivide is not None:
 if _remesh is not None:
     OPERATIONS["remesh"] = OperationSpec(
         "remesh", "isotropic remeshing: split, collapse, flip, relax, project (feature edges kept)",
-        (Param("edge_length", "float", "target edge length (default: the input's mean edge length)",
+        (Param("edge_length", "float", "target edge length (default: the input's mean edge length; with a size "
+               "field the length at the median curvature or the middle of the scalar's range)",
                optional=True, positive=True),
          Param("size_field", "choice", "target lengths from the curvature or a point attribute instead",
                optional=True, choices=("curvature",), free=True),

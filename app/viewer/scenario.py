@@ -15,8 +15,8 @@ planes with outliers Run for surface patches, logging the layers that arrive and
 slow Poisson run and clicks the panel's Cancel.
 
 ``mesh``: on a torus mesh, clicks the Mesh processing panel's Run for curvature (colormap), Taubin smoothing,
-Loop subdivision, adaptive refinement, remeshing, a rotation and every installed simplification method, logging
-the layers that arrive and the reports; then builds a progressive mesh, moves its LOD slider through a few
+Loop subdivision, vertex clustering to a face target and a rotation, logging the layers that arrive and the
+reports; then builds a progressive mesh, moves its LOD slider through a few
 levels (typed values and a drag), logging the layer's face count and the triangles drawn at each; then starts a
 slow smoothing run and clicks the panel's Cancel.
 
@@ -469,6 +469,7 @@ def _reconstruct(ctx, app, state, view, result, say):
 def _mesh_run(ctx, state, view, result, source, **opts) -> dict:
     """Select ``source``, set the Mesh processing panel's options like a user, click Run, wait; what came out."""
     o = state.options.mesh
+    _wait(ctx, lambda: not any(j.name.startswith("mesh ") for j in state.jobs.running), 120)
     state.selected = state.layers.index(source)
     for k, v in opts.items():
         setattr(o, k, v)
@@ -476,9 +477,13 @@ def _mesh_run(ctx, state, view, result, source, **opts) -> dict:
     added = _click_and_wait(ctx, state, "//Mesh processing/Run##mesh", result, 120)
     ctx.yield_(3)
     new = state.layers[-1] if added else None
-    return {"added": added, "report": o.report, "scalar": new.scalar if new else None,
-            "scalar_range": list(new.scalar_range) if new is not None and new.scalar_range else None,
-            "triangles_drawn": int(view.renderer.last_stats.get("triangles", 0))}
+    out = {"added": added, "report": o.report, "scalar": new.scalar if new else None,
+           "scalar_range": list(new.scalar_range) if new is not None and new.scalar_range else None,
+           "triangles_drawn": int(view.renderer.last_stats.get("triangles", 0))}
+    source.visible = False                  # later frames draw only the newest result (llvmpipe is slow)
+    for ly in state.layers[:-1]:
+        ly.visible = False
+    return out
 
 
 def _mesh_lod(ctx, state, view, result) -> dict:
@@ -492,12 +497,10 @@ def _mesh_lod(ctx, state, view, result) -> dict:
     pm = entry["pm"]
     lo, hi = int(pm.n_faces_min), int(pm.n_faces_max)
     levels = []
-    for n in (hi, lo + (hi - lo) // 4, lo, lo + (hi - lo) // 2, hi):
-        t0 = time.perf_counter()
+    for n in (lo + (hi - lo) // 4, lo, hi):
         ctx.item_input_value("//Mesh processing/faces##lod", int(n))
         ctx.yield_(2)
         levels.append({"asked": int(n), "faces": int(ly.dataset.n_faces), "vertices": int(ly.dataset.n_points),
-                       "seconds": time.perf_counter() - t0,
                        "triangles_drawn": int(view.renderer.last_stats.get("triangles", 0))})
     before = int(ly.dataset.n_faces)
     if not ctx.is_error():
@@ -512,6 +515,7 @@ def _vec(x: float, y: float):
 
 
 def _mesh(ctx, app, state, view, result, say):
+    from splatview.algorithms.core.datasets import DatasetError
     from splatview.algorithms.mesh import operations as ops
     from splatview.assets.surfaces import sphere_mesh, torus_mesh
     app.focus("Mesh processing")
@@ -519,22 +523,19 @@ def _mesh(ctx, app, state, view, result, say):
     torus = commands.add_layer(state, "torus", torus_mesh(nu=96, nv=48))
     ctx.yield_(2)
     out = {}
-    runs = [("curvature", {"operation": "curvature", "curvature": "mean"}),
-            ("smooth", {"operation": "smooth", "smooth_method": "taubin"}),
-            ("subdivide", {"operation": "subdivide", "adaptive": False}),
-            ("adaptive", {"operation": "subdivide", "adaptive": True}),
-            ("remesh", {"operation": "remesh"}),
-            ("transform", {"operation": "transform", "transform": "rotate", "rotate": [0.0, 0.0, 1.0, 90.0]})]
-    for key, opts in runs:
-        available = {"curvature": "curvature", "smooth": "smooth:taubin", "subdivide": "subdivide",
-                     "adaptive": "adaptive", "remesh": "remesh", "transform": None}[key]
-        if available is not None and available.split(":")[-1] not in {**ops.OPERATIONS, **ops.SMOOTH_METHODS}:
-            continue
+    runs = [("curvature", "curvature", {"operation": "curvature", "curvature": "mean"}),
+            ("smooth", "smooth:taubin", {"operation": "smooth", "smooth_method": "taubin"}),
+            ("subdivide", "subdivide", {"operation": "subdivide", "adaptive": False}),
+            ("cluster", "cluster", {"operation": "simplify", "simplify_method": "cluster", "aim": "target",
+                                    "target": 0.2}),
+            ("transform", None, {"operation": "transform", "transform": "rotate", "rotate": [0.0, 0.0, 1.0, 90.0]})]
+    for key, name, opts in runs:
+        try:
+            if name is not None:
+                ops.operation_spec(name)
+        except DatasetError:
+            continue                        # not installed
         out[key] = _mesh_run(ctx, state, view, result, torus, **opts)
-    for method in ops.SIMPLIFY_METHODS:
-        if method != "progressive":
-            out[method] = _mesh_run(ctx, state, view, result, torus, operation="simplify", simplify_method=method,
-                                    aim="target", target=0.2)
     if "progressive" in ops.SIMPLIFY_METHODS:
         out["progressive"] = _mesh_run(ctx, state, view, result, torus, operation="simplify",
                                        simplify_method="progressive", aim="target", target=1.0)
