@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from splatview.algorithms.mesh._envelope import envelope_accepts, gather_samples
+from splatview.algorithms.mesh._envelope import cover_input, envelope_accepts, gather_pieces
 
 #: faces per vertex at most (a removal that would give a vertex more is refused)
 CAP = 40
@@ -412,10 +412,10 @@ def init_queue(V, F, vf, vfn, feat, featn, fixed, valive, version, hk, hv, hver,
 @njit(cache=True)
 def run(V, F, falive, vf, vfn, feat, featn, fixed, valive, version, hk, hv, hver, st,
         target_faces, max_error, aspect_min, budget, envelope,
-        tri, box, left, right, start, count, S, shead, snext, gs, eps, tol_a):
+        tri, box, left, right, start, count, PC, pdepth, powner, phead, pnext, gs, eps):
     """Remove vertices in order of error until ``budget`` removals, the face target, the error bound or an
-    empty queue. st: [heap size, live faces, removals, rejections, envelope stamp]. Returns 1 when finished,
-    0 when the budget ran out."""
+    empty queue. st: [heap size, live faces, removals, rejections, envelope stamp, input pieces used].
+    Returns 1 when finished, 0 when the budget ran out, 2 when the envelope's piece pool needs room."""
     ra = np.empty(CAP, np.int64)
     rb = np.empty(CAP, np.int64)
     rf = np.empty(CAP, np.int64)
@@ -432,13 +432,15 @@ def run(V, F, falive, vf, vfn, feat, featn, fixed, valive, version, hk, hv, hver
     border = np.empty(CAP * MAXLOOP, np.int64)
     fmark = np.zeros(len(F), np.int64)
     new_owner = np.empty(len(gs), np.int64)
-    pieces = np.empty((64, 10))
+    pieces = np.empty((64, 16))
     snode = np.empty(128, np.int64)
     sd2 = np.empty(128)
     done = 0
     while done < budget:
         if st[1] <= target_faces or st[0] == 0:
             return 1
+        if envelope and len(PC) - st[5] < len(gs):
+            return 2
         key, v, ver = _hpop(hk, hv, hver, st)
         if not valive[v] or ver != version[v]:
             continue
@@ -542,10 +544,12 @@ def run(V, F, falive, vf, vfn, feat, featn, fixed, valive, version, hk, hv, hver
         ngs = 0
         if ok and envelope:
             st[4] += 1
-            ngs = gather_samples(lfaces, nf, shead, snext, gs)
+            ngs = gather_pieces(lfaces, nf, phead, pnext, gs)
             if ngs < 0:
                 ok = False
             else:
+                ok = envelope_accepts(V, tris, ntri, eps, pieces, tri, box, left, right, start, count, snode, sd2)
+            if ok:
                 nb = 0
                 for k in range(nf):
                     fmark[lfaces[k]] = st[4]
@@ -557,8 +561,14 @@ def run(V, F, falive, vf, vfn, feat, featn, fixed, valive, version, hk, hv, hver
                             fmark[f] = st[4]
                             border[nb] = f
                             nb += 1
-                ok = envelope_accepts(V, F, tris, ntri, border, nb, gs, ngs, S, eps, tol_a, new_owner, pieces,
-                                      tri, box, left, right, start, count, snode, sd2)
+                ok, ngs = cover_input(V, F, tris, ntri, border, nb, gs, ngs, PC, pdepth, powner, st, eps, new_owner)
+                if not ok:              # the pieces (some split) stay with their owners
+                    for k in range(nf):
+                        phead[lfaces[k]] = -1
+                    for t in range(ngs):
+                        g = gs[t]
+                        pnext[g] = phead[powner[g]]
+                        phead[powner[g]] = g
         if not ok:
             st[3] += 1
             continue
@@ -571,7 +581,7 @@ def run(V, F, falive, vf, vfn, feat, featn, fixed, valive, version, hk, hv, hver
                 if u != v:
                     _remove_from(vf, vfn, u, f)
             if envelope:
-                shead[f] = -1
+                phead[f] = -1
         vfn[v] = 0
         for q in range(ntri):
             f = lfaces[q]
@@ -583,11 +593,12 @@ def run(V, F, falive, vf, vfn, feat, featn, fixed, valive, version, hk, hv, hver
                 vfn[u] += 1
         if envelope:
             for t in range(ngs):
-                s = gs[t]
+                g = gs[t]
                 o = new_owner[t]
                 f = lfaces[-o - 1] if o < 0 else o
-                snext[s] = shead[f]
-                shead[f] = s
+                powner[g] = f
+                pnext[g] = phead[f]
+                phead[f] = g
         if cls == CREASE:
             a, b = loop[fpos[0]], loop[fpos[1]]
             _feat_replace(feat, featn, a, v, b)

@@ -10,6 +10,8 @@ from numba import njit
 MAX_DEPTH = 7
 #: pieces of one patch at most (a removal needing more is refused)
 MAX_PIECES = 8192
+#: splits of an input piece at most (a removal needing more is refused)
+MAX_INPUT_DEPTH = 8
 _STACK = 128
 
 
@@ -122,18 +124,26 @@ def nearest(px, py, pz, bound, tri, box, left, right, start, count, snode, sd2):
 
 
 @njit(cache=True)
-def gather_samples(pfaces, npf, shead, snext, gs):
-    """The samples owned by the removed faces, into gs; -1 when they do not fit."""
+def gather_pieces(pfaces, npf, phead, pnext, gs):
+    """The input pieces owned by the removed faces, into gs; -1 when they do not fit."""
     ngs = 0
     for i in range(npf):
-        s = shead[pfaces[i]]
+        s = phead[pfaces[i]]
         while s >= 0:
             if ngs >= len(gs):
                 return -1
             gs[ngs] = s
             ngs += 1
-            s = snext[s]
+            s = pnext[s]
     return ngs
+
+
+@njit(cache=True)
+def _piece_face_d2(PC, p, V, a, b, c):
+    """The largest squared distance of the corners of input piece p to triangle (a, b, c) of V."""
+    d = point_triangle_dist2(PC[p, 0], PC[p, 1], PC[p, 2], V, a, b, c)
+    d = max(d, point_triangle_dist2(PC[p, 3], PC[p, 4], PC[p, 5], V, a, b, c))
+    return max(d, point_triangle_dist2(PC[p, 6], PC[p, 7], PC[p, 8], V, a, b, c))
 
 
 @njit(cache=True)
@@ -147,17 +157,77 @@ def _tri_d2(x0, y0, z0, x1, y1, z1, x2, y2, z2, tri, i):
 
 
 @njit(cache=True)
-def envelope_accepts(V, F, tris, ntri, border, nborder, gs, ngs, S, eps, tol_a, new_owner, pieces,
-                     tri, box, left, right, start, count, snode, sd2):
-    """Whether a patch of new triangles is admissible.
+def cover_input(V, F, tris, ntri, border, nborder, gs, ngs, PC, pdepth, powner, st, eps, new_owner):
+    """Input -> output: every input piece owned by the removed faces must lie within ``eps`` of one new
+    triangle or one face on the patch's border, tested by convexity (its three corners within eps of that
+    triangle); a piece no single triangle covers is split in four (up to :data:`MAX_INPUT_DEPTH` levels).
+    New pieces go to the pool (st[5] pieces used) and to gs, owned as their parent until the caller commits.
+    Returns (admissible, pieces in gs); ``new_owner[i]`` is -(q + 1) for new triangle q, else a face."""
+    e2 = eps * eps
+    i = 0
+    while i < ngs:
+        p = gs[i]
+        best = np.inf
+        who = 0
+        for q in range(ntri):
+            d = _piece_face_d2(PC, p, V, tris[q, 0], tris[q, 1], tris[q, 2])
+            if d < best:
+                best = d
+                who = -(q + 1)
+        if best > e2:
+            for j in range(nborder):
+                f = border[j]
+                d = _piece_face_d2(PC, p, V, F[f, 0], F[f, 1], F[f, 2])
+                if d < best:
+                    best = d
+                    who = f
+        if best <= e2:
+            new_owner[i] = who
+            i += 1
+            continue
+        if pdepth[p] >= MAX_INPUT_DEPTH or ngs + 3 > len(gs) or st[5] + 3 > len(PC):
+            return False, ngs
+        x0, y0, z0 = PC[p, 0], PC[p, 1], PC[p, 2]
+        x1, y1, z1 = PC[p, 3], PC[p, 4], PC[p, 5]
+        x2, y2, z2 = PC[p, 6], PC[p, 7], PC[p, 8]
+        m01 = (0.5 * (x0 + x1), 0.5 * (y0 + y1), 0.5 * (z0 + z1))
+        m12 = (0.5 * (x1 + x2), 0.5 * (y1 + y2), 0.5 * (z1 + z2))
+        m20 = (0.5 * (x2 + x0), 0.5 * (y2 + y0), 0.5 * (z2 + z0))
+        depth = pdepth[p] + 1
+        owner = powner[p]
+        for k in range(4):
+            if k == 0:
+                c = p
+                a, b, cc = (x0, y0, z0), m01, m20
+            else:
+                c = st[5]
+                st[5] += 1
+                gs[ngs] = c
+                ngs += 1
+                if k == 1:
+                    a, b, cc = m01, (x1, y1, z1), m12
+                elif k == 2:
+                    a, b, cc = m20, m12, (x2, y2, z2)
+                else:
+                    a, b, cc = m01, m12, m20
+            PC[c, 0], PC[c, 1], PC[c, 2] = a
+            PC[c, 3], PC[c, 4], PC[c, 5] = b
+            PC[c, 6], PC[c, 7], PC[c, 8] = cc
+            pdepth[c] = depth
+            powner[c] = owner
+    return True, ngs
+
+
+@njit(cache=True)
+def envelope_accepts(V, tris, ntri, eps, pieces, tri, box, left, right, start, count, snode, sd2):
+    """Whether a patch of new triangles stays in the envelope and within ``eps`` of the input.
 
     (1) envelope: each new triangle's edge midpoints and centroid are within epsilon / 2 of the input;
-    (3) input -> output: every sample owned by the removed faces is within ``tol_a`` of a new triangle or
-    of a face on the patch's border (``new_owner``: -(q + 1) for new triangle q, else the border face);
     (2) output -> input, exact: each triangle is cut into pieces until each piece is within ``eps`` of the
     input, by convexity (its three corners within eps of one input triangle: the distance to a triangle is
     convex, so the whole piece is) or by the Lipschitz bound (the largest corner distance plus the
-    longest side over sqrt 3, the farthest any point of a triangle is from its nearest corner)."""
+    longest side over sqrt 3, the farthest any point of a triangle is from its nearest corner). A piece
+    carries its corners' distances and nearest triangles, so each split queries only the three midpoints."""
     e2 = eps * eps
     h2 = 0.25 * e2
     for q in range(ntri):
@@ -176,35 +246,17 @@ def envelope_accepts(V, F, tris, ntri, border, nborder, gs, ngs, S, eps, tol_a, 
             d, _ = nearest(px, py, pz, h2, tri, box, left, right, start, count, snode, sd2)
             if d > h2:
                 return False
-    t2 = tol_a * tol_a
-    for i in range(ngs):
-        s = gs[i]
-        px, py, pz = S[s, 0], S[s, 1], S[s, 2]
-        best = np.inf
-        who = 0
-        for q in range(ntri):
-            d = point_triangle_dist2(px, py, pz, V, tris[q, 0], tris[q, 1], tris[q, 2])
-            if d < best:
-                best = d
-                who = -(q + 1)
-        if best > t2:
-            for j in range(nborder):
-                f = border[j]
-                d = point_triangle_dist2(px, py, pz, V, F[f, 0], F[f, 1], F[f, 2])
-                if d < best:
-                    best = d
-                    who = f
-        if best > t2:
-            return False
-        new_owner[i] = who
     used = 0
     r3 = 1.0 / np.sqrt(3.0)
     for q in range(ntri):
-        a, b, c = tris[q, 0], tris[q, 1], tris[q, 2]
         for k in range(3):
-            pieces[0, k * 3 + 0] = V[a, k]
-            pieces[0, k * 3 + 1] = V[b, k]
-            pieces[0, k * 3 + 2] = V[c, k]
+            u = tris[q, k]
+            pieces[0, k] = V[u, 0]
+            pieces[0, 3 + k] = V[u, 1]
+            pieces[0, 6 + k] = V[u, 2]
+            d, g = nearest(V[u, 0], V[u, 1], V[u, 2], 0.0, tri, box, left, right, start, count, snode, sd2)
+            pieces[0, 10 + k] = d
+            pieces[0, 13 + k] = g
         pieces[0, 9] = 0.0
         top = 1
         while top > 0:
@@ -216,9 +268,8 @@ def envelope_accepts(V, F, tris, ntri, border, nborder, gs, ngs, S, eps, tol_a, 
             x0, x1, x2 = pieces[top, 0], pieces[top, 1], pieces[top, 2]
             y0, y1, y2 = pieces[top, 3], pieces[top, 4], pieces[top, 5]
             z0, z1, z2 = pieces[top, 6], pieces[top, 7], pieces[top, 8]
-            d0, g0 = nearest(x0, y0, z0, 0.0, tri, box, left, right, start, count, snode, sd2)
-            d1, g1 = nearest(x1, y1, z1, 0.0, tri, box, left, right, start, count, snode, sd2)
-            d2, g2 = nearest(x2, y2, z2, 0.0, tri, box, left, right, start, count, snode, sd2)
+            d0, d1, d2 = pieces[top, 10], pieces[top, 11], pieces[top, 12]
+            g0, g1, g2 = int(pieces[top, 13]), int(pieces[top, 14]), int(pieces[top, 15])
             if d0 > e2 or d1 > e2 or d2 > e2:
                 return False
             l01 = (x1 - x0) ** 2 + (y1 - y0) ** 2 + (z1 - z0) ** 2
@@ -235,17 +286,26 @@ def envelope_accepts(V, F, tris, ntri, border, nborder, gs, ngs, S, eps, tol_a, 
             mx01, my01, mz01 = 0.5 * (x0 + x1), 0.5 * (y0 + y1), 0.5 * (z0 + z1)
             mx12, my12, mz12 = 0.5 * (x1 + x2), 0.5 * (y1 + y2), 0.5 * (z1 + z2)
             mx20, my20, mz20 = 0.5 * (x2 + x0), 0.5 * (y2 + y0), 0.5 * (z2 + z0)
+            e01, h01 = nearest(mx01, my01, mz01, 0.0, tri, box, left, right, start, count, snode, sd2)
+            e12, h12 = nearest(mx12, my12, mz12, 0.0, tri, box, left, right, start, count, snode, sd2)
+            e20, h20 = nearest(mx20, my20, mz20, 0.0, tri, box, left, right, start, count, snode, sd2)
             for s in range(4):
                 if s == 0:
                     p = (x0, mx01, mx20, y0, my01, my20, z0, mz01, mz20)
+                    dd = (d0, e01, e20, float(g0), float(h01), float(h20))
                 elif s == 1:
                     p = (mx01, x1, mx12, my01, y1, my12, mz01, z1, mz12)
+                    dd = (e01, d1, e12, float(h01), float(g1), float(h12))
                 elif s == 2:
                     p = (mx20, mx12, x2, my20, my12, y2, mz20, mz12, z2)
+                    dd = (e20, e12, d2, float(h20), float(h12), float(g2))
                 else:
                     p = (mx01, mx12, mx20, my01, my12, my20, mz01, mz12, mz20)
+                    dd = (e01, e12, e20, float(h01), float(h12), float(h20))
                 for k in range(9):
                     pieces[top, k] = p[k]
+                for k in range(6):
+                    pieces[top, 10 + k] = dd[k]
                 pieces[top, 9] = depth + 1.0
                 top += 1
     return True

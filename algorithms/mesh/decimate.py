@@ -111,20 +111,21 @@ class _State:
         self.hk = np.empty(hcap)
         self.hv = np.empty(hcap, np.int64)
         self.hver = np.empty(hcap, np.int64)
-        self.st = np.zeros(5, np.int64)
+        self.st = np.zeros(6, np.int64)
         self.st[1] = m
         self.envelope = envelope
         _k.init_queue(self.v, self.f, self.vf, self.vfn, self.feat, self.featn, self.fixed, self.valive,
                       self.version, self.hk, self.hv, self.hver, self.st, envelope)
 
-    def run(self, target_faces, max_error, budget, env=None) -> bool:
+    def run(self, target_faces, max_error, budget, env=None) -> int:
         if env is None:
             z1 = np.zeros(1, np.int64)
-            env = (np.zeros((1, 9)), np.zeros((1, 6)), z1, z1, z1, z1, np.zeros((1, 3)), z1, z1, z1, 1.0, 1.0)
-        r = _k.run(self.v, self.f, self.falive, self.vf, self.vfn, self.feat, self.featn, self.fixed, self.valive,
-                   self.version, self.hk, self.hv, self.hver, self.st, int(target_faces), float(max_error),
-                   ASPECT_MIN, int(budget), self.envelope, *env)
-        return bool(r)
+            args = (np.zeros((1, 9)), np.zeros((1, 6)), z1, z1, z1, z1, np.zeros((1, 9)), z1, z1, z1, z1, z1, 1.0)
+        else:
+            args = env.args()
+        return int(_k.run(self.v, self.f, self.falive, self.vf, self.vfn, self.feat, self.featn, self.fixed,
+                          self.valive, self.version, self.hk, self.hv, self.hver, self.st, int(target_faces),
+                          float(max_error), ASPECT_MIN, int(budget), self.envelope, *args))
 
     @property
     def n_faces(self) -> int:
@@ -145,7 +146,8 @@ def _drive(state: _State, target: int, max_error: float, progress, cancel, what:
     span = max(1, start - target)
     while True:
         report(progress, cancel, (start - state.n_faces) / span, what)
-        if state.run(target, max_error, chunk, env):
+        r = state.run(target, max_error, chunk, env)
+        if r == 1 or (r == 2 and not env.grow(state.st[5])):
             break
     report(progress, cancel, 1.0, what)
 

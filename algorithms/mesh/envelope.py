@@ -13,26 +13,27 @@ only when three tests pass, each exact or conservative:
    triangles, so without the folds);
 2. **output to input**: each new triangle is cut into pieces (midpoint subdivision, at most
    :data:`~splatview.algorithms.mesh._envelope.MAX_DEPTH` levels) until all three corners of each piece
-   are within epsilon of one input triangle; the distance to a triangle is a convex function, so the whole
-   piece is then within epsilon of it. This bounds every point of the output, not only samples;
-3. **input to output**: the input surface carries samples (its vertices and, on each triangle, a
-   barycentric lattice fine enough that every point of the triangle is within ``h <= epsilon / 4`` of a
-   sample: a triangle of longest side ``l`` has every point within ``l / sqrt 3`` of a corner), each owned
-   by one output face within ``epsilon - h`` of it. The samples owned by the removed faces must each find
-   a new triangle or a face on the patch's border within ``epsilon - h``, which becomes their owner. By the
-   triangle inequality every input point is then within epsilon of the output.
+   are within epsilon of one input triangle (the distance to a triangle is a convex function, so the whole
+   piece is then within epsilon of it) or the largest corner distance plus the longest side over sqrt 3
+   (the farthest a point of a triangle is from its nearest corner) is at most epsilon (the distance to
+   the surface is 1-Lipschitz). This bounds every point of the output, not only samples;
+3. **input to output**, exact by the same convexity: the input's triangles are kept as *pieces*, each
+   owned by one output face within epsilon of all three of its corners (so of the whole piece). The
+   pieces owned by the removed faces must each find a new triangle or a face on the patch's border within
+   epsilon of its corners, which becomes its owner; a piece no single triangle covers (it straddles a new
+   edge) is split in four, up to :data:`~splatview.algorithms.mesh._envelope.MAX_INPUT_DEPTH` times.
 
-The input triangles tests 1 and 2 look at are those near the patch: the input triangles of the samples the
-removed faces own and of the loop's vertices, and their neighbours in the input (a nearer triangle outside
-that set would only make a refused removal admissible). Vertices are tried in the order of the
-decimation error (:mod:`~splatview.algorithms.mesh.decimate`; corners may go too when the envelope allows
-it), neighbours re-queued after each removal, until no removal is admissible or the face target is met.
-The topology checks of the decimation apply (no flips, no new non-manifold edges, a closed manifold keeps
-its Euler characteristic), and the vertices are a subset of the input's.
+Tests 1 and 2 query the input through its bounding-volume hierarchy
+(:class:`~splatview.algorithms.reconstruct.metrics.TriangleBvh`, built once). Vertices are tried in the
+order of the decimation error (:mod:`~splatview.algorithms.mesh.decimate`; corners may go too when the
+envelope allows it), neighbours re-queued after each removal, until no removal is admissible, the face
+target is met or the piece pool (:data:`MAX_PIECES`) is full. The topology checks of the decimation apply
+(no flips, no new non-manifold edges, a closed manifold keeps its Euler characteristic), and the vertices
+are a subset of the input's. Both bounds are conservative: a removal the tests cannot prove admissible
+(too many pieces, a split too deep) is refused.
 
 Input handling: non-finite vertices, out-of-range indices, no faces, an ``epsilon`` that is not a finite
-number > 0, a target outside (0, 1] or a face count below 1, or an ``epsilon`` so small against the
-input's edges that the samples would exceed :data:`MAX_SAMPLES`: a :class:`DatasetError`.
+number > 0, a target outside (0, 1] or a face count below 1: a :class:`DatasetError`.
 """
 from __future__ import annotations
 
@@ -46,44 +47,48 @@ from splatview.algorithms.mesh.common import carry_attributes, mesh_arrays, resu
 from splatview.algorithms.mesh.decimate import _drive, _State
 from splatview.algorithms.reconstruct.metrics import TriangleBvh
 
-__all__ = ["envelope_arrays", "simplify_envelope", "MAX_SAMPLES", "FEATURE_ANGLE"]
+__all__ = ["envelope_arrays", "simplify_envelope", "MAX_PIECES", "FEATURE_ANGLE"]
 
-#: at most this many samples of the input surface
-MAX_SAMPLES = 20_000_000
+#: at most this many input pieces (the simplification stops when the pool is full)
+MAX_PIECES = 1 << 22
+_ATTEMPT = 1 << 15      # input pieces one removal may gather and split
 #: creases above this dihedral angle are split along (as in the decimation); the envelope decides the rest
 FEATURE_ANGLE = 30.0
 _CHUNK = 1024
 
 
-def _samples(v: np.ndarray, f: np.ndarray, spacing: float):
-    """Surface samples (vertices once, lattice points of each triangle) covering every input point within
-    the returned radius, each with its input triangle."""
-    e = np.stack([np.linalg.norm(v[f[:, 1]] - v[f[:, 0]], axis=1), np.linalg.norm(v[f[:, 2]] - v[f[:, 1]], axis=1),
-                  np.linalg.norm(v[f[:, 0]] - v[f[:, 2]], axis=1)], axis=1)
-    longest = e.max(axis=1)
-    k = np.maximum(1, np.ceil(longest / (math.sqrt(3.0) * spacing))).astype(np.int64)
-    extra = (k + 1) * (k + 2) // 2 - 3
-    if int(extra.sum()) + len(v) > MAX_SAMPLES:
-        return None
-    used = np.zeros(len(v), bool)
-    used[f.ravel()] = True
-    vid = np.flatnonzero(used)
-    first_face = np.full(len(v), -1, np.int64)
-    first_face[f[::-1].ravel()] = np.repeat(np.arange(len(f))[::-1], 3)
-    pts = [v[vid]]
-    owner = [first_face[vid]]
-    for kk in np.unique(k[k > 1]):
-        faces = np.flatnonzero(k == kk)
-        ij = [(i, j) for i in range(kk + 1) for j in range(kk + 1 - i) if (i, j) not in ((0, 0), (kk, 0), (0, kk))]
-        b = np.array(ij, np.float64) / kk                       # weights of corners 1 and 2
-        w0 = 1.0 - b.sum(axis=1)
-        tri = f[faces]
-        p = (w0[None, :, None] * v[tri[:, 0]][:, None, :] + b[None, :, 0, None] * v[tri[:, 1]][:, None, :]
-             + b[None, :, 1, None] * v[tri[:, 2]][:, None, :])
-        pts.append(p.reshape(-1, 3))
-        owner.append(np.repeat(faces, len(ij)))
-    radius = float((longest / (k * math.sqrt(3.0))).max())
-    return np.ascontiguousarray(np.concatenate(pts)), np.concatenate(owner).astype(np.int64), radius
+class _Pieces:
+    """The input's triangles as pieces (split where needed), each owned by one output face within epsilon of
+    all its corners, in lists per output face; the pool grows on demand up to :data:`MAX_PIECES`."""
+
+    def __init__(self, v: np.ndarray, f: np.ndarray, eps: float):
+        m = len(f)
+        _, self.tri, self.box, self.left, self.right, self.start, self.count = TriangleBvh(v, f).nodes
+        cap = m + 2 * _ATTEMPT
+        self.pc = np.zeros((cap, 9))
+        self.pc[:m] = v[f].reshape(m, 9)
+        self.depth = np.zeros(cap, np.int64)
+        self.owner = np.full(cap, -1, np.int64)
+        self.owner[:m] = np.arange(m)
+        self.next = np.full(cap, -1, np.int64)
+        self.head = np.arange(m, dtype=np.int64)
+        self.gs = np.empty(_ATTEMPT, np.int64)
+        self.eps = eps
+
+    def args(self) -> tuple:
+        return (self.tri, self.box, self.left, self.right, self.start, self.count, self.pc, self.depth, self.owner,
+                self.head, self.next, self.gs, self.eps)
+
+    def grow(self, used: int) -> bool:
+        cap = len(self.pc)
+        if cap >= MAX_PIECES:
+            return False
+        new = min(MAX_PIECES, 2 * cap)
+        self.pc = np.concatenate([self.pc, np.zeros((new - cap, 9))])
+        self.depth = np.concatenate([self.depth, np.zeros(new - cap, np.int64)])
+        self.owner = np.concatenate([self.owner, np.full(new - cap, -1, np.int64)])
+        self.next = np.concatenate([self.next, np.full(new - cap, -1, np.int64)])
+        return True
 
 
 def envelope_arrays(vertices: np.ndarray, triangles: np.ndarray, epsilon: float, *, target: float | None = None,
@@ -124,29 +129,12 @@ def envelope_arrays(vertices: np.ndarray, triangles: np.ndarray, epsilon: float,
         goal = 1
     else:
         goal = target_face_count(len(f), target=target, faces=faces, who="simplify_envelope")
-    report(progress, cancel, 0.0, "sampling the input")
-    got = _samples(v, f, eps / 4.0)
-    if got is None:
-        raise DatasetError(f"simplify_envelope: epsilon {eps:g} is too small for this mesh's edges (the input "
-                           f"would need more than {MAX_SAMPLES} samples)")
-    s, sface, h = got
-    eps_in = eps * (1.0 - 1e-7)
-    tol_a = eps_in - h
-    m = len(f)
-    order = np.argsort(sface, kind="stable")
-    snext = np.full(len(s), -1, np.int64)
-    same = sface[order[1:]] == sface[order[:-1]]
-    snext[order[:-1][same]] = order[1:][same]
-    shead = np.full(m, -1, np.int64)
-    starts = np.ones(len(order), bool)
-    starts[1:] = ~same
-    shead[sface[order[starts]]] = order[starts]
-    _, tri, box, left, right, start, count = TriangleBvh(v, f).nodes
-    env = (tri, box, left, right, start, count, s, shead, snext, np.empty(len(s), np.int64), eps_in, tol_a)
+    report(progress, cancel, 0.0, "input pieces")
+    env = _Pieces(v, f, eps * (1.0 - 1e-7))
     report(progress, cancel, 0.02, "classifying vertices")
     state = _State(v, f, FEATURE_ANGLE, True)
-    if tol_a > 0:
-        _drive(state, goal, math.inf, progress, cancel, "removing vertices inside the envelope", _CHUNK, env)
+    state.st[5] = len(f)                    # pieces in use: the input triangles
+    _drive(state, goal, math.inf, progress, cancel, "removing vertices inside the envelope", _CHUNK, env)
     return state.result()
 
 
