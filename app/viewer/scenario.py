@@ -514,6 +514,25 @@ def _vec(x: float, y: float):
     return imgui.ImVec2(x, y)
 
 
+def _mesh_widgets(ctx, state) -> int:
+    """Draw the panel once with every operation, method and transform kind chosen (each branch's widgets);
+    how many were drawn."""
+    from .options import MESH_OPERATIONS, SIMPLIFY_AIMS, SIMPLIFY_METHODS, SMOOTH_METHODS, TRANSFORM_KINDS
+    o = state.options.mesh
+    choices = [{"operation": "simplify", "simplify_method": m, "aim": a} for m in SIMPLIFY_METHODS
+               for a in SIMPLIFY_AIMS]
+    choices += [{"operation": "smooth", "smooth_method": m} for m in SMOOTH_METHODS]
+    choices += [{"operation": "subdivide", "adaptive": a} for a in (False, True)]
+    choices += [{"operation": "transform", "transform": k} for k in TRANSFORM_KINDS]
+    choices += [{"operation": op} for op in MESH_OPERATIONS]
+    for c in choices:
+        for k, v in c.items():
+            setattr(o, k, v)
+        ctx.yield_(1)
+    o.values.clear()
+    return len(choices)
+
+
 def _mesh(ctx, app, state, view, result, say):
     from splatview.algorithms.core.datasets import DatasetError
     from splatview.algorithms.mesh import operations as ops
@@ -522,7 +541,7 @@ def _mesh(ctx, app, state, view, result, say):
     ctx.yield_(3)
     torus = commands.add_layer(state, "torus", torus_mesh(nu=96, nv=48))
     ctx.yield_(2)
-    out = {}
+    out = {"widgets": _mesh_widgets(ctx, state)}
     runs = [("curvature", "curvature", {"operation": "curvature", "curvature": "mean"}),
             ("smooth", "smooth:taubin", {"operation": "smooth", "smooth_method": "taubin"}),
             ("subdivide", "subdivide", {"operation": "subdivide", "adaptive": False}),
