@@ -15,6 +15,11 @@ boundary (midpoint) rule like a boundary edge; a vertex on exactly two such crea
 non-manifold) takes the boundary rule along them; a vertex on one or more than two crease edges, a pinched
 vertex (two or more fans of faces meeting only there) and an unreferenced vertex stay where they are.
 Degenerate faces (a repeated corner) and duplicated faces are split like the others.
+
+Sharp features (optional, after Hoppe et al. 1994): with ``crease_angle`` the manifold edges whose dihedral
+angle exceeds it are creases too: their new vertices are midpoints, a vertex on two of them takes the
+boundary rule along them, a corner (three or more) stays, and a dart (one sharp edge ending at a vertex)
+keeps the interior rule. The halves of a sharp edge stay sharp at every level, so a cube stays a cube.
 New faces keep the orientation of their parent and the output is conforming: ``V' = V + E``,
 ``F' = 4 F``, ``E' = 2 E + 3 F`` per level.
 
@@ -50,7 +55,7 @@ from splatview.algorithms.core.progress import CancelToken, ProgressFn, report
 from splatview.algorithms.core.validate import integer
 from splatview.algorithms.core.validate import threshold as threshold_value
 from splatview.algorithms.mesh import _subdivide as _k
-from splatview.algorithms.mesh.common import edge_table, mesh_arrays, result_mesh
+from splatview.algorithms.mesh.common import dihedral_angles, edge_table, mesh_arrays, result_mesh
 from splatview.algorithms.mesh.curvature import curvature_arrays
 from splatview.algorithms.reconstruct.metrics import TriangleBvh
 
@@ -98,17 +103,34 @@ class _Topology:
         self.vclass, self.valence = vclass, valence
 
     @classmethod
-    def build(cls, faces: np.ndarray, n: int) -> "_Topology":
+    def build(cls, faces: np.ndarray, n: int, *, vertices=None, crease_angle=None, sharp_pairs=None) -> "_Topology":
+        """From the edge table; manifold edges whose dihedral angle exceeds ``crease_angle`` (or listed in
+        ``sharp_pairs``) are sharp: their ``count`` is set to 0 so that every rule treats them as creases."""
         t = edge_table(faces, n)
-        edges, fe, count = t.edges, t.face_edges, t.face_count
+        edges, fe, count = t.edges, t.face_edges, t.face_count.copy()
+        fans = _fans(faces, n, fe, count)
+        if crease_angle is not None:
+            count[np.nan_to_num(dihedral_angles(vertices, faces, t), nan=0.0) > crease_angle] = 0
+        if sharp_pairs is not None and len(sharp_pairs):
+            lo, hi = sharp_pairs.min(axis=1), sharp_pairs.max(axis=1)
+            keys = lo * n + hi
+            count[np.isin(edges[:, 0] * n + edges[:, 1], keys) & (count == 2)] = 0
         crease = count != 2
         crease_count = np.bincount(edges[crease].ravel(), minlength=n)
+        sharp_count = np.bincount(edges[count == 0].ravel(), minlength=n)
         valence = np.bincount(edges.ravel(), minlength=n)
         vclass = np.full(n, _FIXED, np.int8)
         vclass[crease_count == 2] = _CREASE
-        inner = (crease_count == 0) & (valence > 0)
-        vclass[inner & (_fans(faces, n, fe, count) == 1)] = _INTERIOR
+        # smooth: no crease edge, or one sharp edge ending here (a dart); one fan of faces
+        smooth = ((crease_count == 0) | ((crease_count == 1) & (sharp_count == 1))) & (valence > 0) & (fans == 1)
+        vclass[smooth] = _INTERIOR
         return cls(n, faces, edges, fe, count, vclass, valence)
+
+    def sharp_halves(self) -> np.ndarray:
+        """(K, 2) the ends of the halves of the sharp edges after a split (for rebuilding the next table)."""
+        e = np.flatnonzero(self.count == 0)
+        mid = self.n + e
+        return np.concatenate([np.stack([self.edges[e, 0], mid], 1), np.stack([mid, self.edges[e, 1]], 1)])
 
     def refined(self, faces_only: bool = False) -> "_Topology":
         """The topology after one 1-to-4 split of every face (no edge table rebuilt); with ``faces_only``
@@ -231,6 +253,15 @@ def _loop_level(topo: _Topology) -> sp.csr_matrix:
     return _csr(np.concatenate([vr, er]), np.concatenate([vc, ec]), np.concatenate([vw, ew]), (n + ne, n))
 
 
+def _crease_angle(angle, who: str) -> float | None:
+    if angle is None:
+        return None
+    a = threshold_value(f"{who}: crease_angle", angle)
+    if not 0.0 <= a < 180.0:
+        raise DatasetError(f"{who}: crease_angle must be in [0, 180) degrees, got {angle!r}")
+    return a
+
+
 def _check_levels(levels, n_faces: int, who: str, factor: int = 4) -> int:
     k = integer(f"{who}: levels", levels, lo=0, hi=MAX_LEVELS)
     if n_faces * factor ** k > MAX_FACES:
@@ -239,12 +270,12 @@ def _check_levels(levels, n_faces: int, who: str, factor: int = 4) -> int:
     return k
 
 
-def _loop(V, F, levels, columns, want_stencil, progress, cancel):
+def _loop(V, F, levels, columns, want_stencil, crease_angle, progress, cancel):
     """Loop levels on (V, F): positions and extra float columns level by level (by the sparse level
     matrices when the stencil is composed, else by the kernel), the stencil composed when asked; also each
     output face's input face."""
     report(progress, cancel, 0.0, "Loop subdivision: edges")
-    topo = _Topology.build(F, len(V))
+    topo = _Topology.build(F, len(V), vertices=V, crease_angle=crease_angle)
     degenerate = bool(((F[:, 0] == F[:, 1]) | (F[:, 1] == F[:, 2]) | (F[:, 2] == F[:, 0])).any())
     data = np.ascontiguousarray(np.hstack([V] + columns) if columns else V)
     stencil = sp.identity(len(V), format="csr") if want_stencil else None
@@ -263,15 +294,17 @@ def _loop(V, F, levels, columns, want_stencil, progress, cancel):
         report(progress, cancel, (lev + 0.6) * step, f"Loop level {lev + 1} of {levels}: faces")
         parent = np.repeat(parent, 4)
         last = lev == levels - 1
+        sharp = topo.sharp_halves() if degenerate and not last else None
         topo = topo.refined(faces_only=last or degenerate)
         if degenerate and not last:                                   # the derived edge table assumes 3 corners
-            topo = _Topology.build(topo.faces, topo.n)
+            topo = _Topology.build(topo.faces, topo.n, sharp_pairs=sharp)
     report(progress, cancel, 1.0, "Loop subdivision done")
     return data, topo.faces, stencil, parent
 
 
-def loop_arrays(V, F, levels: int = 1, *, stencil: bool = True, progress: ProgressFn | None = None,
-                cancel: CancelToken | None = None) -> tuple[np.ndarray, np.ndarray, sp.csr_matrix | None]:
+def loop_arrays(V, F, levels: int = 1, *, crease_angle: float | None = None, stencil: bool = True,
+                progress: ProgressFn | None = None, cancel: CancelToken | None = None
+                ) -> tuple[np.ndarray, np.ndarray, sp.csr_matrix | None]:
     """Loop subdivision of a triangle mesh, ``levels`` times.
 
     Parameters
@@ -282,6 +315,9 @@ def loop_arrays(V, F, levels: int = 1, *, stencil: bool = True, progress: Progre
         Triangles (M >= 1); any orientation is kept face by face.
     levels : int
         Subdivision levels in [0, :data:`MAX_LEVELS`]; ``M * 4**levels`` may not exceed :data:`MAX_FACES`.
+    crease_angle : float, optional
+        Degrees in [0, 180): manifold edges of the input whose dihedral angle exceeds it are kept sharp
+        (boundary rules along them, see the module notes). None: the four rules only.
     stencil : bool
         Whether to compose and return the stencil (False returns None and saves its time and memory; an
         estimate over :data:`MAX_STENCIL_ENTRIES` weights is refused).
@@ -308,7 +344,8 @@ def loop_arrays(V, F, levels: int = 1, *, stencil: bool = True, progress: Progre
     if stencil and k > 0 and entries > MAX_STENCIL_ENTRIES:
         raise DatasetError(f"loop_arrays: the stencil of {k} levels on {len(F):,} faces would hold about "
                            f"{entries:,} weights (at most {MAX_STENCIL_ENTRIES:,}); pass stencil=False")
-    out, faces, s, _ = _loop(V, F, k, [], bool(stencil), progress, cancel)
+    ca = _crease_angle(crease_angle, "loop_arrays")
+    out, faces, s, _ = _loop(V, F, k, [], bool(stencil), ca, progress, cancel)
     return out, faces, s
 
 
@@ -349,8 +386,8 @@ def _result(mesh: TriangleMesh, V, F, block, specs, parent) -> TriangleMesh:
     return result_mesh(mesh, V, F, attributes={"point_data": pd, "colors": colors}, cell_data=cd)
 
 
-def loop_subdivide(mesh: TriangleMesh, levels: int = 1, *, progress: ProgressFn | None = None,
-                   cancel: CancelToken | None = None) -> TriangleMesh:
+def loop_subdivide(mesh: TriangleMesh, levels: int = 1, *, crease_angle: float | None = None,
+                   progress: ProgressFn | None = None, cancel: CancelToken | None = None) -> TriangleMesh:
     """Loop subdivision of a TriangleMesh with its attributes.
 
     Parameters
@@ -359,6 +396,8 @@ def loop_subdivide(mesh: TriangleMesh, levels: int = 1, *, progress: ProgressFn 
         The input (open, closed or non-manifold; see the module notes).
     levels : int
         Subdivision levels in [0, :data:`MAX_LEVELS`], at most :data:`MAX_FACES` faces in the result.
+    crease_angle : float, optional
+        Sharp edges above this dihedral angle in degrees (as :func:`loop_arrays`).
     progress, cancel
         Progress callback and cancel token.
 
@@ -379,7 +418,8 @@ def loop_subdivide(mesh: TriangleMesh, levels: int = 1, *, progress: ProgressFn 
     V, F = mesh_arrays(mesh, who="loop_subdivide")
     k = _check_levels(levels, len(F), "loop_subdivide")
     cols, specs = _attribute_columns(mesh)
-    data, faces, _, parent = _loop(V, F, k, cols, False, progress, cancel)
+    ca = _crease_angle(crease_angle, "loop_subdivide")
+    data, faces, _, parent = _loop(V, F, k, cols, False, ca, progress, cancel)
     return _result(mesh, data[:, :3], faces, data[:, 3:], specs, parent)
 
 

@@ -346,6 +346,82 @@ def test_degenerate_and_duplicate_faces_subdivide_with_weights_summing_to_one(fa
     np.testing.assert_allclose(np.asarray(s3.sum(axis=1)).ravel(), 1.0, atol=1e-12)
 
 
+def _cube():
+    """The closed cube [-1, 1]^3: 8 vertices, 12 outward triangles."""
+    v = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], float)
+    quads = [[0, 1, 3, 2], [4, 6, 7, 5], [0, 4, 5, 1], [2, 3, 7, 6], [0, 2, 6, 4], [1, 5, 7, 3]]
+    f = np.array([t for a, b, c, d in quads for t in ([a, b, c], [a, c, d])])
+    return v, f
+
+
+def test_sharp_creases_keep_a_cube_a_cube():
+    v, f = _cube()
+    p = v[f]
+    assert np.einsum("ij,ij->i", p[:, 0], np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])).min() > 0
+    v2, f2, st = loop_arrays(v, f, 3, crease_angle=45.0)
+    # every vertex on the cube's surface, the corners fixed, the edges straight
+    np.testing.assert_allclose(np.abs(v2).max(axis=1), 1.0, atol=1e-12)
+    np.testing.assert_array_equal(v2[:8], v)
+    on_edges = (np.abs(np.abs(v2) - 1) < 1e-12).sum(axis=1) >= 2
+    assert on_edges.sum() == 8 + 12 * (2 ** 3 - 1)                 # corners, and 7 points along each edge
+    np.testing.assert_allclose(np.asarray(st.sum(axis=1)).ravel(), 1.0, atol=1e-12)
+    np.testing.assert_allclose(loop_arrays(v, f, 3, crease_angle=45.0, stencil=False)[0], v2, atol=1e-12)
+    # without creases it rounds off inside the cube
+    v3, _, _ = loop_arrays(v, f, 3)
+    assert np.abs(v3).max(axis=1).min() < 0.8
+
+
+def test_fandisk_creases_survive_subdivision_with_a_crease_angle(shared_data):
+    from splatview.algorithms import io
+
+    fan = io.read(shared_data / "fandisk.obj")
+    v, f = np.asarray(fan.points, np.float64), np.asarray(fan.faces, np.int64)
+    n = len(v)
+    und, count, _ = _edges(f)
+    assert (count == 2).all()
+
+    def normal_angles(vv, ff, pairs):
+        """Dihedral angle (degrees) on each listed edge of a closed mesh."""
+        p = vv[ff]
+        nrm = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
+        nrm /= np.linalg.norm(nrm, axis=1, keepdims=True)
+        directed = np.concatenate([ff[:, [0, 1]], ff[:, [1, 2]], ff[:, [2, 0]]])
+        face = np.tile(np.arange(len(ff)), 3)
+        m = len(vv)
+        key = directed.min(axis=1) * m + directed.max(axis=1)
+        order = np.argsort(key, kind="stable")
+        two = face[order].reshape(-1, 2)
+        ukey = key[order][::2]
+        want = pairs.min(axis=1) * m + pairs.max(axis=1)
+        i = np.searchsorted(ukey, want)
+        assert (ukey[i] == want).all()
+        c = np.einsum("ij,ij->i", nrm[two[i, 0]], nrm[two[i, 1]])
+        return np.degrees(np.arccos(np.clip(c, -1, 1)))
+
+    d_in = normal_angles(v, f, und)
+    sharp = np.flatnonzero(d_in > 60)
+    assert len(sharp) > 300
+    # the new vertex of input edge e is vertex n + e (edges numbered in (low, high) order, as here); measure
+    # the dihedral angle on the half from the edge's low end to it
+    halves = np.stack([und[sharp, 0], n + sharp], axis=1)
+    ratios = {}
+    for angle in (None, 30.0):
+        out = loop_subdivide(fan, 1, crease_angle=angle)
+        ratios[angle] = normal_angles(np.asarray(out.points, np.float64), np.asarray(out.faces, np.int64),
+                                      halves) / d_in[sharp]
+        _, c2, repeated = _edges(out.faces)
+        assert (c2 == 2).all() and repeated == 0
+    assert np.median(ratios[30.0]) > 0.99 and np.percentile(ratios[30.0], 5) > 0.95
+    assert np.median(ratios[None]) < 0.7
+
+
+def test_bad_crease_angle():
+    v, f = _cube()
+    for bad in (float("nan"), -1.0, 180.0, "sharp"):
+        with pytest.raises(DatasetError, match="crease_angle"):
+            loop_arrays(v, f, 1, crease_angle=bad)
+
+
 def test_bunny_one_level_doubles_the_boundary_and_keeps_euler(shared_data):
     from splatview.algorithms import io
 
