@@ -22,7 +22,8 @@ that every tool gets the same input (VTK's Loop filter refuses unreferenced poin
 * ``decimate``    vertex-removal decimation to 10%: ours ``decimate_arrays`` and PyVista ``decimate_pro``
   (topology preserved, as ours);
 * ``envelope``    simplification envelopes at epsilon = 0.5% of the diagonal: our face count, then the
-  QEM tools at that face count; the Hausdorff columns say who stays within epsilon;
+  QEM tools at that face count; the Hausdorff columns say who stays within epsilon (``--quick``: fandisk
+  only);
 * ``progressive`` progressive mesh: the build, the LOD cursor's move from the full mesh to 10% and back
   (time per move), quality of the 10% level;
 * ``loop``        Loop subdivision x 2 (bunny only): ours ``loop_arrays``, PyVista ``subdivide(2, "loop")``,
@@ -325,6 +326,9 @@ def sec_decimate(ctx: Ctx) -> None:
 def sec_envelope(ctx: Ctx) -> None:
     eps = ENVELOPE_EPS * ctx.diag
     op = f"envelope eps={ENVELOPE_EPS:.1%} diag, equal faces"
+    if ctx.quick and ctx.name == "bunny":
+        ctx.rows.append({"mesh": ctx.name, "op": op, "tool": "ours envelope", "err": "left out with --quick"})
+        return
 
     def ours(_):
         r = _ours("envelope", "envelope_arrays")(ctx.v, ctx.f, eps, target=0.01)
@@ -536,7 +540,8 @@ def rows(quick: bool = False, only=SECTIONS, meshes=tuple(MESHES)) -> list[dict]
     Parameters
     ----------
     quick : bool
-        Best of 2 instead of 5, 20k distance samples instead of 100k, Open3D's Loop left out.
+        Best of 2 instead of 5, 20k distance samples instead of 100k, Open3D's Loop and the bunny's
+        envelopes left out.
     only : sequence of str
         Sections of :data:`SECTIONS`.
     meshes : sequence of str
@@ -617,7 +622,8 @@ def _default_memory() -> float:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--quick", action="store_true", help="best of 2, 20k distance samples, no Open3D Loop")
+    ap.add_argument("--quick", action="store_true",
+                    help="best of 2, 20k distance samples, no Open3D Loop, envelopes on fandisk only")
     ap.add_argument("--only", default=",".join(SECTIONS), help="comma-separated sections: " + ", ".join(SECTIONS))
     ap.add_argument("--mesh", default=",".join(MESHES), help="comma-separated meshes: " + ", ".join(MESHES))
     ap.add_argument("--markdown", help="also write the table to this file")

@@ -1,29 +1,106 @@
-"""numba kernel of floating-cell clustering (:mod:`splatview.algorithms.mesh.cluster`).
+"""numba kernels of vertex clustering and floating-cell clustering (:mod:`splatview.algorithms.mesh.cluster`).
 
-The vertices are binned in a uniform grid of cell edge ``radius`` (``ijk`` per vertex, the sorted
-occupied cell keys ``keys`` with ``key = (i * ny + j) * nz + k``, and the vertices of each cell in
-compressed rows ``starts`` / ``members``), so the 27 cells around a vertex's cell hold every vertex
-within ``radius`` of it.
+Grids are sparse: an occupied cell's integer key ``(i * ny + j) * nz + k`` is found through an
+open-addressing hash table (``tkeys`` / ``tvals``, ``2^bits`` slots, -1 free). For floating cells the
+vertices are binned in cells of edge ``radius`` and renumbered in the order of their cells (each cell's
+vertices contiguous, ``starts`` per cell), so the 27 cells around a vertex's cell hold every vertex within
+``radius`` of it and are read from nearby memory.
 """
 from __future__ import annotations
 
 import numpy as np
 from numba import njit
 
+_MUL = np.uint64(0x9E3779B97F4A7C15)
+
 
 @njit(cache=True)
-def floating_pass(points, order, start, stop, ijk, dims, keys, starts, members, r2, label, centres, n_centres):
-    """Visit ``order[start:stop]``; each vertex not yet claimed becomes the centre of cluster
-    ``n_centres`` and claims every unclaimed vertex within ``sqrt(r2)`` of it (itself included).
+def _bits(n):
+    b = 4
+    while (1 << b) < 2 * n:
+        b += 1
+    return b
+
+
+@njit(cache=True)
+def _slot(key, bits):
+    return np.int64((np.uint64(key) * _MUL) >> np.uint64(64 - bits))
+
+
+@njit(cache=True)
+def _find(tkeys, tvals, bits, key):
+    mask = (np.int64(1) << bits) - 1
+    s = _slot(key, bits)
+    while True:
+        tk = tkeys[s]
+        if tk == key:
+            return tvals[s]
+        if tk == -1:
+            return -1
+        s = (s + 1) & mask
+
+
+@njit(cache=True)
+def bin_points(p, lo, cell, dims):
+    """Bin points ``p`` (N, 3) in cells of edge ``cell`` from ``lo``: per point its cell coordinates ``ijk``
+    (N, 3) and cell number; the hash table of the occupied cells' keys; ``starts`` (C + 1) and ``order``
+    (N,) listing the points cell by cell (stable)."""
+    n = p.shape[0]
+    bits = _bits(n)
+    mask = (np.int64(1) << bits) - 1
+    tkeys = np.full(1 << bits, -1, np.int64)
+    tvals = np.empty(1 << bits, np.int64)
+    ijk = np.empty((n, 3), np.int64)
+    cid = np.empty(n, np.int64)
+    inv = 1.0 / cell
+    k = 0
+    for i in range(n):
+        key = np.int64(0)
+        for d in range(3):
+            q = np.int64(np.floor((p[i, d] - lo[d]) * inv))
+            q = min(max(q, 0), dims[d] - 1)
+            ijk[i, d] = q
+            key = key * dims[d] + q
+        s = _slot(key, bits)
+        while True:
+            tk = tkeys[s]
+            if tk == key:
+                cid[i] = tvals[s]
+                break
+            if tk == -1:
+                tkeys[s] = key
+                tvals[s] = k
+                cid[i] = k
+                k += 1
+                break
+            s = (s + 1) & mask
+    starts = np.zeros(k + 1, np.int64)
+    for i in range(n):
+        starts[cid[i] + 1] += 1
+    for c in range(k):
+        starts[c + 1] += starts[c]
+    fill = starts[:k].copy()
+    order = np.empty(n, np.int64)
+    for i in range(n):
+        order[fill[cid[i]]] = i
+        fill[cid[i]] += 1
+    return ijk, tkeys, tvals, bits, starts, order
+
+
+@njit(cache=True)
+def floating_pass(points, visit, start, stop, ijk, dims, tkeys, tvals, bits, starts, r2, label, centres,
+                  n_centres):
+    """Visit ``visit[start:stop]`` (indices into ``points``, which are in cell order); each point not yet
+    claimed becomes the centre of cluster ``n_centres`` and claims every unclaimed point within
+    ``sqrt(r2)`` of it (itself included).
 
     ``label`` (N,) int64 (-1: unclaimed) and ``centres`` are written in place; returns the new number of
     clusters.
     """
-    nk = keys.shape[0]
     ny = dims[1]
     nz = dims[2]
     for t in range(start, stop):
-        v = order[t]
+        v = visit[t]
         if label[v] >= 0:
             continue
         c = n_centres
@@ -39,12 +116,10 @@ def floating_pass(points, order, start, stop, ijk, dims, keys, starts, members, 
         for i in range(max(i0 - 1, 0), min(i0 + 2, dims[0])):
             for j in range(max(j0 - 1, 0), min(j0 + 2, ny)):
                 for k in range(max(k0 - 1, 0), min(k0 + 2, nz)):
-                    key = (i * ny + j) * nz + k
-                    pos = np.searchsorted(keys, key)
-                    if pos >= nk or keys[pos] != key:
+                    cell = _find(tkeys, tvals, bits, (i * ny + j) * nz + k)
+                    if cell < 0:
                         continue
-                    for s in range(starts[pos], starts[pos + 1]):
-                        m = members[s]
+                    for m in range(starts[cell], starts[cell + 1]):
                         if label[m] >= 0:
                             continue
                         dx = points[m, 0] - px
@@ -120,17 +195,6 @@ def importance(v, f, feature_weight):
             kg = min(abs(2.0 * np.pi - acc[i, 4]) / np.pi, 2.0)
             w[i] = area / 6.0 * (1.0 + feature_weight * (kn + kg))
     return w, used
-
-
-_MUL = np.uint64(0x9E3779B97F4A7C15)
-
-
-@njit(cache=True)
-def _bits(n):
-    b = 4
-    while (1 << b) < 2 * n:
-        b += 1
-    return b
 
 
 @njit(cache=True)

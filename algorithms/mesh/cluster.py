@@ -253,22 +253,23 @@ def _floating(vertices, faces, radius, progress, cancel):
     p = np.ascontiguousarray(v[ids])
     lo = p.min(axis=0)
     dims = _dims(p.max(axis=0) - lo, r, who, "the radius")
-    ijk = np.clip(np.floor((p - lo) / r).astype(np.int64), 0, dims - 1)
-    key = (ijk[:, 0] * dims[1] + ijk[:, 1]) * dims[2] + ijk[:, 2]
-    keys, inv = np.unique(key, return_inverse=True)
-    inv = inv.reshape(-1)
-    members = np.argsort(inv, kind="stable").astype(np.int64)
-    starts = np.zeros(len(keys) + 1, np.int64)
-    np.cumsum(np.bincount(inv, minlength=len(keys)), out=starts[1:])
-    order = np.argsort(-w[ids], kind="stable").astype(np.int64)
-    lab_used = np.full(len(p), -1, np.int64)
+    report(progress, cancel, 0.05, "cells")
+    ijk, tkeys, tvals, bits, starts, by_cell = _k.bin_points(p, lo, r, dims)
+    rank = np.empty(len(p), np.int64)                       # position of each used vertex in cell order
+    rank[by_cell] = np.arange(len(p))
+    visit = rank[np.argsort(-w[ids], kind="stable")]         # decreasing importance, ties by index
+    ps = np.ascontiguousarray(p[by_cell])
+    ijk = np.ascontiguousarray(ijk[by_cell])
+    lab_sorted = np.full(len(p), -1, np.int64)
     centres = np.empty(len(p), np.int64)
     k = 0
     for start in range(0, len(p), _CHUNK):
         report(progress, cancel, 0.1 + 0.8 * start / len(p), "floating cells")
-        k = _k.floating_pass(p, order, start, min(start + _CHUNK, len(p)), ijk, dims, keys, starts, members,
-                             r * r, lab_used, centres, k)
-    centres = ids[centres[:k]]
+        k = _k.floating_pass(ps, visit, start, min(start + _CHUNK, len(p)), ijk, dims, tkeys, tvals, bits, starts,
+                             r * r, lab_sorted, centres, k)
+    lab_used = np.empty(len(p), np.int64)
+    lab_used[by_cell] = lab_sorted
+    centres = ids[by_cell[centres[:k]]]
     labels = np.full(n, -1, np.int64)
     labels[ids] = lab_used
     report(progress, cancel, 0.9, "triangles")
