@@ -20,11 +20,16 @@ Sharp features (optional, after Hoppe et al. 1994): with ``crease_angle`` the ma
 angle exceeds it are creases too: their new vertices are midpoints, a vertex on two of them takes the
 boundary rule along them, a corner (three or more) stays, and a dart (one sharp edge ending at a vertex)
 keeps the interior rule. The halves of a sharp edge stay sharp at every level, so a cube stays a cube.
+
 New faces keep the orientation of their parent and the output is conforming: ``V' = V + E``,
-``F' = 4 F``, ``E' = 2 E + 3 F`` per level.
+``F' = 4 F``, ``E' = 2 E + 3 F`` per level. The edge table is built once; each later level's table, face
+edges and vertex rules follow from the parent's (rebuilt only for faces with a repeated corner).
 
 All rules are linear, so each level is a sparse matrix and the composed ``stencil`` (N', N) maps any point
 attribute ``a`` of the input onto the output as ``stencil @ a`` (rows sum to 1, every weight >= 0).
+Without the stencil (``stencil=False``, and :func:`loop_subdivide`, which carries the point attributes as
+extra columns level by level) a numba kernel applies the rules directly. More than :data:`MAX_FACES`
+output faces, or a stencil estimated above :data:`MAX_STENCIL_ENTRIES` weights, is refused up front.
 
 :func:`adaptive_refine_arrays` refines only where a per-vertex value, averaged over each face, exceeds a
 threshold, by red-green refinement (Bank, Sherman and Weiser 1983): marked faces split 1-to-4 (red); a
@@ -38,8 +43,8 @@ this is exactly one level of Loop subdivision. ``smooth=False`` places every new
 midpoint and moves nothing, so the output lies on the input's faces. ``levels`` repeats the refinement on
 the result, with the values interpolated by the level's stencil; a green half, and every red quarter of
 one, is split red instead of being bisected when a later level splits one of its edges (the closure goes
-on from it), so no triangle is bisected twice and the smallest angle stays that of one green bisection of
-the input's faces (red quarters are similar to their parent).
+on from it), so no triangle is bisected twice and (with ``smooth=False``) the smallest angle stays that of one
+green bisection of the input's faces (red quarters are similar to their parent).
 
 :func:`transfer_attributes` gives each vertex of a target mesh the point attributes of the source at its
 closest point on the source surface, interpolated barycentrically in the source triangle there.
