@@ -10,10 +10,11 @@ with ``A`` a third of the area of its faces, ``k_n = 1 - |sum A_f n_f| / sum A_f
 normals (0 where flat, 0.29 on a right-angled crease, 0.42 at a cube corner) and ``k_g = |2 pi - sum of
 its corner angles| / pi`` (clipped to 2) its angle defect, a discrete Gaussian curvature (0.5 at a cube
 corner; a boundary vertex, whose angles sum to about pi, counts 1, so boundaries weigh like sharp
-corners, as Rossignac and Borrel favour them). ``K`` is :data:`FEATURE_WEIGHT`. Both terms come from
-sums over the face corners, so the weight costs a few vectorized passes; Rossignac and Borrel's own
-weight (the longest incident edge and the largest angle between incident edges) needs a loop over the
-rings and ranks the same vertices first.
+corners, as Rossignac and Borrel favour them). ``K`` is :data:`FEATURE_WEIGHT`. Both terms are sums
+over the face corners: one numba pass over the faces (the corner angles from a rational arctangent
+accurate to 1e-5 rad). Rossignac and Borrel weigh a vertex by its longest incident edge and the largest
+angle between its incident edges, which needs every pair of edges around each vertex; the terms here
+likewise rank corners above creases above flat parts, and boundaries high.
 
 **Uniform clustering** (:func:`cluster_arrays`): a grid of cubic cells of edge ``cell`` (or ``divisions``
 cells along the longest side of the bounding box; default: the diagonal / 64) anchored at the box's
@@ -23,8 +24,9 @@ every input vertex is within one cell diagonal of its representative. With ``pla
 vertex is instead the point of least quadric error (Lindstrom 2000: the area-weighted plane quadrics of
 the faces around the cell, each face counted once per distinct cell of its corners), found by a truncated
 pseudo-inverse around the mean (eigenvalues below :data:`QUADRIC_RCOND` times the largest dropped, so
-flat cells keep the mean in the plane's directions) and clamped to the cell: sharper creases and a lower
-mean error for about twice the time.
+flat cells keep the mean in the plane's directions; cells with no area keep the mean) and clamped to the
+cell: corners and creases of flat-sided shapes exactly, and a lower mean distance to the input, for
+about 1.5 times the time.
 
 **Floating cells** (:func:`floating_cluster_arrays`): the vertices in order of decreasing importance;
 each vertex not yet claimed becomes a cluster centre and claims every unclaimed vertex within
@@ -53,7 +55,7 @@ from splatview.algorithms.mesh import _cluster as _k
 from splatview.algorithms.mesh.common import mesh_arrays, result_mesh
 
 __all__ = ["cluster_arrays", "floating_cluster_arrays", "vertex_cluster", "floating_cluster", "vertex_importance",
-           "FEATURE_WEIGHT", "DEFAULT_DIVISIONS", "MAX_DIVISIONS"]
+           "FEATURE_WEIGHT", "DEFAULT_DIVISIONS", "MAX_DIVISIONS", "PLACEMENTS", "QUADRIC_RCOND"]
 
 #: weight of the curvature terms against the area in the importance
 FEATURE_WEIGHT = 10.0
