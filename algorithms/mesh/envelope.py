@@ -50,11 +50,11 @@ from splatview.algorithms.reconstruct.metrics import TriangleBvh
 __all__ = ["envelope_arrays", "simplify_envelope", "MAX_PIECES", "FEATURE_ANGLE"]
 
 #: at most this many input pieces (the simplification stops when the pool is full)
-MAX_PIECES = 1 << 22
+MAX_PIECES = 1 << 21
 _ATTEMPT = 1 << 15      # input pieces one removal may gather and split
 #: creases above this dihedral angle are split along (as in the decimation); the envelope decides the rest
 FEATURE_ANGLE = 30.0
-_CHUNK = 1024
+_CHUNK = 256
 
 
 class _Pieces:

@@ -218,3 +218,19 @@ def test_progress_and_cancel():
     token.cancel()
     with pytest.raises(Cancelled):
         decimate_arrays(v, f, target=0.2, cancel=token)
+
+
+def test_a_vertex_with_more_faces_than_tracked_is_kept():
+    k = 60                                             # a disk fanned around its centre, then refined outside
+    t = np.linspace(0, 2 * np.pi, k, endpoint=False)
+    rim = np.stack([np.cos(t), np.sin(t), np.zeros(k)], 1)
+    outer = 2.0 * rim
+    v = np.concatenate([[[0.0, 0.0, 0.0]], rim, outer])
+    i = np.arange(k)
+    j = (i + 1) % k
+    f = np.concatenate([np.stack([np.zeros(k, np.int64), 1 + i, 1 + j], 1),
+                        np.stack([1 + i, 1 + k + i, 1 + k + j], 1), np.stack([1 + i, 1 + k + j, 1 + j], 1)])
+    v2, f2, vmap = decimate_arrays(v, f, target=0.5)
+    assert 0 in vmap and len(f2) < len(f)
+    assert _euler(f2) == _euler(f) == 1
+    assert (face_normals(v2, f2)[:, 2] > 0).all()
