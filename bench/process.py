@@ -45,7 +45,7 @@ input's bounding-box diagonal) and boundary edges / non-manifold edges / non-man
 (:func:`~splatview.algorithms.reconstruct.metrics.mesh_metrics`; the bunny has 223 boundary edges).
 Times: every operation of ours runs once on a small sphere before the table (numba compiles or loads
 its cache there, untimed). Each call is then made once; if that took over 1 s it is the time reported,
-else the best of 5 further runs (``--quick``: 2). Conversions to and from each library's mesh type are
+else the best of 5 further runs (``--quick``: 1). Conversions to and from each library's mesh type are
 outside the timer. "× best anchor" is ours over the fastest anchor of the same row group. The address
 space is capped (``--max-memory``, default 60% of the RAM) so that a runaway call fails its row with a
 MemoryError instead of ending the run. An operation of ours that is not in the library yet prints "not
@@ -98,7 +98,7 @@ class Ctx:
     def __init__(self, name: str, v: np.ndarray, f: np.ndarray, quick: bool):
         self.name, self.v, self.f, self.quick = name, v, f, quick
         self.diag = float(np.linalg.norm(v.max(axis=0) - v.min(axis=0)))
-        self.repeat = 2 if quick else 5
+        self.repeat = 1 if quick else 5
         self.samples = 20_000 if quick else 100_000
         self.rows: list[dict] = []
 
@@ -540,7 +540,7 @@ def rows(quick: bool = False, only=SECTIONS, meshes=tuple(MESHES)) -> list[dict]
     Parameters
     ----------
     quick : bool
-        Best of 2 instead of 5, 20k distance samples instead of 100k, Open3D's Loop and the bunny's
+        One timed run instead of the best of 5, 20k distance samples instead of 100k, Open3D's Loop and the bunny's
         envelopes left out.
     only : sequence of str
         Sections of :data:`SECTIONS`.
@@ -623,7 +623,7 @@ def _default_memory() -> float:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--quick", action="store_true",
-                    help="best of 2, 20k distance samples, no Open3D Loop, envelopes on fandisk only")
+                    help="one timed run, 20k distance samples, no Open3D Loop, envelopes on fandisk only")
     ap.add_argument("--only", default=",".join(SECTIONS), help="comma-separated sections: " + ", ".join(SECTIONS))
     ap.add_argument("--mesh", default=",".join(MESHES), help="comma-separated meshes: " + ", ".join(MESHES))
     ap.add_argument("--markdown", help="also write the table to this file")
@@ -644,7 +644,7 @@ def main(argv=None) -> int:
         return 0
     rs = rows(quick=args.quick, only=only, meshes=meshes)
     head = (f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores, Python "
-            f"{platform.python_version()}; times: best of {2 if args.quick else 5} after an untimed call "
+            f"{platform.python_version()}; times: best of {1 if args.quick else 5} after an untimed call "
             f"(numba compiled); Chamfer/Hausdorff to the input as fractions of its bounding-box diagonal "
             f"({'20k' if args.quick else '100k'} samples); open/nm-e/nm-v = boundary edges / non-manifold "
             f"edges / non-manifold vertices")
