@@ -227,7 +227,8 @@ def envelope_accepts(V, tris, ntri, eps, pieces, tri, box, left, right, start, c
     input, by convexity (its three corners within eps of one input triangle: the distance to a triangle is
     convex, so the whole piece is) or by the Lipschitz bound (the largest corner distance plus the
     longest side over sqrt 3, the farthest any point of a triangle is from its nearest corner). A piece
-    carries its corners' distances and nearest triangles, so each split queries only the three midpoints."""
+    carries its corners' distances and nearest triangles, so each split queries only the three midpoints;
+    the distances are to a triangle found (the nearest, or one within 1e-3 eps), upper bounds."""
     e2 = eps * eps
     h2 = 0.25 * e2
     for q in range(ntri):
@@ -248,13 +249,14 @@ def envelope_accepts(V, tris, ntri, eps, pieces, tri, box, left, right, start, c
                 return False
     used = 0
     r3 = 1.0 / np.sqrt(3.0)
+    tiny = 1e-6 * e2            # a corner this near a triangle takes it (an upper bound of its distance)
     for q in range(ntri):
         for k in range(3):
             u = tris[q, k]
             pieces[0, k] = V[u, 0]
             pieces[0, 3 + k] = V[u, 1]
             pieces[0, 6 + k] = V[u, 2]
-            d, g = nearest(V[u, 0], V[u, 1], V[u, 2], 0.0, tri, box, left, right, start, count, snode, sd2)
+            d, g = nearest(V[u, 0], V[u, 1], V[u, 2], tiny, tri, box, left, right, start, count, snode, sd2)
             pieces[0, 10 + k] = d
             pieces[0, 13 + k] = g
         pieces[0, 9] = 0.0
@@ -286,9 +288,9 @@ def envelope_accepts(V, tris, ntri, eps, pieces, tri, box, left, right, start, c
             mx01, my01, mz01 = 0.5 * (x0 + x1), 0.5 * (y0 + y1), 0.5 * (z0 + z1)
             mx12, my12, mz12 = 0.5 * (x1 + x2), 0.5 * (y1 + y2), 0.5 * (z1 + z2)
             mx20, my20, mz20 = 0.5 * (x2 + x0), 0.5 * (y2 + y0), 0.5 * (z2 + z0)
-            e01, h01 = nearest(mx01, my01, mz01, 0.0, tri, box, left, right, start, count, snode, sd2)
-            e12, h12 = nearest(mx12, my12, mz12, 0.0, tri, box, left, right, start, count, snode, sd2)
-            e20, h20 = nearest(mx20, my20, mz20, 0.0, tri, box, left, right, start, count, snode, sd2)
+            e01, h01 = nearest(mx01, my01, mz01, tiny, tri, box, left, right, start, count, snode, sd2)
+            e12, h12 = nearest(mx12, my12, mz12, tiny, tri, box, left, right, start, count, snode, sd2)
+            e20, h20 = nearest(mx20, my20, mz20, tiny, tri, box, left, right, start, count, snode, sd2)
             for s in range(4):
                 if s == 0:
                     p = (x0, mx01, mx20, y0, my01, my20, z0, mz01, mz20)
