@@ -459,9 +459,9 @@ def _closure(red: np.ndarray, fe: np.ndarray, n_edges: int, green: np.ndarray) -
     return red, marked
 
 
-def _adaptive_level(V, F, values, thr, smooth, green_in, who, tick):
+def _adaptive_level(V, F, values, thr, smooth, green_in, who, tick, crease_angle=None, sharp_pairs=None):
     n = len(V)
-    topo = _Topology.build(F, n)
+    topo = _Topology.build(F, n, vertices=V, crease_angle=crease_angle, sharp_pairs=sharp_pairs)
     tick(0.2, "red-green closure")
     fe = topo.face_edges
     red = values[F].mean(axis=1) > thr
@@ -503,21 +503,29 @@ def _adaptive_level(V, F, values, thr, smooth, green_in, who, tick):
     parent = np.concatenate([keep, np.repeat(g, 2), np.repeat(r, 4)])
     # green halves and everything red-split from them are never bisected (only split red)
     green_out = np.concatenate([green_in[keep], np.ones(2 * len(g), bool), np.repeat(green_in[r], 4)])
-    return s, faces, parent, green_out
+    # sharp edges of the result: the halves of the split ones, the others as they are
+    se = np.flatnonzero(topo.count == 0)
+    split = marked[se]
+    a, b, mid = topo.edges[se, 0], topo.edges[se, 1], row[se]
+    sharp_out = np.concatenate([np.stack([a[~split], b[~split]], 1), np.stack([a[split], mid[split]], 1),
+                                np.stack([mid[split], b[split]], 1)])
+    return s, faces, parent, green_out, sharp_out
 
 
-def _adaptive(V, F, values, thr, levels, smooth, columns, want_stencil, who, progress, cancel):
+def _adaptive(V, F, values, thr, levels, smooth, columns, want_stencil, who, progress, cancel, crease_angle=None):
     data = np.hstack([V, values[:, None]] + columns)
     stencil = sp.identity(len(V), format="csr") if want_stencil else None
     parent = np.arange(len(F), dtype=np.int64)
     faces = F
     green = np.zeros(len(F), bool)
+    sharp = None
     for lev in range(levels):
         def tick(frac, msg, lev=lev):
             report(progress, cancel, (lev + frac) / levels, f"refinement level {lev + 1} of {levels}: {msg}")
 
         tick(0.0, "edges")
-        s, faces_new, par, green_new = _adaptive_level(data[:, :3], faces, data[:, 3], thr, smooth, green, who, tick)
+        s, faces_new, par, green_new, sharp = _adaptive_level(data[:, :3], faces, data[:, 3], thr, smooth, green,
+                                                              who, tick, crease_angle if lev == 0 else None, sharp)
         if len(faces_new) == len(faces):
             break                                                     # nothing above the threshold
         data = s @ data
@@ -544,7 +552,8 @@ def _check_values(values, n: int, who: str) -> np.ndarray:
 
 
 def adaptive_refine_arrays(V, F, values, threshold: float, *, levels: int = 1, smooth: bool = True,
-                           progress: ProgressFn | None = None, cancel: CancelToken | None = None
+                           crease_angle: float | None = None, progress: ProgressFn | None = None,
+                           cancel: CancelToken | None = None
                            ) -> tuple[np.ndarray, np.ndarray, sp.csr_matrix]:
     """Red-green refinement of the faces whose value exceeds a threshold, kept conforming.
 
@@ -565,6 +574,9 @@ def adaptive_refine_arrays(V, F, values, threshold: float, *, levels: int = 1, s
     smooth : bool
         Loop's rules for the new vertices and for the old vertices whose one-ring is fully refined
         (True), or midpoints with the old vertices fixed (False).
+    crease_angle : float, optional
+        With ``smooth``: input edges above this dihedral angle (degrees) stay sharp, as in
+        :func:`loop_arrays`.
     progress, cancel
         Progress callback and cancel token.
 
@@ -590,7 +602,8 @@ def adaptive_refine_arrays(V, F, values, threshold: float, *, levels: int = 1, s
     if thr is None:
         raise DatasetError(f"{who}: threshold must be a number, got None")
     k = integer(f"{who}: levels", levels, lo=0, hi=MAX_LEVELS)
-    data, faces, s, _ = _adaptive(V, F, v, thr, k, bool(smooth), [], True, who, progress, cancel)
+    ca = _crease_angle(crease_angle, who)
+    data, faces, s, _ = _adaptive(V, F, v, thr, k, bool(smooth), [], True, who, progress, cancel, ca)
     return data[:, :3], faces, s
 
 
@@ -614,7 +627,7 @@ def curvature_magnitude(V, F) -> np.ndarray:
 
 
 def adaptive_refine(mesh: TriangleMesh, by: str = "curvature", threshold: float | None = None, levels: int = 1, *,
-                    smooth: bool = True, progress: ProgressFn | None = None,
+                    smooth: bool = True, crease_angle: float | None = None, progress: ProgressFn | None = None,
                     cancel: CancelToken | None = None) -> TriangleMesh:
     """Refine a TriangleMesh where its curvature or a point scalar is above a threshold.
 
@@ -631,6 +644,8 @@ def adaptive_refine(mesh: TriangleMesh, by: str = "curvature", threshold: float 
         Repetitions in [0, :data:`MAX_LEVELS`].
     smooth : bool
         Loop's rules (True) or midpoints on the input's faces (False); see :func:`adaptive_refine_arrays`.
+    crease_angle : float, optional
+        Sharp edges above this dihedral angle in degrees (with ``smooth``).
     progress, cancel
         Progress callback and cancel token.
 
@@ -664,7 +679,8 @@ def adaptive_refine(mesh: TriangleMesh, by: str = "curvature", threshold: float 
     v = _check_values(values, len(V), who)
     k = integer(f"{who}: levels", levels, lo=0, hi=MAX_LEVELS)
     cols, specs = _attribute_columns(mesh)
-    data, faces, _, parent = _adaptive(V, F, v, thr, k, bool(smooth), cols, False, who, progress, cancel)
+    ca = _crease_angle(crease_angle, who)
+    data, faces, _, parent = _adaptive(V, F, v, thr, k, bool(smooth), cols, False, who, progress, cancel, ca)
     return _result(mesh, data[:, :3], faces, data[:, 4:], specs, parent)
 
 

@@ -415,11 +415,31 @@ def test_fandisk_creases_survive_subdivision_with_a_crease_angle(shared_data):
     assert np.median(ratios[None]) < 0.7
 
 
+def test_adaptive_refinement_keeps_sharp_creases_over_levels():
+    v, f = _cube()
+    full, _, _ = adaptive_refine_arrays(v, f, np.ones(8), 0.0, crease_angle=45.0)
+    loop1, _, _ = loop_arrays(v, f, 1, crease_angle=45.0)
+    np.testing.assert_allclose(full[np.lexsort(np.round(full, 9).T)], loop1[np.lexsort(np.round(loop1, 9).T)],
+                               atol=1e-12)
+    # refine around one corner three times: every vertex stays on the cube, which stays closed and oriented
+    values = -np.linalg.norm(v - 1.0, axis=1)
+    v3, f3, _ = adaptive_refine_arrays(v, f, values, -2.5, levels=3, crease_angle=45.0)
+    assert len(f3) > 4 * len(f)
+    np.testing.assert_allclose(np.abs(v3).max(axis=1), 1.0, atol=1e-12)
+    _, count, repeated = _edges(f3)
+    assert (count == 2).all() and repeated == 0
+    assert _t_junctions(v3, f3) == 0
+    soft, _, _ = adaptive_refine_arrays(v, f, values, -2.5, levels=3)
+    assert np.abs(soft).max(axis=1).min() < 0.95
+
+
 def test_bad_crease_angle():
     v, f = _cube()
     for bad in (float("nan"), -1.0, 180.0, "sharp"):
         with pytest.raises(DatasetError, match="crease_angle"):
             loop_arrays(v, f, 1, crease_angle=bad)
+        with pytest.raises(DatasetError, match="crease_angle"):
+            adaptive_refine_arrays(v, f, np.ones(8), 0.0, crease_angle=bad)
 
 
 def test_bunny_one_level_doubles_the_boundary_and_keeps_euler(shared_data):
