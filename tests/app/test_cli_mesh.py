@@ -293,7 +293,7 @@ def test_translate_rotate_scale_and_matrix_are_exact(files, tmp_path, capsys, tr
     src, m = _transformed(files, tmp_path, "--translate", "-1", "0", "2.5")
     p = src.points.astype(np.float64)
     assert np.allclose(m.points, p + [-1, 0, 2.5], atol=1e-6) and np.array_equal(m.faces, src.faces)
-    _, m = _transformed(files, tmp_path, "--rotate", "0", "0", "1", "90")
+    _, m = _transformed(files, tmp_path, "--rotate=0,0,1,90")
     assert np.allclose(m.points, np.stack([-p[:, 1], p[:, 0], p[:, 2]], 1), atol=1e-6)       # (x, y) -> (-y, x)
     _, m = _transformed(files, tmp_path, "--scale", "2", "1", "0.5")
     assert np.allclose(m.points, p * [2, 1, 0.5], atol=1e-6)
@@ -321,7 +321,9 @@ def test_transform_takes_any_dataset(files, tmp_path, capsys, transforms_install
 
 @pytest.mark.parametrize("argv, code, words", [
     (["--scale", "1", "2"], 1, ["--scale"]),
-    (["--translate", "1", "2"], 2, ["--translate"]),
+    (["--translate", "1", "2"], 1, ["--translate", "3"]),
+    (["--rotate", "0,0,1"], 1, ["--rotate", "4"]),
+    (["--taper", "z"], 1, ["--taper"]),
     (["--translate", "1", "2", "3", "--scale", "2"], 2, ["--scale"]),
     (["--twist", "w", "10"], 1, ["axis"]),
     (["--warp", "missing"], 1, ["missing"]),

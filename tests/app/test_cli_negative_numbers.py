@@ -87,6 +87,27 @@ CASES = [
     (["reconstruct", "p.ply", "-o", "m.ply", "--method", "poisson"], "--trim", "-.1", -0.1),
     (["reconstruct", "p.ply", "-o", "m.ply", "--method", "hoppe"], "--cell", "-0.01", -0.01),
     (["reconstruct", "p.ply", "-o", "m.ply", "--method", "hoppe"], "--max-distance", "-1e-2", -0.01),
+    (["simplify", "m.ply", "-o", "s.ply", "--method", "cluster"], "--target", "-0.5", -0.5),
+    (["simplify", "m.ply", "-o", "s.ply", "--method", "cluster"], "--faces", "-10", -10),
+    (["simplify", "m.ply", "-o", "s.ply", "--method", "cluster"], "--epsilon", "-1e-2", -0.01),
+    (["simplify", "m.ply", "-o", "s.ply", "--method", "cluster"], "--feature-angle", "-30", -30.0),
+    (["lod", "m.pmesh", "-o", "l.ply"], "--faces", "-5", -5),
+    (["lod", "m.pmesh", "-o", "l.ply"], "--target", "-.5", -0.5),
+    (["subdivide", "m.ply", "-o", "s.ply"], "--levels", "-1", -1),
+    (["subdivide", "m.ply", "-o", "s.ply", "--adaptive", "h"], "--threshold", "-0.2", -0.2),
+    (["smooth", "m.ply", "-o", "s.ply", "--method", "taubin"], "--iterations", "-10", -10),
+    (["smooth", "m.ply", "-o", "s.ply", "--method", "taubin"], "--k", "-0.5", -0.5),
+    (["smooth", "m.ply", "-o", "s.ply", "--method", "taubin"], "--mu", "-0.53", -0.53),
+    (["remesh", "m.ply", "-o", "r.ply"], "--edge-length", "-0.1", -0.1),
+    (["remesh", "m.ply", "-o", "r.ply"], "--iterations", "-3", -3),
+    (["remesh", "m.ply", "-o", "r.ply"], "--feature-angle", "-45", -45.0),
+    (["transform", "m.ply", "-o", "t.ply"], "--matrix", "1,0,0,-1,0,1,0,-2,0,0,1,-3,0,0,0,1",
+     [(1.0, 0.0, 0.0, -1.0, 0.0, 1.0, 0.0, -2.0, 0.0, 0.0, 1.0, -3.0, 0.0, 0.0, 0.0, 1.0)]),
+    (["transform", "m.ply", "-o", "t.ply"], "--translate", "-1,-2,3", [(-1.0, -2.0, 3.0)]),
+    (["transform", "m.ply", "-o", "t.ply"], "--rotate", "-1,0,0,-90", [(-1.0, 0.0, 0.0, -90.0)]),
+    (["transform", "m.ply", "-o", "t.ply"], "--scale", "-2", [(-2.0,)]),
+    (["transform", "m.ply", "-o", "t.ply", "--warp", "h"], "--factor", "-0.5", -0.5),
+    (["transform", "m.ply", "-o", "t.ply", "--scale", "2"], "--center", "-1,-2,-3", [(-1.0, -2.0, -3.0)]),
 ]
 
 
@@ -100,13 +121,19 @@ def received(monkeypatch):
     from splatview.app.commands import cut as cut_cmd
     from splatview.app.commands import (
         interpolate,
+        lod,
         metrics,
         normals,
         path,
         reconstruct,
+        remesh,
         render,
         sample,
         select,
+        simplify,
+        smooth,
+        subdivide,
+        transform,
         triangulate,
         view,
         voronoi,
@@ -119,7 +146,8 @@ def received(monkeypatch):
     for mod, names in ((render, ["run"]), (view, ["run"]), (cut_cmd, ["run"]), (select, ["run"]),
                        (sample, ["run"]), (path, ["run_orbit", "run_convert"]), (triangulate, ["run"]),
                        (voronoi, ["run"]), (interpolate, ["run"]), (normals, ["run"]), (reconstruct, ["run"]),
-                       (metrics, ["run"])):
+                       (metrics, ["run"]), (simplify, ["run"]), (lod, ["run"]), (subdivide, ["run"]),
+                       (smooth, ["run"]), (remesh, ["run"]), (transform, ["run"])):
         for name in names:
             monkeypatch.setattr(mod, name, record)
     return got
@@ -164,7 +192,8 @@ def _numeric_options(parser: argparse.ArgumentParser, words=()):
 
 def test_every_numeric_option_is_covered():
     words = ("render", "view", "path", "orbit", "convert", "cut", "select", "sample", "triangulate", "voronoi",
-             "interpolate", "metrics", "normals", "reconstruct")
+             "interpolate", "metrics", "normals", "reconstruct", "simplify", "lod", "subdivide", "smooth",
+             "transform", "remesh")
     have = {(tuple(w for w in c[0] if w in words), c[1]) for c in CASES}
     found = set(_numeric_options(cli.build_parser()))
     assert found, "no numeric options found"
