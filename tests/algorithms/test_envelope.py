@@ -9,6 +9,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from splatview.algorithms import io
 from splatview.algorithms.core.datasets import DatasetError, TriangleMesh
 from splatview.algorithms.core.progress import Cancelled, CancelToken
 from splatview.algorithms.mesh.envelope import envelope_arrays, simplify_envelope
@@ -117,6 +118,14 @@ def test_open_mesh_keeps_its_boundary_within_epsilon():
     v2, f2, vmap = envelope_arrays(v, f, eps)
     _check(v, f, v2, f2, vmap, eps, 1)
     assert len(f2) < 0.5 * len(f)
+
+
+def test_fandisk_within_epsilon_with_its_creases(shared_data):
+    v, f = _arrays(io.read(shared_data / "fandisk.obj"))
+    eps = 0.02 * _diag(v)
+    v2, f2, vmap = envelope_arrays(v, f, eps)
+    _check(v, f, v2, f2, vmap, eps, 2)
+    assert len(f2) < 0.05 * len(f)
 
 
 def test_face_target_stops_early_within_one_percent():
