@@ -291,3 +291,13 @@ def test_point_normals_follow_the_jacobian_of_a_deformation():
     out = taper(cloud, "z", 3.0)
     slope = 0.5 * (3.0 - 1.0) / 2.0                                 # d radius / d z
     np.testing.assert_allclose(out.normals[:, 2], -slope / np.hypot(1.0, slope), atol=1e-5)
+
+
+def test_a_time_axis_travels_with_the_grid():
+    img = ImageData((2, 3, 4), times=[0.0, 1.0, 2.5], point_data={"s": np.arange(72.0).reshape(2, 3, 4, 3)})
+    out = transform(img, affine_matrix(rotate=(1, 1, 0, 45)))
+    assert isinstance(out, StructuredGrid)
+    np.testing.assert_array_equal(out.times, img.times)
+    np.testing.assert_array_equal(out.point_data["s"], img.point_data["s"])
+    with pytest.raises(DatasetError):
+        warp(img, scalar="s", normal=(0, 0, 1))            # a scalar with a time axis: which step is ambiguous
