@@ -230,3 +230,16 @@ def test_bad_input_is_refused():
         smooth_arrays(v, np.zeros((0, 3), int))
     with pytest.raises(DatasetError):
         smooth(PointCloud(v))
+
+
+def test_uniform_laplacian_and_taubin_match_trimesh():
+    trimesh = pytest.importorskip("trimesh")
+    v, f = _noisy_sphere(subdiv=3, sigma=0.02)
+    t = trimesh.Trimesh(v.copy(), f, process=False)
+    trimesh.smoothing.filter_laplacian(t, lamb=0.5, iterations=10, volume_constraint=False)
+    np.testing.assert_allclose(smooth_arrays(v, f, method="laplacian", k=0.5, iterations=10), t.vertices, atol=1e-12)
+    # trimesh counts single passes, alternating lambda and -nu: 10 of them are 5 Taubin iterations here
+    t = trimesh.Trimesh(v.copy(), f, process=False)
+    trimesh.smoothing.filter_taubin(t, lamb=0.5, nu=0.6, iterations=10)
+    np.testing.assert_allclose(smooth_arrays(v, f, method="taubin", k=0.5, mu=-0.6, iterations=5), t.vertices,
+                               atol=1e-12)
