@@ -1907,7 +1907,7 @@ def mesh_process(state: AppState, layer: Layer | None = None, operation: str | N
         new = add_layer(state, f"{ly.name} {label}", res.mesh, **kw)
         if res.progressive is not None:
             o.lod[new.uid] = {"pm": res.progressive, "cursor": res.progressive.cursor(new.dataset.n_faces),
-                              "faces": new.dataset.n_faces}
+                              "faces": new.dataset.n_faces, "source": ds}
         elif ly in state.layers:            # the input stays selected
             state.selected = state.layers.index(ly)
         o.summary = summary
@@ -1922,7 +1922,8 @@ def mesh_process(state: AppState, layer: Layer | None = None, operation: str | N
 def set_lod(state: AppState, layer: Layer | None, n_faces: int) -> int | None:
     """Move a progressive-mesh layer (made by the simplify operation's ``progressive`` method) to the level
     nearest ``n_faces`` on the render thread: the cursor splits or collapses only the vertices between the two
-    levels and only this layer's geometry is rebuilt (interactive while dragging the LOD slider).
+    levels and only this layer's geometry is rebuilt (interactive while dragging the LOD slider); the point
+    attributes and colors of the input follow the level's vertices.
 
     Parameters
     ----------
@@ -1948,7 +1949,10 @@ def set_lod(state: AppState, layer: Layer | None, n_faces: int) -> int | None:
     if n == entry["faces"] and ly.dataset.n_faces == n:
         return n
     v, f = entry["cursor"].move_to(n)
-    ly.dataset = TriangleMesh(v, f)
+    src, ids = entry.get("source"), pm.vertex_ids[:len(v)]     # the input vertex of each level vertex
+    colors = None if src is None or src.colors is None else np.asarray(src.colors)[ids]
+    pd = {} if src is None else {k: np.asarray(a)[ids] for k, a in src.point_data.items()}
+    ly.dataset = TriangleMesh(v, f, colors=colors, point_data=pd)
     if ly.scalar is not None and ly.scalar not in ly.dataset.point_data:
         ly.scalar = None
     ly.touch()

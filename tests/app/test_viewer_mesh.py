@@ -123,6 +123,9 @@ def test_lod_slider_moves_a_progressive_mesh_through_levels():
         got = commands.set_lod(st, ly, n)
         assert got == ly.dataset.n_faces and abs(got - n) <= 2 and ly.version > version
         assert _boundary_edges(ly.dataset.faces) == 0               # every level of the closed torus is closed
+        p = ly.dataset.points.astype(np.float64)
+        on_input = np.isin(p[:, 2], src.dataset.points[:, 2])      # the height scalar follows the vertices
+        assert np.array_equal(ly.dataset.point_data["h"][on_input], ly.dataset.points[on_input, 2])
     v = ly.dataset.points[ly.dataset.faces].reshape(-1, 9)
     w = src.dataset.points[src.dataset.faces].reshape(-1, 9)
     assert np.array_equal(np.sort(v, axis=0), np.sort(w, axis=0))   # the full level is the input
