@@ -253,9 +253,10 @@ def _csr(rows, cols, w, shape) -> sp.csr_matrix:
 def _loop_level(topo: _Topology) -> sp.csr_matrix:
     """The (N + E, N) matrix of one Loop level."""
     n, ne = topo.n, len(topo.edges)
-    vr, vc, vw = _vertex_rows(topo, None)
-    er, ec, ew = _edge_rows(topo, n + np.arange(ne, dtype=np.int64))
-    return _csr(np.concatenate([vr, er]), np.concatenate([vc, ec]), np.concatenate([vw, ew]), (n + ne, n))
+    beta = np.where(topo.vclass == _INTERIOR, loop_beta(topo.valence), 0.0)
+    indptr, indices, data = _k.loop_level_csr(n, topo.edges, topo.count, topo.faces, topo.face_edges, topo.vclass,
+                                              beta)
+    return sp.csr_matrix((data, indices, indptr), shape=(n + ne, n))
 
 
 def _crease_angle(angle, who: str) -> float | None:
@@ -293,6 +294,7 @@ def _loop(V, F, levels, columns, want_stencil, crease_angle, progress, cancel):
             report(progress, cancel, (lev + 0.3) * step, f"Loop level {lev + 1} of {levels}: stencil")
             data = s @ data
             stencil = s @ stencil
+            report(progress, cancel, (lev + 0.5) * step, f"Loop level {lev + 1} of {levels}: stencil")
         else:
             beta = np.where(topo.vclass == _INTERIOR, loop_beta(topo.valence), 0.0)
             data = _k.loop_apply(topo.edges, topo.count, topo.faces, topo.face_edges, topo.vclass, beta, data)
@@ -303,6 +305,8 @@ def _loop(V, F, levels, columns, want_stencil, crease_angle, progress, cancel):
         topo = topo.refined(faces_only=last or degenerate)
         if degenerate and not last:                                   # the derived edge table assumes 3 corners
             topo = _Topology.build(topo.faces, topo.n, sharp_pairs=sharp)
+    if want_stencil:
+        stencil.sum_duplicates()
     report(progress, cancel, 1.0, "Loop subdivision done")
     return data, topo.faces, stencil, parent
 
