@@ -22,6 +22,7 @@ from numba import njit
 
 BOUNDARY = 1
 LOCKED = 2
+_LAST_SKIPS = 2000        # with one face to go, interior edges passed over while looking for a boundary one
 
 ST_FACES, ST_TARGET, ST_DONE, ST_FEND, ST_EEND, ST_HSIZE, ST_STAMP, ST_RECORD, ST_OPTIMAL = range(9)
 P_MAXERR2, P_COS, P_QUALITY, P_DET, P_MOVE = range(5)
@@ -633,6 +634,7 @@ def collapse_chunk(X, Q, F, falive, fstart, fcount, frefs, ends, estart, ecount,
     nfaces = st[ST_FACES]
     target = st[ST_TARGET]
     done = 0
+    skips = 0
     while nfaces > target and hsize > 0 and done < budget:
         e = heap[0]
         cost = ecost[e]
@@ -682,6 +684,9 @@ def collapse_chunk(X, Q, F, falive, fstart, fcount, frefs, ends, estart, ecount,
         if not ok or nopp == 0 or o0 == o1:
             continue
         if nopp == 2 and (flags[k] & BOUNDARY) and (flags[r] & BOUNDARY):
+            continue
+        if nopp == 2 and nfaces - target == 1 and skips < _LAST_SKIPS:
+            skips += 1                            # one face to go: look for a boundary edge first
             continue
         r_c = False                               # a face of r off the edge holds the first opposite vertex
         r_cd = False                              # ... holds both

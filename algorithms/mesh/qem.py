@@ -172,6 +172,8 @@ def qem_arrays(vertices, triangles, *, target: float | None = None, faces: int |
     bw = _finite_nonneg("boundary_weight", boundary_weight)
     maxerr = None if max_error is None else _finite_nonneg("max_error", max_error)
     attr = _attribute_matrix(attributes, attribute_weight, n)
+    if 3 * len(f) >= 2**31 - 2048 or n >= 2**31:
+        raise DatasetError(f"qem: at most {(2**31 - 2048) // 3} faces and 2^31 vertices, got {len(f)} faces")
     good = (f[:, 0] != f[:, 1]) & (f[:, 1] != f[:, 2]) & (f[:, 2] != f[:, 0])
     m = int(good.sum())
     if m == 0:
@@ -183,10 +185,11 @@ def qem_arrays(vertices, triangles, *, target: float | None = None, faces: int |
     report(progress, cancel, 0.0, "quadrics")
 
     center = 0.5 * (v.min(axis=0) + v.max(axis=0))     # quadrics about the box centre: less cancellation
-    if attr is None:
+    active = None if attr is None else attr[1] > 0      # columns with weight 0 ride along (carried)
+    if attr is None or not active.any():
         X = v - center
     else:
-        X = np.concatenate([v - center, attr[0] * attr[1]], axis=1)
+        X = np.concatenate([v - center, attr[0][:, active] * attr[1][active]], axis=1)
     F = f.astype(np.int32)
     falive = good.copy()
     fstart, fcount, frefs, ends, efaces, eface, estart, ecount, erefs, flags = _k.build(F, falive, n)
@@ -229,9 +232,9 @@ def qem_arrays(vertices, triangles, *, target: float | None = None, faces: int |
     remap[vmap] = np.arange(len(vmap))
     attrs = None
     if attr is not None:
-        w = attr[1]
-        safe = np.where(w > 0, w, 1.0)
-        attrs = np.where(w > 0, X[vmap, 3:] / safe, attr[0][vmap])
+        attrs = attr[0][vmap]
+        if active.any():
+            attrs[:, active] = X[vmap, 3:] / attr[1][active]
     k = int(st[_k.ST_DONE])
     res = QemResult(X[vmap, :3] + center, remap[out_f], vmap, attrs,
                     rec_pair[:k].copy() if record else None, rec_pos[:k] + center if record else None)
