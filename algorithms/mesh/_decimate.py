@@ -10,8 +10,6 @@ from splatview.algorithms.mesh._envelope import cover_input, envelope_accepts, g
 
 #: faces per vertex at most (a removal that would give a vertex more is refused)
 CAP = 40
-#: feature neighbours stored per vertex (a vertex with more is never removed)
-FCAP = 12
 MAXLOOP = CAP + 2
 PBUF = 4 * MAXLOOP * MAXLOOP
 
@@ -129,16 +127,37 @@ def _line_dist(V, v, a, b):
 
 
 @njit(cache=True)
-def _classify(v, V, F, vf, vfn, feat, featn, fixed, envelope, ra, rb, rf, loop, lfaces, pl, fpos):
+def _classify(v, V, F, vf, vfn, cosf, fixed, envelope, ra, rb, rf, loop, lfaces, pl, fpos, fn):
     """(class, error, loop kind, loop size): SIMPLE by the distance to the average plane, BOUNDARY and
     CREASE by the distance to the line through their boundary / feature neighbours; FIXED is never removed
-    (corners, complex vertices). In envelope mode corners count as SIMPLE (the envelope decides)."""
+    (corners, complex vertices). Feature edges are the vertex's current edges whose two faces' normals
+    differ by more than the feature angle (``cosf`` its cosine). In envelope mode corners count as SIMPLE
+    (the envelope decides)."""
     if fixed[v]:
         return FIXED, np.inf, -1, 0
     kind, size = _ring(v, F, vf, vfn, ra, rb, rf, loop, lfaces)
     if kind < 0:
         return FIXED, np.inf, kind, size
-    nfe = featn[v]
+    nf = size if kind == 0 else size - 1
+    for k in range(nf):
+        f = lfaces[k]
+        a, b, c = F[f, 0], F[f, 1], F[f, 2]
+        ux, uy, uz = V[b, 0] - V[a, 0], V[b, 1] - V[a, 1], V[b, 2] - V[a, 2]
+        wx, wy, wz = V[c, 0] - V[a, 0], V[c, 1] - V[a, 1], V[c, 2] - V[a, 2]
+        qx, qy, qz = uy * wz - uz * wy, uz * wx - ux * wz, ux * wy - uy * wx
+        ln = np.sqrt(qx * qx + qy * qy + qz * qz)
+        if ln <= 0.0:
+            return FIXED, np.inf, kind, size
+        fn[k, 0], fn[k, 1], fn[k, 2] = qx / ln, qy / ln, qz / ln
+    nfe = 0
+    k0 = 0 if kind == 0 else 1
+    k1 = size if kind == 0 else size - 1
+    for k in range(k0, k1):
+        h = (k - 1) % nf
+        if fn[h, 0] * fn[k, 0] + fn[h, 1] * fn[k, 1] + fn[h, 2] * fn[k, 2] < cosf:
+            if nfe < 2:
+                fpos[nfe] = k
+            nfe += 1
     if kind == 1:
         if size < 3 or (nfe > 0 and not envelope):
             return FIXED, np.inf, kind, size
@@ -146,19 +165,7 @@ def _classify(v, V, F, vf, vfn, feat, featn, fixed, envelope, ra, rb, rf, loop, 
     if size < 3:
         return FIXED, np.inf, kind, size
     if nfe == 2:
-        i = -1
-        j = -1
-        for k in range(size):
-            if loop[k] == feat[v, 0]:
-                i = k
-            elif loop[k] == feat[v, 1]:
-                j = k
-        if i < 0 or j < 0:
-            return FIXED, np.inf, kind, size
-        if i > j:
-            i, j = j, i
-        fpos[0] = i
-        fpos[1] = j
+        i, j = fpos[0], fpos[1]
         return CREASE, _line_dist(V, v, loop[i], loop[j]), kind, size
     if nfe != 0 and not envelope:
         return FIXED, np.inf, kind, size
@@ -372,25 +379,7 @@ def _remove_from(vf, vfn, u, f):
 
 
 @njit(cache=True)
-def _feat_replace(feat, featn, u, old, new):
-    for k in range(min(featn[u], FCAP)):
-        if feat[u, k] == old:
-            feat[u, k] = new
-            return
-
-
-@njit(cache=True)
-def _feat_drop(feat, featn, u, old):
-    m = min(featn[u], FCAP)
-    for k in range(m):
-        if feat[u, k] == old:
-            feat[u, k] = feat[u, m - 1]
-            featn[u] -= 1
-            return
-
-
-@njit(cache=True)
-def init_queue(V, F, vf, vfn, feat, featn, fixed, valive, version, hk, hv, hver, st, envelope):
+def init_queue(V, F, vf, vfn, cosf, fixed, valive, version, hk, hv, hver, st, envelope):
     """Push every removable vertex with its error."""
     ra = np.empty(CAP, np.int64)
     rb = np.empty(CAP, np.int64)
@@ -399,18 +388,19 @@ def init_queue(V, F, vf, vfn, feat, featn, fixed, valive, version, hk, hv, hver,
     lfaces = np.empty(MAXLOOP, np.int64)
     pl = np.empty(6)
     fpos = np.empty(2, np.int64)
+    fn = np.empty((MAXLOOP, 3))
     for v in range(len(V)):
         if not valive[v]:
             continue
-        cls, err, _, _ = _classify(v, V, F, vf, vfn, feat, featn, fixed, envelope, ra, rb, rf, loop, lfaces, pl,
-                                   fpos)
+        cls, err, _, _ = _classify(v, V, F, vf, vfn, cosf, fixed, envelope, ra, rb, rf, loop, lfaces, pl,
+                                   fpos, fn)
         if cls != FIXED:
             version[v] += 1
             _hpush(hk, hv, hver, st, err, v, version[v], version, valive)
 
 
 @njit(cache=True)
-def run(V, F, falive, vf, vfn, feat, featn, fixed, valive, version, hk, hv, hver, st,
+def run(V, F, falive, vf, vfn, cosf, fixed, valive, version, hk, hv, hver, st,
         target_faces, max_error, aspect_min, budget, envelope,
         tri, box, left, right, start, count, PC, pdepth, powner, phead, pnext, gs, eps):
     """Remove vertices in order of error until ``budget`` removals, the face target, the error bound or an
@@ -424,6 +414,7 @@ def run(V, F, falive, vf, vfn, feat, featn, fixed, valive, version, hk, hv, hver
     pl = np.empty(6)
     pl2 = np.empty(6)
     fpos = np.empty(2, np.int64)
+    fn = np.empty((MAXLOOP, 3))
     poly = np.empty(MAXLOOP, np.int64)
     tris = np.empty((MAXLOOP, 3), np.int64)
     pbuf = np.empty(PBUF, np.int64)
@@ -446,8 +437,8 @@ def run(V, F, falive, vf, vfn, feat, featn, fixed, valive, version, hk, hv, hver
             continue
         if key > max_error:
             return 1
-        cls, err, kind, size = _classify(v, V, F, vf, vfn, feat, featn, fixed, envelope, ra, rb, rf, loop,
-                                         lfaces, pl, fpos)
+        cls, err, kind, size = _classify(v, V, F, vf, vfn, cosf, fixed, envelope, ra, rb, rf, loop,
+                                         lfaces, pl, fpos, fn)
         if cls == FIXED:
             continue
         nf = size if kind == 0 else size - 1
@@ -482,12 +473,6 @@ def run(V, F, falive, vf, vfn, feat, featn, fixed, valive, version, hk, hv, hver
                         break
                 if not ok:
                     break
-            a, b = loop[i], loop[j]
-            if ok and (j - i == 1 or (i == 0 and j == size - 1)):
-                # the feature neighbours are already joined: refuse when that edge is a feature already
-                for k in range(min(featn[a], FCAP)):
-                    if feat[a, k] == b:
-                        ok = False
         else:
             if kind == 1:
                 if not _plane(V, F, v, lfaces, 0, nf, nf, pl):
@@ -599,14 +584,6 @@ def run(V, F, falive, vf, vfn, feat, featn, fixed, valive, version, hk, hv, hver
                 powner[g] = f
                 pnext[g] = phead[f]
                 phead[f] = g
-        if cls == CREASE:
-            a, b = loop[fpos[0]], loop[fpos[1]]
-            _feat_replace(feat, featn, a, v, b)
-            _feat_replace(feat, featn, b, v, a)
-        else:
-            for k in range(min(featn[v], FCAP)):
-                _feat_drop(feat, featn, feat[v, k], v)
-        featn[v] = 0
         valive[v] = False
         st[1] -= nf - ntri
         st[2] += 1
@@ -618,8 +595,8 @@ def run(V, F, falive, vf, vfn, feat, featn, fixed, valive, version, hk, hv, hver
         for k in range(nloop):
             u = poly[k]
             version[u] += 1
-            c2, e2, _, _ = _classify(u, V, F, vf, vfn, feat, featn, fixed, envelope, ra, rb, rf, loop, lfaces, pl,
-                                     fpos)
+            c2, e2, _, _ = _classify(u, V, F, vf, vfn, cosf, fixed, envelope, ra, rb, rf, loop, lfaces, pl,
+                                     fpos, fn)
             if c2 != FIXED:
                 _hpush(hk, hv, hver, st, e2, u, version[u], version, valive)
     return 0

@@ -4,10 +4,14 @@ the input's, so point attributes are carried through the vertex map.
 
 **Classification.** A vertex whose faces do not form one disk (a closed fan) or one half-disk (a fan on
 the boundary) is *complex* and never removed (non-manifold edges, pinched fans, degenerate faces, more
-than :data:`~splatview.algorithms.mesh._decimate.CAP` faces). Interior edges whose dihedral angle exceeds
-``feature_angle`` are *feature edges*. A vertex on no feature edge is *simple*; one on exactly two is an
-*interior edge* vertex; one on one or more than two is a *corner* and is kept; a boundary vertex on a
-feature edge is a corner too.
+than :data:`~splatview.algorithms.mesh._decimate.CAP` faces, and the neighbours of such a crowded
+vertex). Interior edges whose dihedral angle exceeds ``feature_angle`` are *feature edges*, judged on the
+current mesh each time a vertex is evaluated (as VTK's ``vtkDecimatePro`` does), so creases the input
+has stay sharp and edges that only look sharp on a coarse mesh are judged again. A vertex on no feature
+edge is *simple*; one on exactly two is an *interior edge* vertex; one on one or more than two is a
+*corner* and is kept; a boundary vertex on a feature edge is a corner too. On meshes with many sharp
+edges (low-polygon models) the corners can stop the removals before the target: a larger
+``feature_angle`` lets more vertices go.
 
 **Error.** Simple: the distance to the average plane of its faces (area-weighted normal through the
 area-weighted centroid). Boundary and interior edge: the distance to the line through its two boundary
@@ -29,8 +33,8 @@ characteristic), or when a vertex would get more than ``CAP`` faces. A refused v
 its neighbourhood changes.
 
 The removals stop at the face target (each removal takes away two faces, one on the boundary, so the
-target is met to within two faces unless no admissible removal remains) or when the least error in the
-queue exceeds ``max_error``.
+target is met to within two faces unless no admissible removal remains: then the result has more faces
+than asked for) or when the least error in the queue exceeds ``max_error``.
 
 Input handling: non-finite vertices, out-of-range indices, no faces, a target fraction outside (0, 1],
 a face count below 1, a negative or non-finite ``max_error``, a ``feature_angle`` outside [0, 180]: a
@@ -45,14 +49,7 @@ import numpy as np
 from splatview.algorithms.core.datasets import DatasetError, TriangleMesh
 from splatview.algorithms.core.progress import CancelToken, ProgressFn, report
 from splatview.algorithms.mesh import _decimate as _k
-from splatview.algorithms.mesh.common import (
-    carry_attributes,
-    dihedral_angles,
-    edge_table,
-    mesh_arrays,
-    result_mesh,
-    target_face_count,
-)
+from splatview.algorithms.mesh.common import carry_attributes, edge_table, mesh_arrays, result_mesh, target_face_count
 
 __all__ = ["decimate_arrays", "decimate", "ASPECT_MIN"]
 
@@ -91,19 +88,7 @@ class _State:
             fixed[over] = True
             hit = over[e[:, 0]] | over[e[:, 1]]
             fixed[e[hit].ravel()] = True
-        dih = dihedral_angles(v, f, table)
-        fe = e[(table.face_count == 2) & (dih > feature_angle)]
-        both = np.concatenate([fe, fe[:, ::-1]])
-        both = both[np.argsort(both[:, 0], kind="stable")]
-        fcount = np.bincount(both[:, 0], minlength=n)
-        foffs = np.zeros(n + 1, np.int64)
-        np.cumsum(fcount, out=foffs[1:])
-        frank = np.arange(len(both)) - foffs[both[:, 0]]
-        fk = frank < _k.FCAP
-        self.feat = np.full((n, _k.FCAP), -1, np.int64)
-        self.feat[both[fk, 0], frank[fk]] = both[fk, 1]
-        self.featn = fcount.astype(np.int64)
-        fixed |= fcount > _k.FCAP
+        self.cosf = math.cos(math.radians(feature_angle))
         self.fixed = fixed
         self.valive = counts > 0
         self.version = np.zeros(n, np.int64)
@@ -114,7 +99,7 @@ class _State:
         self.st = np.zeros(6, np.int64)
         self.st[1] = m
         self.envelope = envelope
-        _k.init_queue(self.v, self.f, self.vf, self.vfn, self.feat, self.featn, self.fixed, self.valive,
+        _k.init_queue(self.v, self.f, self.vf, self.vfn, self.cosf, self.fixed, self.valive,
                       self.version, self.hk, self.hv, self.hver, self.st, envelope)
 
     def run(self, target_faces, max_error, budget, env=None) -> int:
@@ -123,7 +108,7 @@ class _State:
             args = (np.zeros((1, 9)), np.zeros((1, 6)), z1, z1, z1, z1, np.zeros((1, 9)), z1, z1, z1, z1, z1, 1.0)
         else:
             args = env.args()
-        return int(_k.run(self.v, self.f, self.falive, self.vf, self.vfn, self.feat, self.featn, self.fixed,
+        return int(_k.run(self.v, self.f, self.falive, self.vf, self.vfn, self.cosf, self.fixed,
                           self.valive, self.version, self.hk, self.hv, self.hver, self.st, int(target_faces),
                           float(max_error), ASPECT_MIN, int(budget), self.envelope, *args))
 
