@@ -10,10 +10,12 @@ from numba import njit
 @njit(cache=True)
 def diffuse(indptr, indices, weights, steps, x, y, n_passes, first):
     """Run ``n_passes`` passes alternating between the buffers ``x`` and ``y`` (N, 3) float64; pass p uses
-    the per-vertex steps ``steps[(first + p) % len(steps)]`` (rows of an (S, N) array). Returns 0 when the
-    result is in ``x``, 1 when it is in ``y``."""
+    the per-vertex steps ``steps[(first + p) % len(steps)]`` (rows of an (S, N) array). Empty ``weights``
+    mean uniform weights (the mean of the row's neighbours; a load and a multiply fewer per entry). Returns 0
+    when the result is in ``x``, 1 when it is in ``y``."""
     n = x.shape[0]
     n_steps = steps.shape[0]
+    uniform = weights.shape[0] == 0
     src = x
     dst = y
     for p in range(n_passes):
@@ -33,12 +35,23 @@ def diffuse(indptr, indices, weights, steps, x, y, n_passes, first):
             m0 = 0.0
             m1 = 0.0
             m2 = 0.0
-            for q in range(a, b):
-                j = indices[q]
-                w = weights[q]
-                m0 += w * src[j, 0]
-                m1 += w * src[j, 1]
-                m2 += w * src[j, 2]
+            if uniform:
+                for q in range(a, b):
+                    j = indices[q]
+                    m0 += src[j, 0]
+                    m1 += src[j, 1]
+                    m2 += src[j, 2]
+                inv = 1.0 / (b - a)
+                m0 *= inv
+                m1 *= inv
+                m2 *= inv
+            else:
+                for q in range(a, b):
+                    j = indices[q]
+                    w = weights[q]
+                    m0 += w * src[j, 0]
+                    m1 += w * src[j, 1]
+                    m2 += w * src[j, 2]
             dst[i, 0] = xi0 + si * (m0 - xi0)
             dst[i, 1] = xi1 + si * (m1 - xi1)
             dst[i, 2] = xi2 + si * (m2 - xi2)

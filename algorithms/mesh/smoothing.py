@@ -226,11 +226,12 @@ def smooth_arrays(vertices: np.ndarray, faces: np.ndarray, *, method: str = "lap
     if method == "curvature":
         edge_len = float(np.linalg.norm(v[f] - v[f[:, [1, 2, 0]]], axis=2).mean())
         steps = _curvature_steps(v, f, indptr, indices, weights, movable, kk, edge_len)[None, :]
+    kernel_weights = weights if method == "cotan" else np.empty(0)     # uniform rows: the kernel takes the mean
     y = np.empty_like(x)
     done = 0
     while done < n_it:
         todo = min(chunk, n_it - done)
-        where = _k.diffuse(indptr, indices, weights, steps, x, y, todo * per_it, 0)
+        where = _k.diffuse(indptr, indices, kernel_weights, steps, x, y, todo * per_it, 0)
         if where == 1:
             x, y = y, x
         done += todo
