@@ -57,12 +57,14 @@ from pathlib import Path
 import numpy as np
 
 from splatview.algorithms.core.datasets import DatasetError, TriangleMesh
+from splatview.algorithms.core.progress import CancelToken, ProgressFn, Stepper, report
 from splatview.algorithms.core.validate import integer
 from splatview.algorithms.io._atomic import atomic_write
 from splatview.algorithms.mesh import _progressive as _k
 from splatview.algorithms.mesh.common import mesh_arrays, vertex_normals
+from splatview.algorithms.mesh.qem import PLACEMENTS, qem_arrays
 
-__all__ = ["ProgressiveMesh", "LodCursor", "load_progressive", "FORMAT", "FORMAT_VERSION",
+__all__ = ["ProgressiveMesh", "LodCursor", "progressive_mesh", "load_progressive", "FORMAT", "FORMAT_VERSION",
            "MAX_SWITCHES"]
 
 #: the format tag of a ``.pmesh`` file
@@ -512,6 +514,48 @@ def _readonly(a: np.ndarray) -> np.ndarray:
     a = a.copy()
     a.flags.writeable = False
     return a
+
+
+def progressive_mesh(source, *, faces: int | None = None, placement: str = "optimal",
+                     progress: ProgressFn | None = None, cancel: CancelToken | None = None) -> ProgressiveMesh:
+    """The progressive mesh of a triangle mesh: quadric edge collapses (recorded) down to a small base.
+
+    Parameters
+    ----------
+    source : TriangleMesh or (vertices, faces)
+        The input; a TriangleMesh's point attributes and colors are carried by the vertices, and extracted
+        meshes get vertex normals when it has them.
+    faces : int, optional
+        Stop simplifying at this many faces (the base's face count); default: as far as the collapses go
+        (until no collapse passes the topology and shape checks of :func:`~splatview.algorithms.mesh.qem.
+        qem_arrays`).
+    placement : {"optimal", "endpoint"}
+        Where each collapse puts the kept vertex (``"endpoint"``: every level's vertices are input
+        positions).
+    progress, cancel
+        Progress callback and cancel token.
+
+    Returns
+    -------
+    ProgressiveMesh
+    """
+    who = "progressive mesh"
+    v, f = mesh_arrays(source, who=who)
+    if placement not in PLACEMENTS:
+        raise DatasetError(f"{who}: placement must be one of {', '.join(PLACEMENTS)}, got {placement!r}")
+    goal = 1 if faces is None else integer("faces", faces, lo=1)
+    step = Stepper(progress, cancel)
+    res = qem_arrays(v, f, faces=min(goal, len(f)), placement=placement, record=True, progress=step.sub(0.0, 0.9),
+                     cancel=cancel)
+    report(progress, cancel, 0.9, "vertex splits")
+    if isinstance(source, TriangleMesh):
+        pd, colors, normals = source.point_data, source.colors, source.normals is not None
+    else:
+        pd, colors, normals = None, None, False
+    pm = ProgressiveMesh.from_collapses(v, f, res.collapses, res.positions, point_data=pd, colors=colors,
+                                        normals=normals)
+    report(progress, cancel, 1.0, "done")
+    return pm
 
 
 def load_progressive(path) -> ProgressiveMesh:

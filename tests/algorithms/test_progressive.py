@@ -11,7 +11,9 @@ import numpy as np
 import pytest
 
 from splatview.algorithms.core.datasets import DatasetError, TriangleMesh
-from splatview.algorithms.mesh.progressive import LodCursor, ProgressiveMesh, load_progressive
+from splatview.algorithms.core.progress import Cancelled, CancelToken
+from splatview.algorithms.io import read
+from splatview.algorithms.mesh.progressive import LodCursor, ProgressiveMesh, load_progressive, progressive_mesh
 from splatview.assets.surfaces import sphere_mesh, torus_mesh
 
 # ----------------------------------------------------------------------------- an independent collapse generator
@@ -428,3 +430,69 @@ def test_no_collapses_is_a_single_level(sphere):
     assert pm.n_vertices_min == pm.n_vertices_max == len(V) and pm.n_faces_min == len(F)
     v, f = pm.at_faces(3)
     assert np.array_equal(v, V) and np.array_equal(f, F)
+
+
+# ----------------------------------------------------------------------------- built by quadric collapses
+
+@pytest.mark.parametrize("mesh, chi", [(sphere_mesh(3), 2), (torus_mesh(nu=32, nv=16), 0)])
+def test_quadric_progressive_mesh_of_a_closed_input_is_manifold_at_every_level(mesh, chi):
+    pm = progressive_mesh(mesh)
+    assert pm.n_faces_min <= 20 and pm.n_faces_max == mesh.n_faces
+    cur = pm.cursor(0)
+    previous = -1
+    for n in range(pm.n_vertices_min, pm.n_vertices_max + 1):
+        _, f = cur.move_to_level(n)
+        f = f.astype(np.int64)
+        assert (_edge_counts(f) == 2).all() and _euler(f) == chi and len(np.unique(f)) == n
+        assert len(f) >= previous
+        previous = len(f)
+    _, pos, faces = _cursor_in_input_terms(pm, cur)
+    assert np.array_equal(pos, mesh.points.astype(np.float64)) and np.array_equal(faces, mesh.faces)
+
+
+def test_quadric_progressive_mesh_carries_attributes_reports_progress_and_cancels():
+    m = sphere_mesh(3)
+    s = np.asarray(m.points[:, 2], np.float32) * 3
+    src = TriangleMesh(m.points, m.faces, normals=m.normals, colors=np.full((m.n_points, 3), 200, np.uint8),
+                       point_data={"s": s})
+    seen = []
+    pm = progressive_mesh(src, progress=lambda f, msg: seen.append(f))
+    assert seen[-1] == 1.0 and all(b >= a for a, b in zip(seen, seen[1:]))
+    out = pm.mesh(faces=300)
+    _, _, ids = pm.at_faces(300, return_map=True)
+    assert abs(out.n_faces - 300) <= 3 and out.normals is not None
+    np.testing.assert_array_equal(out.point_data["s"], s[ids])
+    assert out.colors.shape == (len(ids), 3)
+    pm_endpoint = progressive_mesh(src, placement="endpoint", faces=200)
+    assert pm_endpoint.n_faces_min == 200
+    v, _, ids = pm_endpoint.at_faces(400, return_map=True)
+    np.testing.assert_array_equal(v, np.asarray(m.points, np.float64)[ids])     # endpoint: input positions
+    token = CancelToken()
+    token.cancel()
+    with pytest.raises(Cancelled):
+        progressive_mesh(src, cancel=token)
+    with pytest.raises(DatasetError, match="placement"):
+        progressive_mesh(src, placement="middle")
+    with pytest.raises(DatasetError, match="faces"):
+        progressive_mesh(src, faces=0)
+
+
+def test_bunny_levels_keep_its_topology_and_the_full_level_is_the_scan(shared_data):
+    m = read(shared_data / "stanford-bunny.obj")
+    pm = progressive_mesh(m)
+    assert pm.n_faces_max == m.n_faces == 69_451
+    assert pm.n_faces_min < 200
+    # its 1,113 unreferenced vertices come back only in the top levels
+    assert pm.n_vertices_max - pm.n_vertices_min - pm.n_splits == 1_113
+    full = pm.mesh()
+    assert np.array_equal(full.points, m.points) and np.array_equal(full.faces, m.faces)
+    cur = pm.cursor(dtype=np.float32)
+    for target in [50_000, 20_000, 6_945, 1_000, 0, 35_000, 69_451]:
+        _, f = cur.move_to(target)
+        if target >= pm.n_faces_min:
+            assert abs(len(f) - target) <= 0.01 * target
+        f = f.astype(np.int64)
+        counts = _edge_counts(f)
+        assert (counts <= 2).all() and _euler(f) == -3       # the scan's Euler characteristic at every level
+    _, pos, faces = _cursor_in_input_terms(pm, cur)
+    assert np.array_equal(pos, m.points) and np.array_equal(faces, m.faces)
