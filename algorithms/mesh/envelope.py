@@ -51,7 +51,7 @@ __all__ = ["envelope_arrays", "simplify_envelope", "MAX_PIECES", "FEATURE_ANGLE"
 
 #: at most this many input pieces (the simplification stops when the pool is full)
 MAX_PIECES = 1 << 21
-_ATTEMPT = 1 << 15      # input pieces one removal may gather and split
+_ATTEMPT = 1 << 15      # input pieces one removal may gather and split (at least; an eighth of the faces)
 #: creases above this dihedral angle are split along (as in the decimation); the envelope decides the rest
 FEATURE_ANGLE = 30.0
 _CHUNK = 256
@@ -64,7 +64,8 @@ class _Pieces:
     def __init__(self, v: np.ndarray, f: np.ndarray, eps: float):
         m = len(f)
         _, self.tri, self.box, self.left, self.right, self.start, self.count = TriangleBvh(v, f).nodes
-        cap = m + 2 * _ATTEMPT
+        attempt = max(_ATTEMPT, m // 8)
+        cap = m + 2 * attempt
         self.pc = np.zeros((cap, 9))
         self.pc[:m] = v[f].reshape(m, 9)
         self.depth = np.zeros(cap, np.int64)
@@ -72,7 +73,7 @@ class _Pieces:
         self.owner[:m] = np.arange(m)
         self.next = np.full(cap, -1, np.int64)
         self.head = np.arange(m, dtype=np.int64)
-        self.gs = np.empty(_ATTEMPT, np.int64)
+        self.gs = np.empty(attempt, np.int64)
         self.eps = eps
 
     def args(self) -> tuple:

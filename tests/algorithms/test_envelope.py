@@ -128,6 +128,25 @@ def test_fandisk_within_epsilon_with_its_creases(shared_data):
     assert len(f2) < 0.05 * len(f)
 
 
+def test_non_manifold_input_stays_within_epsilon():
+    x, y = np.meshgrid(np.linspace(0, 1, 21), np.linspace(0, 1, 21), indexing="ij")
+    v = np.stack([x.ravel(), y.ravel(), 0.05 * np.sin(4 * x.ravel())], 1)
+    n = 21
+    i, j = np.meshgrid(np.arange(n - 1), np.arange(n - 1), indexing="ij")
+    a = (i * n + j).ravel()
+    f = np.concatenate([np.stack([a, a + n, a + n + 1], 1), np.stack([a, a + n + 1, a + 1], 1)])
+    p, q = f[210, 0], f[210, 1]                       # a fin on an interior edge: three faces there
+    v = np.concatenate([v, [[0.5, 0.5, 0.5]]])
+    f = np.concatenate([f, [[p, q, len(v) - 1]]])
+    eps = 0.01 * _diag(v)
+    v2, f2, vmap = envelope_arrays(v, f, eps)
+    assert len(f2) < len(f)
+    _, count, _ = _edges(f2)
+    assert (count == 3).sum() == 1
+    c = compare((v2, f2), (v, f), samples=50_000)
+    assert c["max_to_reference"] <= eps and c["max_from_reference"] <= eps
+
+
 def test_face_target_stops_early_within_one_percent():
     v, f = _arrays(torus_mesh(nu=72, nv=36))
     eps = 0.03 * _diag(v)
