@@ -572,6 +572,26 @@ def test_adaptive_without_smoothing_keeps_new_vertices_on_the_input_faces():
     np.testing.assert_array_equal(v2[:len(v)], v)
 
 
+def test_adaptive_smoothing_moves_only_fully_refined_vertices_by_loops_rules():
+    v, f = _grid(10, jitter=0.2)
+    v[:, 2] = 0.3 * np.sin(3 * v[:, 0]) * np.cos(2 * v[:, 1])
+    v2, f2, _ = adaptive_refine_arrays(v, f, v[:, 0], 0.5, smooth=True)
+    loop1, _, _ = loop_arrays(v, f, 1)
+    red, k = _closure_in_test(f, v[f].mean(axis=1)[:, 0] > 0.5)
+    split = np.zeros(len(f), bool)
+    split[red] = True
+    unsplit_vertex = np.zeros(len(v), bool)
+    unsplit_vertex[f[~split].ravel()] = True
+    moved = ~unsplit_vertex
+    assert moved.sum() > 10 and (~moved).sum() > 10
+    np.testing.assert_allclose(v2[:len(v)][moved], loop1[:len(v)][moved], atol=1e-12)   # Loop's vertex rules
+    np.testing.assert_array_equal(v2[:len(v)][~moved], v[~moved])                       # the transition stays
+    # every new vertex is Loop's edge point of its edge (both faces of a split edge are input faces)
+    edge_points = {tuple(p) for p in np.round(loop1[len(v):], 10).tolist()}
+    assert all(tuple(p) in edge_points for p in np.round(v2[len(v):], 10).tolist())
+    assert _t_junctions(v2, f2) == 0
+
+
 def test_adaptive_with_everything_marked_is_one_loop_level():
     t = torus_mesh(nu=12, nv=8)
     v, f = np.asarray(t.points, np.float64), np.asarray(t.faces, np.int64)
