@@ -112,8 +112,9 @@ ENVELOPE_FRACTION = 0.005
 class Param:
     """One parameter of an operation.
 
-    ``kind`` is ``"int"``, ``"float"`` or ``"choice"`` (a string; ``choices`` lists the fixed ones, ``free``
-    admits any other string, such as a point attribute's name); ``lo`` / ``hi`` bound numbers (inclusive);
+    ``kind`` is ``"int"``, ``"float"``, ``"choice"`` (a string; ``choices`` lists the fixed ones, ``free``
+    admits any other string, such as a point attribute's name) or ``"names"`` (a tuple of names, given as a
+    sequence or one comma-separated string); ``lo`` / ``hi`` bound numbers (inclusive);
     ``positive`` asks for a number > 0; ``optional`` admits ``None`` (the operation chooses or the value is
     derived from the data); ``fixed`` is the default when the data does not derive one.
     """
@@ -135,13 +136,13 @@ class Param:
         Parameters
         ----------
         value : object
-            An int, a float, a string (``"choice"``) or None.
+            An int, a float, a string (``"choice"``), names (``"names"``) or None.
         who : str
             The operation, as error messages name it.
 
         Returns
         -------
-        int, float, str or None
+        int, float, str, tuple of str or None
 
         Raises
         ------
@@ -153,6 +154,15 @@ class Param:
             if self.optional:
                 return None
             raise DatasetError(f"{name} needs a value")
+        if self.kind == "names":
+            names = value.split(",") if isinstance(value, str) else value
+            try:
+                names = tuple(str(n).strip() for n in names if str(n).strip())
+            except TypeError:
+                raise DatasetError(f"{name} must be names separated by commas, got {value!r}") from None
+            if not names and not self.optional:
+                raise DatasetError(f"{name} needs at least one name")
+            return names or None
         if self.kind == "choice":
             if not isinstance(value, str) or not value or (value not in self.choices and not self.free):
                 raise DatasetError(f"{name} must be one of {', '.join(self.choices)}"
@@ -297,6 +307,8 @@ def _count_of(mesh: TriangleMesh, values: dict, who: str) -> int | None:
 _TARGET = Param("target", "float", "fraction of the input's faces to keep, in (0, 1]", optional=True, lo=0.0,
                 hi=1.0, positive=True)
 _FACES = Param("faces", "int", "number of faces to keep", optional=True, lo=1)
+_PLACEMENT = Param("placement", "choice", "where a collapse puts the kept vertex: optimal (the quadric's minimum) "
+                   "or endpoint (an input position)", "optimal", choices=("optimal", "endpoint"))
 
 
 def _run_decimate(mesh, values, progress, cancel) -> TriangleMesh:
@@ -307,7 +319,9 @@ def _run_decimate(mesh, values, progress, cancel) -> TriangleMesh:
 
 def _run_qem(mesh, values, progress, cancel) -> TriangleMesh:
     return _call(_qem.simplify_qem, mesh, target=values.get("target"), faces=values.get("faces"),
-                 max_error=values.get("max_error"), progress=progress, cancel=cancel)
+                 max_error=values.get("max_error"), attributes=values.get("attributes") or (),
+                 attribute_weight=values["attribute_weight"], placement=values["placement"], progress=progress,
+                 cancel=cancel)
 
 
 def _run_envelope(mesh, values, progress, cancel) -> TriangleMesh:
@@ -325,12 +339,8 @@ def _run_floating(mesh, values, progress, cancel) -> TriangleMesh:
     return _call(_cluster.floating_cluster, mesh, radius=values["radius"], progress=progress, cancel=cancel)
 
 
-def _build_progressive(mesh, progress, cancel):
-    return _call(_progressive.progressive_mesh, mesh, progress=progress, cancel=cancel)
-
-
 def _run_progressive(mesh, values, progress, cancel):
-    pm = _build_progressive(mesh, progress, cancel)
+    pm = _call(_progressive.progressive_mesh, mesh, placement=values["placement"], progress=progress, cancel=cancel)
     n = _count_of(mesh, values, "progressive")
     level = pm.mesh(faces=pm.n_faces_min if n is None else n, source=mesh)
     return level, pm
@@ -378,7 +388,12 @@ if _qem is not None:
         "qem", "Garland-Heckbert quadric error edge collapse (boundary quadrics, link and flip checks)",
         (_TARGET, _FACES,
          Param("max_error", "float", "skip collapses whose quadric error (an RMS distance to the merged planes) "
-               "exceeds this", optional=True, positive=True)),
+               "exceeds this", optional=True, positive=True),
+         Param("attributes", "names", "point attributes (or normals, colors) the quadrics also preserve",
+               optional=True),
+         Param("attribute_weight", "float", "weight of those attributes (their range counts as this many "
+               "diagonals)", 1.0, lo=0.0),
+         _PLACEMENT),
         _run_qem)
 if _envelope is not None:
     SIMPLIFY_METHODS["envelope"] = OperationSpec(
@@ -391,7 +406,7 @@ if _progressive is not None:
     SIMPLIFY_METHODS["progressive"] = OperationSpec(
         "progressive", "Hoppe's progressive mesh: base mesh plus vertex splits; the level at the target (default "
         "the base mesh)",
-        (_TARGET, _FACES),
+        (_TARGET, _FACES, _PLACEMENT),
         _run_progressive)
 
 

@@ -5,11 +5,11 @@
 (vertex clustering on a grid or floating cells) take the cell size or radius as ``--epsilon`` (default 1/64 of
 the diagonal; with ``--target`` / ``--faces`` it is searched); ``qem`` (quadric edge collapse) and
 ``decimate`` read ``--epsilon`` as their error bound; ``envelope`` keeps the result within ``--epsilon`` of
-the input (default 0.5% of the diagonal). ``progressive`` builds a progressive mesh, writes its vertex-split
-records to OUT with the suffix ``.pmesh`` (``splatview lod`` extracts any level) and OUT the level at the
-target (default: the base mesh). Prints the values used, the counts and metrics before and after (boundary and
-non-manifold edges, watertightness, minimum angle, Hausdorff distance) and the time. See
-:mod:`splatview.algorithms.mesh.operations`.
+the input (default 0.5% of the diagonal). ``qem --attributes NAMES`` makes the quadrics attribute-aware.
+``progressive`` builds a progressive mesh, writes its vertex-split records to OUT with the suffix ``.pmesh``
+(``splatview lod`` extracts any level) and OUT the level at the target (default: the base mesh). Prints the
+values used, the counts and metrics before and after (boundary and non-manifold edges, watertightness, minimum
+angle, Hausdorff distance) and the time. See :mod:`splatview.algorithms.mesh.operations`.
 """
 from __future__ import annotations
 
@@ -48,7 +48,19 @@ def register(sub) -> None:
                           "cluster cell size, floating cell radius")
     p.add_argument("--feature-angle", type=number("--feature-angle"), default=None, metavar="DEG",
                    help="decimate: dihedral angle above which an edge is a kept feature (default 30)")
+    p.add_argument("--attributes", default=None, metavar="NAME,..",
+                   help="qem: point attributes (or normals, colors) the quadrics also preserve")
+    p.add_argument("--attribute-weight", type=number("--attribute-weight"), default=None, metavar="W",
+                   help="qem: weight of those attributes (their range counts as W diagonals; default 1)")
+    p.add_argument("--placement", choices=("optimal", "endpoint"), default=None,
+                   help="qem, progressive: the kept vertex at the quadric's minimum (default) or at an input "
+                        "position")
     p.set_defaults(func=run)
+
+
+#: method options -> the parameter they set
+OPTIONS = {"feature_angle": "--feature-angle", "attributes": "--attributes", "attribute_weight": "--attribute-weight",
+           "placement": "--placement"}
 
 
 def pmesh_path(output) -> Path:
@@ -71,7 +83,8 @@ def run(args) -> int:
     Parameters
     ----------
     args : argparse.Namespace
-        ``input``, ``output``, ``method``, ``target``, ``faces``, ``epsilon``, ``feature_angle``.
+        ``input``, ``output``, ``method``, ``target``, ``faces``, ``epsilon`` and the methods' options
+        (``feature_angle``, ``attributes``, ``attribute_weight``, ``placement``).
 
     Returns
     -------
@@ -84,12 +97,13 @@ def run(args) -> int:
         For an input that is not a triangle mesh, bad values, an option the method does not take, an output
         format that cannot hold a mesh.
     """
-    from splatview.algorithms.mesh.operations import run_simplify
-    params = {}
-    if args.feature_angle is not None:
-        if args.method != "decimate":
-            raise DatasetError(f"--feature-angle: not a parameter of --method {args.method} (only decimate)")
-        params["feature_angle"] = args.feature_angle
+    from splatview.algorithms.mesh.operations import SIMPLIFY_METHODS, run_simplify
+    own = {p.name for p in SIMPLIFY_METHODS[args.method].params}
+    params = {k: getattr(args, k) for k in OPTIONS if getattr(args, k, None) is not None}
+    wrong = [OPTIONS[k] for k in params if k not in own]
+    if wrong:
+        takes = ", ".join(OPTIONS[k] for k in OPTIONS if k in own) or "none of them"
+        raise DatasetError(f"{', '.join(wrong)}: not a parameter of --method {args.method} (it takes {takes})")
     io.check_output(args.output, "surface")
     mesh = read_mesh(args.input, "simplify")
     bar = progress_bar(f"simplify {args.method}")

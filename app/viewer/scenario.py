@@ -14,11 +14,12 @@ the alpha shape, and on two crossing
 planes with outliers Run for surface patches, logging the layers that arrive and the reports; then starts a
 slow Poisson run and clicks the panel's Cancel.
 
-``mesh``: on a torus mesh, clicks the Mesh processing panel's Run for curvature (colormap), Taubin smoothing,
-Loop subdivision, vertex clustering to a face target and a rotation, logging the layers that arrive and the
-reports; then builds a progressive mesh, moves its LOD slider through a few
-levels (typed values and a drag), logging the layer's face count and the triangles drawn at each; then starts a
-slow smoothing run and clicks the panel's Cancel.
+``mesh``: on a torus mesh, draws the Mesh processing panel with every operation chosen, clicks its Run for
+curvature (colormap), Taubin smoothing, Loop subdivision, vertex clustering to a face target and a rotation,
+logging the layers that arrive and the reports, and recolours the curvature layer by its Gaussian curvature;
+then builds a progressive mesh and moves its LOD slider through a few levels (typed values and a drag),
+logging the layer's face count and the triangles drawn at each; then starts a slow smoothing run and clicks
+the panel's Cancel.
 
 ``smoke``: opens the ``--test-file`` through the drop callback (the path the file dialog and drag-and-drop
 take), clicks every render mode in the Render panel, runs "Estimate normals" from the Processing panel as a
@@ -555,6 +556,14 @@ def _mesh(ctx, app, state, view, result, say):
         except DatasetError:
             continue                        # not installed
         out[key] = _mesh_run(ctx, state, view, result, torus, **opts)
+    k = next((ly for ly in state.layers if ly.name == "torus curvature"), None)
+    if k is not None:                       # the curvature layer recoloured by its Gaussian curvature
+        state.selected = state.layers.index(k)
+        state.options.mesh.curvature = "gaussian"
+        ctx.yield_(2)
+        _click(ctx, "//Mesh processing/colour by it##curvature", result)
+        ctx.yield_(2)
+        out["recolour"] = {"scalar": k.scalar, "range": list(k.scalar_range or ())}
     if "progressive" in ops.SIMPLIFY_METHODS:
         out["progressive"] = _mesh_run(ctx, state, view, result, torus, operation="simplify",
                                        simplify_method="progressive", aim="target", target=1.0)

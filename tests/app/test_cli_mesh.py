@@ -89,6 +89,30 @@ def test_simplify_by_a_face_count_and_decimation_keeps_input_vertices(files, tmp
     assert np.array_equal(m.point_data["height"], src.point_data["height"][idx])   # attributes follow them
 
 
+def test_attribute_aware_qem_keeps_a_scalar_better(files, tmp_path, capsys):
+    """A scalar varying across the torus's tube (cos of the tube angle: steep everywhere) is reproduced more
+    closely at the output vertices when the quadrics include it (errors measured against the analytic
+    scalar of each output vertex's position)."""
+    if "qem" not in ops.SIMPLIFY_METHODS:
+        pytest.skip("qem is not installed yet")
+    t = io.read(files["torus"])
+    p = t.points.astype(np.float64)
+    rho = np.hypot(p[:, 0], p[:, 1]) - 1.0                    # tube coordinates of the unit torus
+    truth = np.cos(8 * np.arctan2(p[:, 2], rho))               # 8 waves around the tube
+    src = tmp_path / "w.ply"
+    io.write(src, TriangleMesh(t.points, t.faces, point_data={"w": truth.astype(np.float32)}))
+    errors = {}
+    for extra in ([], ["--attributes", "w", "--attribute-weight", "2"]):
+        out = tmp_path / "q.ply"
+        assert main(["simplify", str(src), "-o", str(out), "--method", "qem", "--target", "0.3", *extra]) == 0
+        m = io.read(out)
+        q = m.points.astype(np.float64)
+        exact = np.cos(8 * np.arctan2(q[:, 2], np.hypot(q[:, 0], q[:, 1]) - 1.0))
+        errors[bool(extra)] = float(np.mean(np.abs(np.asarray(m.point_data["w"]) - exact)))
+    assert "attributes=w" in capsys.readouterr().out
+    assert errors[True] < 0.5 * errors[False], errors
+
+
 def test_cluster_epsilon_is_the_cell_size_and_defaults_come_from_the_data(files, tmp_path, capsys):
     if "cluster" not in ops.SIMPLIFY_METHODS:
         pytest.skip("cluster is not installed yet")
@@ -147,6 +171,8 @@ def test_progressive_writes_a_pmesh_whose_levels_lod_extracts(files, tmp_path, c
     (["--method", "cluster", "--target", "2"], 1, ["target"]),
     (["--method", "cluster", "--epsilon", "-1"], 1, ["epsilon"]),
     (["--method", "cluster", "--feature-angle", "20"], 1, ["--feature-angle"]),
+    (["--method", "cluster", "--attributes", "height"], 1, ["--attributes", "--method cluster"]),
+    (["--method", "cluster", "--placement", "middle"], 2, ["--placement"]),
 ])
 def test_simplify_bad_arguments_are_one_line(files, tmp_path, capsys, argv, code, words):
     if "cluster" not in ops.SIMPLIFY_METHODS:

@@ -91,6 +91,7 @@ CASES = [
     (["simplify", "m.ply", "-o", "s.ply", "--method", "cluster"], "--faces", "-10", -10),
     (["simplify", "m.ply", "-o", "s.ply", "--method", "cluster"], "--epsilon", "-1e-2", -0.01),
     (["simplify", "m.ply", "-o", "s.ply", "--method", "cluster"], "--feature-angle", "-30", -30.0),
+    (["simplify", "m.ply", "-o", "s.ply", "--method", "cluster"], "--attribute-weight", "-1", -1.0),
     (["lod", "m.pmesh", "-o", "l.ply"], "--faces", "-5", -5),
     (["lod", "m.pmesh", "-o", "l.ply"], "--target", "-.5", -0.5),
     (["subdivide", "m.ply", "-o", "s.ply"], "--levels", "-1", -1),

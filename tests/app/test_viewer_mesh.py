@@ -178,6 +178,8 @@ def test_mesh_panel_through_the_imgui_test_engine(viewer_script):
         assert r["curvature"]["scalar"] == "mean_curvature"
         lo, hi = r["curvature"]["scalar_range"]
         assert lo == -hi and hi > 0
+        lo, hi = r["recolour"]["range"]
+        assert r["recolour"]["scalar"] == "gaussian_curvature" and lo == -hi and hi > 0
     for key in ("smooth", "transform"):
         if key in r:
             (m,) = r[key]["added"]

@@ -50,6 +50,8 @@ def _typical(name: str, p, ds):
     """A starting value for an optional parameter ("set"): the data-derived one, else a typical one."""
     if p.kind == "choice":
         return p.choices[0] if p.choices else None
+    if p.kind == "names":
+        return tuple(getattr(ds, "point_data", {}))[:1] or ("normals",)
     try:
         derived = ops.operation_defaults(name, ds)[0].get(p.name)
     except DatasetError:
@@ -70,12 +72,15 @@ def _draw_params(name: str, spec, values: dict, ds, skip=()) -> None:
         label = f"{p.name}##{name}"
         changed, new = False, v
         if v is None:
-            imgui.text_disabled(f"{p.name}: from the data" if p.kind != "choice" else f"{p.name}: none")
+            imgui.text_disabled(f"{p.name}: from the data" if p.kind in ("int", "float") else f"{p.name}: none")
             imgui.same_line()
             if imgui.small_button(f"set##{name}.{p.name}"):
                 values[p.name] = _typical(name, p, ds)
         elif p.kind == "int":
             changed, new = imgui.input_int(label, int(v))
+        elif p.kind == "names":
+            changed, text = imgui.input_text(label, ",".join(v))
+            new = tuple(x.strip() for x in text.split(",") if x.strip()) or None
         elif p.kind == "choice":
             names = list(p.choices) + ([k for k in getattr(ds, "point_data", {}) if k not in p.choices] if p.free
                                        else [])
@@ -182,6 +187,16 @@ def _draw_lod(state, o, ly) -> None:
                f"({pm.n_faces_min:,}..{pm.n_faces_max:,})")
 
 
+def _draw_colour(state, o, ly) -> None:
+    """A layer with curvature attributes: which one colours it (symmetric range about zero)."""
+    if ly is None or "mean_curvature" not in getattr(ly.dataset, "point_data", {}):
+        return
+    imgui.separator_text("Curvature colormap")
+    changed, o.curvature = combo_value("shown##curvature", o.curvature, CURVATURE_KINDS)
+    if changed or imgui.small_button("colour by it##curvature"):
+        commands.color_by_curvature(state, ly, o.curvature)
+
+
 def _draw_run(state, o, ly) -> None:
     imgui.separator()
     _, o.hausdorff = imgui.checkbox("Hausdorff distance to the input", o.hausdorff)
@@ -218,3 +233,4 @@ def draw_mesh_panel(state, view) -> None:
         _draw_operation(o, ly.dataset)
     _draw_run(state, o, ly)
     _draw_lod(state, o, ly)
+    _draw_colour(state, o, ly)
