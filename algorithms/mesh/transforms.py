@@ -161,7 +161,7 @@ def affine_matrix(*, translate=None, rotate=None, scale=None, center=None) -> np
     rotate : (4,) float ``(axis_x, axis_y, axis_z, degrees)`` or (3, 3) rotation matrix, optional
         A matrix must be orthonormal with determinant +1 (to 1e-9).
     scale : float or (3,) float, optional
-        Per-axis factors, none zero (negative factors mirror).
+        Per-axis factors (one number: the same on each axis), none zero (negative factors mirror).
     center : (3,) float, optional
         The fixed point of the rotation and scaling (default the origin).
 
@@ -178,9 +178,11 @@ def affine_matrix(*, translate=None, rotate=None, scale=None, center=None) -> np
     c = np.zeros(3) if center is None else _vec("affine_matrix: center", center, 3)
     lin = np.eye(3)
     if scale is not None:
-        s = np.asarray(scale, np.float64) if np.ndim(scale) else np.full(3, float(finite_number("affine_matrix: scale",
-                                                                                                  scale)))
-        s = _vec("affine_matrix: scale", s, 3)
+        if np.ndim(scale) == 0:
+            s = np.full(3, finite_number("affine_matrix: scale", scale))
+        else:
+            s = _vec("affine_matrix: scale", scale, np.size(scale) if np.size(scale) == 1 else 3)
+            s = np.broadcast_to(s, 3).copy()
         if (s == 0).any():
             raise DatasetError(f"affine_matrix: scale factors must not be zero, got {s.tolist()}")
         lin = np.diag(s)
