@@ -345,9 +345,15 @@ def _eval3(Q, X, a, b, optimal, det_eps, move, x):
 @njit(cache=True, error_model="numpy", inline="always")
 def evaluate(Q, X, a, b, optimal, det_eps, move, q, M, x, tmp):
     """Cost of collapsing edge (a, b); writes the placement to x; returns (cost, kept end: 0 = a, 1 = b)."""
-    d = X.shape[1]
-    if d == 3:
+    if X.shape[1] == 3:
         return _eval3(Q, X, a, b, optimal, det_eps, move, x)
+    return _eval_general(Q, X, a, b, optimal, det_eps, move, q, M, x, tmp)
+
+
+@njit(cache=True, error_model="numpy")
+def _eval_general(Q, X, a, b, optimal, det_eps, move, q, M, x, tmp):
+    """:func:`evaluate` with attributes (d > 3); a call of its own (the cost of the solve dwarfs the call's)."""
+    d = X.shape[1]
     nc = Q.shape[1]
     for i in range(nc):
         q[i] = Q[a, i] + Q[b, i]
