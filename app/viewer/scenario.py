@@ -476,7 +476,7 @@ def _mesh_run(ctx, state, view, result, source, **opts) -> dict:
         setattr(o, k, v)
     ctx.yield_(2)
     added = _click_and_wait(ctx, state, "//Mesh processing/Run##mesh", result, 120)
-    ctx.yield_(3)
+    ctx.yield_(1)
     new = state.layers[-1] if added else None
     out = {"added": added, "report": o.report, "scalar": new.scalar if new else None,
            "scalar_range": list(new.scalar_range) if new is not None and new.scalar_range else None,

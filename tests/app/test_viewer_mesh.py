@@ -171,7 +171,7 @@ def test_a_failed_operation_goes_to_the_log_and_a_cancelled_one_adds_no_layer():
 def test_mesh_panel_through_the_imgui_test_engine(viewer_script):
     """``--test-script mesh``: curvature, smoothing, Loop, clustering and a rotation from the panel's Run, the
     LOD slider of a progressive mesh typed and dragged, then Cancel."""
-    doc, shot = viewer_script("mesh")
+    doc, shot = viewer_script("mesh", size="640x480")
     r = doc["mesh"]
     if "curvature" in r:
         (k,) = r["curvature"]["added"]
