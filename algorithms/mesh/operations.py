@@ -19,7 +19,7 @@ the cell size / radius of the clusterings. :func:`run_simplify` runs one, :func:
 any operation, :func:`run_transform` the transforms of any dataset, :func:`summarize` compares the input
 and the result (counts, boundary and non-manifold edges, watertightness, minimum angle, Hausdorff distance).
 
-An operation whose module is not part of the installation is absent from the tables.
+Remeshing is absent from :data:`OPERATIONS` when its module is not part of the installation.
 """
 from __future__ import annotations
 
@@ -34,66 +34,21 @@ import numpy as np
 from splatview.algorithms.core.datasets import Dataset, DatasetError, TriangleMesh
 from splatview.algorithms.core.progress import CancelToken, ProgressFn, Stepper, report
 from splatview.algorithms.core.validate import integer
+from splatview.algorithms.mesh import cluster as _cluster
+from splatview.algorithms.mesh import curvature as _curvature
+from splatview.algorithms.mesh import decimate as _decimate
+from splatview.algorithms.mesh import envelope as _envelope
+from splatview.algorithms.mesh import progressive as _progressive
+from splatview.algorithms.mesh import qem as _qem
+from splatview.algorithms.mesh import smoothing as _smoothing
+from splatview.algorithms.mesh import subdivide as _subdivide
+from splatview.algorithms.mesh import transforms as _transforms
 from splatview.algorithms.mesh.common import mesh_arrays, target_face_count
 from splatview.algorithms.reconstruct.metrics import compare, mesh_metrics
 
 try:
-    import splatview.algorithms.mesh.transforms as _transforms
-except ModuleNotFoundError as _exc:     # operation not part of this installation
-    if _exc.name != "splatview.algorithms.mesh.transforms":
-        raise
-    _transforms = None
-try:
-    import splatview.algorithms.mesh.curvature as _curvature
-except ModuleNotFoundError as _exc:
-    if _exc.name != "splatview.algorithms.mesh.curvature":
-        raise
-    _curvature = None
-try:
-    import splatview.algorithms.mesh.smoothing as _smoothing
-except ModuleNotFoundError as _exc:
-    if _exc.name != "splatview.algorithms.mesh.smoothing":
-        raise
-    _smoothing = None
-try:
-    import splatview.algorithms.mesh.decimate as _decimate
-except ModuleNotFoundError as _exc:
-    if _exc.name != "splatview.algorithms.mesh.decimate":
-        raise
-    _decimate = None
-try:
-    import splatview.algorithms.mesh.cluster as _cluster
-except ModuleNotFoundError as _exc:
-    if _exc.name != "splatview.algorithms.mesh.cluster":
-        raise
-    _cluster = None
-try:
-    import splatview.algorithms.mesh.qem as _qem
-except ModuleNotFoundError as _exc:
-    if _exc.name != "splatview.algorithms.mesh.qem":
-        raise
-    _qem = None
-try:
-    import splatview.algorithms.mesh.envelope as _envelope
-except ModuleNotFoundError as _exc:
-    if _exc.name != "splatview.algorithms.mesh.envelope":
-        raise
-    _envelope = None
-try:
-    import splatview.algorithms.mesh.progressive as _progressive
-except ModuleNotFoundError as _exc:
-    if _exc.name != "splatview.algorithms.mesh.progressive":
-        raise
-    _progressive = None
-try:
-    import splatview.algorithms.mesh.subdivide as _subdivide
-except ModuleNotFoundError as _exc:
-    if _exc.name != "splatview.algorithms.mesh.subdivide":
-        raise
-    _subdivide = None
-try:
     import splatview.algorithms.mesh.remesh as _remesh
-except ModuleNotFoundError as _exc:
+except ModuleNotFoundError as _exc:     # remeshing not part of this installation: left out of the tables
     if _exc.name != "splatview.algorithms.mesh.remesh":
         raise
     _remesh = None
@@ -359,55 +314,50 @@ def _envelope_defaults(mesh) -> dict:
 
 
 SIMPLIFY_METHODS: dict[str, OperationSpec] = {}
-if _decimate is not None:
-    SIMPLIFY_METHODS["decimate"] = OperationSpec(
-        "decimate", "Schroeder's vertex removal (distance to plane / edge), feature edges and topology kept; "
-        "the kept vertices are a subset of the input",
-        (_TARGET, _FACES,
-         Param("max_error", "float", "largest distance of a removed vertex to the re-triangulated surface",
-               optional=True, positive=True),
-         Param("feature_angle", "float", "dihedral angle (degrees) above which an edge is a kept feature", 30.0,
-               lo=0.0, hi=180.0)),
-        _run_decimate)
-if _cluster is not None:
-    SIMPLIFY_METHODS["cluster"] = OperationSpec(
-        "cluster", "Rossignac-Borrel vertex clustering on a uniform grid (one representative per cell by "
-        "importance)",
-        (Param("cell", "float", "grid cell size (default: 1/64 of the diagonal, or searched for a face target)",
-               optional=True, positive=True),
-         Param("divisions", "int", "grid cells along the longest side (instead of a cell size)", optional=True,
-               lo=1, hi=4096)),
-        _run_cluster, _cluster_defaults)
-    SIMPLIFY_METHODS["floating"] = OperationSpec(
-        "floating", "Low-Tan floating-cell clustering: cells centred on vertices in order of importance",
-        (Param("radius", "float", "cell radius (default: 1/64 of the diagonal, or searched for a face target)",
-               optional=True, positive=True),),
-        _run_floating, _floating_defaults)
-if _qem is not None:
-    SIMPLIFY_METHODS["qem"] = OperationSpec(
-        "qem", "Garland-Heckbert quadric error edge collapse (boundary quadrics, link and flip checks)",
-        (_TARGET, _FACES,
-         Param("max_error", "float", "skip collapses whose quadric error (an RMS distance to the merged planes) "
-               "exceeds this", optional=True, positive=True),
-         Param("attributes", "names", "point attributes (or normals, colors) the quadrics also preserve",
-               optional=True),
-         Param("attribute_weight", "float", "weight of those attributes (their range counts as this many "
-               "diagonals)", 1.0, lo=0.0),
-         _PLACEMENT),
-        _run_qem)
-if _envelope is not None:
-    SIMPLIFY_METHODS["envelope"] = OperationSpec(
-        "envelope", "Cohen's simplification envelopes: the result stays within epsilon/2 offsets of the input "
-        "(Hausdorff distance <= epsilon)",
-        (Param("epsilon", "float", "envelope width (default: 0.5% of the diagonal)", optional=True, positive=True),
-         _TARGET, _FACES),
-        _run_envelope, _envelope_defaults)
-if _progressive is not None:
-    SIMPLIFY_METHODS["progressive"] = OperationSpec(
-        "progressive", "Hoppe's progressive mesh: base mesh plus vertex splits; the level at the target (default "
-        "the base mesh)",
-        (_TARGET, _FACES, _PLACEMENT),
-        _run_progressive)
+SIMPLIFY_METHODS["decimate"] = OperationSpec(
+    "decimate", "Schroeder's vertex removal (distance to plane / edge), feature edges and topology kept; "
+    "the kept vertices are a subset of the input",
+    (_TARGET, _FACES,
+     Param("max_error", "float", "largest distance of a removed vertex to the re-triangulated surface",
+           optional=True, positive=True),
+     Param("feature_angle", "float", "dihedral angle (degrees) above which an edge is a kept feature", 30.0,
+           lo=0.0, hi=180.0)),
+    _run_decimate)
+SIMPLIFY_METHODS["cluster"] = OperationSpec(
+    "cluster", "Rossignac-Borrel vertex clustering on a uniform grid (one representative per cell by "
+    "importance)",
+    (Param("cell", "float", "grid cell size (default: 1/64 of the diagonal, or searched for a face target)",
+           optional=True, positive=True),
+     Param("divisions", "int", "grid cells along the longest side (instead of a cell size)", optional=True,
+           lo=1, hi=4096)),
+    _run_cluster, _cluster_defaults)
+SIMPLIFY_METHODS["floating"] = OperationSpec(
+    "floating", "Low-Tan floating-cell clustering: cells centred on vertices in order of importance",
+    (Param("radius", "float", "cell radius (default: 1/64 of the diagonal, or searched for a face target)",
+           optional=True, positive=True),),
+    _run_floating, _floating_defaults)
+SIMPLIFY_METHODS["qem"] = OperationSpec(
+    "qem", "Garland-Heckbert quadric error edge collapse (boundary quadrics, link and flip checks)",
+    (_TARGET, _FACES,
+     Param("max_error", "float", "skip collapses whose quadric error (an RMS distance to the merged planes) "
+           "exceeds this", optional=True, positive=True),
+     Param("attributes", "names", "point attributes (or normals, colors) the quadrics also preserve",
+           optional=True),
+     Param("attribute_weight", "float", "weight of those attributes (their range counts as this many "
+           "diagonals)", 1.0, lo=0.0),
+     _PLACEMENT),
+    _run_qem)
+SIMPLIFY_METHODS["envelope"] = OperationSpec(
+    "envelope", "Cohen's simplification envelopes: the result stays within epsilon/2 offsets of the input "
+    "(Hausdorff distance <= epsilon)",
+    (Param("epsilon", "float", "envelope width (default: 0.5% of the diagonal)", optional=True, positive=True),
+     _TARGET, _FACES),
+    _run_envelope, _envelope_defaults)
+SIMPLIFY_METHODS["progressive"] = OperationSpec(
+    "progressive", "Hoppe's progressive mesh: base mesh plus vertex splits; the level at the target (default "
+    "the base mesh)",
+    (_TARGET, _FACES, _PLACEMENT),
+    _run_progressive)
 
 
 # ----------------------------------------------------------------------------- smoothing, curvature, refinement
@@ -427,16 +377,15 @@ _SMOOTH_SUMMARIES = {
 }
 
 SMOOTH_METHODS: dict[str, OperationSpec] = {}
-if _smoothing is not None:
-    for _name, _summary in _SMOOTH_SUMMARIES.items():
-        _params = [Param("iterations", "int", "smoothing steps", 10, lo=0, hi=100_000),
-                   Param("k", "float", "diffusivity (lambda) per step", 0.5, positive=True, hi=1.0)]
-        if _name == "taubin":
-            _params.append(Param("mu", "float", "the negative (inflating) step; default from k and the pass-band",
-                                 optional=True, hi=0.0))
-        _params.append(Param("boundary", "choice", "boundary vertices: fixed or smoothed along the boundary",
-                             "fixed", choices=("fixed", "smooth")))
-        SMOOTH_METHODS[_name] = OperationSpec(_name, _SMOOTH_SUMMARIES[_name], tuple(_params), _smoother(_name))
+for _name, _summary in _SMOOTH_SUMMARIES.items():
+    _params = [Param("iterations", "int", "smoothing steps", 10, lo=0, hi=_smoothing.MAX_ITERATIONS),
+               Param("k", "float", "diffusivity (lambda) per step", 0.5, positive=True, hi=1.0)]
+    if _name == "taubin":
+        _params.append(Param("mu", "float", "the negative (inflating) step; default from k and the pass-band",
+                             optional=True, hi=0.0))
+    _params.append(Param("boundary", "choice", "boundary vertices: fixed or smoothed along the boundary",
+                         "fixed", choices=("fixed", "smooth")))
+    SMOOTH_METHODS[_name] = OperationSpec(_name, _SMOOTH_SUMMARIES[_name], tuple(_params), _smoother(_name))
 
 
 def _run_curvature(mesh, values, progress, cancel) -> TriangleMesh:
@@ -478,22 +427,21 @@ def _run_remesh(mesh, values, progress, cancel) -> TriangleMesh:
 
 
 OPERATIONS: dict[str, OperationSpec] = {}
-if _curvature is not None:
-    OPERATIONS["curvature"] = OperationSpec(
-        "curvature", "mean and Gaussian curvature as point attributes", (), _run_curvature)
-if _subdivide is not None:
-    OPERATIONS["subdivide"] = OperationSpec(
-        "subdivide", "Loop subdivision (x4 faces per level), attributes interpolated",
-        (Param("levels", "int", "subdivision levels", 1, lo=1, hi=8),), _run_subdivide)
-    OPERATIONS["adaptive"] = OperationSpec(
-        "adaptive", "adaptive refinement where the curvature (largest |principal curvature|) or a "
-        "scalar exceeds a threshold (conforming)",
-        (Param("by", "choice", "what drives the refinement: curvature or a point attribute", "curvature",
-               choices=("curvature",), free=True),
-         Param("threshold", "float", "split faces whose value exceeds this (default: the value's 75th percentile)",
-               optional=True),
-         Param("levels", "int", "refinement levels", 1, lo=1, hi=8)),
-        _run_adaptive)
+OPERATIONS["curvature"] = OperationSpec(
+    "curvature", "mean and Gaussian curvature as point attributes", (), _run_curvature)
+OPERATIONS["subdivide"] = OperationSpec(
+    "subdivide", "Loop subdivision (x4 faces per level), attributes interpolated",
+    (Param("levels", "int", "subdivision levels (the face count is capped)", 1, lo=1, hi=_subdivide.MAX_LEVELS),),
+    _run_subdivide)
+OPERATIONS["adaptive"] = OperationSpec(
+    "adaptive", "adaptive refinement where the curvature (largest |principal curvature|) or a "
+    "scalar exceeds a threshold (conforming)",
+    (Param("by", "choice", "what drives the refinement: curvature or a point attribute", "curvature",
+           choices=("curvature",), free=True),
+     Param("threshold", "float", "split faces whose value exceeds this (default: the value's 75th percentile)",
+           optional=True),
+     Param("levels", "int", "refinement levels", 1, lo=1, hi=_subdivide.MAX_LEVELS)),
+    _run_adaptive)
 if _remesh is not None:
     OPERATIONS["remesh"] = OperationSpec(
         "remesh", "isotropic remeshing: split, collapse, flip, relax, project (feature edges kept)",
@@ -752,10 +700,8 @@ def load_progressive(path) -> Any:
     Raises
     ------
     DatasetError
-        When progressive meshes are not available, or the file is not one.
+        When the file is not a progressive mesh.
     """
-    if _progressive is None:
-        raise DatasetError("progressive meshes are not available in this installation")
     return _progressive.load_progressive(path)
 
 
@@ -813,8 +759,6 @@ def run_transform(ds: Dataset, kind: str, *, matrix=None, translate=None, rotate
     DatasetError
         For an unknown kind, missing or bad values, an unknown attribute.
     """
-    if _transforms is None:
-        raise DatasetError("transforms are not available in this installation")
     t0 = time.perf_counter()
     if kind not in TRANSFORMS:
         raise DatasetError(f"transform: unknown kind {kind!r} (choices: {', '.join(TRANSFORMS)})")
