@@ -402,7 +402,8 @@ def init_queue(V, F, vf, vfn, cosf, fixed, valive, version, hk, hv, hver, st, en
 @njit(cache=True)
 def run(V, F, falive, vf, vfn, cosf, fixed, valive, version, hk, hv, hver, st,
         target_faces, max_error, aspect_min, budget, envelope,
-        tri, box, left, right, start, count, PC, pdepth, powner, phead, pnext, gs, eps):
+        tri, box, left, right, start, count, PC, pdepth, powner, phead, pnext, gs, eps,
+        order, Fin, Nh, in_off, in_ids):
     """Remove vertices in order of error until ``budget`` removals, the face target, the error bound or an
     empty queue. st: [heap size, live faces, removals, rejections, envelope stamp, input pieces used].
     Returns 1 when finished, 0 when the budget ran out, 2 when the envelope's piece pool needs room."""
@@ -533,7 +534,8 @@ def run(V, F, falive, vf, vfn, cosf, fixed, valive, version, hk, hv, hver, st,
             if ngs < 0:
                 ok = False
             else:
-                ok = envelope_accepts(V, tris, ntri, eps, pieces, tri, box, left, right, start, count, snode, sd2)
+                ok = envelope_accepts(V, tris, ntri, eps, pieces, tri, box, left, right, start, count, snode, sd2,
+                                      order, Fin, Nh, in_off, in_ids)
             if ok:
                 nb = 0
                 for k in range(nf):

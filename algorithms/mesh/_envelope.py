@@ -219,10 +219,96 @@ def cover_input(V, F, tris, ntri, border, nborder, gs, ngs, PC, pdepth, powner, 
 
 
 @njit(cache=True)
-def envelope_accepts(V, tris, ntri, eps, pieces, tri, box, left, right, start, count, snode, sd2):
+def _cubic(c0, c1, c2, c3, t):
+    return ((c3 * t + c2) * t + c1) * t + c0
+
+
+@njit(cache=True)
+def _cross_dot(ax, ay, az, bx, by, bz, cx, cy, cz):
+    return (ay * bz - az * by) * cx + (az * bx - ax * bz) * cy + (ax * by - ay * bx) * cz
+
+
+@njit(cache=True)
+def in_prism(px, py, pz, V, Nh, i0, i1, i2):
+    """Whether the point lies in the prism of input triangle (i0, i1, i2) between its offsets at -/+ one
+    offset vector (``Nh``: the vertex normals times epsilon / 2): some t in [-1, 1] puts it inside the
+    triangle of corners V_i + t Nh_i (the roots of a cubic, bracketed on 16 intervals and bisected)."""
+    a0x, a0y, a0z = V[i0, 0] - px, V[i0, 1] - py, V[i0, 2] - pz
+    a1x, a1y, a1z = V[i1, 0] - px, V[i1, 1] - py, V[i1, 2] - pz
+    a2x, a2y, a2z = V[i2, 0] - px, V[i2, 1] - py, V[i2, 2] - pz
+    b0x, b0y, b0z = Nh[i0, 0], Nh[i0, 1], Nh[i0, 2]
+    b1x, b1y, b1z = Nh[i1, 0], Nh[i1, 1], Nh[i1, 2]
+    b2x, b2y, b2z = Nh[i2, 0], Nh[i2, 1], Nh[i2, 2]
+    c0 = _cross_dot(a0x, a0y, a0z, a1x, a1y, a1z, a2x, a2y, a2z)
+    c1 = (_cross_dot(b0x, b0y, b0z, a1x, a1y, a1z, a2x, a2y, a2z)
+          + _cross_dot(a0x, a0y, a0z, b1x, b1y, b1z, a2x, a2y, a2z)
+          + _cross_dot(a0x, a0y, a0z, a1x, a1y, a1z, b2x, b2y, b2z))
+    c2 = (_cross_dot(b0x, b0y, b0z, b1x, b1y, b1z, a2x, a2y, a2z)
+          + _cross_dot(b0x, b0y, b0z, a1x, a1y, a1z, b2x, b2y, b2z)
+          + _cross_dot(a0x, a0y, a0z, b1x, b1y, b1z, b2x, b2y, b2z))
+    c3 = _cross_dot(b0x, b0y, b0z, b1x, b1y, b1z, b2x, b2y, b2z)
+    n = 16
+    lo = -1.0
+    flo = _cubic(c0, c1, c2, c3, lo)
+    for k in range(1, n + 1):
+        hi = -1.0 + 2.0 * k / n
+        fhi = _cubic(c0, c1, c2, c3, hi)
+        if flo == 0.0 or flo * fhi < 0.0 or (k == n and fhi == 0.0):
+            if flo == 0.0:
+                t = lo
+            elif fhi == 0.0:
+                t = hi
+            else:
+                x0, f0, x1 = lo, flo, hi
+                for _ in range(60):
+                    xm = 0.5 * (x0 + x1)
+                    fm = _cubic(c0, c1, c2, c3, xm)
+                    if (fm < 0.0) == (f0 < 0.0):
+                        x0, f0 = xm, fm
+                    else:
+                        x1 = xm
+                t = 0.5 * (x0 + x1)
+            q0x, q0y, q0z = a0x + t * b0x, a0y + t * b0y, a0z + t * b0z      # corners relative to the point
+            q1x, q1y, q1z = a1x + t * b1x, a1y + t * b1y, a1z + t * b1z
+            q2x, q2y, q2z = a2x + t * b2x, a2y + t * b2y, a2z + t * b2z
+            ux, uy, uz = q1x - q0x, q1y - q0y, q1z - q0z
+            wx, wy, wz = q2x - q0x, q2y - q0y, q2z - q0z
+            nx, ny, nz = uy * wz - uz * wy, uz * wx - ux * wz, ux * wy - uy * wx
+            nn = nx * nx + ny * ny + nz * nz
+            if nn > 0.0:
+                tol = -1e-9 * nn
+                if (_cross_dot(q1x, q1y, q1z, q2x, q2y, q2z, nx, ny, nz) >= tol
+                        and _cross_dot(q2x, q2y, q2z, q0x, q0y, q0z, nx, ny, nz) >= tol
+                        and _cross_dot(q0x, q0y, q0z, q1x, q1y, q1z, nx, ny, nz) >= tol):
+                    return True
+        lo, flo = hi, fhi
+    return False
+
+
+@njit(cache=True)
+def in_envelope(px, py, pz, V, Fin, Nh, in_off, in_ids, order, tri, box, left, right, start, count, snode, sd2):
+    """Whether the point lies between the offsets: in the prism of its nearest input triangle or of one
+    around that triangle's corners."""
+    _, bi = nearest(px, py, pz, 0.0, tri, box, left, right, start, count, snode, sd2)
+    if bi < 0:
+        return False
+    g = order[bi]
+    for c in range(3):
+        u = Fin[g, c]
+        for k in range(in_off[u], in_off[u + 1]):
+            h = in_ids[k]
+            if in_prism(px, py, pz, V, Nh, Fin[h, 0], Fin[h, 1], Fin[h, 2]):
+                return True
+    return False
+
+
+@njit(cache=True)
+def envelope_accepts(V, tris, ntri, eps, pieces, tri, box, left, right, start, count, snode, sd2,
+                     order, Fin, Nh, in_off, in_ids):
     """Whether a patch of new triangles stays in the envelope and within ``eps`` of the input.
 
-    (1) envelope: each new triangle's edge midpoints and centroid are within epsilon / 2 of the input;
+    (1) envelope: each new triangle's edge midpoints and centroid lie between the offsets at -/+ epsilon / 2
+    along the vertex normals (:func:`in_envelope`; such a point is within epsilon / 2 of the input);
     (2) output -> input, exact: each triangle is cut into pieces until each piece is within ``eps`` of the
     input, by convexity (its three corners within eps of one input triangle: the distance to a triangle is
     convex, so the whole piece is) or by the Lipschitz bound (the largest corner distance plus the
@@ -230,7 +316,6 @@ def envelope_accepts(V, tris, ntri, eps, pieces, tri, box, left, right, start, c
     carries its corners' distances and nearest triangles, so each split queries only the three midpoints;
     the distances are to a triangle found (the nearest, or one within 1e-3 eps), upper bounds."""
     e2 = eps * eps
-    h2 = 0.25 * e2
     for q in range(ntri):
         a, b, c = tris[q, 0], tris[q, 1], tris[q, 2]
         for m in range(4):
@@ -244,8 +329,8 @@ def envelope_accepts(V, tris, ntri, eps, pieces, tri, box, left, right, start, c
                 px = 0.5 * (V[u, 0] + V[w, 0])
                 py = 0.5 * (V[u, 1] + V[w, 1])
                 pz = 0.5 * (V[u, 2] + V[w, 2])
-            d, _ = nearest(px, py, pz, h2, tri, box, left, right, start, count, snode, sd2)
-            if d > h2:
+            if not in_envelope(px, py, pz, V, Fin, Nh, in_off, in_ids, order, tri, box, left, right, start, count,
+                               snode, sd2):
                 return False
     used = 0
     r3 = 1.0 / np.sqrt(3.0)

@@ -105,7 +105,8 @@ class _State:
     def run(self, target_faces, max_error, budget, env=None) -> int:
         if env is None:
             z1 = np.zeros(1, np.int64)
-            args = (np.zeros((1, 9)), np.zeros((1, 6)), z1, z1, z1, z1, np.zeros((1, 9)), z1, z1, z1, z1, z1, 1.0)
+            args = (np.zeros((1, 9)), np.zeros((1, 6)), z1, z1, z1, z1, np.zeros((1, 9)), z1, z1, z1, z1, z1, 1.0,
+                    z1, np.zeros((1, 3), np.int64), np.zeros((1, 3)), z1, z1)
         else:
             args = env.args()
         return int(_k.run(self.v, self.f, self.falive, self.vf, self.vfn, self.cosf, self.fixed,

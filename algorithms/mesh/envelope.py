@@ -4,13 +4,16 @@ both ways (the Hausdorff distance between the two surfaces is at most ``epsilon`
 
 Cohen et al. bound the output between an inner and an outer offset surface at -/+ epsilon / 2 along the
 vertex normals and accept a vertex removal only when the new triangles do not cross them. Offsets along
-normals are not an exact envelope where the curvature radius is below epsilon / 2 (they fold) and the
+normals are not an exact envelope where the curvature radius is below epsilon / 2 (they fold), and the
 offset test alone does not bound the distance from the input to the output, so here a removal is accepted
-only when three tests pass, each exact or conservative:
+only when three tests pass:
 
-1. **envelope**: the new triangles' edge midpoints and centroids are within epsilon / 2 of the input
-   surface (the region the -/+ epsilon / 2 offsets bound, measured as exact distances to the input
-   triangles, so without the folds);
+1. **envelope**: the new triangles' edge midpoints and centroids lie between the offsets: in the prism
+   of an input triangle spanned by its corners moved by -/+ epsilon / 2 along their (area-weighted) vertex
+   normals (some t in [-1, 1] puts the point in the triangle of corners ``V_i + t eps/2 n_i``: the roots
+   of a cubic in t), tried on the nearest input triangle and those around its corners. A point in such
+   a prism is within epsilon / 2 of the input. This is Cohen's test on sample points of the new triangles,
+   not on whole triangles; the next two tests carry the guarantee;
 2. **output to input**: each new triangle is cut into pieces (midpoint subdivision, at most
    :data:`~splatview.algorithms.mesh._envelope.MAX_DEPTH` levels) until all three corners of each piece
    are within epsilon of one input triangle (the distance to a triangle is a convex function, so the whole
@@ -43,7 +46,13 @@ import numpy as np
 
 from splatview.algorithms.core.datasets import DatasetError, TriangleMesh
 from splatview.algorithms.core.progress import CancelToken, ProgressFn, report
-from splatview.algorithms.mesh.common import carry_attributes, mesh_arrays, result_mesh, target_face_count
+from splatview.algorithms.mesh.common import (
+    carry_attributes,
+    mesh_arrays,
+    result_mesh,
+    target_face_count,
+    vertex_normals,
+)
 from splatview.algorithms.mesh.decimate import _drive, _State
 from splatview.algorithms.reconstruct.metrics import TriangleBvh
 
@@ -63,7 +72,13 @@ class _Pieces:
 
     def __init__(self, v: np.ndarray, f: np.ndarray, eps: float):
         m = len(f)
-        _, self.tri, self.box, self.left, self.right, self.start, self.count = TriangleBvh(v, f).nodes
+        self.order, self.tri, self.box, self.left, self.right, self.start, self.count = TriangleBvh(v, f).nodes
+        self.fin = np.ascontiguousarray(f, np.int64)
+        self.nh = vertex_normals(v, f) * (0.5 * eps)           # the offsets at -/+ epsilon / 2
+        counts = np.bincount(f.ravel(), minlength=len(v))
+        self.in_off = np.zeros(len(v) + 1, np.int64)
+        np.cumsum(counts, out=self.in_off[1:])
+        self.in_ids = (np.argsort(f.ravel(), kind="stable") // 3).astype(np.int64)
         attempt = max(_ATTEMPT, m // 8)
         cap = m + 2 * attempt
         self.pc = np.zeros((cap, 9))
@@ -78,7 +93,7 @@ class _Pieces:
 
     def args(self) -> tuple:
         return (self.tri, self.box, self.left, self.right, self.start, self.count, self.pc, self.depth, self.owner,
-                self.head, self.next, self.gs, self.eps)
+                self.head, self.next, self.gs, self.eps, self.order, self.fin, self.nh, self.in_off, self.in_ids)
 
     def grow(self, used: int) -> bool:
         cap = len(self.pc)
