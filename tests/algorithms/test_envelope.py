@@ -71,6 +71,8 @@ def _check(v, f, v2, f2, vmap, eps, chi):
     c = compare((v2, f2), (v, f), samples=100_000, seed=1)
     assert c["max_to_reference"] <= eps and c["max_from_reference"] <= eps     # Hausdorff <= epsilon
     centroid = v2[f2].mean(axis=1)
+    mids = np.concatenate([centroid, 0.5 * (v2[f2] + v2[f2[:, [1, 2, 0]]]).reshape(-1, 3)])
+    assert point_mesh_distance(mids, v, f)[0].max() <= 0.5 * eps          # between the -/+ eps/2 offsets
     _, face, _ = point_mesh_distance(centroid, v, f)
     assert (np.einsum("ij,ij->i", face_normals(v2, f2), face_normals(v, f)[face]) > 0).all()   # no flips
     return c
