@@ -8,8 +8,9 @@ State of a run (all arrays, mutated in place by the kernels):
 * Vertex -> face lists in one buffer with slack: the faces of v are ``frefs[fstart[v]:fstart[v] + fcount[v]]``
   (dead faces are skipped when read); a collapse writes the kept vertex's new list at the buffer's end.
 * Edges ``ends`` (E, 2) (-1 once gone), vertex -> edge lists the same way (``estart``, ``ecount``, ``erefs``).
-* Per edge: cost ``ekey``, the placement ``epos`` (E, d) and which end is kept ``ekeep``; an indexed binary
-  min-heap ``heap`` / ``hpos`` (-1: not queued) over the edges, so that a cost is updated in place.
+* An indexed 4-ary min-heap of the edges: ``heap`` (edge ids) with their costs ``hkey`` beside them, and
+  ``hpos`` (each edge's slot, -1: not queued), so that a cost changes in place. The placement is recomputed
+  when an edge reaches the top (cheaper than storing it at every update).
 * ``flags`` (N,) int8: 1 boundary vertex, 2 locked (on a non-manifold edge: never moved or removed).
 * ``st`` (int64): faces alive, face target, collapses done, face buffer end, edge buffer end, heap size,
   stamp counter, record flag, optimal-placement flag; ``prm`` (float64): squared error bound (< 0: none),
@@ -492,7 +493,7 @@ def _heap_set(heap, hkey, hpos, e, value, size):
 
 
 @njit(cache=True, error_model="numpy")
-def init_queue(Q, X, ends, flags, optimal, det_eps, move, hkey, ecost, epos, ekeep, heap, hpos):
+def init_queue(Q, X, ends, flags, optimal, det_eps, move, hkey, heap, hpos):
     """Costs of every edge between unlocked vertices, heapified; returns the heap's size."""
     d = X.shape[1]
     nc = Q.shape[1]
@@ -508,10 +509,6 @@ def init_queue(Q, X, ends, flags, optimal, det_eps, move, hkey, ecost, epos, eke
             continue
         cost, kb = evaluate(Q, X, a, b, optimal, det_eps, move, q, M, x, tmp)
         hkey[size] = cost
-        ecost[e] = cost
-        ekeep[e] = kb
-        for i in range(d):
-            epos[e, i] = x[i]
         heap[size] = e
         hpos[e] = size
         size += 1
@@ -609,12 +606,10 @@ def _holds(verts, i, v):
 
 @njit(cache=True, error_model="numpy")
 def collapse_chunk(X, Q, F, falive, fstart, fcount, frefs, ends, estart, ecount, erefs, flags, valive,
-                   hkey, ecost, epos, ekeep, heap, hpos, mark, mark2, st, prm, rec_pair, rec_pos, budget):
+                   hkey, heap, hpos, mark, mark2, st, prm, rec_pair, rec_pos, budget):
     """Collapse edges cheapest first until the face target, an empty queue or ``budget`` collapses.
 
-    The heap's keys are lower bounds of the edges' costs ``ecost``: a cost that rises is only written to
-    ``ecost`` and the edge sinks to its place when it reaches the top. Returns (frefs, erefs) (new buffers
-    when they had to grow).
+    Returns (frefs, erefs) (new buffers when they had to grow).
     """
     d = X.shape[1]
     nc = Q.shape[1]
@@ -643,10 +638,7 @@ def collapse_chunk(X, Q, F, falive, fstart, fcount, frefs, ends, estart, ecount,
     skips = 0
     while nfaces > target and hsize > 0 and done < budget:
         e = heap[0]
-        cost = ecost[e]
-        if cost > hkey[0]:                      # its cost rose since it was queued: sink it
-            _down(heap, hkey, hpos, 0, e, cost, hsize)
-            continue
+        cost = hkey[0]
         hsize = _heap_remove(heap, hkey, hpos, e, hsize)
         a, b = ends[e, 0], ends[e, 1]
         if a < 0:
@@ -658,12 +650,11 @@ def collapse_chunk(X, Q, F, falive, fstart, fcount, frefs, ends, estart, ecount,
                 w += Q[a, ii] + Q[b, ii]
             if w > 0.0 and cost > maxerr2 * w:
                 continue
-        if ekeep[e] == 0:
+        cost, kb = evaluate(Q, X, a, b, optimal, det_eps, move, q, M, x, tmp)    # the placement again
+        if kb == 0:
             k, r = a, b
         else:
             k, r = b, a
-        for i in range(d):
-            x[i] = epos[e, i]
         stamp += 1
         nr, rb, rv = _gather(r, fstart, fcount, frefs, falive, F, rb, rv)
         nk, kb_, kv = _gather(k, fstart, fcount, frefs, falive, F, kb_, kv)
@@ -819,16 +810,7 @@ def collapse_chunk(X, Q, F, falive, fstart, fcount, frefs, ends, estart, ecount,
             if (flags[u] | flags[w]) & LOCKED:
                 continue
             c2, kb = evaluate(Q, X, u, w, optimal, det_eps, move, q, M, x, tmp)
-            ekeep[g] = kb
-            for j in range(d):
-                epos[g, j] = x[j]
-            ecost[g] = c2
-            j = hpos[g]
-            if j < 0:
-                _up(heap, hkey, hpos, hsize, g, c2)
-                hsize += 1
-            elif c2 < hkey[j]:
-                _up(heap, hkey, hpos, j, g, c2)
+            hsize = _heap_set(heap, hkey, hpos, g, c2, hsize)
     st[ST_HSIZE] = hsize
     st[ST_STAMP] = stamp
     st[ST_FEND] = fend

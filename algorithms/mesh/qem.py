@@ -194,15 +194,12 @@ def qem_arrays(vertices, triangles, *, target: float | None = None, faces: int |
     falive = good.copy()
     fstart, fcount, frefs, ends, efaces, eface, estart, ecount, erefs, flags = _k.build(F, falive, n)
     Q = _k.quadrics(X, F, falive, ends, efaces, eface, bw)
-    ne, d = len(ends), X.shape[1]
+    ne = len(ends)
     hkey = np.empty(ne)
-    ecost = np.empty(ne)
-    epos = np.empty((ne, d))
-    ekeep = np.zeros(ne, np.int8)
     heap = np.empty(ne, np.int32)
     hpos = np.empty(ne, np.int32)
     optimal = placement == "optimal"
-    hsize = _k.init_queue(Q, X, ends, flags, optimal, _DET_EPS, MAX_MOVE, hkey, ecost, epos, ekeep, heap, hpos)
+    hsize = _k.init_queue(Q, X, ends, flags, optimal, _DET_EPS, MAX_MOVE, hkey, heap, hpos)
     st = np.zeros(9, np.int64)
     st[_k.ST_FACES], st[_k.ST_TARGET], st[_k.ST_HSIZE] = m, goal, hsize
     st[_k.ST_FEND], st[_k.ST_EEND] = fstart[-1] + fcount[-1] if n else 0, estart[-1] + ecount[-1] if n else 0
@@ -219,7 +216,7 @@ def qem_arrays(vertices, triangles, *, target: float | None = None, faces: int |
         report(progress, cancel, 0.05 + 0.9 * (m - st[_k.ST_FACES]) / span, "collapsing edges")
         before = st[_k.ST_DONE]
         frefs, erefs = _k.collapse_chunk(X, Q, F, falive, fstart, fcount, frefs, ends, estart, ecount, erefs,
-                                         flags, valive, hkey, ecost, epos, ekeep, heap, hpos, mark, mark2, st, prm,
+                                         flags, valive, hkey, heap, hpos, mark, mark2, st, prm,
                                          rec_pair, rec_pos, _CHUNK)
         if st[_k.ST_DONE] - before < _CHUNK:
             break
