@@ -404,7 +404,7 @@ def run(V, F, falive, vf, vfn, cosf, fixed, valive, version, hk, hv, hver, st,
         target_faces, max_error, aspect_min, budget, envelope,
         tri, box, left, right, start, count, PC, pdepth, powner, phead, pnext, gs, eps,
         order, Fin, Nh, in_off, in_ids):
-    """Remove vertices in order of error until ``budget`` removals, the face target, the error bound or an
+    """Remove vertices in order of error until ``budget`` attempts, the face target, the error bound or an
     empty queue. st: [heap size, live faces, removals, rejections, envelope stamp, input pieces used].
     Returns 1 when finished, 0 when the budget ran out, 2 when the envelope's piece pool needs room."""
     ra = np.empty(CAP, np.int64)
@@ -442,6 +442,7 @@ def run(V, F, falive, vf, vfn, cosf, fixed, valive, version, hk, hv, hver, st,
                                          lfaces, pl, fpos, fn)
         if cls == FIXED:
             continue
+        done += 1                       # an attempt: the budget bounds the time between two reports
         nf = size if kind == 0 else size - 1
         ntri = 0
         if cls == CREASE:
@@ -589,7 +590,6 @@ def run(V, F, falive, vf, vfn, cosf, fixed, valive, version, hk, hv, hver, st,
         valive[v] = False
         st[1] -= nf - ntri
         st[2] += 1
-        done += 1
         # the neighbours' errors
         nloop = size
         for k in range(nloop):

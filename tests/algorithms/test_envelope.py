@@ -188,3 +188,18 @@ def test_bad_input_is_refused():
     token.cancel()
     with pytest.raises(Cancelled):
         envelope_arrays(v, f, 0.01, cancel=token)
+
+
+def test_cancel_during_the_removals():
+    v, f = _arrays(torus_mesh(nu=72, nv=36))
+    token = CancelToken()
+    calls = []
+
+    def progress(x, msg):
+        calls.append(msg)
+        if "removing" in msg:
+            token.cancel()
+
+    with pytest.raises(Cancelled):
+        envelope_arrays(v, f, 0.01 * _diag(v), progress=progress, cancel=token)
+    assert any("removing" in m for m in calls)
