@@ -146,14 +146,16 @@ class Param:
 @dataclass(frozen=True)
 class OperationSpec:
     """A mesh operation: its name, a one-line summary, its parameters, the function deriving defaults from the
-    mesh (``derive(mesh) -> dict``, a subset of the parameter names; may be slow, e.g. curvature) and the
-    runner ``run(mesh, values, progress, cancel) -> TriangleMesh``."""
+    mesh (``derive(mesh) -> dict``, a subset of the parameter names; may be slow, e.g. curvature), the
+    runner ``run(mesh, values, progress, cancel) -> TriangleMesh`` and the Dataset wrapper it calls (whose
+    keyword arguments the parameters are; None where the runner maps them, as for progressive meshes)."""
 
     name: str
     summary: str
     params: tuple[Param, ...]
     run: Callable[..., Any]
     derive: Callable[[TriangleMesh], dict] | None = None
+    wrapper: Callable[..., Any] | None = None
 
     def param(self, name: str) -> Param:
         """The parameter called ``name``.
@@ -322,7 +324,7 @@ SIMPLIFY_METHODS["decimate"] = OperationSpec(
            optional=True, positive=True),
      Param("feature_angle", "float", "dihedral angle (degrees) above which an edge is a kept feature", 30.0,
            lo=0.0, hi=180.0)),
-    _run_decimate)
+    _run_decimate, wrapper=_decimate.decimate)
 SIMPLIFY_METHODS["cluster"] = OperationSpec(
     "cluster", "Rossignac-Borrel vertex clustering on a uniform grid (one representative per cell by "
     "importance)",
@@ -330,12 +332,12 @@ SIMPLIFY_METHODS["cluster"] = OperationSpec(
            optional=True, positive=True),
      Param("divisions", "int", "grid cells along the longest side (instead of a cell size)", optional=True,
            lo=1, hi=4096)),
-    _run_cluster, _cluster_defaults)
+    _run_cluster, _cluster_defaults, _cluster.vertex_cluster)
 SIMPLIFY_METHODS["floating"] = OperationSpec(
     "floating", "Low-Tan floating-cell clustering: cells centred on vertices in order of importance",
     (Param("radius", "float", "cell radius (default: 1/64 of the diagonal, or searched for a face target)",
            optional=True, positive=True),),
-    _run_floating, _floating_defaults)
+    _run_floating, _floating_defaults, _cluster.floating_cluster)
 SIMPLIFY_METHODS["qem"] = OperationSpec(
     "qem", "Garland-Heckbert quadric error edge collapse (boundary quadrics, link and flip checks)",
     (_TARGET, _FACES,
@@ -346,13 +348,13 @@ SIMPLIFY_METHODS["qem"] = OperationSpec(
      Param("attribute_weight", "float", "weight of those attributes (their range counts as this many "
            "diagonals)", 1.0, lo=0.0),
      _PLACEMENT),
-    _run_qem)
+    _run_qem, wrapper=_qem.simplify_qem)
 SIMPLIFY_METHODS["envelope"] = OperationSpec(
     "envelope", "Cohen's simplification envelopes: the result stays within epsilon/2 offsets of the input "
     "(Hausdorff distance <= epsilon)",
     (Param("epsilon", "float", "envelope width (default: 0.5% of the diagonal)", optional=True, positive=True),
      _TARGET, _FACES),
-    _run_envelope, _envelope_defaults)
+    _run_envelope, _envelope_defaults, _envelope.simplify_envelope)
 SIMPLIFY_METHODS["progressive"] = OperationSpec(
     "progressive", "Hoppe's progressive mesh: base mesh plus vertex splits; the level at the target (default "
     "the base mesh)",
@@ -385,7 +387,8 @@ for _name, _summary in _SMOOTH_SUMMARIES.items():
                              optional=True, hi=0.0))
     _params.append(Param("boundary", "choice", "boundary vertices: fixed or smoothed along the boundary",
                          "fixed", choices=("fixed", "smooth")))
-    SMOOTH_METHODS[_name] = OperationSpec(_name, _SMOOTH_SUMMARIES[_name], tuple(_params), _smoother(_name))
+    SMOOTH_METHODS[_name] = OperationSpec(_name, _SMOOTH_SUMMARIES[_name], tuple(_params), _smoother(_name),
+                                          wrapper=_smoothing.smooth)
 
 
 def _run_curvature(mesh, values, progress, cancel) -> TriangleMesh:
@@ -428,11 +431,12 @@ def _run_remesh(mesh, values, progress, cancel) -> TriangleMesh:
 
 OPERATIONS: dict[str, OperationSpec] = {}
 OPERATIONS["curvature"] = OperationSpec(
-    "curvature", "mean and Gaussian curvature as point attributes", (), _run_curvature)
+    "curvature", "mean and Gaussian curvature as point attributes", (), _run_curvature,
+    wrapper=_curvature.curvature)
 OPERATIONS["subdivide"] = OperationSpec(
     "subdivide", "Loop subdivision (x4 faces per level), attributes interpolated",
     (Param("levels", "int", "subdivision levels (the face count is capped)", 1, lo=1, hi=_subdivide.MAX_LEVELS),),
-    _run_subdivide)
+    _run_subdivide, wrapper=_subdivide.loop_subdivide)
 OPERATIONS["adaptive"] = OperationSpec(
     "adaptive", "adaptive refinement where the curvature (largest |principal curvature|) or a "
     "scalar exceeds a threshold (conforming)",
@@ -441,7 +445,7 @@ OPERATIONS["adaptive"] = OperationSpec(
      Param("threshold", "float", "split faces whose value exceeds this (default: the value's 75th percentile)",
            optional=True),
      Param("levels", "int", "refinement levels", 1, lo=1, hi=_subdivide.MAX_LEVELS)),
-    _run_adaptive)
+    _run_adaptive, wrapper=_subdivide.adaptive_refine)
 if _remesh is not None:
     OPERATIONS["remesh"] = OperationSpec(
         "remesh", "isotropic remeshing: split, collapse, flip, relax, project (feature edges kept)",
@@ -453,7 +457,7 @@ if _remesh is not None:
          Param("iterations", "int", "remeshing rounds", 10, lo=1, hi=1000),
          Param("feature_angle", "float", "dihedral angle (degrees) above which an edge is kept as a feature", 45.0,
                lo=0.0, hi=180.0)),
-        _run_remesh, _remesh_defaults)
+        _run_remesh, _remesh_defaults, _remesh.remesh)
 
 
 def operation_spec(name: str) -> OperationSpec:
@@ -618,7 +622,9 @@ def run_simplify(name: str, mesh: TriangleMesh, *, target: float | None = None, 
 
     Without an aim the subset methods keep half the faces, the clusterings use a cell of 1/64 of the diagonal,
     the envelope a width of 0.5% of it and progressive meshes write their base mesh. Clusterings given a face
-    target search the cell size that meets it (a few clusterings).
+    target search the cell size that meets it (up to ten clusterings); their face counts change in steps with
+    the scale, so the target is met only as closely as one scale allows (a few percent on a grid, about 10%
+    for floating cells on a uniform mesh).
 
     Parameters
     ----------
