@@ -521,6 +521,14 @@ def init_queue(Q, X, ends, flags, optimal, det_eps, move, hkey, heap, hpos):
 
 
 @njit(cache=True, error_model="numpy")
+def _requeue(heap, hkey, hpos, edges, costs, count, size):
+    """Put edges passed over back into the queue; returns the new size."""
+    for i in range(count):
+        size = _heap_set(heap, hkey, hpos, edges[i], costs[i], size)
+    return size
+
+
+@njit(cache=True, error_model="numpy")
 def _compact(buf, start, count, alive, need):
     """Copy the live lists into a fresh buffer with room for ``need`` more; returns (buffer, end)."""
     live = 0
@@ -636,7 +644,14 @@ def collapse_chunk(X, Q, F, falive, fstart, fcount, frefs, ends, estart, ecount,
     target = st[ST_TARGET]
     done = 0
     skips = 0
-    while nfaces > target and hsize > 0 and done < budget:
+    skipped = np.empty(_LAST_SKIPS, np.int64)
+    skipped_cost = np.empty(_LAST_SKIPS)
+    while nfaces > target and done < budget:
+        if hsize == 0:
+            if skips <= 0:
+                break
+            hsize = _requeue(heap, hkey, hpos, skipped, skipped_cost, skips, hsize)    # no boundary edge would do
+            skips = -1
         e = heap[0]
         cost = hkey[0]
         hsize = _heap_remove(heap, hkey, hpos, e, hsize)
@@ -682,8 +697,13 @@ def collapse_chunk(X, Q, F, falive, fstart, fcount, frefs, ends, estart, ecount,
             continue
         if nopp == 2 and (flags[k] & BOUNDARY) and (flags[r] & BOUNDARY):
             continue
-        if nopp == 2 and nfaces - target == 1 and skips < _LAST_SKIPS:
-            skips += 1                            # one face to go: look for a boundary edge first
+        if nopp == 2 and nfaces - target == 1 and skips >= 0:
+            skipped[skips] = e                    # one face to go: look for a boundary edge first
+            skipped_cost[skips] = cost
+            skips += 1
+            if skips == _LAST_SKIPS:
+                hsize = _requeue(heap, hkey, hpos, skipped, skipped_cost, skips, hsize)
+                skips = -1
             continue
         r_c = False                               # a face of r off the edge holds the first opposite vertex
         r_cd = False                              # ... holds both
