@@ -88,6 +88,15 @@ def test_smoothing_subdivision_and_transform_layers():
         vol = commands.add_layer(st, "vol", ImageData((3, 3, 3), point_data={"f": np.zeros(27)}))
         assert _deliver(st, _run(st, vol, "transform", transform="scale", scale=[2.0, 2.0, 2.0])) == "done"
         assert st.layers[-1].dataset.n_points == 27                       # any dataset
+    if "remesh" in ops.OPERATIONS:
+        st.options.mesh.values["remesh"] = {"edge_length": 0.1}
+        assert _deliver(st, _run(st, src, "remesh")) == "done"
+        m = st.layers[-1].dataset
+        f = np.asarray(m.faces)
+        e = np.unique(np.sort(np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]]), axis=1), axis=0)
+        q = m.points.astype(np.float64)
+        assert abs(np.linalg.norm(q[e[:, 0]] - q[e[:, 1]], axis=1).mean() / 0.1 - 1) < 0.2
+        assert _boundary_edges(m.faces) == 0 and "edge_length=0.1" in st.options.mesh.report
     assert st.layers[0] is src and st.current is not None
 
 

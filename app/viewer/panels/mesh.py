@@ -212,7 +212,38 @@ def _draw_run(state, o, ly) -> None:
             running[0].cancel()
         imgui.progress_bar(running[0].fraction, imgui.ImVec2(-1, 0), running[0].message[:40])
     if o.report:
-        imgui.text_wrapped(o.report.replace(" | ", "\n").replace(", ", "\n"))
+        imgui.text_wrapped(o.report.split(" | ")[0])
+        _draw_summary(o.summary)
+
+
+_ROWS = (("faces", "faces"), ("vertices", "vertices"), ("boundary edges", "boundary_edges"),
+         ("non-manifold edges", "nonmanifold_edges"), ("watertight", "watertight"), ("manifold", "manifold"),
+         ("min angle", "min_angle"))
+
+
+def _cell(v) -> str:
+    if v is None:
+        return "-"
+    if isinstance(v, bool):
+        return "yes" if v else "no"
+    return f"{v:.1f}°" if isinstance(v, float) else f"{v:,}"
+
+
+def _draw_summary(summary: dict) -> None:
+    """The last run's before/after metrics as a table, and the Hausdorff distance."""
+    if not summary or not imgui.begin_table("##mesh metrics", 3, int(imgui.TableFlags_.borders_inner_h)):
+        return
+    for head in ("", "before", "after"):
+        imgui.table_setup_column(head)
+    imgui.table_headers_row()
+    for label, key in _ROWS:
+        imgui.table_next_row()
+        for col, text in enumerate((label, _cell(summary["before"].get(key)), _cell(summary["after"].get(key)))):
+            imgui.table_set_column_index(col)
+            imgui.text(text)
+    imgui.end_table()
+    if summary.get("hausdorff") is not None:
+        imgui.text(f"Hausdorff {summary['hausdorff']:.3%} of the diagonal ({summary['hausdorff_abs']:.4g})")
 
 
 def draw_mesh_panel(state, view) -> None:
