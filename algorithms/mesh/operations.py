@@ -18,8 +18,6 @@ decimation, the quadric error bound of QEM (an RMS distance to the merged planes
 the cell size / radius of the clusterings. :func:`run_simplify` runs one, :func:`run_operation`
 any operation, :func:`run_transform` the transforms of any dataset, :func:`summarize` compares the input
 and the result (counts, boundary and non-manifold edges, watertightness, minimum angle, Hausdorff distance).
-
-Remeshing is absent from :data:`OPERATIONS` when its module is not part of the installation.
 """
 from __future__ import annotations
 
@@ -40,18 +38,12 @@ from splatview.algorithms.mesh import decimate as _decimate
 from splatview.algorithms.mesh import envelope as _envelope
 from splatview.algorithms.mesh import progressive as _progressive
 from splatview.algorithms.mesh import qem as _qem
+from splatview.algorithms.mesh import remesh as _remesh
 from splatview.algorithms.mesh import smoothing as _smoothing
 from splatview.algorithms.mesh import subdivide as _subdivide
 from splatview.algorithms.mesh import transforms as _transforms
 from splatview.algorithms.mesh.common import mesh_arrays, target_face_count
 from splatview.algorithms.reconstruct.metrics import compare, mesh_metrics
-
-try:
-    import splatview.algorithms.mesh.remesh as _remesh
-except ModuleNotFoundError as _exc:     # remeshing not part of this installation: left out of the tables
-    if _exc.name != "splatview.algorithms.mesh.remesh":
-        raise
-    _remesh = None
 
 __all__ = ["Param", "OperationSpec", "OperationResult", "SIMPLIFY_METHODS", "SMOOTH_METHODS", "OPERATIONS",
            "TRANSFORMS", "operation_spec", "operation_defaults", "run_operation", "run_simplify", "run_transform",
@@ -446,18 +438,17 @@ OPERATIONS["adaptive"] = OperationSpec(
            optional=True),
      Param("levels", "int", "refinement levels", 1, lo=1, hi=_subdivide.MAX_LEVELS)),
     _run_adaptive, wrapper=_subdivide.adaptive_refine)
-if _remesh is not None:
-    OPERATIONS["remesh"] = OperationSpec(
-        "remesh", "isotropic remeshing: split, collapse, flip, relax, project (feature edges kept)",
-        (Param("edge_length", "float", "target edge length (default: the input's mean edge length; with a size "
-               "field the length at the median curvature or the middle of the scalar's range)",
-               optional=True, positive=True),
-         Param("size_field", "choice", "target lengths from the curvature or a point attribute instead",
-               optional=True, choices=("curvature",), free=True),
-         Param("iterations", "int", "remeshing rounds", 10, lo=1, hi=1000),
-         Param("feature_angle", "float", "dihedral angle (degrees) above which an edge is kept as a feature", 45.0,
-               lo=0.0, hi=180.0)),
-        _run_remesh, _remesh_defaults, _remesh.remesh)
+OPERATIONS["remesh"] = OperationSpec(
+    "remesh", "isotropic remeshing: split, collapse, flip, relax, project (feature edges kept)",
+    (Param("edge_length", "float", "target edge length (default: the input's mean edge length; with a size "
+           "field the length at the median curvature or the middle of the scalar's range)",
+           optional=True, positive=True),
+     Param("size_field", "choice", "target lengths from the curvature or a point attribute instead",
+           optional=True, choices=("curvature",), free=True),
+     Param("iterations", "int", "remeshing rounds", 10, lo=1, hi=1000),
+     Param("feature_angle", "float", "dihedral angle (degrees) above which an edge is kept as a feature", 45.0,
+           lo=0.0, hi=180.0)),
+    _run_remesh, _remesh_defaults, _remesh.remesh)
 
 
 def operation_spec(name: str) -> OperationSpec:

@@ -15,11 +15,11 @@ planes with outliers Run for surface patches, logging the layers that arrive and
 slow Poisson run and clicks the panel's Cancel.
 
 ``mesh``: on a torus mesh, draws the Mesh processing panel with every operation chosen, clicks its Run for
-curvature (colormap), Taubin smoothing, Loop subdivision, vertex clustering to a face target and a rotation,
-logging the layers that arrive and the reports, and recolours the curvature layer by its Gaussian curvature;
-then builds a progressive mesh and moves its LOD slider through a few levels (typed values and a drag),
-logging the layer's face count and the triangles drawn at each; then starts a slow smoothing run and clicks
-the panel's Cancel.
+curvature (colormap), Taubin smoothing, Loop subdivision, remeshing, vertex clustering to a face target and a
+rotation, logging the layers that arrive and the reports, and recolours the curvature layer by its Gaussian
+curvature; then builds a progressive mesh and moves its LOD slider through a few levels (typed values and a
+drag), logging the layer's face count and the triangles drawn at each; then starts a slow smoothing run and
+clicks the panel's Cancel.
 
 ``smoke``: opens the ``--test-file`` through the drop callback (the path the file dialog and drag-and-drop
 take), clicks every render mode in the Render panel, runs "Estimate normals" from the Processing panel as a
@@ -546,6 +546,7 @@ def _mesh(ctx, app, state, view, result, say):
     runs = [("curvature", "curvature", {"operation": "curvature", "curvature": "mean"}),
             ("smooth", "smooth:taubin", {"operation": "smooth", "smooth_method": "taubin"}),
             ("subdivide", "subdivide", {"operation": "subdivide", "adaptive": False}),
+            ("remesh", "remesh", {"operation": "remesh"}),
             ("cluster", "cluster", {"operation": "simplify", "simplify_method": "cluster", "aim": "target",
                                     "target": 0.2}),
             ("transform", None, {"operation": "transform", "transform": "rotate", "rotate": [0.0, 0.0, 1.0, 90.0]})]

@@ -36,11 +36,6 @@ def _boundary_edges(faces) -> int:
     return int(np.count_nonzero(_edges(faces)[1] == 1))
 
 
-def _simplifier(method):
-    return pytest.param(method, marks=pytest.mark.skipif(method not in ops.SIMPLIFY_METHODS,
-                                                         reason=f"{method} is not installed yet"))
-
-
 @pytest.fixture(scope="module")
 def files(tmp_path_factory):
     """A closed torus (4096 faces) with a height scalar, an icosphere, and a point cloud."""
@@ -61,8 +56,7 @@ TARGETS = [("decimate", 0.01, True), ("qem", 0.01, True), ("progressive", 0.01, 
            ("cluster", 0.05, False), ("floating", 0.08, False)]
 
 
-@pytest.mark.parametrize("method, tol, closed", [pytest.param(*t, marks=_simplifier(t[0]).marks) for t in TARGETS],
-                         ids=[t[0] for t in TARGETS])
+@pytest.mark.parametrize("method, tol, closed", TARGETS, ids=[t[0] for t in TARGETS])
 def test_simplify_meets_the_face_target(files, tmp_path, capsys, method, tol, closed):
     out = tmp_path / "s.ply"
     assert main(["simplify", str(files["torus"]), "-o", str(out), "--method", method, "--target", "0.25"]) == 0
@@ -76,8 +70,6 @@ def test_simplify_meets_the_face_target(files, tmp_path, capsys, method, tol, cl
 
 
 def test_simplify_by_a_face_count_and_decimation_keeps_input_vertices(files, tmp_path, capsys):
-    if "decimate" not in ops.SIMPLIFY_METHODS:
-        pytest.skip("decimate is not installed yet")
     out = tmp_path / "d.ply"
     assert main(["simplify", str(files["torus"]), "-o", str(out), "--method", "decimate", "--faces", "1500"]) == 0
     m, src = io.read(out), io.read(files["torus"])
@@ -93,8 +85,6 @@ def test_attribute_aware_qem_keeps_a_scalar_better(files, tmp_path, capsys):
     """A scalar varying across the torus's tube (cos of the tube angle: steep everywhere) is reproduced more
     closely at the output vertices when the quadrics include it (errors measured against the analytic
     scalar of each output vertex's position)."""
-    if "qem" not in ops.SIMPLIFY_METHODS:
-        pytest.skip("qem is not installed yet")
     t = io.read(files["torus"])
     p = t.points.astype(np.float64)
     rho = np.hypot(p[:, 0], p[:, 1]) - 1.0                    # tube coordinates of the unit torus
@@ -114,8 +104,6 @@ def test_attribute_aware_qem_keeps_a_scalar_better(files, tmp_path, capsys):
 
 
 def test_cluster_epsilon_is_the_cell_size_and_defaults_come_from_the_data(files, tmp_path, capsys):
-    if "cluster" not in ops.SIMPLIFY_METHODS:
-        pytest.skip("cluster is not installed yet")
     out = tmp_path / "c.ply"
     assert main(["simplify", str(files["torus"]), "-o", str(out), "--method", "cluster"]) == 0
     assert "(from the data)" in capsys.readouterr().out
@@ -126,8 +114,6 @@ def test_cluster_epsilon_is_the_cell_size_and_defaults_come_from_the_data(files,
 
 
 def test_envelope_stays_within_epsilon_of_the_input(files, tmp_path, capsys):
-    if "envelope" not in ops.SIMPLIFY_METHODS:
-        pytest.skip("envelope is not installed yet")
     from splatview.algorithms.reconstruct.metrics import point_mesh_distance
     out = tmp_path / "e.ply"
     assert main(["simplify", str(files["torus"]), "-o", str(out), "--method", "envelope", "--epsilon", "0.02"]) == 0
@@ -140,8 +126,6 @@ def test_envelope_stays_within_epsilon_of_the_input(files, tmp_path, capsys):
 
 
 def test_progressive_writes_a_pmesh_whose_levels_lod_extracts(files, tmp_path, capsys):
-    if "progressive" not in ops.SIMPLIFY_METHODS:
-        pytest.skip("progressive is not installed yet")
     out = tmp_path / "p.ply"
     assert main(["simplify", str(files["torus"]), "-o", str(out), "--method", "progressive"]) == 0
     text = capsys.readouterr().out
@@ -175,8 +159,6 @@ def test_progressive_writes_a_pmesh_whose_levels_lod_extracts(files, tmp_path, c
     (["--method", "cluster", "--placement", "middle"], 2, ["--placement"]),
 ])
 def test_simplify_bad_arguments_are_one_line(files, tmp_path, capsys, argv, code, words):
-    if "cluster" not in ops.SIMPLIFY_METHODS:
-        pytest.skip("cluster is not installed yet")
     out = tmp_path / "x.ply"
     assert main(["simplify", str(files["torus"]), "-o", str(out), *argv]) == code
     _one_line_error(capsys, *words)
@@ -201,8 +183,6 @@ def test_lod_refuses_a_file_that_is_not_a_progressive_mesh(files, tmp_path, caps
 # ----------------------------------------------------------------------------- subdivide
 
 def test_loop_subdivision_multiplies_faces_by_four_per_level(files, tmp_path, capsys):
-    if "subdivide" not in ops.OPERATIONS:
-        pytest.skip("subdivide is not installed yet")
     src = io.read(files["torus"])
     out = tmp_path / "l.ply"
     assert main(["subdivide", str(files["torus"]), "-o", str(out), "--levels", "2"]) == 0
@@ -215,8 +195,6 @@ def test_loop_subdivision_multiplies_faces_by_four_per_level(files, tmp_path, ca
 
 
 def test_adaptive_refinement_splits_only_part_and_stays_conforming(files, tmp_path, capsys):
-    if "adaptive" not in ops.OPERATIONS:
-        pytest.skip("adaptive refinement is not installed yet")
     out = tmp_path / "a.ply"
     assert main(["subdivide", str(files["torus"]), "-o", str(out), "--adaptive", "height", "--threshold",
                  "0.2"]) == 0
@@ -235,8 +213,6 @@ def test_adaptive_refinement_splits_only_part_and_stays_conforming(files, tmp_pa
     (["--adaptive", "nope"], 1, ["nope"]),
 ])
 def test_subdivide_bad_arguments_are_one_line(files, tmp_path, capsys, argv, code, words):
-    if "subdivide" not in ops.OPERATIONS:
-        pytest.skip("subdivide is not installed yet")
     out = tmp_path / "x.ply"
     assert main(["subdivide", str(files["torus"]), "-o", str(out), *argv]) == code
     _one_line_error(capsys, *words)
@@ -247,8 +223,6 @@ def test_subdivide_bad_arguments_are_one_line(files, tmp_path, capsys, argv, cod
 
 @pytest.mark.parametrize("method", ["laplacian", "cotan", "taubin", "curvature"])
 def test_smoothing_moves_vertices_but_keeps_faces_and_attributes(files, tmp_path, capsys, method):
-    if method not in ops.SMOOTH_METHODS:
-        pytest.skip(f"{method} smoothing is not installed yet")
     out = tmp_path / "s.ply"
     assert main(["smooth", str(files["torus"]), "-o", str(out), "--method", method, "--iterations", "20",
                  "--k", "0.4"]) == 0
@@ -268,8 +242,6 @@ def test_smoothing_moves_vertices_but_keeps_faces_and_attributes(files, tmp_path
     (["--method", "blur"], 2, ["--method"]),
 ])
 def test_smooth_bad_arguments_are_one_line(files, tmp_path, capsys, argv, code, words):
-    if not ops.SMOOTH_METHODS:
-        pytest.skip("smoothing is not installed yet")
     out = tmp_path / "x.ply"
     assert main(["smooth", str(files["torus"]), "-o", str(out), *argv]) == code
     _one_line_error(capsys, *words)
@@ -277,8 +249,6 @@ def test_smooth_bad_arguments_are_one_line(files, tmp_path, capsys, argv, code, 
 
 
 def test_curvature_of_the_unit_sphere_is_one(files, tmp_path, capsys):
-    if "curvature" not in ops.OPERATIONS:
-        pytest.skip("curvature is not installed yet")
     out = tmp_path / "k.ply"
     assert main(["curvature", str(files["sphere"]), "-o", str(out)]) == 0
     m = io.read(out)
@@ -288,8 +258,6 @@ def test_curvature_of_the_unit_sphere_is_one(files, tmp_path, capsys):
 
 
 def test_remesh_toward_an_edge_length(files, tmp_path, capsys):
-    if "remesh" not in ops.OPERATIONS:
-        pytest.skip("remesh is not installed yet")
     out = tmp_path / "r.ply"
     assert main(["remesh", str(files["torus"]), "-o", str(out), "--edge-length", "0.12"]) == 0
     assert "edge_length=0.12" in capsys.readouterr().out
@@ -309,13 +277,7 @@ def _transformed(files, tmp_path, *argv, src="torus"):
     return io.read(files[src]), io.read(out)
 
 
-@pytest.fixture
-def transforms_installed():
-    if ops._transforms is None:
-        pytest.skip("transforms are not installed yet")
-
-
-def test_translate_rotate_scale_and_matrix_are_exact(files, tmp_path, capsys, transforms_installed):
+def test_translate_rotate_scale_and_matrix_are_exact(files, tmp_path, capsys):
     src, m = _transformed(files, tmp_path, "--translate", "-1", "0", "2.5")
     p = src.points.astype(np.float64)
     assert np.allclose(m.points, p + [-1, 0, 2.5], atol=1e-6) and np.array_equal(m.faces, src.faces)
@@ -332,7 +294,7 @@ def test_translate_rotate_scale_and_matrix_are_exact(files, tmp_path, capsys, tr
     assert "points moved" in capsys.readouterr().out
 
 
-def test_twist_and_warp_on_analytic_points(files, tmp_path, capsys, transforms_installed):
+def test_twist_and_warp_on_analytic_points(files, tmp_path, capsys):
     src, m = _transformed(files, tmp_path, "--twist", "z", "0")
     assert np.allclose(m.points, src.points, atol=1e-6)                      # zero twist: nothing moves
     src, m = _transformed(files, tmp_path, "--warp", "one", "--factor", "0.5", src="sphere_one")
@@ -340,7 +302,7 @@ def test_twist_and_warp_on_analytic_points(files, tmp_path, capsys, transforms_i
     assert np.allclose(r, 1.5, atol=1e-5)                    # the unit sphere pushed out along its normals
 
 
-def test_transform_takes_any_dataset(files, tmp_path, capsys, transforms_installed):
+def test_transform_takes_any_dataset(files, tmp_path, capsys):
     src, m = _transformed(files, tmp_path, "--translate", "0", "0", "1", src="cloud")
     assert isinstance(m, PointCloud) and np.allclose(m.points, src.points.astype(np.float64) + [0, 0, 1], atol=1e-6)
 
@@ -356,7 +318,7 @@ def test_transform_takes_any_dataset(files, tmp_path, capsys, transforms_install
     (["--factor", "2", "--translate", "1", "1", "1"], 1, ["--factor"]),
     ([], 2, ["--matrix"]),
 ])
-def test_transform_bad_arguments_are_one_line(files, tmp_path, capsys, transforms_installed, argv, code, words):
+def test_transform_bad_arguments_are_one_line(files, tmp_path, capsys, argv, code, words):
     out = tmp_path / "x.ply"
     assert main(["transform", str(files["torus"]), "-o", str(out), *argv]) == code
     _one_line_error(capsys, *words)

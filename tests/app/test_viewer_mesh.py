@@ -11,7 +11,6 @@ import numpy as np
 import pytest
 
 from splatview.algorithms.core.datasets import ImageData, PointCloud, TriangleMesh
-from splatview.algorithms.mesh import operations as ops
 from splatview.app.viewer import commands
 from splatview.app.viewer.state import AppState
 from splatview.assets.surfaces import sphere_mesh, torus_mesh
@@ -48,8 +47,6 @@ def _run(st, layer, operation, **opts):
 
 @pytest.mark.parametrize("method", ["qem", "decimate", "cluster", "floating", "envelope"])
 def test_each_simplifier_adds_a_layer_beside_the_input_with_metrics(method):
-    if method not in ops.SIMPLIFY_METHODS:
-        pytest.skip(f"{method} is not installed yet")
     st = AppState()
     src = _torus(st)
     n = src.dataset.n_faces
@@ -72,37 +69,31 @@ def test_smoothing_subdivision_and_transform_layers():
     st = AppState()
     src = _torus(st)
     p = src.dataset.points.astype(np.float64)
-    if "taubin" in ops.SMOOTH_METHODS:
-        assert _deliver(st, _run(st, src, "smooth", smooth_method="taubin")) == "done"
-        m = st.layers[-1].dataset
-        assert np.array_equal(m.faces, src.dataset.faces) and not np.allclose(m.points, p)
-    if "subdivide" in ops.OPERATIONS:
-        st.options.mesh.values["subdivide"] = {"levels": 2}
-        assert _deliver(st, _run(st, src, "subdivide", adaptive=False)) == "done"
-        m = st.layers[-1].dataset
-        assert m.n_faces == 16 * src.dataset.n_faces and _boundary_edges(m.faces) == 0 and "h" in m.point_data
-    if ops._transforms is not None:
-        assert _deliver(st, _run(st, src, "transform", transform="translate", translate=[1.0, -2.0, 0.5])) == "done"
-        m = st.layers[-1].dataset
-        assert np.allclose(m.points, p + [1.0, -2.0, 0.5], atol=1e-6)
-        vol = commands.add_layer(st, "vol", ImageData((3, 3, 3), point_data={"f": np.zeros(27)}))
-        assert _deliver(st, _run(st, vol, "transform", transform="scale", scale=[2.0, 2.0, 2.0])) == "done"
-        assert st.layers[-1].dataset.n_points == 27                       # any dataset
-    if "remesh" in ops.OPERATIONS:
-        st.options.mesh.values["remesh"] = {"edge_length": 0.1}
-        assert _deliver(st, _run(st, src, "remesh")) == "done"
-        m = st.layers[-1].dataset
-        f = np.asarray(m.faces)
-        e = np.unique(np.sort(np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]]), axis=1), axis=0)
-        q = m.points.astype(np.float64)
-        assert abs(np.linalg.norm(q[e[:, 0]] - q[e[:, 1]], axis=1).mean() / 0.1 - 1) < 0.2
-        assert _boundary_edges(m.faces) == 0 and "edge_length=0.1" in st.options.mesh.report
+    assert _deliver(st, _run(st, src, "smooth", smooth_method="taubin")) == "done"
+    m = st.layers[-1].dataset
+    assert np.array_equal(m.faces, src.dataset.faces) and not np.allclose(m.points, p)
+    st.options.mesh.values["subdivide"] = {"levels": 2}
+    assert _deliver(st, _run(st, src, "subdivide", adaptive=False)) == "done"
+    m = st.layers[-1].dataset
+    assert m.n_faces == 16 * src.dataset.n_faces and _boundary_edges(m.faces) == 0 and "h" in m.point_data
+    assert _deliver(st, _run(st, src, "transform", transform="translate", translate=[1.0, -2.0, 0.5])) == "done"
+    m = st.layers[-1].dataset
+    assert np.allclose(m.points, p + [1.0, -2.0, 0.5], atol=1e-6)
+    vol = commands.add_layer(st, "vol", ImageData((3, 3, 3), point_data={"f": np.zeros(27)}))
+    assert _deliver(st, _run(st, vol, "transform", transform="scale", scale=[2.0, 2.0, 2.0])) == "done"
+    assert st.layers[-1].dataset.n_points == 27                       # any dataset
+    st.options.mesh.values["remesh"] = {"edge_length": 0.1}
+    assert _deliver(st, _run(st, src, "remesh")) == "done"
+    m = st.layers[-1].dataset
+    f = np.asarray(m.faces)
+    e = np.unique(np.sort(np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]]), axis=1), axis=0)
+    q = m.points.astype(np.float64)
+    assert abs(np.linalg.norm(q[e[:, 0]] - q[e[:, 1]], axis=1).mean() / 0.1 - 1) < 0.2
+    assert _boundary_edges(m.faces) == 0 and "edge_length=0.1" in st.options.mesh.report
     assert st.layers[0] is src and st.current is not None
 
 
 def test_curvature_is_shown_as_a_symmetric_colormap():
-    if "curvature" not in ops.OPERATIONS:
-        pytest.skip("curvature is not installed yet")
     st = AppState()
     src = _torus(st)
     assert _deliver(st, _run(st, src, "curvature", curvature="gaussian")) == "done"
@@ -117,8 +108,6 @@ def test_curvature_is_shown_as_a_symmetric_colormap():
 
 
 def test_lod_slider_moves_a_progressive_mesh_through_levels():
-    if "progressive" not in ops.SIMPLIFY_METHODS:
-        pytest.skip("progressive meshes are not installed yet")
     st = AppState()
     src = _torus(st)
     assert _deliver(st, _run(st, src, "simplify", simplify_method="progressive", aim="target", target=1.0)) == "done"
@@ -150,21 +139,17 @@ def test_bad_requests_are_reported_in_the_log_and_start_nothing():
     o = st.options.mesh
     o.simplify_method = "made up"
     assert commands.mesh_process(st, src, "simplify") is None and "unknown" in st.messages[-1][2]
-    if "taubin" in ops.SMOOTH_METHODS:
-        o.smooth_method, o.values["smooth:taubin"] = "taubin", {"iterations": -3}
-        assert commands.mesh_process(st, src, "smooth") is None and "iterations" in st.messages[-1][2]
+    o.smooth_method, o.values["smooth:taubin"] = "taubin", {"iterations": -3}
+    assert commands.mesh_process(st, src, "smooth") is None and "iterations" in st.messages[-1][2]
     assert len(st.layers) == 2 and not st.jobs.busy
 
 
 def test_a_failed_operation_goes_to_the_log_and_a_cancelled_one_adds_no_layer():
-    if "cotan" not in ops.SMOOTH_METHODS:
-        pytest.skip("smoothing is not installed yet")
     st = AppState()
     src = _torus(st)
     st.options.mesh.transform, st.options.mesh.warp_attribute = "warp", "missing"
-    if ops._transforms is not None:
-        assert _deliver(st, commands.mesh_process(st, src, "transform")) == "error"
-        assert "missing" in st.messages[-1][2] and len(st.layers) == 1
+    assert _deliver(st, commands.mesh_process(st, src, "transform")) == "error"
+    assert "missing" in st.messages[-1][2] and len(st.layers) == 1
     big = commands.add_layer(st, "big", sphere_mesh(6))
     st.options.mesh.smooth_method, st.options.mesh.values["smooth:cotan"] = "cotan", {"iterations": 100_000}
     job = commands.mesh_process(st, big, "smooth")
@@ -195,6 +180,10 @@ def test_mesh_panel_through_the_imgui_test_engine(viewer_script):
             assert m["cells"] == 96 * 48 * 2 and f"faces 9,216 -> {m['cells']:,}" in r[key]["report"]
     if "subdivide" in r:
         assert r["subdivide"]["added"][0]["cells"] == 4 * 9216
+    if "remesh" in r:
+        (m,) = r["remesh"]["added"]
+        assert m["type"] == "TriangleMesh" and "edge_length=" in r["remesh"]["report"] and "(from the data)" in \
+            r["remesh"]["report"]
     if "cluster" in r:
         assert abs(r["cluster"]["added"][0]["cells"] - 0.2 * 9216) <= 0.08 * 0.2 * 9216
     if "progressive" in r:
