@@ -247,7 +247,7 @@ def _prepare(v: np.ndarray, f: np.ndarray, size, edge_length, feature_angle):
         raise DatasetError(f"remesh: the target edge length is too small for this mesh: about {est:.3g} faces "
                            f"(at most {MAX_FACES})")
     feat_e = feature_edges(v0, f0, ang, table)
-    fv = np.ascontiguousarray(f0.ravel())
+    fv = f0.ravel().copy()
     opp = _opposites(f0, n)
     hfeat = (feat_e[table.face_edges].ravel() | (opp < 0)).astype(np.uint8)
     cap = n + 3 * len(f0)
