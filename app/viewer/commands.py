@@ -1905,6 +1905,8 @@ def mesh_process(state: AppState, layer: Layer | None = None, operation: str | N
             name = f"{o.curvature}_curvature"
             kw = {"scalar": name, "colormap": "coolwarm", "scalar_range": curvature_range(res.mesh.point_data[name])}
         new = add_layer(state, f"{ly.name} {label}", res.mesh, **kw)
+        for uid in [u for u in o.lod if state.layer_index(u) is None]:
+            del o.lod[uid]                  # progressive meshes of deleted layers
         if res.progressive is not None:
             o.lod[new.uid] = {"pm": res.progressive, "cursor": res.progressive.cursor(new.dataset.n_faces),
                               "faces": new.dataset.n_faces, "source": ds}
