@@ -146,13 +146,18 @@ def test_fandisk_creases_and_corners_are_kept(shared_data):
     c = v2[f2].mean(axis=1)
     _, face, _ = point_mesh_distance(c, v, f)
     assert (np.einsum("ij,ij->i", face_normals(v2, f2), face_normals(v, f)[face]) > 0).all()
-    # as close to the input as VTK's decimate_pro at the same target, where it is installed
+
+
+def test_fandisk_as_close_as_vtk_decimate_pro(shared_data):
     pv = pytest.importorskip("pyvista")
+    v, f = _arrays(io.read(shared_data / "fandisk.obj"))
+    v2, f2, _ = decimate_arrays(v, f, target=0.1)
     ours = compare((v2, f2), (v, f), samples=50_000)["hausdorff"]
     pm = pv.PolyData(v, np.hstack([np.full((len(f), 1), 3), f]).ravel())
-    d = pm.decimate_pro(0.8, preserve_topology=True, feature_angle=30.0)
+    d = pm.decimate_pro(0.9, preserve_topology=True, feature_angle=30.0)
     vtk = compare((np.asarray(d.points, float), d.faces.reshape(-1, 4)[:, 1:]), (v, f), samples=50_000)["hausdorff"]
-    assert ours <= 1.5 * vtk
+    assert abs(d.n_cells - len(f2)) <= 0.01 * len(f2)
+    assert ours <= 1.25 * vtk
 
 
 def test_open_bunny_keeps_euler_characteristic_and_target(shared_data):
