@@ -139,11 +139,11 @@ def gather_pieces(pfaces, npf, phead, pnext, gs):
 
 
 @njit(cache=True)
-def _piece_face_d2(PC, p, V, a, b, c):
-    """The largest squared distance of the corners of input piece p to triangle (a, b, c) of V."""
-    d = point_triangle_dist2(PC[p, 0], PC[p, 1], PC[p, 2], V, a, b, c)
-    d = max(d, point_triangle_dist2(PC[p, 3], PC[p, 4], PC[p, 5], V, a, b, c))
-    return max(d, point_triangle_dist2(PC[p, 6], PC[p, 7], PC[p, 8], V, a, b, c))
+def _piece_within(PC, p, V, a, b, c, e2):
+    """Whether all corners of input piece p are within sqrt(e2) of triangle (a, b, c) of V."""
+    return (point_triangle_dist2(PC[p, 0], PC[p, 1], PC[p, 2], V, a, b, c) <= e2
+            and point_triangle_dist2(PC[p, 3], PC[p, 4], PC[p, 5], V, a, b, c) <= e2
+            and point_triangle_dist2(PC[p, 6], PC[p, 7], PC[p, 8], V, a, b, c) <= e2)
 
 
 @njit(cache=True)
@@ -165,24 +165,27 @@ def cover_input(V, F, tris, ntri, border, nborder, gs, ngs, PC, pdepth, powner, 
     Returns (admissible, pieces in gs); ``new_owner[i]`` is -(q + 1) for new triangle q, else a face."""
     e2 = eps * eps
     i = 0
+    last = 0
     while i < ngs:
         p = gs[i]
-        best = np.inf
-        who = 0
-        for q in range(ntri):
-            d = _piece_face_d2(PC, p, V, tris[q, 0], tris[q, 1], tris[q, 2])
-            if d < best:
-                best = d
-                who = -(q + 1)
-        if best > e2:
+        who = 1 << 62
+        if last < 0 and _piece_within(PC, p, V, tris[-last - 1, 0], tris[-last - 1, 1], tris[-last - 1, 2], e2):
+            who = last                   # the triangle the previous piece took (pieces come by owner)
+        if who == 1 << 62:
+            for q in range(ntri):
+                if _piece_within(PC, p, V, tris[q, 0], tris[q, 1], tris[q, 2], e2):
+                    who = -(q + 1)
+                    break
+        if who == 1 << 62:
             for j in range(nborder):
                 f = border[j]
-                d = _piece_face_d2(PC, p, V, F[f, 0], F[f, 1], F[f, 2])
-                if d < best:
-                    best = d
+                if _piece_within(PC, p, V, F[f, 0], F[f, 1], F[f, 2], e2):
                     who = f
-        if best <= e2:
+                    break
+        if who != 1 << 62:
             new_owner[i] = who
+            if who < 0:
+                last = who
             i += 1
             continue
         if pdepth[p] >= MAX_INPUT_DEPTH or ngs + 3 > len(gs) or st[5] + 3 > len(PC):
