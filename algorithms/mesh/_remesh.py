@@ -259,7 +259,7 @@ def _faces_ok(v, x, skip0, skip1, P, outs, n_out, fv, min_dot):
 
 
 @njit(cache=True)
-def _can_collapse(h, P, vh, vtype, vbnd, vsize, fv, opp, hfeat, mark, stamp, outs, nbrs, min_dot, x):
+def _can_collapse(h, P, vh, vtype, vbnd, vsize, fv, opp, hfeat, mark, stamp, outs, nbrs, min_dot, max_height, x):
     """Whether removing fv[h] into fv[next(h)] is allowed; the kept vertex goes to ``x`` (written: the
     midpoint when both ends are alike, else the kept end). Returns the removed vertex's valence or -1."""
     a = fv[h]
@@ -322,6 +322,32 @@ def _can_collapse(h, P, vh, vtype, vbnd, vsize, fv, opp, hfeat, mark, stamp, out
         return -1
     if not _faces_ok(b, x, f0, f1, P, bo, nb, fv, min_dot):
         return -1
+    # the removed vertex stays close to the new fan: its height over the fan's mean plane at x
+    if vtype[a] == 0:
+        sx = 0.0
+        sy = 0.0
+        sz = 0.0
+        for i in range(na):
+            o = ao[i]
+            if o // 3 == f0 or o // 3 == f1:
+                continue
+            nx, ny, nz = _normal(P, a, fv[_nxt(o)], fv[_prv(o)])
+            sx += nx
+            sy += ny
+            sz += nz
+        for i in range(nb):
+            o = bo[i]
+            if o // 3 == f0 or o // 3 == f1:
+                continue
+            nx, ny, nz = _normal(P, b, fv[_nxt(o)], fv[_prv(o)])
+            sx += nx
+            sy += ny
+            sz += nz
+        ls = np.sqrt(sx * sx + sy * sy + sz * sz)
+        if ls > 0.0:
+            hgt = abs((P[a, 0] - x[0]) * sx + (P[a, 1] - x[1]) * sy + (P[a, 2] - x[2]) * sz) / ls
+            if hgt > max_height * min(vsize[a], vsize[b]):
+                return -1
     return nna
 
 
@@ -377,7 +403,8 @@ def _collapse(h, vh, vbnd, fv, opp, hfeat, fdel, vdel, outs, n_out):
 
 
 @njit(cache=True)
-def collapse_pass(P, vh, vtype, vbnd, vsize, vdel, fv, opp, hfeat, fdel, nf, mark, stamp0, budget, min_dot):
+def collapse_pass(P, vh, vtype, vbnd, vsize, vdel, fv, opp, hfeat, fdel, nf, mark, stamp0, budget, min_dot,
+                  max_height):
     """One sweep collapsing edges shorter than 4/5 of their target (Botsch & Kobbelt's rules). Returns
     (collapses, next stamp)."""
     outs = np.empty(2 * MAX_RING, np.int64)
@@ -404,11 +431,13 @@ def collapse_pass(P, vh, vtype, vbnd, vsize, vdel, fv, opp, hfeat, fdel, nf, mar
             continue
         # h removes a into b; the twin (or nothing on the boundary) removes b into a
         stamp += 1
-        va = _can_collapse(h, P, vh, vtype, vbnd, vsize, fv, opp, hfeat, mark, stamp, outs, nbrs, min_dot, xa)
+        va = _can_collapse(h, P, vh, vtype, vbnd, vsize, fv, opp, hfeat, mark, stamp, outs, nbrs, min_dot,
+                           max_height, xa)
         vb = -1
         if t >= 0:
             stamp += 1
-            vb = _can_collapse(t, P, vh, vtype, vbnd, vsize, fv, opp, hfeat, mark, stamp, outs, nbrs, min_dot, xb)
+            vb = _can_collapse(t, P, vh, vtype, vbnd, vsize, fv, opp, hfeat, mark, stamp, outs, nbrs, min_dot,
+                               max_height, xb)
         if va < 0 and vb < 0:
             continue
         # keep the vertex of higher valence
@@ -440,9 +469,10 @@ def valences(vh, vbnd, vdel, fv, fdel, nv, nf):
 
 
 @njit(cache=True)
-def flip_pass(P, vh, vbnd, fv, opp, hfeat, fdel, nf, val, mark, stamp0, min_dot):
+def flip_pass(P, vh, vbnd, fv, opp, hfeat, fdel, nf, val, mark, stamp0, min_dot, max_height):
     """One sweep flipping interior non-feature edges that bring the valences of their four vertices closer
-    to 6 (4 on the boundary). Returns (flips, next stamp)."""
+    to 6 (4 on the boundary), unless the surface would move by more than ``max_height`` times the new
+    edge's length. Returns (flips, next stamp)."""
     outs = np.empty(MAX_RING, np.int64)
     nbrs = np.empty(MAX_RING, np.int64)
     stamp = stamp0
@@ -492,6 +522,16 @@ def flip_pass(P, vh, vbnd, fv, opp, hfeat, fdel, nf, val, mark, stamp0, min_dot)
         oy = o1y + o2y
         oz = o1z + o2z
         if n1x * ox + n1y * oy + n1z * oz <= 0.0 or n2x * ox + n2y * oy + n2z * oz <= 0.0:
+            continue
+        # the surface moves little: the two diagonals' midpoints are close along the normal
+        lo = np.sqrt(ox * ox + oy * oy + oz * oz)
+        if lo <= 1e-300:
+            continue
+        hx = 0.5 * (P[a, 0] + P[b, 0] - P[c, 0] - P[d, 0])
+        hy = 0.5 * (P[a, 1] + P[b, 1] - P[c, 1] - P[d, 1])
+        hz = 0.5 * (P[a, 2] + P[b, 2] - P[c, 2] - P[d, 2])
+        ecd = (P[c, 0] - P[d, 0]) ** 2 + (P[c, 1] - P[d, 1]) ** 2 + (P[c, 2] - P[d, 2]) ** 2
+        if abs(hx * ox + hy * oy + hz * oz) / lo > max_height * np.sqrt(ecd):
             continue
         # topology: c and d not yet joined
         nc, nnc = _ring(c, vh, fv, opp, outs, nbrs)

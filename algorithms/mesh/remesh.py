@@ -10,12 +10,13 @@ Each iteration:
 * **split** every edge longer than 4/3 of its target at its midpoint (repeated until none is);
 * **collapse** every edge shorter than 4/5 of its target, into the endpoint of higher valence, unless the
   collapse would make an edge longer than 4/3 of its target, break the link condition (the endpoints'
-  common neighbours must be the two opposite vertices only), turn a face over (its normal may turn by at
-  most ~80°), or move a feature or boundary vertex off its line (such a vertex collapses only along its
-  feature edge; corners never);
+  common neighbours must be the two opposite vertices only), turn a face's normal by more than ~37°,
+  leave the removed vertex more than 0.1 target lengths off the new fan, or move a feature or boundary
+  vertex off its line (such a vertex collapses only along its feature edge; corners never); two free or
+  two feature vertices meet at the midpoint, else at the feature end;
 * **flip** interior non-feature edges where that brings the valences of the four vertices closer to 6
-  (4 on the boundary), unless the two new triangles would fold (dihedral above ~80°) or the new edge
-  exists already;
+  (4 on the boundary), unless the two new triangles would fold (dihedral above ~53°), the surface would
+  move by more than 0.1 of the new edge's length, or the new edge exists already;
 * **relax** tangentially: a free vertex moves to the area-weighted centroid of its faces' centroids,
   projected onto its tangent plane; a vertex on a feature line to the midpoint of its two feature
   neighbours, along the line through them;
@@ -55,6 +56,7 @@ from splatview.algorithms.mesh.common import (
     mesh_arrays,
     result_mesh,
 )
+from splatview.algorithms.mesh.curvature import curvature_arrays
 from splatview.algorithms.reconstruct.metrics import TriangleBvh
 
 __all__ = ["remesh_arrays", "remesh", "MAX_FACES", "SIZE_RANGE", "CURVATURE_RANGE"]
@@ -71,8 +73,13 @@ _MAX_SWEEPS = 12
 _COLLAPSE_BUDGET = 200_000
 #: a collapse may turn a face's normal by at most arccos(_COLLAPSE_DOT); a flip may fold two faces by at
 #: most arccos(_FLIP_DOT)
-_COLLAPSE_DOT = 0.2
-_FLIP_DOT = 0.2
+_COLLAPSE_DOT = 0.8
+_FLIP_DOT = 0.6
+#: a collapse may leave the removed free vertex at most this many target lengths off the new fan's plane;
+#: a flip may move the surface (between the diagonals' midpoints, along the normal) by at most this many
+#: times the new edge's length
+_COLLAPSE_HEIGHT = 0.1
+_FLIP_HEIGHT = 0.1
 
 
 def _number(x, what: str) -> float:
@@ -332,7 +339,7 @@ def _run(v, f, *, edge_length, size_field, iterations, feature_angle, progress, 
         for _ in range(4 * _MAX_SWEEPS):
             ncol, stamp = _k.collapse_pass(mesh.p, mesh.vh, mesh.vtype, mesh.vbnd, mesh.vsize, mesh.vdel, mesh.fv,
                                            mesh.opp, mesh.hfeat, mesh.fdel, mesh.nf, mark, stamp, _COLLAPSE_BUDGET,
-                                           _COLLAPSE_DOT)
+                                           _COLLAPSE_DOT, _COLLAPSE_HEIGHT)
             report(progress, cancel, base + 0.5 / iterations, "remeshing: collapsing")
             if ncol == 0:
                 break
@@ -342,7 +349,7 @@ def _run(v, f, *, edge_length, size_field, iterations, feature_angle, progress, 
         val = _k.valences(mesh.vh, mesh.vbnd, mesh.vdel, mesh.fv, mesh.fdel, mesh.nv, mesh.nf)
         for _ in range(_MAX_SWEEPS):
             nflip, stamp = _k.flip_pass(mesh.p, mesh.vh, mesh.vbnd, mesh.fv, mesh.opp, mesh.hfeat, mesh.fdel,
-                                        mesh.nf, val, mark, stamp, _FLIP_DOT)
+                                        mesh.nf, val, mark, stamp, _FLIP_DOT, _FLIP_HEIGHT)
             if nflip == 0:
                 break
         report(progress, cancel, base + 0.7 / iterations, "remeshing: relaxing")
@@ -390,28 +397,17 @@ def remesh_arrays(vertices: np.ndarray, faces: np.ndarray, *, edge_length: float
 
 
 def _curvature_sizes(v: np.ndarray, f: np.ndarray, L: float) -> np.ndarray:
-    """Target lengths L sqrt(k_ref / k) from an estimate of each vertex's largest absolute normal curvature
-    (the largest over its edges of 2 |n . e| / |e|^2, smoothed over the ring), k_ref its median; clamped to
-    CURVATURE_RANGE times L."""
+    """Target lengths L sqrt(k_ref / k) from each vertex's largest absolute principal curvature
+    k = |H| + sqrt(max(H^2 - K, 0)) (mean and Gaussian curvature of :func:`curvature_arrays`, averaged over
+    the one-ring three times against noise), k_ref its median; clamped to CURVATURE_RANGE times L."""
     n = len(v)
+    mean, gauss = curvature_arrays(v, f)
+    kmax = np.abs(mean) + np.sqrt(np.maximum(mean * mean - gauss, 0.0))
+    kmax = np.where(np.isfinite(kmax), kmax, 0.0)
     e = edge_table(f, n).edges
-    fn, fa = face_normals(v, f)
-    vn = np.zeros_like(v)
-    for c in range(3):
-        np.add.at(vn, f[:, c], fn * fa[:, None])
-    vn /= np.maximum(np.linalg.norm(vn, axis=1, keepdims=True), 1e-300)
-    d = v[e[:, 1]] - v[e[:, 0]]
-    d2 = np.maximum(np.einsum("ij,ij->i", d, d), 1e-300)
-    k0 = 2.0 * np.abs(np.einsum("ij,ij->i", vn[e[:, 0]], d)) / d2
-    k1 = 2.0 * np.abs(np.einsum("ij,ij->i", vn[e[:, 1]], d)) / d2
-    kmax = np.zeros(n)
-    np.maximum.at(kmax, e[:, 0], k0)
-    np.maximum.at(kmax, e[:, 1], k1)
     deg = np.bincount(e.ravel(), minlength=n).astype(np.float64)
     for _ in range(3):
-        acc = kmax.copy()
-        np.add.at(acc, e[:, 0], kmax[e[:, 1]])
-        np.add.at(acc, e[:, 1], kmax[e[:, 0]])
+        acc = kmax + np.bincount(e[:, 0], kmax[e[:, 1]], n) + np.bincount(e[:, 1], kmax[e[:, 0]], n)
         kmax = acc / (deg + 1.0)
     used = deg > 0
     ref = float(np.median(kmax[used])) if used.any() else 0.0

@@ -143,14 +143,16 @@ def test_size_field_gives_shorter_edges_where_it_is_smaller():
 def test_curvature_and_scalar_size_fields():
     base = sphere_mesh(4)
     v, f = _arrays(base)
-    stretched = v * np.array([2.5, 1.0, 1.0])              # an ellipsoid: curved most at x = +-2.5
+    # a spheroid: largest principal curvature 3 at the tips x = +-3, 1 around the middle; the target
+    # sqrt(1 / k) there is 0.58 of the middle's
+    stretched = v * np.array([3.0, 1.0, 1.0])
     mesh = TriangleMesh(stretched.astype(np.float32), f.astype(np.int32))
     out = remesh(mesh, edge_length=0.15, size_field="curvature")
     vo, fo = _arrays(out)
     e, _ = _edges(fo)
     length = np.linalg.norm(vo[e[:, 0]] - vo[e[:, 1]], axis=1)
     x = np.abs(0.5 * (vo[e[:, 0], 0] + vo[e[:, 1], 0]))
-    assert length[x > 2.0].mean() < 0.75 * length[x < 0.8].mean()
+    assert length[x > 2.5].mean() < 0.8 * length[x < 0.8].mean()
     # a scalar: small values -> short edges
     mesh = TriangleMesh(v.astype(np.float32), f.astype(np.int32), point_data={"s": v[:, 2].astype(np.float32)})
     out = remesh(mesh, edge_length=0.12, size_field="s")
