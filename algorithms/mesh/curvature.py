@@ -23,6 +23,7 @@ from __future__ import annotations
 import numpy as np
 
 from splatview.algorithms.core.datasets import DatasetError, TriangleMesh
+from splatview.algorithms.mesh import _smoothing as _k
 from splatview.algorithms.mesh.common import edge_table, mesh_arrays
 
 __all__ = ["curvature_arrays", "curvature", "mixed_areas", "cotangent_weights", "corner_cotangents"]
@@ -46,7 +47,7 @@ def _corner_geometry(v: np.ndarray, f: np.ndarray):
     ang = np.arctan2(twice[:, None], dots)
     ang[~ok] = 0.0
     sq = np.stack([np.einsum("ij,ij->i", e, e) for e in (e0, e1, e2)], 1)
-    return cot, ang, sq, 0.5 * twice, ok
+    return cot, ang, sq, 0.5 * twice, ok, (e0, e1, e2, cross)
 
 
 def _mixed(f: np.ndarray, n: int, cot, ang, sq, area, ok) -> np.ndarray:
@@ -77,7 +78,7 @@ def mixed_areas(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
         Zero for vertices on no face of positive area.
     """
     v, f = mesh_arrays((vertices, faces), who="mixed_areas")
-    cot, ang, sq, area, ok = _corner_geometry(v, f)
+    cot, ang, sq, area, ok, _ = _corner_geometry(v, f)
     return _mixed(f, len(v), cot, ang, sq, area, ok)
 
 
@@ -146,19 +147,7 @@ def curvature_arrays(vertices: np.ndarray, faces: np.ndarray) -> tuple[np.ndarra
     """
     v, f = mesh_arrays((vertices, faces), who="curvature")
     n = len(v)
-    cot, ang, sq, area, ok = _corner_geometry(v, f)
-    a = _mixed(f, n, cot, ang, sq, area, ok)
-    # mean-curvature normal: for face (i, j, k) corner i gets cot_k (x_i - x_j) + cot_j (x_i - x_k)
-    contrib = np.empty((len(f), 3, 3))
-    for c in range(3):
-        i, j, k = f[:, c], f[:, (c + 1) % 3], f[:, (c + 2) % 3]
-        contrib[:, c] = cot[:, (c + 2) % 3, None] * (v[i] - v[j]) + cot[:, (c + 1) % 3, None] * (v[i] - v[k])
-    corner = f.ravel()
-    lap = np.stack([np.bincount(corner, weights=contrib[:, :, d].ravel(), minlength=n) for d in range(3)], 1)
-    # area-weighted vertex normals (only their direction against the mean-curvature normal is used)
-    cr = np.cross(v[f[:, 1]] - v[f[:, 0]], v[f[:, 2]] - v[f[:, 0]])
-    nrm = np.stack([np.bincount(corner, weights=np.repeat(cr[:, d], 3), minlength=n) for d in range(3)], 1)
-    angle_sum = np.bincount(f.ravel(), weights=ang.ravel(), minlength=n)
+    lap, nrm, a, angle_sum = _k.curvature_sums(np.ascontiguousarray(v), np.ascontiguousarray(f))
     has = a > 0
     kn = np.zeros((n, 3))
     kn[has] = lap[has] / (2.0 * a[has, None])
@@ -166,13 +155,20 @@ def curvature_arrays(vertices: np.ndarray, faces: np.ndarray) -> tuple[np.ndarra
     mean = 0.5 * np.linalg.norm(kn, axis=1) * sign
     gauss = np.zeros(n)
     gauss[has] = (2.0 * np.pi - angle_sum[has]) / a[has]
-
-    t = edge_table(f, n)
-    edge_mask = t.face_count != 2
-    if edge_mask.any():
+    # edges and the faces on each: one sort of the undirected keys
+    lo = np.minimum(f, f[:, [1, 2, 0]]).ravel()
+    hi = np.maximum(f, f[:, [1, 2, 0]]).ravel()
+    keys = np.sort(lo * n + hi)
+    first = np.ones(len(keys), bool)
+    first[1:] = keys[1:] != keys[:-1]
+    starts = np.flatnonzero(first)
+    count = np.diff(np.append(starts, len(keys)))
+    if (count != 2).any():
+        uk = keys[starts]
+        edges = np.stack([uk // n, uk % n], 1)
         rim = np.zeros(n, bool)
-        rim[t.edges[edge_mask].ravel()] = True
-        mean, gauss = _fill_rim(t.edges, rim, mean, gauss)
+        rim[edges[count != 2].ravel()] = True
+        mean, gauss = _fill_rim(edges, rim, mean, gauss)
     return mean, gauss
 
 
