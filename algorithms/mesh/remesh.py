@@ -98,20 +98,20 @@ def _check_iterations(iterations) -> int:
     return int(iterations)
 
 
-def _opposites(f: np.ndarray, n: int) -> np.ndarray:
-    """Twin of each half-edge 3 f + c, -1 where the directed edge is not matched exactly once."""
+def _opposites(f: np.ndarray, table) -> np.ndarray:
+    """Twin of each half-edge 3 f + c: the other half-edge of an edge on exactly two faces that run it in
+    opposite directions; -1 elsewhere (boundary, non-manifold or inconsistently oriented edges)."""
     a = f.ravel()
     b = f[:, [1, 2, 0]].ravel()
-    key = a * np.int64(n) + b
-    order = np.argsort(key, kind="stable")
-    sk = key[order]
-    rev = b * np.int64(n) + a
-    lo = np.searchsorted(sk, rev, "left")
-    hi = np.searchsorted(sk, rev, "right")
-    own = np.searchsorted(sk, key, "right") - np.searchsorted(sk, key, "left")
-    ok = (hi - lo == 1) & (own == 1)
+    fe = table.face_edges.ravel()
+    order = np.argsort(fe, kind="stable")
+    first = np.searchsorted(fe[order], np.arange(len(table.edges)))
+    two = np.flatnonzero(table.face_count == 2)
+    i, j = order[first[two]], order[first[two] + 1]
+    ok = a[j] == b[i]
     opp = np.full(len(a), -1, np.int64)
-    opp[ok] = order[np.minimum(lo[ok], len(sk) - 1)]
+    opp[i[ok]] = j[ok]
+    opp[j[ok]] = i[ok]
     return opp
 
 
@@ -255,7 +255,7 @@ def _prepare(v: np.ndarray, f: np.ndarray, size, edge_length, feature_angle):
                            f"(at most {MAX_FACES})")
     feat_e = feature_edges(v0, f0, ang, table)
     fv = f0.ravel().copy()
-    opp = _opposites(f0, n)
+    opp = _opposites(f0, table)
     hfeat = (feat_e[table.face_edges].ravel() | (opp < 0)).astype(np.uint8)
     cap = n + 3 * len(f0)
     vh = np.empty(cap, np.int64)
