@@ -19,17 +19,21 @@ The algorithm:
   the best point of the edge (the quadric's minimum on the segment, which includes the endpoints and
   midpoint). ``"endpoint"``: the better endpoint (a half-edge collapse; every output vertex is an input
   vertex, unmoved).
-* **Queue.** Every edge's cost in an indexed binary min-heap; a collapse recomputes only the edges around
-  the kept vertex (their costs change in place, no stale duplicates).
+* **Queue.** Every edge's cost in an indexed 4-ary min-heap (keys stored beside the edge ids); a collapse
+  recomputes only the edges around the kept vertex and moves them in place (no stale duplicates). Vertex ->
+  face and vertex -> edge lists live in flat buffers with slack (the kept vertex's new list is appended,
+  the buffer compacted when full); the loop allocates nothing and runs in chunks of collapses between
+  progress reports.
 * **Checks.** A collapse is refused when it would change the topology (the link condition: the two ends'
   common neighbours are exactly the vertices opposite the edge; an interior edge joining two boundary
   vertices, a tetrahedron and a lone triangle are refused) and when a face around it would turn by more
   than :data:`MAX_NORMAL_TURN` degrees or become a sliver (quality below :data:`MIN_QUALITY` and worse than
   before). A refused edge leaves the queue until a collapse next to it recomputes it. Edges on a vertex of
   a non-manifold edge (more than two faces, duplicate faces included) are never collapsed.
-* **Stop** at the face target (each collapse removes the one or two faces on the edge; the count is met
-  exactly, or one below on closed meshes when the target is odd), when the queue is empty, or — with
-  ``max_error`` — collapses whose error exceeds it are skipped.
+* **Stop** at the face target (each collapse removes the one or two faces on the edge; with one face to go
+  a boundary edge is looked for, so an open mesh meets the count exactly unless every boundary collapse is
+  refused, and a closed mesh, whose face count stays even, ends one below an odd target), when the queue is
+  empty; with ``max_error`` collapses whose error exceeds it are skipped.
 
 A closed manifold input keeps its Euler characteristic and stays manifold. Degenerate input faces (a
 repeated vertex) are dropped, vertices on no face do not appear in the output.
