@@ -37,8 +37,10 @@ iteration.
 Input handling: NaN / inf, no faces, indices out of range, an edge length or size field that is not
 positive and finite, one so small that the result would have more than :data:`MAX_FACES` faces, negative
 iterations or a feature angle outside (0, 180]: a :class:`DatasetError`. Faces with a repeated vertex are
-dropped and unused vertices ignored; non-manifold edges are cut into boundaries and pinched vertices
-split into one corner per fan (welded again in the output).
+dropped and unused vertices ignored; non-manifold edges (and edges whose two faces disagree in
+orientation) are cut into boundaries, each sheet remeshed along its own copy (the vertices added along a
+cut are not shared between the sheets); pinched vertices are split into one corner per fan and welded
+again in the output.
 """
 from __future__ import annotations
 

@@ -241,6 +241,25 @@ def test_pinched_vertex_and_iterations_zero():
     assert len(f0) == len(f)
 
 
+def test_non_manifold_edge_is_cut_into_boundaries():
+    # three fins on the z axis from (0, 0, 0) to (0, 0, 1)
+    v = [[0, 0, 0], [0, 0, 1]]
+    f = []
+    for d in [(1, 0), (0, 1), (-1, -1)]:
+        k = len(v)
+        v += [[d[0], d[1], 0], [d[0], d[1], 1]]
+        f += [[0, k, k + 1], [0, k + 1, 1]]
+    v, f = np.array(v, float), np.array(f)
+    vo, fo = remesh_arrays(v, f, edge_length=0.25)
+    _, count = _edges(fo)
+    assert (count <= 2).all()
+    on_axis = (np.abs(vo[:, 0]) < 1e-12) & (np.abs(vo[:, 1]) < 1e-12)
+    assert np.isclose(vo[on_axis, 2], 0).sum() == 1 and np.isclose(vo[on_axis, 2], 1).sum() == 1
+    # each fin keeps its side of the axis: every fin's boundary still runs along the whole axis
+    z = np.sort(np.unique(np.round(vo[on_axis, 2], 9)))
+    assert z[0] == 0 and z[-1] == 1 and np.diff(z).max() <= 0.25 * 4 / 3 + 1e-9
+
+
 def test_progress_and_cancel():
     v, f = _arrays(sphere_mesh(3))
     seen = []
