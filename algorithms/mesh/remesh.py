@@ -82,6 +82,8 @@ _FLIP_DOT = 0.6
 #: times the new edge's length
 _COLLAPSE_HEIGHT = 0.1
 _FLIP_HEIGHT = 0.1
+#: relaxation steps (each followed by projection) per iteration
+_RELAX_STEPS = 1
 
 
 def _number(x, what: str) -> float:
@@ -287,13 +289,13 @@ def _next(h: np.ndarray) -> np.ndarray:
     return h - h % 3 + (h % 3 + 1) % 3
 
 
-def _project(mesh: _Mesh, bvh: TriangleBvh, v0, f0, s, lines, adaptive: bool) -> None:
+def _project(mesh: _Mesh, bvh: TriangleBvh, v0, f0, s, lines, adaptive: bool, cancel) -> None:
     nv = mesh.nv
     movable = np.flatnonzero(mesh.vtype[:nv] != 2)
     if len(movable) == 0:
         return
     q = mesh.p[movable]
-    _, face, closest = bvh.query(q)
+    _, face, closest = bvh.query(q, None, cancel)
     free = mesh.vtype[movable] == 0
     mesh.p[movable[free]] = closest[free]
     if adaptive:
@@ -355,11 +357,12 @@ def _run(v, f, *, edge_length, size_field, iterations, feature_angle, progress, 
             if nflip == 0:
                 break
         report(progress, cancel, base + 0.7 / iterations, "remeshing: relaxing")
-        out = np.empty((mesh.nv, 3))
-        _k.relax(mesh.p, mesh.vh, mesh.vtype, mesh.vdel, mesh.fv, mesh.opp, mesh.hfeat, mesh.fdel, mesh.nv, mesh.nf,
-                 out)
-        mesh.p = out
-        _project(mesh, bvh, v0, f0, s, lines, adaptive)
+        for _ in range(_RELAX_STEPS):
+            out = np.empty((mesh.nv, 3))
+            _k.relax(mesh.p, mesh.vh, mesh.vtype, mesh.vdel, mesh.fv, mesh.opp, mesh.hfeat, mesh.fdel, mesh.nv,
+                     mesh.nf, out)
+            mesh.p = out
+            _project(mesh, bvh, v0, f0, s, lines, adaptive, cancel)
     report(progress, cancel, 1.0, "remeshing: done")
     vo, fo = mesh.arrays()
     return vo, fo, bvh, v0, f0, kept
@@ -485,8 +488,10 @@ def remesh(mesh: TriangleMesh, edge_length: float | None = None, size_field=None
             field = size_field
     vo, fo, bvh, v0, f0, kept = _run(v, f, edge_length=edge_length, size_field=field, iterations=iterations,
                                      feature_angle=feature_angle, progress=progress, cancel=cancel)
-    _, face, closest = bvh.query(vo)
-    tri = f0[face]
-    w = _barycentric(closest, v0[tri])
-    attrs = carry_attributes(mesh, index=kept[tri], weights=w)
+    attrs = None
+    if mesh.point_data or mesh.colors is not None:
+        _, face, closest = bvh.query(vo, None, cancel)
+        tri = f0[face]
+        w = _barycentric(closest, v0[tri])
+        attrs = carry_attributes(mesh, index=kept[tri], weights=w)
     return result_mesh(mesh, vo, fo, attributes=attrs)
