@@ -15,6 +15,10 @@ State of a run (all arrays, mutated in place by the kernels):
 * ``st`` (int64): faces alive, face target, collapses done, face buffer end, edge buffer end, heap size,
   stamp counter, record flag, optimal-placement flag; ``prm`` (float64): squared error bound (< 0: none),
   cosine of the largest normal rotation, least triangle quality, determinant tolerance, largest move.
+
+Kernels compile with ``error_model="numpy"`` and the fastmath flags that keep NaN and infinity semantics
+(contraction to FMA, reciprocal division, no signed zeros); the small helpers are inlined into the loops
+(a call with array arguments costs reference counting, which was most of the time).
 """
 from __future__ import annotations
 
@@ -32,7 +36,7 @@ P_MAXERR2, P_COS, P_QUALITY, P_DET, P_MOVE = range(5)
 # ----------------------------------------------------------------------------- set-up
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", fastmath={"contract", "arcp", "nsz"})
 def build(F, falive, n):
     """Vertex -> face lists, the edges (face counts, one face each), vertex -> edge lists, vertex flags."""
     m = F.shape[0]
@@ -107,12 +111,12 @@ def build(F, falive, n):
     return fstart, fcount, frefs, ends, efaces, eface, estart, ecount, erefs, flags
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy", fastmath={"contract", "arcp", "nsz"}, inline="always")
 def _qidx(i, j, d):
     return i * d - (i * (i - 1)) // 2 + (j - i)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", fastmath={"contract", "arcp", "nsz"})
 def _add_plane(Q, v, nx, ny, nz, off, w, d):
     """Add w (n.x + off)^2 (a plane on the geometric coordinates) to Q[v]."""
     na = d * (d + 1) // 2
@@ -124,7 +128,7 @@ def _add_plane(Q, v, nx, ny, nz, off, w, d):
     Q[v, na + d] += w * off * off
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", fastmath={"contract", "arcp", "nsz"})
 def quadrics(X, F, falive, ends, efaces, eface, boundary_weight):
     """Area-weighted face quadrics (plane quadrics, or Garland-Heckbert 98 generalised quadrics over the
     attributes when d > 3) plus perpendicular planes along boundary edges (weight times squared length)."""
@@ -213,7 +217,7 @@ def quadrics(X, F, falive, ends, efaces, eface, boundary_weight):
 # ----------------------------------------------------------------------------- costs
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy", fastmath={"contract", "arcp", "nsz"}, inline="always")
 def _qeval(q, x, d):
     na = d * (d + 1) // 2
     s = q[na + d]
@@ -228,7 +232,7 @@ def _qeval(q, x, d):
     return s
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", fastmath={"contract", "arcp", "nsz"})
 def _solve(q, d, M, x, det_eps):
     """x = -A^-1 b; False when A is (nearly) singular."""
     na = d * (d + 1) // 2
@@ -288,7 +292,7 @@ def _solve(q, d, M, x, det_eps):
     return True
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy", fastmath={"contract", "arcp", "nsz"}, inline="always")
 def _eval3(Q, X, a, b, optimal, det_eps, move, x):
     """:func:`evaluate` for plain 3-D quadrics, in scalars."""
     a00, a01, a02 = Q[a, 0] + Q[b, 0], Q[a, 1] + Q[b, 1], Q[a, 2] + Q[b, 2]
@@ -343,7 +347,7 @@ def _eval3(Q, X, a, b, optimal, det_eps, move, x):
     return max(eb, 0.0), 1
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy", fastmath={"contract", "arcp", "nsz"}, inline="always")
 def evaluate(Q, X, a, b, optimal, det_eps, move, q, M, x, tmp):
     """Cost of collapsing edge (a, b); writes the placement to x; returns (cost, kept end: 0 = a, 1 = b)."""
     if X.shape[1] == 3:
@@ -351,7 +355,7 @@ def evaluate(Q, X, a, b, optimal, det_eps, move, q, M, x, tmp):
     return _eval_general(Q, X, a, b, optimal, det_eps, move, q, M, x, tmp)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", fastmath={"contract", "arcp", "nsz"})
 def _eval_general(Q, X, a, b, optimal, det_eps, move, q, M, x, tmp):
     """:func:`evaluate` with attributes (d > 3); a call of its own (the cost of the solve dwarfs the call's)."""
     d = X.shape[1]
@@ -421,7 +425,7 @@ def _eval_general(Q, X, a, b, optimal, det_eps, move, q, M, x, tmp):
 # hpos[e] is edge e's slot, -1 when not queued.
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy", fastmath={"contract", "arcp", "nsz"}, inline="always")
 def _up(heap, hkey, hpos, i, e, k):
     while i > 0:
         p = (i - 1) >> 2
@@ -437,7 +441,7 @@ def _up(heap, hkey, hpos, i, e, k):
     hpos[e] = i
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy", fastmath={"contract", "arcp", "nsz"}, inline="always")
 def _down(heap, hkey, hpos, i, e, k, size):
     while True:
         c = 4 * i + 1
@@ -461,7 +465,7 @@ def _down(heap, hkey, hpos, i, e, k, size):
     hpos[e] = i
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy", fastmath={"contract", "arcp", "nsz"}, inline="always")
 def _heap_remove(heap, hkey, hpos, e, size):
     i = hpos[e]
     if i < 0:
@@ -478,7 +482,7 @@ def _heap_remove(heap, hkey, hpos, e, size):
     return size
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy", fastmath={"contract", "arcp", "nsz"}, inline="always")
 def _heap_set(heap, hkey, hpos, e, value, size):
     """Queue edge e with cost value (or change its cost); returns the new size."""
     i = hpos[e]
@@ -492,7 +496,7 @@ def _heap_set(heap, hkey, hpos, e, value, size):
     return size
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", fastmath={"contract", "arcp", "nsz"})
 def init_queue(Q, X, ends, flags, optimal, det_eps, move, hkey, heap, hpos):
     """Costs of every edge between unlocked vertices, heapified; returns the heap's size."""
     d = X.shape[1]
@@ -520,7 +524,7 @@ def init_queue(Q, X, ends, flags, optimal, det_eps, move, hkey, heap, hpos):
 # ----------------------------------------------------------------------------- collapses
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", fastmath={"contract", "arcp", "nsz"})
 def _requeue(heap, hkey, hpos, edges, costs, count, size):
     """Put edges passed over back into the queue; returns the new size."""
     for i in range(count):
@@ -528,7 +532,7 @@ def _requeue(heap, hkey, hpos, edges, costs, count, size):
     return size
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", fastmath={"contract", "arcp", "nsz"})
 def _compact(buf, start, count, alive, need):
     """Copy the live lists into a fresh buffer with room for ``need`` more; returns (buffer, end)."""
     live = 0
@@ -549,12 +553,12 @@ def _compact(buf, start, count, alive, need):
     return nb, end
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy", fastmath={"contract", "arcp", "nsz"}, inline="always")
 def _has(F, f, v):
     return F[f, 0] == v or F[f, 1] == v or F[f, 2] == v
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy", fastmath={"contract", "arcp", "nsz"}, inline="always")
 def _tri(ax, ay, az, bx, by, bz, cx, cy, cz):
     """Twice the area and the sum of squared edge lengths of a triangle, with its normal (unnormalised)."""
     ux, uy, uz = bx - ax, by - ay, bz - az
@@ -564,7 +568,7 @@ def _tri(ax, ay, az, bx, by, bz, cx, cy, cz):
     return nx, ny, nz, np.sqrt(nx * nx + ny * ny + nz * nz), s
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy", fastmath={"contract", "arcp", "nsz"}, inline="always")
 def _face_ok(X, verts, f, mv, x, cos_min, q_min):
     """Whether face ``verts[f]`` (not on the collapsing edge) stays well shaped when vertex mv moves to x."""
     a, b, c = verts[f, 0], verts[f, 1], verts[f, 2]
@@ -587,7 +591,7 @@ def _face_ok(X, verts, f, mv, x, cos_min, q_min):
     return True
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy", fastmath={"contract", "arcp", "nsz"}, inline="always")
 def _gather(v, fstart, fcount, frefs, falive, F, buf, verts):
     """The live faces of v and their corners into buf / verts (grown when too small); returns (count, buf,
     verts)."""
@@ -607,12 +611,12 @@ def _gather(v, fstart, fcount, frefs, falive, F, buf, verts):
     return nb, buf, verts
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy", fastmath={"contract", "arcp", "nsz"}, inline="always")
 def _holds(verts, i, v):
     return verts[i, 0] == v or verts[i, 1] == v or verts[i, 2] == v
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", fastmath={"contract", "arcp", "nsz"})
 def collapse_chunk(X, Q, F, falive, fstart, fcount, frefs, ends, estart, ecount, erefs, flags, valive,
                    hkey, heap, hpos, mark, mark2, st, prm, rec_pair, rec_pos, budget):
     """Collapse edges cheapest first until the face target, an empty queue or ``budget`` collapses.
