@@ -304,6 +304,8 @@ def _can_collapse(h, P, vh, vtype, vbnd, vsize, fv, opp, hfeat, mark, stamp, out
             common += 1
     if common != (2 if t >= 0 else 1):
         return -1
+    if t >= 0 and nna == 3 and nnb == 3:
+        return -1                                   # a tetrahedron: nothing left to collapse
     # no new edge longer than 4/3 of its target
     for i in range(nna + nnb):
         w = an[i] if i < nna else bn[i - nna]

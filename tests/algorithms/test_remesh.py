@@ -93,6 +93,14 @@ def test_sphere_edges_near_target_equilateral_closed_and_on_the_surface():
     assert 0.7 < len(fo) / (4 * np.pi / (0.433 * L * L)) < 1.3
 
 
+def test_a_target_larger_than_the_shape_leaves_a_closed_tetrahedron():
+    v, f = _arrays(sphere_mesh(3))
+    vo, fo = remesh_arrays(v, f, edge_length=3.0)
+    _, count = _edges(fo)
+    assert (count == 2).all() and _euler(fo) == 2
+    assert len(vo) == 4 and len(fo) == 4
+
+
 def test_refining_a_torus_keeps_genus_one():
     v, f = _arrays(torus_mesh(1.0, 0.35, 48, 24))
     L = 0.05                                                # finer than the input: mostly splits
