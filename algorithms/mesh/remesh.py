@@ -311,7 +311,10 @@ def _run(v, f, *, edge_length, size_field, iterations, feature_angle, progress, 
     iterations = _check_iterations(iterations)
     size = None
     if size_field is not None:
-        size = np.asarray(size_field, np.float64) if not isinstance(size_field, np.ndarray) else size_field
+        try:
+            size = np.asarray(size_field, np.float64)
+        except (TypeError, ValueError):
+            raise DatasetError("remesh: size_field must be an array of lengths, one per vertex") from None
         if size.ndim != 1 or len(size) != len(v):
             raise DatasetError(f"remesh: size_field must hold one target length per vertex ({len(v)}), "
                                f"got shape {np.shape(size_field)}")

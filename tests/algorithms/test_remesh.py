@@ -139,6 +139,8 @@ def test_size_field_gives_shorter_edges_where_it_is_smaller():
     v, f = _arrays(sphere_mesh(4))
     field = 0.06 + 0.12 * (v[:, 0] + 1) / 2                # 0.06 at x = -1 to 0.18 at x = 1
     vo, fo = remesh_arrays(v, f, size_field=field)
+    vi, fi = remesh_arrays(10 * v, f, size_field=np.ones(len(v), np.int32))   # integer lengths are lengths
+    assert 0.9 < _mean_edge(vi, fi) < 1.1
     e, _ = _edges(fo)
     length = np.linalg.norm(vo[e[:, 0]] - vo[e[:, 1]], axis=1)
     x = 0.5 * (vo[e[:, 0], 0] + vo[e[:, 1], 0])
