@@ -259,6 +259,35 @@ def _faces_ok(v, x, skip0, skip1, P, outs, n_out, fv, min_dot):
 
 
 @njit(cache=True)
+def _line_dev(v, skip, x, P, outs, nbrs, n_out, n_nbr, hfeat):
+    """Largest distance of v's position from the new feature segments x - w, over v's feature neighbours
+    w other than ``skip``."""
+    worst = 0.0
+    for i in range(n_nbr):
+        if i < n_out:
+            if not hfeat[outs[i]]:
+                continue
+        elif not hfeat[_prv(outs[n_out - 1])]:
+            continue
+        w = nbrs[i]
+        if w == skip:
+            continue
+        dx = P[w, 0] - x[0]
+        dy = P[w, 1] - x[1]
+        dz = P[w, 2] - x[2]
+        px = P[v, 0] - x[0]
+        py = P[v, 1] - x[1]
+        pz = P[v, 2] - x[2]
+        dd = dx * dx + dy * dy + dz * dz
+        t = 0.0 if dd <= 0.0 else min(1.0, max(0.0, (px * dx + py * dy + pz * dz) / dd))
+        ex = px - t * dx
+        ey = py - t * dy
+        ez = pz - t * dz
+        worst = max(worst, np.sqrt(ex * ex + ey * ey + ez * ez))
+    return worst
+
+
+@njit(cache=True)
 def _can_collapse(h, P, vh, vtype, vbnd, vsize, fv, opp, hfeat, mark, stamp, outs, nbrs, min_dot, max_height, x):
     """Whether removing fv[h] into fv[next(h)] is allowed; the kept vertex goes to ``x`` (written: the
     midpoint when both ends are alike, else the kept end). Returns the removed vertex's valence or -1."""
@@ -324,6 +353,13 @@ def _can_collapse(h, P, vh, vtype, vbnd, vsize, fv, opp, hfeat, mark, stamp, out
         return -1
     if not _faces_ok(b, x, f0, f1, P, bo, nb, fv, min_dot):
         return -1
+    # along the boundary both old positions stay close to the new boundary segments
+    if vbnd[a]:
+        tol = max_height * min(vsize[a], vsize[b])
+        if _line_dev(a, b, x, P, ao, an, na, nna, hfeat) > tol:
+            return -1
+        if vtype[b] == 1 and _line_dev(b, a, x, P, bo, bn, nb, nnb, hfeat) > tol:
+            return -1
     # the removed vertex stays close to the new fan: its height over the fan's mean plane at x
     if vtype[a] == 0:
         sx = 0.0

@@ -11,7 +11,8 @@ Each iteration:
 * **collapse** every edge shorter than 4/5 of its target, into the endpoint of higher valence, unless the
   collapse would make an edge longer than 4/3 of its target, break the link condition (the endpoints'
   common neighbours must be the two opposite vertices only), turn a face's normal by more than ~37°,
-  leave the removed vertex more than 0.1 target lengths off the new fan, or move a feature or boundary
+  leave the removed vertex more than 0.1 target lengths off the new fan (a boundary vertex: off the new
+  boundary segments, so that the jagged boundary of a scan is followed), or move a feature or boundary
   vertex off its line (such a vertex collapses only along its feature edge; corners never); two free or
   two feature vertices meet at the midpoint, else at the feature end;
 * **flip** interior non-feature edges where that brings the valences of the four vertices closer to 6
