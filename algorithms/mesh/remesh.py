@@ -65,7 +65,7 @@ from splatview.algorithms.reconstruct.metrics import TriangleBvh
 __all__ = ["remesh_arrays", "remesh", "MAX_FACES", "SIZE_RANGE", "CURVATURE_RANGE"]
 
 #: an edge length or size field whose estimated face count (area / (0.433 L^2)) exceeds this is refused
-MAX_FACES = 20_000_000
+MAX_FACES = 10_000_000
 #: a scalar size field maps linearly onto [SIZE_RANGE[0] L, SIZE_RANGE[1] L]
 SIZE_RANGE = (0.5, 2.0)
 #: the curvature size field is clamped to [CURVATURE_RANGE[0] L, CURVATURE_RANGE[1] L]
