@@ -560,33 +560,40 @@ def _has(F, f, v):
 
 @njit(cache=True, error_model="numpy", fastmath={"contract", "arcp", "nsz"}, inline="always")
 def _tri(ax, ay, az, bx, by, bz, cx, cy, cz):
-    """Twice the area and the sum of squared edge lengths of a triangle, with its normal (unnormalised)."""
+    """A triangle's normal (unnormalised, twice the area long), its squared length and the sum of the
+    squared edge lengths."""
     ux, uy, uz = bx - ax, by - ay, bz - az
     vx, vy, vz = cx - ax, cy - ay, cz - az
     nx, ny, nz = uy * vz - uz * vy, uz * vx - ux * vz, ux * vy - uy * vx
     s = ux * ux + uy * uy + uz * uz + vx * vx + vy * vy + vz * vz + (cx - bx) ** 2 + (cy - by) ** 2 + (cz - bz) ** 2
-    return nx, ny, nz, np.sqrt(nx * nx + ny * ny + nz * nz), s
+    return nx, ny, nz, nx * nx + ny * ny + nz * nz, s
 
 
 @njit(cache=True, error_model="numpy", fastmath={"contract", "arcp", "nsz"}, inline="always")
 def _face_ok(X, verts, f, mv, x, cos_min, q_min):
-    """Whether face ``verts[f]`` (not on the collapsing edge) stays well shaped when vertex mv moves to x."""
+    """Whether face ``verts[f]`` (not on the collapsing edge) stays well shaped when vertex mv moves to x:
+    its normal turns by less than acos(cos_min) and its quality (4 sqrt(3) area / sum of squared edges) is
+    at least q_min or no worse than before. Compared in squares (no roots)."""
     a, b, c = verts[f, 0], verts[f, 1], verts[f, 2]
-    ox, oy, oz, lo, so = _tri(X[a, 0], X[a, 1], X[a, 2], X[b, 0], X[b, 1], X[b, 2], X[c, 0], X[c, 1], X[c, 2])
+    ox, oy, oz, o2, so = _tri(X[a, 0], X[a, 1], X[a, 2], X[b, 0], X[b, 1], X[b, 2], X[c, 0], X[c, 1], X[c, 2])
     if a == mv:
-        nx, ny, nz, ln, sn = _tri(x[0], x[1], x[2], X[b, 0], X[b, 1], X[b, 2], X[c, 0], X[c, 1], X[c, 2])
+        nx, ny, nz, n2, sn = _tri(x[0], x[1], x[2], X[b, 0], X[b, 1], X[b, 2], X[c, 0], X[c, 1], X[c, 2])
     elif b == mv:
-        nx, ny, nz, ln, sn = _tri(X[a, 0], X[a, 1], X[a, 2], x[0], x[1], x[2], X[c, 0], X[c, 1], X[c, 2])
+        nx, ny, nz, n2, sn = _tri(X[a, 0], X[a, 1], X[a, 2], x[0], x[1], x[2], X[c, 0], X[c, 1], X[c, 2])
     else:
-        nx, ny, nz, ln, sn = _tri(X[a, 0], X[a, 1], X[a, 2], X[b, 0], X[b, 1], X[b, 2], x[0], x[1], x[2])
-    if not (ln > 0.0):
+        nx, ny, nz, n2, sn = _tri(X[a, 0], X[a, 1], X[a, 2], X[b, 0], X[b, 1], X[b, 2], x[0], x[1], x[2])
+    if not (n2 > 0.0):
         return False
-    if lo > 0.0 and nx * ox + ny * oy + nz * oz < cos_min * lo * ln:
-        return False
-    qn = 3.4641016151377544 * ln / sn          # 1 for an equilateral triangle
-    if qn < q_min:
-        qo = 3.4641016151377544 * lo / so if so > 0.0 else 0.0
-        if qn < qo:
+    if o2 > 0.0:
+        dot = nx * ox + ny * oy + nz * oz
+        t = cos_min * cos_min * o2 * n2
+        if cos_min >= 0.0:
+            if dot < 0.0 or dot * dot < t:
+                return False
+        elif dot < 0.0 and dot * dot > t:
+            return False
+    if 12.0 * n2 < q_min * q_min * sn * sn:          # quality below q_min ...
+        if so > 0.0 and n2 * so * so < o2 * sn * sn:  # ... and worse than before
             return False
     return True
 
