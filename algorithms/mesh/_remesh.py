@@ -3,7 +3,9 @@ face f to corner (c + 1) % 3; ``fv[h]`` is its origin, ``opp[h]`` its twin or -1
 ``hfeat[h]`` marks feature edges (both twins alike). ``vh[v]`` is one outgoing half-edge; for a boundary
 vertex the one with no twin, so that rotating ``h -> opp[prev(h)]`` from it visits the whole fan.
 
-Vertex types: 0 free, 1 on a feature line (two feature edges: slides along it), 2 fixed (a corner).
+Vertex types: 0 free, 1 on a feature line (two feature edges: slides along it), 2 fixed (a corner, or a
+vertex added on a cut). ``hfeat`` bit 1: feature edge; bit 2: a cut (a non-manifold or inconsistently
+oriented input edge, remeshed as a boundary of each sheet).
 """
 from __future__ import annotations
 
@@ -154,7 +156,7 @@ def split_pass(P, vh, vtype, vbnd, vsize, fv, opp, hfeat, fdel, nv, nf):
         for k in range(3):
             P[m, k] = 0.5 * (P[a, k] + P[b, k])
         vsize[m] = 0.5 * (vsize[a] + vsize[b])
-        vtype[m] = 1 if hfeat[h] else 0
+        vtype[m] = 2 if hfeat[h] & 2 else (1 if hfeat[h] else 0)     # on a cut: fixed, shared by the sheets
         vbnd[m] = 1 if t < 0 else 0
         fe = hfeat[h]
         g0 = nf

@@ -39,9 +39,9 @@ Input handling: NaN / inf, no faces, indices out of range, an edge length or siz
 positive and finite, one so small that the result would have more than :data:`MAX_FACES` faces, negative
 iterations or a feature angle outside (0, 180]: a :class:`DatasetError`. Faces with a repeated vertex are
 dropped and unused vertices ignored; non-manifold edges (and edges whose two faces disagree in
-orientation) are cut into boundaries, each sheet remeshed along its own copy (the vertices added along a
-cut are not shared between the sheets); pinched vertices are split into one corner per fan and welded
-again in the output.
+orientation) are cut into boundaries, each sheet remeshed along its own copy, and pinched vertices split
+into one corner per fan; the vertices along a cut are fixed once made (the same splits in every sheet),
+and the output welds the copies again, so a non-manifold edge stays one.
 """
 from __future__ import annotations
 
@@ -218,8 +218,18 @@ class _Mesh:
     def arrays(self) -> tuple[np.ndarray, np.ndarray]:
         self.compact()
         f = self.fv.reshape(-1, 3)
-        keep = self.weld < 0
-        target = np.where(keep, np.arange(self.nv), self.weld)
+        weld = self.weld.copy()
+        # the vertices along a cut coincide in every sheet (fixed, made by the same splits): weld them
+        cut = np.flatnonzero(self.hfeat & 2)
+        if len(cut):
+            ends = np.unique(np.concatenate([self.fv[cut], self.fv[_next(cut)]]))
+            ends = ends[weld[ends] < 0]
+            _, first, inv = np.unique(self.p[ends], axis=0, return_index=True, return_inverse=True)
+            rep = ends[first[inv.ravel()]]
+            dup = rep != ends
+            weld[ends[dup]] = rep[dup]
+        keep = weld < 0
+        target = np.where(keep, np.arange(self.nv), weld)
         remap = np.cumsum(keep) - 1
         return self.p[keep], remap[target[f]]
 
@@ -262,6 +272,7 @@ def _prepare(v: np.ndarray, f: np.ndarray, size, edge_length, feature_angle):
     fv = f0.ravel().copy()
     opp = _opposites(f0, table)
     hfeat = (feat_e[table.face_edges].ravel() | (opp < 0)).astype(np.uint8)
+    hfeat[(opp < 0) & (table.face_count[table.face_edges.ravel()] != 1)] |= 2
     cap = n + 3 * len(f0)
     vh = np.empty(cap, np.int64)
     weld = np.empty(cap, np.int64)

@@ -251,7 +251,7 @@ def test_pinched_vertex_and_iterations_zero():
     assert len(f0) == len(f)
 
 
-def test_non_manifold_edge_is_cut_into_boundaries():
+def test_non_manifold_edge_is_remeshed_per_sheet_and_shared_again():
     # three fins on the z axis from (0, 0, 0) to (0, 0, 1)
     v = [[0, 0, 0], [0, 0, 1]]
     f = []
@@ -261,13 +261,14 @@ def test_non_manifold_edge_is_cut_into_boundaries():
         f += [[0, k, k + 1], [0, k + 1, 1]]
     v, f = np.array(v, float), np.array(f)
     vo, fo = remesh_arrays(v, f, edge_length=0.25)
-    _, count = _edges(fo)
-    assert (count <= 2).all()
+    e, count = _edges(fo)
     on_axis = (np.abs(vo[:, 0]) < 1e-12) & (np.abs(vo[:, 1]) < 1e-12)
-    assert np.isclose(vo[on_axis, 2], 0).sum() == 1 and np.isclose(vo[on_axis, 2], 1).sum() == 1
-    # each fin keeps its side of the axis: every fin's boundary still runs along the whole axis
-    z = np.sort(np.unique(np.round(vo[on_axis, 2], 9)))
-    assert z[0] == 0 and z[-1] == 1 and np.diff(z).max() <= 0.25 * 4 / 3 + 1e-9
+    z = np.sort(vo[on_axis, 2])
+    assert z[0] == 0 and z[-1] == 1 and len(np.unique(z)) == len(z)       # one vertex per point of the axis
+    assert np.diff(z).max() <= 0.25 * 4 / 3 + 1e-9
+    axis_edge = on_axis[e[:, 0]] & on_axis[e[:, 1]]
+    assert axis_edge.sum() == len(z) - 1 and (count[axis_edge] == 3).all()  # the three fins meet again
+    assert (count[~axis_edge] <= 2).all()
 
 
 def test_progress_and_cancel():
