@@ -115,9 +115,12 @@ def _too_long(P, vsize, a, b, factor):
 
 
 @njit(cache=True)
-def split_pass(P, vh, vtype, vbnd, vsize, fv, opp, hfeat, fdel, nv, nf):
-    """One sweep splitting the edges longer than 4/3 of their target at their midpoints, longest first. Returns
+def split_pass(P, vh, vtype, vbnd, vsize, fv, opp, hfeat, fdel, nv, nf, forced):
+    """One sweep splitting the edges longer than 4/3 of their target at their midpoints, longest first; or,
+    when ``forced`` (per half-edge) is not empty, the marked edges instead (those of distinct faces). Returns
     (nv, nf, splits, full): ``full`` when the arrays ran out (grow them and call again)."""
+    use_forced = forced.size > 0
+    fmark = np.zeros(nf if use_forced else 0, np.uint8)
     capv = P.shape[0]
     capf = fdel.size
     nsplit = 0
@@ -131,7 +134,13 @@ def split_pass(P, vh, vtype, vbnd, vsize, fv, opp, hfeat, fdel, nv, nf):
             continue
         a = fv[h]
         b = fv[_nxt(h)]
-        if _too_long(P, vsize, a, b, 4.0 / 3.0):
+        if use_forced:
+            if not forced[h] or fmark[h // 3] or (t >= 0 and fmark[t // 3]):
+                continue
+            fmark[h // 3] = 1
+            if t >= 0:
+                fmark[t // 3] = 1
+        if use_forced or _too_long(P, vsize, a, b, 4.0 / 3.0):
             cand[nc] = h
             d = 0.0
             for k in range(3):
@@ -145,7 +154,7 @@ def split_pass(P, vh, vtype, vbnd, vsize, fv, opp, hfeat, fdel, nv, nf):
         a = fv[h]
         hn = _nxt(h)
         b = fv[hn]
-        if not _too_long(P, vsize, a, b, 4.0 / 3.0):
+        if not use_forced and not _too_long(P, vsize, a, b, 4.0 / 3.0):
             continue
         if nv + 1 > capv or nf + 2 > capf:
             return nv, nf, nsplit, True

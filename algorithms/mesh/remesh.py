@@ -18,6 +18,9 @@ Each iteration:
 * **flip** interior non-feature edges where that brings the valences of the four vertices closer to 6
   (4 on the boundary), unless the two new triangles would fold (dihedral above ~53°), the surface would
   move by more than 0.1 of the new edge's length, or the new edge exists already;
+* **refine** where the mesh leaves the surface: an edge whose midpoint lies more than 0.2 of its target
+  length from the input is split (edges of distinct faces, once per iteration), so that thin or sharply
+  bent parts keep a few more vertices;
 * **relax** tangentially: a free vertex moves to the area-weighted centroid of its faces' centroids,
   projected onto its tangent plane; a vertex on a feature line to the midpoint of its two feature
   neighbours, along the line through them;
@@ -85,6 +88,9 @@ _COLLAPSE_HEIGHT = 0.1
 _FLIP_HEIGHT = 0.1
 #: relaxation steps (each followed by projection) per iteration
 _RELAX_STEPS = 1
+#: edges whose midpoint lies farther than this many target lengths from the input are split (0: never)
+_FAR = 0.2
+_NONE = np.zeros(0, np.uint8)
 
 
 def _number(x, what: str) -> float:
@@ -319,6 +325,25 @@ def _project(mesh: _Mesh, bvh: TriangleBvh, v0, f0, s, lines, adaptive: bool, ca
         mesh.p[on_line] = lines.project(mesh.p[on_line])
 
 
+def _split_far(mesh: _Mesh, bvh: TriangleBvh) -> None:
+    """Split the edges whose midpoint lies farther than _FAR target lengths from the input."""
+    nf = mesh.nf
+    h = np.arange(3 * nf)
+    opp = mesh.opp[:3 * nf]
+    h = h[(mesh.fdel[h // 3] == 0) & ((opp < 0) | (h < opp))]
+    a, b = mesh.fv[h], mesh.fv[_next(h)]
+    d2, _, _ = bvh.query(0.5 * (mesh.p[a] + mesh.p[b]))
+    far = d2 > (_FAR * np.minimum(mesh.vsize[a], mesh.vsize[b])) ** 2
+    if not far.any():
+        return
+    forced = np.zeros(3 * nf, np.uint8)
+    forced[h[far]] = 1
+    mesh.grow(mesh.nv + int(far.sum()) + 16, mesh.nf + 2 * int(far.sum()) + 16)
+    nv, nf, _, _ = _k.split_pass(mesh.p, mesh.vh, mesh.vtype, mesh.vbnd, mesh.vsize, mesh.fv, mesh.opp, mesh.hfeat,
+                                 mesh.fdel, mesh.nv, mesh.nf, forced)
+    mesh.nv, mesh.nf = nv, nf
+
+
 def _run(v, f, *, edge_length, size_field, iterations, feature_angle, progress, cancel):
     iterations = _check_iterations(iterations)
     size = None
@@ -343,7 +368,7 @@ def _run(v, f, *, edge_length, size_field, iterations, feature_angle, progress, 
         for _ in range(_MAX_SWEEPS):
             while True:
                 nv, nf, nsplit, full = _k.split_pass(mesh.p, mesh.vh, mesh.vtype, mesh.vbnd, mesh.vsize, mesh.fv,
-                                                     mesh.opp, mesh.hfeat, mesh.fdel, mesh.nv, mesh.nf)
+                                                     mesh.opp, mesh.hfeat, mesh.fdel, mesh.nv, mesh.nf, _NONE)
                 mesh.nv, mesh.nf = nv, nf
                 if not full:
                     break
@@ -371,6 +396,8 @@ def _run(v, f, *, edge_length, size_field, iterations, feature_angle, progress, 
                                         mesh.nf, val, mark, stamp, _FLIP_DOT, _FLIP_HEIGHT)
             if nflip == 0:
                 break
+        if _FAR > 0:
+            _split_far(mesh, bvh)
         report(progress, cancel, base + 0.7 / iterations, "remeshing: relaxing")
         for _ in range(_RELAX_STEPS):
             out = np.empty((mesh.nv, 3))
