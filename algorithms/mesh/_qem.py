@@ -8,7 +8,7 @@ State of a run (all arrays, mutated in place by the kernels):
 * Vertex -> face lists in one buffer with slack: the faces of v are ``frefs[fstart[v]:fstart[v] + fcount[v]]``
   (dead faces are skipped when read); a collapse writes the kept vertex's new list at the buffer's end.
 * Edges ``ends`` (E, 2) (-1 once gone), vertex -> edge lists the same way (``estart``, ``ecount``, ``erefs``).
-* An indexed 4-ary min-heap of the edges: ``heap`` (edge ids) with their costs ``hkey`` beside them, and
+* An indexed 8-ary min-heap of the edges: ``heap`` (edge ids) with their costs ``hkey`` beside them, and
   ``hpos`` (each edge's slot, -1: not queued), so that a cost changes in place. The placement is recomputed
   when an edge reaches the top (cheaper than storing it at every update).
 * ``flags`` (N,) int8: 1 boundary vertex, 2 locked (on a non-manifold edge: never moved or removed).
@@ -421,14 +421,14 @@ def _eval_general(Q, X, a, b, optimal, det_eps, move, q, M, x, tmp):
 
 
 # ----------------------------------------------------------------------------- indexed heap
-# A 4-ary min-heap of edge ids with the keys stored beside them (children's keys share a cache line);
+# An 8-ary min-heap of edge ids with the keys in a parallel array (the 8 children's keys fill one cache line);
 # hpos[e] is edge e's slot, -1 when not queued.
 
 
 @njit(cache=True, error_model="numpy", fastmath={"contract", "arcp", "nsz"}, inline="always")
 def _up(heap, hkey, hpos, i, e, k):
     while i > 0:
-        p = (i - 1) >> 2
+        p = (i - 1) >> 3
         if hkey[p] <= k:
             break
         pe = heap[p]
@@ -444,12 +444,12 @@ def _up(heap, hkey, hpos, i, e, k):
 @njit(cache=True, error_model="numpy", fastmath={"contract", "arcp", "nsz"}, inline="always")
 def _down(heap, hkey, hpos, i, e, k, size):
     while True:
-        c = 4 * i + 1
+        c = 8 * i + 1
         if c >= size:
             break
         best = c
         bk = hkey[c]
-        for j in range(c + 1, min(c + 4, size)):
+        for j in range(c + 1, min(c + 8, size)):
             if hkey[j] < bk:
                 bk = hkey[j]
                 best = j
@@ -475,7 +475,7 @@ def _heap_remove(heap, hkey, hpos, e, size):
     if i < size:
         le = heap[size]
         lk = hkey[size]
-        if i > 0 and lk < hkey[(i - 1) >> 2]:
+        if i > 0 and lk < hkey[(i - 1) >> 3]:
             _up(heap, hkey, hpos, i, le, lk)
         else:
             _down(heap, hkey, hpos, i, le, lk, size)
@@ -516,7 +516,7 @@ def init_queue(Q, X, ends, flags, optimal, det_eps, move, hkey, heap, hpos):
         heap[size] = e
         hpos[e] = size
         size += 1
-    for i in range((size - 2) // 4, -1, -1):
+    for i in range((size - 2) // 8, -1, -1):
         _down(heap, hkey, hpos, i, heap[i], hkey[i], size)
     return size
 

@@ -19,7 +19,7 @@ The algorithm:
   the best point of the edge (the quadric's minimum on the segment, which includes the endpoints and
   midpoint). ``"endpoint"``: the better endpoint (a half-edge collapse; every output vertex is an input
   vertex, unmoved).
-* **Queue.** Every edge's cost in an indexed 4-ary min-heap (keys stored beside the edge ids); a collapse
+* **Queue.** Every edge's cost in an indexed 8-ary min-heap (keys beside the edge ids); a collapse
   recomputes only the edges around the kept vertex and moves them in place (no stale duplicates). Vertex ->
   face and vertex -> edge lists live in flat buffers with slack (the kept vertex's new list is appended,
   the buffer compacted when full); the loop allocates nothing and runs in chunks of collapses between

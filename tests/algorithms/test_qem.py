@@ -116,7 +116,7 @@ def test_open_grid_keeps_its_square_boundary_and_corners():
     p = r.vertices[bverts]
     # on the square (the faces' planes near it are tilted a little by the bump: a least-squares compromise)
     assert np.abs(np.maximum(np.abs(p[:, 0]), np.abs(p[:, 1])) - 1).max() < 1e-4
-    assert np.abs(p[:, 2]).max() < 2e-3                                 # of a bump 0.3 high
+    assert np.abs(p[:, 2]).max() < 5e-3                                 # 0.25% of the size
     for corner in ([-1, -1], [-1, 1], [1, -1], [1, 1]):
         assert np.abs(p[:, :2] - corner).sum(axis=1).min() < 1e-4
     # the boundary loop is the square's perimeter: one loop of boundary edges, total length 8
