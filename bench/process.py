@@ -26,8 +26,9 @@ that every tool gets the same input (VTK's Loop filter refuses unreferenced poin
   only);
 * ``progressive`` progressive mesh: the build, the LOD cursor's move from the full mesh to 10% and back
   (time per move), quality of the 10% level;
-* ``loop``        Loop subdivision x 2 (bunny only): ours ``loop_arrays``, PyVista ``subdivide(2, "loop")``,
-  pymeshlab ``meshing_surface_subdivision_loop`` (threshold 0: every edge), Open3D ``subdivide_loop``
+* ``loop``        Loop subdivision x 2 (bunny only): ours ``loop_arrays`` (positions only, and with the
+  stencil), PyVista ``subdivide(2, "loop")``, pymeshlab ``meshing_surface_subdivision_loop`` (threshold 0:
+  every edge), Open3D ``subdivide_loop``
   (6 s; left out with ``--quick``);
 * ``smooth``      on fandisk (closed, sharp creases): 100 iterations of Laplacian (k = 0.5) and Taubin
   (k = 0.5, ours mu default; trimesh lamb = nu = 0.5, its defaults; Open3D its defaults), ours cotangent
@@ -35,7 +36,7 @@ that every tool gets the same input (VTK's Loop filter refuses unreferenced poin
   ``filter_taubin``, Open3D ``filter_smooth_laplacian`` and ``filter_smooth_taubin``. Extra: the volume
   change (divergence theorem) and the mean dihedral angle of the creases (input edges above 30 degrees)
   relative to the input's;
-* ``remesh``      isotropic remeshing of fandisk at L = 1% of the diagonal, 10 iterations: ours
+* ``remesh``      isotropic remeshing of the bunny and fandisk at L = 1% of the diagonal, 10 iterations: ours
   ``remesh_arrays`` and pymeshlab ``meshing_isotropic_explicit_remeshing``; extra: mean edge / L and the
   share of triangles with a minimum angle of at least 30 degrees.
 
@@ -373,11 +374,14 @@ def sec_loop(ctx: Ctx) -> None:
         return
     op = "Loop subdivision x2"
 
-    def ours(_):
-        r = _ours("subdivide", "loop_arrays")(ctx.v, ctx.f, levels=2)
-        return r[0], r[1]
+    def ours(stencil):
+        def run(_):
+            r = _ours("subdivide", "loop_arrays")(ctx.v, ctx.f, levels=2, stencil=stencil)
+            return r[0], r[1]
+        return run
 
-    _row(ctx, op, "ours", ours)
+    _row(ctx, op, "ours", ours(False), note="positions only, as the anchors")
+    _row(ctx, op, "ours + stencil", ours(True), note="also the sparse stencil that maps every attribute")
     _row(ctx, op, "PyVista", lambda m: m.subdivide(2, "loop"), setup=lambda: _pv_mesh(ctx.v, ctx.f), to_vf=_pv_vf)
 
     def pml(ms):
@@ -423,7 +427,8 @@ def sec_smooth(ctx: Ctx) -> None:
 
     def ours(method, **kw):
         def run(_):
-            return _ours("smoothing", "smooth_arrays")(ctx.v, ctx.f, method=method, iterations=100, **kw), ctx.f
+            kw.setdefault("iterations", 100)
+            return _ours("smoothing", "smooth_arrays")(ctx.v, ctx.f, method=method, **kw), ctx.f
         return run
 
     def tm():
@@ -447,7 +452,9 @@ def sec_smooth(ctx: Ctx) -> None:
     _row(ctx, op, "Open3D", lambda m: m.filter_smooth_laplacian(100, 0.5), setup=lambda: _o3d_mesh(ctx.v, ctx.f),
          to_vf=_o3d_vf, extra=extra)
     op = "Taubin x100"
-    _row(ctx, op, "ours", ours("taubin", k=0.5), extra=extra, note="k 0.5, mu default")
+    _row(ctx, op, "ours", ours("taubin", k=0.5), extra=extra, note="k 0.5, mu default; 100 λ|μ pairs = 200 passes")
+    _row(ctx, op, "ours x50", ours("taubin", k=0.5, iterations=50), extra=extra,
+         note="50 λ|μ pairs = 100 passes, trimesh's count")
     _row(ctx, op, "trimesh", tri_taubin, setup=tm, to_vf=tm_vf, extra=extra, note="lamb 0.5, nu 0.5")
     _row(ctx, op, "Open3D", lambda m: m.filter_smooth_taubin(100), setup=lambda: _o3d_mesh(ctx.v, ctx.f),
          to_vf=_o3d_vf, extra=extra, note="defaults")
@@ -477,8 +484,6 @@ def _remesh_extra(length: float):
 
 
 def sec_remesh(ctx: Ctx) -> None:
-    if ctx.name != "fandisk":
-        return
     length = 0.01 * ctx.diag
     op = "remesh L=1% diag, 10 iterations"
     extra = _remesh_extra(length)
