@@ -23,7 +23,10 @@ Kernels compile with ``error_model="numpy"`` and the fastmath flags that keep Na
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+from llvmlite import ir
+from numba import njit, types
+from numba.core import cgutils
+from numba.extending import intrinsic
 
 BOUNDARY = 1
 LOCKED = 2
@@ -34,6 +37,25 @@ P_MAXERR2, P_COS, P_QUALITY, P_DET, P_MOVE = range(5)
 
 
 # ----------------------------------------------------------------------------- set-up
+
+
+@intrinsic
+def _prefetch(typingctx, arr, idx):
+    """Hint the cache to fetch ``arr[idx]`` (the start of row idx of a 2-D array); no effect on results."""
+    def codegen(context, builder, signature, args):
+        aryty = signature.args[0]
+        ary = context.make_array(aryty)(context, builder, args[0])
+        zero = context.get_constant(types.intp, 0)
+        index = context.cast(builder, args[1], signature.args[1], types.intp)
+        ptr = cgutils.get_item_pointer(context, builder, aryty, ary, [index] + [zero] * (aryty.ndim - 1),
+                                       wraparound=False)
+        i32 = ir.IntType(32)
+        i8p = ir.IntType(8).as_pointer()
+        fn = cgutils.get_or_insert_function(builder.module, ir.FunctionType(ir.VoidType(), [i8p, i32, i32, i32]),
+                                            "llvm.prefetch.p0")
+        builder.call(fn, [builder.bitcast(ptr, i8p), i32(0), i32(3), i32(1)])     # read, all cache levels, data
+        return context.get_dummy_value()
+    return types.void(arr, idx), codegen
 
 
 @njit(cache=True, error_model="numpy", fastmath={"contract", "arcp", "nsz"})
@@ -669,6 +691,12 @@ def collapse_chunk(X, Q, F, falive, fstart, fcount, frefs, ends, estart, ecount,
         a, b = ends[e, 0], ends[e, 1]
         if a < 0:
             continue
+        # the next edge on top is most likely the next one collapsed: its data is fetched in stages while
+        # this collapse runs (ends now, the ends' rows below, their lists after the apply, the faces and
+        # edges on the lists at the end); the loop is bound by the latency of these scattered reads
+        nxt = heap[0] if hsize > 0 else -1
+        if nxt >= 0:
+            _prefetch(ends, nxt)
         if maxerr2 >= 0.0:
             w = 0.0
             for i in range(3):
@@ -684,6 +712,26 @@ def collapse_chunk(X, Q, F, falive, fstart, fcount, frefs, ends, estart, ecount,
         stamp += 1
         nr, rb, rv = _gather(r, fstart, fcount, frefs, falive, F, rb, rv)
         nk, kb_, kv = _gather(k, fstart, fcount, frefs, falive, F, kb_, kv)
+        for i in range(nr):                  # the neighbours' positions and quadrics, read by the checks and
+            for c in range(3):               # when k's edges are re-costed
+                _prefetch(X, rv[i, c])
+                _prefetch(Q, rv[i, c])
+        for i in range(nk):
+            for c in range(3):
+                _prefetch(X, kv[i, c])
+                _prefetch(Q, kv[i, c])
+        pa = -1
+        pb = -1
+        if nxt >= 0:
+            pa, pb = ends[nxt, 0], ends[nxt, 1]
+            if pa >= 0:
+                for p in (pa, pb):
+                    _prefetch(Q, p)
+                    _prefetch(X, p)
+                    _prefetch(fstart, p)
+                    _prefetch(fcount, p)
+                    _prefetch(estart, p)
+                    _prefetch(ecount, p)
         # -- link condition: the common neighbours of k and r are exactly the edge's opposite vertices
         nopp = 0
         o0 = -1
@@ -826,6 +874,14 @@ def collapse_chunk(X, Q, F, falive, fstart, fcount, frefs, ends, estart, ecount,
         estart[k] = start
         ecount[k] = eend - start
         ecount[r] = 0
+        if pa >= 0:
+            for p in (pa, pb):
+                if fcount[p] > 0:
+                    _prefetch(frefs, fstart[p])
+                    _prefetch(frefs, fstart[p] + fcount[p] - 1)
+                if ecount[p] > 0:
+                    _prefetch(erefs, estart[p])
+                    _prefetch(erefs, estart[p] + ecount[p] - 1)
         if record:
             j = st[ST_DONE]
             rec_pair[j, 0] = k
@@ -842,6 +898,13 @@ def collapse_chunk(X, Q, F, falive, fstart, fcount, frefs, ends, estart, ecount,
                 continue
             c2, kb = evaluate(Q, X, u, w, optimal, det_eps, move, q, M, x, tmp)
             hsize = _heap_set(heap, hkey, hpos, g, c2, hsize)
+        if pa >= 0:
+            for p in (pa, pb):
+                for i in range(fstart[p], fstart[p] + fcount[p]):
+                    _prefetch(F, frefs[i])
+                    _prefetch(falive, frefs[i])
+                for i in range(estart[p], estart[p] + ecount[p]):
+                    _prefetch(ends, erefs[i])
     st[ST_HSIZE] = hsize
     st[ST_STAMP] = stamp
     st[ST_FEND] = fend
