@@ -188,7 +188,8 @@ def qem_arrays(vertices, triangles, *, target: float | None = None, faces: int |
         goal = target_face_count(m, target=target, faces=faces, who="qem")
     report(progress, cancel, 0.0, "quadrics")
 
-    center = 0.5 * (v.min(axis=0) + v.max(axis=0))     # quadrics about the box centre: less cancellation
+    cols = v.T.copy()                                  # (column reductions: much faster than axis=0 on (N, 3))
+    center = np.array([0.5 * (c.min() + c.max()) for c in cols])   # quadrics about the box centre: less cancellation
     active = None if attr is None else attr[1] > 0      # columns with weight 0 ride along (carried)
     if attr is None or not active.any():
         X = v - center
