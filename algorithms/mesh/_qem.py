@@ -641,8 +641,10 @@ def _gather(v, fstart, fcount, frefs, falive, F, buf, verts):
 
 
 @njit(cache=True, error_model="numpy", fastmath={"contract", "arcp", "nsz"}, inline="always")
-def _holds(verts, i, v):
-    return verts[i, 0] == v or verts[i, 1] == v or verts[i, 2] == v
+def _in3(t0, t1, t2, v):
+    """Whether v is one of the three corners (scalars: an inlined helper with array arguments costs reference
+    counting on every call)."""
+    return t0 == v or t1 == v or t2 == v
 
 
 @njit(cache=True, error_model="numpy", fastmath={"contract", "arcp", "nsz"})
@@ -738,7 +740,7 @@ def collapse_chunk(X, Q, F, falive, fstart, fcount, frefs, ends, estart, ecount,
         o1 = -1
         ok = True
         for i in range(nr):
-            shared = _holds(rv, i, k)
+            shared = _in3(rv[i, 0], rv[i, 1], rv[i, 2], k)
             for c in range(3):
                 w = rv[i, c]
                 if w == r or w == k:
@@ -767,16 +769,16 @@ def collapse_chunk(X, Q, F, falive, fstart, fcount, frefs, ends, estart, ecount,
         r_c = False                               # a face of r off the edge holds the first opposite vertex
         r_cd = False                              # ... holds both
         for i in range(nr):
-            if _holds(rv, i, k):
+            if _in3(rv[i, 0], rv[i, 1], rv[i, 2], k):
                 continue
-            if _holds(rv, i, o0):
+            if _in3(rv[i, 0], rv[i, 1], rv[i, 2], o0):
                 r_c = True
-                if nopp == 2 and _holds(rv, i, o1):
+                if nopp == 2 and _in3(rv[i, 0], rv[i, 1], rv[i, 2], o1):
                     r_cd = True
         k_c = False
         k_cd = False
         for i in range(nk):
-            if _holds(kv, i, r):
+            if _in3(kv[i, 0], kv[i, 1], kv[i, 2], r):
                 continue
             for c in range(3):
                 w = kv[i, c]
@@ -785,7 +787,7 @@ def collapse_chunk(X, Q, F, falive, fstart, fcount, frefs, ends, estart, ecount,
                         k_c = True
                     elif w != o1:
                         ok = False
-            if nopp == 2 and _holds(kv, i, o0) and _holds(kv, i, o1):
+            if nopp == 2 and _in3(kv[i, 0], kv[i, 1], kv[i, 2], o0) and _in3(kv[i, 0], kv[i, 1], kv[i, 2], o1):
                 k_cd = True
         if not ok:
             continue
@@ -796,12 +798,12 @@ def collapse_chunk(X, Q, F, falive, fstart, fcount, frefs, ends, estart, ecount,
         # -- no face turns over or becomes a sliver
         if optimal:
             for i in range(nk):
-                if not _holds(kv, i, r) and not _face_ok(X, kv, i, k, x, cos_min, q_min):
+                if not _in3(kv[i, 0], kv[i, 1], kv[i, 2], r) and not _face_ok(X, kv, i, k, x, cos_min, q_min):
                     ok = False
                     break
         if ok:
             for i in range(nr):
-                if not _holds(rv, i, k) and not _face_ok(X, rv, i, r, x, cos_min, q_min):
+                if not _in3(rv[i, 0], rv[i, 1], rv[i, 2], k) and not _face_ok(X, rv, i, r, x, cos_min, q_min):
                     ok = False
                     break
         if not ok:
@@ -813,14 +815,14 @@ def collapse_chunk(X, Q, F, falive, fstart, fcount, frefs, ends, estart, ecount,
         start = fend
         for i in range(nk):
             f = kb_[i]
-            if _holds(kv, i, r):
+            if _in3(kv[i, 0], kv[i, 1], kv[i, 2], r):
                 falive[f] = False
                 nfaces -= 1
             else:
                 frefs[fend] = f
                 fend += 1
         for i in range(nr):
-            if _holds(rv, i, k):
+            if _in3(rv[i, 0], rv[i, 1], rv[i, 2], k):
                 continue
             f = rb[i]
             for c in range(3):
