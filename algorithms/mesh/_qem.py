@@ -315,8 +315,8 @@ def _solve(q, d, M, x, det_eps):
 
 
 @njit(cache=True, error_model="numpy", fastmath={"contract", "arcp", "nsz"}, inline="always")
-def _eval3(Q, X, a, b, optimal, det_eps, move, x):
-    """:func:`evaluate` for plain 3-D quadrics, in scalars."""
+def _eval3(Q, X, a, b, optimal, det_eps, move):
+    """:func:`evaluate` for plain 3-D quadrics, in scalars: (cost, kept end, placement x, y, z)."""
     a00, a01, a02 = Q[a, 0] + Q[b, 0], Q[a, 1] + Q[b, 1], Q[a, 2] + Q[b, 2]
     a11, a12, a22 = Q[a, 3] + Q[b, 3], Q[a, 4] + Q[b, 4], Q[a, 5] + Q[b, 5]
     b0, b1, b2, cc = Q[a, 6] + Q[b, 6], Q[a, 7] + Q[b, 7], Q[a, 8] + Q[b, 8], Q[a, 9] + Q[b, 9]
@@ -341,10 +341,9 @@ def _eval3(Q, X, a, b, optimal, det_eps, move, x):
             if mx * mx + my * my + mz * mz <= move * move * (dx * dx + dy * dy + dz * dz):
                 cost = (px * (a00 * px + 2.0 * (a01 * py + a02 * pz + b0)) + py * (a11 * py + 2.0 * (a12 * pz + b1))
                         + pz * (a22 * pz + 2.0 * b2) + cc)
-                x[0], x[1], x[2] = px, py, pz
                 da = (px - ax) ** 2 + (py - ay) ** 2 + (pz - az) ** 2
                 db = (px - bx) ** 2 + (py - by) ** 2 + (pz - bz) ** 2
-                return max(cost, 0.0), (0 if da <= db else 1)
+                return max(cost, 0.0), (0 if da <= db else 1), px, py, pz
     ea = ax * (a00 * ax + 2.0 * (a01 * ay + a02 * az + b0)) + ay * (a11 * ay + 2.0 * (a12 * az + b1)) \
         + az * (a22 * az + 2.0 * b2) + cc
     eb = bx * (a00 * bx + 2.0 * (a01 * by + a02 * bz + b0)) + by * (a11 * by + 2.0 * (a12 * bz + b1)) \
@@ -360,20 +359,18 @@ def _eval3(Q, X, a, b, optimal, det_eps, move, x):
         if h > 0.0:
             t = min(max(-g / h, 0.0), 1.0)
             ce = ea + t * (2.0 * g + t * h)
-            x[0], x[1], x[2] = ax + t * dx, ay + t * dy, az + t * dz
-            return max(ce, 0.0), (0 if t <= 0.5 else 1)
+            return max(ce, 0.0), (0 if t <= 0.5 else 1), ax + t * dx, ay + t * dy, az + t * dz
     if t == 0.0:
-        x[0], x[1], x[2] = ax, ay, az
-        return max(ea, 0.0), 0
-    x[0], x[1], x[2] = bx, by, bz
-    return max(eb, 0.0), 1
+        return max(ea, 0.0), 0, ax, ay, az
+    return max(eb, 0.0), 1, bx, by, bz
 
 
 @njit(cache=True, error_model="numpy", fastmath={"contract", "arcp", "nsz"}, inline="always")
 def evaluate(Q, X, a, b, optimal, det_eps, move, q, M, x, tmp):
     """Cost of collapsing edge (a, b); writes the placement to x; returns (cost, kept end: 0 = a, 1 = b)."""
     if X.shape[1] == 3:
-        return _eval3(Q, X, a, b, optimal, det_eps, move, x)
+        cost, kb, x[0], x[1], x[2] = _eval3(Q, X, a, b, optimal, det_eps, move)
+        return cost, kb
     return _eval_general(Q, X, a, b, optimal, det_eps, move, q, M, x, tmp)
 
 
@@ -592,18 +589,18 @@ def _tri(ax, ay, az, bx, by, bz, cx, cy, cz):
 
 
 @njit(cache=True, error_model="numpy", fastmath={"contract", "arcp", "nsz"}, inline="always")
-def _face_ok(X, verts, f, mv, x, cos_min, q_min):
-    """Whether face ``verts[f]`` (not on the collapsing edge) stays well shaped when vertex mv moves to x:
-    its normal turns by less than acos(cos_min) and its quality (4 sqrt(3) area / sum of squared edges) is
-    at least q_min or no worse than before. Compared in squares (no roots)."""
-    a, b, c = verts[f, 0], verts[f, 1], verts[f, 2]
+def _face_ok(X, a, b, c, mv, px, py, pz, cos_min, q_min):
+    """Whether face (a, b, c) (not on the collapsing edge) stays well shaped when vertex mv moves to
+    (px, py, pz): its normal turns by less than acos(cos_min) and its quality (4 sqrt(3) area / sum of squared
+    edges) is at least q_min or no worse than before. Compared in squares (no roots). (One array argument:
+    each costs reference counting per call.)"""
     ox, oy, oz, o2, so = _tri(X[a, 0], X[a, 1], X[a, 2], X[b, 0], X[b, 1], X[b, 2], X[c, 0], X[c, 1], X[c, 2])
     if a == mv:
-        nx, ny, nz, n2, sn = _tri(x[0], x[1], x[2], X[b, 0], X[b, 1], X[b, 2], X[c, 0], X[c, 1], X[c, 2])
+        nx, ny, nz, n2, sn = _tri(px, py, pz, X[b, 0], X[b, 1], X[b, 2], X[c, 0], X[c, 1], X[c, 2])
     elif b == mv:
-        nx, ny, nz, n2, sn = _tri(X[a, 0], X[a, 1], X[a, 2], x[0], x[1], x[2], X[c, 0], X[c, 1], X[c, 2])
+        nx, ny, nz, n2, sn = _tri(X[a, 0], X[a, 1], X[a, 2], px, py, pz, X[c, 0], X[c, 1], X[c, 2])
     else:
-        nx, ny, nz, n2, sn = _tri(X[a, 0], X[a, 1], X[a, 2], X[b, 0], X[b, 1], X[b, 2], x[0], x[1], x[2])
+        nx, ny, nz, n2, sn = _tri(X[a, 0], X[a, 1], X[a, 2], X[b, 0], X[b, 1], X[b, 2], px, py, pz)
     if not (n2 > 0.0):
         return False
     if o2 > 0.0:
@@ -706,7 +703,10 @@ def collapse_chunk(X, Q, F, falive, fstart, fcount, frefs, ends, estart, ecount,
                 w += Q[a, ii] + Q[b, ii]
             if w > 0.0 and cost > maxerr2 * w:
                 continue
-        cost, kb = evaluate(Q, X, a, b, optimal, det_eps, move, q, M, x, tmp)    # the placement again
+        if d == 3:                           # the placement again (scalars: fewer array arguments to count)
+            cost, kb, x[0], x[1], x[2] = _eval3(Q, X, a, b, optimal, det_eps, move)
+        else:
+            cost, kb = _eval_general(Q, X, a, b, optimal, det_eps, move, q, M, x, tmp)
         if kb == 0:
             k, r = a, b
         else:
@@ -796,14 +796,17 @@ def collapse_chunk(X, Q, F, falive, fstart, fcount, frefs, ends, estart, ecount,
         if nopp == 1 and not k_c and not r_c:    # a lone triangle
             continue
         # -- no face turns over or becomes a sliver
+        px, py, pz = x[0], x[1], x[2]
         if optimal:
             for i in range(nk):
-                if not _in3(kv[i, 0], kv[i, 1], kv[i, 2], r) and not _face_ok(X, kv, i, k, x, cos_min, q_min):
+                t0, t1, t2 = kv[i, 0], kv[i, 1], kv[i, 2]
+                if not _in3(t0, t1, t2, r) and not _face_ok(X, t0, t1, t2, k, px, py, pz, cos_min, q_min):
                     ok = False
                     break
         if ok:
             for i in range(nr):
-                if not _in3(rv[i, 0], rv[i, 1], rv[i, 2], k) and not _face_ok(X, rv, i, r, x, cos_min, q_min):
+                t0, t1, t2 = rv[i, 0], rv[i, 1], rv[i, 2]
+                if not _in3(t0, t1, t2, k) and not _face_ok(X, t0, t1, t2, r, px, py, pz, cos_min, q_min):
                     ok = False
                     break
         if not ok:
@@ -898,7 +901,10 @@ def collapse_chunk(X, Q, F, falive, fstart, fcount, frefs, ends, estart, ecount,
             u, w = ends[g, 0], ends[g, 1]
             if (flags[u] | flags[w]) & LOCKED:
                 continue
-            c2, kb = evaluate(Q, X, u, w, optimal, det_eps, move, q, M, x, tmp)
+            if d == 3:
+                c2, kb, t0, t1, t2 = _eval3(Q, X, u, w, optimal, det_eps, move)
+            else:
+                c2, kb = _eval_general(Q, X, u, w, optimal, det_eps, move, q, M, x, tmp)
             hsize = _heap_set(heap, hkey, hpos, g, c2, hsize)
         if pa >= 0:
             for p in (pa, pb):
