@@ -618,26 +618,6 @@ def _face_ok(X, a, b, c, mv, px, py, pz, cos_min, q_min):
 
 
 @njit(cache=True, error_model="numpy", fastmath={"contract", "arcp", "nsz"}, inline="always")
-def _gather(v, fstart, fcount, frefs, falive, F, buf, verts):
-    """The live faces of v and their corners into buf / verts (grown when too small); returns (count, buf,
-    verts)."""
-    c = fcount[v]
-    if c > buf.shape[0]:
-        buf = np.empty(2 * c, np.int32)
-        verts = np.empty((2 * c, 3), np.int32)
-    nb = 0
-    for i in range(fstart[v], fstart[v] + c):
-        f = frefs[i]
-        if falive[f]:
-            buf[nb] = f
-            verts[nb, 0] = F[f, 0]
-            verts[nb, 1] = F[f, 1]
-            verts[nb, 2] = F[f, 2]
-            nb += 1
-    return nb, buf, verts
-
-
-@njit(cache=True, error_model="numpy", fastmath={"contract", "arcp", "nsz"}, inline="always")
 def _in3(t0, t1, t2, v):
     """Whether v is one of the three corners (scalars: an inlined helper with array arguments costs reference
     counting on every call)."""
@@ -712,8 +692,32 @@ def collapse_chunk(X, Q, F, falive, fstart, fcount, frefs, ends, estart, ecount,
         else:
             k, r = b, a
         stamp += 1
-        nr, rb, rv = _gather(r, fstart, fcount, frefs, falive, F, rb, rv)
-        nk, kb_, kv = _gather(k, fstart, fcount, frefs, falive, F, kb_, kv)
+        # the live faces of r and k and their corners (spelled out: arrays through an inlined helper cost
+        # reference counting on every call)
+        if fcount[r] > rb.shape[0]:
+            rb = np.empty(2 * fcount[r], np.int32)
+            rv = np.empty((2 * fcount[r], 3), np.int32)
+        if fcount[k] > kb_.shape[0]:
+            kb_ = np.empty(2 * fcount[k], np.int32)
+            kv = np.empty((2 * fcount[k], 3), np.int32)
+        nr = 0
+        for i in range(fstart[r], fstart[r] + fcount[r]):
+            f = frefs[i]
+            if falive[f]:
+                rb[nr] = f
+                rv[nr, 0] = F[f, 0]
+                rv[nr, 1] = F[f, 1]
+                rv[nr, 2] = F[f, 2]
+                nr += 1
+        nk = 0
+        for i in range(fstart[k], fstart[k] + fcount[k]):
+            f = frefs[i]
+            if falive[f]:
+                kb_[nk] = f
+                kv[nk, 0] = F[f, 0]
+                kv[nk, 1] = F[f, 1]
+                kv[nk, 2] = F[f, 2]
+                nk += 1
         for i in range(nr):                  # the neighbours' positions and quadrics, read by the checks and
             for c in range(3):               # when k's edges are re-costed
                 _prefetch(X, rv[i, c])
