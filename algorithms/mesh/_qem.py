@@ -316,7 +316,9 @@ def _solve(q, d, M, x, det_eps):
 
 @njit(cache=True, error_model="numpy", fastmath={"contract", "arcp", "nsz"}, inline="always")
 def _eval3(Q, X, a, b, optimal, det_eps, move):
-    """:func:`evaluate` for plain 3-D quadrics, in scalars: (cost, kept end, placement x, y, z)."""
+    """Cost of collapsing edge (a, b) with plain 3-D quadrics, in scalars: (cost, kept end: 0 = a, 1 = b,
+    placement x, y, z). Returning scalars rather than writing an array keeps reference counting out of the
+    loops that inline it."""
     a00, a01, a02 = Q[a, 0] + Q[b, 0], Q[a, 1] + Q[b, 1], Q[a, 2] + Q[b, 2]
     a11, a12, a22 = Q[a, 3] + Q[b, 3], Q[a, 4] + Q[b, 4], Q[a, 5] + Q[b, 5]
     b0, b1, b2, cc = Q[a, 6] + Q[b, 6], Q[a, 7] + Q[b, 7], Q[a, 8] + Q[b, 8], Q[a, 9] + Q[b, 9]
@@ -365,18 +367,10 @@ def _eval3(Q, X, a, b, optimal, det_eps, move):
     return max(eb, 0.0), 1, bx, by, bz
 
 
-@njit(cache=True, error_model="numpy", fastmath={"contract", "arcp", "nsz"}, inline="always")
-def evaluate(Q, X, a, b, optimal, det_eps, move, q, M, x, tmp):
-    """Cost of collapsing edge (a, b); writes the placement to x; returns (cost, kept end: 0 = a, 1 = b)."""
-    if X.shape[1] == 3:
-        cost, kb, x[0], x[1], x[2] = _eval3(Q, X, a, b, optimal, det_eps, move)
-        return cost, kb
-    return _eval_general(Q, X, a, b, optimal, det_eps, move, q, M, x, tmp)
-
-
 @njit(cache=True, error_model="numpy", fastmath={"contract", "arcp", "nsz"})
 def _eval_general(Q, X, a, b, optimal, det_eps, move, q, M, x, tmp):
-    """:func:`evaluate` with attributes (d > 3); a call of its own (the cost of the solve dwarfs the call's)."""
+    """Cost of collapsing edge (a, b) with attributes (d > 3): (cost, kept end), the placement written to x;
+    a call of its own (the cost of the solve dwarfs the call's)."""
     d = X.shape[1]
     nc = Q.shape[1]
     for i in range(nc):
@@ -530,7 +524,10 @@ def init_queue(Q, X, ends, flags, optimal, det_eps, move, hkey, heap, hpos):
         hpos[e] = -1
         if (flags[a] | flags[b]) & LOCKED:
             continue
-        cost, kb = evaluate(Q, X, a, b, optimal, det_eps, move, q, M, x, tmp)
+        if d == 3:
+            cost, kb, t0, t1, t2 = _eval3(Q, X, a, b, optimal, det_eps, move)
+        else:
+            cost, kb = _eval_general(Q, X, a, b, optimal, det_eps, move, q, M, x, tmp)
         hkey[size] = cost
         heap[size] = e
         hpos[e] = size
