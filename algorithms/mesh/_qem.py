@@ -663,7 +663,35 @@ def collapse_chunk(X, Q, F, falive, fstart, fcount, frefs, ends, estart, ecount,
             skips = -1
         e = heap[0]
         cost = hkey[0]
-        hsize = _heap_remove(heap, hkey, hpos, e, hsize)
+        # pop the root (spelled out, like the cost update below: arrays passed through inlined helpers cost
+        # an atomic incref/decref per call): the last entry sinks from the root
+        hpos[e] = -1
+        hsize -= 1
+        if hsize > 0:
+            he = heap[hsize]
+            hk = hkey[hsize]
+            i = 0
+            if True:
+                while True:
+                    c = 8 * i + 1
+                    if c >= hsize:
+                        break
+                    best = c
+                    bk = hkey[c]
+                    for j in range(c + 1, min(c + 8, hsize)):
+                        if hkey[j] < bk:
+                            bk = hkey[j]
+                            best = j
+                    if bk >= hk:
+                        break
+                    be = heap[best]
+                    heap[i] = be
+                    hkey[i] = bk
+                    hpos[be] = i
+                    i = best
+            heap[i] = he
+            hkey[i] = hk
+            hpos[he] = i
         a, b = ends[e, 0], ends[e, 1]
         if a < 0:
             continue
@@ -906,7 +934,43 @@ def collapse_chunk(X, Q, F, falive, fstart, fcount, frefs, ends, estart, ecount,
                 c2, kb, t0, t1, t2 = _eval3(Q, X, u, w, optimal, det_eps, move)
             else:
                 c2, kb = _eval_general(Q, X, u, w, optimal, det_eps, move, q, M, x, tmp)
-            hsize = _heap_set(heap, hkey, hpos, g, c2, hsize)
+            i = hpos[g]
+            if i < 0:
+                i = hsize
+                hsize += 1
+            he = g
+            hk = c2
+            if i > 0 and hk < hkey[(i - 1) >> 3]:
+                while i > 0:
+                    p = (i - 1) >> 3
+                    if hkey[p] <= hk:
+                        break
+                    pe = heap[p]
+                    heap[i] = pe
+                    hkey[i] = hkey[p]
+                    hpos[pe] = i
+                    i = p
+            else:
+                while True:
+                    c = 8 * i + 1
+                    if c >= hsize:
+                        break
+                    best = c
+                    bk = hkey[c]
+                    for j in range(c + 1, min(c + 8, hsize)):
+                        if hkey[j] < bk:
+                            bk = hkey[j]
+                            best = j
+                    if bk >= hk:
+                        break
+                    be = heap[best]
+                    heap[i] = be
+                    hkey[i] = bk
+                    hpos[be] = i
+                    i = best
+            heap[i] = he
+            hkey[i] = hk
+            hpos[he] = i
         if pa >= 0:
             for p in (pa, pb):
                 for i in range(fstart[p], fstart[p] + fcount[p]):
