@@ -18,7 +18,11 @@ State of a run (all arrays, mutated in place by the kernels):
 
 Kernels compile with ``error_model="numpy"`` and the fastmath flags that keep NaN and infinity semantics
 (contraction to FMA, reciprocal division, no signed zeros); the small helpers are inlined into the loops
-(a call with array arguments costs reference counting, which was most of the time).
+(a call with array arguments costs reference counting, which was most of the time). An inlined helper
+still pays an atomic incref/decref per array argument per call, so the helpers used in the collapse loop
+take and return scalars (:func:`_eval3`, :func:`_face_ok`, :func:`_in3`) or are spelled out there (the
+gather of a vertex's faces, the heap pop and cost update). The loop is otherwise bound by the latency of
+scattered reads: the next edge on top of the heap has its data prefetched while the current one collapses.
 """
 from __future__ import annotations
 
