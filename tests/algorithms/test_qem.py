@@ -177,6 +177,22 @@ def test_record_replayed_on_the_input_faces_gives_the_output(placement):
                 assert np.allclose(last[int(kept)], r.vertices[i], atol=1e-12)
 
 
+def test_record_replayed_with_attribute_aware_quadrics():
+    # the attribute (d > 3) path of the collapse loop keeps the same record contract
+    v, f = _arrays(sphere_mesh(4))
+    s = np.stack([v[:, 0] > 0.1, v[:, 2]], axis=1).astype(np.float64)
+    r = qem_arrays(v, f, target=0.1, attributes=s, attribute_weight=0.2, record=True)
+    assert r.attributes.shape == (len(r.vertices), 2)
+    assert np.array_equal(_replay(len(v), f, r.collapses), r.vertex_map[r.faces])
+    chi, count, repeated = _topology(r.faces)
+    assert chi == 2 and (count == 2).all() and repeated == 0
+    last = {}
+    for (kept, _), p in zip(r.collapses, r.positions):
+        last[int(kept)] = p
+    moved = [i for i, kept in enumerate(r.vertex_map) if int(kept) in last]
+    assert moved and np.allclose([last[int(r.vertex_map[i])] for i in moved], r.vertices[moved], atol=1e-12)
+
+
 def test_endpoint_placement_keeps_input_vertices_unmoved():
     v, f = _arrays(sphere_mesh(4))
     r = qem_arrays(v, f, target=0.1, placement="endpoint")
