@@ -27,7 +27,7 @@ scattered reads: the next edge on top of the heap has its data prefetched while 
 from __future__ import annotations
 
 import numpy as np
-from llvmlite import ir
+from llvmlite import binding, ir
 from numba import njit, types
 from numba.core import cgutils
 from numba.extending import intrinsic
@@ -43,10 +43,16 @@ P_MAXERR2, P_COS, P_QUALITY, P_DET, P_MOVE = range(5)
 # ----------------------------------------------------------------------------- set-up
 
 
+# llvm.prefetch is named for opaque pointers ("p0") since LLVM 16; with an older LLVM the hint is left out
+_PREFETCH = binding.llvm_version_info[0] >= 16
+
+
 @intrinsic
 def _prefetch(typingctx, arr, idx):
     """Hint the cache to fetch ``arr[idx]`` (the start of row idx of a 2-D array); no effect on results."""
     def codegen(context, builder, signature, args):
+        if not _PREFETCH:
+            return context.get_dummy_value()
         aryty = signature.args[0]
         ary = context.make_array(aryty)(context, builder, args[0])
         zero = context.get_constant(types.intp, 0)
