@@ -8,6 +8,7 @@
 * :mod:`.locator` — the cell locator (bins over cell boxes, parametric inverses), cached per source;
 * :mod:`.attributes` — time steps, interpolation along edges, point → cell, cell centres, index maps;
 * :mod:`.validate` — argument checks, each raising :class:`DatasetError` naming the argument;
+* :mod:`.params` — parameter specs of the technique registries (type, range, default, checked values);
 * :mod:`.progress` — progress callbacks and cancellation.
 """
 from .datasets import (  # noqa: F401 - re-exported data model

@@ -30,8 +30,8 @@ from typing import Any, Callable
 import numpy as np
 
 from splatview.algorithms.core.datasets import Dataset, DatasetError, TriangleMesh
+from splatview.algorithms.core.params import Param, find_param
 from splatview.algorithms.core.progress import CancelToken, ProgressFn, Stepper, report
-from splatview.algorithms.core.validate import integer
 from splatview.algorithms.mesh import cluster as _cluster
 from splatview.algorithms.mesh import curvature as _curvature
 from splatview.algorithms.mesh import decimate as _decimate
@@ -53,86 +53,6 @@ __all__ = ["Param", "OperationSpec", "OperationResult", "SIMPLIFY_METHODS", "SMO
 CLUSTER_CELL_FRACTION = 1.0 / 64.0
 #: fraction of the bounding-box diagonal of the default envelope width
 ENVELOPE_FRACTION = 0.005
-
-
-@dataclass(frozen=True)
-class Param:
-    """One parameter of an operation.
-
-    ``kind`` is ``"int"``, ``"float"``, ``"choice"`` (a string; ``choices`` lists the fixed ones, ``free``
-    admits any other string, such as a point attribute's name) or ``"names"`` (a tuple of names, given as a
-    sequence or one comma-separated string); ``lo`` / ``hi`` bound numbers (inclusive);
-    ``positive`` asks for a number > 0; ``optional`` admits ``None`` (the operation chooses or the value is
-    derived from the data); ``fixed`` is the default when the data does not derive one.
-    """
-
-    name: str
-    kind: str
-    help: str
-    fixed: Any = None
-    lo: float | None = None
-    hi: float | None = None
-    positive: bool = False
-    optional: bool = False
-    choices: tuple[str, ...] = ()
-    free: bool = False
-
-    def check(self, value, who: str) -> Any:
-        """The value converted to the parameter's type, checked against its range.
-
-        Parameters
-        ----------
-        value : object
-            An int, a float, a string (``"choice"``), names (``"names"``) or None.
-        who : str
-            The operation, as error messages name it.
-
-        Returns
-        -------
-        int, float, str, tuple of str or None
-
-        Raises
-        ------
-        DatasetError
-            Naming the parameter and what it must be.
-        """
-        name = f"{who}: {self.name.replace('_', ' ')}"
-        if value is None:
-            if self.optional:
-                return None
-            raise DatasetError(f"{name} needs a value")
-        if self.kind == "names":
-            names = value.split(",") if isinstance(value, str) else value
-            try:
-                names = tuple(str(n).strip() for n in names if str(n).strip())
-            except TypeError:
-                raise DatasetError(f"{name} must be names separated by commas, got {value!r}") from None
-            if not names and not self.optional:
-                raise DatasetError(f"{name} needs at least one name")
-            return names or None
-        if self.kind == "choice":
-            if not isinstance(value, str) or not value or (value not in self.choices and not self.free):
-                raise DatasetError(f"{name} must be one of {', '.join(self.choices)}"
-                                   f"{' or an attribute name' if self.free else ''}, got {value!r}")
-            return value
-        if self.kind == "int":
-            return integer(name, value, lo=None if self.lo is None else int(self.lo),
-                           hi=None if self.hi is None else int(self.hi))
-        if isinstance(value, (bool, np.bool_, str, bytes)):
-            raise DatasetError(f"{name} must be a number, got {value!r}")
-        try:
-            v = float(value)
-        except (TypeError, ValueError):
-            raise DatasetError(f"{name} must be a number, got {value!r}") from None
-        if not math.isfinite(v):
-            raise DatasetError(f"{name} must be a finite number, got {v!r}")
-        if self.positive and v <= 0:
-            raise DatasetError(f"{name} must be a number > 0, got {v:g}")
-        if self.lo is not None and v < self.lo:
-            raise DatasetError(f"{name} must be >= {self.lo:g}, got {v:g}")
-        if self.hi is not None and v > self.hi:
-            raise DatasetError(f"{name} must be <= {self.hi:g}, got {v:g}")
-        return v
 
 
 @dataclass(frozen=True)
@@ -165,11 +85,7 @@ class OperationSpec:
         DatasetError
             For a name the operation does not take, naming the ones it does.
         """
-        for p in self.params:
-            if p.name == name:
-                return p
-        have = ", ".join(p.name for p in self.params) or "none"
-        raise DatasetError(f"{self.name}: unknown parameter {name!r} (it takes: {have})")
+        return find_param(self.params, name, self.name)
 
 
 @dataclass

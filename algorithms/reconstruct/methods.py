@@ -15,13 +15,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any, Callable
+from typing import Callable
 
 import numpy as np
 
 from splatview.algorithms.core.datasets import Dataset, DatasetError, PointCloud, TriangleMesh
+from splatview.algorithms.core.params import Param, find_param
 from splatview.algorithms.core.progress import CancelToken, ProgressFn, Stepper
-from splatview.algorithms.core.validate import integer
 from splatview.algorithms.reconstruct import alpha as _alpha
 from splatview.algorithms.reconstruct import ball_pivot as _ball_pivot
 from splatview.algorithms.reconstruct import hoppe as _hoppe
@@ -35,89 +35,6 @@ from splatview.algorithms.reconstruct.normals import ensure_normals
 
 __all__ = ["Param", "MethodSpec", "METHODS", "method_names", "method_defaults", "check_params", "run_method",
            "input_cloud", "summarize", "default_source"]
-
-
-@dataclass(frozen=True)
-class Param:
-    """One parameter of a method.
-
-    ``kind`` is ``"int"``, ``"float"`` or ``"floats"`` (an increasing tuple, such as ball-pivoting radii);
-    ``lo`` / ``hi`` bound it (``lo`` exclusive for floats when ``positive``, inclusive otherwise);
-    ``allow_inf`` admits ``inf`` (the alpha shape's convex hull); ``optional`` admits ``None`` (the method
-    chooses); ``fixed`` is the default when the data does not derive one.
-    """
-
-    name: str
-    kind: str
-    help: str
-    fixed: Any = None
-    lo: float | None = None
-    hi: float | None = None
-    positive: bool = False
-    allow_inf: bool = False
-    optional: bool = False
-    none: str = "auto"
-    hint: Any = None
-
-    def check(self, value, who: str) -> Any:
-        """The value converted to the parameter's type, checked against its range.
-
-        Parameters
-        ----------
-        value : object
-            An int, a float, a sequence of floats (or a comma-separated string for ``"floats"``), or None.
-        who : str
-            The method, as error messages name it.
-
-        Returns
-        -------
-        int, float, tuple of float or None
-
-        Raises
-        ------
-        DatasetError
-            Naming the parameter and what it must be.
-        """
-        name = f"{who}: {self.name}"
-        if value is None:
-            if self.optional:
-                return None
-            raise DatasetError(f"{name} needs a value")
-        if self.kind == "int":
-            return integer(name, value, lo=None if self.lo is None else int(self.lo),
-                           hi=None if self.hi is None else int(self.hi))
-        if self.kind == "floats":
-            if isinstance(value, str):
-                value = [v for v in value.split(",") if v.strip()]
-            try:
-                vals = tuple(float(v) for v in np.atleast_1d(np.asarray(value, dtype=object)).tolist())
-            except (TypeError, ValueError):
-                raise DatasetError(f"{name} must be numbers, got {value!r}") from None
-            if not vals:
-                raise DatasetError(f"{name} needs at least one number")
-            for v in vals:
-                self._check_float(v, name)
-            if any(b <= a for a, b in zip(vals, vals[1:])):
-                raise DatasetError(f"{name} must increase, got {', '.join(f'{v:g}' for v in vals)}")
-            return vals
-        if isinstance(value, (bool, np.bool_, str, bytes)):
-            raise DatasetError(f"{name} must be a number, got {value!r}")
-        try:
-            v = float(value)
-        except (TypeError, ValueError):
-            raise DatasetError(f"{name} must be a number, got {value!r}") from None
-        return self._check_float(v, name)
-
-    def _check_float(self, v: float, name: str) -> float:
-        if math.isnan(v) or (math.isinf(v) and not (self.allow_inf and v > 0)):
-            raise DatasetError(f"{name} must be a finite number{' (or inf)' if self.allow_inf else ''}, got {v!r}")
-        if self.positive and v <= 0:
-            raise DatasetError(f"{name} must be a number > 0, got {v:g}")
-        if self.lo is not None and v < self.lo:
-            raise DatasetError(f"{name} must be >= {self.lo:g}, got {v:g}")
-        if self.hi is not None and v > self.hi:
-            raise DatasetError(f"{name} must be <= {self.hi:g}, got {v:g}")
-        return v
 
 
 @dataclass(frozen=True)
@@ -152,11 +69,7 @@ class MethodSpec:
         DatasetError
             For a name the method does not take, naming the ones it does.
         """
-        for p in self.params:
-            if p.name == name:
-                return p
-        have = ", ".join(p.name for p in self.params) or "none"
-        raise DatasetError(f"{self.name}: unknown parameter {name!r} (it takes: {have})")
+        return find_param(self.params, name, self.name)
 
 
 # ----------------------------------------------------------------------------- the runners
