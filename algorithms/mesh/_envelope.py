@@ -1,10 +1,13 @@
-"""Numba kernels of the simplification envelopes: exact point-triangle distances and the acceptance test of
-one vertex removal (the new triangles stay within the envelope and within epsilon of the input; every
-input sample owned by the removed faces stays within its tolerance of the new patch or its border)."""
+"""Numba kernels of the simplification envelopes: the nearest input triangle (exact point-triangle and box
+distances of :mod:`splatview.algorithms.reconstruct._metrics`) and the acceptance test of one vertex removal
+(the new triangles stay within the envelope and within epsilon of the input; every input sample owned by the
+removed faces stays within its tolerance of the new patch or its border)."""
 from __future__ import annotations
 
 import numpy as np
 from numba import njit
+
+from splatview.algorithms.reconstruct._metrics import box_dist2, triangle_dist2
 
 #: sub-triangle depth of the exact output -> input test
 MAX_DEPTH = 7
@@ -18,68 +21,7 @@ _STACK = 128
 @njit(cache=True)
 def point_triangle_dist2(px, py, pz, V, a, b, c):
     """Squared distance from a point to triangle (a, b, c) of V."""
-    return tri_dist2(px, py, pz, V[a, 0], V[a, 1], V[a, 2], V[b, 0], V[b, 1], V[b, 2], V[c, 0], V[c, 1], V[c, 2])
-
-
-@njit(cache=True)
-def tri_dist2(px, py, pz, ax, ay, az, bx, by, bz, cx, cy, cz):
-    """Squared distance from a point to the triangle of corners a, b, c (Ericson's closest-point regions)."""
-    abx, aby, abz = bx - ax, by - ay, bz - az
-    acx, acy, acz = cx - ax, cy - ay, cz - az
-    apx, apy, apz = px - ax, py - ay, pz - az
-    d1 = abx * apx + aby * apy + abz * apz
-    d2 = acx * apx + acy * apy + acz * apz
-    if d1 <= 0.0 and d2 <= 0.0:
-        return apx * apx + apy * apy + apz * apz
-    bpx, bpy, bpz = px - bx, py - by, pz - bz
-    d3 = abx * bpx + aby * bpy + abz * bpz
-    d4 = acx * bpx + acy * bpy + acz * bpz
-    if d3 >= 0.0 and d4 <= d3:
-        return bpx * bpx + bpy * bpy + bpz * bpz
-    vc = d1 * d4 - d3 * d2
-    if vc <= 0.0 and d1 >= 0.0 and d3 <= 0.0:
-        t = d1 / (d1 - d3) if d1 - d3 != 0.0 else 0.0
-        qx, qy, qz = apx - t * abx, apy - t * aby, apz - t * abz
-        return qx * qx + qy * qy + qz * qz
-    cpx, cpy, cpz = px - cx, py - cy, pz - cz
-    d5 = abx * cpx + aby * cpy + abz * cpz
-    d6 = acx * cpx + acy * cpy + acz * cpz
-    if d6 >= 0.0 and d5 <= d6:
-        return cpx * cpx + cpy * cpy + cpz * cpz
-    vb = d5 * d2 - d1 * d6
-    if vb <= 0.0 and d2 >= 0.0 and d6 <= 0.0:
-        t = d2 / (d2 - d6) if d2 - d6 != 0.0 else 0.0
-        qx, qy, qz = apx - t * acx, apy - t * acy, apz - t * acz
-        return qx * qx + qy * qy + qz * qz
-    va = d3 * d6 - d5 * d4
-    if va <= 0.0 and (d4 - d3) >= 0.0 and (d5 - d6) >= 0.0:
-        den = (d4 - d3) + (d5 - d6)
-        t = (d4 - d3) / den if den != 0.0 else 0.0
-        qx = bpx - t * (cx - bx)
-        qy = bpy - t * (cy - by)
-        qz = bpz - t * (cz - bz)
-        return qx * qx + qy * qy + qz * qz
-    den = va + vb + vc
-    if den == 0.0:          # degenerate triangle: its sides
-        best = apx * apx + apy * apy + apz * apz
-        return best
-    v = vb / den
-    w = vc / den
-    qx = apx - abx * v - acx * w
-    qy = apy - aby * v - acy * w
-    qz = apz - abz * v - acz * w
-    return qx * qx + qy * qy + qz * qz
-
-
-@njit(cache=True)
-def _box_d2(px, py, pz, box, nd):
-    d = 0.0
-    x = max(box[nd, 0] - px, px - box[nd, 3], 0.0)
-    d += x * x
-    x = max(box[nd, 1] - py, py - box[nd, 4], 0.0)
-    d += x * x
-    x = max(box[nd, 2] - pz, pz - box[nd, 5], 0.0)
-    return d + x * x
+    return triangle_dist2(px, py, pz, V[a, 0], V[a, 1], V[a, 2], V[b, 0], V[b, 1], V[b, 2], V[c, 0], V[c, 1], V[c, 2])
 
 
 @njit(cache=True)
@@ -89,7 +31,7 @@ def nearest(px, py, pz, bound, tri, box, left, right, start, count, snode, sd2):
     best = np.inf
     bi = -1
     snode[0] = 0
-    sd2[0] = _box_d2(px, py, pz, box, 0)
+    sd2[0] = box_dist2(px, py, pz, box, 0)
     sp = 1
     while sp > 0:
         sp -= 1
@@ -99,7 +41,7 @@ def nearest(px, py, pz, bound, tri, box, left, right, start, count, snode, sd2):
         a = left[nd]
         if a < 0:
             for i in range(start[nd], start[nd] + count[nd]):
-                d = tri_dist2(px, py, pz, tri[i, 0], tri[i, 1], tri[i, 2], tri[i, 3], tri[i, 4], tri[i, 5],
+                d = triangle_dist2(px, py, pz, tri[i, 0], tri[i, 1], tri[i, 2], tri[i, 3], tri[i, 4], tri[i, 5],
                               tri[i, 6], tri[i, 7], tri[i, 8])
                 if d < best:
                     best = d
@@ -108,8 +50,8 @@ def nearest(px, py, pz, bound, tri, box, left, right, start, count, snode, sd2):
                 return best, bi
             continue
         b = right[nd]
-        da = _box_d2(px, py, pz, box, a)
-        db = _box_d2(px, py, pz, box, b)
+        da = box_dist2(px, py, pz, box, a)
+        db = box_dist2(px, py, pz, box, b)
         if da > db:
             a, b, da, db = b, a, db, da
         if db < best and sp < len(snode):
@@ -148,11 +90,11 @@ def _piece_within(PC, p, V, a, b, c, e2):
 
 @njit(cache=True)
 def _tri_d2(x0, y0, z0, x1, y1, z1, x2, y2, z2, tri, i):
-    return (max(tri_dist2(x0, y0, z0, tri[i, 0], tri[i, 1], tri[i, 2], tri[i, 3], tri[i, 4], tri[i, 5], tri[i, 6],
+    return (max(triangle_dist2(x0, y0, z0, tri[i, 0], tri[i, 1], tri[i, 2], tri[i, 3], tri[i, 4], tri[i, 5], tri[i, 6],
                           tri[i, 7], tri[i, 8]),
-                tri_dist2(x1, y1, z1, tri[i, 0], tri[i, 1], tri[i, 2], tri[i, 3], tri[i, 4], tri[i, 5], tri[i, 6],
+                triangle_dist2(x1, y1, z1, tri[i, 0], tri[i, 1], tri[i, 2], tri[i, 3], tri[i, 4], tri[i, 5], tri[i, 6],
                           tri[i, 7], tri[i, 8]),
-                tri_dist2(x2, y2, z2, tri[i, 0], tri[i, 1], tri[i, 2], tri[i, 3], tri[i, 4], tri[i, 5], tri[i, 6],
+                triangle_dist2(x2, y2, z2, tri[i, 0], tri[i, 1], tri[i, 2], tri[i, 3], tri[i, 4], tri[i, 5], tri[i, 6],
                           tri[i, 7], tri[i, 8])))
 
 

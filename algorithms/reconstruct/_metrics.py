@@ -203,7 +203,15 @@ def closest_on_triangle(px, py, pz, ax, ay, az, bx, by, bz, cx, cy, cz):
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _box_d2(px, py, pz, box, nd):
+def triangle_dist2(px, py, pz, ax, ay, az, bx, by, bz, cx, cy, cz):
+    """The squared distance from p to triangle abc (to its point :func:`closest_on_triangle` finds)."""
+    qx, qy, qz = closest_on_triangle(px, py, pz, ax, ay, az, bx, by, bz, cx, cy, cz)
+    return (qx - px) ** 2 + (qy - py) ** 2 + (qz - pz) ** 2
+
+
+@njit(cache=True, nogil=True, inline="always")
+def box_dist2(px, py, pz, box, nd):
+    """The squared distance from p to the box of node ``nd`` (rows of ``box``: lower corner, upper corner)."""
     d = 0.0
     x = max(box[nd, 0] - px, px - box[nd, 3], 0.0)
     d += x * x
@@ -228,7 +236,7 @@ def query_bvh(P, order, tri, box, left, right, start, count, dist2, face, closes
             bi = -1
             bx = by = bz = 0.0
             snode[0] = 0
-            sd2[0] = _box_d2(px, py, pz, box, 0)
+            sd2[0] = box_dist2(px, py, pz, box, 0)
             sp = 1
             while sp > 0:
                 sp -= 1
@@ -245,8 +253,8 @@ def query_bvh(P, order, tri, box, left, right, start, count, dist2, face, closes
                             best, bi, bx, by, bz = d, i, cx, cy, cz
                     continue
                 b = right[nd]
-                da = _box_d2(px, py, pz, box, a)
-                db = _box_d2(px, py, pz, box, b)
+                da = box_dist2(px, py, pz, box, a)
+                db = box_dist2(px, py, pz, box, b)
                 if da > db:                      # push the farther child first: the nearer is popped next
                     a, b, da, db = b, a, db, da
                 if db < best:
