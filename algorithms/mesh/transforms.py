@@ -233,12 +233,23 @@ def affine_points(points, matrix) -> np.ndarray:
 # ----------------------------------------------------------------------------- deformations
 
 
-def _frame(p: np.ndarray, axis) -> tuple[int, np.ndarray, float, float]:
+def _frame(p: np.ndarray, axis, extent=None, center=None, who: str = "transform"
+           ) -> tuple[int, np.ndarray, float, float]:
+    """The axis index, the centre of the points' box and their extent along the axis; ``extent`` and
+    ``center``, when given, replace the measured ones."""
     ax = axis_index(axis)
     if len(p) == 0:
-        return ax, np.zeros(3), 0.0, 0.0
-    lo, hi = float(p[:, ax].min()), float(p[:, ax].max())
-    c = 0.5 * (p.min(axis=0) + p.max(axis=0))
+        c, lo, hi = np.zeros(3), 0.0, 0.0
+    else:
+        lo, hi = float(p[:, ax].min()), float(p[:, ax].max())
+        c = 0.5 * (p.min(axis=0) + p.max(axis=0))
+    if extent is not None:
+        e = _vec(f"{who}: extent", extent, 2)
+        if not e[1] > e[0]:
+            raise DatasetError(f"{who}: extent must be (lo, hi) with lo < hi, got {e.tolist()}")
+        lo, hi = float(e[0]), float(e[1])
+    if center is not None:
+        c = _vec(f"{who}: center", center, 3)
     return ax, c, lo, hi
 
 
@@ -271,8 +282,7 @@ def taper_points(points, axis="z", factor: float = 1.0, *, extent=None, center=N
     """
     p = _points("taper", points)
     f = positive_number("taper: factor", factor)
-    ax, c, lo, hi = _frame(p, axis)
-    c, lo, hi = _override(c, lo, hi, extent, center, "taper")
+    ax, c, lo, hi = _frame(p, axis, extent, center, "taper")
     s = 1.0 + (f - 1.0) * _param(p[:, ax], lo, hi)
     out = c + (p - c) * s[:, None]
     out[:, ax] = p[:, ax]
@@ -305,8 +315,7 @@ def twist_points(points, axis="z", angle: float = 0.0, *, extent=None, center=No
     """
     p = _points("twist", points)
     a = np.radians(finite_number("twist: angle", angle))
-    ax, c, lo, hi = _frame(p, axis)
-    c, lo, hi = _override(c, lo, hi, extent, center, "twist")
+    ax, c, lo, hi = _frame(p, axis, extent, center, "twist")
     i, j = (ax + 1) % 3, (ax + 2) % 3
     th = a * _param(p[:, ax], lo, hi)
     co, si = np.cos(th), np.sin(th)
@@ -347,8 +356,7 @@ def bend_points(points, axis="z", angle: float = 0.0, *, toward=None, extent=Non
     deg = finite_number("bend: angle", angle)
     if abs(deg) > 360.0:
         raise DatasetError(f"bend: angle must lie in [-360, 360] degrees, got {angle!r}")
-    ax, c, lo, hi = _frame(p, axis)
-    c, lo, hi = _override(c, lo, hi, extent, center, "bend")
+    ax, c, lo, hi = _frame(p, axis, extent, center, "bend")
     to = (ax + 1) % 3 if toward is None else axis_index(toward, "bend")
     if to == ax:
         raise DatasetError("bend: toward must be another axis than the bent one")
@@ -364,17 +372,6 @@ def bend_points(points, axis="z", angle: float = 0.0, *, toward=None, extent=Non
     out[:, to] = c[to] + r - rad * np.cos(phi)
     out[:, ax] = lo + rad * np.sin(phi)
     return out
-
-
-def _override(c, lo, hi, extent, center, who):
-    if extent is not None:
-        e = _vec(f"{who}: extent", extent, 2)
-        if not e[1] > e[0]:
-            raise DatasetError(f"{who}: extent must be (lo, hi) with lo < hi, got {e.tolist()}")
-        lo, hi = float(e[0]), float(e[1])
-    if center is not None:
-        c = _vec(f"{who}: center", center, 3)
-    return c, lo, hi
 
 
 def warp_points(points, displacement, factor: float = 1.0) -> np.ndarray:
@@ -561,7 +558,7 @@ def taper(ds: Dataset, axis="z", factor: float = 1.0, *, vectors=()) -> Dataset:
     """
     axis_index(axis, "taper")
     positive_number("taper: factor", factor)
-    return _deform(ds, lambda p: _taper_fixed(p, ds, axis, factor), vectors, "taper")
+    return _deform(ds, lambda p: _fixed(taper_points, p, ds, axis, factor), vectors, "taper")
 
 
 def twist(ds: Dataset, axis="z", angle: float = 0.0, *, vectors=()) -> Dataset:
@@ -616,19 +613,12 @@ def _frame_of(ds: Dataset, axis):
     return ds.cached(("transform_frame", axis_index(axis)), lambda: _frame(_dataset_points(ds), axis)[1:])
 
 
-def _fixed(fn, p, ds, axis, angle, **kw):
+def _fixed(fn, p, ds, axis, amount, **kw):
     c, lo, hi = _frame_of(ds, axis)
     ext = (lo, hi) if hi > lo else None
     if ext is None:
         return p.copy()
-    return fn(p, axis, angle, extent=ext, center=c, **kw)
-
-
-def _taper_fixed(p, ds, axis, factor):
-    c, lo, hi = _frame_of(ds, axis)
-    if not hi > lo:
-        return p.copy()
-    return taper_points(p, axis, factor, extent=(lo, hi), center=c)
+    return fn(p, axis, amount, extent=ext, center=c, **kw)
 
 
 def warp(ds: Dataset, scalar: str | None = None, vector: str | None = None, factor: float = 1.0, *,
