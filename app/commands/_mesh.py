@@ -110,3 +110,35 @@ def write_and_report(args, who: str, before, result, *, hausdorff: bool = True, 
     for line in extra or ():
         print(line)
     print(f"time {result.seconds:.2f} s (metrics {time.perf_counter() - t0:.2f} s)")
+
+
+def run_and_report(args, who: str, name: str, params: dict, *, label: str | None = None) -> int:
+    """Read ``args.input`` as a triangle mesh, run the operation ``name`` on it with a progress bar, then write
+    and report the result (:func:`write_and_report`).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        ``input``, ``output``.
+    who : str
+        The command, as messages about the input name it.
+    name : str
+        The operation (:func:`~splatview.algorithms.mesh.operations.run_operation`).
+    params : dict
+        Its parameters; None values are left to the operation (derived from the data or its default).
+    label : str, optional
+        The command and method as the progress bar and the report name them (default ``who``).
+
+    Returns
+    -------
+    int
+        0.
+    """
+    from splatview.algorithms.mesh.operations import run_operation
+    io.check_output(args.output, "surface")
+    mesh = read_mesh(args.input, who)
+    bar = progress_bar(label or who)
+    result = run_operation(name, mesh, {k: v for k, v in params.items() if v is not None}, progress=bar)
+    bar.done()
+    write_and_report(args, label or who, mesh, result)
+    return 0

@@ -6,9 +6,7 @@ kept. Prints the values used, the counts and metrics before and after (minimum a
 the time. See :mod:`splatview.algorithms.mesh.remesh`."""
 from __future__ import annotations
 
-from splatview.algorithms import io
-
-from ._mesh import number, progress_bar, read_mesh, write_and_report
+from ._mesh import number, run_and_report
 
 
 def register(sub) -> None:
@@ -53,13 +51,6 @@ def run(args) -> int:
     DatasetError
         For an input that is not a triangle mesh, bad values or a result too large, an unknown attribute.
     """
-    from splatview.algorithms.mesh.operations import run_operation
-    io.check_output(args.output, "surface")
-    mesh = read_mesh(args.input, "remesh")
-    params = {"edge_length": args.edge_length, "size_field": args.size_field, "iterations": args.iterations,
-              "feature_angle": args.feature_angle}
-    bar = progress_bar("remesh")
-    result = run_operation("remesh", mesh, {k: v for k, v in params.items() if v is not None}, progress=bar)
-    bar.done()
-    write_and_report(args, "remesh", mesh, result)
-    return 0
+    return run_and_report(args, "remesh", "remesh", {
+        "edge_length": args.edge_length, "size_field": args.size_field, "iterations": args.iterations,
+        "feature_angle": args.feature_angle})

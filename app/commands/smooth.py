@@ -5,10 +5,9 @@ creases. Prints the values used, the counts and metrics before and after (with t
 vertices moved) and the time. See :mod:`splatview.algorithms.mesh.smoothing`."""
 from __future__ import annotations
 
-from splatview.algorithms import io
 from splatview.algorithms.core.datasets import DatasetError
 
-from ._mesh import number, progress_bar, read_mesh, write_and_report
+from ._mesh import number, run_and_report
 
 METHODS = ("laplacian", "cotan", "taubin", "curvature")
 
@@ -54,17 +53,11 @@ def run(args) -> int:
     DatasetError
         For an input that is not a triangle mesh, bad values, ``--mu`` with another method than taubin.
     """
-    from splatview.algorithms.mesh.operations import SMOOTH_METHODS, run_operation
+    from splatview.algorithms.mesh.operations import SMOOTH_METHODS
     if args.method not in SMOOTH_METHODS:
         raise DatasetError(f"smooth: --method {args.method} is not available in this installation")
     if args.mu is not None and args.method != "taubin":
         raise DatasetError(f"--mu: not a parameter of --method {args.method} (only taubin)")
-    io.check_output(args.output, "surface")
-    mesh = read_mesh(args.input, "smooth")
-    params = {"iterations": args.iterations, "k": args.k, "mu": args.mu, "boundary": args.boundary}
-    bar = progress_bar(f"smooth {args.method}")
-    result = run_operation(f"smooth:{args.method}", mesh, {k: v for k, v in params.items() if v is not None},
-                           progress=bar)
-    bar.done()
-    write_and_report(args, f"smooth {args.method}", mesh, result)
-    return 0
+    return run_and_report(args, "smooth", f"smooth:{args.method}",
+                          {"iterations": args.iterations, "k": args.k, "mu": args.mu, "boundary": args.boundary},
+                          label=f"smooth {args.method}")

@@ -5,10 +5,9 @@ refinement where the curvature (largest absolute principal curvature) or a point
 metrics before and after and the time. See :mod:`splatview.algorithms.mesh.subdivide`."""
 from __future__ import annotations
 
-from splatview.algorithms import io
 from splatview.algorithms.core.datasets import DatasetError
 
-from ._mesh import number, progress_bar, read_mesh, write_and_report
+from ._mesh import number, run_and_report
 
 
 def register(sub) -> None:
@@ -52,17 +51,10 @@ def run(args) -> int:
         For an input that is not a triangle mesh, levels out of range or a result too large, an unknown
         attribute, ``--threshold`` without ``--adaptive``.
     """
-    from splatview.algorithms.mesh.operations import run_operation
     if args.threshold is not None and args.adaptive is None:
         raise DatasetError("subdivide: --threshold needs --adaptive curvature|SCALAR")
-    io.check_output(args.output, "surface")
-    mesh = read_mesh(args.input, "subdivide")
-    bar = progress_bar("subdivide")
     if args.adaptive is None:
-        result = run_operation("subdivide", mesh, {"levels": args.levels}, progress=bar)
-    else:
-        result = run_operation("adaptive", mesh, {"by": args.adaptive, "threshold": args.threshold,
-                                                  "levels": args.levels}, progress=bar)
-    bar.done()
-    write_and_report(args, "subdivide" if args.adaptive is None else "subdivide adaptive", mesh, result)
-    return 0
+        return run_and_report(args, "subdivide", "subdivide", {"levels": args.levels})
+    return run_and_report(args, "subdivide", "adaptive",
+                          {"by": args.adaptive, "threshold": args.threshold, "levels": args.levels},
+                          label="subdivide adaptive")
