@@ -48,6 +48,7 @@ import numpy as np
 
 from splatview.algorithms.core.datasets import DatasetError, TriangleMesh
 from splatview.algorithms.core.progress import CancelToken, ProgressFn, report
+from splatview.algorithms.core.validate import nonnegative_number
 from splatview.algorithms.mesh import _decimate as _k
 from splatview.algorithms.mesh.common import carry_attributes, edge_table, mesh_arrays, result_mesh, target_face_count
 
@@ -181,15 +182,7 @@ def decimate_arrays(vertices: np.ndarray, triangles: np.ndarray, *, target: floa
     """
     v, f = mesh_arrays((vertices, triangles), who="decimate")
     angle = _check_angle(feature_angle)
-    if max_error is not None:
-        try:
-            me = float(max_error)
-        except (TypeError, ValueError):
-            raise DatasetError(f"decimate: max_error must be a number, got {max_error!r}") from None
-        if not (me >= 0.0 and math.isfinite(me)):
-            raise DatasetError(f"decimate: max_error must be a finite distance >= 0, got {max_error!r}")
-    else:
-        me = math.inf
+    me = math.inf if max_error is None else nonnegative_number("decimate: max_error", max_error)
     if max_error is not None and target is None and faces is None:
         goal = 1
     else:

@@ -46,6 +46,7 @@ import numpy as np
 
 from splatview.algorithms.core.datasets import DatasetError, TriangleMesh
 from splatview.algorithms.core.progress import CancelToken, ProgressFn, report
+from splatview.algorithms.core.validate import positive_number
 from splatview.algorithms.mesh.common import (
     carry_attributes,
     mesh_arrays,
@@ -135,12 +136,7 @@ def envelope_arrays(vertices: np.ndarray, triangles: np.ndarray, epsilon: float,
         The input index of each output vertex (ascending).
     """
     v, f = mesh_arrays((vertices, triangles), who="simplify_envelope")
-    try:
-        eps = float(epsilon)
-    except (TypeError, ValueError):
-        raise DatasetError(f"simplify_envelope: epsilon must be a number, got {epsilon!r}") from None
-    if not (eps > 0.0 and math.isfinite(eps)):
-        raise DatasetError(f"simplify_envelope: epsilon must be a finite distance > 0, got {epsilon!r}")
+    eps = positive_number("simplify_envelope: epsilon", epsilon)
     if target is None and faces is None:
         goal = 1
     else:
