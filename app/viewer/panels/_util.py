@@ -21,6 +21,26 @@ def combo_value(label: str, value, choices, labels=None):
     return changed, choices[cur] if changed else value
 
 
+def run_controls(tag: str, running: list, enabled: bool) -> bool:
+    """A Run button (disabled while one of ``running`` runs or when not ``enabled``) and, while a job runs, its
+    Cancel button and progress bar; ``tag`` keeps the widgets' ids apart between panels.
+
+    Returns
+    -------
+    bool
+        Whether Run was pressed this frame.
+    """
+    imgui.begin_disabled(bool(running) or not enabled)
+    pressed = imgui.button(f"Run##{tag}")
+    imgui.end_disabled()
+    if running:
+        imgui.same_line()
+        if imgui.small_button(f"Cancel##{tag}"):
+            running[0].cancel()
+        imgui.progress_bar(running[0].fraction, imgui.ImVec2(-1, 0), running[0].message[:40])
+    return pressed
+
+
 def float3(label: str, values, speed: float):
     """``drag_float3`` over a list of three floats; returns (changed, [x, y, z])."""
     changed, v = imgui.drag_float3(label, list(values), speed, 0.0, 0.0, "%.4g")

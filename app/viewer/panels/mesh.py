@@ -26,7 +26,7 @@ from ..options import (
     SMOOTH_METHODS,
     TRANSFORM_KINDS,
 )
-from ._util import combo_value, float3
+from ._util import combo_value, float3, run_controls
 
 _AIM_PARAMS = ("target", "faces", "epsilon")
 
@@ -202,15 +202,8 @@ def _draw_run(state, o, ly) -> None:
     _, o.hausdorff = imgui.checkbox("Hausdorff distance to the input", o.hausdorff)
     running = [j for j in state.jobs.running if j.name.startswith("mesh ")]
     usable = ly is not None and (isinstance(ly.dataset, TriangleMesh) or o.operation == "transform")
-    imgui.begin_disabled(bool(running) or not usable)
-    if imgui.button("Run##mesh"):
+    if run_controls("mesh", running, usable):
         commands.mesh_process(state, ly)
-    imgui.end_disabled()
-    if running:
-        imgui.same_line()
-        if imgui.small_button("Cancel##mesh"):
-            running[0].cancel()
-        imgui.progress_bar(running[0].fraction, imgui.ImVec2(-1, 0), running[0].message[:40])
     if o.report:
         imgui.text_wrapped(o.report.split(" | ")[0])
         _draw_summary(o.summary)

@@ -15,7 +15,7 @@ from splatview.algorithms.reconstruct.methods import METHODS
 
 from .. import commands
 from ..options import NORMAL_ORIENTATIONS, RECONSTRUCT_METHODS
-from ._util import combo_value
+from ._util import combo_value, run_controls
 
 
 def _input(state):
@@ -102,15 +102,8 @@ def _draw_method(state, o, ly) -> None:
 def _draw_run(state, o, ly) -> None:
     imgui.separator()
     running = [j for j in state.jobs.running if j.name.startswith("reconstruct ") and "defaults" not in j.name]
-    imgui.begin_disabled(bool(running) or ly is None)
-    if imgui.button("Run##reconstruct"):
+    if run_controls("reconstruct", running, ly is not None):
         commands.reconstruct(state, ly)
-    imgui.end_disabled()
-    if running:
-        imgui.same_line()
-        if imgui.small_button("Cancel##reconstruct"):
-            running[0].cancel()
-        imgui.progress_bar(running[0].fraction, imgui.ImVec2(-1, 0), running[0].message[:40])
     if o.report:
         imgui.text_wrapped(o.report.replace(" | ", "\n"))
 
