@@ -12,7 +12,7 @@ from splatview.algorithms.core.datasets import DatasetError, TriangleMesh
 
 __all__ = ["mesh_arrays", "face_normals", "vertex_normals", "EdgeTable", "edge_table", "vertex_rings",
            "vertex_faces", "boundary_vertices", "dihedral_angles", "feature_edges", "compact",
-           "carry_attributes", "result_mesh", "target_face_count"]
+           "carry_attributes", "result_mesh", "target_face_count", "barycentric_weights"]
 
 
 def mesh_arrays(source, *, who: str = "mesh", min_faces: int = 1) -> tuple[np.ndarray, np.ndarray]:
@@ -408,3 +408,43 @@ def target_face_count(n_faces: int, *, target: float | None = None, faces: int |
     if not (0.0 < t <= 1.0):
         raise DatasetError(f"{who}: the target fraction must lie in (0, 1], got {target!r}")
     return max(1, int(round(t * n_faces)))
+
+
+def barycentric_weights(points: np.ndarray, a: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
+    """Barycentric weights of points in their triangles, clipped to the triangle and normalised; a degenerate
+    triangle gives all weight to its nearest corner.
+
+    Parameters
+    ----------
+    points : (K, 3) float array
+        E.g. closest points on the triangles.
+    a, b, c : (K, 3) float arrays
+        The corners of each point's triangle.
+
+    Returns
+    -------
+    (K, 3) float64
+        Non-negative, each row summing to 1.
+    """
+    p = np.asarray(points, np.float64)
+    v0, v1, v2 = b - a, c - a, p - a
+    d00 = np.einsum("ij,ij->i", v0, v0)
+    d01 = np.einsum("ij,ij->i", v0, v1)
+    d11 = np.einsum("ij,ij->i", v1, v1)
+    d20 = np.einsum("ij,ij->i", v2, v0)
+    d21 = np.einsum("ij,ij->i", v2, v1)
+    den = d00 * d11 - d01 * d01
+    scale = np.maximum(d00 * d11, 1e-300)
+    ok = den > 1e-12 * scale
+    safe = np.where(ok, den, 1.0)
+    wv = (d11 * d20 - d01 * d21) / safe
+    ww = (d00 * d21 - d01 * d20) / safe
+    w = np.stack([1.0 - wv - ww, wv, ww], axis=1)
+    w = np.clip(w, 0.0, None)
+    w /= np.maximum(w.sum(axis=1, keepdims=True), 1e-300)
+    if not ok.all():
+        bad = np.flatnonzero(~ok)
+        d = np.stack([np.linalg.norm(p[bad] - q[bad], axis=1) for q in (a, b, c)], axis=1)
+        w[bad] = 0.0
+        w[bad, np.argmin(d, axis=1)] = 1.0
+    return w

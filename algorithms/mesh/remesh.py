@@ -55,6 +55,7 @@ from splatview.algorithms.core.datasets import DatasetError, TriangleMesh
 from splatview.algorithms.core.progress import CancelToken, ProgressFn, report
 from splatview.algorithms.mesh import _remesh as _k
 from splatview.algorithms.mesh.common import (
+    barycentric_weights,
     carry_attributes,
     edge_table,
     face_normals,
@@ -124,25 +125,6 @@ def _opposites(f: np.ndarray, table) -> np.ndarray:
     opp[i[ok]] = j[ok]
     opp[j[ok]] = i[ok]
     return opp
-
-
-def _barycentric(p: np.ndarray, tri: np.ndarray) -> np.ndarray:
-    """Barycentric coordinates (K, 3) of points p (K, 3) in triangles tri (K, 3, 3), clipped and normalised."""
-    a, b, c = tri[:, 0], tri[:, 1], tri[:, 2]
-    v0, v1, v2 = b - a, c - a, p - a
-    d00 = np.einsum("ij,ij->i", v0, v0)
-    d01 = np.einsum("ij,ij->i", v0, v1)
-    d11 = np.einsum("ij,ij->i", v1, v1)
-    d20 = np.einsum("ij,ij->i", v2, v0)
-    d21 = np.einsum("ij,ij->i", v2, v1)
-    den = d00 * d11 - d01 * d01
-    ok = den > 1e-300
-    safe = np.where(ok, den, 1.0)
-    w1 = np.where(ok, (d11 * d20 - d01 * d21) / safe, 1.0 / 3.0)
-    w2 = np.where(ok, (d00 * d21 - d01 * d20) / safe, 1.0 / 3.0)
-    w = np.clip(np.stack([1.0 - w1 - w2, w1, w2], axis=1), 0.0, 1.0)
-    s = w.sum(axis=1, keepdims=True)
-    return w / np.where(s > 0, s, 1.0)
 
 
 class _Lines:
@@ -318,7 +300,7 @@ def _project(mesh: _Mesh, bvh: TriangleBvh, v0, f0, s, lines, adaptive: bool, ca
     mesh.p[movable[free]] = closest[free]
     if adaptive:
         tri = f0[face]
-        w = _barycentric(closest, v0[tri])
+        w = barycentric_weights(closest, v0[tri[:, 0]], v0[tri[:, 1]], v0[tri[:, 2]])
         mesh.vsize[movable] = np.einsum("ij,ij->i", w, s[tri])
     on_line = movable[~free]
     if lines is not None and len(on_line):
@@ -534,6 +516,6 @@ def remesh(mesh: TriangleMesh, edge_length: float | None = None, size_field=None
     if mesh.point_data or mesh.colors is not None:
         _, face, closest = bvh.query(vo, None, cancel)
         tri = f0[face]
-        w = _barycentric(closest, v0[tri])
+        w = barycentric_weights(closest, v0[tri[:, 0]], v0[tri[:, 1]], v0[tri[:, 2]])
         attrs = carry_attributes(mesh, index=kept[tri], weights=w)
     return result_mesh(mesh, vo, fo, attributes=attrs)

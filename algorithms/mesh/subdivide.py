@@ -60,7 +60,7 @@ from splatview.algorithms.core.progress import CancelToken, ProgressFn, report
 from splatview.algorithms.core.validate import integer
 from splatview.algorithms.core.validate import threshold as threshold_value
 from splatview.algorithms.mesh import _subdivide as _k
-from splatview.algorithms.mesh.common import dihedral_angles, edge_table, mesh_arrays, result_mesh
+from splatview.algorithms.mesh.common import barycentric_weights, dihedral_angles, edge_table, mesh_arrays, result_mesh
 from splatview.algorithms.mesh.curvature import curvature_arrays
 from splatview.algorithms.reconstruct.metrics import TriangleBvh
 
@@ -692,32 +692,6 @@ def adaptive_refine(mesh: TriangleMesh, by: str = "curvature", threshold: float 
 # attribute transfer
 
 
-def _barycentric(p: np.ndarray, a: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
-    """Barycentric weights (K, 3) of points in their triangles, clipped to the triangle; a degenerate
-    triangle gives all weight to its nearest corner."""
-    v0, v1, v2 = b - a, c - a, p - a
-    d00 = np.einsum("ij,ij->i", v0, v0)
-    d01 = np.einsum("ij,ij->i", v0, v1)
-    d11 = np.einsum("ij,ij->i", v1, v1)
-    d20 = np.einsum("ij,ij->i", v2, v0)
-    d21 = np.einsum("ij,ij->i", v2, v1)
-    den = d00 * d11 - d01 * d01
-    scale = np.maximum(d00 * d11, 1e-300)
-    ok = den > 1e-12 * scale
-    safe = np.where(ok, den, 1.0)
-    wv = (d11 * d20 - d01 * d21) / safe
-    ww = (d00 * d21 - d01 * d20) / safe
-    w = np.stack([1.0 - wv - ww, wv, ww], axis=1)
-    w = np.clip(w, 0.0, None)
-    w /= np.maximum(w.sum(axis=1, keepdims=True), 1e-300)
-    if not ok.all():
-        bad = np.flatnonzero(~ok)
-        d = np.stack([np.linalg.norm(p[bad] - q[bad], axis=1) for q in (a, b, c)], axis=1)
-        w[bad] = 0.0
-        w[bad, np.argmin(d, axis=1)] = 1.0
-    return w
-
-
 def transfer_attributes(source_mesh: TriangleMesh, target_mesh: TriangleMesh, names=None, *,
                         progress: ProgressFn | None = None, cancel: CancelToken | None = None) -> TriangleMesh:
     """The target mesh with the source's point attributes at its vertices, each interpolated barycentrically
@@ -768,7 +742,7 @@ def transfer_attributes(source_mesh: TriangleMesh, target_mesh: TriangleMesh, na
         P = np.asarray(target_mesh.points, np.float64)
         _, face, closest = TriangleBvh(Vs, Fs).query(P, progress, cancel)
         tri = Fs[face]
-        w = _barycentric(closest, Vs[tri[:, 0]], Vs[tri[:, 1]], Vs[tri[:, 2]])
+        w = barycentric_weights(closest, Vs[tri[:, 0]], Vs[tri[:, 1]], Vs[tri[:, 2]])
         src = np.hstack(cols)
         block = np.einsum("kc,kcj->kj", w, src[tri])
         got, got_colors = _cast_back(block, specs)
