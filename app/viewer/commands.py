@@ -11,7 +11,8 @@ Groups: layers and jobs (add, duplicate, open, save), camera (fit, reset, views,
 camera path (record, orbit, playback, save, load), cutting (cut, iso-surface, brick, slices, curve, probe),
 selection (points, cells, gradient, connected components), processing (normals, radii, surface samples) and
 triangulate (generated sites, Delaunay 2D / 3D, Voronoi cells, quality meshing, metric diagrams, interpolation)
-and reconstruct (a method's data-derived defaults, a surface from a cloud with its metrics).
+and reconstruct (a method's data-derived defaults, a surface from a cloud with its metrics) and skeleton (medial
+balls of an oriented cloud or a mesh, the simplification slider, spheres or points, the source over it).
 """
 from __future__ import annotations
 
@@ -1960,3 +1961,176 @@ def set_lod(state: AppState, layer: Layer | None, n_faces: int) -> int | None:
     ly.touch()
     entry["faces"] = len(f)
     return len(f)
+
+
+# ============================================================================ skeleton
+
+def _skeleton_entry(state: AppState, layer: Layer | None):
+    ly = layer or state.current
+    return ly, (state.options.skeleton.results.get(ly.uid) if ly is not None else None)
+
+
+def _skeleton_report(entry: dict, n_kept: int, radius) -> str:
+    from splatview.app.commands.skeleton import describe
+    side = "outer" if entry["outer"] else "inner"
+    return (f"{side}, min angle {entry['min_angle']:g}°, keep {entry['keep']:.3g}: "
+            + describe(entry["samples"], entry["full"].n_points, n_kept, radius) + f" | {entry['seconds']:.2f} s")
+
+
+def show_skeleton(state: AppState, layer: Layer | None = None, show: str | None = None) -> bool:
+    """Draw a skeleton layer as its union of spheres (sphere mode: the balls' radii) or as its centres (points).
+
+    Parameters
+    ----------
+    state : AppState
+        The viewer's model.
+    layer : Layer, optional
+        A layer made by :func:`skeleton` (default the selected one).
+    show : str, optional
+        ``"spheres"`` or ``"points"`` (default ``options.skeleton.show``).
+
+    Returns
+    -------
+    bool
+        False when the layer is not a skeleton (the reason is in the Log).
+    """
+    ly, entry = _skeleton_entry(state, layer)
+    if entry is None:
+        state.error("skeleton: the layer is not a skeleton (run the Skeleton panel first)")
+        return False
+    show = show or state.options.skeleton.show
+    set_layer_mode(state, ly, "sphere" if show == "spheres" else "points")
+    return True
+
+
+def overlay_source(state: AppState, layer: Layer | None = None, on: bool | None = None) -> bool:
+    """Show a skeleton's source over it or hide it. The renderer has no layer transparency, so the source is
+    drawn as its samples (points mode, one light colour) over the union of spheres instead of a half-transparent
+    surface; off hides the source.
+
+    Parameters
+    ----------
+    state : AppState
+        The viewer's model.
+    layer : Layer, optional
+        A skeleton layer (default the selected one).
+    on : bool, optional
+        Default ``options.skeleton.overlay``.
+
+    Returns
+    -------
+    bool
+        False when the layer is not a skeleton or its source is gone (the reason is in the Log).
+    """
+    ly, entry = _skeleton_entry(state, layer)
+    src = None if entry is None else next((x for x in state.layers if x.uid == entry["source_uid"]), None)
+    if src is None:
+        state.error("skeleton: no source layer to show over the skeleton")
+        return False
+    on = state.options.skeleton.overlay if on is None else bool(on)
+    src.visible = on
+    if on:
+        set_layer_mode(state, src, "points")
+        src.color = (0.92, 0.92, 0.95)
+    else:
+        src.mode, src.color = entry["source_display"]
+    return True
+
+
+def skeleton(state: AppState, layer: Layer | None = None) -> Job | None:
+    """The Skeleton panel's Run (``state.options.skeleton``): the inner (or outer) surface skeleton of ``layer``
+    (default the selected one; a cloud with normals or a triangle mesh) by the shrinking-ball method, balls below
+    the stability angle dropped. The full result is kept so the simplification slider (:func:`set_skeleton_keep`)
+    re-subsets it without recomputing; the kept centres arrive as a new layer drawn as spheres (or points), the
+    source drawn over it (:func:`overlay_source`); the counts go to ``options.skeleton.report`` and the Log.
+
+    Parameters
+    ----------
+    state : AppState
+        The viewer's model.
+    layer : Layer, optional
+
+    Returns
+    -------
+    Job or None
+        The started, cancellable job; None when it cannot start (the reason is in the Log).
+    """
+    from splatview.app.commands.skeleton import check_keep, check_min_angle, check_source, compute, kept_rows
+    o = state.options.skeleton
+    ly = layer or state.current
+    try:
+        if ly is None:
+            raise DatasetError("skeleton: select a point cloud with normals or a triangle mesh")
+        check_source(ly.dataset, ly.name)
+        min_angle = check_min_angle(o.min_angle, "stability angle")
+        keep = check_keep(o.keep, "kept fraction")
+    except DatasetError as exc:
+        state.error(str(exc) if str(exc).startswith("skeleton") else f"skeleton: {exc}")
+        return None
+    ds, outer = ly.dataset, bool(o.outer)
+
+    def work(progress, cancel):
+        t0 = time.perf_counter()
+        n, res, full = compute(ds, outer=outer, min_angle=min_angle, progress=progress, cancel=cancel)
+        rows = kept_rows(res, keep)
+        return n, res, full, rows, time.perf_counter() - t0
+
+    def on_result(result):
+        n, res, full, rows, seconds = result
+        if full.n_points == 0:
+            raise DatasetError("no centre passed the stability guard; try a smaller stability angle")
+        new = add_layer(state, f"{ly.name} {'outer ' if outer else ''}skeleton", full.subset(rows),
+                        mode="sphere", as_spheres=True)
+        for uid in [u for u in o.results if state.layer_index(u) is None]:
+            del o.results[uid]              # skeletons of deleted layers
+        entry = {"result": res, "full": full, "samples": n, "outer": outer, "min_angle": min_angle,
+                 "keep": keep, "seconds": seconds, "source_uid": ly.uid, "source_display": (ly.mode, ly.color)}
+        o.results[new.uid] = entry
+        show_skeleton(state, new, o.show)
+        if o.overlay and ly in state.layers:
+            overlay_source(state, new, True)
+        o.report = _skeleton_report(entry, new.dataset.n_points, new.dataset.radii)
+        state.info(f"skeleton: {o.report}")
+
+    o.report = ""
+    return run_job(state, f"skeleton {ly.name}", work, on_result=on_result)
+
+
+def set_skeleton_keep(state: AppState, layer: Layer | None, keep: float) -> int | None:
+    """Keep the fraction ``keep`` of the most important centres of a skeleton layer, re-subsetting its full
+    result (no recomputation; on the render thread, so the slider is interactive).
+
+    Parameters
+    ----------
+    state : AppState
+        The viewer's model.
+    layer : Layer or None
+        A layer made by :func:`skeleton` (default the selected one).
+    keep : float
+        In (0, 1].
+
+    Returns
+    -------
+    int or None
+        The layer's number of centres now; None when the layer is not a skeleton or ``keep`` is out of range
+        (the reason is in the Log).
+    """
+    from splatview.app.commands.skeleton import check_keep, kept_rows
+    ly, entry = _skeleton_entry(state, layer)
+    if entry is None:
+        state.error("skeleton: the layer is not a skeleton (run the Skeleton panel first)")
+        return None
+    try:
+        keep = check_keep(keep, "kept fraction")
+    except DatasetError as exc:
+        state.error(f"skeleton: {exc}")
+        return None
+    if keep == entry["keep"]:
+        return ly.dataset.n_points
+    rows = kept_rows(entry["result"], keep)
+    ly.dataset = entry["full"].subset(rows)
+    ly.as_spheres = ly.mode == "sphere"
+    ly.touch()
+    entry["keep"] = keep
+    state.options.skeleton.report = _skeleton_report(entry, ly.dataset.n_points, ly.dataset.radii)
+    return ly.dataset.n_points

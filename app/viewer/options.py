@@ -11,7 +11,7 @@ __all__ = ["AXES", "FUNCTIONS", "CRITERIA", "CRITERIA_LABELS", "PREDICATES", "CO
            "TRIANGULATE_METHODS", "TRIANGULATE_LABELS", "DIAGRAM_METRICS", "INTERPOLATION_METHODS", "RBF_KERNELS",
            "TriangulateOptions", "RECONSTRUCT_METHODS", "NORMAL_ORIENTATIONS", "ReconstructOptions",
            "MESH_OPERATIONS", "MESH_OPERATION_LABELS", "SIMPLIFY_METHODS", "SMOOTH_METHODS", "SIMPLIFY_AIMS",
-           "TRANSFORM_KINDS", "CURVATURE_KINDS", "MeshOptions"]
+           "TRANSFORM_KINDS", "CURVATURE_KINDS", "MeshOptions", "SKELETON_SHOW", "SkeletonOptions"]
 
 AXES = ("x", "y", "z")
 FUNCTIONS = ("plane", "sphere", "cylinder", "quadric", "box")
@@ -178,6 +178,25 @@ class MeshOptions:
     lod: dict = field(default_factory=dict)         # layer uid -> {"pm", "cursor", "faces"}
 
 
+SKELETON_SHOW = ("spheres", "points")
+
+
+@dataclass
+class SkeletonOptions:
+    """Skeleton panel: inner or outer skeleton, the stability angle, the fraction of centres kept (applied to the
+    computed skeleton without recomputing), how the skeleton is shown, whether the source is drawn over it, the
+    last report, and the full results behind the simplification slider (skeleton layer uid -> ``{"result",
+    "full", "samples", "source"}``)."""
+
+    outer: bool = False
+    min_angle: float = 10.0                 # degrees: balls whose touching samples are closer are dropped
+    keep: float = 1.0                       # fraction of the centres kept, in (0, 1]
+    show: str = "spheres"                   # one of SKELETON_SHOW: the union of spheres or the centres as points
+    overlay: bool = True                    # the source drawn over the skeleton (as points / wireframe)
+    report: str = ""                        # the last run's counts, radius range and time
+    results: dict = field(default_factory=dict)     # skeleton layer uid -> {"result", "full", "samples", ...}
+
+
 @dataclass
 class PanelOptions:
     cutting: CuttingOptions = field(default_factory=CuttingOptions)
@@ -186,3 +205,4 @@ class PanelOptions:
     triangulate: TriangulateOptions = field(default_factory=TriangulateOptions)
     reconstruct: ReconstructOptions = field(default_factory=ReconstructOptions)
     mesh: MeshOptions = field(default_factory=MeshOptions)
+    skeleton: SkeletonOptions = field(default_factory=SkeletonOptions)

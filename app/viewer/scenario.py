@@ -21,6 +21,11 @@ curvature; then builds a progressive mesh and moves its LOD slider through a few
 drag), logging the layer's face count and the triangles drawn at each; then starts a slow smoothing run and
 clicks the panel's Cancel.
 
+``skeleton``: on a torus mesh, clicks the Skeleton panel's Run, logging the skeleton layer (its centres, radii
+and mode) and the source drawn over it; moves the simplification slider to a few typed fractions, logging the
+layer's point count at each; switches to points and back; then starts a slow skeleton of a big oriented cloud
+and clicks the panel's Cancel.
+
 ``smoke``: opens the ``--test-file`` through the drop callback (the path the file dialog and drag-and-drop
 take), clicks every render mode in the Render panel, runs "Estimate normals" from the Processing panel as a
 job and waits for its layer, starts a slow normals job (k = 256, 300k points) and clicks the status bar's Cancel, then
@@ -35,7 +40,7 @@ import numpy as np
 
 from . import commands
 
-SCENARIOS = ("smoke", "algorithms", "triangulate", "reconstruct", "mesh")
+SCENARIOS = ("smoke", "algorithms", "triangulate", "reconstruct", "mesh", "skeleton")
 
 
 def _wait(ctx, cond, timeout_s: float = 60.0) -> bool:
@@ -89,8 +94,8 @@ def register(app, name: str) -> None:
 
     def run(ctx):
         try:
-            {"smoke": _smoke, "algorithms": _algorithms, "triangulate": _triangulate,
-             "reconstruct": _reconstruct, "mesh": _mesh}[name](ctx, app, state, view, result, say)
+            {"smoke": _smoke, "algorithms": _algorithms, "triangulate": _triangulate, "reconstruct": _reconstruct,
+             "mesh": _mesh, "skeleton": _skeleton}[name](ctx, app, state, view, result, say)
         except Exception as exc:  # noqa: BLE001 - report, then let the app exit normally
             import traceback
             result["exception"] = f"{type(exc).__name__}: {exc}"
@@ -580,4 +585,56 @@ def _mesh(ctx, app, state, view, result, say):
                                     "//Mesh processing/Cancel##mesh", "mesh smooth")
     result["mesh"] = out
     say(f"mesh {out}")
+    _finish(ctx, app, state, result)
+
+
+def _skeleton(ctx, app, state, view, result, say):
+    from splatview.assets.surfaces import sphere_cloud, torus_mesh
+    app.focus("Skeleton")
+    ctx.yield_(3)
+    torus = commands.add_layer(state, "torus", torus_mesh(nu=48, nv=24))
+    o = state.options.skeleton
+    o.outer, o.min_angle, o.keep, o.show, o.overlay = False, 10.0, 1.0, "spheres", True
+    ctx.yield_(2)
+    added = _click_and_wait(ctx, state, "//Skeleton/Run##skeleton", result, 120)
+    ctx.yield_(2)
+    sk = state.layers[-1] if added else None
+    out = {"added": added, "report": o.report, "source_points": int(torus.dataset.n_points)}
+    if sk is not None and sk.uid in o.results:
+        r = sk.dataset.radii
+        out["skeleton"] = {"mode": sk.mode, "as_spheres": bool(sk.as_spheres), "has_radii": r is not None,
+                           "radius": [float(r.min()), float(r.max())] if r is not None and len(r) else None,
+                           "centres": sk.dataset.points.astype(float).tolist()[:2000],
+                           "source_mode": torus.mode, "source_visible": bool(torus.visible),
+                           "splats_drawn": int(view.renderer.last_stats.get("splats", 0))}
+        sk.visible = torus.visible = False  # later frames draw nothing (big overlapping spheres: slow on llvmpipe)
+        full = sk.dataset.n_points
+        levels = []
+        for keep in (0.5, 0.1, 1.0):
+            ctx.item_input_value("//Skeleton/kept fraction##skeleton", float(keep))
+            ctx.yield_(2)
+            levels.append({"keep": keep, "points": int(sk.dataset.n_points), "full": full})
+        out["levels"] = levels
+        o.show = "points"
+        commands.show_skeleton(state, sk)
+        ctx.yield_(2)
+        out["as_points"] = {"mode": sk.mode, "as_spheres": bool(sk.as_spheres)}
+        o.show = "spheres"
+        commands.show_skeleton(state, sk)
+        ctx.yield_(2)
+        _click(ctx, "//Skeleton/source over it (as points)##skeleton", result)
+        ctx.yield_(2)
+        out["overlay_off"] = {"overlay": o.overlay, "source_visible": bool(torus.visible)}
+    # a slow run (the skeleton of 800k oriented samples), cancelled from the panel
+    for ly in state.layers:
+        ly.visible = False
+    big = sphere_cloud(800_000, seed=3)
+    big = commands.add_layer(state, "big ball", big.replace(radii=np.full(big.n_points, 0.01, np.float32)),
+                             visible=False)
+    state.selected = state.layers.index(big)
+    ctx.yield_(2)
+    out["cancel"] = _run_and_cancel(ctx, state, result, "//Skeleton/Run##skeleton", "//Skeleton/Cancel##skeleton",
+                                    "skeleton")
+    result["skeleton"] = out
+    say(f"skeleton {dict((k, v) for k, v in out.items() if k != 'skeleton')}")
     _finish(ctx, app, state, result)

@@ -14,13 +14,14 @@ from .reconstruct import draw_reconstruct_panel
 from .render import draw_legend_overlay, draw_render_panel
 from .scene import draw_scene_panel
 from .selection import draw_selection_panel
+from .skeleton import draw_skeleton_panel
 from .status import draw_status_bar
 from .triangulate import draw_triangulate_panel
 
 __all__ = ["panel_specs", "draw_scene_panel", "draw_render_panel", "draw_camera_path_panel",
            "draw_processing_panel", "draw_cutting_panel", "draw_selection_panel", "draw_help_panel",
            "draw_log_panel", "draw_status_bar", "draw_legend_overlay", "draw_triangulate_panel",
-           "draw_reconstruct_panel", "draw_mesh_panel"]
+           "draw_reconstruct_panel", "draw_mesh_panel", "draw_skeleton_panel"]
 
 TOP, BOTTOM = "LeftTop", "LeftBottom"
 
@@ -40,4 +41,4 @@ def panel_specs() -> list[tuple[str, object, str]]:
             ("Cutting", draw_cutting_panel, BOTTOM), ("Selection", draw_selection_panel, BOTTOM),
             ("Triangulate", draw_triangulate_panel, BOTTOM),
             ("Reconstruct", draw_reconstruct_panel, BOTTOM), ("Mesh processing", draw_mesh_panel, BOTTOM),
-            ("Log", draw_log_panel, BOTTOM)]
+            ("Skeleton", draw_skeleton_panel, BOTTOM), ("Log", draw_log_panel, BOTTOM)]
