@@ -130,11 +130,35 @@ def check_source(ds, name: str = "the input", who: str = "skeleton") -> None:
                        f"triangle mesh")
 
 
-def skeleton_cloud(ds, result, n_samples: int) -> PointCloud:
+def sample_index(ds, points) -> np.ndarray:
+    """The point of ``ds`` each oriented sample is (a cloud's samples are its points; a mesh's are its vertices
+    that faces use, in order, less any only on degenerate faces).
+
+    Parameters
+    ----------
+    ds : PointCloud or TriangleMesh
+    points : (N, 3) array
+        What :func:`~splatview.algorithms.skeleton.medial.oriented_cloud` returned for ``ds``.
+
+    Returns
+    -------
+    (N,) int64
+        Indices into ``ds.points``.
+    """
+    n = len(points)
+    if not isinstance(ds, TriangleMesh):
+        return np.arange(n, dtype=np.int64)
+    used = np.unique(np.asarray(ds.faces, np.int64))
+    if len(used) == n:
+        return used
+    from scipy.spatial import cKDTree
+    return used[cKDTree(np.asarray(ds.points, np.float64)[used]).query(np.asarray(points, np.float64))[1]]
+
+
+def skeleton_cloud(ds, result, index) -> PointCloud:
     """The full skeleton of ``result`` as a cloud: centres as points, ``radii`` (written to PLY as the
-    ``radius`` property, read back as the radii) and the point attributes
-    ``source``, ``partner``, ``angle``, ``importance``; colours carried from the source samples when the input
-    has one colour per sample.
+    ``radius`` property, read back as the radii) and the point attributes ``source`` (the point of ``ds`` each
+    ball is tangent at), ``partner``, ``angle``, ``importance``; colours carried from the source points.
 
     Parameters
     ----------
@@ -142,22 +166,19 @@ def skeleton_cloud(ds, result, n_samples: int) -> PointCloud:
         The input of :func:`~splatview.algorithms.skeleton.medial.oriented_cloud`.
     result : MedialResult
         What :func:`~splatview.algorithms.skeleton.medial.medial_arrays` returned.
-    n_samples : int
-        How many oriented samples the result was computed from.
+    index : (N,) int array
+        The point of ``ds`` of each oriented sample (:func:`sample_index`).
 
     Returns
     -------
     PointCloud
     """
-    src = np.asarray(result.source, np.int64)
+    index = np.asarray(index, np.int64)
+    src = index[np.asarray(result.source, np.int64)]
     colors = getattr(ds, "colors", None)
-    if colors is not None and len(colors) == n_samples and len(src):
-        colors = np.asarray(colors)[src]
-    else:
-        colors = None
-    pd = {"source": src,
-          "partner": np.asarray(result.partner, np.int64), "angle": np.asarray(result.angle, np.float32),
-          "importance": np.asarray(result.importance, np.float32)}
+    colors = None if colors is None else np.asarray(colors)[src]
+    pd = {"source": src, "partner": index[np.asarray(result.partner, np.int64)],
+          "angle": np.asarray(result.angle, np.float32), "importance": np.asarray(result.importance, np.float32)}
     return PointCloud(np.asarray(result.centers, np.float64).reshape(-1, 3),
                       radii=np.asarray(result.radius, np.float32), colors=colors, point_data=pd)
 
@@ -176,13 +197,12 @@ def compute(ds, *, outer: bool, min_angle: float, progress=None, cancel=None) ->
     Returns
     -------
     (int, MedialResult, PointCloud)
-        The number of samples, the result, the cloud of every kept centre (:func:`skeleton_cloud`; its
-        ``source`` is the row of the oriented sample: a cloud's point, a mesh's referenced vertices in order).
+        The number of samples, the result, the cloud of every kept centre (:func:`skeleton_cloud`).
     """
     from splatview.algorithms.skeleton.medial import medial_arrays, oriented_cloud
     pts, nrm = oriented_cloud(ds)
     res = medial_arrays(pts, nrm, outer=outer, min_angle=min_angle, progress=progress, cancel=cancel)
-    return len(pts), res, skeleton_cloud(ds, res, len(pts))
+    return len(pts), res, skeleton_cloud(ds, res, sample_index(ds, pts))
 
 
 def kept_rows(result, keep: float | None) -> np.ndarray:

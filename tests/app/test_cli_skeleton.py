@@ -156,3 +156,21 @@ def test_bad_values_are_one_line(files, tmp_path, capsys, args, code, words):
 def test_an_output_that_cannot_hold_points_is_refused(files, tmp_path, capsys):
     assert main(["skeleton", str(files["cloud"]), "-o", str(tmp_path / "x.png")]) == 1
     _one_line_error(capsys)
+
+
+def test_each_ball_is_tangent_at_its_source_vertex_and_carries_its_colour(tmp_path, capsys):
+    """A mesh with an unreferenced vertex first and per-vertex colours: ``source`` indexes the mesh's vertices
+    (each ball's centre is its radius away from that vertex, measured here) and the colour is that vertex's."""
+    from splatview.algorithms.core.datasets import TriangleMesh
+    t = torus_mesh(nu=48, nv=24)
+    v = np.vstack([[[5.0, 5.0, 5.0]], np.asarray(t.points, np.float64)])
+    colors = np.random.default_rng(1).integers(0, 256, (len(v), 3)).astype(np.uint8)
+    src_file, out = tmp_path / "t.ply", tmp_path / "s.ply"
+    io.write(src_file, TriangleMesh(v, np.asarray(t.faces) + 1, colors=colors))
+    assert main(["skeleton", str(src_file), "-o", str(out)]) == 0
+    back = io.read(out)
+    src = np.asarray(back.point_data["source"], np.int64)
+    assert back.n_points > 0 and src.min() >= 1
+    d = np.linalg.norm(v[src] - np.asarray(back.points, np.float64), axis=1)
+    assert np.allclose(d, np.asarray(back.radii, np.float64), rtol=1e-3, atol=1e-5)
+    assert np.array_equal(np.asarray(back.colors)[:, :3], colors[src])
