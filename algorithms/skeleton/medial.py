@@ -56,7 +56,11 @@ TOLERANCE = 1e-7
 MAX_ROUNDS = 64
 #: fewest samples
 MIN_POINTS = 4
-_CHUNK = 1 << 17          # balls per KD-tree query between two progress reports
+_CHUNK = 1 << 14          # balls per KD-tree query (sorted by radius: each chunk's bound is tight)
+_LEVEL = 8                # the coarser level has every eighth sample
+_COARSEST = 4096          # no coarser level below this many samples
+_GUESS = 1.25             # a ball starts at this times the largest radius of the nearest coarse balls
+_GROW = 4.0               # a guessed ball that touches nothing grows by this factor
 
 
 @dataclass(frozen=True)
@@ -175,6 +179,83 @@ def _keep(value) -> float:
 # ----------------------------------------------------------------------------- shrinking balls
 
 
+def _shrink(tree, p, inward, radius, r_cap, tol, cos_min, prog, lo_frac, hi_frac):
+    """Shrink every ball from ``radius`` (in place). A ball that starts below ``r_cap`` (a guess) and finds
+    no sample inside, or whose first shrink the guard refuses, grows by ``_GROW`` (at most to ``r_cap``)
+    and is tried again.
+
+    Returns ``partner`` (-1: never shrank) and ``settled``."""
+    n = len(p)
+    partner = np.full(n, -1, np.int64)
+    active = np.arange(n, dtype=np.int64)
+    for rnd in range(MAX_ROUNDS):
+        if not len(active):
+            break
+        frac = lo_frac + (hi_frac - lo_frac) * (1.0 - 0.75 ** rnd)
+        prog(frac, f"skeleton: shrinking balls, round {rnd + 1}, {len(active)} of {n} left")
+        order = active[np.argsort(radius[active], kind="stable")]
+        still = []
+        for lo in range(0, len(order), _CHUNK):
+            if lo:
+                prog(frac, f"skeleton: shrinking balls, round {rnd + 1}, {len(active)} of {n} left")
+            idx = order[lo:lo + _CHUNK]
+            r = radius[idx]
+            pi = p[idx]
+            d = inward[idx]
+            c = pi + r[:, None] * d
+            # only samples within the largest radius of the chunk matter (sorted by radius: a tight bound)
+            dist, q = tree.query(c, k=1, distance_upper_bound=float(r[-1]), workers=-1)
+            inside = (dist < r - tol) & (q != idx)
+            grow = idx[~inside & (partner[idx] < 0) & (radius[idx] < r_cap)]   # a guess too small: grow it
+            radius[grow] = np.minimum(r_cap, _GROW * radius[grow])
+            still.append(grow)
+            idx, q, pi, d = idx[inside], q[inside], pi[inside], d[inside]
+            pq = p[q] - pi
+            den = 2.0 * np.einsum("ij,ij->i", d, pq)
+            num = np.einsum("ij,ij->i", pq, pq)
+            ok = den > 1e-300
+            new_r = np.where(ok, num / np.where(ok, den, 1.0), 0.0)
+            # a sample strictly inside lies on the ball's side of the tangent plane, so the new ball is smaller;
+            # the guard: a partner seen under less than min_angle from the new centre stops the shrinking
+            # and the previous ball stays (a ball still at the initial radius is then unbounded: dropped)
+            cos_half = np.sqrt(np.maximum(0.0, 1.0 - num / np.maximum(4.0 * new_r * new_r, 1e-300)))
+            shrink = ok & (new_r < r[inside]) & (cos_half <= cos_min)
+            grow = idx[~shrink & (partner[idx] < 0) & (radius[idx] < r_cap)]  # first shrink refused: grow
+            radius[grow] = np.minimum(r_cap, _GROW * radius[grow])
+            still.append(grow)
+            idx, q, new_r = idx[shrink], q[shrink], new_r[shrink]
+            radius[idx] = new_r
+            partner[idx] = q
+            still.append(idx)
+        active = np.concatenate(still) if still else active[:0]
+    settled = np.ones(n, bool)
+    settled[active] = False
+    return partner, settled
+
+
+def _shrink_levels(p, inward, r0, tol, cos_min, progress, cancel):
+    """Shrinking balls from guessed radii: the balls of every ``_LEVEL``-th sample first (recursively), then
+    each ball starts at :data:`_GUESS` times the largest radius among the nearest coarse balls."""
+    n = len(p)
+    radius = np.full(n, r0)
+    if n >= 4 * _COARSEST:
+        sub = np.random.default_rng(0).permutation(n)[: n // _LEVEL]
+        r_sub, part_sub, ok_sub = _shrink_levels(p[sub], inward[sub], r0, tol, cos_min, None, cancel)
+        bounded = ok_sub & (part_sub >= 0) & (r_sub < r0)
+        if bounded.sum() >= 8:
+            good = sub[bounded]
+            tree_sub = cKDTree(p[good])
+            _, nn = tree_sub.query(p, k=min(4, len(good)), workers=-1)
+            radius = np.minimum(r0, _GUESS * r_sub[bounded][nn].max(axis=1))
+    def prog(fraction, message):
+        report(progress, cancel, fraction, message)
+
+    prog(0.05, "skeleton: KD-tree")
+    tree = cKDTree(p)
+    partner, settled = _shrink(tree, p, inward, radius, r0, tol, cos_min, prog, 0.1, 0.95)
+    return radius, partner, settled
+
+
 def medial_arrays(points, normals, *, outer: bool = False, min_angle: float = 10.0,
                   progress: ProgressFn | None = None, cancel: CancelToken | None = None) -> MedialResult:
     """Maximal balls tangent at each sample by shrinking balls, kept when stable (module docstring).
@@ -200,7 +281,6 @@ def medial_arrays(points, normals, *, outer: bool = False, min_angle: float = 10
     p = _check_points(points)
     nrm = _unit_normals(normals, len(p))
     min_angle = _min_angle(min_angle)
-    n = len(p)
     inward = nrm if outer else -nrm
     diag = float(np.linalg.norm(p.max(axis=0) - p.min(axis=0)))
     if not diag > 0:
@@ -208,46 +288,9 @@ def medial_arrays(points, normals, *, outer: bool = False, min_angle: float = 10
     r0 = INITIAL_RADIUS * diag
     tol = TOLERANCE * diag
     report(progress, cancel, 0.0, "skeleton: KD-tree")
-    tree = cKDTree(p)
-
     cos_min = math.cos(math.radians(min_angle) / 2.0)   # half the separation angle: |p - q| = 2 r sin(a / 2)
-    radius = np.full(n, r0)
-    partner = np.full(n, -1, np.int64)
-    active = np.arange(n, dtype=np.int64)
-    for rnd in range(MAX_ROUNDS):
-        if not len(active):
-            break
-        still = []
-        for lo in range(0, len(active), _CHUNK):
-            report(progress, cancel, min(0.95, 0.05 + 0.9 * (1 - 0.8 ** rnd)
-                                         + 0.9 * 0.2 * 0.8 ** rnd * lo / len(active)),
-                   f"skeleton: shrinking balls, round {rnd + 1}, {len(active)} left")
-            idx = active[lo:lo + _CHUNK]
-            r = radius[idx]
-            pi = p[idx]
-            d = inward[idx]
-            c = pi + r[:, None] * d
-            dist, q = tree.query(c, k=1, workers=-1)
-            inside = (dist < r - tol) & (q != idx)
-            idx, q, pi, d = idx[inside], q[inside], pi[inside], d[inside]
-            pq = p[q] - pi
-            den = 2.0 * np.einsum("ij,ij->i", d, pq)
-            num = np.einsum("ij,ij->i", pq, pq)
-            ok = den > 1e-300
-            new_r = np.where(ok, num / np.where(ok, den, 1.0), 0.0)
-            # a sample strictly inside lies on the ball's side of the tangent plane, so the new ball is smaller;
-            # the guard: a partner seen under less than min_angle from the new centre stops the shrinking
-            # and the previous ball stays (a ball still at the initial radius is then unbounded: dropped)
-            cos_half = np.sqrt(np.maximum(0.0, 1.0 - num / np.maximum(4.0 * new_r * new_r, 1e-300)))
-            shrink = ok & (new_r < radius[idx]) & (cos_half <= cos_min)
-            idx, q, new_r = idx[shrink], q[shrink], new_r[shrink]
-            radius[idx] = new_r
-            partner[idx] = q
-            still.append(idx)
-        active = np.concatenate(still) if still else active[:0]
+    radius, partner, settled = _shrink_levels(p, inward, r0, tol, cos_min, progress, cancel)
     report(progress, cancel, 0.97, "skeleton: stability guard")
-    settled = np.ones(n, bool)
-    settled[active] = False
     good = settled & (partner >= 0) & (radius > 0) & (radius < r0)
     src = np.flatnonzero(good).astype(np.int64)
     r = radius[src]

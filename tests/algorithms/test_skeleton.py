@@ -6,6 +6,7 @@ import pytest
 
 from splatview.algorithms.core.datasets import DatasetError, PointCloud
 from splatview.algorithms.core.progress import Cancelled, CancelToken
+from splatview.algorithms.skeleton import medial
 from splatview.algorithms.skeleton.medial import medial_arrays, oriented_cloud, simplify_indices, skeleton
 from splatview.assets.surfaces import box_cloud, sphere_cloud, sphere_mesh, torus_cloud
 
@@ -200,3 +201,14 @@ def test_bad_input():
         skeleton(pc, keep=0.0)
     with pytest.raises(DatasetError, match="expected"):
         skeleton(p)
+
+
+def test_coarse_level_start_finds_the_same_balls(monkeypatch):
+    pc = torus_cloud(6000, seed=11)
+    direct = medial_arrays(pc.points, pc.normals)           # every ball starts at the bound
+    monkeypatch.setattr(medial, "_COARSEST", 200)            # now from guesses of coarser levels
+    leveled = medial_arrays(pc.points, pc.normals)
+    common, ia, ib = np.intersect1d(direct.source, leveled.source, return_indices=True)
+    assert len(common) > 0.98 * len(direct)
+    assert np.mean(np.abs(direct.radius[ia] - leveled.radius[ib]) < 1e-6) > 0.97
+    assert np.abs(leveled.radius - 0.35).max() < 0.01
