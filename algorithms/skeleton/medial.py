@@ -15,6 +15,16 @@ balls outside the surface; those that never shrink below the initial bound (outs
 touch nothing) are unbounded and dropped, as are balls that have not settled after :data:`MAX_ROUNDS`
 rounds.
 
+**Speed.** Instead of the bound, each ball starts from a guess: the balls of every eighth sample are found
+first (recursively, down to about ``_COARSEST`` samples), and a ball starts at ``_GUESS`` times the largest
+radius of the four nearest coarse balls. A ball at least as large as the maximal one shrinks onto it (each
+shrink passes through a sample outside the maximal ball); a guess that touches no sample, or whose first
+shrink the guard refuses, may be too small, so it grows by ``_GROW`` (at most to the bound) and is tried
+again. Each round queries the unsettled balls in chunks sorted by radius, each chunk's query bounded by its
+largest radius. Queries from the centre of a ball that touches very many samples at once (a sampled
+perfect sphere: every sample is on the centre's ball) visit every leaf of the tree: such shapes are slow
+at 10^5 samples and more.
+
 **Stability guard** (Ma, Bae and Choi's denoising). The separation angle ``theta`` between ``p`` and
 ``q`` seen from the centre, with ``|p - q| = 2 r sin(theta / 2)``, is small when ``q`` is a neighbour of
 ``p`` that noise (or a normal slightly off the true one) put inside the ball. A shrink whose new partner is
