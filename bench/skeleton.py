@@ -11,7 +11,9 @@ normals, :func:`~splatview.algorithms.skeleton.medial.oriented_cloud`). Per row:
 first so one-time costs such as numba compilation are not counted), the centres kept by the stability
 guard (default minimum angle 10 degrees), their radii (min / median / max as fractions of the bounding-box
 diagonal), and the frame rate of the skeleton at ``--size`` (1280x720) in sphere mode (analytic ray-cast
-impostors, the union of spheres) next to GL_POINTS of the same count in the same run, timed as
+impostors, the union of spheres) next to GL_POINTS of the same count in the same run, and in sphere mode
+with the 10% most important centres kept (:func:`~splatview.algorithms.skeleton.medial.simplify_indices`),
+timed as
 ``bench/render.py`` does: one warm-up frame that uploads the buffers, then frames with ``ctx.finish()``
 after each until ``--seconds`` have passed (at least 3 frames; a cell whose frame, estimated from one frame
 of an evenly spaced subset of 5,000 balls, would take longer than ``--max-frame`` seconds prints
@@ -35,13 +37,13 @@ sys.path.insert(0, str(REPO))
 from splatview.algorithms import io  # noqa: E402
 from splatview.algorithms.core.datasets import PointCloud  # noqa: E402
 from splatview.algorithms.points.sampling import sample_surface  # noqa: E402
-from splatview.algorithms.skeleton.medial import medial_arrays, oriented_cloud  # noqa: E402
+from splatview.algorithms.skeleton.medial import medial_arrays, oriented_cloud, simplify_indices  # noqa: E402
 from splatview.app.api import headless_renderer, make_camera  # noqa: E402
 from splatview.app.gpu.context import gl_info  # noqa: E402
 from splatview.app.scene import Layer, RenderSettings  # noqa: E402
 
 COLUMNS = ("input", "points", "skeleton s", "centres kept", "kept %", "radius min / median / max (diag)",
-           "sphere fps", "GL_POINTS fps", "sphere / points")
+           "sphere fps", "GL_POINTS fps", "sphere / points", "sphere fps, 10% kept")
 PROBE = 5_000     # balls drawn once to estimate a frame's time before timing frame rates
 
 
@@ -109,7 +111,11 @@ def row(renderer, name, points, normals, size, seconds, repeat, max_frame):
     pts = rate(renderer, layer, "points", size, seconds, max_frame)
     renderer.forget([])
     ratio = f"{float(sphere) / float(pts):.4f}" if not (sphere + pts).count("n/a") else "n/a"
-    cells.update({"sphere fps": sphere, "GL_POINTS fps": pts, "sphere / points": ratio})
+    rows = simplify_indices(res, 0.1)
+    simple = Layer(f"{name} 10%", PointCloud(res.centers[rows], radii=res.radius[rows]))
+    cells.update({"sphere fps": sphere, "GL_POINTS fps": pts, "sphere / points": ratio,
+                  "sphere fps, 10% kept": rate(renderer, simple, "sphere", size, seconds, max_frame)})
+    renderer.forget([])
     return cells
 
 
@@ -143,8 +149,11 @@ def main(argv=None) -> int:
         rows.append(row(renderer, "bunny sampled", np.asarray(cloud.points, np.float64),
                         np.asarray(cloud.normals, np.float64), size, a.seconds, a.repeat, a.max_frame))
         print(" ".join(f"{c}={v}" for c, v in rows[-1].items()), flush=True)
+    gl = gl_info(renderer.ctx)
+    if "llvmpipe" in gl:
+        gl += " (software rasteriser on the CPU, no GPU)"
     head = (f"Skeleton (shrinking balls, min angle 10 deg) on the Stanford bunny; Python {platform.python_version()}, "
-            f"{platform.machine()}; frame rates at {size[0]}x{size[1]} on GL: {gl_info(renderer.ctx)}")
+            f"{platform.machine()}; frame rates at {size[0]}x{size[1]} on GL: {gl}")
     lines = [head, "", "| " + " | ".join(COLUMNS) + " |", "|---|" + "---:|" * (len(COLUMNS) - 1)]
     lines += ["| " + " | ".join(r.get(c, "") for c in COLUMNS) + " |" for r in rows]
     out = "\n".join(lines)
