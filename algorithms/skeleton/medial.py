@@ -69,8 +69,8 @@ MIN_POINTS = 4
 _CHUNK = 1 << 14          # balls per KD-tree query (sorted by radius: each chunk's bound is tight)
 _LEVEL = 8                # the coarser level has every eighth sample
 _COARSEST = 4096          # no coarser level below this many samples
-_GUESS = 1.25             # a ball starts at this times the largest radius of the nearest coarse balls
-_GROW = 4.0               # a guessed ball that touches nothing grows by this factor
+_GUESS = 1.05             # a ball starts at this times the largest radius of the nearest coarse balls
+_GROW = 1.5               # a guessed ball that touches nothing grows by this factor
 
 
 @dataclass(frozen=True)
