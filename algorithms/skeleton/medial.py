@@ -356,8 +356,9 @@ def skeleton(source, *, outer: bool = False, min_angle: float = 10.0, keep: floa
     Returns
     -------
     PointCloud
-        The centres (K points) with ``radii`` = ball radius; point_data ``"radius"`` (float32), ``"source"``
-        (int64: the point of ``source`` each ball is tangent at), ``"angle"`` (degrees, float32),
+        The centres (K points) with ``radii`` = ball radius (written to PLY as the ``radius`` property, so
+        the sphere render mode draws the union of spheres); point_data ``"source"`` (int64: the point of
+        ``source`` each ball is tangent at), ``"angle"`` (degrees, float32),
         ``"importance"`` (float32); colors of the source samples when ``source`` has colors.
     """
     p, n, index = _oriented(source)
@@ -370,7 +371,7 @@ def skeleton(source, *, outer: bool = False, min_angle: float = 10.0, keep: floa
     colors = None if source.colors is None else np.asarray(source.colors)[src]
     r = res.radius[rows]
     return PointCloud(res.centers[rows], radii=r, colors=colors,
-                      point_data={"radius": r.astype(np.float32), "source": src,
+                      point_data={"source": src,
                                   "angle": res.angle[rows].astype(np.float32),
                                   "importance": res.importance[rows].astype(np.float32)})
 

@@ -6,6 +6,7 @@ import pytest
 
 from splatview.algorithms.core.datasets import DatasetError, PointCloud
 from splatview.algorithms.core.progress import Cancelled, CancelToken
+from splatview.algorithms.io import read, write
 from splatview.algorithms.skeleton import medial
 from splatview.algorithms.skeleton.medial import medial_arrays, oriented_cloud, simplify_indices, skeleton
 from splatview.assets.surfaces import box_cloud, sphere_cloud, sphere_mesh, torus_cloud
@@ -144,12 +145,21 @@ def test_skeleton_of_a_mesh_is_a_point_cloud_of_spheres():
     assert np.median(off) < 0.05 * 2.0 and off.max() < 0.12 * 2.0
     assert (skel.radii + off <= 2.0 * (1 + 1e-3)).all()
     assert np.median(skel.radii) > 0.95 * 2.0 and skel.radii.min() > 0.85 * 2.0
-    assert set(skel.point_data) >= {"radius", "source", "angle", "importance"}
+    assert set(skel.point_data) >= {"source", "angle", "importance"}
     src = skel.point_data["source"]
     d = np.linalg.norm(mesh.points[src].astype(np.float64) - skel.points, axis=1)
     assert np.abs(d - skel.radii).max() < 1e-3
     few = skeleton(mesh, keep=0.1)
     assert few.n_points == round(0.1 * skel.n_points)
+
+
+def test_skeleton_written_to_ply_reads_back_with_its_radii(tmp_path):
+    skel = skeleton(sphere_mesh(2, radius=2.0))
+    write(tmp_path / "s.ply", skel)
+    back = read(tmp_path / "s.ply")
+    assert np.array_equal(back.radii, skel.radii)
+    assert np.array_equal(back.points, skel.points)
+    assert np.array_equal(back.point_data["source"], skel.point_data["source"])
 
 
 def test_skeleton_carries_the_colors_of_the_source_samples():
