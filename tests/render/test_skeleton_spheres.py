@@ -114,7 +114,7 @@ def test_rocker_arm_union_of_balls_matches_mesh(renderer, shared_data, record_pr
 
 @pytest.mark.xfail(reason="simplify_indices ranks balls by the chord |p - q| alone, so the kept 10% cluster in the "
                           "thick parts (measured IoU 0.70-0.84 bunny, 0.62-0.69 rocker arm; a radius-ordered "
-                          "suppression of near-duplicate balls gives 0.993-0.995 / 0.966-0.978)", strict=False)
+                          "suppression of near-duplicate balls gives 0.993-0.995 / 0.966-0.978)", strict=True)
 def test_bunny_simplified_union_of_balls_matches_mesh(renderer, shared_data, record_property):
     """The bunny's skeleton keeping 10% of its most important balls: silhouette IoU >= 0.95 from three views."""
     mesh, skel, simple = _real(shared_data, "stanford-bunny.obj")
@@ -123,7 +123,7 @@ def test_bunny_simplified_union_of_balls_matches_mesh(renderer, shared_data, rec
 
 @pytest.mark.xfail(reason="simplify_indices ranks balls by the chord |p - q| alone, so the kept 10% cluster in the "
                           "thick parts (measured IoU 0.70-0.84 bunny, 0.62-0.69 rocker arm; a radius-ordered "
-                          "suppression of near-duplicate balls gives 0.993-0.995 / 0.966-0.978)", strict=False)
+                          "suppression of near-duplicate balls gives 0.993-0.995 / 0.966-0.978)", strict=True)
 def test_rocker_arm_simplified_union_of_balls_matches_mesh(renderer, shared_data, record_property):
     """The rocker arm's skeleton keeping 10% of its most important balls: IoU >= 0.95 from three views."""
     mesh, skel, simple = _real(shared_data, "rocker-arm.obj")
