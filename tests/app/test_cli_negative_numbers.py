@@ -109,6 +109,8 @@ CASES = [
     (["transform", "m.ply", "-o", "t.ply"], "--scale", "-2", [(-2.0,)]),
     (["transform", "m.ply", "-o", "t.ply", "--warp", "h"], "--factor", "-0.5", -0.5),
     (["transform", "m.ply", "-o", "t.ply", "--scale", "2"], "--center", "-1,-2,-3", [(-1.0, -2.0, -3.0)]),
+    (["skeleton", "m.ply", "-o", "s.ply"], "--min-angle", "-10", -10.0),
+    (["skeleton", "m.ply", "-o", "s.ply"], "--simplify", "-0.1", -0.1),
 ]
 
 
@@ -132,6 +134,7 @@ def received(monkeypatch):
         sample,
         select,
         simplify,
+        skeleton,
         smooth,
         subdivide,
         transform,
@@ -148,7 +151,7 @@ def received(monkeypatch):
                        (sample, ["run"]), (path, ["run_orbit", "run_convert"]), (triangulate, ["run"]),
                        (voronoi, ["run"]), (interpolate, ["run"]), (normals, ["run"]), (reconstruct, ["run"]),
                        (metrics, ["run"]), (simplify, ["run"]), (lod, ["run"]), (subdivide, ["run"]),
-                       (smooth, ["run"]), (remesh, ["run"]), (transform, ["run"])):
+                       (smooth, ["run"]), (remesh, ["run"]), (transform, ["run"]), (skeleton, ["run"])):
         for name in names:
             monkeypatch.setattr(mod, name, record)
     return got
@@ -194,7 +197,7 @@ def _numeric_options(parser: argparse.ArgumentParser, words=()):
 def test_every_numeric_option_is_covered():
     words = ("render", "view", "path", "orbit", "convert", "cut", "select", "sample", "triangulate", "voronoi",
              "interpolate", "metrics", "normals", "reconstruct", "simplify", "lod", "subdivide", "smooth",
-             "transform", "remesh")
+             "transform", "remesh", "skeleton")
     have = {(tuple(w for w in c[0] if w in words), c[1]) for c in CASES}
     found = set(_numeric_options(cli.build_parser()))
     assert found, "no numeric options found"
